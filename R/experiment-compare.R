@@ -175,7 +175,7 @@ print.dcf_comparison <- function(x, ...) {
 
 #' @export
 plot.dcf_comparison <- function(x, type = c("box", "paired_tl", "paired_ml", "convergence"), ...) {
-  type <- rlang::arg_match(type)
+  type <- arg_match_dcf(type)
   switch(type,
     box = comparison_plot_box(x),
     paired_tl = comparison_plot_paired(x, c("raw", "tl", "ml+tl")),

@@ -71,7 +71,7 @@ dcf_optimize <- function(objective, space = grasp_space(), task = NULL, strategy
   strategy <- check_strategy(strategy)
   check_seed(seed)
   check_flag(progress)
-  on_error <- rlang::arg_match(on_error)
+  on_error <- arg_match_dcf(on_error)
   check_settings(settings)
   task <- task %||% paste(deparse(substitute(objective), width.cutoff = 60L)[[1]])
   check_string(task)
@@ -105,7 +105,7 @@ check_strategy <- function(strategy, call = rlang::caller_env()) {
 check_memory_arg <- function(memory, call = rlang::caller_env()) {
   if (!is.null(memory) && !inherits(memory, "dcf_memory")) {
     dcf_abort("{.arg memory} must be {.code NULL} or a {.fn dcf_memory}, not {.obj_type_friendly {memory}}.",
-              class = "memory", call = call)
+              class = "argument", call = call)
   }
   invisible(memory)
 }

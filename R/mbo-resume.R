@@ -44,11 +44,12 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
               class = "objective")
   }
   if (is.null(memory)) {
-    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.", class = "memory")
+    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.",
+              class = "argument")
   }
   check_memory_arg(memory)
   check_flag(progress)
-  on_error <- rlang::arg_match(on_error)
+  on_error <- arg_match_dcf(on_error)
 
   info <- memory_run_info(memory, run_id)
   if (identical(info$status, "finished")) {

@@ -46,7 +46,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0) {
   check_number(eqi_beta, min = 0.5, max = 1)
-  kernel <- rlang::arg_match0(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
+  kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
   check_count(cmaes_lambda, min = 4)
   check_count(cmaes_restarts, min = 1)

@@ -176,8 +176,19 @@ memory_connect_sqlite <- function(path) {
   if (path != ":memory:" && !dir.exists(dirname(path))) {
     stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
   }
+  if (path != ":memory:" && !sqlite_file_or_new(path)) {
+    stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+  }
   # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
   DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
+}
+
+# An existing file must start with SQLite's header; an absent or empty one becomes a memory.
+sqlite_file_or_new <- function(path) {
+  size <- file.size(path)
+  if (is.na(size) || size == 0) return(TRUE)
+  header <- readBin(path, "raw", n = 16L)
+  identical(header, c(charToRaw("SQLite format 3"), as.raw(0L)))
 }
 
 memory_connect_postgres <- function(args) {
@@ -235,7 +246,7 @@ check_memory <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
   if (!is_memory(x)) {
     dcf_abort(c("{.arg {arg}} must be a memory, not {.obj_type_friendly {x}}.",
                 i = "Open one with {.fn dcf_memory}."),
-              class = "memory", call = call)
+              class = "argument", call = call)
   }
   if (isTRUE(x$closed)) {
     dcf_abort("{.arg {arg}} has been closed.", class = "memory", call = call)
@@ -272,7 +283,7 @@ memory_redact_url <- function(url) {
 dcf_memory_close <- function(memory) {
   if (!is_memory(memory)) {
     dcf_abort("{.arg memory} must be a memory, not {.obj_type_friendly {memory}}.",
-              class = "memory")
+              class = "argument")
   }
   if (!isTRUE(memory$closed)) {
     memory_finalize(memory)

@@ -93,7 +93,7 @@ memory_abort_query <- function(e, call) {
     c(i = paste("Another process held the memory's write lock for longer than the busy",
                 "timeout; PostgreSQL suits many writers better than SQLite."))
   }
-  dcf_abort(c("The memory couldn't carry out a query.", hint), class = "memory",
+  dcf_abort(c("The memory couldn't carry out a query.", hint), class = "memory_query",
             parent = e, call = call)
 }
 

@@ -141,7 +141,7 @@ dcf_similar <- function(object, memory, k = 1, by = c("shape", "label")) {
   check_string(object)
   check_memory(memory)
   if (!identical(k, Inf)) check_count(k, min = 1)
-  by <- rlang::arg_match(by)
+  by <- arg_match_dcf(by)
   query <- memory_objects_get(memory, object)
   if (is.null(query) || (is.null(query$points) && is.null(query$embedding))) {
     dcf_abort(c("The memory knows no shape for the object {.val {object}}.",

@@ -78,7 +78,7 @@ require_python_modules <- function(modules, call = rlang::caller_env()) {
 # once per session and then cached. The import itself is delayed by reticulate until first
 # use. binpick imports pybullet only when a simulation starts (see dcf_has_pybullet()).
 py_dcf <- function(name = names(python_modules_needed), call = rlang::caller_env()) {
-  name <- rlang::arg_match(name)
+  name <- arg_match_dcf(name)
   if (is.null(the$python[[name]])) {
     require_python_modules(python_modules_needed[[name]], call = call)
     module <- reticulate::import_from_path(paste0("dcf.", name), path = python_path(),

@@ -7,7 +7,7 @@
 # that the ranking is deterministic. Returns a data frame `name`, `distance`, `label`.
 rank_by_distance <- function(query, features, labels, by = c("shape", "label"), k = 1L,
                              query_label = NA_character_) {
-  by <- rlang::arg_match(by)
+  by <- arg_match_dcf(by)
   if (nrow(features) == 0L) {
     return(data.frame(name = character(), distance = numeric(), label = character()))
   }

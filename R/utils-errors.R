@@ -1,17 +1,114 @@
-# The one way dcf signals errors, warnings and messages: classed conditions
-# built on cli, so callers (and the optimisation loop) can catch them by class.
+# The one way dcf signals errors, warnings and messages: classed conditions in a
+# hierarchy (one table below), built on cli, so callers (and the optimisation loop) can
+# catch them by class.
+
+# Every condition class dcf raises, its parent and when it is raised. dcf_abort() builds a
+# condition's class vector by walking the parents; ?dcf_conditions is written from it.
+# Argument errors (bad input, raised before any evaluation is spent) all inherit
+# dcf_error_argument; runtime failures (the memory, Python, an evaluation, a missing
+# reference) do not, so a handler that retries a failed query never swallows a typo.
+dcf_condition_table <- data.frame(
+  class = c(
+    "dcf_error", "dcf_error_argument", "dcf_error_space", "dcf_error_names",
+    "dcf_error_bounds", "dcf_error_budget", "dcf_error_objective", "dcf_error_strategy",
+    "dcf_error_seed", "dcf_error_memory_url",
+    "dcf_error_memory", "dcf_error_memory_connect", "dcf_error_memory_query",
+    "dcf_error_schema",
+    "dcf_error_reference", "dcf_error_resume", "dcf_error_evaluation", "dcf_error_python",
+    "dcf_error_pybullet",
+    "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate"
+  ),
+  parent = c(
+    NA, "dcf_error", rep("dcf_error_argument", 8),
+    "dcf_error", rep("dcf_error_memory", 3),
+    "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
+    NA, "dcf_warning", "dcf_warning"
+  ),
+  raised = c(
+    "Every error dcf raises.",
+    "A bad argument to an exported function, before any evaluation is spent.",
+    "A parameter space that is malformed, or not the task's stored space.",
+    "Parameter names that are missing, repeated, invalid or clash with reader columns.",
+    "Bounds or a search box outside `0 <= lower < upper <= 1`, or of other parameters.",
+    "A budget not built by `dcf_budget()`, or too small for the space.",
+    "An objective that is not a function, or a malformed one.",
+    "A strategy (or experimental condition) other than raw, tl, ml, ml+tl.",
+    "A seed that is not `NULL` or a whole number.",
+    "A memory URL that is malformed (e.g. a bare file name).",
+    "The memory failed: an unknown run or task, a refused write, a value it can't store.",
+    "The memory can't be opened or reached, or the connection was lost.",
+    "The memory couldn't carry out a query.",
+    "The memory's schema is newer than this dcf.",
+    "No usable reference task: none given or found, unknown, or its bounds don't fit.",
+    "A run that can't be resumed (already finished).",
+    "An evaluation failed under `on_error = \"stop\"`, or the simulation failed.",
+    "Python (or a Python module dcf needs) can't be started or imported.",
+    "The bin-picking simulation needs pybullet, which can't be imported.",
+    "Every warning dcf raises.",
+    "A stopped run could not be marked as stopped in the memory.",
+    "Algorithm 1 kept a parameter's old bounds: the new ones would have no width."
+  ),
+  stringsAsFactors = FALSE
+)
+
+# The class vector of a condition, most specific first: dcf_condition_class("memory_connect")
+# is c("dcf_error_memory_connect", "dcf_error_memory", "dcf_error").
+dcf_condition_class <- function(class, kind = "dcf_error") {
+  class <- if (nzchar(class)) paste0(kind, "_", class) else kind
+  out <- character()
+  while (!is.na(class)) {
+    row <- match(class, dcf_condition_table$class)
+    if (is.na(row)) stop("Internal error: unknown dcf condition class '", class, "'.")
+    out <- c(out, class)
+    class <- dcf_condition_table$parent[[row]]
+  }
+  out
+}
+
+#' Conditions signalled by dcf
+#'
+#' Every error dcf raises has class `dcf_error` and, in a hierarchy, the classes of what
+#' went wrong, most specific first, so a handler catches a whole family by its parent:
+#' `tryCatch(dcf_memory(url), dcf_error_memory = function(e) ...)` catches a failed
+#' connection (`dcf_error_memory_connect`) as well as a failed query. Errors in the
+#' arguments of a call all inherit `dcf_error_argument` and never a runtime class, so a
+#' handler that retries on `dcf_error_memory` does not swallow a typo such as
+#' `dcf_optimize(f, memory = "db.sqlite")`. Every condition also records the call of the
+#' exported function that raised it. Warnings have class `dcf_warning`; informational
+#' messages `dcf_message` (silenced by option `dcf.verbose = FALSE` or the environment
+#' variable `DCF_VERBOSE=false`).
+#'
+#' `r dcf_conditions_doc()`
+#'
+#' @name dcf_conditions
+#' @returns Not a function: a help page.
+#' @examples
+#' tryCatch(dcf_memory("sqlite:///not-a-db.txt"),
+#'   dcf_error_memory = function(e) class(e))
+#' tryCatch(dcf_optimize(toy_objective(), memory = "x"),
+#'   dcf_error_argument = function(e) class(e))
+NULL
+
+# The table of ?dcf_conditions, in Rd markdown.
+dcf_conditions_doc <- function() {
+  table <- dcf_condition_table
+  classes <- vapply(table$class, function(cl) {
+    paste0("`", dcf_condition_class("", kind = cl), "`", collapse = " < ")
+  }, character(1))
+  paste(c("| class (and its parents) | raised when |", "|---|---|",
+          paste("|", classes, "|", table$raised, "|")), collapse = "\n")
+}
 
 #' Signal a classed dcf error
 #'
-#' Every error raised by dcf has class `dcf_error` and a more specific class
-#' `dcf_error_<what>`, so that scripts can catch them with
-#' `tryCatch(..., dcf_error_bounds = function(e) ...)`.
+#' `class` names a row of `dcf_condition_table`; the condition gets that class and its
+#' parents, the caller's call and the parent condition.
 #' @noRd
 dcf_abort <- function(message, class, ..., call = rlang::caller_env(),
                       parent = NULL, .envir = parent.frame()) {
   cli::cli_abort(
     message,
-    class = c(paste0("dcf_error_", class), "dcf_error"),
+    class = dcf_condition_class(class),
     ...,
     call = call,
     parent = parent,
@@ -22,10 +119,29 @@ dcf_abort <- function(message, class, ..., call = rlang::caller_env(),
 dcf_warn <- function(message, class, ..., .envir = parent.frame()) {
   cli::cli_warn(
     message,
-    class = c(paste0("dcf_warning_", class), "dcf_warning"),
+    class = dcf_condition_class(class, kind = "dcf_warning"),
     ...,
     .envir = .envir
   )
+}
+
+# rlang::arg_match() with dcf's argument error: `arg` must be one of `values` (by default
+# the choices in the caller's formals, the first being the default).
+arg_match_dcf <- function(arg, values = NULL, error_arg = rlang::caller_arg(arg),
+                          error_call = rlang::caller_env()) {
+  if (is.null(values)) {
+    fn <- rlang::caller_fn()
+    values <- eval(formals(fn)[[error_arg]], environment(fn))
+  }
+  if (identical(arg, values)) return(values[[1]])
+  if (is.character(arg) && length(arg) == 1L && !is.na(arg) && arg %in% values) return(arg)
+  given <- if (is.character(arg) && length(arg) == 1L) {
+    cli::format_inline("{.val {arg}}")
+  } else {
+    cli::format_inline("{.obj_type_friendly {arg}}")
+  }
+  dcf_abort("{.arg {error_arg}} must be one of {.or {.val {values}}}, not {given}.",
+            class = "argument", call = error_call)
 }
 
 # Informational messages respect the user's choice: the option `dcf.verbose`

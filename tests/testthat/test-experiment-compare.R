@@ -104,6 +104,6 @@ test_that("printing and plotting a comparison of a real experiment work", {
   expect_equal(nrow(cv), 4 * 11)
   expect_true(all(tapply(cv$best, cv$rep + 10 * (cv$condition == "tl"),
                          function(b) all(diff(b) >= 0))))
-  expect_error(plot(cmp, type = "violin"), class = "rlang_error")
+  expect_error(plot(cmp, type = "violin"), class = "dcf_error_argument")
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
 })

@@ -64,7 +64,7 @@ test_that("bad input fails with a classed error before any evaluation", {
   expect_error(dcf_optimize(obj$f, strategy = "magic"), class = "dcf_error_strategy")
   expect_error(dcf_optimize(obj$f, seed = 1.5), class = "dcf_error_seed")
   expect_error(dcf_optimize(obj$f, strategy = "tl", memory = NULL), class = "dcf_error_reference")
-  expect_error(dcf_optimize(obj$f, memory = "db.sqlite"), class = "dcf_error_memory")
+  expect_error(dcf_optimize(obj$f, memory = "db.sqlite"), class = "dcf_error_argument")
   expect_equal(obj$calls(), 0)
   expect_snapshot(dcf_optimize(obj$f, strategy = "magic"), error = TRUE)
 })

@@ -51,7 +51,7 @@ test_that("dcf_object() wants exactly one of mesh and points", {
   expect_error(dcf_object("x", mesh = "a.obj", points = diag(3), memory = memory),
                class = "dcf_error_argument")
   expect_error(dcf_object("x", points = diag(3), memory = "memory"),
-               class = "dcf_error_memory")
+               class = "dcf_error_argument")
 })
 
 test_that("dcf_similar() finds a target's paired reference", {
