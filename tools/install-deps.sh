@@ -36,16 +36,28 @@ if [ ${#missing_apt[@]} -gt 0 ]; then
     "${missing_apt[@]}"
 fi
 
-# CRAN packages that Debian 12 lacks. dependencies = NA: Depends, Imports and LinkingTo only,
-# and only the ones not installed yet, so nothing already present is upgraded.
-Rscript --vanilla - <<'REOF'
+# CRAN packages that Debian 12 lacks, from the package repository this machine's R is
+# configured with (getOption("repos"), set in Rprofile.site or ~/.Rprofile: hence R without
+# --vanilla for this step). dependencies = NA: Depends, Imports and LinkingTo only, and only
+# the ones not installed yet, so nothing already present is upgraded.
+Rscript - <<'REOF'
 cran <- c("DiceKriging", "smoof", "mlrMBO", "cmaes", "RPostgres", "DiceOptim")
 missing <- cran[!vapply(cran, requireNamespace, logical(1), quietly = TRUE)]
 if (length(missing) > 0) {
-  message("dcf setup: installing from CRAN: ", paste(missing, collapse = ", "))
+  repos <- getOption("repos")
+  repos <- repos[!is.na(repos) & nzchar(repos) & repos != "@CRAN@"]
+  if (length(repos) == 0) {
+    stop(call. = FALSE,
+         "dcf setup: R has no package repository configured, so it can't install ",
+         paste(missing, collapse = ", "), ".\n",
+         "Set one with options(repos = c(CRAN = \"<your CRAN mirror>\")) in ",
+         "/etc/R/Rprofile.site or ~/.Rprofile, or install those packages yourself.")
+  }
+  message("dcf setup: installing from ", paste(names(repos), collapse = ", "), ": ",
+          paste(missing, collapse = ", "))
   lib <- .libPaths()[1]
-  install.packages(missing, lib = lib, repos = "https://cloud.r-project.org",
-                   dependencies = NA, Ncpus = 2, quiet = TRUE)
+  install.packages(missing, lib = lib, repos = repos, dependencies = NA, Ncpus = 2,
+                   quiet = TRUE)
   still <- missing[!vapply(missing, requireNamespace, logical(1), quietly = TRUE)]
   if (length(still) > 0) stop("could not install: ", paste(still, collapse = ", "))
 }
