@@ -31,12 +31,11 @@ experiment_truth <- function(units, memory, objective) {
     target <- units$target[i]
     f <- cache[[target]] %||% objective(target)
     cache[[target]] <- f
-    expected <- attr(f, "expected")
-    if (!is.function(expected) || is.na(units$run_id[i])) next
+    if (!is_objective(f) || is.null(f$expected) || is.na(units$run_id[i])) next
     result <- memory_run_info(memory, units$run_id[i])$result
     if (is.null(result)) next
-    out$final_expected[i] <- expected(result$real)
-    out$optimum[i] <- attr(f, "optimum_score") %||% NA_real_
+    out$final_expected[i] <- f$expected(result$real)
+    out$optimum[i] <- objective_optimum_score(f)
   }
   out
 }

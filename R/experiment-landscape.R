@@ -24,9 +24,8 @@
 #'   grasped, then dropped) or a failure, and returns the percentage, as the
 #'   paper scores bin-picking.
 #'
-#' The true optimum is known: attributes `"optimum"` (real scale),
-#' `"optimum_unit"` and `"optimum_score"` (the expected score there), and
-#' `"expected"`, a function giving the noise-free expected score of any
+#' The true optimum is known: the objective's fields `optimum` (real scale)
+#' and `expected`, a function giving the noise-free expected score of any
 #' parameter vector (real scale), for regret. The optimiser never sees them.
 #'
 #' @param object Name of an object of the library ([dcf_library()]), or a
@@ -37,15 +36,15 @@
 #'   stream derived from the seed and a call counter.
 #' @param latent Latent grip offset (normalised scale, one value per
 #'   parameter, or a single value); by default the library's.
-#' @returns An objective function for [dcf_optimize()], with the attributes
-#'   described above.
+#' @returns A [dcf_objective()] for [dcf_optimize()], with id
+#'   `"landscape:<object>"` and the fields described above.
 #' @family objectives
 #' @export
 #' @examples
 #' f <- landscape_objective("hammer_claw")
-#' attr(f, "optimum_score")
+#' f$expected(f$optimum)
 #' set.seed(1)
-#' f(attr(f, "optimum"))
+#' f(f$optimum)
 landscape_objective <- function(object, trials = 15, seed = NULL, latent = NULL) {
   check_count(trials, min = 1)
   check_seed(seed)
@@ -69,13 +68,11 @@ landscape_objective <- function(object, trials = 15, seed = NULL, latent = NULL)
     structure(100 * mean(score), details = list(trials = score))
   }
   expected <- function(x) landscape_expected(land, unname(space_to_unit(space, x)))
-  optimum_unit <- stats::setNames(land$center, space_names(space))
-  attr(objective, "optimum_unit") <- optimum_unit
-  attr(objective, "optimum") <- space_to_real(space, optimum_unit)
-  attr(objective, "optimum_score") <- landscape_expected(land, land$center)
-  attr(objective, "expected") <- expected
-  attr(objective, "object") <- if (is.character(object)) object else NA_character_
-  objective
+  optimum <- space_to_real(space, stats::setNames(land$center, space_names(space)))
+  name <- if (is.character(object)) object else NULL
+  dcf_objective(objective, space, trials = trials, object = name,
+                id = paste(c("landscape", name), collapse = ":"), optimum = optimum,
+                expected = expected)
 }
 
 landscape_descriptor_names <- c("extent_1", "extent_2", "extent_3", "elongation", "flatness",

@@ -29,8 +29,8 @@
 #'   `"ml"`, `"ml+tl"`.
 #' @param runs Independent runs per target and condition.
 #' @param objective A function of an object name returning the objective to
-#'   optimise for that object, e.g. [landscape_objective()] or
-#'   [grasp_objective()].
+#'   optimise for that object (a [dcf_objective()], whose space every run
+#'   searches), e.g. [landscape_objective()] or [grasp_objective()].
 #' @param budget A [dcf_budget()] for every run.
 #' @param memory A [dcf_memory()].
 #' @param seed A whole number: the experiment's seed.
@@ -73,14 +73,13 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   if (!is.function(objective)) {
     dcf_abort("{.arg objective} must be a function of an object name.", class = "objective")
   }
-  check_space(grasp_space())
-  check_budget(budget, grasp_space())
   check_memory(memory)
   check_count(seed, min = 0)
   check_string(name)
   check_settings(settings)
 
   pairs <- experiment_pairs(targets, references, memory)
+  check_budget(budget, experiment_space(objective, targets))
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
   url <- experiment_memory_url(memory)
   job <- list(objective = objective, budget = budget, settings = settings, url = url)
@@ -97,6 +96,11 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
 }
 
 experiment_task <- function(name, object) paste0(name, ":", object)
+
+# The space every run searches: the objective's, as the factory builds it for a target.
+experiment_space <- function(objective, targets, call = rlang::caller_env()) {
+  as_objective(objective(targets[[1]]), arg = "objective(target)", call = call)$space
+}
 
 # Each target's reference: given (named `references`) or the most similar
 # reference object by shape.
@@ -234,7 +238,7 @@ experiment_run_unit <- function(unit, job, memory) {
   run <- if (!is.na(unit$run_id)) {
     dcf_resume(unit$run_id, objective, memory = memory, progress = FALSE)
   } else {
-    dcf_optimize(objective, space = grasp_space(), task = unit$task, object = unit$target,
+    dcf_optimize(objective, task = unit$task, object = unit$target,
                  strategy = unit$condition, reference = if (is.na(unit$reference_task)) NULL else unit$reference_task,
                  budget = job$budget, seed = unit$seed, progress = FALSE, memory = memory,
                  settings = job$settings)

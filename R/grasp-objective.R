@@ -56,8 +56,9 @@
 #' @returns A function `f(x, seed = NULL)` of a named numeric vector `x` (`p1` to `p9`, real
 #'   scale) that returns the score in \[0, 100\] with an attribute `"details"`: a list with
 #'   `seed`, `trials` (a data frame, one row per trial: `score`, `stage`, `reason` and the
-#'   grasp pose), `steps` (physics steps) and `cpu_seconds`. The function carries attributes
-#'   `space` ([grasp_space()]), `object`, `trials` and `seed`.
+#'   grasp pose), `steps` (physics steps) and `cpu_seconds`. It is a [dcf_objective()] with
+#'   the `space` [grasp_space()], the `object` (the OBJ file), `trials` and the id
+#'   `"grasp:<object>"`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -100,8 +101,8 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = TRUE, ...,
     eval_seed <- if (!is.null(seed)) seed else if (crn) base_seed + seen else base_seed + count - 1L
     grasp_evaluate(path, params, trials, eval_seed, scale, cache_dir, fidelity)
   }
-  structure(objective, space = grasp_space(), object = path, trials = as.integer(trials),
-            seed = base_seed)
+  dcf_objective(objective, grasp_space(), trials = trials, object = path,
+                id = paste0("grasp:", tools::file_path_sans_ext(basename(path))))
 }
 
 # One evaluation in the Python simulation, its outcome as a score with details.

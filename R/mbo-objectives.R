@@ -17,9 +17,10 @@
 #'   centre.
 #' @param trials Grasps per evaluation.
 #' @param peak Success probability at the optimum.
-#' @returns A function of a named numeric vector (real scale) returning a
-#'   percentage, with attribute `"optimum"` (real scale) and the per-trial
-#'   outcomes as attribute `"details"` of each value.
+#' @returns A [dcf_objective()] with id `"toy"`, its `optimum` (real scale) and
+#'   `expected` score: a function of a named numeric vector (real scale)
+#'   returning a percentage, with the per-trial outcomes as attribute
+#'   `"details"` of each value.
 #' @family objectives
 #' @export
 #' @examples
@@ -37,17 +38,25 @@ toy_objective <- function(space = grasp_space(), optimum = NULL, trials = 15, pe
   check_number(peak, min = 0, max = 1)
   widths <- rep_len(c(0.25, 0.5, 0.3, 0.6, 0.35, 0.45, 0.8, 0.4, 0.55), d)
   second <- 1 - optimum
-  objective <- function(x) {
+  success <- function(x) {
     u <- unname(space_to_unit(space, x))
     p <- peak * exp(-0.5 * sum(((u - optimum) / widths)^2)) +
       0.4 * peak * exp(-0.5 * sum(((u - second) / (0.6 * widths))^2))
-    p <- min(p, peak)
+    min(p, peak)
+  }
+  objective <- function(x) {
+    p <- success(x)
     outcome <- stats::runif(trials)
     # A grasp succeeds with probability p; a failed one still holds the part
     # without delivering it a third of the time.
     score <- ifelse(outcome < p, 1, ifelse(outcome < p + (1 - p) / 3, 0.5, 0))
     structure(100 * mean(score), details = list(trials = score))
   }
-  attr(objective, "optimum") <- space_to_real(space, stats::setNames(optimum, space_names(space)))
-  objective
+  # A success scores 1, one of the other outcomes in three 0.5.
+  expected <- function(x) {
+    p <- success(x)
+    100 * (p + (1 - p) / 6)
+  }
+  dcf_objective(objective, space, trials = trials, id = "toy", expected = expected,
+                optimum = space_to_real(space, stats::setNames(optimum, space_names(space))))
 }

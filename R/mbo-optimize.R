@@ -26,14 +26,16 @@
 #' A surrogate model that fails to fit makes mlrMBO propose a random point;
 #' that is recorded with the evaluation too.
 #'
-#' @param objective A function taking a named numeric vector of parameters on
-#'   the real scale and returning one finite number to maximise (for grasping,
-#'   the percentage of successes). It may attach an attribute `"details"` (a
-#'   list) that is recorded with the evaluation.
+#' @param objective A [dcf_objective()], or a bare function taking a named
+#'   numeric vector of parameters on the real scale and returning one finite
+#'   number to maximise (for grasping, the percentage of successes). It may
+#'   attach an attribute `"details"` (a list) that is recorded with the
+#'   evaluation. A `dcf_objective`'s `trials` and `id` are recorded with the run.
 #' @param space The task's parameter space, a [dcf_space()]: its bounds are the
-#'   default bounds that normalisation refers to.
+#'   default bounds that normalisation refers to. By default the objective's
+#'   space ([grasp_space()] for a bare function).
 #' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
-#'   Defaults to the objective's expression.
+#'   Defaults to the objective's id, or else its expression.
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
 #'   `"ml"` (meta-learning: reduced bounds) or `"ml+tl"`.
 #' @param budget A [dcf_budget()].
@@ -58,22 +60,20 @@
 #'   budget = dcf_budget(init = 10, infill = 3, final = 2), seed = 1, memory = NULL)
 #' run
 #' }
-dcf_optimize <- function(objective, space = grasp_space(), task = NULL, strategy = "raw",
+dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
                          budget = dcf_budget(), seed = NULL, progress = interactive(),
                          memory = dcf_memory(), reference = NULL, object = NULL,
                          on_error = c("impute", "stop"), settings = dcf_settings()) {
-  if (!is.function(objective)) {
-    dcf_abort("{.arg objective} must be a function, not {.obj_type_friendly {objective}}.",
-              class = "objective")
-  }
-  check_space(space)
+  expression <- deparse(substitute(objective), width.cutoff = 60L)[[1]]
+  objective <- as_objective(objective, space)
+  space <- space %||% objective$space
   check_budget(budget, space)
   strategy <- check_strategy(strategy)
   check_seed(seed)
   check_flag(progress)
   on_error <- arg_match_dcf(on_error)
   check_settings(settings)
-  task <- task %||% paste(deparse(substitute(objective), width.cutoff = 60L)[[1]])
+  task <- task %||% objective$id %||% expression
   check_string(task)
   check_string(reference, allow_null = TRUE)
   check_string(object, allow_null = TRUE)

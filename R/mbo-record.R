@@ -19,7 +19,8 @@ run_info <- function(ctx) {
     transfer = transfer_frame(ctx),
     settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
                  list(plan_notes = ctx$plan$notes)),
-    trials = ctx$plan$trials %||% NA_integer_
+    trials = ctx$objective$trials,
+    objective = ctx$objective$id
   )
 }
 

@@ -14,7 +14,7 @@
 #'
 #' @param run_id The run's id, as in [dcf_runs()].
 #' @param objective The same objective as the original run (the memory stores
-#'   results, not code).
+#'   results, not code): a [dcf_objective()] or a bare function.
 #' @param memory The [dcf_memory()] holding the run.
 #' @inheritParams dcf_optimize
 #' @returns A `dcf_run`, as [dcf_optimize()].
@@ -57,6 +57,7 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                 i = "Read it with {.code dcf_iterations(memory, run_id = {run_id})}."),
               class = "resume")
   }
+  objective <- as_objective(objective, info$space)
   done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
   plan <- resumed_plan(info)
   settings <- resumed_settings(info$settings)

@@ -13,7 +13,8 @@
 #'   `object`, `strategy`, `reference` (the task knowledge was taken from), `status`
 #'   (`"running"`, `"finished"`, `"failed"` or `"interrupted"`), `error`, `seed`,
 #'   `started_at`, `ended_at`, `heartbeat_at` (UTC times), `budget_init`, `budget_infill`,
-#'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `n_evaluations`,
+#'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `objective` (the
+#'   id of the [dcf_objective()] optimised, `NA` when it had none), `n_evaluations`,
 #'   `predicted` and `final_mean` (of the optimised point, for finished runs), `host`,
 #'   `pid`, `dcf_version` and `mlrmbo_version`.
 #' @family memory
@@ -36,7 +37,7 @@ dcf_runs <- function(memory, task = NULL) {
       "SELECT r.run_id, t.name AS task, o.name AS object, r.strategy,",
       "r.reference_task AS reference, r.status, r.error, r.seed, r.started_at, r.ended_at,",
       "r.heartbeat_at, r.budget_init, r.budget_infill, r.budget_final, r.budget_transfer,",
-      "r.trials, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = r.run_id)",
+      "r.trials, r.objective, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = r.run_id)",
       "AS n_evaluations, res.predicted, res.final_mean, r.host, r.pid, r.dcf_version,",
       "r.mlrmbo_version FROM runs r JOIN tasks t ON t.task_id = r.task_id",
       "LEFT JOIN objects o ON o.object_id = t.object_id",

@@ -17,15 +17,16 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
     task_id, info$strategy, sql_value(info$reference), now, now,
     sql_value(as.integer(info$seed), "integer"), info$budget$init, info$budget$infill,
     info$budget$final, info$budget$transfer, sql_value(as.integer(info$trials), "integer"),
-    json_pack(info$bounds),
+    sql_value(info$objective), json_pack(info$bounds),
     json_pack(info$transfer), json_pack(info$settings), versions[["dcf"]],
     versions[["mlrMBO"]], memory_host(), Sys.getpid()
   )
   sql <- paste(
     "INSERT INTO runs (task_id, strategy, reference_task, status, started_at, heartbeat_at,",
-    "seed, budget_init, budget_infill, budget_final, budget_transfer, trials, bounds,",
-    "transfer, settings, dcf_version, mlrmbo_version, host, pid) VALUES ($1, $2, $3,",
-    "'running', $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18)"
+    "seed, budget_init, budget_infill, budget_final, budget_transfer, trials, objective,",
+    "bounds, transfer, settings, dcf_version, mlrmbo_version, host, pid) VALUES ($1, $2,",
+    "$3, 'running', $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18,",
+    "$19)"
   )
   run_id <- memory_do(memory, transaction = TRUE, call = call, function() {
     db_insert_id(memory, sql, params, "run_id")
@@ -44,6 +45,7 @@ memory_check_run_info <- function(info, call) {
   check_string(info$object, arg = "info$object", allow_null = TRUE, call = call)
   check_string(info$strategy, arg = "info$strategy", call = call)
   check_string(info$reference, arg = "info$reference", allow_null = TRUE, call = call)
+  check_string(info$objective, arg = "info$objective", allow_null = TRUE, call = call)
   if (!(length(info$seed) == 1L && is.na(info$seed))) {
     check_seed(info$seed, arg = "info$seed", call = call)
   }
@@ -346,6 +348,7 @@ memory_run_info <- function(memory, run_id, call = rlang::caller_env()) {
                        class = "dcf_budget"),
     bounds = json_unpack(row$bounds), transfer = json_unpack(row$transfer),
     settings = json_unpack(row$settings), trials = row$trials,
+    objective = memory_na_null(row$objective),
     started_at = as_time(row$started_at), ended_at = as_time(row$ended_at),
     heartbeat_at = as_time(row$heartbeat_at), host = row$host, pid = row$pid,
     dcf_version = row$dcf_version, mlrmbo_version = row$mlrmbo_version,

@@ -251,8 +251,9 @@ run_unit <- function(k) {
 
 summarise_unit <- function(method, target, rep, f, x, chosen, final, proposal) {
   # Only benchmarks know their noise-free score; the simulator does not.
-  expected <- attr(f, "expected") %||% function(x) NA_real_
-  optimum <- attr(f, "optimum_score") %||% NA_real_
+  known <- inherits(f, "dcf_objective") && !is.null(f$expected)
+  expected <- if (known) f$expected else function(x) NA_real_
+  optimum <- if (known && !is.null(f$optimum)) f$expected(f$optimum) else NA_real_
   e <- apply(x, 1, expected)
   hit <- which(e >= 0.9 * optimum)
   data.frame(method = method, target = target, rep = rep, final_mean = final,

@@ -32,8 +32,8 @@ given by a person (the paper's human-in-the-loop variant).}
 \item{runs}{Independent runs per target and condition.}
 
 \item{objective}{A function of an object name returning the objective to
-optimise for that object, e.g. \code{\link[=landscape_objective]{landscape_objective()}} or
-\code{\link[=grasp_objective]{grasp_objective()}}.}
+optimise for that object (a \code{\link[=dcf_objective]{dcf_objective()}}, whose space every run
+searches), e.g. \code{\link[=landscape_objective]{landscape_objective()}} or \code{\link[=grasp_objective]{grasp_objective()}}.}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}} for every run.}
 

@@ -6,7 +6,7 @@
 \usage{
 dcf_optimize(
   objective,
-  space = grasp_space(),
+  space = NULL,
   task = NULL,
   strategy = "raw",
   budget = dcf_budget(),
@@ -20,16 +20,18 @@ dcf_optimize(
 )
 }
 \arguments{
-\item{objective}{A function taking a named numeric vector of parameters on
-the real scale and returning one finite number to maximise (for grasping,
-the percentage of successes). It may attach an attribute \code{"details"} (a
-list) that is recorded with the evaluation.}
+\item{objective}{A \code{\link[=dcf_objective]{dcf_objective()}}, or a bare function taking a named
+numeric vector of parameters on the real scale and returning one finite
+number to maximise (for grasping, the percentage of successes). It may
+attach an attribute \code{"details"} (a list) that is recorded with the
+evaluation. A \code{dcf_objective}'s \code{trials} and \code{id} are recorded with the run.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
-default bounds that normalisation refers to.}
+default bounds that normalisation refers to. By default the objective's
+space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
 \item{task}{Name of the task in the memory, e.g. \code{"grasp hammer_t"}.
-Defaults to the objective's expression.}
+Defaults to the objective's id, or else its expression.}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds) or \code{"ml+tl"}.}

@@ -16,7 +16,7 @@ dcf_resume(
 \item{run_id}{The run's id, as in \code{\link[=dcf_runs]{dcf_runs()}}.}
 
 \item{objective}{The same objective as the original run (the memory stores
-results, not code).}
+results, not code): a \code{\link[=dcf_objective]{dcf_objective()}} or a bare function.}
 
 \item{memory}{The \code{\link[=dcf_memory]{dcf_memory()}} holding the run.}
 

@@ -39,8 +39,9 @@ rescaled to 8 cm).}
 A function \code{f(x, seed = NULL)} of a named numeric vector \code{x} (\code{p1} to \code{p9}, real
 scale) that returns the score in [0, 100] with an attribute \code{"details"}: a list with
 \code{seed}, \code{trials} (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the
-grasp pose), \code{steps} (physics steps) and \code{cpu_seconds}. The function carries attributes
-\code{space} (\code{\link[=grasp_space]{grasp_space()}}), \code{object}, \code{trials} and \code{seed}.
+grasp pose), \code{steps} (physics steps) and \code{cpu_seconds}. It is a \code{\link[=dcf_objective]{dcf_objective()}} with
+the \code{space} \code{\link[=grasp_space]{grasp_space()}}, the \code{object} (the OBJ file), \code{trials} and the id
+\code{"grasp:<object>"}.
 }
 \description{
 Returns the function that the optimiser tunes the grasp planner with: it takes the nine

@@ -20,8 +20,8 @@ stream derived from the seed and a call counter.}
 parameter, or a single value); by default the library's.}
 }
 \value{
-An objective function for \code{\link[=dcf_optimize]{dcf_optimize()}}, with the attributes
-described above.
+A \code{\link[=dcf_objective]{dcf_objective()}} for \code{\link[=dcf_optimize]{dcf_optimize()}}, with id
+\code{"landscape:<object>"} and the fields described above.
 }
 \description{
 A benchmark objective in \code{\link[=grasp_space]{grasp_space()}} that behaves like grasp software
@@ -46,19 +46,19 @@ grasped, then dropped) or a failure, and returns the percentage, as the
 paper scores bin-picking.
 }
 
-The true optimum is known: attributes \code{"optimum"} (real scale),
-\code{"optimum_unit"} and \code{"optimum_score"} (the expected score there), and
-\code{"expected"}, a function giving the noise-free expected score of any
+The true optimum is known: the objective's fields \code{optimum} (real scale)
+and \code{expected}, a function giving the noise-free expected score of any
 parameter vector (real scale), for regret. The optimiser never sees them.
 }
 \examples{
 f <- landscape_objective("hammer_claw")
-attr(f, "optimum_score")
+f$expected(f$optimum)
 set.seed(1)
-f(attr(f, "optimum"))
+f(f$optimum)
 }
 \seealso{
 Other objectives: 
+\code{\link{dcf_objective}()},
 \code{\link{toy_objective}()}
 }
 \concept{objectives}

@@ -18,9 +18,10 @@ centre.}
 \item{peak}{Success probability at the optimum.}
 }
 \value{
-A function of a named numeric vector (real scale) returning a
-percentage, with attribute \code{"optimum"} (real scale) and the per-trial
-outcomes as attribute \code{"details"} of each value.
+A \code{\link[=dcf_objective]{dcf_objective()}} with id \code{"toy"}, its \code{optimum} (real scale) and
+\code{expected} score: a function of a named numeric vector (real scale)
+returning a percentage, with the per-trial outcomes as attribute
+\code{"details"} of each value.
 }
 \description{
 A cheap stand-in for a grasping experiment: the success probability of a
@@ -38,6 +39,7 @@ f(c(p1 = 0, p2 = 10, p3 = 50, p4 = 10, p5 = 20, p6 = 20, p7 = 150, p8 = 10, p9 =
 }
 \seealso{
 Other objectives: 
+\code{\link{dcf_objective}()},
 \code{\link{landscape_objective}()}
 }
 \concept{objectives}

@@ -1,19 +1,22 @@
 test_that("each object has its own known optimum below 100 %", {
   lib <- dcf_library()
-  scores <- vapply(lib$name, function(n) attr(landscape_objective(n), "optimum_score"), 1)
+  scores <- vapply(lib$name, function(n) objective_optimum_score(landscape_objective(n)), 1)
   expect_true(all(scores > 75 & scores < 100))
   expect_gt(length(unique(round(scores, 3))), 10)
   f <- landscape_objective("hammer_claw")
-  opt <- attr(f, "optimum")
+  opt <- f$optimum
   expect_equal(names(opt), space_names(grasp_space()))
-  expect_equal(attr(f, "expected")(opt), attr(f, "optimum_score"))
+  expect_s3_class(f, "dcf_objective")
+  expect_identical(f$id, "landscape:hammer_claw")
+  expect_identical(f$trials, 15L)
+  best <- objective_optimum_score(f)
   # The optimum is a maximum: moving away in any direction scores less.
-  u <- attr(f, "optimum_unit")
+  u <- space_to_unit(f$space, opt)
   for (j in seq_along(u)) {
     for (step in c(-0.05, 0.05)) {
       v <- u
       v[j] <- min(max(v[j] + step, 0), 1)
-      expect_lt(attr(f, "expected")(space_to_real(grasp_space(), v)), attr(f, "optimum_score") + 1e-9)
+      expect_lt(f$expected(space_to_real(grasp_space(), v)), best + 1e-9)
     }
   }
 })
@@ -31,9 +34,13 @@ test_that("the landscape is multimodal and anisotropic", {
 test_that("similar objects have near optima, and the poor pair a far one", {
   lib <- dcf_library()
   targets <- lib[lib$role == "target", ]
+  landscape_optimum_unit <- function(object) {
+    f <- landscape_objective(object)
+    space_to_unit(f$space, f$optimum)
+  }
   dist <- vapply(seq_len(nrow(targets)), function(i) {
-    a <- attr(landscape_objective(targets$name[i]), "optimum_unit")
-    b <- attr(landscape_objective(targets$reference[i]), "optimum_unit")
+    a <- landscape_optimum_unit(targets$name[i])
+    b <- landscape_optimum_unit(targets$reference[i])
     sqrt(sum((a - b)^2))
   }, 1)
   names(dist) <- targets$paper_name
@@ -46,14 +53,14 @@ test_that("similar objects have near optima, and the poor pair a far one", {
 
 test_that("scores are percentages of 15 grasps, noisy, reproducible under a seed", {
   f <- landscape_objective("mug_tall")
-  x <- attr(f, "optimum")
+  x <- f$optimum
   a <- withr::with_seed(1, replicate(200, f(x)))
   b <- withr::with_seed(1, replicate(200, f(x)))
   expect_equal(a, b)
   expect_true(all(a >= 0 & a <= 100))
   expect_true(all(abs(a * 15 / 100 * 2 - round(a * 15 / 100 * 2)) < 1e-9))
   expect_gt(stats::sd(a), 3)
-  expect_equal(mean(a), attr(f, "optimum_score"), tolerance = 0.05)
+  expect_equal(mean(a), objective_optimum_score(f), tolerance = 0.05)
   trials <- attr(f(x), "details")$trials
   expect_length(trials, 15)
   expect_true(all(trials %in% c(0, 0.5, 1)))

@@ -55,6 +55,28 @@ test_that("an unseeded run records the seed that replays it", {
   expect_equal(as.data.frame(a)$raw, as.data.frame(b)$raw)
 })
 
+test_that("a dcf_objective gives the run its space, task and trials, all recorded", {
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 2), c = c(-1, 1))
+  f <- dcf_objective(function(x) sum(x), space, trials = 15, id = "plane")
+  run <- dcf_optimize(f, budget = dcf_budget(init = 4, infill = 1, final = 1), seed = 1,
+                      memory = memory)
+  expect_identical(run$space, space)
+  expect_identical(run$task, "plane")
+  runs <- dcf_runs(memory)
+  expect_identical(runs$trials, 15L)
+  expect_identical(runs$objective, "plane")
+  expect_identical(memory_run_info(memory, run$run_id)$trials, 15L)
+  land <- landscape_objective("hammer_claw")
+  run <- dcf_optimize(land, budget = dcf_budget(init = 10, infill = 1, final = 1), seed = 1,
+                      memory = memory)
+  expect_identical(dcf_runs(memory, task = "landscape:hammer_claw")$trials, 15L)
+  # A bare function still works, on the grasp space; it has no trials to record.
+  dcf_optimize(function(x) sum(x), task = "bare", budget = quick_budget(), seed = 1,
+               memory = memory)
+  expect_true(is.na(dcf_runs(memory, task = "bare")$trials))
+})
+
 test_that("bad input fails with a classed error before any evaluation", {
   obj <- counting_objective()
   expect_error(dcf_optimize("sum"), class = "dcf_error_objective")

@@ -1,0 +1,145 @@
+# The black box as one validated object: the function and its domain (the task's space),
+# with what is known about it (trials per evaluation, the object, an id, the optimum and
+# the noise-free expected score). Its fields are read here only, through `$`.
+
+#' Define an objective
+#'
+#' Wraps the function an optimisation tunes together with its parameter space and what is
+#' known about it, so that [dcf_optimize()] and [dcf_experiment()] take their defaults from
+#' it and the memory records it. The result is still a function: `f(x)` calls `fun(x)`.
+#' Its fields are read with `$`: `f$space`, `f$trials`, `f$object`, `f$id`, `f$optimum`,
+#' `f$expected`, and `f$fun` (the bare function).
+#'
+#' @param fun A function of a named numeric vector of parameters on the real scale,
+#'   returning one number to maximise; it may attach an attribute `"details"` (a list)
+#'   that is recorded with the evaluation.
+#' @param space The task's parameter space, a [dcf_space()].
+#' @param trials Trials (e.g. grasps) per evaluation, or `NA` when the notion does not
+#'   apply; recorded with every run.
+#' @param object Name (or file) of the object the objective is about, or `NULL`.
+#' @param id A short name of the objective (e.g. `"landscape:hammer_claw"`), recorded with
+#'   every run and the default task name; `NULL` leaves both to the caller.
+#' @param optimum Where the objective is best, when known: a named numeric vector on the
+#'   real scale, one value per parameter of `space`.
+#' @param expected The noise-free expected score, when known: a function of the same
+#'   vectors as `fun`.
+#' @returns A `dcf_objective`: a function with class `dcf_objective`.
+#' @family objectives
+#' @export
+#' @examples
+#' space <- dcf_space(a = c(0, 1), b = c(0, 1))
+#' f <- dcf_objective(function(x) -sum((x - 0.3)^2), space, id = "bowl",
+#'   optimum = c(a = 0.3, b = 0.3), expected = function(x) -sum((x - 0.3)^2))
+#' f
+#' f(c(a = 0, b = 1))
+#' f$expected(f$optimum)
+dcf_objective <- function(fun, space, trials = NA, object = NULL, id = NULL, optimum = NULL,
+                          expected = NULL) {
+  if (is_objective(fun)) fun <- fun$fun
+  if (!is.function(fun)) {
+    dcf_abort("{.arg fun} must be a function, not {.obj_type_friendly {fun}}.",
+              class = "objective")
+  }
+  check_space(space)
+  if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
+  check_string(object, allow_null = TRUE)
+  check_string(id, allow_null = TRUE)
+  optimum <- check_objective_point(optimum, space)
+  if (!is.null(expected) && !is.function(expected)) {
+    dcf_abort("{.arg expected} must be `NULL` or a function, not {.obj_type_friendly {expected}}.",
+              class = "objective")
+  }
+  fields <- list(fun = fun, space = space, trials = as.integer(trials), object = object,
+                 id = id, optimum = optimum, expected = expected)
+  structure(function(x, ...) fun(x, ...), dcf_objective = fields,
+            class = c("dcf_objective", "function"))
+}
+
+is_objective <- function(x) inherits(x, "dcf_objective")
+
+check_objective_point <- function(x, space, arg = rlang::caller_arg(x),
+                                  call = rlang::caller_env()) {
+  if (is.null(x)) return(NULL)
+  nms <- space_names(space)
+  ok <- is.numeric(x) && !is.null(names(x)) && setequal(names(x), nms) &&
+    length(x) == length(nms) && all(is.finite(x))
+  if (ok) {
+    x <- x[nms]
+    tol <- 1e-9 * (space$upper - space$lower)
+    ok <- all(x >= space$lower - tol & x <= space$upper + tol)
+  }
+  if (!ok) {
+    dcf_abort(c("{.arg {arg}} must be `NULL` or a point of the space.",
+                i = "Finite values named {.field {nms}}, within its bounds."),
+              class = "objective", call = call)
+  }
+  stats::setNames(as.numeric(x), nms)
+}
+
+#' @export
+`$.dcf_objective` <- function(x, name) {
+  fields <- attr(x, "dcf_objective", exact = TRUE)
+  if (!name %in% names(fields)) {
+    dcf_abort("A {.cls dcf_objective} has no field {.field {name}}.",
+              i = "Its fields: {.field {names(fields)}}.", class = "objective")
+  }
+  fields[[name]]
+}
+
+#' @export
+format.dcf_objective <- function(x, ...) {
+  nms <- space_names(x$space)
+  known <- c(if (!is.null(x$optimum)) "optimum", if (!is.null(x$expected)) "expected score")
+  c(
+    paste0("<dcf_objective>", if (!is.null(x$id)) paste0(" ", x$id) else ""),
+    paste0("* space: ", length(nms), " parameter", if (length(nms) > 1L) "s" else "", " (",
+           paste(nms, collapse = ", "), ")"),
+    if (!is.na(x$trials)) paste0("* trials per evaluation: ", x$trials),
+    if (!is.null(x$object)) paste0("* object: ", x$object),
+    if (length(known)) paste0("* known: ", paste(known, collapse = " and "))
+  )
+}
+
+#' @export
+print.dcf_objective <- function(x, ...) {
+  cli::cat_line(format(x, ...))
+  invisible(x)
+}
+
+# What the optimiser is handed: a dcf_objective, or a bare function with its space given
+# (the grasp space by default, as before objectives were classed).
+as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(objective),
+                         call = rlang::caller_env()) {
+  if (is_objective(objective)) {
+    if (!is.null(space)) check_objective_space(objective, space, call = call)
+    return(objective)
+  }
+  if (!is.function(objective)) {
+    dcf_abort(paste("{.arg {arg}} must be a function or a {.fn dcf_objective},",
+                    "not {.obj_type_friendly {objective}}."),
+              class = "objective", call = call)
+  }
+  space <- space %||% grasp_space()
+  check_space(space, call = call)
+  dcf_objective(objective, space)
+}
+
+# A space given beside an objective may narrow its bounds, never change its parameters.
+check_objective_space <- function(objective, space, call = rlang::caller_env()) {
+  check_space(space, call = call)
+  if (!identical(space_names(space), space_names(objective$space))) {
+    dcf_abort(c("{.arg space} must have the objective's parameters.",
+                x = "The objective takes {.field {space_names(objective$space)}}.",
+                x = "{.arg space} has {.field {space_names(space)}}."),
+              class = "space", call = call)
+  }
+  invisible(space)
+}
+
+# The noise-free score of the optimum, when the objective knows both.
+objective_optimum_score <- function(objective) {
+  if (!is_objective(objective) || is.null(objective$expected) || is.null(objective$optimum)) {
+    return(NA_real_)
+  }
+  objective$expected(objective$optimum)
+}

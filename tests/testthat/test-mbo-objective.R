@@ -1,0 +1,42 @@
+test_that("an objective is a validated function with its space and what is known", {
+  space <- dcf_space(a = c(0, 1), b = c(-1, 1))
+  f <- dcf_objective(function(x) sum(x), space, trials = 5, id = "sum", object = "cube",
+                     optimum = c(b = 1, a = 1), expected = function(x) sum(x))
+  expect_s3_class(f, "dcf_objective")
+  expect_identical(f(c(a = 0.5, b = 0.25)), 0.75)
+  expect_identical(f$space, space)
+  expect_identical(f$trials, 5L)
+  expect_identical(f$optimum, c(a = 1, b = 1))
+  expect_identical(objective_optimum_score(f), 2)
+  expect_identical(dcf_objective(f, space)$id, NULL)
+  expect_error(f$nothing, class = "dcf_error_objective")
+  expect_error(dcf_objective("sum", space), class = "dcf_error_objective")
+  expect_error(dcf_objective(sum, list(a = c(0, 1))), class = "dcf_error_space")
+  expect_error(dcf_objective(sum, space, trials = 0), class = "dcf_error_argument")
+  expect_error(dcf_objective(sum, space, optimum = c(a = 2, b = 0)), class = "dcf_error_objective")
+  expect_error(dcf_objective(sum, space, optimum = c(a = 0)), class = "dcf_error_objective")
+  expect_error(dcf_objective(sum, space, expected = 3), class = "dcf_error_objective")
+})
+
+test_that("an objective prints on stdout", {
+  f <- toy_objective()
+  out <- utils::capture.output(print(f), type = "output")
+  expect_match(out[[1]], "<dcf_objective> toy", fixed = TRUE)
+  expect_snapshot(print(f))
+})
+
+test_that("a bare function gets the grasp space; a given space must match the objective", {
+  f <- as_objective(function(x) 1)
+  expect_identical(f$space, grasp_space())
+  expect_true(is.na(f$trials))
+  expect_error(as_objective(toy_objective(), dcf_space(a = c(0, 1))), class = "dcf_error_space")
+  expect_error(as_objective(42), class = "dcf_error_objective")
+})
+
+test_that("the toy objective's expected score peaks at its optimum", {
+  f <- toy_objective()
+  best <- objective_optimum_score(f)
+  expect_equal(best, 100 * (0.9 + 0.1 / 6))
+  expect_lt(f$expected(space_to_real(f$space, stats::setNames(rep(0.1, 9), paste0("p", 1:9)))),
+            best)
+})
