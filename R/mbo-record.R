@@ -3,10 +3,12 @@
 
 record_run_start <- function(ctx) {
   if (is.null(ctx$memory)) return(NA_integer_)
-  memory_run_start(ctx$memory, run_info(ctx))
+  memory_run_start(ctx$memory, run_record(ctx))
 }
 
-run_info <- function(ctx) {
+# The run's record, built in one place: what memory_run_start() stores (the `info` of the
+# memory contract) is what the dcf_run result carries (see new_dcf_run()).
+run_record <- function(ctx) {
   list(
     task = ctx$task,
     space = ctx$space,
@@ -17,10 +19,10 @@ run_info <- function(ctx) {
     budget = ctx$budget,
     bounds = ctx$plan$box,
     transfer = transfer_frame(ctx),
-    settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
-                 list(plan_notes = ctx$plan$notes)),
     trials = ctx$objective$trials,
-    objective = ctx$objective$id
+    objective = ctx$objective$id,
+    notes = ctx$plan$notes,
+    settings = mbo_settings_record(ctx$settings, ctx$control, ctx$learner)
   )
 }
 
@@ -37,7 +39,9 @@ record_evaluation <- function(ctx, ev) {
 
 record_run_finish <- function(ctx, result) {
   if (!is.null(ctx$memory)) {
-    memory_run_finish(ctx$memory, ctx$run_id, result[c("unit", "real", "predicted", "final_mean")])
+    memory_run_finish(ctx$memory, ctx$run_id,
+                      c(result[c("unit", "real", "predicted", "final_mean")],
+                        list(notes = ctx$plan$notes)))
   }
   invisible(result)
 }

@@ -59,7 +59,7 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
   }
   objective <- as_objective(objective, info$space)
   done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
-  plan <- resumed_plan(info)
+  plan <- plan_from_record(info)
   settings <- resumed_settings(info$settings)
   ctx <- new_run_context(objective, info$space, info$task, info$strategy,
                          dcf_budget(init = info$budget$init, infill = info$budget$infill,
@@ -89,25 +89,6 @@ evaluation_records <- function(evals, space) {
       details = if ("details" %in% names(row)) row$details[[1]] else NULL
     )
   })
-}
-
-resumed_plan <- function(info) {
-  ids <- space_names(info$space)
-  transfer <- info$transfer
-  transfer_unit <- if (is.null(transfer) || NROW(transfer) == 0L) {
-    matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids))
-  } else {
-    as.matrix(space_to_unit(info$space, as.data.frame(transfer)))
-  }
-  box <- info$bounds %||% unit_box(info$space)
-  list(
-    ids = ids,
-    box = list(lower = stats::setNames(as.numeric(unlist(box$lower)), ids),
-               upper = stats::setNames(as.numeric(unlist(box$upper)), ids)),
-    transfer_unit = transfer_unit,
-    reference = info$reference,
-    notes = as.character(unlist(info$settings$plan_notes))
-  )
 }
 
 resumed_settings <- function(recorded) {

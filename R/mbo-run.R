@@ -1,25 +1,21 @@
 # The result of an optimisation run: the `dcf_run` class and its methods.
 
+# The run's record (run_record(), as stored at its start, `settings` renamed
+# `mbo_settings`) with its evaluations, result and model.
 new_dcf_run <- function(ctx, result) {
+  record <- run_record(ctx)
+  names(record)[names(record) == "settings"] <- "mbo_settings"
   structure(
-    list(
-      run_id = ctx$run_id,
-      task = ctx$task,
-      object = ctx$object,
-      strategy = ctx$strategy,
-      reference = ctx$plan$reference,
-      space = ctx$space,
-      bounds = ctx$plan$box,
-      transfer = transfer_frame(ctx),
-      budget = ctx$budget,
-      seed = ctx$seed,
-      evaluations = records_frame(ctx$records, ctx$space),
-      final = result[c("unit", "real", "predicted", "predicted_se", "final_mean", "final_sd")],
-      model = result$model,
-      control = ctx$control,
-      settings = ctx$settings,
-      mbo_settings = mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
-      notes = ctx$plan$notes
+    c(
+      list(run_id = ctx$run_id),
+      record,
+      list(
+        evaluations = records_frame(ctx$records, ctx$space),
+        final = result[c("unit", "real", "predicted", "predicted_se", "final_mean", "final_sd")],
+        model = result$model,
+        control = ctx$control,
+        settings = ctx$settings
+      )
     ),
     class = "dcf_run"
   )

@@ -17,16 +17,16 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
     task_id, info$strategy, sql_value(info$reference), now, now,
     sql_value(as.integer(info$seed), "integer"), info$budget$init, info$budget$infill,
     info$budget$final, info$budget$transfer, sql_value(as.integer(info$trials), "integer"),
-    sql_value(info$objective), json_pack(info$bounds),
+    sql_value(info$objective), json_pack(as.character(info$notes)), json_pack(info$bounds),
     json_pack(info$transfer), json_pack(info$settings), versions[["dcf"]],
     versions[["mlrMBO"]], memory_host(), Sys.getpid()
   )
   sql <- paste(
     "INSERT INTO runs (task_id, strategy, reference_task, status, started_at, heartbeat_at,",
     "seed, budget_init, budget_infill, budget_final, budget_transfer, trials, objective,",
-    "bounds, transfer, settings, dcf_version, mlrmbo_version, host, pid) VALUES ($1, $2,",
-    "$3, 'running', $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18,",
-    "$19)"
+    "notes, bounds, transfer, settings, dcf_version, mlrmbo_version, host, pid) VALUES ($1,",
+    "$2, $3, 'running', $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17,",
+    "$18, $19, $20)"
   )
   run_id <- memory_do(memory, transaction = TRUE, call = call, function() {
     db_insert_id(memory, sql, params, "run_id")
@@ -46,6 +46,10 @@ memory_check_run_info <- function(info, call) {
   check_string(info$strategy, arg = "info$strategy", call = call)
   check_string(info$reference, arg = "info$reference", allow_null = TRUE, call = call)
   check_string(info$objective, arg = "info$objective", allow_null = TRUE, call = call)
+  if (!(is.null(info$notes) || is.character(info$notes))) {
+    dcf_abort("{.arg info$notes} must be `NULL` or a character vector.", class = "argument",
+              call = call)
+  }
   if (!(length(info$seed) == 1L && is.na(info$seed))) {
     check_seed(info$seed, arg = "info$seed", call = call)
   }
@@ -257,6 +261,8 @@ memory_run_finish <- function(memory, run_id, result, call = rlang::caller_env()
     memory_check_scalar(result$final_mean, "result$final_mean", call),
     now
   )
+  # What the run noted up to its end (e.g. a final model that failed to fit).
+  notes <- if (is.null(result$notes)) NA_character_ else json_pack(as.character(result$notes))
   done <- function() identical(memory_run_status_of(memory, run_id), "finished")
   memory_do(memory, transaction = TRUE, done = done, call = call, function() {
     memory_touch_running(memory, run_id, call)
@@ -267,8 +273,9 @@ memory_run_finish <- function(memory, run_id, result, call = rlang::caller_env()
       "predicted = excluded.predicted, final_mean = excluded.final_mean,",
       "created_at = excluded.created_at"
     ), params)
-    db_exec(memory, paste("UPDATE runs SET status = 'finished', ended_at = $1, error = NULL",
-                          "WHERE run_id = $2"), list(now, run_id))
+    db_exec(memory, paste("UPDATE runs SET status = 'finished', ended_at = $1, error = NULL,",
+                          "notes = COALESCE($2, notes) WHERE run_id = $3"),
+            list(now, notes, run_id))
   })
   invisible(run_id)
 }
@@ -349,6 +356,7 @@ memory_run_info <- function(memory, run_id, call = rlang::caller_env()) {
     bounds = json_unpack(row$bounds), transfer = json_unpack(row$transfer),
     settings = json_unpack(row$settings), trials = row$trials,
     objective = memory_na_null(row$objective),
+    notes = if (is.na(row$notes)) NULL else json_unpack(row$notes),
     started_at = as_time(row$started_at), ended_at = as_time(row$ended_at),
     heartbeat_at = as_time(row$heartbeat_at), host = row$host, pid = row$pid,
     dcf_version = row$dcf_version, mlrmbo_version = row$mlrmbo_version,

@@ -1,18 +1,34 @@
 # What a strategy changes in a run: the search box (ml, ml+tl) and the points
 # forced at the end of the initial design (tl, ml+tl), both learnt from a
-# reference task in the memory.
+# reference task in the memory. A plan is built by new_plan() alone, whether a
+# run starts (plan_strategy()) or resumes (plan_from_record()).
+
+# A strategy is a set of components, each learnt from the reference.
+strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
+                            `ml+tl` = c("box", "transfer"))
+
+# The one constructor of a plan: the search box on the task's normalised scale (all of
+# [0, 1] by default), the forced points (normalised, one column per parameter), the
+# reference's name and what planning noted.
+new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
+                     notes = character()) {
+  ids <- space_names(space)
+  box <- box %||% unit_box(space)
+  named <- function(v) stats::setNames(as.numeric(unlist(v)), ids)
+  if (is.null(transfer_unit) || NROW(transfer_unit) == 0L) {
+    transfer_unit <- matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids))
+  }
+  transfer_unit <- as.matrix(as.data.frame(transfer_unit)[ids])
+  dimnames(transfer_unit) <- list(NULL, ids)
+  list(ids = ids, box = list(lower = named(box$lower), upper = named(box$upper)),
+       transfer_unit = transfer_unit, reference = reference,
+       notes = as.character(unlist(notes)))
+}
 
 plan_strategy <- function(strategy, task, reference, object, space, budget, memory,
                           seed = NULL, call = rlang::caller_env()) {
-  ids <- space_names(space)
-  plan <- list(
-    ids = ids,
-    box = unit_box(space),
-    transfer_unit = matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids)),
-    reference = NULL,
-    notes = character()
-  )
-  if (strategy == "raw") return(plan)
+  components <- strategy_components[[strategy]]
+  if (length(components) == 0L) return(new_plan(space))
   if (is.null(memory)) {
     dcf_abort(c("Strategy {.val {strategy}} learns from past tasks, so it needs a {.arg memory}.",
                 i = "Pass {.code memory = dcf_memory()}."),
@@ -28,19 +44,30 @@ plan_strategy <- function(strategy, task, reference, object, space, budget, memo
     dcf_abort("The reference task {.val {reference}} is not in the memory.", class = "reference",
               call = call)
   }
-  plan$reference <- reference
-  if (strategy %in% c("ml", "ml+tl")) {
+  box <- NULL
+  transfer <- NULL
+  notes <- character()
+  if ("box" %in% components) {
     reduced <- reference_box(memory, reference, space, seed = seed, call = call)
-    plan$box <- reduced$box
-    plan$notes <- c(plan$notes, reduced$notes)
+    box <- reduced$box
+    notes <- c(notes, reduced$notes)
   }
-  if (strategy %in% c("tl", "ml+tl")) {
+  if ("transfer" %in% components) {
     best <- dcf_best_params(memory, reference, n = budget$transfer)
-    transfer <- transfer_design_points(best, space, plan$box, budget$transfer)
-    plan$transfer_unit <- transfer$points
-    plan$notes <- c(plan$notes, transfer$notes)
+    transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)
+    notes <- c(notes, transfer$notes)
+    transfer <- transfer$points
   }
-  plan
+  new_plan(space, box = box, transfer_unit = transfer, reference = reference, notes = notes)
+}
+
+# The plan of a recorded run, as memory_run_info() gives it back: its box, its transfer
+# points (stored on the real scale) and its notes (older memories kept them in the settings).
+plan_from_record <- function(info) {
+  transfer <- info$transfer
+  transfer_unit <- if (NROW(transfer) > 0L) space_to_unit(info$space, as.data.frame(transfer))
+  new_plan(info$space, box = info$bounds, transfer_unit = transfer_unit,
+           reference = info$reference, notes = info$notes %||% info$settings$plan_notes)
 }
 
 unit_box <- function(space) {

@@ -129,13 +129,16 @@ test_that("on_error = 'stop' aborts and keeps the evaluations done", {
 })
 
 test_that("a surrogate that cannot be fitted falls back to recorded random proposals", {
+  memory <- local_memory()
   run <- dcf_optimize(function(x) 0, space = dcf_space(a = c(0, 1), b = c(0, 1)),
-                      budget = dcf_budget(init = 4, infill = 2, final = 1), seed = 1,
-                      memory = NULL)
+                      task = "flat", budget = dcf_budget(init = 4, infill = 2, final = 1),
+                      seed = 1, memory = memory)
   ev <- as.data.frame(run)
   expect_equal(nrow(ev), 7L)
   expect_equal(ev$proposal[ev$phase == "infill"], c("random_error", "random_error"))
   expect_match(run$notes, "final model failed")
+  # A note made at the end of the run reaches the memory too.
+  expect_identical(memory_run_info(memory, run$run_id)$notes, run$notes)
   expect_true(is.na(run$final$predicted))
 })
 

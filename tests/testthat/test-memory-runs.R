@@ -246,3 +246,20 @@ test_that("a lost PostgreSQL connection reconnects, or fails classed with no par
                class = "dcf_error_memory_connect")
   expect_identical(memory_run_evaluations(admin, run)$iteration, 1:2)
 })
+
+test_memory("a run's objective and notes are stored at its start, notes again at its end", {
+  run <- memory_run_start(memory, test_run_info(objective = "landscape:mug",
+                                                notes = "3 of 3 transfer points"))
+  info <- memory_run_info(memory, run)
+  expect_identical(info$objective, "landscape:mug")
+  expect_identical(info$notes, "3 of 3 transfer points")
+  expect_identical(dcf_runs(memory)$objective, "landscape:mug")
+  memory_run_finish(memory, run, list(unit = info$bounds$lower, real = grasp_space()$lower,
+                                      predicted = 1, final_mean = 2,
+                                      notes = c("3 of 3 transfer points", "final model failed")))
+  expect_identical(memory_run_info(memory, run)$notes,
+                   c("3 of 3 transfer points", "final model failed"))
+  plain <- memory_run_start(memory, test_run_info())
+  expect_null(memory_run_info(memory, plain)$objective)
+  expect_error(memory_run_start(memory, test_run_info(notes = 1)), class = "dcf_error_argument")
+})

@@ -75,6 +75,15 @@ test_that("ml+tl clamps transferred points into the reduced bounds", {
   ev <- as.data.frame(run)
   tr <- ev[ev$phase == "transfer", ]
   expect_equal(nrow(tr), 3L)
+  # A resume rebuilds the very plan the run started with, from the memory alone.
+  info <- memory_run_info(memory, run$run_id)
+  plan <- plan_from_record(info)
+  expect_equal(plan$box, run$bounds)
+  expect_equal(plan$transfer_unit, as.matrix(space_to_unit(run$space, run$transfer)),
+               ignore_attr = TRUE)
+  expect_identical(plan$reference, "corner")
+  expect_identical(plan$notes, run$notes)
+  expect_identical(info$notes, run$notes)
   for (id in names(run$bounds$lower)) {
     u <- tr[[paste0(id, "_unit")]]
     expect_true(all(u >= run$bounds$lower[[id]] - 1e-12 & u <= run$bounds$upper[[id]] + 1e-12))
@@ -91,6 +100,18 @@ test_that("strategies without knowledge fail with classed errors before evaluati
   expect_error(dcf_optimize(obj$f, task = "new", strategy = "ml", reference = "new",
                             memory = memory), class = "dcf_error_reference")
   expect_equal(obj$calls(), 0)
+})
+
+test_that("strategies are components: ml+tl is the box of ml and the transfer of tl", {
+  expect_identical(strategy_components[["ml+tl"]],
+                   union(strategy_components[["ml"]], strategy_components[["tl"]]))
+  expect_identical(names(strategy_components), dcf_strategies)
+  space <- dcf_space(a = c(0, 10), b = c(0, 1))
+  plan <- new_plan(space)
+  expect_identical(plan$box, list(lower = c(a = 0, b = 0), upper = c(a = 1, b = 1)))
+  expect_identical(dim(plan$transfer_unit), c(0L, 2L))
+  expect_identical(new_plan(space, transfer_unit = data.frame(b = 0.5, a = 0.25))$transfer_unit,
+                   matrix(c(0.25, 0.5), 1, dimnames = list(NULL, c("a", "b"))))
 })
 
 test_that("boxes move between spaces through real values", {
