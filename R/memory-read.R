@@ -223,14 +223,16 @@ dcf_best_params <- function(memory, task, n = 3) {
 
 #' Best iterations of a task
 #'
-#' The top share of a task's optimisation iterations by score, over all its runs: what the
-#' meta-learning analysis of the paper (its top 35 %) reads. The `final` re-evaluations of
-#' the chosen point are left out, since they would count one point many times; failed
-#' evaluations count with the score the optimiser imputed.
+#' The top share of a task's optimisation iterations by score, over all its runs: exactly
+#' the evaluations that the meta-learning analysis of the paper (its top 35 %,
+#' [dcf_reduce_bounds()] on this task with the same `top`) keeps and tests. The `final`
+#' re-evaluations of the chosen point are left out, since they would count one point many
+#' times; failed evaluations count with the score the optimiser imputed.
 #'
 #' @inheritParams dcf_best_params
 #' @param top The share of iterations to keep, in (0, 1]. The number kept is rounded up:
-#'   `ceiling(top * n)` of `n` iterations, so at least one.
+#'   `ceiling(top * n)` of `n` iterations (with a tolerance of 1e-9, so 35 % of 20 is 7),
+#'   so at least one; the rule of [dcf_reduce_bounds()].
 #' @returns A data frame with the columns of [dcf_iterations()], best score first (ties in
 #'   run and iteration order).
 #' @family memory
@@ -263,8 +265,7 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
       paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
     ), as.list(runs))$n
   })
-  # Rounded first: 0.35 * 20 is 7.000000000000001 in floating point, and must keep 7.
-  keep <- ceiling(round(top * n, 8))
+  keep <- top_count(n, top)
   memory_iterations_query(memory, runs, where, order = "score DESC, run_id, iteration",
                           limit = keep, space = found$space)
 }

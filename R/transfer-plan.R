@@ -25,40 +25,25 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
        notes = as.character(unlist(notes)))
 }
 
-plan_strategy <- function(strategy, task, reference, object, space, budget, memory,
-                          seed = NULL, call = rlang::caller_env()) {
+# The plan of a new run: the components of its strategy, learnt from the reference that
+# resolve_reference() found. Planning only reads the memory: the reference's reduced bounds
+# must be there (dcf_optimize() reduces them first, as a step of its own, when needed).
+plan_strategy <- function(strategy, ref, space, budget, memory, call = rlang::caller_env()) {
   components <- strategy_components[[strategy]]
   if (length(components) == 0L) return(new_plan(space))
-  if (is.null(memory)) {
-    dcf_abort(c("Strategy {.val {strategy}} learns from past tasks, so it needs a {.arg memory}.",
-                i = "Pass {.code memory = dcf_memory()}."),
-              class = "reference", call = call)
-  }
-  reference <- reference %||% similar_reference(memory, task, object, call = call)
-  if (identical(reference, task)) {
-    dcf_abort("{.arg reference} must be another task than {.val {task}}.", class = "reference",
-              call = call)
-  }
-  ref <- memory_task_get(memory, reference)
-  if (is.null(ref)) {
-    dcf_abort("The reference task {.val {reference}} is not in the memory.", class = "reference",
-              call = call)
-  }
   box <- NULL
   transfer <- NULL
-  notes <- character()
+  notes <- ref$notes
   if ("box" %in% components) {
-    reduced <- reference_box(memory, reference, space, seed = seed, call = call)
-    box <- reduced$box
-    notes <- c(notes, reduced$notes)
+    box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
   if ("transfer" %in% components) {
-    best <- dcf_best_params(memory, reference, n = budget$transfer)
+    best <- reference_best_params(memory, ref, n = budget$transfer)
     transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)
     notes <- c(notes, transfer$notes)
     transfer <- transfer$points
   }
-  new_plan(space, box = box, transfer_unit = transfer, reference = reference, notes = notes)
+  new_plan(space, box = box, transfer_unit = transfer, reference = ref$name, notes = notes)
 }
 
 # The plan of a recorded run, as memory_run_info() gives it back: its box, its transfer
@@ -74,22 +59,6 @@ unit_box <- function(space) {
   ids <- space_names(space)
   list(lower = stats::setNames(rep(0, length(ids)), ids),
        upper = stats::setNames(rep(1, length(ids)), ids))
-}
-
-# The reference's reduced bounds from the procedural memory, computed (and
-# stored) on the fly when the memory has none yet (seeded by the run's seed,
-# so the run stays reproducible), as a search box on the new task's
-# normalised scale.
-reference_box <- function(memory, reference, space, seed = NULL, call = rlang::caller_env()) {
-  bounds <- memory_bounds_load(memory, reference)
-  notes <- character()
-  if (is.null(bounds)) {
-    bounds <- dcf_reduce_bounds(reference, memory, seed = seed)
-    notes <- sprintf("bounds of %s reduced on the fly from %d evaluations", reference,
-                     bounds$counts[["analysed"]] %||% NA_integer_)
-  }
-  box <- box_between_spaces(bounds_to_box(bounds), bounds$space, space, call = call)
-  list(box = box, notes = notes)
 }
 
 # A normalised box of one space re-expressed on another space's normalised

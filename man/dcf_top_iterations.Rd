@@ -12,17 +12,19 @@ dcf_top_iterations(memory, task, top = 0.35)
 \item{task}{A task name.}
 
 \item{top}{The share of iterations to keep, in (0, 1]. The number kept is rounded up:
-\code{ceiling(top * n)} of \code{n} iterations, so at least one.}
+\code{ceiling(top * n)} of \code{n} iterations (with a tolerance of 1e-9, so 35 \% of 20 is 7),
+so at least one; the rule of \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}}.}
 }
 \value{
 A data frame with the columns of \code{\link[=dcf_iterations]{dcf_iterations()}}, best score first (ties in
 run and iteration order).
 }
 \description{
-The top share of a task's optimisation iterations by score, over all its runs: what the
-meta-learning analysis of the paper (its top 35 \%) reads. The \code{final} re-evaluations of
-the chosen point are left out, since they would count one point many times; failed
-evaluations count with the score the optimiser imputed.
+The top share of a task's optimisation iterations by score, over all its runs: exactly
+the evaluations that the meta-learning analysis of the paper (its top 35 \%,
+\code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} on this task with the same \code{top}) keeps and tests. The \code{final}
+re-evaluations of the chosen point are left out, since they would count one point many
+times; failed evaluations count with the score the optimiser imputed.
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

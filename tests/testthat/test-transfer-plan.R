@@ -121,3 +121,77 @@ test_that("boxes move between spaces through real values", {
   expect_equal(box$lower, c(a = 0.25, b = 0))
   expect_equal(box$upper, c(a = 0.5, b = 0.5))
 })
+
+test_that("dcf_top_iterations() gives the evaluations Algorithm 1 keeps, by one rule", {
+  memory <- known_memory()
+  ids <- space_names(grasp_space())
+  top <- dcf_top_iterations(memory, "corner", top = 0.35)
+  kept <- reduce_bounds_unit(bounds_history(memory, "corner")$evaluations, seed = 1,
+                             params = ids)$kept
+  expect_identical(unname(as.matrix(top[paste0(ids, "_unit")])), unname(as.matrix(kept[ids])))
+  # One rule for the top share: 35 % of 20 is 7, a hair above 5 % of 20 is 2.
+  expect_identical(top_count(20L, 0.35), 7L)
+  expect_identical(top_count(20L, 0.0500000001), 2L)
+})
+
+test_that("the similar object's task is the reference when none is named", {
+  memory <- local_memory()
+  model <- pointnet_model_id()
+  memory_objects_save(memory, "hammer", embedding = c(1, 0, 0), model = model)
+  memory_objects_save(memory, "mallet", embedding = c(0.9, 0.1, 0), model = model)
+  memory_objects_save(memory, "mug", embedding = c(0, 0, 1), model = model)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 1)
+  for (o in c("mug", "mallet")) {
+    dcf_optimize(function(x) sum(x), space = space, task = paste("grasp", o), object = o,
+                 budget = budget, seed = 1, memory = memory)
+  }
+  ref <- resolve_reference(memory, "grasp hammer", object = "hammer")
+  expect_identical(ref[c("name", "kind", "tasks")],
+                   list(name = "grasp mallet", kind = "similar", tasks = "grasp mallet"))
+  run <- dcf_optimize(function(x) sum(x), space = space, task = "grasp hammer",
+                      object = "hammer", strategy = "tl", budget = budget, seed = 2,
+                      memory = memory)
+  expect_identical(run$reference, "grasp mallet")
+  best <- dcf_best_params(memory, "grasp mallet", n = 1)
+  expect_equal(unlist(run$transfer[1, c("a", "b")]), unlist(best[1, c("a", "b")]))
+})
+
+test_that("a group scope of reduced bounds is a reference of ml and tl", {
+  memory <- known_memory()
+  dcf_optimize(toy_objective(optimum = corner), task = "corner twin", seed = 9,
+               memory = memory, budget = dcf_budget(init = 10, infill = 12, final = 1))
+  group <- dcf_reduce_bounds(c("corner twin", "corner"), memory, seed = 1)
+  expect_identical(group$task, c("corner twin", "corner"))
+  scope <- "corner + corner twin"
+  ref <- resolve_reference(memory, "shifted group", scope)
+  expect_identical(ref$kind, "group")
+  expect_setequal(ref$tasks, c("corner", "corner twin"))
+  n_bounds <- nrow(memory_bounds_list(memory))
+  # Planning only reads the memory.
+  plan <- plan_strategy("ml+tl", ref, grasp_space(), dcf_budget(), memory)
+  expect_identical(nrow(memory_bounds_list(memory)), n_bounds)
+  expect_equal(plan$box, bounds_to_box(group))
+  run <- dcf_optimize(toy_objective(optimum = shifted), task = "shifted group",
+                      strategy = "ml+tl", reference = scope, seed = 6, memory = memory,
+                      budget = dcf_budget(init = 10, infill = 1, final = 1))
+  expect_identical(run$reference, scope)
+  expect_equal(run$bounds, bounds_to_box(group))
+  expect_identical(nrow(run$transfer), 3L)
+  # Transferred sets are the group's best, pooled over its tasks.
+  pooled <- rbind(dcf_best_params(memory, "corner", n = 3),
+                  dcf_best_params(memory, "corner twin", n = 3))
+  best <- reference_best_params(memory, ref, n = 3)
+  expect_identical(best$final_mean, sort(pooled$final_mean, decreasing = TRUE)[1:3])
+})
+
+test_that("an ml run whose reference has no bounds reduces them in a recorded step", {
+  memory <- known_memory()
+  expect_null(memory_bounds_load(memory, "corner twin"))
+  run <- dcf_optimize(toy_objective(optimum = shifted), task = "shifted twin",
+                      strategy = "ml", reference = "corner twin", seed = 7, memory = memory,
+                      budget = dcf_budget(init = 10, infill = 1, final = 1))
+  expect_s3_class(memory_bounds_load(memory, "corner twin"), "dcf_bounds")
+  expect_match(run$notes, "bounds of corner twin reduced on the fly", all = FALSE)
+  expect_identical(memory_run_info(memory, run$run_id)$notes, run$notes)
+})

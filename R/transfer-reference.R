@@ -1,0 +1,55 @@
+# The reference a strategy learns from, resolved once before the loop: a task of the
+# memory, a bounds scope of a group of tasks (dcf_reduce_bounds(c(...))), or, when none
+# is named, the task of the most similar known object (similar_reference()).
+
+# Returns a list: `name` (what the run records as its reference), `kind` ("task",
+# "group" or "similar"), `tasks` (the tasks behind it), `space` (their space) and
+# `bounds` (the latest reduced bounds stored under `name`, or NULL).
+resolve_reference <- function(memory, task, reference = NULL, object = NULL,
+                              strategy = "tl", call = rlang::caller_env()) {
+  if (is.null(memory)) {
+    dcf_abort(c("Strategy {.val {strategy}} learns from past tasks, so it needs a {.arg memory}.",
+                i = "Pass {.code memory = dcf_memory()}."),
+              class = "reference", call = call)
+  }
+  kind <- if (is.null(reference)) "similar" else NULL
+  name <- reference %||% similar_reference(memory, task, object, call = call)
+  if (identical(name, task)) {
+    dcf_abort("{.arg reference} must be another task than {.val {task}}.", class = "reference",
+              call = call)
+  }
+  bounds <- memory_bounds_load(memory, name, call = call)
+  found <- memory_task_get(memory, name, call = call)
+  if (!is.null(found)) {
+    return(list(name = name, kind = kind %||% "task", tasks = name, space = found$space,
+                bounds = bounds))
+  }
+  if (!is.null(bounds)) {
+    return(list(name = name, kind = "group", tasks = as.character(unlist(bounds$task)),
+                space = bounds$space, bounds = bounds))
+  }
+  dcf_abort(c("The reference {.val {name}} is not in the memory.",
+              i = "Name a task, or the scope of bounds reduced for a group of tasks."),
+            class = "reference", call = call)
+}
+
+# The explicit step before planning an ml run whose reference has no reduced bounds yet:
+# Algorithm 1 on the reference's evaluations, seeded by the run's seed (so the run stays
+# reproducible), stored in the procedural memory and noted in the run.
+reference_reduce_bounds <- function(memory, ref, seed) {
+  bounds <- dcf_reduce_bounds(ref$tasks, memory, seed = seed, scope = ref$name)
+  note <- sprintf("bounds of %s reduced on the fly from %d evaluations", ref$name,
+                  bounds$counts[["analysed"]] %||% NA_integer_)
+  dcf_inform("Reduced the bounds of {.val {ref$name}} for this run (none were stored).")
+  ref$bounds <- bounds
+  ref$notes <- c(ref$notes, note)
+  ref
+}
+
+# The reference's best optimised parameter sets: of its task, or pooled over the tasks of
+# a group, best final mean first.
+reference_best_params <- function(memory, ref, n) {
+  best <- do.call(rbind, lapply(ref$tasks, function(t) dcf_best_params(memory, t, n = n)))
+  order <- order(-best$final_mean, -best$predicted, best$run_id, na.last = TRUE)
+  utils::head(best[order, , drop = FALSE], n)
+}
