@@ -126,7 +126,6 @@ cli_optimize <- function(args) {
                         transfer = opts$transfer),
     seed = opts$seed, progress = opts$progress, memory = memory
   )
-  print(run)
   print(summary(run))
   cli::cli_text("Recorded as run {run$run_id} of {.val {run$task}} in {format(memory)}.")
   invisible(run)

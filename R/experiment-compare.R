@@ -57,11 +57,12 @@ experiment_convergence <- function(units, memory) {
 #' @export
 print.dcf_experiment <- function(x, ...) {
   tgt <- x$runs[x$runs$stage == "target", ]
-  cli::cli_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
-                "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
-                "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
+  cat_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
+          "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
+          "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
   means <- tapply(tgt$final_mean, factor(tgt$condition, levels = x$conditions), mean, na.rm = TRUE)
-  cli::cli_text("Mean final performance: {paste(names(means), vapply(means, fmt_num, character(1)), sep = ' ', collapse = ', ')}")
+  shown <- paste(names(means), vapply(means, fmt_num, character(1)), collapse = ", ")
+  cat_text("Mean final performance: {shown}")
   invisible(x)
 }
 
@@ -158,14 +159,14 @@ print.dcf_comparison <- function(x, ...) {
     worst = sprintf("%.1f", t$worst), best = sprintf("%.1f", t$best),
     check.names = FALSE
   )
-  cli::cli_text("Final performance (% success) by object and condition:")
+  cat_text("Final performance (% success) by object and condition:")
   print(shown, row.names = FALSE, right = FALSE)
-  cli::cli_text("")
-  cli::cli_text("Overall:")
+  cat_text("")
+  cat_text("Overall:")
   print(x$overall, row.names = FALSE, digits = 4)
   if (nrow(x$tests)) {
-    cli::cli_text("")
-    cli::cli_text("Paired Wilcoxon signed-rank tests over objects:")
+    cat_text("")
+    cat_text("Paired Wilcoxon signed-rank tests over objects:")
     print(x$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins", "p_value")],
           row.names = FALSE, digits = 4)
   }

@@ -55,7 +55,7 @@ budget_total <- function(budget) budget$init + budget$infill + budget$final
 
 #' @export
 print.dcf_budget <- function(x, ...) {
-  cli::cli_text("{.cls dcf_budget}: {x$init} initial ({x$transfer} transferred under TL), ",
-                "{x$infill} infill, {x$final} final evaluation{?s}.")
+  cat_text("{.cls dcf_budget}: {x$init} initial ({x$transfer} transferred under TL), ",
+          "{x$infill} infill, {x$final} final evaluation{?s}.")
   invisible(x)
 }

@@ -53,8 +53,11 @@ records_frame <- function(records, space) {
 #' `NA` on failure), `error`, `proposal` (for infill points, how mlrMBO
 #' proposed them: `infill_eqi`, or `random_error` when the surrogate failed),
 #' `duration` (seconds) and `time`.
-#' `summary()` gives per-phase statistics, `plot()` the score per iteration by
-#' phase with the best-so-far line.
+#' `summary()` gives per-phase statistics: for each phase the number of
+#' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,
+#' and `duration`, the phase's total seconds (the sum over its evaluations,
+#' not seconds per evaluation). `plot()` gives the score per iteration by
+#' phase with the best-so-far line. Both print methods write to standard output.
 #'
 #' @param x,object A `dcf_run` from [dcf_optimize()].
 #' @param ... Unused.
@@ -85,10 +88,10 @@ print.dcf_run <- function(x, ...) {
   n_failed <- sum(!is.na(ev$error))
   phases <- table(factor(ev$phase, levels = c("init", "transfer", "infill", "final")))
   phases <- phases[phases > 0]
-  cli::cli_text("{.cls dcf_run} task {.val {x$task}}, strategy {.val {x$strategy}}",
-                "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed {x$seed}",
-                "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
-  cli::cli_bullets(c(
+  cat_text("{.cls dcf_run} task {.val {x$task}}, strategy {.val {x$strategy}}",
+          "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed {x$seed}",
+          "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
+  cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
     "*" = "best observed score: {fmt_num(max(ev$raw, na.rm = TRUE))}",
     "*" = "final point (best predicted: {fmt_num(x$final$predicted)} \u00b1 {fmt_num(x$final$predicted_se)}): {fmt_point(x$final$real)}",
@@ -118,7 +121,8 @@ summary.dcf_run <- function(object, ...) {
                duration = sum(ev$duration[ev$phase == p]))
   }))
   structure(
-    list(task = object$task, strategy = object$strategy, seed = object$seed,
+    list(run_id = object$run_id, task = object$task, strategy = object$strategy,
+         reference = object$reference, seed = object$seed,
          by_phase = by_phase, final = object$final,
          best_observed = max(ev$raw[ev$phase != "final"], na.rm = TRUE),
          settings = object$mbo_settings),
@@ -128,10 +132,14 @@ summary.dcf_run <- function(object, ...) {
 
 #' @export
 print.dcf_run_summary <- function(x, ...) {
-  cli::cli_text("Run on task {.val {x$task}} ({x$strategy}, seed {x$seed})")
+  run <- if (is.na(x$run_id)) "Run" else paste("Run", x$run_id)
+  cat_text("{run} on task {.val {x$task}} ",
+           "({x$strategy}{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, ",
+           "seed {x$seed}); duration: the phase's total seconds")
   print(x$by_phase, row.names = FALSE, digits = 4)
-  cli::cli_bullets(c(
+  cat_bullets(c(
     "*" = "best observed before the final phase: {fmt_num(x$best_observed)}",
+    "*" = "final point: {fmt_point(x$final$real)}",
     "*" = "final point predicted {fmt_num(x$final$predicted)}, evaluated {fmt_num(x$final$final_mean)} on average",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}"
   ))

@@ -67,8 +67,8 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
 
 #' @export
 print.dcf_settings <- function(x, ...) {
-  cli::cli_text("{.cls dcf_settings}")
-  cli::cli_bullets(c(
+  cat_text("{.cls dcf_settings}")
+  cat_bullets(c(
     "*" = "surrogate: kriging (regr.km), kernel {x$kernel}, nugget estimated, jitter",
     "*" = "infill: EQI, beta = {x$eqi_beta}",
     "*" = "criterion optimiser: cmaes::cma_es, {x$cmaes_restarts} run{?s} of at most {x$cmaes_maxit} iterations of {x$cmaes_lambda} candidates",

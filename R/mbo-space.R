@@ -118,7 +118,7 @@ scale_columns <- function(x, space, f) {
 
 #' @export
 print.dcf_space <- function(x, ...) {
-  cli::cli_text("{.cls dcf_space} with {space_dim(x)} parameter{?s}:")
+  cat_text("{.cls dcf_space} with {space_dim(x)} parameter{?s}:")
   df <- as.data.frame(x)
   print(df, row.names = FALSE)
   invisible(x)

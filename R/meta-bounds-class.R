@@ -89,14 +89,14 @@ as.data.frame.dcf_bounds <- function(x, ...) {
 #' @export
 print.dcf_bounds <- function(x, ...) {
   n <- x$counts
-  cli::cli_text(
+  cat_text(
     "{.cls dcf_bounds} for {.val {x$task}}: the best {n[['kept']]} of {n[['analysed']]} ",
     "evaluation{?s} analysed (top {format(100 * x$settings$top)} %)."
   )
   dropped <- n[c("final", "missing", "outside")]
   if (any(dropped > 0)) {
-    cli::cli_text("Left out: {dropped[['final']]} final, {dropped[['missing']]} without score, ",
-                  "{dropped[['outside']]} outside the old bounds.")
+    cat_text("Left out: {dropped[['final']]} final, {dropped[['missing']]} without score, ",
+            "{dropped[['outside']]} outside the old bounds.")
   }
   df <- as.data.frame(x)
   show <- data.frame(
@@ -110,7 +110,7 @@ print.dcf_bounds <- function(x, ...) {
   )
   print(show, row.names = FALSE, right = FALSE)
   s <- x$settings
-  cli::cli_text(
+  cat_text(
     "alpha_dm {s$alpha_dm}, alpha_w {s$alpha_w}, quantiles {s$probs[[1]]}/{s$probs[[2]]}, ",
     "nrepl {s$nrepl}, seed {if (is.null(s$seed)) 'none' else s$seed}."
   )

@@ -33,8 +33,11 @@ optimiser used: imputed for failures), \code{raw} (what the objective returned,
 \code{NA} on failure), \code{error}, \code{proposal} (for infill points, how mlrMBO
 proposed them: \code{infill_eqi}, or \code{random_error} when the surrogate failed),
 \code{duration} (seconds) and \code{time}.
-\code{summary()} gives per-phase statistics, \code{plot()} the score per iteration by
-phase with the best-so-far line.
+\code{summary()} gives per-phase statistics: for each phase the number of
+evaluations \code{n}, how many \code{failed}, the \code{mean} and \code{max} of their raw scores,
+and \code{duration}, the phase's total seconds (the sum over its evaluations,
+not seconds per evaluation). \code{plot()} gives the score per iteration by
+phase with the best-so-far line. Both print methods write to standard output.
 }
 \examples{
 \donttest{

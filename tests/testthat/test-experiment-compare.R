@@ -90,11 +90,15 @@ test_that("printing and plotting a comparison of a real experiment work", {
     budget = dcf_budget(init = 10, infill = 1, final = 1), memory = memory, seed = 2,
     name = "cmp"
   )
-  expect_no_warning(out <- cli::cli_fmt(print(ex)))
+  expect_no_warning(out <- utils::capture.output(print(ex), type = "output"))
   expect_match(paste(out, collapse = " "), "raw [0-9.]+, tl [0-9.]+")
   cmp <- dcf_compare(ex)
-  printed <- utils::capture.output(cli::cli_fmt(print(cmp)))
+  # Print methods write to stdout: every heading is in what capture.output() sees.
+  printed <- utils::capture.output(print(cmp), type = "output")
   expect_true(any(grepl("hammer_slim_TL_hammer_claw", printed)))
+  headings <- c("Final performance (% success) by object and condition:", "Overall:",
+                if (nrow(cmp$tests)) "Paired Wilcoxon signed-rank tests over objects:")
+  expect_true(all(headings %in% printed))
   for (type in c("box", "paired_tl", "convergence")) {
     p <- plot(cmp, type = type)
     expect_s3_class(p, "ggplot")

@@ -145,8 +145,13 @@ test_that("a surrogate that cannot be fitted falls back to recorded random propo
 test_that("a run prints, summarises and plots", {
   run <- full_toy_run()
   expect_snapshot(print(summary(run)$by_phase[c("phase", "n", "failed")]))
-  out <- cli::cli_fmt(print(run))
+  # Print methods write to stdout, headings included.
+  out <- utils::capture.output(print(run), type = "output")
+  expect_match(out[[1]], "<dcf_run> task \"toy\"", fixed = TRUE)
   expect_match(paste(out, collapse = " "), "40 evaluations")
+  out <- utils::capture.output(print(summary(run)), type = "output")
+  expect_match(out[[1]], "duration: the phase's total seconds", fixed = TRUE)
+  expect_match(paste(out, collapse = " "), "final point: p1 = ")
   p <- plot(run)
   expect_s3_class(p, "ggplot")
   expect_silent(ggplot2::ggplot_build(p))
