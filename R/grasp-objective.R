@@ -108,7 +108,7 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = TRUE, ...,
 # One evaluation in the Python simulation, its outcome as a score with details.
 grasp_evaluate <- function(path, params, trials, seed, scale, cache_dir, fidelity,
                            call = rlang::caller_env()) {
-  binpick <- py_dcf("binpick")
+  binpick <- dcf_py_module("binpick")
   args <- c(list(path, as.list(params), trials = as.integer(trials),
                  seed = as.integer(seed), scale = scale, cache_dir = cache_dir), fidelity)
   res <- tryCatch(do.call(binpick$evaluate, args), error = function(e) {
@@ -153,7 +153,7 @@ grasp_trials_frame <- function(trials) {
 dcf_has_pybullet <- function() {
   if (is.null(the$has_pybullet)) {
     the$has_pybullet <- tryCatch(
-      isTRUE(py_dcf("binpick")$has_pybullet()),
+      isTRUE(dcf_py_module("binpick")$has_pybullet()),
       error = function(e) FALSE
     )
   }

@@ -39,7 +39,7 @@ grasp_snapshot <- function(object, params, file, seed = 1, ..., scale = "auto",
   check_string(cache_dir)
   check_pybullet()
   fidelity <- check_fidelity(utils::modifyList(list(image_size = 360L), list(...)))
-  binpick <- py_dcf("binpick")
+  binpick <- dcf_py_module("binpick")
   if (is.null(seed)) seed <- 1L
   args <- c(list(path, as.list(params), seed = as.integer(seed),
                  file = path.expand(file), scale = scale, cache_dir = cache_dir), fidelity)

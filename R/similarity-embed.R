@@ -30,9 +30,11 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
     dcf_abort("Mesh file {.file {file}} does not exist.", class = "argument")
   }
   if (is.null(seed)) seed <- draw_seed()
-  shapes <- py_dcf("shapes")
+  shapes <- dcf_py_module("shapes")
   pts <- tryCatch(
     shapes$sample_obj(normalizePath(file), as.integer(n), as.integer(seed), normalize),
+    # Python failing to start or import (dcf_error_python) is not a bad mesh.
+    dcf_error = function(e) stop(e),
     error = function(e) {
       dcf_abort("Can't sample points from the mesh {.file {file}}.", class = "argument",
                 parent = e)
@@ -101,7 +103,7 @@ dcf_embed <- function(points, normalize = TRUE, model = NULL) {
   check_flag(normalize)
   if (normalize) clouds <- lapply(clouds, dcf_normalize_points)
   model <- pointnet_model_file(model)
-  pn <- py_dcf("pointnet")
+  pn <- dcf_py_module("pointnet")
   set_torch_threads(pn)
   emb <- pn$embed(model, unname(lapply(clouds, unclass)))
   emb <- matrix(as.numeric(emb), nrow = length(clouds))

@@ -27,7 +27,7 @@ single <- time_it(function() dcf_embed(clouds[[1]]), reps = 20)
 batch <- time_it(function() dcf_embed(clouds), reps = 3)
 sampling <- time_it(function() dcf_sample_mesh(lib$file[[1]], n = 1024, seed = 1), reps = 20)
 
-pn <- py_dcf("pointnet")
+pn <- dcf_py_module("pointnet")
 torch <- reticulate::import("torch")
 cat(sprintf("machine: %s, %d cores; load average %s\n", Sys.info()[["nodename"]],
             parallel::detectCores(), paste(readLines("/proc/loadavg", warn = FALSE),

@@ -36,7 +36,7 @@ test_that("fidelity settings are checked against the simulation's list", {
   expect_error(check_fidelity(list(4)), class = "dcf_error_argument")
   expect_error(check_fidelity(list(heap_size = -1)), class = "dcf_error_argument")
   skip_if_no_pybullet()
-  expect_setequal(grasp_fidelity_names, names(py_dcf("binpick")$FIDELITY))
+  expect_setequal(grasp_fidelity_names, names(dcf_py_module("binpick")$FIDELITY))
 })
 
 test_that("an evaluation scores picks and records every trial", {
