@@ -132,12 +132,13 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
   if (!DBI::dbIsValid(con)) {
     dcf_abort("{.arg url} is a closed DBI connection.", class = "memory_connect", call = call)
   }
-  if (inherits(con, "SQLiteConnection")) {
+  dialect <- memory_dialect_of_connection(con)
+  if (identical(dialect, "sqlite")) {
     path <- con@dbname
     url <- if (path %in% c("", ":memory:")) NULL else paste0("sqlite://", path)
     return(list(dialect = "sqlite", con = con, url = url, path = path))
   }
-  if (inherits(con, "PqConnection")) {
+  if (identical(dialect, "postgres")) {
     return(list(dialect = "postgres", con = con, url = NULL))
   }
   dcf_abort(c("The memory works with SQLite and PostgreSQL connections only.",
@@ -159,10 +160,7 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 
 memory_connect <- function(spec, call = rlang::caller_env()) {
   tryCatch(
-    switch(spec$dialect,
-      sqlite = memory_connect_sqlite(spec$path),
-      postgres = memory_connect_postgres(spec$args)
-    ),
+    memory_dialect(spec)$connect(spec),
     dcf_error = function(e) stop(e),
     error = function(e) {
       dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
@@ -172,49 +170,9 @@ memory_connect <- function(spec, call = rlang::caller_env()) {
   )
 }
 
-memory_connect_sqlite <- function(path) {
-  if (path != ":memory:" && !dir.exists(dirname(path))) {
-    stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
-  }
-  if (path != ":memory:" && !sqlite_file_or_new(path)) {
-    stop("The file ", path, " is not a SQLite database.", call. = FALSE)
-  }
-  # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
-  DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
-}
-
-# An existing file must start with SQLite's header; an absent or empty one becomes a memory.
-sqlite_file_or_new <- function(path) {
-  size <- file.size(path)
-  if (is.na(size) || size == 0) return(TRUE)
-  header <- readBin(path, "raw", n = 16L)
-  identical(header, c(charToRaw("SQLite format 3"), as.raw(0L)))
-}
-
-memory_connect_postgres <- function(args) {
-  if (!requireNamespace("RPostgres", quietly = TRUE)) {
-    dcf_abort(c("A PostgreSQL memory needs the package {.pkg RPostgres}.",
-                i = "Install it with {.code install.packages(\"RPostgres\")}."),
-              class = "memory_connect")
-  }
-  # Fixed time zones: RPostgres would otherwise ask the system for one at every connection.
-  do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
-                                 timezone = "UTC", timezone_out = "UTC"), args))
-}
-
-# Per-connection settings. WAL lets readers work while one process writes; the busy
-# timeout makes a writer wait for another instead of failing at once.
+# Per-connection settings, set again after a reconnection.
 memory_configure <- function(memory) {
-  con <- memory$con
-  if (memory$dialect == "postgres") {
-    # Quiet: "relation already exists, skipping" is no news.
-    DBI::dbExecute(con, "SET client_min_messages TO warning")
-    return(invisible(memory))
-  }
-  timeout <- as.integer(getOption("dcf.memory.busy_timeout", 30000L))
-  DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", timeout))
-  DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
-  if (!memory$path %in% c("", ":memory:")) DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+  memory_dialect(memory)$configure(memory)
   invisible(memory)
 }
 
@@ -300,10 +258,7 @@ close.dcf_memory <- function(con, ...) {
 
 #' @export
 format.dcf_memory <- function(x, ...) {
-  where <- switch(x$dialect,
-    sqlite = if (identical(x$path, ":memory:")) "SQLite in memory" else paste("SQLite", x$path),
-    postgres = paste("PostgreSQL", memory_describe_postgres(x))
-  )
+  where <- memory_dialect(x)$describe(x)
   state <- if (isTRUE(x$closed)) {
     "closed"
   } else {
@@ -312,12 +267,6 @@ format.dcf_memory <- function(x, ...) {
   paste0("<dcf_memory> ", where, " (", state, ")")
 }
 
-# user@host:port/dbname of a connection the caller opened, whose URL dcf never saw.
-memory_describe_postgres <- function(memory) {
-  if (!is.null(memory$url)) return(memory_redact_url(memory$url))
-  info <- tryCatch(DBI::dbGetInfo(memory$con), error = function(e) list())
-  paste0(info$username, "@", info$host, ":", info$port, "/", info$dbname)
-}
 
 #' @export
 print.dcf_memory <- function(x, ...) {

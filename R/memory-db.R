@@ -1,4 +1,4 @@
-# Talking to the memory's database: transactions, the few dialect differences, and what
+# Talking to the memory's database: queries, transactions, and what
 # happens when a query fails or the connection is lost (a classed error, or a bounded
 # reconnection for memories opened from a URL).
 
@@ -17,33 +17,16 @@ db_insert_id <- function(memory, sql, params, key) {
   as.integer(db_get(memory, paste(sql, "RETURNING", key), params)[[1]])
 }
 
-# SQLite: BEGIN IMMEDIATE takes the write lock at once, so the busy timeout applies. A
-# deferred transaction that reads first and writes later can fail with "database is
-# locked" without waiting at all.
+# A write transaction as the dialect begins and ends one (see R/memory-dialect.R).
 memory_transaction <- function(memory, f) {
-  if (memory$dialect == "sqlite") {
-    DBI::dbExecute(memory$con, "BEGIN IMMEDIATE")
-  } else {
-    DBI::dbBegin(memory$con)
-  }
+  dialect <- memory_dialect(memory)
+  dialect$begin(memory$con)
   committed <- FALSE
-  on.exit(if (!committed) try(memory_rollback(memory), silent = TRUE), add = TRUE)
+  on.exit(if (!committed) try(dialect$rollback(memory$con), silent = TRUE), add = TRUE)
   out <- f()
-  if (memory$dialect == "sqlite") {
-    DBI::dbExecute(memory$con, "COMMIT")
-  } else {
-    DBI::dbCommit(memory$con)
-  }
+  dialect$commit(memory$con)
   committed <- TRUE
   out
-}
-
-memory_rollback <- function(memory) {
-  if (memory$dialect == "sqlite") {
-    DBI::dbExecute(memory$con, "ROLLBACK")
-  } else {
-    DBI::dbRollback(memory$con)
-  }
 }
 
 # Runs `f()` (in a transaction when asked) and turns database failures into classed errors.
