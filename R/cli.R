@@ -21,7 +21,15 @@
 #'
 #' Run `dcf <command> --help` for a command's options. The memory is
 #' `--memory URL`, else the environment variable `DCF_MEMORY_URL`, else the
-#' default SQLite file (see [dcf_memory()]).
+#' default SQLite file (see [dcf_memory()]). Keep passwords out of `--memory`:
+#' every user of the machine sees a command's arguments. Put the URL in
+#' `DCF_MEMORY_URL`, or leave the password out of the URL and let PostgreSQL
+#' find it in its password file (`~/.pgpass`, or `PGPASSFILE`) or a service
+#' file (`postgresql:///?service=name`).
+#'
+#' A run records its objective: `toy`, or the R file's path and SHA-256.
+#' `dcf resume --run N` continues the run on that objective and refuses
+#' another one (or a file that changed since) unless `--force`.
 #'
 #' @param args Character vector of arguments, as from
 #'   `commandArgs(trailingOnly = TRUE)`.
@@ -104,7 +112,7 @@ cli_optimize_options <- function() {
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--strategy", default = "raw", help = "raw, tl, ml or ml+tl [%default]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
-    optparse::make_option("--memory", default = NULL, help = "memory URL (default: DCF_MEMORY_URL or the SQLite file)"),
+    cli_memory_option(),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
     optparse::make_option("--init", type = "integer", default = 10L, help = "initial points [%default]"),
     optparse::make_option("--infill", type = "integer", default = 20L, help = "infill iterations [%default]"),
@@ -117,14 +125,14 @@ cli_optimize_options <- function() {
 cli_optimize <- function(args) {
   opts <- cli_parse(cli_optimize_options(), args, "optimize")
   target <- cli_objective(opts$objective)
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   run <- dcf_optimize(
     target$objective, space = target$space, task = opts$task %||% target$task,
     strategy = opts$strategy, reference = opts$reference, object = opts$object,
     budget = dcf_budget(init = opts$init, infill = opts$infill, final = opts$final,
                         transfer = opts$transfer),
-    seed = opts$seed, progress = opts$progress, memory = memory
+    seed = opts$seed, progress = opts$progress, memory = memory, objective_id = target$id
   )
   print(run)
   print(summary(run))
@@ -132,42 +140,84 @@ cli_optimize <- function(args) {
   invisible(run)
 }
 
-# An objective by name, or from an R file that defines `objective`.
+# An objective by name, or from an R file that defines `objective`; `id` is what the run
+# records: the name, or the file's path and the SHA-256 of its content.
 cli_objective <- function(spec) {
   if (identical(spec, "toy")) {
-    return(list(objective = toy_objective(), space = grasp_space(), task = "toy"))
+    return(list(objective = toy_objective(), space = grasp_space(), task = "toy", id = "toy"))
   }
-  if (!file.exists(spec)) {
+  if (!file.exists(spec) || dir.exists(spec)) {
     dcf_abort("{.arg --objective} must be {.val toy} or an R file; {.file {spec}} does not exist.",
               class = "objective", call = NULL)
   }
   env <- new.env(parent = globalenv())
-  sys.source(spec, envir = env)
+  tryCatch(sys.source(spec, envir = env), error = function(e) {
+    dcf_abort("Can't read the objective file {.file {spec}}: {conditionMessage(e)}",
+              class = "objective", call = NULL)
+  })
   if (!is.function(env$objective)) {
     dcf_abort("{.file {spec}} must define a function {.code objective}.", class = "objective", call = NULL)
   }
   list(objective = env$objective, space = env$space %||% grasp_space(),
-       task = tools::file_path_sans_ext(basename(spec)))
+       task = tools::file_path_sans_ext(basename(spec)), id = cli_file_id(spec))
+}
+
+cli_file_id <- function(path) {
+  path <- normalizePath(path, mustWork = TRUE)
+  paste0("file:", path, "#sha256:", digest::digest(file = path, algo = "sha256"))
+}
+
+# The objective a run recorded: "toy", or "file:<path>#sha256:<hash>" (NULL if unknown).
+cli_recorded_objective <- function(id) {
+  if (is.null(id) || is.na(id)) return(NULL)
+  if (identical(id, "toy")) return("toy")
+  if (startsWith(id, "file:")) return(sub("#sha256:[0-9a-f]*$", "", substring(id, 6L)))
+  NULL
 }
 
 cli_memory_option <- function() {
-  optparse::make_option("--memory", default = NULL,
-                        help = "memory URL (default: DCF_MEMORY_URL or the SQLite file)")
+  optparse::make_option("--memory", default = NULL, help = paste(
+    "memory URL (default: DCF_MEMORY_URL, else the SQLite file). Keep passwords out of it:",
+    "other users see command lines. Set DCF_MEMORY_URL, or give a URL without password",
+    "(postgresql://user@host/db) and let PostgreSQL read it from ~/.pgpass (PGPASSFILE) or",
+    "a service file (postgresql:///?service=name)"
+  ))
+}
+
+# The memory of --memory; a password in it is visible to every user in the process list.
+cli_memory <- function(url) {
+  if (!is.null(url) && !identical(memory_redact_url(url), url)) {
+    dcf_warn(c("{.arg --memory} holds a password, which other users can see in the process list.",
+               i = "Set {.envvar DCF_MEMORY_URL}, or use PostgreSQL's password or service file."),
+             class = "password")
+  }
+  dcf_memory(url)
 }
 
 cli_resume <- function(args) {
   opts <- cli_parse(list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id"),
-    optparse::make_option("--objective", default = "toy", help = "as for optimize [%default]"),
+    optparse::make_option("--objective", default = NULL,
+                          help = "as for optimize (default: the objective the run recorded)"),
     cli_memory_option(),
+    optparse::make_option("--force", action = "store_true", default = FALSE,
+                          help = paste("continue with another objective than the recorded one,",
+                                       "or take the run from a live process")),
     optparse::make_option("--progress", action = "store_true", default = FALSE,
                           help = "show progress")
   ), args, "resume")
   if (is.null(opts$run)) dcf_abort("{.arg --run} is required.", class = "argument", call = NULL)
-  target <- cli_objective(opts$objective)
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
-  run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress)
+  recorded <- memory_run_info(memory, opts$run, call = NULL)$objective_id
+  spec <- opts$objective %||% cli_recorded_objective(recorded)
+  if (is.null(spec)) {
+    dcf_abort(c("Run {opts$run} recorded no objective the command line knows.",
+                i = "Give it with {.arg --objective}."), class = "objective", call = NULL)
+  }
+  target <- cli_objective(spec)
+  run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress,
+                    objective_id = target$id, force = opts$force)
   print(run)
   invisible(run)
 }
@@ -201,7 +251,7 @@ cli_experiment <- function(args) {
     dcf_abort("{.arg --objective} must be {.val landscape} or {.val grasp}.",
               class = "objective", call = NULL))
   targets <- cli_targets(opts$targets)
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   if (opts$workers > 1L) {
     if (!requireNamespace("future", quietly = TRUE)) {
@@ -245,7 +295,7 @@ cli_reduce_bounds <- function(args) {
     cli_memory_option()
   ), args, "reduce-bounds")
   if (is.null(opts$task)) dcf_abort("{.arg --task} is required.", class = "argument", call = NULL)
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   bounds <- dcf_reduce_bounds(trimws(strsplit(opts$task, ",")[[1]]), memory, top = opts$top,
                               seed = opts$seed)

@@ -20,6 +20,15 @@
 #' and resumes interrupted ones. Progress is reported through progressr when it
 #' is installed (wrap the call in `progressr::with_progress()`).
 #'
+#' Several processes, on one machine or many, may run the same call on one
+#' shared memory (PostgreSQL): each unit (a run, or a reference's bounds
+#' reduction) is claimed in the memory before it runs, so the processes split
+#' the units and none runs twice. A process that finds every remaining unit
+#' claimed by others waits for them; a claim whose owner is gone (its process
+#' died on this host, or it has been silent for `stale_after` seconds) is
+#' taken over, and its run resumed. Every call returns the whole protocol. See
+#' `vignette("shared-memory")` for a cluster of machines.
+#'
 #' @param targets Names of the objects to learn (e.g. from [dcf_library()]).
 #' @param references Names of the known objects. Unnamed: each target's
 #'   reference is its most similar one by shape ([dcf_similar()]; needs the
@@ -39,6 +48,9 @@
 #'   memory.
 #' @param reference_runs Raw runs per reference object.
 #' @param settings [dcf_settings()] for every run.
+#' @param stale_after Seconds without a heartbeat after which another process
+#'   takes over a unit (and its run); see [dcf_heartbeat()] for objectives
+#'   whose evaluations take longer.
 #' @returns A `dcf_experiment` object: the settings and a data frame `runs`
 #'   with one row per unit (`target`, `reference`, `condition`, `rep`,
 #'   `seed`, `task`, `run_id`, `status`, `final_mean`, and, when the objective
@@ -56,7 +68,8 @@
 dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml", "ml+tl"),
                            runs = 6, objective = landscape_objective, budget = dcf_budget(),
                            memory = dcf_memory(), seed = 1, name = "dcf",
-                           reference_runs = runs, settings = dcf_settings()) {
+                           reference_runs = runs, settings = dcf_settings(),
+                           stale_after = 600) {
   if (!is.character(targets) || length(targets) == 0L || anyNA(targets)) {
     dcf_abort("{.arg targets} must be object names.", class = "argument")
   }
@@ -79,16 +92,18 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   check_count(seed, min = 0)
   check_string(name)
   check_settings(settings)
+  check_number(stale_after, min = 0)
 
   pairs <- experiment_pairs(targets, references, memory)
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
   url <- experiment_memory_url(memory)
-  job <- list(objective = objective, budget = budget, settings = settings, url = url)
+  job <- list(objective = objective, budget = budget, settings = settings, url = url,
+              name = name, stale_after = stale_after)
 
   dcf_inform("Experiment {.val {name}}: {sum(units$stage == 'reference')} reference run{?s}, then {sum(units$stage == 'target')} target run{?s}.")
   ref_units <- units[units$stage == "reference", , drop = FALSE]
   done_ref <- experiment_run_units(ref_units, job, memory)
-  experiment_reduce_bounds(unique(ref_units$task), memory, seed)
+  experiment_reduce_bounds(unique(ref_units$task), memory, seed, job)
   tgt_units <- units[units$stage == "target", , drop = FALSE]
   done_tgt <- experiment_run_units(tgt_units, job, memory)
 
@@ -173,25 +188,35 @@ experiment_parallel <- function() {
   requireNamespace("future", quietly = TRUE) && future::nbrOfWorkers() > 1L
 }
 
-# Runs the units not finished yet; returns one row per unit with its run.
+# Runs the units not finished yet, as many as this process can claim, and waits for those
+# that other processes hold; returns one row per unit with its run.
 experiment_run_units <- function(units, job, memory) {
   if (nrow(units) == 0L) return(cbind(units, run_id = integer(), status = character()))
-  existing <- experiment_existing(units, memory)
-  todo <- which(existing$status != "finished" | is.na(existing$status))
-  if (length(todo)) {
-    unit_list <- lapply(todo, function(i) c(as.list(units[i, ]), run_id = existing$run_id[i]))
+  repeat {
+    existing <- with_memory_retry(function() experiment_existing(units, memory))
+    todo <- which(existing$status != "finished" | is.na(existing$status))
+    if (length(todo) == 0L) break
+    unit_list <- lapply(todo, function(i) as.list(units[i, ]))
     results <- experiment_map(unit_list, job, memory)
-    existing$run_id[todo] <- vapply(results, function(r) r$run_id, integer(1))
-    existing$status[todo] <- "finished"
+    if (!any(vapply(results, function(r) isTRUE(r$ran), logical(1)))) experiment_wait()
   }
   cbind(units, existing)
 }
 
-# The run of each unit already in the memory (same task, strategy and seed).
+# Units held by other processes: look again in a while.
+experiment_wait <- function() Sys.sleep(getOption("dcf.experiment.poll", 2))
+
+# The claim of a unit, unique across experiments (task names hold the experiment's name).
+experiment_unit_key <- function(unit) {
+  paste("run", unit$task, unit$condition, unit$seed, sep = "|")
+}
+
+# The run of each unit already in the memory (same task, strategy and seed). A failure to
+# read is an error: read as "nothing done", it would run every unit again.
 experiment_existing <- function(units, memory) {
-  runs <- tryCatch(dcf_runs(memory), error = function(e) NULL)
+  runs <- dcf_runs(memory)
   out <- data.frame(run_id = rep(NA_integer_, nrow(units)), status = NA_character_)
-  if (is.null(runs) || nrow(runs) == 0L) return(out)
+  if (nrow(runs) == 0L) return(out)
   for (i in seq_len(nrow(units))) {
     hit <- runs[runs$task == units$task[i] & runs$strategy == units$condition[i] &
                   runs$seed == units$seed[i], , drop = FALSE]
@@ -222,28 +247,73 @@ experiment_map <- function(unit_list, job, memory) {
   }
 }
 
-# One unit, in whatever process runs it: a fresh connection when the memory
-# has a URL (a connection can't travel to another process).
+# One unit, in whatever process runs it: a fresh connection when the memory has a URL (a
+# connection can't travel to another process). The unit runs only under its claim, renewed
+# with the run's heartbeat; looked up again once claimed, it is resumed when a process that
+# is gone left it unfinished. Returns `ran = FALSE` when another process holds the unit.
 experiment_run_unit <- function(unit, job, memory) {
   if (!is.null(job$url)) {
     memory <- dcf_memory(job$url)
     on.exit(dcf_memory_close(memory), add = TRUE)
   }
+  key <- experiment_unit_key(unit)
+  token <- experiment_claim(memory, job, key)
+  if (is.null(token)) return(list(run_id = NA_integer_, ran = FALSE))
+  done <- FALSE
+  on.exit(if (!done) try(memory_claim_release(memory, key, token), silent = TRUE),
+          add = TRUE, after = FALSE)
+  existing <- with_memory_retry(function() experiment_existing(as.data.frame(unit), memory))
+  run_id <- existing$run_id
+  if (!identical(existing$status, "finished")) {
+    run_id <- experiment_run_claimed(unit, job, memory, key, token, run_id)
+  }
+  memory_claim_done(memory, key, token, run_id)
+  done <- TRUE
+  list(run_id = as.integer(run_id), ran = TRUE)
+}
+
+experiment_claim <- function(memory, job, key) {
+  with_memory_retry(function() memory_claim_unit(memory, job$name, key, job$stale_after))
+}
+
+experiment_run_claimed <- function(unit, job, memory, key, token, run_id) {
+  local_beat_hook(every = min(10, job$stale_after / 4), function() {
+    if (!memory_claim_renew(memory, key, token)) {
+      dcf_abort("Another process took unit {.val {key}} over.", class = "run_busy")
+    }
+  })
   objective <- job$objective(unit$target)
   withr::local_options(dcf.verbose = FALSE)
-  run <- if (!is.na(unit$run_id)) {
-    dcf_resume(unit$run_id, objective, memory = memory, progress = FALSE)
+  run <- if (!is.na(run_id)) {
+    dcf_resume(run_id, objective, memory = memory, progress = FALSE,
+               stale_after = job$stale_after)
   } else {
     dcf_optimize(objective, space = grasp_space(), task = unit$task, object = unit$target,
                  strategy = unit$condition, reference = if (is.na(unit$reference_task)) NULL else unit$reference_task,
                  budget = job$budget, seed = unit$seed, progress = FALSE, memory = memory,
                  settings = job$settings)
   }
-  list(run_id = as.integer(run$run_id))
+  run$run_id
 }
 
-experiment_reduce_bounds <- function(tasks, memory, seed) {
+# Each reference's bounds are reduced once, by whichever process claims it; the others wait
+# for the bounds to be stored.
+experiment_reduce_bounds <- function(tasks, memory, seed, job) {
   for (task in tasks) {
-    if (is.null(memory_bounds_load(memory, task))) dcf_reduce_bounds(task, memory, seed = seed)
+    key <- paste("bounds", task, sep = "|")
+    repeat {
+      if (!is.null(with_memory_retry(function() memory_bounds_load(memory, task)))) break
+      token <- experiment_claim(memory, job, key)
+      if (is.null(token)) {
+        experiment_wait()
+        next
+      }
+      ok <- FALSE
+      tryCatch({
+        if (is.null(memory_bounds_load(memory, task))) dcf_reduce_bounds(task, memory, seed = seed)
+        memory_claim_done(memory, key, token)
+        ok <- TRUE
+      }, finally = if (!ok) try(memory_claim_release(memory, key, token), silent = TRUE))
+    }
   }
 }

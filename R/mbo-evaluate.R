@@ -7,7 +7,10 @@
 call_objective <- function(objective, real) {
   start <- Sys.time()
   clock <- proc.time()[["elapsed"]]
-  value <- tryCatch(objective(real), error = function(e) e)
+  # Losing the run to another process (seen by dcf_heartbeat()) stops the run: it is no
+  # failure of the objective.
+  value <- tryCatch(objective(real), dcf_error_run_busy = function(e) stop(e),
+                    error = function(e) e)
   duration <- proc.time()[["elapsed"]] - clock
   error <- NA_character_
   details <- NULL
@@ -22,8 +25,9 @@ call_objective <- function(objective, real) {
   list(raw = value, error = error, duration = duration, time = start, details = details)
 }
 
+# A logical is no score: TRUE would be read as 1, FALSE as 0.
 objective_value_problem <- function(value) {
-  if (!is.numeric(value) && !is.logical(value)) {
+  if (!is.numeric(value) && !identical(value, NA)) {
     return(sprintf("the objective returned %s, not a number", obj_type(value)))
   }
   if (length(value) != 1L) {
@@ -45,4 +49,10 @@ impute_score <- function(settings, scores) {
   if (is.numeric(settings$impute)) return(settings$impute)
   scores <- scores[is.finite(scores)]
   if (length(scores) == 0L) settings$impute_empty else min(scores)
+}
+
+# The id an objective carries: a dcf_objective's id, or its attribute "id"; NULL if none.
+objective_id_of <- function(objective) {
+  id <- if (inherits(objective, "dcf_objective")) objective$id else attr(objective, "id", exact = TRUE)
+  if (is.character(id) && length(id) == 1L && !is.na(id) && nzchar(id)) id else NULL
 }

@@ -49,6 +49,9 @@
 #'   [dcf_object()]), used to find similar tasks; optional.
 #' @param on_error `"impute"` or `"stop"`, see Details.
 #' @param settings [dcf_settings()].
+#' @param objective_id A string that identifies the objective, recorded with the
+#'   run so that [dcf_resume()] can refuse to continue it on another one. By
+#'   default the objective's own id (attribute `"id"`), else its expression.
 #' @returns A `dcf_run` object, see [as.data.frame.dcf_run()].
 #' @family optimisation
 #' @export
@@ -61,20 +64,25 @@
 dcf_optimize <- function(objective, space = grasp_space(), task = NULL, strategy = "raw",
                          budget = dcf_budget(), seed = NULL, progress = interactive(),
                          memory = dcf_memory(), reference = NULL, object = NULL,
-                         on_error = c("impute", "stop"), settings = dcf_settings()) {
+                         on_error = c("impute", "stop"), settings = dcf_settings(),
+                         objective_id = NULL) {
   if (!is.function(objective)) {
     dcf_abort("{.arg objective} must be a function, not {.obj_type_friendly {objective}}.",
               class = "objective")
   }
   check_space(space)
+  memory_check_space_names(space, call = rlang::current_env())
   check_budget(budget, space)
   strategy <- check_strategy(strategy)
   check_seed(seed)
   check_flag(progress)
   on_error <- rlang::arg_match(on_error)
   check_settings(settings)
-  task <- task %||% paste(deparse(substitute(objective), width.cutoff = 60L)[[1]])
+  name <- paste(deparse(substitute(objective), width.cutoff = 60L)[[1]])
+  task <- task %||% name
   check_string(task)
+  objective_id <- objective_id %||% objective_id_of(objective) %||% name
+  check_string(objective_id)
   check_string(reference, allow_null = TRUE)
   check_string(object, allow_null = TRUE)
   check_memory_arg(memory)
@@ -84,6 +92,7 @@ dcf_optimize <- function(objective, space = grasp_space(), task = NULL, strategy
                         space = space, budget = budget, memory = memory, seed = seed)
   ctx <- new_run_context(objective, space, task, strategy, budget, seed, progress,
                          memory, plan, object, on_error, settings)
+  ctx$objective_id <- objective_id
   run_optimization(ctx)
 }
 
@@ -135,23 +144,29 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
 }
 
 # Runs the loop: initial design, infill iterations, final evaluations. Given
-# the records `done` of an interrupted run (ctx$run_id set), it continues it:
-# the seed redraws the same initial design and recorded points are not
-# evaluated again.
+# a run to continue (ctx$run_id set, owned by this process) and its records
+# `done`, possibly none, it continues it: the seed redraws the same initial
+# design and recorded points are not evaluated again.
 run_optimization <- function(ctx, done = list()) {
   local_infill_optimizer()
   local_quiet_mlr()
-  if (length(done) == 0L) ctx$run_id <- record_run_start(ctx)
+  if (is.na(ctx$run_id)) ctx$run_id <- record_run_start(ctx)
+  local_active_run(ctx)
   ctx$records <- done
   n_design_done <- sum(vapply(done, function(r) r$phase %in% c("init", "transfer"), logical(1)))
 
   bar <- start_progress(ctx, already = length(done))
 
   # A run that stops early is marked in the memory so it can be resumed:
-  # calling handlers see the condition without unwinding it.
+  # calling handlers see the condition without unwinding it. A run another
+  # process took over is no longer this one's to mark.
   result <- withCallingHandlers(
     interrupt = function(cnd) record_run_status(ctx, "interrupted"),
-    error = function(cnd) record_run_status(ctx, "failed", conditionMessage(cnd)),
+    error = function(cnd) {
+      if (!inherits(cnd, "dcf_error_run_busy")) {
+        record_run_status(ctx, "failed", conditionMessage(cnd))
+      }
+    },
     withr::with_seed(ctx$seed, .rng_kind = "Mersenne-Twister",
                              .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection", {
     design <- initial_design(ctx)

@@ -19,7 +19,8 @@ run_info <- function(ctx) {
     transfer = transfer_frame(ctx),
     settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
                  list(plan_notes = ctx$plan$notes)),
-    trials = ctx$plan$trials %||% NA_integer_
+    trials = ctx$plan$trials %||% NA_integer_,
+    objective_id = ctx$objective_id
   )
 }
 
@@ -31,6 +32,7 @@ transfer_frame <- function(ctx) {
 
 record_evaluation <- function(ctx, ev) {
   if (!is.null(ctx$memory)) memory_record_evaluation(ctx$memory, ctx$run_id, ev)
+  run_beat_hooks()
   invisible(ev)
 }
 
@@ -41,16 +43,92 @@ record_run_finish <- function(ctx, result) {
   invisible(result)
 }
 
-# Marking a stopped run must never hide why it stopped (the memory itself may
-# be what failed), so a failure to mark it is only a warning.
+# Marking a stopped run must never hide why it stopped (the memory itself may be what
+# failed), so a failure to mark it is only a warning. A process that lost the run to another
+# one leaves its status alone.
 record_run_status <- function(ctx, status, error = NA_character_) {
   if (is.null(ctx$memory) || is.na(ctx$run_id)) return(invisible(FALSE))
   tryCatch(
-    memory_run_status(ctx$memory, ctx$run_id, status, error = error),
+    memory_run_release(ctx$memory, ctx$run_id, status, error = error),
+    dcf_error_run_busy = function(e) NULL,
     error = function(e) {
       dcf_warn("Could not mark run {ctx$run_id} as {status} in the memory: {conditionMessage(e)}",
                class = "memory")
     }
   )
   invisible(TRUE)
+}
+
+# ---- Heartbeats ---------------------------------------------------------------------------
+# A run's heartbeat moves with each recorded evaluation. An evaluation that takes longer than
+# a resume's `stale_after` (a simulator's episode) calls dcf_heartbeat() now and then, so no
+# other process takes the run for abandoned. Other owners (an experiment's claim on its unit)
+# beat along through hooks.
+
+#' Tell other processes that the running optimisation is alive
+#'
+#' Every recorded evaluation updates the run's heartbeat in the memory; a run whose
+#' heartbeat is older than `stale_after` seconds may be taken over by [dcf_resume()] in
+#' another process, and an experiment's unit by another worker of [dcf_experiment()]. An
+#' objective whose evaluations take longer than that (a long simulation, a robot's episode)
+#' calls `dcf_heartbeat()` every few seconds or minutes; the call is cheap, writes at most
+#' every `getOption("dcf.heartbeat_every", 10)` seconds, and does nothing outside a run or
+#' for a run with no memory.
+#'
+#' @returns `TRUE` when a heartbeat was written, `FALSE` otherwise, invisibly. When another
+#'   process has taken the run over (with `force = TRUE`), an error of class
+#'   `dcf_error_run_busy`, which stops the run without changing its status.
+#' @family optimisation
+#' @export
+#' @examples
+#' slow <- function(x) {
+#'   for (step in 1:3) {
+#'     Sys.sleep(0.01) # a long simulation, step by step
+#'     dcf_heartbeat()
+#'   }
+#'   sum(x)
+#' }
+#' slow(c(a = 1, b = 2))
+dcf_heartbeat <- function() {
+  active <- the$active_run
+  every <- getOption("dcf.heartbeat_every", 10)
+  if (is.null(active) || now_seconds() - active$last < every) return(invisible(FALSE))
+  active$last <- now_seconds()
+  memory_run_heartbeat(active$memory, active$run_id)
+  run_beat_hooks(force = TRUE)
+  invisible(TRUE)
+}
+
+# The run this process is evaluating, for dcf_heartbeat(), until `frame` ends.
+local_active_run <- function(ctx, frame = parent.frame()) {
+  old <- the$active_run
+  if (!is.null(ctx$memory) && !is.na(ctx$run_id)) {
+    active <- new.env(parent = emptyenv())
+    active$memory <- ctx$memory
+    active$run_id <- ctx$run_id
+    active$last <- now_seconds()
+    the$active_run <- active
+  }
+  withr::defer(the$active_run <- old, envir = frame)
+}
+
+# Other heartbeats that follow the run's (an experiment's claim on its unit): `f()` is
+# called at most every `every` seconds while `frame` lasts.
+local_beat_hook <- function(f, every = 10, frame = parent.frame()) {
+  hook <- new.env(parent = emptyenv())
+  hook$f <- f
+  hook$every <- every
+  hook$last <- now_seconds()
+  old <- the$beat_hooks
+  the$beat_hooks <- c(old, list(hook))
+  withr::defer(the$beat_hooks <- old, envir = frame)
+}
+
+run_beat_hooks <- function(force = FALSE) {
+  for (hook in the$beat_hooks) {
+    if (force || now_seconds() - hook$last >= hook$every) {
+      hook$last <- now_seconds()
+      hook$f()
+    }
+  }
 }

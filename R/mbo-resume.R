@@ -16,6 +16,17 @@
 #' @param objective The same objective as the original run (the memory stores
 #'   results, not code).
 #' @param memory The [dcf_memory()] holding the run.
+#' @param objective_id The objective's id; by default the id the objective
+#'   carries (attribute `"id"`), if any. When both it and the run's recorded
+#'   id are known and differ, the resume is refused (`dcf_error_objective_mismatch`).
+#' @param stale_after A running run is taken over only when its process is
+#'   provably gone: on this host, its process is dead or its pid now belongs
+#'   to another process; on any host, its heartbeat is older than
+#'   `stale_after` seconds. Otherwise the resume fails with an error of class
+#'   `dcf_error_run_busy` that names the owner.
+#' @param force Take the run even from a live owner, and even with another
+#'   objective than the recorded one. The former owner then stops at its next
+#'   write with `dcf_error_run_busy`, leaving the run's status alone.
 #' @inheritParams dcf_optimize
 #' @returns A `dcf_run`, as [dcf_optimize()].
 #' @family optimisation
@@ -37,7 +48,8 @@
 #' table(as.data.frame(run)$phase)
 #' }
 dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = interactive(),
-                       on_error = c("impute", "stop")) {
+                       on_error = c("impute", "stop"), objective_id = NULL,
+                       stale_after = 600, force = FALSE) {
   check_count(run_id, min = 1)
   if (!is.function(objective)) {
     dcf_abort("{.arg objective} must be a function, not {.obj_type_friendly {objective}}.",
@@ -49,6 +61,10 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
   check_memory_arg(memory)
   check_flag(progress)
   on_error <- rlang::arg_match(on_error)
+  objective_id <- objective_id %||% objective_id_of(objective)
+  check_string(objective_id, allow_null = TRUE)
+  check_number(stale_after, min = 0)
+  check_flag(force)
 
   info <- memory_run_info(memory, run_id)
   if (identical(info$status, "finished")) {
@@ -56,17 +72,31 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                 i = "Read it with {.code dcf_iterations(memory, run_id = {run_id})}."),
               class = "resume")
   }
-  done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
+  check_same_objective(run_id, info$objective_id, objective_id, force)
   plan <- resumed_plan(info)
   settings <- resumed_settings(info$settings)
   ctx <- new_run_context(objective, info$space, info$task, info$strategy,
                          dcf_budget(init = info$budget$init, infill = info$budget$infill,
                                     final = info$budget$final, transfer = info$budget$transfer),
                          info$seed, progress, memory, plan, info$object, on_error, settings)
+  ctx$objective_id <- info$objective_id
+  # Taken over first, read after: no other process writes to the run from now on.
+  memory_run_claim(memory, run_id, stale_after = stale_after, force = force)
   ctx$run_id <- info$run_id
-  memory_run_status(memory, run_id, "running")
+  done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
   dcf_inform("Resuming run {run_id} of {.val {info$task}} after {length(done)} recorded evaluation{?s}.")
   run_optimization(ctx, done = done)
+}
+
+# A run continued on another objective would mix two tasks' scores in one run, and in
+# everything later learnt from it.
+check_same_objective <- function(run_id, recorded, given, force, call = rlang::caller_env()) {
+  known <- !is.null(recorded) && !is.na(recorded) && !is.null(given)
+  if (!known || identical(recorded, given) || force) return(invisible())
+  dcf_abort(c("Run {run_id} was recorded with another objective.",
+              x = "Recorded: {.val {recorded}}; given: {.val {given}}.",
+              i = "Give the run's own objective, or {.code force = TRUE} to mix them anyway."),
+            class = c("objective_mismatch", "objective"), call = call)
 }
 
 # Memory rows (dcf_iterations() columns) back into the loop's records.

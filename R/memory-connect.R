@@ -40,13 +40,28 @@ dcf_memory <- function(url = NULL) {
   if (inherits(url, "DBIConnection")) {
     return(memory_open(memory_spec_connection(url)))
   }
-  if (is.null(url)) url <- memory_default_url()
+  if (is.null(url)) return(memory_default())
   if (!(is.character(url) && length(url) == 1L && !is.na(url) && nzchar(url))) {
     dcf_abort(paste("{.arg url} must be a memory URL or a DBI connection,",
                     "not {.obj_type_friendly {url}}."),
               class = "memory_url")
   }
   memory_open(memory_parse_url(url))
+}
+
+# The default memory (`memory = dcf_memory()` in every signature) is opened once per URL and
+# process and then shared: a loop of runs would otherwise open a connection per call, which
+# only the garbage collector closes, and pile connections up on a PostgreSQL server.
+memory_default <- function() {
+  url <- memory_default_url()
+  cached <- the$default_memories[[url]]
+  usable <- !is.null(cached) && !isTRUE(cached$closed) && identical(cached$pid, Sys.getpid()) &&
+    DBI::dbIsValid(cached$con)
+  if (usable) return(cached)
+  memory <- dcf_memory(url)
+  if (is.null(the$default_memories)) the$default_memories <- list()
+  the$default_memories[[url]] <- memory
+  memory
 }
 
 memory_default_url <- function() {
@@ -83,16 +98,20 @@ memory_parse_url <- function(url, call = rlang::caller_env()) {
             class = "memory_url", call = call)
 }
 
+# A password should be percent-encoded; one that is not, with "/", "@" or ":" in it, is still
+# read whole (the last "@" ends it) rather than split into a host or port that error messages
+# would show.
 memory_parse_postgres_url <- function(url, call = rlang::caller_env()) {
-  pattern <- paste0(
-    "^postgres(?:ql)?://",
-    "(?:([^:@/]*)(?::([^@/]*))?@)?", # user and password
-    "(\\[[^]/]*\\]|[^:/?]*)",         # host, or [IPv6 address]
-    "(?::([^/?]*))?",                # port
-    "/([^?]+)",                      # database
+  tail <- paste0(
+    "(\\[[^]/@]*\\]|[^:/?@]*)",        # host, or [IPv6 address]
+    "(?::([^/?@]*))?",               # port
+    "/([^?@]*)",                     # database (may be empty: a service file names it)
     "(?:[?](.*))?$"                  # libpq parameters
   )
-  m <- regmatches(url, regexec(pattern, url, perl = TRUE))[[1]]
+  strict <- paste0("^postgres(?:ql)?://(?:([^:@/]*)(?::([^@/]*))?@)?", tail)
+  loose <- paste0("^postgres(?:ql)?://(?:([^:@/]*)(?::(.*))?@)?", tail)
+  m <- regmatches(url, regexec(strict, url, perl = TRUE))[[1]]
+  if (length(m) == 0L) m <- regmatches(url, regexec(loose, url, perl = TRUE))[[1]]
   if (length(m) == 0L) {
     dcf_abort(c(paste("A PostgreSQL memory URL must look like",
                       "{.code postgresql://user:password@host:port/dbname}."),
@@ -151,7 +170,13 @@ memory_open <- function(spec, call = rlang::caller_env()) {
   memory <- new_memory(con, spec, owned)
   ok <- FALSE
   on.exit(if (!ok) dcf_memory_close(memory))
-  memory_configure(memory)
+  # A file that is not a SQLite database fails at its first statement, in the driver.
+  tryCatch(memory_configure(memory), error = function(e) {
+    dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
+                x = memory_redact_message(conditionMessage(e), spec),
+                i = if (spec$dialect == "sqlite") "Is it a SQLite database?"),
+              class = "memory_connect", call = call)
+  })
   memory_migrate(memory)
   ok <- TRUE
   memory
@@ -166,7 +191,7 @@ memory_connect <- function(spec, call = rlang::caller_env()) {
     dcf_error = function(e) stop(e),
     error = function(e) {
       dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-                  x = conditionMessage(e)),
+                  x = memory_redact_message(conditionMessage(e), spec)),
                 class = "memory_connect", call = call)
     }
   )
@@ -217,7 +242,9 @@ new_memory <- function(con, spec, owned) {
   memory$path <- spec$path
   memory$args <- spec$args
   memory$owned <- owned
+  memory$pid <- Sys.getpid()
   memory$spaces <- list()
+  memory$tokens <- list()
   class(memory) <- "dcf_memory"
   if (owned) reg.finalizer(memory, memory_finalize, onexit = TRUE)
   memory
@@ -250,9 +277,17 @@ memory_url <- function(memory) {
   memory$url
 }
 
+# Any "scheme://user:password@": the password runs to the last "@", whatever it holds.
 memory_redact_url <- function(url) {
   if (is.null(url)) return("a DBI connection")
-  sub("^(postgres(ql)?://[^:@/]*):[^@/]*@", "\\1:****@", url)
+  sub("^([A-Za-z][A-Za-z0-9+.-]*://[^:@/]*):.*@", "\\1:****@", url)
+}
+
+# A driver's message with the password, if it ever shows it, masked.
+memory_redact_message <- function(msg, spec) {
+  password <- spec$args$password
+  if (is.null(password) || !nzchar(password)) return(msg)
+  gsub(password, "****", msg, fixed = TRUE)
 }
 
 #' Close the long-term memory

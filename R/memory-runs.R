@@ -5,32 +5,37 @@
 
 memory_phases <- c("init", "transfer", "infill", "final")
 
-# Records a new run, status "running", and returns its integer id. Creates the task (and
-# its object) when the memory doesn't know it yet.
+# Records a new run, status "running", owned by this process (the memory object holds the
+# token), and returns its integer id. Creates the task (and its object) when the memory
+# doesn't know it yet.
 memory_run_start <- function(memory, info, call = rlang::caller_env()) {
   check_memory(memory, call = call)
   info <- memory_check_run_info(info, call)
   task_id <- memory_task_ensure(memory, info$task, info$space, info$object, call = call)
   now <- now_seconds()
   versions <- memory_versions()
+  owner <- memory_new_owner()
   params <- list(
     task_id, info$strategy, sql_value(info$reference), now, now,
     sql_value(as.integer(info$seed), "integer"), info$budget$init, info$budget$infill,
     info$budget$final, info$budget$transfer, sql_value(as.integer(info$trials), "integer"),
     json_pack(info$bounds),
     json_pack(info$transfer), json_pack(info$settings), versions[["dcf"]],
-    versions[["mlrMBO"]], memory_host(), Sys.getpid()
+    versions[["mlrMBO"]], owner$host, owner$pid, owner$token, sql_value(owner$started),
+    sql_value(info$objective_id)
   )
   sql <- paste(
     "INSERT INTO runs (task_id, strategy, reference_task, status, started_at, heartbeat_at,",
     "seed, budget_init, budget_infill, budget_final, budget_transfer, trials, bounds,",
-    "transfer, settings, dcf_version, mlrmbo_version, host, pid) VALUES ($1, $2, $3,",
-    "'running', $4, $5, $6, $7, $8, $9, $10, $11, $12, $13, $14, $15, $16, $17, $18)"
+    "transfer, settings, dcf_version, mlrmbo_version, host, pid, owner_token, owner_started,",
+    "objective_id) VALUES ($1, $2, $3, 'running', $4, $5, $6, $7, $8, $9, $10, $11, $12,",
+    "$13, $14, $15, $16, $17, $18, $19, $20, $21)"
   )
   run_id <- memory_do(memory, transaction = TRUE, call = call, function() {
     db_insert_id(memory, sql, params, "run_id")
   })
   memory$spaces[[as.character(run_id)]] <- info$space
+  memory_hold_token(memory, run_id, owner$token)
   run_id
 }
 
@@ -44,6 +49,7 @@ memory_check_run_info <- function(info, call) {
   check_string(info$object, arg = "info$object", allow_null = TRUE, call = call)
   check_string(info$strategy, arg = "info$strategy", call = call)
   check_string(info$reference, arg = "info$reference", allow_null = TRUE, call = call)
+  check_string(info$objective_id, arg = "info$objective_id", allow_null = TRUE, call = call)
   if (!(length(info$seed) == 1L && is.na(info$seed))) {
     check_seed(info$seed, arg = "info$seed", call = call)
   }
@@ -107,8 +113,6 @@ memory_versions <- function() {
   c(dcf = version("dcf"), mlrMBO = version("mlrMBO"))
 }
 
-memory_host <- function() Sys.info()[["nodename"]]
-
 # The task space a run's evaluations are stored on, cached per memory.
 memory_run_space <- function(memory, run_id, call = rlang::caller_env()) {
   key <- as.character(run_id)
@@ -127,9 +131,13 @@ memory_abort_no_run <- function(run_id, call) {
   dcf_abort("Run {run_id} is not in the memory.", class = "memory", call = call)
 }
 
-# Commits one evaluation, and the run's heartbeat, in one transaction. Locking the run's row
-# first serialises writers of one run, so a recorded iteration is refused, never doubled.
-memory_record_evaluation <- function(memory, run_id, ev, call = rlang::caller_env()) {
+# Commits one evaluation, and the run's heartbeat, in one transaction. The heartbeat's
+# UPDATE checks the owner's token and locks the run's row: writers of one run are
+# serialised, a recorded iteration is refused, never doubled, and a process that lost the
+# run writes nothing.
+memory_record_evaluation <- function(memory, run_id, ev,
+                                     token = memory_held_token(memory, run_id),
+                                     call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_count(run_id, min = 1, call = call)
   run_id <- as.integer(run_id)
@@ -142,7 +150,7 @@ memory_record_evaluation <- function(memory, run_id, ev, call = rlang::caller_en
   )
   exists <- function() memory_evaluation_exists(memory, run_id, row$iteration)
   memory_do(memory, transaction = TRUE, done = exists, call = call, function() {
-    memory_touch_running(memory, run_id, call)
+    memory_touch_running(memory, run_id, token, call)
     if (exists()) {
       dcf_abort("Iteration {row$iteration} of run {run_id} is already in the memory.",
                 class = "memory", call = call)
@@ -213,32 +221,59 @@ memory_evaluation_exists <- function(memory, run_id, iteration) {
               list(run_id, iteration))) > 0L
 }
 
-# Updates the heartbeat of a running run and fails when the run is not running.
-memory_touch_running <- function(memory, run_id, call) {
+# Updates the heartbeat of a running run, in one statement that checks the owner's token.
+# No row updated: the run is unknown, no longer running, or another process owns it now.
+memory_touch_running <- function(memory, run_id, token, call) {
   n <- db_exec(memory, paste("UPDATE runs SET heartbeat_at = $1",
-                             "WHERE run_id = $2 AND status = 'running'"),
-               list(now_seconds(), run_id))
-  if (n == 0L) {
-    status <- db_get(memory, "SELECT status FROM runs WHERE run_id = $1", list(run_id))$status
-    if (length(status) == 0L) memory_abort_no_run(run_id, call)
-    dcf_abort("Run {run_id} is {.val {status}}, not {.val running}.", class = "memory",
-              call = call)
-  }
+                             "WHERE run_id = $2 AND status = 'running' AND owner_token = $3"),
+               list(now_seconds(), run_id, sql_token(token)))
+  if (n == 0L) memory_abort_not_owner(memory, run_id, token, call)
 }
 
-# For evaluations that take long: tells readers the run's process is alive.
-memory_run_heartbeat <- function(memory, run_id, call = rlang::caller_env()) {
+# A token as the SQL compares it: a run without owner has none, which no token equals.
+sql_token <- function(token) if (length(token) == 0L || is.na(token)) "" else token
+
+memory_abort_not_owner <- function(memory, run_id, token, call) {
+  row <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
+                         WHERE run_id = $1", list(run_id))
+  if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
+  if (!identical(row$owner_token, token)) memory_abort_busy(run_id, row, lost = TRUE, call)
+  dcf_abort("Run {run_id} is {.val {row$status}}, not {.val running}.", class = "memory",
+            call = call)
+}
+
+# The run belongs to another process: the condition names it (fields `run_id`, `owner`).
+memory_abort_busy <- function(run_id, row, lost = FALSE, call = rlang::caller_env()) {
+  owner <- owner_describe(row)
+  msg <- if (lost) {
+    c("This process no longer owns run {run_id}: another process took it over.",
+      i = "Its owner now: {owner}.", i = "Nothing more was written; the run's status is kept.")
+  } else {
+    c("Run {run_id} belongs to a live process ({owner}).",
+      i = paste("A run is resumed only when its owner is gone: dead, or silent for",
+                "{.arg stale_after} seconds; {.code force = TRUE} takes it anyway."))
+  }
+  dcf_abort(msg, class = "run_busy", run_id = run_id,
+            owner = list(host = row$host, pid = row$pid, heartbeat_at = row$heartbeat_at),
+            call = call)
+}
+
+# For evaluations that take long: tells readers the run's process is alive. Fails with
+# dcf_error_run_busy when another process took the run over.
+memory_run_heartbeat <- function(memory, run_id, token = memory_held_token(memory, run_id),
+                                 call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_count(run_id, min = 1, call = call)
   run_id <- as.integer(run_id)
   memory_do(memory, transaction = TRUE, call = call, function() {
-    memory_touch_running(memory, run_id, call)
+    memory_touch_running(memory, run_id, token, call)
   })
   invisible(run_id)
 }
 
 # Stores the run's optimised parameter set in the procedural memory and marks it finished.
-memory_run_finish <- function(memory, run_id, result, call = rlang::caller_env()) {
+memory_run_finish <- function(memory, run_id, result, token = memory_held_token(memory, run_id),
+                              call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_count(run_id, min = 1, call = call)
   run_id <- as.integer(run_id)
@@ -257,7 +292,7 @@ memory_run_finish <- function(memory, run_id, result, call = rlang::caller_env()
   )
   done <- function() identical(memory_run_status_of(memory, run_id), "finished")
   memory_do(memory, transaction = TRUE, done = done, call = call, function() {
-    memory_touch_running(memory, run_id, call)
+    memory_touch_running(memory, run_id, token, call)
     db_exec(memory, paste(
       "INSERT INTO results (run_id, unit_params, real_params, predicted, final_mean,",
       "created_at) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (run_id) DO UPDATE SET",
@@ -266,7 +301,8 @@ memory_run_finish <- function(memory, run_id, result, call = rlang::caller_env()
       "created_at = excluded.created_at"
     ), params)
     db_exec(memory, paste("UPDATE runs SET status = 'finished', ended_at = $1, error = NULL",
-                          "WHERE run_id = $2"), list(now, run_id))
+                          "WHERE run_id = $2 AND status = 'running' AND owner_token = $3"),
+            list(now, run_id, sql_token(token)))
   })
   invisible(run_id)
 }
@@ -275,38 +311,78 @@ memory_run_status_of <- function(memory, run_id) {
   db_get(memory, "SELECT status FROM runs WHERE run_id = $1", list(run_id))$status
 }
 
-# Marks a run failed or interrupted (with the error), or running again: a resumed run then
-# belongs to this process (host, pid, heartbeat). A finished run stays finished.
-memory_run_status <- function(memory, run_id, status, error = NA,
-                              call = rlang::caller_env()) {
+# The owner marks its run failed or interrupted (with the error): one conditional statement,
+# so a process that lost the run, or a finished run, is never changed. Returns TRUE when the
+# status was set; a run this process doesn't own is a dcf_error_run_busy.
+memory_run_release <- function(memory, run_id, status, error = NA,
+                               token = memory_held_token(memory, run_id),
+                               call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_count(run_id, min = 1, call = call)
   run_id <- as.integer(run_id)
-  allowed <- c("running", "failed", "interrupted")
+  allowed <- c("failed", "interrupted")
   if (!(is.character(status) && length(status) == 1L && status %in% allowed)) {
     dcf_abort("{.arg status} must be one of {.or {.val {allowed}}}.", class = "argument",
               call = call)
   }
   error <- memory_check_text(error, "error", call)
-  now <- now_seconds()
   memory_do(memory, transaction = TRUE, call = call, function() {
-    current <- memory_run_status_of(memory, run_id)
-    if (length(current) == 0L) memory_abort_no_run(run_id, call)
-    if (current == "finished") {
-      dcf_abort("Run {run_id} is finished; its status can't change.", class = "memory",
-                call = call)
-    }
-    if (status == "running") {
-      db_exec(memory, paste(
-        "UPDATE runs SET status = 'running', ended_at = NULL, error = NULL,",
-        "heartbeat_at = $1, host = $2, pid = $3 WHERE run_id = $4"
-      ), list(now, memory_host(), Sys.getpid(), run_id))
-    } else {
-      db_exec(memory, paste("UPDATE runs SET status = $1, ended_at = $2, error = $3",
-                            "WHERE run_id = $4"), list(status, now, error, run_id))
+    n <- db_exec(memory, paste(
+      "UPDATE runs SET status = $1, ended_at = $2, error = $3",
+      "WHERE run_id = $4 AND status = 'running' AND owner_token = $5"
+    ), list(status, now_seconds(), error, run_id, sql_token(token)))
+    if (n == 0L) {
+      row <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
+                             WHERE run_id = $1", list(run_id))
+      if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
+      if (identical(row$status, "finished")) {
+        dcf_abort("Run {run_id} is finished; its status can't change.", class = "memory",
+                  call = call)
+      }
+      if (!identical(row$owner_token, token)) memory_abort_busy(run_id, row, lost = TRUE, call)
     }
   })
   invisible(run_id)
+}
+
+# Takes a run over for this process, e.g. to resume it: only when its owner let it go
+# (failed, interrupted) or is provably gone (see owner_gone_reason()), or with `force`.
+# Atomic: the UPDATE sets the new owner only if the run's status, token and heartbeat are
+# still those judged, so of two processes taking one run, one wins and the other gets a
+# dcf_error_run_busy. Returns the new token (held by the memory object) invisibly.
+memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
+                             call = rlang::caller_env()) {
+  check_memory(memory, call = call)
+  check_count(run_id, min = 1, call = call)
+  check_number(stale_after, min = 0, call = call)
+  check_flag(force, call = call)
+  run_id <- as.integer(run_id)
+  owner <- memory_new_owner()
+  memory_do(memory, transaction = TRUE, call = call, function() {
+    row <- db_get(memory, paste("SELECT status, owner_token, host, pid, owner_started,",
+                                "heartbeat_at FROM runs WHERE run_id = $1"), list(run_id))
+    if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
+    if (identical(row$status, "finished")) {
+      dcf_abort("Run {run_id} is finished; it can't be taken over.", class = "memory",
+                call = call)
+    }
+    free <- force || row$status != "running" || !is.na(owner_gone_reason(row, stale_after))
+    if (!free) memory_abort_busy(run_id, row, call = call)
+    n <- db_exec(memory, paste(
+      "UPDATE runs SET status = 'running', ended_at = NULL, error = NULL, heartbeat_at = $1,",
+      "host = $2, pid = $3, owner_started = $4, owner_token = $5",
+      "WHERE run_id = $6 AND status = $7 AND COALESCE(owner_token, '') = $8",
+      "AND heartbeat_at = $9"
+    ), list(now_seconds(), owner$host, owner$pid, sql_value(owner$started), owner$token,
+            run_id, row$status, sql_token(row$owner_token), row$heartbeat_at))
+    if (n == 0L) {
+      now <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
+                             WHERE run_id = $1", list(run_id))
+      memory_abort_busy(run_id, now, call = call)
+    }
+  })
+  memory_hold_token(memory, run_id, owner$token)
+  invisible(owner$token)
 }
 
 # Everything about a run that dcf_resume() needs to continue it, as a list.
@@ -348,6 +424,7 @@ memory_run_info <- function(memory, run_id, call = rlang::caller_env()) {
     settings = json_unpack(row$settings), trials = row$trials,
     started_at = as_time(row$started_at), ended_at = as_time(row$ended_at),
     heartbeat_at = as_time(row$heartbeat_at), host = row$host, pid = row$pid,
+    owner_started = row$owner_started, objective_id = row$objective_id,
     dcf_version = row$dcf_version, mlrmbo_version = row$mlrmbo_version,
     n_evaluations = as.integer(row$n_evaluations),
     last_iteration = if (is.na(row$last_iteration)) 0L else as.integer(row$last_iteration),
@@ -367,27 +444,20 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
   memory_iterations_query(memory, run_id, details = TRUE, space = space, call = call)
 }
 
-# Runs a resume can pick up: interrupted ones, and running ones whose process is gone (this
-# host, no such process) or silent (no heartbeat for `stale_after` seconds).
+# Runs a resume can pick up: interrupted ones, and running ones whose owner is provably gone
+# (see owner_gone_reason()).
 memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
                                   call = rlang::caller_env()) {
   check_number(stale_after, min = 0, call = call)
   runs <- dcf_runs(memory, task = task)
   runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
-  silent <- as.numeric(runs$heartbeat_at) < now_seconds() - stale_after
-  gone <- runs$host == memory_host() & !vapply(runs$pid, process_alive, logical(1))
-  runs[runs$status == "interrupted" | silent | gone, , drop = FALSE]
-}
-
-# Linux: a zombie (killed, not yet reaped) counts as gone. Elsewhere, signal 0 probes.
-process_alive <- function(pid) {
-  if (is.na(pid)) return(FALSE)
-  stat <- file.path("/proc", pid, "stat")
-  if (dir.exists("/proc/self")) {
-    if (!file.exists(stat)) return(FALSE)
-    state <- tryCatch(strsplit(sub("^.*\\) ", "", readLines(stat, 1L)), " ")[[1]][[1]],
-                      error = function(e) "X")
-    return(!state %in% c("Z", "X"))
-  }
-  isTRUE(tools::pskill(pid, 0L))
+  owners <- memory_do(memory, call = call, function() {
+    db_get(memory, "SELECT run_id, owner_started FROM runs WHERE status = 'running'")
+  })
+  gone <- vapply(seq_len(nrow(runs)), function(i) {
+    row <- as.list(runs[i, c("host", "pid", "heartbeat_at")])
+    row$owner_started <- owners$owner_started[match(runs$run_id[i], owners$run_id)]
+    runs$status[i] == "interrupted" || !is.na(owner_gone_reason(row, stale_after))
+  }, logical(1))
+  runs[gone, , drop = FALSE]
 }

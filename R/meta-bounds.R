@@ -104,6 +104,8 @@
 dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w = 0.15,
                               probs = c(0.05, 0.95), nrepl = 2000, seed = NULL, scope = NULL) {
   check_tasks(task)
+  # A task named twice would count its evaluations twice.
+  task <- unique(task)
   check_reduction_settings(top, alpha_dm, alpha_w, probs, nrepl, seed)
   check_string(scope, allow_null = TRUE)
   check_memory(memory)

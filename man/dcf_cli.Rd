@@ -35,7 +35,15 @@ table, tests and figures (\code{\link[=dcf_report]{dcf_report()}}).
 \details{
 Run \verb{dcf <command> --help} for a command's options. The memory is
 \verb{--memory URL}, else the environment variable \code{DCF_MEMORY_URL}, else the
-default SQLite file (see \code{\link[=dcf_memory]{dcf_memory()}}).
+default SQLite file (see \code{\link[=dcf_memory]{dcf_memory()}}). Keep passwords out of \code{--memory}:
+every user of the machine sees a command's arguments. Put the URL in
+\code{DCF_MEMORY_URL}, or leave the password out of the URL and let PostgreSQL
+find it in its password file (\verb{~/.pgpass}, or \code{PGPASSFILE}) or a service
+file (\verb{postgresql:///?service=name}).
+
+A run records its objective: \code{toy}, or the R file's path and SHA-256.
+\verb{dcf resume --run N} continues the run on that objective and refuses
+another one (or a file that changed since) unless \code{--force}.
 }
 \examples{
 dcf_cli("--help")

@@ -15,7 +15,8 @@ dcf_experiment(
   seed = 1,
   name = "dcf",
   reference_runs = runs,
-  settings = dcf_settings()
+  settings = dcf_settings(),
+  stale_after = 600
 )
 }
 \arguments{
@@ -48,6 +49,10 @@ memory.}
 \item{reference_runs}{Raw runs per reference object.}
 
 \item{settings}{\code{\link[=dcf_settings]{dcf_settings()}} for every run.}
+
+\item{stale_after}{Seconds without a heartbeat after which another process
+takes over a unit (and its run); see \code{\link[=dcf_heartbeat]{dcf_heartbeat()}} for objectives
+whose evaluations take longer.}
 }
 \value{
 A \code{dcf_experiment} object: the settings and a data frame \code{runs}
@@ -71,6 +76,15 @@ worker opens its own connection to \code{memory}, which must then be a file or a
 server, not \verb{sqlite::memory:}. Re-running the same call skips finished runs
 and resumes interrupted ones. Progress is reported through progressr when it
 is installed (wrap the call in \code{progressr::with_progress()}).
+
+Several processes, on one machine or many, may run the same call on one
+shared memory (PostgreSQL): each unit (a run, or a reference's bounds
+reduction) is claimed in the memory before it runs, so the processes split
+the units and none runs twice. A process that finds every remaining unit
+claimed by others waits for them; a claim whose owner is gone (its process
+died on this host, or it has been silent for \code{stale_after} seconds) is
+taken over, and its run resumed. Every call returns the whole protocol. See
+\code{vignette("shared-memory")} for a cluster of machines.
 }
 \examples{
 \donttest{

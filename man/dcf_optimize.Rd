@@ -16,7 +16,8 @@ dcf_optimize(
   reference = NULL,
   object = NULL,
   on_error = c("impute", "stop"),
-  settings = dcf_settings()
+  settings = dcf_settings(),
+  objective_id = NULL
 )
 }
 \arguments{
@@ -54,6 +55,10 @@ to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_simi
 \item{on_error}{\code{"impute"} or \code{"stop"}, see Details.}
 
 \item{settings}{\code{\link[=dcf_settings]{dcf_settings()}}.}
+
+\item{objective_id}{A string that identifies the objective, recorded with the
+run so that \code{\link[=dcf_resume]{dcf_resume()}} can refuse to continue it on another one. By
+default the objective's own id (attribute \code{"id"}), else its expression.}
 }
 \value{
 A \code{dcf_run} object, see \code{\link[=as.data.frame.dcf_run]{as.data.frame.dcf_run()}}.
@@ -93,6 +98,7 @@ run
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_heartbeat}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}},
 \code{\link{dcf_settings}()}

@@ -9,7 +9,10 @@ dcf_resume(
   objective,
   memory = dcf_memory(),
   progress = interactive(),
-  on_error = c("impute", "stop")
+  on_error = c("impute", "stop"),
+  objective_id = NULL,
+  stale_after = 600,
+  force = FALSE
 )
 }
 \arguments{
@@ -23,6 +26,20 @@ results, not code).}
 \item{progress}{Show a progress bar.}
 
 \item{on_error}{\code{"impute"} or \code{"stop"}, see Details.}
+
+\item{objective_id}{The objective's id; by default the id the objective
+carries (attribute \code{"id"}), if any. When both it and the run's recorded
+id are known and differ, the resume is refused (\code{dcf_error_objective_mismatch}).}
+
+\item{stale_after}{A running run is taken over only when its process is
+provably gone: on this host, its process is dead or its pid now belongs
+to another process; on any host, its heartbeat is older than
+\code{stale_after} seconds. Otherwise the resume fails with an error of class
+\code{dcf_error_run_busy} that names the owner.}
+
+\item{force}{Take the run even from a live owner, and even with another
+objective than the recorded one. The former owner then stops at its next
+write with \code{dcf_error_run_busy}, leaving the run's status alone.}
 }
 \value{
 A \code{dcf_run}, as \code{\link[=dcf_optimize]{dcf_optimize()}}.
@@ -57,6 +74,7 @@ table(as.data.frame(run)$phase)
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_heartbeat}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_run}},
 \code{\link{dcf_settings}()}

@@ -54,3 +54,23 @@ wait_for_evaluations <- function(url, n, timeout = 120) {
   }
 }
 
+
+# Resumes run `run_id` of the SQLite file or server at `url` with a slow objective, and
+# tells how it ended: "finished", or the class of its dcf error.
+resume_worker <- function(pkg, url, run_id, start_file) {
+  if (nzchar(pkg)) {
+    pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+  } else {
+    library(dcf)
+  }
+  while (!file.exists(start_file)) Sys.sleep(0.01)
+  slow <- function(x) {
+    Sys.sleep(0.2)
+    sum(x)
+  }
+  memory <- dcf::dcf_memory(url)
+  tryCatch({
+    run <- dcf::dcf_resume(run_id, slow, memory = memory, progress = FALSE)
+    "finished"
+  }, dcf_error = function(e) class(e)[[1]])
+}

@@ -121,9 +121,10 @@ postgres_backend <- function() {
 # did and open the memory from its URL.
 
 # Four processes open a new memory at once (the migration race), each records a run on
-# one shared new task (the task race), then all try every iteration of one run (the
-# iteration race): each iteration must be won exactly once.
-race_worker <- function(pkg, fresh_url, url, race_run, dir, k, n) {
+# one shared new task (the task race), then all try every iteration of one run with its
+# owner's token (the iteration race: workers of one owner): each iteration must be won
+# exactly once.
+race_worker <- function(pkg, fresh_url, url, race_run, token, dir, k, n) {
   if (file.exists(file.path(pkg, "DESCRIPTION")) && dir.exists(file.path(pkg, "R"))) {
     pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
   } else {
@@ -154,7 +155,7 @@ race_worker <- function(pkg, fresh_url, url, race_run, dir, k, n) {
   wins <- 0L
   for (i in sample(n)) {
     won <- tryCatch({
-      ns$memory_record_evaluation(main, race_run, ev(i, k))
+      ns$memory_record_evaluation(main, race_run, ev(i, k), token = token)
       TRUE
     }, dcf_error_memory = function(e) FALSE)
     wins <- wins + won
@@ -171,7 +172,7 @@ slow_worker <- function(pkg, url, run) {
   }
   ns <- asNamespace("dcf")
   memory <- ns$dcf_memory(url)
-  ns$memory_run_status(memory, run, "running")
+  ns$memory_run_claim(memory, run)
   space <- ns$grasp_space()
   for (i in 1:10000) {
     unit <- stats::setNames(stats::runif(9), names(space$lower))

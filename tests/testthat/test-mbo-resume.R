@@ -78,3 +78,131 @@ test_that("an interrupted initial design resumes with the same design points", {
   init <- as.data.frame(run)[1:6, c("a", "b", "c")]
   expect_equal(init, as.data.frame(reference)[1:6, c("a", "b", "c")])
 })
+
+test_that("a run interrupted during its first evaluation is resumed as itself", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  stops <- function(x) rlang::interrupt()
+  tryCatch(dcf_optimize(stops, space = space, task = "first", budget = budget, seed = 4,
+                        memory = memory),
+           interrupt = function(e) NULL)
+  expect_identical(dcf_runs(memory)$status, "interrupted")
+  expect_identical(nrow(dcf_iterations(memory)), 0L)
+  run <- dcf_resume(1, function(x) sum(x), memory = memory)
+  expect_identical(run$run_id, 1L)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$run_id, 1L)
+  expect_identical(runs$status, "finished")
+  expect_identical(dcf_iterations(memory)$iteration, 1:6)
+})
+
+test_that("a run of a live process is refused; with force, its owner stops and keeps away", {
+  withr::local_options(dcf.verbose = FALSE)
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  memory <- local_memory(url)
+  other <- local_memory(url) # another process's view of the memory
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  n <- 0
+  seized <- NULL
+  taken <- function(x) {
+    n <<- n + 1
+    if (n == 3) {
+      # While this run is alive, a resume elsewhere is refused, naming the owner...
+      seized <<- tryCatch(dcf_resume(1, function(x) 0, memory = other),
+                          dcf_error_run_busy = function(e) e)
+      # ... unless forced: this process has lost the run.
+      memory_run_claim(other, 1, force = TRUE)
+    }
+    sum(x)
+  }
+  err <- expect_error(dcf_optimize(taken, space = space, task = "seized",
+                                   budget = dcf_budget(init = 5, infill = 1, final = 1),
+                                   seed = 1, memory = memory),
+                      class = "dcf_error_run_busy")
+  expect_s3_class(seized, "dcf_error_run_busy")
+  expect_match(conditionMessage(seized), paste("pid", Sys.getpid()))
+  expect_identical(seized$owner$pid, Sys.getpid())
+  # The loser wrote nothing more and left the status to the new owner.
+  expect_identical(dcf_runs(memory)$status, "running")
+  expect_identical(dcf_iterations(memory)$iteration, 1:2)
+  run <- dcf_resume(1, function(x) sum(x), memory = other, force = TRUE)
+  expect_identical(dcf_runs(memory)$status, "finished")
+  expect_identical(dcf_iterations(memory)$iteration, 1:7)
+})
+
+test_that("a run recorded with one objective is not resumed with another", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  n <- 0
+  breaks <- function(x) {
+    n <<- n + 1
+    if (n == 2) stop("cut") else sum(x)
+  }
+  try(dcf_optimize(breaks, space = space, task = "id", budget = budget, seed = 1,
+                   memory = memory, on_error = "stop", objective_id = "robot arm v2"),
+      silent = TRUE)
+  expect_identical(memory_run_info(memory, 1)$objective_id, "robot arm v2")
+  other <- structure(function(x) 0, id = "toy")
+  expect_error(dcf_resume(1, other, memory = memory), class = "dcf_error_objective_mismatch")
+  expect_error(dcf_resume(1, function(x) 0, memory = memory, objective_id = "toy"),
+               class = "dcf_error_objective")
+  expect_identical(dcf_runs(memory)$status, "failed")
+  # The same id, or an objective that says nothing, continues it.
+  run <- dcf_resume(1, function(x) sum(x), memory = memory, objective_id = "robot arm v2")
+  expect_identical(dcf_runs(memory)$status, "finished")
+  expect_identical(memory_run_info(memory, 1)$objective_id, "robot arm v2")
+  # By default a run records the objective's expression.
+  dcf_optimize(function(x) sum(x), space = space, task = "id2", budget = budget, seed = 1,
+               memory = memory)
+  expect_identical(memory_run_info(memory, 2)$objective_id, "function(x) sum(x)")
+})
+
+test_that("two processes resuming one live run: one finishes it, the other is refused", {
+  skip_on_cran()
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  url <- paste0("sqlite://", path)
+  owner <- callr::r_bg(slow_run_worker, list(pkg = dcf_source_path(), url = url, seed = 3))
+  withr::defer(if (owner$is_alive()) owner$kill())
+  wait_for_evaluations(url, 3)
+  start <- withr::local_tempfile()
+  # The run is live: its owner is evaluating. A second process wants it too.
+  rival <- callr::r_bg(resume_worker, list(pkg = dcf_source_path(), url = url, run_id = 1L,
+                                           start_file = start))
+  withr::defer(if (rival$is_alive()) rival$kill())
+  file.create(start)
+  rival$wait(120000)
+  owner$wait(120000)
+  expect_identical(rival$get_result(), "dcf_error_run_busy")
+  expect_identical(owner$get_result(), "done")
+  memory <- local_memory(url)
+  expect_identical(dcf_runs(memory)$status, "finished")
+  it <- dcf_iterations(memory)
+  expect_identical(it$iteration, 1:14)
+  expect_equal(it$score, it$a + it$b + it$c)
+
+  # Once its owner is gone (SIGKILL), two resuming processes race: exactly one takes it.
+  again <- callr::r_bg(slow_run_worker, list(pkg = dcf_source_path(), url = url, seed = 4))
+  withr::defer(if (again$is_alive()) again$kill())
+  wait_for_evaluations(url, 14 + 4)
+  again$kill()
+  again$wait()
+  start2 <- withr::local_tempfile()
+  rivals <- lapply(1:2, function(k) {
+    callr::r_bg(resume_worker, list(pkg = dcf_source_path(), url = url, run_id = 2L,
+                                    start_file = start2))
+  })
+  withr::defer(for (r in rivals) if (r$is_alive()) r$kill())
+  Sys.sleep(1)
+  file.create(start2)
+  for (r in rivals) r$wait(120000)
+  ends <- vapply(rivals, function(r) r$get_result(), character(1))
+  expect_setequal(ends, c("finished", "dcf_error_run_busy"))
+  expect_identical(dcf_runs(memory)$status, c("finished", "finished"))
+  it2 <- dcf_iterations(memory, run_id = 2)
+  expect_identical(it2$iteration, 1:14)
+  expect_equal(it2$score, it2$a + it2$b + it2$c)
+})

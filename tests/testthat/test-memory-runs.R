@@ -66,11 +66,11 @@ test_memory("an iteration is recorded once, and only while the run is running", 
                class = "dcf_error_memory")
   expect_error(memory_record_evaluation(memory, 999L, test_evaluation(1)),
                class = "dcf_error_memory")
-  memory_run_status(memory, run, "interrupted", error = "user interrupt")
+  memory_run_release(memory, run, "interrupted", error = "user interrupt")
   expect_error(memory_record_evaluation(memory, run, test_evaluation(2)),
                class = "dcf_error_memory")
   expect_identical(memory_run_info(memory, run)$error, "user interrupt")
-  memory_run_status(memory, run, "running")
+  memory_run_claim(memory, run)
   memory_record_evaluation(memory, run, test_evaluation(2))
   expect_identical(memory_run_evaluations(memory, run)$iteration, 1:2)
   expect_identical(memory_run_info(memory, run)$status, "running")
@@ -110,8 +110,9 @@ test_memory("a finished run keeps its optimised point and its status", {
   expect_identical(info$result, list(unit = best$unit, real = best$real, predicted = 81.5,
                                      final_mean = 79.25))
   expect_false(is.na(info$ended_at))
-  expect_error(memory_run_status(memory, run, "failed"), class = "dcf_error_memory")
-  expect_error(memory_run_status(memory, run, "finished"), class = "dcf_error_argument")
+  expect_error(memory_run_release(memory, run, "failed"), class = "dcf_error_memory")
+  expect_error(memory_run_release(memory, run, "finished"), class = "dcf_error_argument")
+  expect_error(memory_run_claim(memory, run, force = TRUE), class = "dcf_error_memory")
   expect_error(memory_run_finish(memory, run, list(unit = best$unit, real = best$real)),
                class = "dcf_error_memory")
 })
@@ -119,9 +120,9 @@ test_memory("a finished run keeps its optimised point and its status", {
 test_memory("interrupted runs and runs of dead or silent processes can be resumed", {
   alive <- memory_run_start(memory, test_run_info())
   interrupted <- memory_run_start(memory, test_run_info())
-  memory_run_status(memory, interrupted, "interrupted")
+  memory_run_release(memory, interrupted, "interrupted")
   failed <- memory_run_start(memory, test_run_info())
-  memory_run_status(memory, failed, "failed", error = "objective failed")
+  memory_run_release(memory, failed, "failed", error = "objective failed")
   finished <- memory_run_start(memory, test_run_info())
   memory_run_finish(memory, finished, list(unit = test_evaluation(1)$unit,
                                            real = test_evaluation(1)$real))
@@ -155,12 +156,13 @@ test_memory("the heartbeat moves with each evaluation", {
 test_memory("four processes write at once without losing or doubling rows", shared = TRUE, {
   n <- 25L
   race_run <- memory_run_start(memory, test_run_info(task = "race"))
+  token <- memory_held_token(memory, race_run)
   fresh_url <- local_memory_url(backend)
   dir <- withr::local_tempdir()
   workers <- lapply(1:4, function(k) {
     callr::r_bg(race_worker, supervise = TRUE,
                 args = list(pkg = dcf_source_path(), fresh_url = fresh_url, url = url,
-                            race_run = race_run, dir = dir, k = k, n = n))
+                            race_run = race_run, token = token, dir = dir, k = k, n = n))
   })
   withr::defer(for (w in workers) w$kill())
   for (w in workers) w$wait(timeout = 180000)
@@ -189,6 +191,7 @@ test_memory("four processes write at once without losing or doubling rows", shar
 test_memory("a run whose process is killed keeps its evaluations and can be resumed",
             shared = TRUE, {
   run <- memory_run_start(memory, test_run_info())
+  memory_run_release(memory, run, "interrupted") # the worker takes it over
   worker <- callr::r_bg(slow_worker, supervise = TRUE,
                         args = list(pkg = dcf_source_path(), url = url, run = run))
   withr::defer(worker$kill())
@@ -214,7 +217,7 @@ test_memory("a run whose process is killed keeps its evaluations and can be resu
   # What dcf_resume() does with the memory: take the run over, go on after the last
   # recorded iteration, finish with exactly the budget.
   total <- budget_total(info$budget)
-  memory_run_status(memory, run, "running")
+  memory_run_claim(memory, run)
   for (i in seq(info$last_iteration + 1L, total)) {
     memory_record_evaluation(memory, run, test_evaluation(i, score = i))
   }

@@ -1,0 +1,106 @@
+# Who owns what in a shared memory: a running run, or a claimed unit of an experiment, has an
+# owner (host, pid, the process's start time, a random token). Every write of the owner checks
+# the token in the statement that writes; another process takes over only when the owner is
+# provably gone, by compare-and-set on the token. The rules are in ARCHITECTURE.md.
+
+# A fresh owner: this process, with a token nobody else can guess or repeat. The token is
+# drawn without touching R's random stream (runs are replayed from their seeds).
+memory_new_owner <- function() {
+  list(token = owner_token(), host = memory_host(), pid = Sys.getpid(),
+       started = process_identity(Sys.getpid()))
+}
+
+owner_token <- function() {
+  bytes <- if (file.exists("/dev/urandom")) {
+    con <- file("/dev/urandom", "rb", raw = TRUE)
+    on.exit(close(con))
+    readBin(con, "raw", 16L)
+  }
+  if (length(bytes) != 16L) {
+    bytes <- withr::with_preserve_seed({
+      set.seed(NULL)
+      as.raw(sample.int(256L, 16L, replace = TRUE) - 1L)
+    })
+  }
+  paste(c(format(as.hexmode(Sys.getpid())), "-", as.character(bytes)), collapse = "")
+}
+
+memory_host <- function() Sys.info()[["nodename"]]
+
+# What tells a live process from a later one with the same pid: the boot and the process's
+# start (clock ticks since boot), from /proc on Linux; NA elsewhere (then only the pid and
+# the heartbeat tell).
+process_identity <- function(pid) {
+  stat <- file.path("/proc", pid, "stat")
+  boot <- "/proc/sys/kernel/random/boot_id"
+  if (is.na(pid) || !file.exists(stat) || !file.exists(boot)) return(NA_character_)
+  fields <- tryCatch(strsplit(sub("^.*\\) ", "", readLines(stat, 1L, warn = FALSE)), " ")[[1]],
+                     error = function(e) character())
+  # Field 22 of stat is the start time; the text after "(comm) " begins at field 3.
+  if (length(fields) < 20L) return(NA_character_)
+  paste0(readLines(boot, 1L, warn = FALSE), ":", fields[[20]])
+}
+
+# Linux: a zombie (killed, not yet reaped) counts as gone. Elsewhere, signal 0 probes.
+process_alive <- function(pid) {
+  if (is.na(pid)) return(FALSE)
+  stat <- file.path("/proc", pid, "stat")
+  if (dir.exists("/proc/self")) {
+    if (!file.exists(stat)) return(FALSE)
+    state <- tryCatch(strsplit(sub("^.*\\) ", "", readLines(stat, 1L)), " ")[[1]][[1]],
+                      error = function(e) "X")
+    return(!state %in% c("Z", "X"))
+  }
+  isTRUE(tools::pskill(pid, 0L))
+}
+
+# Why the owner recorded in `row` (host, pid, owner_started, heartbeat_at) is gone, or NA
+# while it may be alive: on this host its process no longer exists or is another process
+# (pid reused: another start time); on any host it has been silent for `stale_after` s.
+owner_gone_reason <- function(row, stale_after, now = now_seconds()) {
+  if (identical(row$host, memory_host()) && !is.na(row$pid)) {
+    if (!process_alive(row$pid)) return("its process is gone")
+    started <- row$owner_started
+    if (!is.null(started) && !is.na(started)) {
+      current <- process_identity(row$pid)
+      if (!is.na(current) && !identical(current, started)) {
+        return("its pid now belongs to another process")
+      }
+    }
+  }
+  if (as.numeric(row$heartbeat_at) < now - stale_after) {
+    return(sprintf("it has been silent for %.0f s", now - as.numeric(row$heartbeat_at)))
+  }
+  NA_character_
+}
+
+owner_describe <- function(row, now = now_seconds()) {
+  sprintf("pid %s on host %s, last heartbeat %.0f s ago", row$pid %||% NA, row$host %||% NA,
+          now - as.numeric(row$heartbeat_at))
+}
+
+# The tokens this process holds, by memory and run: a memory object remembers the runs it
+# started or took over, so the loop's writes carry the token without threading it around.
+memory_held_token <- function(memory, run_id) {
+  memory$tokens[[as.character(run_id)]] %||% NA_character_
+}
+
+memory_hold_token <- function(memory, run_id, token) {
+  memory$tokens[[as.character(run_id)]] <- token
+  invisible(token)
+}
+
+# Retries an idempotent memory operation on a failure that may pass (a lock held too long,
+# a server restarting): `getOption("dcf.memory.retries", 4)` more tries with exponential
+# back-off, then the error itself, loudly. Never a default value in its place.
+with_memory_retry <- function(f, tries = getOption("dcf.memory.retries", 4L)) {
+  for (k in seq_len(tries + 1L)) {
+    result <- tryCatch(list(value = f()), dcf_error = function(e) list(error = e))
+    if (is.null(result$error)) return(result$value)
+    if (!inherits(result$error, c("dcf_error_memory", "dcf_error_memory_connect"))) {
+      stop(result$error)
+    }
+    if (k <= tries) Sys.sleep(min(0.25 * 2^(k - 1L), 8))
+  }
+  stop(result$error)
+}
