@@ -90,7 +90,12 @@ cli_dispatch <- function(args) {
 cli_usage <- function() {
   lines <- c("Usage: dcf <command> [options]", "", "Commands:",
              sprintf("  %-12s %s", names(cli_commands), cli_commands),
-             "", "Run 'dcf <command> --help' for a command's options.")
+             "", "Run 'dcf <command> --help' for a command's options.", "",
+             "The memory: --memory URL, else the environment variable DCF_MEMORY_URL, else the",
+             "SQLite file in the user's data folder. Keep passwords out of --memory (every user",
+             "sees command lines): set DCF_MEMORY_URL, or give postgresql://user@host/db and",
+             "let PostgreSQL read the password from ~/.pgpass (PGPASSFILE) or a service file",
+             "(postgresql:///?service=name).")
   cat(lines, sep = "\n")
 }
 

@@ -202,18 +202,38 @@ memory_connect_sqlite <- function(path) {
     stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
   }
   # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
-  DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
+  # RSQLite only warns when it can't set it ("file is not a database"): that is a failure.
+  tryCatch(
+    DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full"),
+    warning = function(w) stop(conditionMessage(w), call. = FALSE)
+  )
 }
 
 memory_connect_postgres <- function(args) {
-  if (!requireNamespace("RPostgres", quietly = TRUE)) {
+  if (!without_timezone_probe(requireNamespace("RPostgres", quietly = TRUE))) {
     dcf_abort(c("A PostgreSQL memory needs the package {.pkg RPostgres}.",
                 i = "Install it with {.code install.packages(\"RPostgres\")}."),
               class = "memory_connect")
   }
   # Fixed time zones: RPostgres would otherwise ask the system for one at every connection.
-  do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
-                                 timezone = "UTC", timezone_out = "UTC"), args))
+  without_timezone_probe(
+    do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
+                                   timezone = "UTC", timezone_out = "UTC"), args))
+  )
+}
+
+# RPostgres loads lubridate, and its connections ask Sys.timezone(); with TZ unset, on a
+# machine without systemd (a container, a cluster node), R then runs timedatectl, which
+# prints its failure, and warns, although R finds the zone anyway. dcf stores times as
+# numbers and connects in UTC: while RPostgres loads and connects, TZ is set, so the system
+# is not asked, and any such warning is muffled.
+without_timezone_probe <- function(expr) {
+  if (!nzchar(Sys.getenv("TZ"))) withr::local_envvar(TZ = "UTC")
+  withCallingHandlers(expr, warning = function(w) {
+    if (grepl("timedatectl", conditionMessage(w), fixed = TRUE)) {
+      invokeRestart("muffleWarning")
+    }
+  })
 }
 
 # Per-connection settings. WAL lets readers work while one process writes; the busy

@@ -33,3 +33,12 @@ test_that("failures are imputed by the worst score so far, or a constant", {
   expect_equal(impute_score(dcf_settings(impute_empty = -5), c(NA_real_)), -5)
   expect_equal(impute_score(dcf_settings(impute = 1), c(10, 20)), 1)
 })
+
+test_that("an objective returning TRUE or FALSE fails: a logical is no score", {
+  for (value in list(TRUE, FALSE, c(TRUE, FALSE))) {
+    out <- call_objective(function(x) value, c(a = 1))
+    expect_true(is.na(out$raw))
+    expect_match(out$error, "not a number")
+  }
+  expect_match(call_objective(function(x) NA, c(a = 1))$error, "NA")
+})

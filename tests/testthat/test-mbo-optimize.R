@@ -126,3 +126,16 @@ test_that("a run prints, summarises and plots", {
   expect_s3_class(p, "ggplot")
   expect_silent(ggplot2::ggplot_build(p))
 })
+
+test_that("parameter names the run's table needs are refused, with or without a memory", {
+  for (name in c("score", "phase", "iteration")) {
+    space <- do.call(dcf_space, stats::setNames(list(c(0, 1), c(0, 1)), c(name, "b")))
+    expect_error(dcf_optimize(function(x) sum(x), space = space, memory = NULL,
+                              budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)),
+                 class = "dcf_error_names")
+  }
+  clash <- dcf_space(a = c(0, 1), a_unit = c(0, 1))
+  expect_error(dcf_optimize(function(x) sum(x), space = clash, memory = NULL,
+                            budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)),
+               class = "dcf_error_names")
+})

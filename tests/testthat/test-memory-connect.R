@@ -82,3 +82,93 @@ test_that("the PostgreSQL memory of DCF_TEST_POSTGRES_URL opens, and hides its p
   err <- expect_error(dcf_memory(wrong), class = "dcf_error_memory_connect")
   expect_no_match(conditionMessage(err), "not-the-password", fixed = TRUE)
 })
+
+test_that("a file that is not a database fails classed, and the command line exits 2", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  writeLines(strrep("not a database ", 100), path)
+  url <- paste0("sqlite://", path)
+  expect_error(dcf_memory(url), class = "dcf_error_memory_connect")
+  expect_message(status <- dcf_cli(c("optimize", "--memory", url)), "^dcf: error: .*database")
+  expect_identical(status, 2L)
+})
+
+test_that("passwords holding / @ or : never show in errors or printed URLs", {
+  for (password in c("top/secret", "top@secret", "top:secret", "t/op@:secret")) {
+    url <- paste0("postgresql://robot:", password, "@127.0.0.1:1/lab")
+    parsed <- memory_parse_url(url)$args
+    expect_identical(parsed[c("user", "password", "host", "port", "dbname")],
+                     list(user = "robot", password = password, host = "127.0.0.1",
+                          port = "1", dbname = "lab"))
+    expect_no_match(memory_redact_url(url), "secret|top|op@", perl = TRUE)
+    err <- expect_error(dcf_memory(url), class = "dcf_error")
+    expect_no_match(conditionMessage(err), "secret|top|op@", perl = TRUE)
+    expect_message(suppressWarnings(dcf_cli(c("reduce-bounds", "--task", "t", "--memory", url))),
+                   "^dcf: error: (?!.*secret)", perl = TRUE)
+  }
+  expect_identical(memory_redact_url("mysql://robot:s3cret@lab/db"), "mysql://robot:****@lab/db")
+})
+
+test_that("the default memory is opened once per process, not once per call", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  withr::local_envvar(DCF_MEMORY_URL = paste0("sqlite://", path))
+  first <- dcf_memory()
+  withr::defer(dcf_memory_close(first))
+  expect_identical(dcf_memory(), first)
+  dcf_memory_close(first)
+  again <- dcf_memory()
+  expect_false(identical(again, first))
+  expect_false(isTRUE(again$closed))
+  dcf_memory_close(again)
+})
+
+test_that("a loop over the default PostgreSQL memory holds one connection", {
+  url <- local_memory_url(postgres_backend())
+  withr::local_envvar(DCF_MEMORY_URL = url)
+  admin <- local_memory(url)
+  count <- function() {
+    DBI::dbGetQuery(admin$con, paste("SELECT COUNT(*) AS n FROM pg_stat_activity",
+                                     "WHERE datname = current_database()"))$n
+  }
+  before <- count()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  for (i in 1:4) {
+    dcf_optimize(function(x) sum(x), space = space, task = "loop", seed = i,
+                 budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0))
+  }
+  expect_lte(count() - before, 1)
+  expect_identical(nrow(dcf_runs(admin)), 4L)
+  dcf_memory_close(dcf_memory())
+})
+
+test_that("a PostgreSQL URL without password finds it in PostgreSQL's password file", {
+  url <- Sys.getenv("DCF_TEST_POSTGRES_URL")
+  skip_if(!nzchar(url), "DCF_TEST_POSTGRES_URL is not set")
+  args <- memory_parse_url(url)$args
+  skip_if(is.null(args$password), "the test URL has no password")
+  pgpass <- withr::local_tempfile()
+  writeLines(paste(args$host, args$port, args$dbname, args$user, args$password, sep = ":"),
+             pgpass)
+  Sys.chmod(pgpass, "0600")
+  withr::local_envvar(PGPASSFILE = pgpass, PGPASSWORD = NA)
+  bare <- sub(paste0(":", args$password, "@"), "@", url, fixed = TRUE)
+  expect_null(memory_parse_url(bare)$args$password)
+  memory <- local_memory(bare)
+  expect_identical(memory$dialect, "postgres")
+  expect_identical(memory_redact_url(bare), bare)
+})
+
+test_that("with TZ unset, opening a PostgreSQL memory prints and warns nothing", {
+  url <- Sys.getenv("DCF_TEST_POSTGRES_URL")
+  skip_if(!nzchar(url), "DCF_TEST_POSTGRES_URL is not set")
+  out <- callr::r(function(pkg, url) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    memory <- dcf_memory(url)
+    nrow(dcf_runs(memory))
+  }, args = list(pkg = dcf_source_path(), url = url), env = c(callr::rcmd_safe_env(), TZ = ""),
+  stderr = "2>&1", stdout = tmp <- withr::local_tempfile())
+  expect_identical(readLines(tmp), character())
+})

@@ -275,3 +275,13 @@ test_that("dcf_reduce_bounds() checks its arguments before reading the memory", 
                class = "dcf_error_argument")
   expect_error(dcf_reduce_bounds("t", memory = NULL, seed = "x"), class = "dcf_error_seed")
 })
+
+test_that("a task named twice is analysed once", {
+  memory <- local_memory()
+  fill_test_memory(memory)
+  once <- dcf_reduce_bounds("grasp A", memory, seed = 1, nrepl = 200)
+  twice <- dcf_reduce_bounds(c("grasp A", "grasp A"), memory, seed = 1, nrepl = 200)
+  expect_identical(twice$counts, once$counts)
+  expect_identical(bounds_to_box(twice), bounds_to_box(once))
+  expect_identical(memory_bounds_list(memory)$tasks[[2]], memory_bounds_list(memory)$tasks[[1]])
+})
