@@ -56,11 +56,12 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
               class = "objective")
   }
   if (is.null(memory)) {
-    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.", class = "memory")
+    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.",
+              class = "argument")
   }
   check_memory_arg(memory)
   check_flag(progress)
-  on_error <- rlang::arg_match(on_error)
+  on_error <- arg_match_dcf(on_error)
   objective_id <- objective_id %||% objective_id_of(objective)
   check_string(objective_id, allow_null = TRUE)
   check_number(stale_after, min = 0)
@@ -96,7 +97,7 @@ check_same_objective <- function(run_id, recorded, given, force, call = rlang::c
   dcf_abort(c("Run {run_id} was recorded with another objective.",
               x = "Recorded: {.val {recorded}}; given: {.val {given}}.",
               i = "Give the run's own objective, or {.code force = TRUE} to mix them anyway."),
-            class = c("objective_mismatch", "objective"), call = call)
+            class = "objective_mismatch", call = call)
 }
 
 # Memory rows (dcf_iterations() columns) back into the loop's records.

@@ -95,11 +95,8 @@ memory_hold_token <- function(memory, run_id, token) {
 # back-off, then the error itself, loudly. Never a default value in its place.
 with_memory_retry <- function(f, tries = getOption("dcf.memory.retries", 4L)) {
   for (k in seq_len(tries + 1L)) {
-    result <- tryCatch(list(value = f()), dcf_error = function(e) list(error = e))
+    result <- tryCatch(list(value = f()), dcf_error_memory = function(e) list(error = e))
     if (is.null(result$error)) return(result$value)
-    if (!inherits(result$error, c("dcf_error_memory", "dcf_error_memory_connect"))) {
-      stop(result$error)
-    }
     if (k <= tries) Sys.sleep(min(0.25 * 2^(k - 1L), 8))
   }
   stop(result$error)
