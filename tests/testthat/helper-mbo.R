@@ -74,3 +74,23 @@ resume_worker <- function(pkg, url, run_id, start_file) {
     "finished"
   }, dcf_error = function(e) class(e)[[1]])
 }
+
+# The tiny protocol of test-experiment-run.R, run by a worker process on a shared memory;
+# returns the runs table it ends with.
+experiment_worker <- function(pkg, url, start_file) {
+  if (nzchar(pkg)) {
+    pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+  } else {
+    library(dcf)
+  }
+  options(dcf.verbose = FALSE, dcf.experiment.poll = 0.5)
+  memory <- dcf::dcf_memory(url)
+  while (!file.exists(start_file)) Sys.sleep(0.01)
+  ex <- dcf::dcf_experiment(
+    targets = "hammer_slim", references = c(hammer_slim = "hammer_claw"),
+    conditions = c("raw", "ml+tl"), runs = 1, reference_runs = 2,
+    budget = dcf::dcf_budget(init = 10, infill = 1, final = 1), memory = memory, seed = 1,
+    name = "tiny"
+  )
+  ex$runs
+}

@@ -61,3 +61,74 @@ test_that("bad experiment settings fail before any run", {
   expect_error(dcf_experiment("a", c(x = "b"), memory = memory), class = "dcf_error_reference")
   expect_equal(nrow(dcf_runs(memory)), 0L)
 })
+
+test_that("a memory that fails while looking for done units stops the experiment", {
+  withr::local_options(dcf.verbose = FALSE, dcf.memory.retries = 1L)
+  memory <- local_memory()
+  ex <- tiny_experiment(memory)
+  con <- DBI::dbConnect(RSQLite::SQLite(), ":memory:")
+  broken <- dcf_memory(con)
+  DBI::dbDisconnect(con)
+  # Read as "nothing done", this would run every unit again.
+  expect_error(experiment_existing(ex$runs, broken), class = "dcf_error_memory")
+  expect_error(experiment_run_units(ex$runs, list(name = "tiny", stale_after = 600), broken),
+               class = "dcf_error_memory")
+})
+
+test_that("a unit claimed by a dead worker is taken over and run once", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  units <- experiment_units(data.frame(target = "hammer_slim", reference = "hammer_claw"),
+                            "raw", 1, 2, "tiny", 1)
+  dead <- processx::process$new("true")
+  dead$wait()
+  key <- experiment_unit_key(units[1, ])
+  DBI::dbExecute(memory$con, paste(
+    "INSERT INTO claims (unit_key, experiment, status, owner_token, host, pid, claimed_at,",
+    "heartbeat_at) VALUES ($1, 'tiny', 'claimed', 'gone', $2, $3, $4, $4)"
+  ), params = list(key, memory_host(), dead$get_pid(), now_seconds()))
+  ex <- tiny_experiment(memory)
+  claims <- memory_claims(memory, "tiny")
+  expect_identical(claims$status, rep("done", 5L))
+  expect_identical(claims$takeovers[claims$unit_key == key], 1L)
+  runs <- dcf_runs(memory)
+  expect_identical(nrow(runs), 4L)
+  expect_false(anyDuplicated(runs[c("task", "strategy", "seed")]) > 0L)
+})
+
+test_that("a live owner's claim is not taken; a silent one's is, by one process only", {
+  memory <- local_memory()
+  token <- memory_claim_unit(memory, "x", "run|a", stale_after = 600)
+  expect_type(token, "character")
+  expect_null(memory_claim_unit(memory, "x", "run|a", stale_after = 600))
+  DBI::dbExecute(memory$con, "UPDATE claims SET host = 'other-robot', heartbeat_at = 0")
+  second <- memory_claim_unit(memory, "x", "run|a", stale_after = 600)
+  expect_type(second, "character")
+  expect_false(memory_claim_renew(memory, "run|a", token))
+  expect_true(memory_claim_renew(memory, "run|a", second))
+  expect_null(memory_claim_unit(memory, "x", "run|a", stale_after = 600))
+})
+
+test_that("two experiment processes on one PostgreSQL memory run each unit once", {
+  skip_on_cran()
+  url <- local_memory_url(postgres_backend())
+  start <- withr::local_tempfile()
+  workers <- lapply(1:2, function(k) {
+    callr::r_bg(experiment_worker, list(pkg = dcf_source_path(), url = url,
+                                        start_file = start), supervise = TRUE)
+  })
+  withr::defer(for (w in workers) if (w$is_alive()) w$kill())
+  Sys.sleep(2)
+  file.create(start)
+  for (w in workers) w$wait(300000)
+  tables <- lapply(workers, function(w) w$get_result())
+  memory <- local_memory(url)
+  runs <- dcf_runs(memory)
+  expect_identical(nrow(runs), 4L)
+  expect_identical(runs$status, rep("finished", 4L))
+  expect_false(anyDuplicated(runs[c("task", "strategy", "seed")]) > 0L)
+  expect_identical(tables[[1]]$run_id, tables[[2]]$run_id)
+  expect_setequal(tables[[1]]$run_id, runs$run_id)
+  expect_identical(nrow(memory_bounds_list(memory)), 1L)
+  expect_identical(memory_claims(memory, "tiny")$status, rep("done", 5L))
+})
