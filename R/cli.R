@@ -313,7 +313,7 @@ cli_read_experiment <- function(file) {
     dcf_abort("{.arg --experiment} must name a file saved by {.code dcf experiment}.",
               class = "argument", call = NULL)
   }
-  ex <- readRDS(file)
+  ex <- tryCatch(readRDS(file), error = function(e) NULL)
   if (!inherits(ex, "dcf_experiment")) {
     dcf_abort("{.file {file}} holds no experiment.", class = "argument", call = NULL)
   }
