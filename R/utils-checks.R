@@ -12,8 +12,9 @@ check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
 }
 
 check_count <- function(x, min = 0, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  # Counts become integers (iterations, ids): one past R's integer range would be NA.
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && is.finite(x) &&
-    x == round(x) && x >= min
+    x == round(x) && x >= min && x <= .Machine$integer.max
   if (!ok) {
     dcf_abort("{.arg {arg}} must be a whole number of at least {min}, not {.obj_type_friendly {x}}.",
               class = "argument", call = call)

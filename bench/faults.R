@@ -273,7 +273,7 @@ fault_malformed <- function(url, n, seed) {
     }
   }
   space <- faults_space()
-  small <- dcf::dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)
+  small <- dcf::dcf_budget(init = 4, infill = 0, final = 1, transfer = 0)
   odd_text <- c("x'; DROP TABLE runs; --", "\u65e5\u672c\u8a9e", "robot \U0001F916",
                 "a\nb", "", "   ", "%s%n", "NULL", "\\", "\"quoted\"", strrep("z", 5000), NA)
   bad_numbers <- list(NaN, Inf, -Inf, NA, -1, 0.5, "10", TRUE, c(1, 2), NULL, 1e12, list(1))
@@ -388,7 +388,12 @@ fault_malformed <- function(url, n, seed) {
       status <- suppressWarnings(suppressMessages(utils::capture.output(
         s <- dcf::dcf_cli(case$cli)
       )))
-      if (s == 2L) out[["classed"]] <- out[["classed"]] + 1 else out[["unclassed"]] <- out[["unclassed"]] + 1
+      if (s == 2L) {
+        out[["classed"]] <- out[["classed"]] + 1
+      } else {
+        out[["unclassed"]] <- out[["unclassed"]] + 1
+        message("unclassed: dcf ", paste(case$cli, collapse = " "), " exited ", s)
+      }
       next
     }
     calls <- 0L
@@ -400,6 +405,7 @@ fault_malformed <- function(url, n, seed) {
       late <- calls > 0L || n_new > 0L
       if (isTRUE(attr(res, "unclassed")) || late) {
         out[["unclassed"]] <- out[["unclassed"]] + 1
+        message("unclassed: ", kind, ": ", conditionMessage(res), if (late) " (late)")
       } else {
         out[["classed"]] <- out[["classed"]] + 1
       }
@@ -456,7 +462,10 @@ run_faults <- function(quick = FALSE, seed = 1) {
   seconds <- if (quick) 5 else 60
   n_malformed <- if (quick) 60L else 200L
   rows <- list()
-  add <- function(...) rows[[length(rows) + 1L]] <<- faults_row(...)
+  add <- function(...) {
+    rows[[length(rows) + 1L]] <<- faults_row(...)
+    message(paste(utils::capture.output(print(rows[[length(rows)]])), collapse = "\n"))
+  }
   pg <- function(name) faults_postgres_url(name)
   add("SIGKILL at a random moment, resumed", "SQLite",
       fault_kills(faults_sqlite_url(), n_kills, seed))

@@ -12,3 +12,8 @@ test_that("bad budgets give classed errors", {
   expect_error(check_budget(list(init = 10), grasp_space()), class = "dcf_error_budget")
   expect_snapshot(check_budget(dcf_budget(init = 5, transfer = 0), grasp_space()), error = TRUE)
 })
+
+test_that("a budget past R's integer range is refused before any evaluation", {
+  expect_error(dcf_budget(init = 1e12), class = "dcf_error_argument")
+  expect_error(dcf_budget(infill = 2^31), class = "dcf_error_argument")
+})
