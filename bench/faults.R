@@ -75,10 +75,13 @@ fault_kill_once <- function(url, k, delay) {
   on.exit(dcf::dcf_memory_close(memory), add = TRUE)
   runs <- dcf::dcf_runs(memory)
   run <- runs[runs$task == task, , drop = FALSE]
-  out <- c(trials = 1, lost = 0, duplicated = 0, changed = 0, unclassed = 0, wrong_budget = 0)
+  out <- c(trials = 1, lost = 0, duplicated = 0, changed = 0, unclassed = 0, wrong_budget = 0,
+           mid_run = 0, evaluations_kept = 0)
   if (nrow(run) == 0L) return(out) # killed before the run began: nothing to lose
   before <- dcf::dcf_iterations(memory, run_id = run$run_id)
   if (!identical(run$status, "finished")) {
+    out[["mid_run"]] <- 1
+    out[["evaluations_kept"]] <- nrow(before)
     resumed <- tryCatch({
       dcf::dcf_resume(run$run_id, faults_objective, memory = memory, progress = FALSE)
       TRUE
