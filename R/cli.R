@@ -214,7 +214,7 @@ cli_resume <- function(args) {
   if (is.null(opts$run)) dcf_abort("{.arg --run} is required.", class = "argument", call = NULL)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
-  recorded <- memory_run_info(memory, opts$run, call = NULL)$objective_id
+  recorded <- memory_run_info(memory, opts$run, call = NULL)$objective
   spec <- opts$objective %||% cli_recorded_objective(recorded)
   if (is.null(spec)) {
     dcf_abort(c("Run {opts$run} recorded no objective the command line knows.",

@@ -51,8 +51,7 @@ impute_score <- function(settings, scores) {
   if (length(scores) == 0L) settings$impute_empty else min(scores)
 }
 
-# The id an objective carries: a dcf_objective's id, or its attribute "id"; NULL if none.
+# The id a dcf_objective carries; NULL for a bare function or an objective without one.
 objective_id_of <- function(objective) {
-  id <- if (inherits(objective, "dcf_objective")) objective$id else attr(objective, "id", exact = TRUE)
-  if (is.character(id) && length(id) == 1L && !is.na(id) && nzchar(id)) id else NULL
+  if (is_objective(objective)) objective$id else NULL
 }

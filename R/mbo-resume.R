@@ -14,10 +14,10 @@
 #'
 #' @param run_id The run's id, as in [dcf_runs()].
 #' @param objective The same objective as the original run (the memory stores
-#'   results, not code).
+#'   results, not code): a [dcf_objective()] or a bare function.
 #' @param memory The [dcf_memory()] holding the run.
-#' @param objective_id The objective's id; by default the id the objective
-#'   carries (attribute `"id"`), if any. When both it and the run's recorded
+#' @param objective_id The objective's id; by default the id of a
+#'   [dcf_objective()], if it has one. When both it and the run's recorded
 #'   id are known and differ, the resume is refused (`dcf_error_objective_mismatch`).
 #' @param stale_after A running run is taken over only when its process is
 #'   provably gone: on this host, its process is dead or its pid now belongs
@@ -73,14 +73,15 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                 i = "Read it with {.code dcf_iterations(memory, run_id = {run_id})}."),
               class = "resume")
   }
-  check_same_objective(run_id, info$objective_id, objective_id, force)
+  check_same_objective(run_id, info$objective, objective_id, force)
+  objective <- as_objective(objective, info$space)
   plan <- resumed_plan(info)
   settings <- resumed_settings(info$settings)
   ctx <- new_run_context(objective, info$space, info$task, info$strategy,
                          dcf_budget(init = info$budget$init, infill = info$budget$infill,
                                     final = info$budget$final, transfer = info$budget$transfer),
                          info$seed, progress, memory, plan, info$object, on_error, settings)
-  ctx$objective_id <- info$objective_id
+  ctx$objective_id <- info$objective
   # Taken over first, read after: no other process writes to the run from now on.
   memory_run_claim(memory, run_id, stale_after = stale_after, force = force)
   ctx$run_id <- info$run_id

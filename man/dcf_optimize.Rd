@@ -6,7 +6,7 @@
 \usage{
 dcf_optimize(
   objective,
-  space = grasp_space(),
+  space = NULL,
   task = NULL,
   strategy = "raw",
   budget = dcf_budget(),
@@ -21,16 +21,18 @@ dcf_optimize(
 )
 }
 \arguments{
-\item{objective}{A function taking a named numeric vector of parameters on
-the real scale and returning one finite number to maximise (for grasping,
-the percentage of successes). It may attach an attribute \code{"details"} (a
-list) that is recorded with the evaluation.}
+\item{objective}{A \code{\link[=dcf_objective]{dcf_objective()}}, or a bare function taking a named
+numeric vector of parameters on the real scale and returning one finite
+number to maximise (for grasping, the percentage of successes). It may
+attach an attribute \code{"details"} (a list) that is recorded with the
+evaluation. A \code{dcf_objective}'s \code{trials} and \code{id} are recorded with the run.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
-default bounds that normalisation refers to.}
+default bounds that normalisation refers to. By default the objective's
+space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
 \item{task}{Name of the task in the memory, e.g. \code{"grasp hammer_t"}.
-Defaults to the objective's expression.}
+Defaults to the objective's id, or else its expression.}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds) or \code{"ml+tl"}.}
@@ -58,7 +60,7 @@ to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_simi
 
 \item{objective_id}{A string that identifies the objective, recorded with the
 run so that \code{\link[=dcf_resume]{dcf_resume()}} can refuse to continue it on another one. By
-default the objective's own id (attribute \code{"id"}), else its expression.}
+default the id of a \code{\link[=dcf_objective]{dcf_objective()}}, else the objective's expression.}
 }
 \value{
 A \code{dcf_run} object, see \code{\link[=as.data.frame.dcf_run]{as.data.frame.dcf_run()}}.

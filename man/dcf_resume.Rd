@@ -19,7 +19,7 @@ dcf_resume(
 \item{run_id}{The run's id, as in \code{\link[=dcf_runs]{dcf_runs()}}.}
 
 \item{objective}{The same objective as the original run (the memory stores
-results, not code).}
+results, not code): a \code{\link[=dcf_objective]{dcf_objective()}} or a bare function.}
 
 \item{memory}{The \code{\link[=dcf_memory]{dcf_memory()}} holding the run.}
 
@@ -27,8 +27,8 @@ results, not code).}
 
 \item{on_error}{\code{"impute"} or \code{"stop"}, see Details.}
 
-\item{objective_id}{The objective's id; by default the id the objective
-carries (attribute \code{"id"}), if any. When both it and the run's recorded
+\item{objective_id}{The objective's id; by default the id of a
+\code{\link[=dcf_objective]{dcf_objective()}}, if it has one. When both it and the run's recorded
 id are known and differ, the resume is refused (\code{dcf_error_objective_mismatch}).}
 
 \item{stale_after}{A running run is taken over only when its process is

@@ -1,6 +1,6 @@
--- dcf long-term memory, schema version 3: who owns a run, which objective a run used, and
--- claims on the units of work of experiments shared by several processes or machines.
--- Additive only: older rows keep NULL owners and objectives, which readers treat as unknown.
+-- dcf long-term memory, schema version 3: who owns a run, and claims on the units of work of
+-- experiments shared by several processes or machines. Additive only: older runs keep NULL
+-- owners (no token: any write of theirs is refused, a resume takes them over).
 
 -- The owner of a running run: host and pid (already in runs), the process's start time
 -- (tells a live process from a dead one whose pid was reused) and a random token that every
@@ -9,10 +9,6 @@
 ALTER TABLE runs ADD COLUMN owner_token TEXT;
 
 ALTER TABLE runs ADD COLUMN owner_started TEXT;
-
--- The objective's identity: a built-in name ("toy"), an R file's path with the SHA-256 of its
--- content ("file:/path/objective.R#sha256:..."), or an id given in R.
-ALTER TABLE runs ADD COLUMN objective_id TEXT;
 
 -- One row per unit of work of an experiment (a run, or a bounds reduction), inserted by the
 -- process that takes the unit: the primary key makes the claim atomic. A claim whose owner is

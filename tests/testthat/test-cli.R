@@ -118,7 +118,7 @@ test_that("resume continues a run on its recorded objective and refuses another 
   }
   expect_identical(quiet(c("optimize", "--objective", file, "--init", "4", "--infill", "1",
                            "--final", "1", "--seed", "1", "--memory", url)), 0L)
-  id <- memory_run_info(memory, 1)$objective_id
+  id <- memory_run_info(memory, 1)$objective
   expect_match(id, paste0("^file:", normalizePath(file), "#sha256:[0-9a-f]{64}$"))
   interrupt_run(1)
   # The toy objective is not the run's: refused, exit 2, nothing evaluated.

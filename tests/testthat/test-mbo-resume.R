@@ -145,8 +145,8 @@ test_that("a run recorded with one objective is not resumed with another", {
   try(dcf_optimize(breaks, space = space, task = "id", budget = budget, seed = 1,
                    memory = memory, on_error = "stop", objective_id = "robot arm v2"),
       silent = TRUE)
-  expect_identical(memory_run_info(memory, 1)$objective_id, "robot arm v2")
-  other <- structure(function(x) 0, id = "toy")
+  expect_identical(memory_run_info(memory, 1)$objective, "robot arm v2")
+  other <- dcf_objective(function(x) 0, space, id = "toy")
   expect_error(dcf_resume(1, other, memory = memory), class = "dcf_error_objective_mismatch")
   expect_error(dcf_resume(1, function(x) 0, memory = memory, objective_id = "toy"),
                class = "dcf_error_objective")
@@ -154,11 +154,11 @@ test_that("a run recorded with one objective is not resumed with another", {
   # The same id, or an objective that says nothing, continues it.
   run <- dcf_resume(1, function(x) sum(x), memory = memory, objective_id = "robot arm v2")
   expect_identical(dcf_runs(memory)$status, "finished")
-  expect_identical(memory_run_info(memory, 1)$objective_id, "robot arm v2")
+  expect_identical(memory_run_info(memory, 1)$objective, "robot arm v2")
   # By default a run records the objective's expression.
   dcf_optimize(function(x) sum(x), space = space, task = "id2", budget = budget, seed = 1,
                memory = memory)
-  expect_identical(memory_run_info(memory, 2)$objective_id, "function(x) sum(x)")
+  expect_identical(memory_run_info(memory, 2)$objective, "function(x) sum(x)")
 })
 
 test_that("two processes resuming one live run: one finishes it, the other is refused", {
