@@ -5,6 +5,7 @@
 #   . /tmp/dcf-postgres/url.env            # DCF_TEST_POSTGRES_URL, from tools/start-postgres.sh
 #   DCF_PG_DIR=/tmp/dcf-postgres Rscript bench/faults.R           # the full figures
 #   Rscript bench/faults.R --quick                                 # the CI subset (fewer trials)
+#   Rscript bench/faults.R --only=kill,writers                     # some scenarios
 #
 # The PostgreSQL rows need DCF_TEST_POSTGRES_URL; the restart row also needs DCF_PG_DIR, the
 # directory of a server this script may restart (tools/start-postgres.sh's, never a shared
@@ -460,44 +461,57 @@ faults_postgres_url <- function(name) {
   paste0(base, sep, "options=-csearch_path%3D", schema)
 }
 
-run_faults <- function(quick = FALSE, seed = 1) {
+# `only`: the scenarios to run, among "kill", "restart", "writers", "experiments",
+# "malformed" (all by default).
+run_faults <- function(quick = FALSE, seed = 1, only = NULL) {
   n_kills <- if (quick) 2L else 20L
   seconds <- if (quick) 5 else 60
   n_malformed <- if (quick) 60L else 200L
+  want <- function(what) is.null(only) || what %in% only
   rows <- list()
   add <- function(...) {
     rows[[length(rows) + 1L]] <<- faults_row(...)
     message(paste(utils::capture.output(print(rows[[length(rows)]])), collapse = "\n"))
   }
   pg <- function(name) faults_postgres_url(name)
-  add("SIGKILL at a random moment, resumed", "SQLite",
-      fault_kills(faults_sqlite_url(), n_kills, seed))
-  if (!is.null(u <- pg("kill"))) {
-    add("SIGKILL at a random moment, resumed", "PostgreSQL", fault_kills(u, n_kills, seed + 1))
+  if (want("kill")) {
+    add("SIGKILL at a random moment, resumed", "SQLite",
+        fault_kills(faults_sqlite_url(), n_kills, seed))
+    if (!is.null(u <- pg("kill"))) {
+      add("SIGKILL at a random moment, resumed", "PostgreSQL",
+          fault_kills(u, n_kills, seed + 1))
+    }
   }
   dir <- Sys.getenv("DCF_PG_DIR")
-  if (!is.null(u <- pg("restart")) && nzchar(dir)) {
+  if (want("restart") && nzchar(dir) && !is.null(u <- pg("restart"))) {
     add("pg_ctl restart -m fast mid-run", "PostgreSQL", fault_pg_restart(u, dir))
   }
-  add(sprintf("4 writers for %g s", seconds), "SQLite",
-      fault_writers(faults_sqlite_url(), 4L, seconds))
-  if (!is.null(u <- pg("writers"))) {
-    add(sprintf("8 writers for %g s", seconds), "PostgreSQL", fault_writers(u, 8L, seconds))
+  if (want("writers")) {
+    add(sprintf("4 writers for %g s", seconds), "SQLite",
+        fault_writers(faults_sqlite_url(), 4L, seconds))
+    if (!is.null(u <- pg("writers"))) {
+      add(sprintf("8 writers for %g s", seconds), "PostgreSQL", fault_writers(u, 8L, seconds))
+    }
   }
   # The quick subset leaves these to test-experiment-run.R, which runs the PostgreSQL one.
-  if (!quick) {
+  if (want("experiments") && !quick) {
     add("two dcf_experiment() processes", "SQLite", fault_experiments(faults_sqlite_url()))
     if (!is.null(u <- pg("experiment"))) {
       add("two dcf_experiment() processes", "PostgreSQL", fault_experiments(u))
     }
   }
-  add(sprintf("%d malformed calls", n_malformed), "SQLite",
-      fault_malformed(faults_sqlite_url(), n_malformed, seed))
+  if (want("malformed")) {
+    add(sprintf("%d malformed calls", n_malformed), "SQLite",
+        fault_malformed(faults_sqlite_url(), n_malformed, seed))
+  }
   do.call(rbind, rows)
 }
 
 if (sys.nframe() == 0L) {
-  quick <- "--quick" %in% commandArgs(trailingOnly = TRUE)
+  args <- commandArgs(trailingOnly = TRUE)
+  quick <- "--quick" %in% args
+  only <- sub("^--only=", "", grep("^--only=", args, value = TRUE))
+  only <- if (length(only)) strsplit(only, ",")[[1]] else NULL
   if (!nzchar(Sys.getenv("DCF_FAULTS_LIB"))) {
     pkgload::load_all(Sys.getenv("DCF_FAULTS_ROOT", "."), quiet = TRUE)
   } else {
@@ -505,7 +519,7 @@ if (sys.nframe() == 0L) {
   }
   options(dcf.verbose = FALSE)
   started <- Sys.time()
-  table <- run_faults(quick = quick)
+  table <- run_faults(quick = quick, only = only)
   print(knitr::kable(table, format = "pipe", row.names = FALSE))
   cat(sprintf("\n%s, %.0f s\n", format(Sys.time(), "%Y-%m-%d %H:%M UTC", tz = "UTC"),
               as.numeric(difftime(Sys.time(), started, units = "secs"))))
