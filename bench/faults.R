@@ -48,7 +48,7 @@ kill_worker <- function(pkg, lib, faults_load, url, task, ready) {
   memory <- dcf::dcf_memory(url)
   file.create(ready)
   objective <- function(x) {
-    Sys.sleep(0.05)
+    Sys.sleep(0.2)
     sum(x)
   }
   dcf::dcf_optimize(objective, space = dcf::dcf_space(a = c(0, 1), b = c(0, 1), c = c(0, 1)),
@@ -69,11 +69,16 @@ fault_kill_once <- function(url, k, delay) {
   on.exit(if (worker$is_alive()) worker$kill(), add = TRUE)
   deadline <- Sys.time() + 120
   while (!file.exists(ready) && worker$is_alive() && Sys.time() < deadline) Sys.sleep(0.02)
+  memory <- dcf::dcf_memory(url)
+  on.exit(dcf::dcf_memory_close(memory), add = TRUE)
+  # The clock starts when the run does (a fresh process takes seconds to load mlrMBO): the
+  # kill lands anywhere in the run, its first evaluation included, or just after its end.
+  while (!task %in% dcf::dcf_runs(memory)$task && worker$is_alive() && Sys.time() < deadline) {
+    Sys.sleep(0.02)
+  }
   Sys.sleep(delay)
   worker$signal(tools::SIGKILL)
   worker$wait()
-  memory <- dcf::dcf_memory(url)
-  on.exit(dcf::dcf_memory_close(memory), add = TRUE)
   runs <- dcf::dcf_runs(memory)
   run <- runs[runs$task == task, , drop = FALSE]
   out <- c(trials = 1, lost = 0, duplicated = 0, changed = 0, unclassed = 0, wrong_budget = 0,
@@ -91,11 +96,13 @@ fault_kill_once <- function(url, k, delay) {
   }
   after <- dcf::dcf_iterations(memory, run_id = run$run_id)
   cols <- c("iteration", "phase", "a", "b", "c", "score")
-  kept <- merge(before[cols], after[cols], by = "iteration", suffixes = c("", ".after"))
-  out[["lost"]] <- nrow(before) - nrow(kept)
-  out[["changed"]] <- sum(vapply(cols[-1], function(cl) {
-    !identical(kept[[cl]], kept[[paste0(cl, ".after")]])
-  }, logical(1)))
+  if (nrow(before) > 0L) {
+    kept <- merge(before[cols], after[cols], by = "iteration", suffixes = c("", ".after"))
+    out[["lost"]] <- nrow(before) - nrow(kept)
+    out[["changed"]] <- sum(vapply(cols[-1], function(cl) {
+      !identical(kept[[cl]], kept[[paste0(cl, ".after")]])
+    }, logical(1)))
+  }
   out[["duplicated"]] <- sum(duplicated(after$iteration))
   status <- dcf::dcf_runs(memory)$status[dcf::dcf_runs(memory)$task == task]
   out[["wrong_budget"]] <- as.numeric(!identical(status, "finished") || nrow(after) != 12L)
@@ -104,7 +111,7 @@ fault_kill_once <- function(url, k, delay) {
 
 fault_kills <- function(url, n, seed) {
   set.seed(seed)
-  delays <- stats::runif(n, 0, 4)
+  delays <- stats::runif(n, 0, 3.5)
   rows <- lapply(seq_len(n), function(k) fault_kill_once(url, k, delays[[k]]))
   colSums(do.call(rbind, rows))
 }
