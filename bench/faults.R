@@ -494,10 +494,14 @@ run_faults <- function(quick = FALSE, seed = 1, only = NULL) {
     add("pg_ctl restart -m fast mid-run", "PostgreSQL", fault_pg_restart(u, dir))
   }
   if (want("writers")) {
-    add(sprintf("4 writers for %g s", seconds), "SQLite",
-        fault_writers(faults_sqlite_url(), 4L, seconds))
+    # The quick subset starts fewer processes: each loads dcf, which costs most of its time.
+    n_sqlite <- if (quick) 2L else 4L
+    n_pg <- if (quick) 3L else 8L
+    add(sprintf("%d writers for %g s", n_sqlite, seconds), "SQLite",
+        fault_writers(faults_sqlite_url(), n_sqlite, seconds))
     if (!is.null(u <- pg("writers"))) {
-      add(sprintf("8 writers for %g s", seconds), "PostgreSQL", fault_writers(u, 8L, seconds))
+      add(sprintf("%d writers for %g s", n_pg, seconds), "PostgreSQL",
+          fault_writers(u, n_pg, seconds))
     }
   }
   # The quick subset leaves these to test-experiment-run.R, which runs the PostgreSQL one.
