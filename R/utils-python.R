@@ -92,11 +92,15 @@ python_missing_message <- function(name, python, modules) {
     problem <- "{feature} can't run: {.file {python}} can't import {.val {modules}}."
   }
   install <- paste("apt-get install", paste(packages, collapse = " "))
-  c(problem,
-    i = "On Debian: {.code {install}}.",
-    i = "Or point {.code options(dcf.python = )} at a Python 3 that has them.",
-    i = paste("dcf never downloads Python packages. Without Python, everything but shape",
-              "features and the bin-picking simulation works."))
+  msg <- c(problem,
+           i = "On Debian: {.code {install}}.",
+           i = "Or point {.code options(dcf.python = )} at a Python 3 that has them.",
+           i = paste("dcf never downloads Python packages. Without Python, everything but",
+                     "shape features and the bin-picking simulation works."))
+  # Formatted here, where its values are; escaped, since dcf_abort() interpolates again.
+  formatted <- vapply(msg, cli::format_inline, character(1), .envir = environment())
+  stats::setNames(gsub("}", "}}", gsub("{", "{{", formatted, fixed = TRUE), fixed = TRUE),
+                  names(msg))
 }
 
 #' Is PointNet usable in this session?

@@ -3,15 +3,22 @@ test_that("dcf_has_torch() is a flag", {
 })
 
 test_that("a missing Python module is a classed error naming its Debian package", {
-  msg <- python_missing_message("shapes", "/usr/bin/python3", modules = "numpy")
-  expect_match(msg[["i"]][[1]], "apt-get install python3-numpy", fixed = TRUE)
-  expect_false(any(grepl("torch", msg)))
-  msg <- python_missing_message("pointnet", "/usr/bin/python3", modules = "torch")
-  expect_match(msg[[2]], "apt-get install python3-torch}", fixed = TRUE)
-  msg <- python_missing_message("binpick", "/no/python3", modules = "python3")
-  expect_match(msg[[2]], "apt-get install python3 python3-numpy}", fixed = TRUE)
-  expect_match(msg[[1]], "The bin-picking simulation can't run", fixed = TRUE)
-  expect_false(any(grepl("grasping works|bin-picking simulation works", msg)))
+  missing_message <- function(name, python, modules) {
+    cnd <- tryCatch(dcf_abort(python_missing_message(name, python, modules), class = "python",
+                              call = NULL),
+                    error = identity)
+    expect_s3_class(cnd, "dcf_error_python")
+    conditionMessage(cnd)
+  }
+  msg <- missing_message("shapes", "/usr/bin/python3", "numpy")
+  expect_match(msg, "apt-get install python3-numpy", fixed = TRUE)
+  expect_false(grepl("torch", msg))
+  msg <- missing_message("pointnet", "/usr/bin/python3", "torch")
+  expect_match(msg, "apt-get install python3-torch", fixed = TRUE)
+  msg <- missing_message("binpick", "/no/python3", "python3")
+  expect_match(msg, "apt-get install python3 python3-numpy", fixed = TRUE)
+  expect_match(msg, "The bin-picking simulation can't run", fixed = TRUE)
+  expect_false(grepl("grasping works", msg))
   expect_snapshot(dcf_abort(python_missing_message("pointnet", "<python>", c("numpy", "torch")),
                             class = "python", call = NULL),
                   error = TRUE, cnd_class = TRUE)
