@@ -4,20 +4,22 @@
 # migrations, the schema's generated key and how a memory describes itself. The rest of the
 # memory asks memory_dialect() and never tests the dialect itself.
 
+# Top-level, so that R CMD check sees the drivers the memory uses.
+memory_connect_sqlite <- function(path) {
+  if (path != ":memory:" && !dir.exists(dirname(path))) {
+    stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
+  }
+  if (path != ":memory:" && !sqlite_file_or_new(path)) {
+    stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+  }
+  # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
+  DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
+}
+
 memory_dialects <- list(
   sqlite = list(
     connection_class = "SQLiteConnection",
-    connect = function(spec) {
-      path <- spec$path
-      if (path != ":memory:" && !dir.exists(dirname(path))) {
-        stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
-      }
-      if (path != ":memory:" && !sqlite_file_or_new(path)) {
-        stop("The file ", path, " is not a SQLite database.", call. = FALSE)
-      }
-      # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
-      DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
-    },
+    connect = function(spec) memory_connect_sqlite(spec$path),
     # WAL lets readers work while one process writes; the busy timeout makes a writer wait
     # for another instead of failing at once.
     configure = function(memory) {
