@@ -136,14 +136,13 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
 
 # Runs the loop: initial design, infill iterations, final evaluations. Given
 # the records `done` of an interrupted run (ctx$run_id set), it continues it:
-# the seed redraws the same initial design and recorded points are not
-# evaluated again.
+# each step depends only on the seed and the records before it (next_step()),
+# so the continued run is the one the uninterrupted run would have been.
 run_optimization <- function(ctx, done = list()) {
   local_infill_optimizer()
   local_quiet_mlr()
   if (length(done) == 0L) ctx$run_id <- record_run_start(ctx)
   ctx$records <- done
-  n_design_done <- sum(vapply(done, function(r) r$phase %in% c("init", "transfer"), logical(1)))
 
   bar <- start_progress(ctx, already = length(done))
 
@@ -152,37 +151,61 @@ run_optimization <- function(ctx, done = list()) {
   result <- withCallingHandlers(
     interrupt = function(cnd) record_run_status(ctx, "interrupted"),
     error = function(cnd) record_run_status(ctx, "failed", conditionMessage(cnd)),
-    withr::with_seed(ctx$seed, .rng_kind = "Mersenne-Twister",
-                             .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection", {
-    design <- initial_design(ctx)
-    for (i in seq_len(nrow(design))) {
-      if (i > n_design_done) {
-        evaluate_and_record(ctx, unlist(design[i, ctx$plan$ids]), design$phase[i], bar = bar)
-      }
+    {
+      while (!is.null(step <- next_step(ctx))) evaluate_and_record(ctx, step, bar = bar)
+      run_result(ctx)
     }
-    n_infill_left <- ctx$budget$infill -
-      sum(vapply(ctx$records, function(r) r$phase == "infill", logical(1)))
-    # mlrMBO counts loops from this state's start: keep the model of the last.
-    ctx$control$store.model.at <- n_infill_left + 1L
-    state <- init_surrogate(ctx)
-    for (k in seq_len(n_infill_left)) {
-      proposal <- propose_point(state)
-      ev <- evaluate_and_record(ctx, proposal$x, "infill", details = proposal$details, bar = bar)
-      collect_warnings(mlrMBO::updateSMBO(state, as.data.frame(as.list(proposal$x)), ev$score))
-    }
-    finalize_run(ctx, state, bar)
-  }))
+  )
   record_run_finish(ctx, result)
   finish_progress(bar)
   new_dcf_run(ctx, result)
 }
 
+# The protocol as a function of what has been evaluated: the next point to
+# evaluate (iteration, phase, normalised point, proposal details), or NULL
+# when the budget is spent. dcf_optimize() and dcf_ask() both call it, so a
+# run driven from outside proposes exactly what dcf_optimize() would have.
+next_step <- function(ctx) {
+  records <- ctx$records
+  iteration <- length(records) + 1L
+  phases <- vapply(records, function(r) r$phase, character(1))
+  design <- ctx$design %||% (ctx$design <- initial_design(ctx))
+  step <- function(phase, unit, details = NULL) {
+    list(iteration = iteration, phase = phase, unit = unit[ctx$plan$ids], details = details)
+  }
+  if (iteration <= nrow(design)) {
+    return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids])))
+  }
+  if (sum(phases == "infill") < ctx$budget$infill) {
+    proposal <- with_step_seed(ctx$seed, iteration, propose_point(init_surrogate(ctx)))
+    return(step("infill", proposal$x, proposal$details))
+  }
+  if (sum(phases == "final") < ctx$budget$final) {
+    done_final <- records[phases == "final"]
+    if (length(done_final)) {
+      first <- done_final[[1]]
+      return(step("final", first$unit, proposal_details(first$details)))
+    }
+    final <- final_point(ctx)
+    return(step("final", final$unit, final$details))
+  }
+  NULL
+}
+
+# What an evaluation's details say about how its point was proposed (the rest
+# is what the objective reported, under `objective`).
+proposal_details <- function(details) {
+  details[setdiff(names(details), "objective")]
+}
+
+# The initial design: a maximin Latin hypercube drawn with the run's seed
+# (step 0), then the transferred points.
 initial_design <- function(ctx) {
   box <- ctx$plan$box
   ids <- ctx$plan$ids
   transfer <- ctx$plan$transfer_unit
   n_lhs <- ctx$budget$init - nrow(transfer)
-  u <- lhs::maximinLHS(n_lhs, length(ids))
+  u <- with_step_seed(ctx$seed, 0L, lhs::maximinLHS(n_lhs, length(ids)))
   lhs_points <- as.data.frame(sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`))
   names(lhs_points) <- ids
   design <- rbind(lhs_points, as.data.frame(transfer)[ids])
@@ -190,29 +213,50 @@ initial_design <- function(ctx) {
   design
 }
 
+# A fresh mlrMBO state on every recorded evaluation except the final ones: the
+# surrogate sees the same data in the same order whichever process built it.
 init_surrogate <- function(ctx) {
   recs <- Filter(function(r) r$phase != "final", ctx$records)
-  design <- as.data.frame(do.call(rbind, lapply(recs, function(r) r$unit)))
+  design <- as.data.frame(do.call(rbind, lapply(recs, function(r) r$unit[ctx$plan$ids])))
   design$y <- vapply(recs, function(r) r$score, numeric(1))
-  mlrMBO::initSMBO(ctx$param_set, design, learner = ctx$learner, control = ctx$control,
+  # Models are read from the state when needed; storing one would fit it once more.
+  control <- ctx$control
+  control$store.model.at <- integer()
+  mlrMBO::initSMBO(ctx$param_set, design, learner = ctx$learner, control = control,
                    minimize = FALSE, noisy = TRUE, show.info = FALSE)
 }
 
-# One infill proposal. mlrMBO falls back to a random point when the surrogate
-# fails to fit (on.surrogate.error = "warn"); the loop records why.
+# One infill proposal, with the surrogate's prediction there. mlrMBO falls
+# back to a random point when the surrogate fails to fit (on.surrogate.error =
+# "warn"); the loop records why.
 propose_point <- function(state) {
   collected <- collect_warnings(mlrMBO::proposePoints(state))
   prop <- collected$value
   x <- unlist(prop$prop.points[1, , drop = FALSE])
   errors_model <- prop$errors.model[1]
+  pred <- predict_at(state_model(state), x)
   details <- list(
     proposal = prop$prop.type[1],
     criterion = -as.numeric(prop$crit.vals[1, 1]),
+    predicted = pred$response,
+    predicted_se = pred$se,
     propose_time = as.numeric(prop$propose.time[1]),
     surrogate_error = if (is.null(errors_model) || is.na(errors_model)) NULL else errors_model,
     warnings = collected$warnings
   )
   list(x = x, details = details)
+}
+
+# The surrogate the state fitted last (an OptState is an environment; mlrMBO
+# exports no reader for it): the one that proposed or chose the point.
+state_model <- function(state) state$models$models[[1L]]
+
+predict_at <- function(model, x) {
+  if (is.null(model) || inherits(model, "FailureModel")) {
+    return(list(response = NA_real_, se = NA_real_))
+  }
+  pred <- stats::predict(model, newdata = as.data.frame(as.list(x)))$data
+  list(response = pred$response[1], se = pred$se[1])
 }
 
 # mlr reports a surrogate that fails to fit as warnings; the loop records
@@ -227,42 +271,48 @@ collect_warnings <- function(expr) {
 }
 
 # The final point: the best prediction of the final model over all visited
-# points (mlrMBO's "best.predicted"), evaluated budget$final times. When even
-# the final model cannot be fitted (e.g. every score equal), the best observed
-# point stands in, and the run says so.
-finalize_run <- function(ctx, state, bar) {
-  finalized <- collect_warnings(mlrMBO::finalizeSMBO(state))
-  res <- finalized$value
-  model <- res$models[[length(res$models)]]
-  failed_model <- inherits(model, "FailureModel")
-  done_final <- Filter(function(r) r$phase == "final", ctx$records)
-  x <- if (length(done_final)) {
-    done_final[[1]]$unit
-  } else if (failed_model) {
-    ctx$plan$notes <- c(ctx$plan$notes, "final model failed to fit: best observed point used")
-    best_observed_record(ctx$records)$unit
-  } else {
-    unlist(res$x)[ctx$plan$ids]
-  }
-  pred <- if (failed_model) {
-    list(response = NA_real_, se = NA_real_)
-  } else {
-    stats::predict(model, newdata = as.data.frame(as.list(x)))$data
-  }
-  for (k in seq_len(ctx$budget$final - length(done_final))) {
-    evaluate_and_record(ctx, x, "final", bar = bar)
-  }
+# points (mlrMBO's "best.predicted"), drawn with the random state of the first
+# final iteration. When even the final model cannot be fitted (e.g. every
+# score equal), the best observed point stands in, and its details say so.
+final_point <- function(ctx) {
+  if (!is.null(ctx$final)) return(ctx$final)
+  search <- Filter(function(r) r$phase != "final", ctx$records)
+  ctx$final <- with_step_seed(ctx$seed, length(search) + 1L, {
+    state <- init_surrogate(ctx)
+    finalized <- collect_warnings(mlrMBO::finalizeSMBO(state))
+    res <- finalized$value
+    model <- state_model(state)
+    failed_model <- inherits(model, "FailureModel")
+    x <- if (failed_model) best_observed_record(search)$unit else unlist(res$x)[ctx$plan$ids]
+    pred <- predict_at(model, x)
+    list(unit = x, model = model, opt_path = res$opt.path,
+         details = list(proposal = if (failed_model) "best_observed" else "best_predicted",
+                        predicted = pred$response, predicted_se = pred$se,
+                        warnings = finalized$warnings))
+  })
+  ctx$final
+}
+
+# The run's outcome once its budget is spent: the final point (the one the
+# final evaluations used) and the mean of their scores.
+run_result <- function(ctx) {
   finals <- Filter(function(r) r$phase == "final", ctx$records)
+  final <- final_point(ctx)
+  x <- if (length(finals)) finals[[1]]$unit else final$unit
+  if (final$details$proposal == "best_observed") {
+    ctx$plan$notes <- c(ctx$plan$notes, "final model failed to fit: best observed point used")
+  }
+  pred <- predict_at(final$model, x)
   final_scores <- vapply(finals, function(r) r$raw, numeric(1))
   list(
     unit = x,
     real = space_to_real(ctx$space, x),
-    predicted = pred$response[1],
-    predicted_se = pred$se[1],
+    predicted = pred$response,
+    predicted_se = pred$se,
     final_mean = if (length(final_scores)) mean(final_scores, na.rm = TRUE) else NA_real_,
     final_sd = if (length(final_scores) > 1L) stats::sd(final_scores, na.rm = TRUE) else NA_real_,
-    model = model,
-    opt_path = res$opt.path
+    model = final$model,
+    opt_path = final$opt_path
   )
 }
 
@@ -271,34 +321,44 @@ best_observed_record <- function(records) {
   records[[which.max(scores)]]
 }
 
-evaluate_and_record <- function(ctx, unit, phase, details = NULL, bar = NULL) {
-  unit <- unit[ctx$plan$ids]
-  real <- space_to_real(ctx$space, unit)
-  out <- call_objective(ctx$objective, real)
-  failed <- !is.na(out$error)
-  scores <- vapply(ctx$records, function(r) r$raw, numeric(1))
-  ev <- list(
-    iteration = length(ctx$records) + 1L,
-    phase = phase,
-    unit = unit,
-    real = real,
-    score = if (failed) impute_score(ctx$settings, scores) else out$raw,
-    raw = out$raw,
-    error = out$error,
-    duration = out$duration,
-    time = out$time,
-    details = c(details, if (!is.null(out$details)) list(objective = out$details))
-  )
+# Evaluates a step of next_step() with the random state of its iteration (the
+# objective's own stream) and records it.
+evaluate_and_record <- function(ctx, step, bar = NULL) {
+  real <- space_to_real(ctx$space, step$unit[ctx$plan$ids])
+  out <- with_step_seed(ctx$seed, step$iteration, call_objective(ctx$objective, real),
+                        stream = "evaluate")
+  ev <- evaluation_record(ctx, step, out)
   ctx$records[[length(ctx$records) + 1L]] <- ev
   record_evaluation(ctx, ev)
   update_progress(bar, ctx)
-  if (failed && ctx$on_error == "stop") {
-    dcf_abort(c("Evaluation {ev$iteration} ({phase}) failed: {out$error}",
+  if (!is.na(ev$error) && ctx$on_error == "stop") {
+    dcf_abort(c("Evaluation {ev$iteration} ({ev$phase}) failed: {ev$error}",
                 i = "{ev$iteration - 1} earlier evaluation{?s} are kept{if (!is.null(ctx$memory)) ' in the memory' else ''}."),
               class = "evaluation", run_id = ctx$run_id,
               evaluations = records_frame(ctx$records, ctx$space), call = NULL)
   }
   ev
+}
+
+# The record of one evaluation of a step, from its outcome `out` (as from
+# call_objective(): raw, error, duration, time, details), whoever evaluated it.
+# A failure is scored as the settings say, so the run goes on.
+evaluation_record <- function(ctx, step, out) {
+  unit <- step$unit[ctx$plan$ids]
+  failed <- !is.na(out$error)
+  scores <- vapply(ctx$records, function(r) r$raw, numeric(1))
+  list(
+    iteration = step$iteration,
+    phase = step$phase,
+    unit = unit,
+    real = space_to_real(ctx$space, unit),
+    score = if (failed) impute_score(ctx$settings, scores) else out$raw,
+    raw = out$raw,
+    error = out$error,
+    duration = out$duration,
+    time = out$time,
+    details = c(step$details, if (!is.null(out$details)) list(objective = out$details))
+  )
 }
 
 # mlr and DiceKriging talk a lot; a run shows its own progress instead.

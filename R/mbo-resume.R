@@ -6,11 +6,10 @@
 #' Rebuilds a run from its record in the long-term memory (task, space,
 #' strategy, search box, transferred points, seed, budget, settings) and its
 #' recorded evaluations, then finishes the remaining budget without evaluating
-#' any recorded point again. The seed redraws the same initial design, so a run
-#' stopped during its initial design continues with the very points it would
-#' have used; the surrogate is refitted on every recorded evaluation. The
-#' random stream after the restart is not the one the uninterrupted run would
-#' have had, so proposals from then on can differ.
+#' any recorded point again. Each step's random state derives from the run's
+#' seed and the iteration, and the surrogate is refitted on every recorded
+#' evaluation, so the resumed run proposes exactly the points the
+#' uninterrupted run would have (given the same scores).
 #'
 #' @param run_id The run's id, as in [dcf_runs()].
 #' @param objective The same objective as the original run (the memory stores
@@ -57,16 +56,21 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
               class = "resume")
   }
   done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
-  plan <- resumed_plan(info)
-  settings <- resumed_settings(info$settings)
-  ctx <- new_run_context(objective, info$space, info$task, info$strategy,
-                         dcf_budget(init = info$budget$init, infill = info$budget$infill,
-                                    final = info$budget$final, transfer = info$budget$transfer),
-                         info$seed, progress, memory, plan, info$object, on_error, settings)
-  ctx$run_id <- info$run_id
+  ctx <- resumed_context(info, objective, memory, progress, on_error)
   memory_run_status(memory, run_id, "running")
   dcf_inform("Resuming run {run_id} of {.val {info$task}} after {length(done)} recorded evaluation{?s}.")
   run_optimization(ctx, done = done)
+}
+
+# The loop's context of a run recorded in the memory (`info` from memory_run_info()).
+resumed_context <- function(info, objective, memory, progress, on_error) {
+  budget <- dcf_budget(init = info$budget$init, infill = info$budget$infill,
+                       final = info$budget$final, transfer = info$budget$transfer)
+  ctx <- new_run_context(objective, info$space, info$task, info$strategy, budget, info$seed,
+                         progress, memory, resumed_plan(info), info$object, on_error,
+                         resumed_settings(info$settings))
+  ctx$run_id <- info$run_id
+  ctx
 }
 
 # Memory rows (dcf_iterations() columns) back into the loop's records.

@@ -296,6 +296,7 @@ dcf_forget <- function(memory, task) {
     n_evaluations <- db_exec(memory, paste("DELETE FROM evaluations WHERE", in_runs),
                              as.list(runs))
     db_exec(memory, paste("DELETE FROM results WHERE", in_runs), as.list(runs))
+    db_exec(memory, paste("DELETE FROM proposals WHERE", in_runs), as.list(runs))
     n_runs <- db_exec(memory, "DELETE FROM runs WHERE task_id = $1", list(task_id))
     db_exec(memory, "DELETE FROM bounds WHERE scope = $1", list(task))
     db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(task_id))

@@ -368,12 +368,14 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
 }
 
 # Runs a resume can pick up: interrupted ones, and running ones whose process is gone (this
-# host, no such process) or silent (no heartbeat for `stale_after` seconds).
+# host, no such process) or silent (no heartbeat for `stale_after` seconds). A run driven by
+# ask/tell has no process to lose: it waits for its next tell, and is never resumable.
 memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
                                   call = rlang::caller_env()) {
   check_number(stale_after, min = 0, call = call)
   runs <- dcf_runs(memory, task = task)
   runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
+  runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id, call), , drop = FALSE]
   silent <- as.numeric(runs$heartbeat_at) < now_seconds() - stale_after
   gone <- runs$host == memory_host() & !vapply(runs$pid, process_alive, logical(1))
   runs[runs$status == "interrupted" | silent | gone, , drop = FALSE]

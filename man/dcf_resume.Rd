@@ -31,11 +31,10 @@ A \code{dcf_run}, as \code{\link[=dcf_optimize]{dcf_optimize()}}.
 Rebuilds a run from its record in the long-term memory (task, space,
 strategy, search box, transferred points, seed, budget, settings) and its
 recorded evaluations, then finishes the remaining budget without evaluating
-any recorded point again. The seed redraws the same initial design, so a run
-stopped during its initial design continues with the very points it would
-have used; the surrogate is refitted on every recorded evaluation. The
-random stream after the restart is not the one the uninterrupted run would
-have had, so proposals from then on can differ.
+any recorded point again. Each step's random state derives from the run's
+seed and the iteration, and the surrogate is refitted on every recorded
+evaluation, so the resumed run proposes exactly the points the
+uninterrupted run would have (given the same scores).
 }
 \examples{
 \donttest{

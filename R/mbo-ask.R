@@ -1,0 +1,353 @@
+# Ask/tell: the optimisation loop driven from outside, for black boxes that are not R
+# functions (a robot cell, a person, a ROS node). The state lives only in the memory, so
+# ask and tell can run in different processes, on different hosts, days apart: each call
+# rebuilds the run from its record and its evaluations, and next_step() proposes what
+# dcf_optimize() would have proposed from the same evaluations.
+
+#' Ask for the next point to evaluate, tell its score
+#'
+#' `dcf_ask()` returns the next point of a task's optimisation run and records it as
+#' pending in the memory; `dcf_tell()` records its score; `dcf_abandon()` gives a pending
+#' point up (recorded as a failed evaluation with the reason, scored as [dcf_settings()]
+#' say, as [dcf_optimize()] does with a failure). Nothing but the memory holds the state:
+#' ask and tell may run in separate processes, on separate hosts, days apart.
+#'
+#' The protocol is [dcf_optimize()]'s (initial design with the transferred points, EQI
+#' infill on the kriging model, best predicted point, final evaluations), and a run driven
+#' by ask/tell is recorded like one by [dcf_optimize()]: with the same seed and the same
+#' scores it proposes the same points, in one process or across restarts. Each step's
+#' random state derives from the run's seed and the iteration.
+#'
+#' Asking for a task whose ask/tell run is open continues that run; asking again before
+#' telling returns the same pending point. Arguments given explicitly must then agree with
+#' the open run (else an error of class `dcf_error_argument`). When the run's budget is
+#' spent, the last tell finishes it (status `finished`, the final point stored in the
+#' procedural memory) and the next ask starts a new run.
+#'
+#' Telling an iteration that was never asked (`dcf_error_proposal_unknown`), that is
+#' already told (`dcf_error_proposal_told`) or with another phase than the one asked
+#' (`dcf_error_proposal_phase`) is an error that changes nothing in the memory; all three
+#' also have class `dcf_error_proposal`.
+#'
+#' @param task Name of the task.
+#' @param seed A whole number, or `NULL` to draw one (recorded with the run).
+#' @param memory The [dcf_memory()] that holds the run.
+#' @inheritParams dcf_optimize
+#' @returns `dcf_ask()`: a `dcf_proposal`, a list with `run_id`, `task`, `iteration`,
+#'   `phase` (`init`, `transfer`, `infill` or `final`), `parameters` (named, real scale:
+#'   what to try), `unit` (normalised), `predicted` and `predicted_se` (the surrogate's
+#'   prediction there, `NA` before there is a model), `asked_at` and `details`.
+#'   `dcf_tell()` and `dcf_abandon()`: the run's [dcf_status()], invisibly.
+#' @family ask/tell
+#' @export
+#' @examples
+#' \donttest{
+#' memory <- dcf_memory("sqlite::memory:")
+#' space <- dcf_space(speed = c(0.1, 1), force = c(5, 40), depth = c(0, 0.02))
+#' cell <- function(x) 100 * exp(-sum(((x - c(0.6, 20, 0.01)) / c(0.5, 20, 0.02))^2))
+#' budget <- dcf_budget(init = 4, infill = 2, final = 2, transfer = 0)
+#' repeat {
+#'   p <- dcf_ask("demo cell", space = space, budget = budget, seed = 1, memory = memory)
+#'   status <- dcf_tell(p, score = cell(p$parameters), memory = memory)
+#'   if (status$status == "finished") break
+#' }
+#' status
+#' }
+dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_space(),
+                    budget = dcf_budget(), seed = NULL, object = NULL,
+                    settings = dcf_settings(), memory = dcf_memory()) {
+  check_string(task)
+  strategy <- check_strategy(strategy)
+  check_string(reference, allow_null = TRUE)
+  check_space(space)
+  check_budget(budget, space)
+  check_seed(seed)
+  check_string(object, allow_null = TRUE)
+  check_settings(settings)
+  check_asktell_memory(memory)
+  given <- list(strategy = if (!missing(strategy)) strategy, reference = reference,
+                space = if (!missing(space)) space, budget = if (!missing(budget)) budget,
+                seed = seed, object = object)
+
+  local_infill_optimizer()
+  local_quiet_mlr()
+  run_id <- memory_proposal_open_run(memory, task)
+  if (!is.null(run_id)) {
+    ctx <- asktell_context(memory, run_id)
+    check_open_run_agrees(ctx, given)
+    proposal <- ask_step(ctx)
+    if (!is.null(proposal)) return(proposal)
+    # Every evaluation is told but the process that told the last one stopped before it
+    # finished the run: finish it, and start the next one.
+    asktell_finish(ctx)
+  }
+  seed <- seed %||% draw_seed()
+  plan <- plan_strategy(strategy, task = task, reference = reference, object = object,
+                        space = space, budget = budget, memory = memory, seed = seed)
+  ctx <- new_run_context(NULL, space, task, strategy, budget, seed, FALSE, memory, plan,
+                         object, "impute", settings)
+  ctx$run_id <- record_run_start(ctx)
+  ask_step(ctx)
+}
+
+check_asktell_memory <- function(memory, call = rlang::caller_env()) {
+  if (is.null(memory)) {
+    dcf_abort(c("{.arg memory} must be a {.fn dcf_memory}: ask/tell keeps its state there.",
+                i = "An amnesic run can use {.fn dcf_optimize} with {.code memory = NULL}."),
+              class = "memory", call = call)
+  }
+  check_memory_arg(memory, call = call)
+}
+
+# The loop's context of a run in the memory, with its evaluations as records.
+asktell_context <- function(memory, run_id, call = rlang::caller_env()) {
+  info <- memory_run_info(memory, run_id, call = call)
+  if (!identical(info$status, "running")) {
+    dcf_abort("Run {run_id} is {.val {info$status}}: it takes no more points.",
+              class = "proposal", call = call)
+  }
+  ctx <- resumed_context(info, objective = NULL, memory = memory, progress = FALSE,
+                         on_error = "impute")
+  ctx$records <- evaluation_records(memory_run_evaluations(memory, run_id, call = call),
+                                    info$space)
+  ctx
+}
+
+# Arguments the caller gave must describe the open run it is about to continue.
+check_open_run_agrees <- function(ctx, given, call = rlang::caller_env()) {
+  differs <- c(
+    strategy = !is.null(given$strategy) && !identical(given$strategy, ctx$strategy),
+    reference = !is.null(given$reference) && !identical(given$reference, ctx$plan$reference),
+    space = !is.null(given$space) && !isTRUE(all.equal(unclass(given$space), unclass(ctx$space))),
+    budget = !is.null(given$budget) && !identical(unclass(given$budget), unclass(ctx$budget)),
+    seed = !is.null(given$seed) && !identical(as.integer(given$seed), ctx$seed),
+    object = !is.null(given$object) && !identical(given$object, ctx$object)
+  )
+  if (any(differs)) {
+    dcf_abort(c("Task {.val {ctx$task}} has an open run ({ctx$run_id}) with another {.arg {names(differs)[differs]}}.",
+                i = "Leave {.arg {names(differs)[differs]}} out to continue it, or finish it first."),
+              class = "argument", call = call)
+  }
+}
+
+# The pending point of the run, or the next one, recorded as pending; NULL when the run's
+# budget is spent.
+ask_step <- function(ctx) {
+  pending <- memory_proposal_pending(ctx$memory, ctx$run_id)
+  if (!is.null(pending)) return(new_dcf_proposal(ctx, pending))
+  step <- next_step(ctx)
+  if (is.null(step)) return(NULL)
+  row <- memory_proposal_add(ctx$memory, ctx$run_id, list(
+    iteration = step$iteration, phase = step$phase, unit = step$unit,
+    real = space_to_real(ctx$space, step$unit),
+    predicted = step$details$predicted %||% NA_real_,
+    predicted_se = step$details$predicted_se %||% NA_real_,
+    details = step$details
+  ))
+  new_dcf_proposal(ctx, row)
+}
+
+new_dcf_proposal <- function(ctx, row) {
+  structure(
+    list(run_id = ctx$run_id, task = ctx$task, iteration = row$iteration, phase = row$phase,
+         parameters = row$real, unit = row$unit, predicted = row$predicted,
+         predicted_se = row$predicted_se, asked_at = row$asked_at, details = row$details),
+    class = "dcf_proposal"
+  )
+}
+
+#' @export
+print.dcf_proposal <- function(x, ...) {
+  cli::cli_text("{.cls dcf_proposal} run {x$run_id} of {.val {x$task}}, iteration ",
+                "{x$iteration} ({x$phase})")
+  cli::cli_bullets(c(
+    "*" = "try: {fmt_point(x$parameters)}",
+    "*" = "predicted score: {fmt_num(x$predicted)} \u00b1 {fmt_num(x$predicted_se)}"
+  ))
+  invisible(x)
+}
+
+#' @rdname dcf_ask
+#' @param proposal A `dcf_proposal` from `dcf_ask()`, or a run id (then give `iteration`).
+#' @param iteration The iteration told, when `proposal` is a run id.
+#' @param score The score observed at the point, one finite number.
+#' @param details A list of what else to record with the evaluation (JSON-able: per-trial
+#'   outcomes, the operator's notes), or `NULL`.
+#' @param phase Optionally, the phase the caller believes it is telling; another phase is
+#'   an error.
+#' @export
+dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = NULL,
+                     memory = dcf_memory()) {
+  target <- tell_target(proposal, iteration, phase)
+  if (!(is.numeric(score) && length(score) == 1L && is.finite(score))) {
+    dcf_abort(c("{.arg score} must be one finite number, not {.obj_type_friendly {score}}.",
+                i = "A point that could not be evaluated is given up with {.fn dcf_abandon}."),
+              class = "argument")
+  }
+  if (!(is.null(details) || is.list(details))) {
+    dcf_abort("{.arg details} must be a list or {.code NULL}, not {.obj_type_friendly {details}}.",
+              class = "argument")
+  }
+  check_asktell_memory(memory)
+  tell_outcome(memory, target, list(raw = as.double(score), error = NA_character_,
+                                    details = details), "told")
+}
+
+#' @rdname dcf_ask
+#' @param reason Why the point could not be evaluated (recorded as the evaluation's error).
+#' @export
+dcf_abandon <- function(proposal, iteration = NULL, reason, phase = NULL,
+                        memory = dcf_memory()) {
+  target <- tell_target(proposal, iteration, phase)
+  check_string(reason)
+  check_asktell_memory(memory)
+  tell_outcome(memory, target, list(raw = NA_real_, error = reason, details = NULL),
+               "abandoned")
+}
+
+# Which iteration of which run a tell is about, from a proposal or a run id.
+tell_target <- function(proposal, iteration, phase, call = rlang::caller_env()) {
+  check_string(phase, allow_null = TRUE, call = call)
+  if (inherits(proposal, "dcf_proposal")) {
+    if (!is.null(iteration) && !identical(as.integer(iteration), proposal$iteration)) {
+      dcf_abort("{.arg iteration} ({iteration}) is not the proposal's ({proposal$iteration}).",
+                class = "argument", call = call)
+    }
+    return(list(run_id = proposal$run_id, iteration = proposal$iteration,
+                phase = phase %||% proposal$phase, unit = proposal$unit))
+  }
+  check_count(proposal, min = 1, arg = "proposal", call = call)
+  if (is.null(iteration)) {
+    dcf_abort("{.arg iteration} is needed when {.arg proposal} is a run id.",
+              class = "argument", call = call)
+  }
+  check_count(iteration, min = 1, call = call)
+  list(run_id = as.integer(proposal), iteration = as.integer(iteration), phase = phase,
+       unit = NULL)
+}
+
+# Records the outcome of a pending point (told or abandoned) as the run's evaluation, and
+# finishes the run when that was its last.
+tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()) {
+  run_id <- target$run_id
+  iteration <- target$iteration
+  pending <- memory_proposal_get(memory, run_id, iteration, call = call)
+  if (is.null(pending)) {
+    memory_run_space(memory, run_id, call) # an unknown run is an error of its own
+    told <- memory_do(memory, call = call, function() {
+      memory_evaluation_exists(memory, run_id, iteration)
+    })
+    if (told) {
+      dcf_abort("Iteration {iteration} of run {run_id} is already recorded.",
+                class = c("proposal_told", "proposal"), call = call)
+    }
+    dcf_abort(c("Run {run_id} was never asked for iteration {iteration}.",
+                i = "{.code dcf ask} gives the pending iteration; {.code dcf status} shows it."),
+              class = c("proposal_unknown", "proposal"), call = call)
+  }
+  if (pending$status != "pending") {
+    dcf_abort("Iteration {iteration} of run {run_id} is already {pending$status}.",
+              class = c("proposal_told", "proposal"), call = call)
+  }
+  if (!is.null(target$phase) && !identical(target$phase, pending$phase)) {
+    dcf_abort("Iteration {iteration} of run {run_id} is a {.val {pending$phase}} point, not {.val {target$phase}}.",
+              class = c("proposal_phase", "proposal"), call = call)
+  }
+  if (!is.null(target$unit) && !identical(unname(target$unit), unname(pending$unit))) {
+    dcf_abort("Run {run_id} was not asked for this point at iteration {iteration}.",
+              class = c("proposal_unknown", "proposal"), call = call)
+  }
+  ctx <- asktell_context(memory, run_id, call = call)
+  step <- list(iteration = iteration, phase = pending$phase, unit = pending$unit,
+               details = pending$details)
+  # An evaluation's time is when it started (the ask), its duration the time to the tell.
+  out$time <- pending$asked_at
+  out$duration <- now_seconds() - as.numeric(pending$asked_at)
+  ev <- evaluation_record(ctx, step, out)
+  memory_proposal_close(memory, run_id, ev, status, call = call)
+  ctx$records <- c(ctx$records, list(ev))
+  if (length(ctx$records) >= run_length(ctx$budget)) asktell_finish(ctx)
+  invisible(dcf_status(run_id, memory))
+}
+
+run_length <- function(budget) budget$init + budget$infill + budget$final
+
+# Finishes a run whose every evaluation is told: its final point is the one the final
+# evaluations used, predicted as recorded when it was chosen.
+asktell_finish <- function(ctx) {
+  finals <- Filter(function(r) r$phase == "final", ctx$records)
+  if (length(finals)) {
+    first <- finals[[1]]
+    unit <- first$unit
+    predicted <- first$details$predicted %||% NA_real_
+  } else {
+    final <- final_point(ctx)
+    unit <- final$unit
+    predicted <- final$details$predicted
+  }
+  scores <- vapply(finals, function(r) r$raw, numeric(1))
+  memory_run_finish(ctx$memory, ctx$run_id, list(
+    unit = unit, real = space_to_real(ctx$space, unit), predicted = predicted,
+    final_mean = if (length(scores)) mean(scores, na.rm = TRUE) else NA_real_
+  ))
+}
+
+#' Where a run stands
+#'
+#' What a run has done and what it waits for: for a run driven by [dcf_ask()] and
+#' [dcf_tell()], its pending point.
+#'
+#' @param run_id The run's id, as in [dcf_runs()].
+#' @param memory The [dcf_memory()] that holds the run.
+#' @returns A `dcf_status`: a list with `run_id`, `task`, `strategy`, `reference`, `seed`,
+#'   `status`, `budget`, `evaluations` (the number recorded), `total` (of the budget),
+#'   `phases` (evaluations per phase), `failed`, `best` (best score observed before the
+#'   final phase), `pending` (the pending `dcf_proposal` or `NULL`) and `result` (the final
+#'   point, its prediction and the mean of its final evaluations, once finished).
+#' @family ask/tell
+#' @export
+dcf_status <- function(run_id, memory = dcf_memory()) {
+  check_count(run_id, min = 1)
+  check_asktell_memory(memory)
+  info <- memory_run_info(memory, run_id)
+  ev <- memory_run_evaluations(memory, run_id)
+  pending <- memory_proposal_pending(memory, run_id)
+  phases <- table(factor(ev$phase, levels = memory_phases))
+  search <- ev$raw[ev$phase != "final"]
+  structure(
+    list(run_id = info$run_id, task = info$task, strategy = info$strategy,
+         reference = info$reference, seed = info$seed, status = info$status,
+         budget = info$budget, evaluations = nrow(ev), total = run_length(info$budget),
+         phases = stats::setNames(as.integer(phases), names(phases)),
+         failed = sum(!is.na(ev$error)),
+         best = if (any(!is.na(search))) max(search, na.rm = TRUE) else NA_real_,
+         pending = if (!is.null(pending)) {
+           new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
+         },
+         result = info$result),
+    class = "dcf_status"
+  )
+}
+
+#' @export
+print.dcf_status <- function(x, ...) {
+  cli::cli_text("{.cls dcf_status} run {x$run_id} of {.val {x$task}} ({x$strategy}",
+                "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed ",
+                "{x$seed}): {x$status}")
+  phases <- x$phases[x$phases > 0]
+  bullets <- c(
+    "*" = "{x$evaluations} of {x$total} evaluations{if (length(phases)) paste0(': ', paste(phases, names(phases), collapse = ', ')) else ''}; {x$failed} failed",
+    "*" = "best score before the final phase: {fmt_num(x$best)}"
+  )
+  if (!is.null(x$pending)) {
+    bullets <- c(bullets, "*" = paste0("pending: iteration {x$pending$iteration} ",
+                                       "({x$pending$phase}), {fmt_point(x$pending$parameters)}"))
+  }
+  if (!is.null(x$result)) {
+    bullets <- c(bullets, "*" = paste0("final point {fmt_point(x$result$real)}, predicted ",
+                                       "{fmt_num(x$result$predicted)}, scored ",
+                                       "{fmt_num(x$result$final_mean)} on average"))
+  }
+  cli::cli_bullets(bullets)
+  invisible(x)
+}
