@@ -18,6 +18,15 @@
 #'   ([dcf_compare()]).
 #' * `report`: write an HTML (or PDF) report of a saved experiment with its
 #'   table, tests and figures ([dcf_report()]).
+#' * `ask`: the next point of a task's run driven from outside ([dcf_ask()]), as JSON
+#'   (`run_id`, `task`, `iteration`, `phase`, `parameters`, `predicted`,
+#'   `predicted_se`) or, with `--format env`, as `name=value` lines a shell can `eval`
+#'   (`run_id`, `iteration`, `phase`, then one line per parameter). Numbers are written
+#'   with 17 significant digits, so they read back exactly.
+#' * `tell`: record the score of an asked point ([dcf_tell()]), or give it up with
+#'   `--abandon REASON` ([dcf_abandon()]).
+#' * `status`: where a run stands ([dcf_status()]).
+#' * `dashboard`: serve the live dashboard of a memory ([dcf_dashboard()]).
 #'
 #' Run `dcf <command> --help` for a command's options. The memory is
 #' `--memory URL`, else the environment variable `DCF_MEMORY_URL`, else the
@@ -55,7 +64,11 @@ cli_commands <- c(
   experiment = "run or resume the paper's protocol on the object library",
   `reduce-bounds` = "reduce a task's bounds from its best iterations (Algorithm 1)",
   compare = "print the comparison table and tests of a saved experiment",
-  report = "write an HTML or PDF report of a saved experiment"
+  report = "write an HTML or PDF report of a saved experiment",
+  ask = "the next point to evaluate in a task's run driven from outside",
+  tell = "record the score of an asked point",
+  status = "where a run stands",
+  dashboard = "serve the live dashboard of a memory"
 )
 
 cli_dispatch <- function(args) {
@@ -75,13 +88,17 @@ cli_dispatch <- function(args) {
     experiment = cli_experiment(rest),
     `reduce-bounds` = cli_reduce_bounds(rest),
     compare = cli_compare(rest),
-    report = cli_report(rest)
+    report = cli_report(rest),
+    ask = cli_ask(rest),
+    tell = cli_tell(rest),
+    status = cli_status(rest),
+    dashboard = cli_dashboard(rest)
   )
 }
 
 cli_usage <- function() {
   lines <- c("Usage: dcf <command> [options]", "", "Commands:",
-             sprintf("  %-12s %s", names(cli_commands), cli_commands),
+             sprintf("  %-13s %s", names(cli_commands), cli_commands),
              "", "Run 'dcf <command> --help' for a command's options.")
   cat(lines, sep = "\n")
 }
@@ -283,4 +300,190 @@ cli_report <- function(args) {
   file <- dcf_report(cli_read_experiment(opts$experiment), opts$output)
   cli::cli_text("Wrote {.file {file}}.")
   invisible(file)
+}
+
+# Ask/tell from the shell. Every option is checked before the memory is opened, so bad
+# input exits 2 without touching it.
+
+cli_ask_options <- function() {
+  list(
+    optparse::make_option("--task", default = NULL, help = "task name (required)"),
+    optparse::make_option("--strategy", default = NULL, help = "raw, tl, ml or ml+tl [raw]"),
+    optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
+    optparse::make_option("--object", default = NULL, help = "object the task is about"),
+    optparse::make_option("--space", default = NULL,
+                          help = "R file defining `space` (default: grasp_space())"),
+    optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
+    optparse::make_option("--init", type = "integer", default = NULL, help = "initial points [10]"),
+    optparse::make_option("--infill", type = "integer", default = NULL,
+                          help = "infill iterations [20]"),
+    optparse::make_option("--final", type = "integer", default = NULL,
+                          help = "final evaluations [10]"),
+    optparse::make_option("--transfer", type = "integer", default = NULL,
+                          help = "transferred points [3]"),
+    optparse::make_option("--format", default = "json", help = "json or env [%default]"),
+    cli_memory_option()
+  )
+}
+
+cli_ask <- function(args) {
+  opts <- cli_parse(cli_ask_options(), args, "ask")
+  cli_require(opts, "task")
+  format <- cli_format(opts$format, c("json", "env"))
+  for (name in c("seed", "init", "infill", "final", "transfer")) cli_integer(opts, name)
+  ask <- list(task = opts$task, reference = opts$reference, object = opts$object,
+              seed = opts$seed)
+  if (!is.null(opts$strategy)) ask$strategy <- check_strategy(opts$strategy, call = NULL)
+  if (!is.null(opts$space)) ask$space <- cli_space(opts$space)
+  sizes <- opts[intersect(c("init", "infill", "final", "transfer"), names(opts))]
+  if (length(sizes)) ask$budget <- do.call(dcf_budget, sizes)
+  if (!is.null(ask$budget)) check_budget(ask$budget, ask$space %||% grasp_space(), call = NULL)
+  memory <- dcf_memory(opts$memory)
+  on.exit(dcf_memory_close(memory), add = TRUE)
+  proposal <- do.call(dcf_ask, c(Filter(Negate(is.null), ask), list(memory = memory)))
+  cat(switch(format, json = cli_proposal_json(proposal), env = cli_proposal_env(proposal)),
+      sep = "\n")
+  invisible(proposal)
+}
+
+cli_require <- function(opts, name) {
+  if (is.null(opts[[name]])) {
+    dcf_abort("{.arg --{name}} is required.", class = "argument", call = NULL)
+  }
+}
+
+cli_format <- function(format, allowed) {
+  if (!format %in% allowed) {
+    dcf_abort("{.arg --format} must be {.or {.val {allowed}}}, not {.val {format}}.",
+              class = "argument", call = NULL)
+  }
+  format
+}
+
+# optparse turns a malformed integer into NA (with a warning): refuse it.
+cli_integer <- function(opts, name) {
+  value <- opts[[name]]
+  if (!is.null(value) && (length(value) != 1L || is.na(value))) {
+    dcf_abort("{.arg --{name}} must be a whole number.", class = "argument", call = NULL)
+  }
+}
+
+cli_space <- function(file) {
+  if (!file.exists(file)) {
+    dcf_abort("{.arg --space} must be an R file; {.file {file}} does not exist.",
+              class = "space", call = NULL)
+  }
+  env <- new.env(parent = globalenv())
+  sys.source(file, envir = env)
+  if (!inherits(env$space, "dcf_space")) {
+    dcf_abort("{.file {file}} must define {.code space} with {.fn dcf_space}.", class = "space",
+              call = NULL)
+  }
+  env$space
+}
+
+cli_number_json <- function(x) if (is.na(x)) "null" else sprintf("%.17g", x)
+
+cli_string_json <- function(x) as.character(jsonlite::toJSON(x, auto_unbox = TRUE))
+
+cli_proposal_json <- function(p) {
+  params <- paste0(vapply(names(p$parameters), cli_string_json, character(1)), ":",
+                   vapply(p$parameters, cli_number_json, character(1)), collapse = ",")
+  paste0("{\"run_id\":", p$run_id, ",\"task\":", cli_string_json(p$task),
+         ",\"iteration\":", p$iteration, ",\"phase\":", cli_string_json(p$phase),
+         ",\"parameters\":{", params, "},\"predicted\":", cli_number_json(p$predicted),
+         ",\"predicted_se\":", cli_number_json(p$predicted_se), "}")
+}
+
+cli_proposal_env <- function(p) {
+  names <- names(p$parameters)
+  bad <- names[!grepl("^[A-Za-z_][A-Za-z0-9_]*$", names) |
+                 names %in% c("run_id", "iteration", "phase")]
+  if (length(bad)) {
+    dcf_abort("{.arg --format env} needs parameter names that are shell names; {.val {bad}} {?is/are} not.",
+              class = "argument", call = NULL)
+  }
+  c(paste0("run_id=", p$run_id), paste0("iteration=", p$iteration), paste0("phase=", p$phase),
+    paste0(names, "=", vapply(p$parameters, cli_number_json, character(1))))
+}
+
+cli_tell <- function(args) {
+  opts <- cli_parse(list(
+    optparse::make_option("--run", type = "integer", default = NULL, help = "run id (required)"),
+    optparse::make_option("--iteration", type = "integer", default = NULL,
+                          help = "iteration told (required)"),
+    optparse::make_option("--score", default = NULL, help = "the score observed"),
+    optparse::make_option("--abandon", default = NULL,
+                          help = "give the point up, for this reason (instead of --score)"),
+    optparse::make_option("--phase", default = NULL, help = "the phase told, checked"),
+    optparse::make_option("--details", default = NULL,
+                          help = "JSON file of details to record with the evaluation"),
+    cli_memory_option()
+  ), args, "tell")
+  cli_require(opts, "run")
+  cli_require(opts, "iteration")
+  for (name in c("run", "iteration")) cli_integer(opts, name)
+  if (is.null(opts$score) == is.null(opts$abandon)) {
+    dcf_abort("Give either {.arg --score} or {.arg --abandon}.", class = "argument", call = NULL)
+  }
+  score <- NULL
+  if (!is.null(opts$score)) {
+    score <- suppressWarnings(as.numeric(opts$score))
+    if (!is.finite(score)) {
+      dcf_abort("{.arg --score} must be a finite number, not {.val {opts$score}}.",
+                class = "argument", call = NULL)
+    }
+  }
+  details <- if (!is.null(opts$details)) cli_details(opts$details)
+  memory <- dcf_memory(opts$memory)
+  on.exit(dcf_memory_close(memory), add = TRUE)
+  status <- if (is.null(score)) {
+    dcf_abandon(opts$run, opts$iteration, reason = opts$abandon, phase = opts$phase,
+                memory = memory)
+  } else {
+    dcf_tell(opts$run, opts$iteration, score = score, details = details, phase = opts$phase,
+             memory = memory)
+  }
+  print(status)
+  invisible(status)
+}
+
+cli_details <- function(file) {
+  if (!file.exists(file)) {
+    dcf_abort("{.arg --details} must be a JSON file; {.file {file}} does not exist.",
+              class = "argument", call = NULL)
+  }
+  details <- tryCatch(jsonlite::fromJSON(file, simplifyVector = TRUE),
+                      error = function(e) {
+                        dcf_abort("{.file {file}} is not valid JSON: {conditionMessage(e)}",
+                                  class = "argument", call = NULL)
+                      })
+  if (!is.list(details) || is.null(names(details))) {
+    dcf_abort("{.file {file}} must hold a JSON object.", class = "argument", call = NULL)
+  }
+  details
+}
+
+cli_status <- function(args) {
+  opts <- cli_parse(list(
+    optparse::make_option("--run", type = "integer", default = NULL, help = "run id (required)"),
+    cli_memory_option()
+  ), args, "status")
+  cli_require(opts, "run")
+  cli_integer(opts, "run")
+  memory <- dcf_memory(opts$memory)
+  on.exit(dcf_memory_close(memory), add = TRUE)
+  status <- dcf_status(opts$run, memory)
+  print(status)
+  invisible(status)
+}
+
+cli_dashboard <- function(args) {
+  opts <- cli_parse(list(
+    cli_memory_option(),
+    optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
+    optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
+  ), args, "dashboard")
+  cli_integer(opts, "port")
+  dcf_dashboard(opts$memory, port = opts$port, host = opts$host, launch.browser = FALSE)
 }

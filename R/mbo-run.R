@@ -145,7 +145,14 @@ print.dcf_run_summary <- function(x, ...) {
 #' @rdname dcf_run
 #' @export
 plot.dcf_run <- function(x, ...) {
-  ev <- x$evaluations
+  plot_evaluations(x$evaluations, x$final$final_mean,
+                   title = sprintf("%s (%s)", x$task, x$strategy))
+}
+
+# A run's score per evaluation by phase, its best-so-far line and the mean of
+# its final evaluations (NA: none yet); `ev` has iteration, phase, score, raw
+# and error, as from as.data.frame.dcf_run() or dcf_iterations().
+plot_evaluations <- function(ev, final_mean, title) {
   ev$phase <- factor(ev$phase, levels = c("init", "transfer", "infill", "final"))
   search <- ev[ev$phase != "final", ]
   search$best <- cummax(ifelse(is.na(search$raw), -Inf, search$raw))
@@ -153,12 +160,13 @@ plot.dcf_run <- function(x, ...) {
   ggplot2::ggplot(ev, ggplot2::aes(.data$iteration, .data$score)) +
     ggplot2::geom_step(data = search, ggplot2::aes(y = .data$best), colour = "grey40") +
     ggplot2::geom_point(ggplot2::aes(colour = .data$phase, shape = !is.na(.data$error)), size = 2) +
-    ggplot2::geom_hline(yintercept = x$final$final_mean, linetype = "dashed", colour = "grey40") +
+    ggplot2::geom_hline(yintercept = final_mean[!is.na(final_mean)], linetype = "dashed",
+                        colour = "grey40") +
     ggplot2::scale_shape_manual(values = c(`FALSE` = 16, `TRUE` = 4),
                                 labels = c(`FALSE` = "ok", `TRUE` = "failed"), name = NULL,
                                 guide = if (any(!is.na(ev$error))) "legend" else "none") +
     ggplot2::labs(x = "Evaluation", y = "Score", colour = "Phase",
-                  title = sprintf("%s (%s)", x$task, x$strategy),
+                  title = title,
                   subtitle = "Line: best score so far; dashed: mean of the final evaluations") +
     ggplot2::theme_minimal()
 }

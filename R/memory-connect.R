@@ -158,10 +158,11 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 }
 
 memory_connect <- function(spec, call = rlang::caller_env()) {
+  read_only <- isTRUE(spec$read_only)
   tryCatch(
     switch(spec$dialect,
-      sqlite = memory_connect_sqlite(spec$path),
-      postgres = memory_connect_postgres(spec$args)
+      sqlite = memory_connect_sqlite(spec$path, read_only),
+      postgres = memory_connect_postgres(spec$args, read_only)
     ),
     dcf_error = function(e) stop(e),
     error = function(e) {
@@ -172,23 +173,32 @@ memory_connect <- function(spec, call = rlang::caller_env()) {
   )
 }
 
-memory_connect_sqlite <- function(path) {
+memory_connect_sqlite <- function(path, read_only = FALSE) {
   if (path != ":memory:" && !dir.exists(dirname(path))) {
     stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
+  }
+  if (read_only) {
+    if (!file.exists(path)) stop("There is no memory at ", path, ".", call. = FALSE)
+    return(DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer",
+                          flags = RSQLite::SQLITE_RO))
   }
   # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
   DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
 }
 
-memory_connect_postgres <- function(args) {
+memory_connect_postgres <- function(args, read_only = FALSE) {
   if (!requireNamespace("RPostgres", quietly = TRUE)) {
     dcf_abort(c("A PostgreSQL memory needs the package {.pkg RPostgres}.",
                 i = "Install it with {.code install.packages(\"RPostgres\")}."),
               class = "memory_connect")
   }
   # Fixed time zones: RPostgres would otherwise ask the system for one at every connection.
-  do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
-                                 timezone = "UTC", timezone_out = "UTC"), args))
+  con <- do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
+                                        timezone = "UTC", timezone_out = "UTC"), args))
+  if (read_only) {
+    DBI::dbExecute(con, "SET SESSION CHARACTERISTICS AS TRANSACTION READ ONLY")
+  }
+  con
 }
 
 # Per-connection settings. WAL lets readers work while one process writes; the busy
@@ -203,8 +213,34 @@ memory_configure <- function(memory) {
   timeout <- as.integer(getOption("dcf.memory.busy_timeout", 30000L))
   DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", timeout))
   DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
-  if (!memory$path %in% c("", ":memory:")) DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+  if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
+    DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+  }
   invisible(memory)
+}
+
+# A memory for readers that must never write or hold a write lock (the dashboard): the
+# SQLite file is opened read-only (each query is a short read; under WAL it never blocks a
+# writer), a PostgreSQL session is read-only. The schema is checked, never migrated.
+memory_open_read_only <- function(url, call = rlang::caller_env()) {
+  if (!(is.character(url) && length(url) == 1L && !is.na(url) && nzchar(url))) {
+    dcf_abort("{.arg url} must be a memory URL, not {.obj_type_friendly {url}}.",
+              class = "memory_url", call = call)
+  }
+  spec <- memory_parse_url(url, call = call)
+  if (identical(spec$path, ":memory:")) {
+    dcf_abort("An in-memory SQLite memory can't be opened by another reader.",
+              class = "memory_url", call = call)
+  }
+  spec$read_only <- TRUE
+  memory <- new_memory(memory_connect(spec, call = call), spec, owned = TRUE)
+  ok <- FALSE
+  on.exit(if (!ok) dcf_memory_close(memory))
+  memory_configure(memory)
+  memory_check_schema(memory_do(memory, function() memory_schema_version(memory), call = call),
+                      memory_schema_known(), call)
+  ok <- TRUE
+  memory
 }
 
 # The memory is an environment so that a reconnection replaces the connection for every
@@ -217,6 +253,7 @@ new_memory <- function(con, spec, owned) {
   memory$path <- spec$path
   memory$args <- spec$args
   memory$owned <- owned
+  memory$read_only <- isTRUE(spec$read_only)
   memory$spaces <- list()
   class(memory) <- "dcf_memory"
   if (owned) reg.finalizer(memory, memory_finalize, onexit = TRUE)

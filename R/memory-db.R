@@ -112,7 +112,7 @@ memory_reconnect <- function(memory, e, call) {
               class = "memory_connect", parent = e, call = call)
   }
   spec <- list(dialect = memory$dialect, path = memory$path, args = memory$args,
-               url = memory$url)
+               url = memory$url, read_only = memory$read_only)
   for (k in seq_len(tries)) {
     Sys.sleep(0.5 * 2^(k - 1))
     con <- tryCatch(memory_connect(spec, call = call), dcf_error = function(e) NULL)

@@ -35,6 +35,7 @@ dcf_memory_close(memory)
 }
 \seealso{
 Other memory: 
+\code{\link{dcf_dashboard}()},
 \code{\link{dcf_forget}()},
 \code{\link{dcf_iterations}()},
 \code{\link{dcf_memory_close}()},

@@ -30,6 +30,15 @@ parallel with \code{--workers}; saves the result to an RDS file.
 (\code{\link[=dcf_compare]{dcf_compare()}}).
 \item \code{report}: write an HTML (or PDF) report of a saved experiment with its
 table, tests and figures (\code{\link[=dcf_report]{dcf_report()}}).
+\item \code{ask}: the next point of a task's run driven from outside (\code{\link[=dcf_ask]{dcf_ask()}}), as JSON
+(\code{run_id}, \code{task}, \code{iteration}, \code{phase}, \code{parameters}, \code{predicted},
+\code{predicted_se}) or, with \verb{--format env}, as \code{name=value} lines a shell can \code{eval}
+(\code{run_id}, \code{iteration}, \code{phase}, then one line per parameter). Numbers are written
+with 17 significant digits, so they read back exactly.
+\item \code{tell}: record the score of an asked point (\code{\link[=dcf_tell]{dcf_tell()}}), or give it up with
+\verb{--abandon REASON} (\code{\link[=dcf_abandon]{dcf_abandon()}}).
+\item \code{status}: where a run stands (\code{\link[=dcf_status]{dcf_status()}}).
+\item \code{dashboard}: serve the live dashboard of a memory (\code{\link[=dcf_dashboard]{dcf_dashboard()}}).
 }
 }
 \details{

@@ -38,6 +38,7 @@ dcf_memory_close(memory)
 \seealso{
 Other memory: 
 \code{\link{dcf_best_params}()},
+\code{\link{dcf_dashboard}()},
 \code{\link{dcf_forget}()},
 \code{\link{dcf_memory_close}()},
 \code{\link{dcf_memory}()},

@@ -21,6 +21,9 @@ apt_packages=(
   r-cran-blob r-cran-hms r-cran-lubridate r-cran-plogr r-cran-rcpp r-cran-rcpparmadillo
   r-cran-backports r-cran-rcolorbrewer r-cran-plot3d r-cran-misc3d r-cran-callr
   r-cran-processx r-cran-ps r-cran-patchwork r-cran-scales r-cran-tibble
+  # The live dashboard (dcf_dashboard()), and the headless browser its test drives
+  # through chromote.
+  r-cran-shiny chromium
 )
 
 missing_apt=()
@@ -39,7 +42,7 @@ fi
 # CRAN packages that Debian 12 lacks. dependencies = NA: Depends, Imports and LinkingTo only,
 # and only the ones not installed yet, so nothing already present is upgraded.
 Rscript --vanilla - <<'REOF'
-cran <- c("DiceKriging", "smoof", "mlrMBO", "cmaes", "RPostgres", "DiceOptim")
+cran <- c("DiceKriging", "smoof", "mlrMBO", "cmaes", "RPostgres", "DiceOptim", "chromote")
 missing <- cran[!vapply(cran, requireNamespace, logical(1), quietly = TRUE)]
 if (length(missing) > 0) {
   message("dcf setup: installing from CRAN: ", paste(missing, collapse = ", "))

@@ -1,0 +1,189 @@
+# The live dashboard: a Shiny app over the memory, for operators watching long campaigns.
+# It reads (dashboard-data.R) and never writes; the memory is polled with a cheap
+# fingerprint and re-read only when something changed.
+
+#' A live dashboard of the memory
+#'
+#' A Shiny app that reads the memory as runs write to it: the runs (status, strategy,
+#' reference, progress, pending ask/tell point, best and final score), one run's
+#' evaluations by phase with its best-so-far line, a task's reduced bounds (the paper's
+#' Fig. 4), the objects and their nearest neighbours by stored shape embedding, and, given
+#' an experiment, its comparison (the paper's Table II and paired plots), updated as its
+#' runs finish.
+#'
+#' The dashboard only reads. Given a URL, it opens the memory read-only (a SQLite file
+#' with SQLite's read-only flag; a PostgreSQL session in read-only mode), and each refresh
+#' is a few short queries outside any transaction, so it never holds a write lock and
+#' never delays a run.
+#'
+#' @param memory A memory URL (opened read-only), `NULL` for the default memory (see
+#'   [dcf_memory()]), or an open [dcf_memory()] (read through as it is).
+#' @param experiment Optionally a [dcf_experiment()] result, or the RDS file it was saved
+#'   to, to compare.
+#' @param port,host Where to serve the app.
+#' @param refresh Seconds between checks of the memory for changes.
+#' @param launch.browser Open a browser on the app.
+#' @returns `dcf_dashboard()` runs the app until it is stopped. `dcf_dashboard_app()`
+#'   returns the app object (for [shiny::runApp()] or [shiny::testServer()]).
+#' @family memory
+#' @export
+#' @examplesIf interactive() && requireNamespace("shiny", quietly = TRUE)
+#' dcf_dashboard()
+dcf_dashboard <- function(memory = NULL, experiment = NULL, port = NULL, host = "127.0.0.1",
+                          refresh = 2, launch.browser = interactive()) {
+  if (!is.null(port)) check_count(port, min = 1)
+  check_string(host)
+  check_flag(launch.browser)
+  app <- dcf_dashboard_app(memory, experiment = experiment, refresh = refresh)
+  shiny::runApp(app, port = port, host = host, launch.browser = launch.browser)
+}
+
+#' @rdname dcf_dashboard
+#' @export
+dcf_dashboard_app <- function(memory = NULL, experiment = NULL, refresh = 2) {
+  if (!requireNamespace("shiny", quietly = TRUE)) {
+    dcf_abort(c("The dashboard needs the package {.pkg shiny}.",
+                i = "On Debian: {.code apt-get install r-cran-shiny}."),
+              class = "dashboard")
+  }
+  check_number(refresh, min = 0.1)
+  experiment <- dashboard_read_experiment(experiment)
+  owned <- !is_memory(memory)
+  if (owned) memory <- memory_open_read_only(memory %||% memory_default_url())
+  check_memory(memory)
+  shiny::shinyApp(
+    ui = dashboard_ui(has_experiment = !is.null(experiment)),
+    server = dashboard_server(memory, experiment, refresh),
+    onStart = function() {
+      if (owned) shiny::onStop(function() dcf_memory_close(memory))
+    }
+  )
+}
+
+dashboard_ui <- function(has_experiment) {
+  tabs <- list(
+    shiny::tabPanel(
+      "Runs",
+      shiny::h3("Runs"),
+      shiny::tableOutput("runs"),
+      shiny::selectInput("run", "Run", choices = character()),
+      shiny::plotOutput("run_plot", height = "360px"),
+      shiny::tableOutput("evaluations")
+    ),
+    shiny::tabPanel(
+      "Bounds",
+      shiny::selectInput("task", "Task", choices = character()),
+      shiny::textOutput("bounds_note"),
+      shiny::plotOutput("bounds_plot", height = "420px"),
+      shiny::tableOutput("bounds_table")
+    ),
+    shiny::tabPanel(
+      "Objects",
+      shiny::tableOutput("objects"),
+      shiny::selectInput("object", "Object", choices = character()),
+      shiny::h4("Nearest neighbours by shape"),
+      shiny::tableOutput("neighbours")
+    )
+  )
+  if (has_experiment) {
+    tabs <- c(tabs, list(shiny::tabPanel(
+      "Experiment",
+      shiny::h3("Final performance per object and condition (Table II)"),
+      shiny::tableOutput("comparison"),
+      shiny::tableOutput("tests"),
+      shiny::plotOutput("paired_tl", height = "360px"),
+      shiny::plotOutput("paired_ml", height = "360px")
+    )))
+  }
+  shiny::fluidPage(
+    title = "dcf dashboard",
+    shiny::titlePanel("dcf: the long-term memory, live"),
+    shiny::textOutput("memory"),
+    do.call(shiny::tabsetPanel, c(list(id = "tab"), tabs))
+  )
+}
+
+dashboard_server <- function(memory, experiment, refresh) {
+  force(memory)
+  force(experiment)
+  function(input, output, session) {
+    # Re-read only when the memory's fingerprint changes.
+    changed <- shiny::reactivePoll(refresh * 1000, session,
+                                   checkFunc = function() dashboard_signature(memory),
+                                   valueFunc = function() dashboard_signature(memory))
+    runs <- shiny::reactive({
+      changed()
+      dashboard_runs(memory)
+    })
+    output$memory <- shiny::renderText(format(memory))
+    output$runs <- shiny::renderTable(runs(), na = "", digits = 2)
+
+    keep_choice <- function(id, choices, last = TRUE) {
+      current <- shiny::isolate(input[[id]])
+      selected <- if (!is.null(current) && current %in% choices) current
+                  else if (length(choices)) choices[[if (last) length(choices) else 1L]]
+      shiny::updateSelectInput(session, id, choices = choices, selected = selected)
+    }
+    shiny::observe(keep_choice("run", as.character(runs()$run)))
+    shiny::observe(keep_choice("task", unique(runs()$task), last = FALSE))
+
+    run_id <- shiny::reactive({
+      shiny::req(input$run)
+      as.integer(input$run)
+    })
+    output$run_plot <- shiny::renderPlot({
+      changed()
+      shiny::req(run_id() %in% runs()$run)
+      dashboard_run_plot(memory, run_id())
+    })
+    output$evaluations <- shiny::renderTable({
+      changed()
+      shiny::req(run_id() %in% runs()$run)
+      dashboard_evaluations(memory, run_id())
+    }, digits = 3)
+
+    bounds <- shiny::reactive({
+      changed()
+      shiny::req(input$task)
+      memory_bounds_load(memory, input$task)
+    })
+    output$bounds_note <- shiny::renderText({
+      if (is.null(bounds())) {
+        paste0("No reduced bounds are stored for \"", input$task, "\" (see dcf_reduce_bounds()).")
+      } else {
+        paste0("Reduced bounds of \"", input$task, "\" (the paper's Algorithm 1 and Fig. 4).")
+      }
+    })
+    output$bounds_plot <- shiny::renderPlot({
+      shiny::req(bounds())
+      plot(bounds())
+    })
+    output$bounds_table <- shiny::renderTable({
+      shiny::req(bounds())
+      as.data.frame(bounds())
+    }, digits = 3)
+
+    objects <- shiny::reactive({
+      changed()
+      dashboard_objects(memory)
+    })
+    output$objects <- shiny::renderTable(objects())
+    shiny::observe(keep_choice("object", objects()$object[objects()$embedded], last = FALSE))
+    output$neighbours <- shiny::renderTable({
+      changed()
+      shiny::req(input$object)
+      dashboard_neighbours(memory, input$object)
+    }, digits = 3)
+
+    if (!is.null(experiment)) {
+      comparison <- shiny::reactive({
+        changed()
+        dcf_compare(dashboard_experiment(experiment, memory))
+      })
+      output$comparison <- shiny::renderTable(comparison()$table, na = "", digits = 1)
+      output$tests <- shiny::renderTable(comparison()$tests, na = "", digits = 3)
+      output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
+      output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))
+    }
+  }
+}

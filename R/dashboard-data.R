@@ -1,0 +1,123 @@
+# What the dashboard shows, read from the memory: plain data frames and plots, so that the
+# app (dashboard-app.R) only lays them out, and each piece can be tested without a browser.
+# Every read is one short query outside any transaction: a reader never holds a lock.
+
+# One row per run, as an operator reads it: where each run stands and how well it does.
+dashboard_runs <- function(memory) {
+  runs <- dcf_runs(memory)
+  extra <- memory_do(memory, function() {
+    list(
+      best = db_get(memory, paste("SELECT run_id, MAX(raw) AS best FROM evaluations",
+                                  "WHERE phase <> 'final' GROUP BY run_id")),
+      pending = dashboard_pending(memory)
+    )
+  })
+  total <- runs$budget_init + runs$budget_infill + runs$budget_final
+  data.frame(
+    run = runs$run_id,
+    task = runs$task,
+    strategy = runs$strategy,
+    reference = ifelse(is.na(runs$reference), "", runs$reference),
+    status = runs$status,
+    progress = sprintf("%d/%d", runs$n_evaluations, total),
+    pending = extra$pending$iteration[match(runs$run_id, extra$pending$run_id)],
+    best = extra$best$best[match(runs$run_id, extra$best$run_id)],
+    final = runs$final_mean,
+    started = format(runs$started_at, "%Y-%m-%d %H:%M", tz = "UTC"),
+    stringsAsFactors = FALSE
+  )
+}
+
+# Pending ask/tell points; a memory older than the proposals table has none.
+dashboard_pending <- function(memory) {
+  if (!DBI::dbExistsTable(memory$con, "proposals")) {
+    return(data.frame(run_id = integer(), iteration = integer()))
+  }
+  db_get(memory, "SELECT run_id, iteration FROM proposals WHERE status = 'pending'")
+}
+
+# A cheap fingerprint of everything the dashboard shows: it changes when anything is
+# written, so the app re-reads only then.
+dashboard_signature <- function(memory) {
+  row <- memory_do(memory, function() {
+    db_get(memory, paste(
+      "SELECT (SELECT COUNT(*) FROM runs) AS runs,",
+      "(SELECT MAX(heartbeat_at) FROM runs) AS heartbeat,",
+      "(SELECT MAX(evaluation_id) FROM evaluations) AS evaluations,",
+      "(SELECT COUNT(*) FROM results) AS results,",
+      "(SELECT MAX(bounds_id) FROM bounds) AS bounds,",
+      "(SELECT MAX(updated_at) FROM objects) AS objects,",
+      "(SELECT COUNT(*) FROM objects) AS n_objects"
+    ))
+  })
+  paste(unlist(row), collapse = "/")
+}
+
+# One run's evaluations by phase with its best-so-far line (as plot() of a dcf_run).
+dashboard_run_plot <- function(memory, run_id) {
+  ev <- dcf_iterations(memory, run_id = run_id)
+  run <- dcf_runs(memory)
+  run <- run[run$run_id == run_id, , drop = FALSE]
+  plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
+                                                run$strategy))
+}
+
+# One run's evaluations, the columns an operator checks.
+dashboard_evaluations <- function(memory, run_id) {
+  ev <- dcf_iterations(memory, run_id = run_id)
+  ids <- setdiff(names(ev), c("run_id", "task", "iteration", "phase", "score", "raw", "error",
+                              "duration", "time"))
+  ids <- ids[!endsWith(ids, "_unit")]
+  data.frame(iteration = ev$iteration, phase = ev$phase, score = ev$score, raw = ev$raw,
+             error = ifelse(is.na(ev$error), "", ev$error), ev[ids],
+             time = format(ev$time, "%Y-%m-%d %H:%M:%S", tz = "UTC"), check.names = FALSE)
+}
+
+# Objects, with whether their shape is known and embedded.
+dashboard_objects <- function(memory) {
+  obj <- memory_objects_list(memory, embeddings = TRUE)
+  data.frame(object = obj$name, label = ifelse(is.na(obj$label), "", obj$label),
+             points = obj$n_points, embedded = lengths(obj$embedding) > 0L,
+             model = ifelse(is.na(obj$embedding_model), "", obj$embedding_model),
+             stringsAsFactors = FALSE)
+}
+
+# The `k` nearest neighbours of an object by its stored embedding, among the objects
+# embedded by the same network (the dashboard never starts Python to re-embed).
+dashboard_neighbours <- function(memory, name, k = 5L) {
+  obj <- memory_objects_list(memory, embeddings = TRUE)
+  i <- match(name, obj$name)
+  empty <- data.frame(neighbour = character(), distance = numeric(), label = character())
+  if (is.na(i) || is.null(obj$embedding[[i]])) return(empty)
+  same <- which(lengths(obj$embedding) == length(obj$embedding[[i]]) &
+                  obj$embedding_model %in% obj$embedding_model[i] & seq_len(nrow(obj)) != i)
+  if (length(same) == 0L) return(empty)
+  features <- do.call(rbind, obj$embedding[same])
+  rownames(features) <- obj$name[same]
+  ranked <- rank_by_distance(obj$embedding[[i]], features, obj$label[same], k = k)
+  data.frame(neighbour = ranked$name, distance = ranked$distance,
+             label = ifelse(is.na(ranked$label), "", ranked$label))
+}
+
+# An experiment's runs brought up to date from the memory (status and final scores of the
+# runs that finished since it was saved), for its comparison.
+dashboard_experiment <- function(experiment, memory) {
+  runs <- dcf_runs(memory)
+  key <- match(experiment$runs$run_id, runs$run_id)
+  known <- !is.na(key)
+  experiment$runs$final_mean[known] <- runs$final_mean[key[known]]
+  experiment$runs$status[known] <- runs$status[key[known]]
+  experiment
+}
+
+dashboard_read_experiment <- function(experiment, call = rlang::caller_env()) {
+  if (is.null(experiment) || inherits(experiment, "dcf_experiment")) return(experiment)
+  if (is.character(experiment) && length(experiment) == 1L && file.exists(experiment)) {
+    experiment <- readRDS(experiment)
+  }
+  if (!inherits(experiment, "dcf_experiment")) {
+    dcf_abort("{.arg experiment} must be a {.fn dcf_experiment} result or the RDS file it was saved to.",
+              class = "argument", call = call)
+  }
+  experiment
+}
