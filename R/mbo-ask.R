@@ -157,13 +157,16 @@ new_dcf_proposal <- function(ctx, row) {
 }
 
 #' @export
+format.dcf_proposal <- function(x, ...) {
+  c(sprintf("<dcf_proposal> run %d of \"%s\", iteration %d (%s)", x$run_id, x$task,
+            x$iteration, x$phase),
+    paste0("* try: ", fmt_point(x$parameters)),
+    sprintf("* predicted score: %s \u00b1 %s", fmt_num(x$predicted), fmt_num(x$predicted_se)))
+}
+
+#' @export
 print.dcf_proposal <- function(x, ...) {
-  cli::cli_text("{.cls dcf_proposal} run {x$run_id} of {.val {x$task}}, iteration ",
-                "{x$iteration} ({x$phase})")
-  cli::cli_bullets(c(
-    "*" = "try: {fmt_point(x$parameters)}",
-    "*" = "predicted score: {fmt_num(x$predicted)} \u00b1 {fmt_num(x$predicted_se)}"
-  ))
+  cli::cat_line(format(x))
   invisible(x)
 }
 
@@ -330,24 +333,30 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
 }
 
 #' @export
-print.dcf_status <- function(x, ...) {
-  cli::cli_text("{.cls dcf_status} run {x$run_id} of {.val {x$task}} ({x$strategy}",
-                "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed ",
-                "{x$seed}): {x$status}")
+format.dcf_status <- function(x, ...) {
   phases <- x$phases[x$phases > 0]
-  bullets <- c(
-    "*" = "{x$evaluations} of {x$total} evaluations{if (length(phases)) paste0(': ', paste(phases, names(phases), collapse = ', ')) else ''}; {x$failed} failed",
-    "*" = "best score before the final phase: {fmt_num(x$best)}"
+  lines <- c(
+    sprintf("<dcf_status> run %d of \"%s\" (%s%s, seed %s): %s", x$run_id, x$task, x$strategy,
+            if (!is.null(x$reference)) paste0(" from ", x$reference) else "", x$seed, x$status),
+    sprintf("* %d of %d evaluations%s; %d failed", x$evaluations, x$total,
+            if (length(phases)) paste0(": ", paste(phases, names(phases), collapse = ", ")) else "",
+            x$failed),
+    paste0("* best score before the final phase: ", fmt_num(x$best))
   )
   if (!is.null(x$pending)) {
-    bullets <- c(bullets, "*" = paste0("pending: iteration {x$pending$iteration} ",
-                                       "({x$pending$phase}), {fmt_point(x$pending$parameters)}"))
+    lines <- c(lines, sprintf("* pending: iteration %d (%s), %s", x$pending$iteration,
+                              x$pending$phase, fmt_point(x$pending$parameters)))
   }
   if (!is.null(x$result)) {
-    bullets <- c(bullets, "*" = paste0("final point {fmt_point(x$result$real)}, predicted ",
-                                       "{fmt_num(x$result$predicted)}, scored ",
-                                       "{fmt_num(x$result$final_mean)} on average"))
+    lines <- c(lines, sprintf("* final point %s, predicted %s, scored %s on average",
+                              fmt_point(x$result$real), fmt_num(x$result$predicted),
+                              fmt_num(x$result$final_mean)))
   }
-  cli::cli_bullets(bullets)
+  lines
+}
+
+#' @export
+print.dcf_status <- function(x, ...) {
+  cli::cat_line(format(x))
   invisible(x)
 }

@@ -302,13 +302,16 @@ run_result <- function(ctx) {
   if (final$details$proposal == "best_observed") {
     ctx$plan$notes <- c(ctx$plan$notes, "final model failed to fit: best observed point used")
   }
-  pred <- predict_at(final$model, x)
+  # The prediction made when the point was chosen: mlr's jittered km draws random
+  # numbers when it predicts, so predicting again here would not give it back exactly.
+  pred <- if (length(finals) && !is.null(finals[[1]]$details$predicted)) finals[[1]]$details
+          else final$details
   final_scores <- vapply(finals, function(r) r$raw, numeric(1))
   list(
     unit = x,
     real = space_to_real(ctx$space, x),
-    predicted = pred$response,
-    predicted_se = pred$se,
+    predicted = pred$predicted,
+    predicted_se = pred$predicted_se,
     final_mean = if (length(final_scores)) mean(final_scores, na.rm = TRUE) else NA_real_,
     final_sd = if (length(final_scores) > 1L) stats::sd(final_scores, na.rm = TRUE) else NA_real_,
     model = final$model,

@@ -1,0 +1,167 @@
+test_that("a run driven by ask/tell is the run dcf_optimize() makes with the same seed", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  run <- dcf_optimize(ask_cell, space = ask_space(), task = "by optimize",
+                      budget = ask_budget(), seed = 11, memory = memory)
+  status <- ask_tell_loop("by ask", memory, seed = 11)
+  expect_equal(status$status, "finished")
+  expect_equal(status$evaluations, 9L)
+  a <- run_rows(memory, run$run_id)
+  b <- run_rows(memory, status$run_id)
+  expect_identical(a[c("iteration", "phase", "a", "b", "c", "score", "raw")],
+                   b[c("iteration", "phase", "a", "b", "c", "score", "raw")])
+  runs <- dcf_runs(memory)
+  same <- c("strategy", "status", "seed", "budget_init", "budget_infill", "budget_final",
+            "n_evaluations", "predicted", "final_mean")
+  expect_identical(runs[1, same], runs[2, same], ignore_attr = TRUE)
+  expect_identical(memory_run_info(memory, 2)$result, memory_run_info(memory, 1)$result)
+  expect_identical(memory_run_info(memory, 2)$settings, memory_run_info(memory, 1)$settings)
+  # The proposal details (how each infill point came) are recorded alike.
+  ev_a <- memory_run_evaluations(memory, 1)$details
+  ev_b <- memory_run_evaluations(memory, 2)$details
+  keys <- c("proposal", "criterion", "predicted", "predicted_se")
+  expect_identical(lapply(ev_a, `[`, keys), lapply(ev_b, `[`, keys))
+})
+
+test_that("asking again before telling gives the same pending point", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  p1 <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 2, memory = memory)
+  p2 <- dcf_ask("cell", memory = memory)
+  expect_s3_class(p1, "dcf_proposal")
+  expect_identical(p2[c("run_id", "iteration", "phase", "parameters")],
+                   p1[c("run_id", "iteration", "phase", "parameters")])
+  expect_equal(nrow(dcf_runs(memory)), 1L)
+  expect_equal(p1$phase, "init")
+  expect_true(is.na(p1$predicted))
+  expect_output(print(p1), "iteration 1")
+})
+
+test_that("telling an unknown, told or wrong-phase iteration is classed and changes nothing", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 3, memory = memory)
+  snapshot <- function() {
+    list(DBI::dbReadTable(memory$con, "evaluations"), DBI::dbReadTable(memory$con, "proposals"),
+         DBI::dbReadTable(memory$con, "runs")[c("status", "error")])
+  }
+  before <- snapshot()
+  expect_error(dcf_tell(p$run_id, iteration = 5, score = 1, memory = memory),
+               class = "dcf_error_proposal_unknown")
+  expect_error(dcf_tell(p$run_id, iteration = 1, score = 1, phase = "infill", memory = memory),
+               class = "dcf_error_proposal_phase")
+  expect_error(dcf_tell(99, iteration = 1, score = 1, memory = memory), class = "dcf_error_memory")
+  expect_error(dcf_tell(p, score = NA, memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_tell(p, score = "73", memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_tell(p, iteration = 2, score = 1, memory = memory),
+               class = "dcf_error_argument")
+  stale <- p
+  stale$parameters[] <- 0.5
+  stale$unit[] <- 0.5
+  expect_error(dcf_tell(stale, score = 1, memory = memory), class = "dcf_error_proposal_unknown")
+  expect_identical(snapshot(), before)
+
+  dcf_tell(p, score = 40, details = list(note = "fine"), memory = memory)
+  after_tell <- snapshot()
+  expect_error(dcf_tell(p, score = 41, memory = memory), class = "dcf_error_proposal_told")
+  expect_error(dcf_abandon(p, reason = "late", memory = memory), class = "dcf_error_proposal_told")
+  expect_identical(snapshot(), after_tell)
+  ev <- memory_run_evaluations(memory, p$run_id)
+  expect_equal(ev$raw, 40)
+  expect_equal(ev$details[[1]]$objective, list(note = "fine"))
+})
+
+test_that("an abandoned point is a failed evaluation, scored as dcf_optimize() scores one", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  ask <- function() dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 4,
+                            memory = memory)
+  dcf_tell(ask(), score = 30, memory = memory)
+  dcf_tell(ask(), score = 20, memory = memory)
+  p <- ask()
+  status <- dcf_abandon(p, reason = "gripper jammed", memory = memory)
+  ev <- dcf_iterations(memory)
+  expect_equal(ev$error[3], "gripper jammed")
+  expect_true(is.na(ev$raw[3]))
+  expect_equal(ev$score[3], 20) # the worst score so far
+  expect_equal(status$failed, 1L)
+  expect_equal(ask()$iteration, 4L)
+})
+
+test_that("an open run is continued only with the arguments it was started with", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 5, memory = memory)
+  expect_error(dcf_ask("cell", seed = 6, memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_ask("cell", strategy = "tl", memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_ask("cell", space = ask_space(), budget = dcf_budget(init = 5), memory = memory),
+               class = "dcf_error_argument")
+  expect_equal(dcf_ask("cell", space = ask_space(), seed = 5, memory = memory)$run_id, p$run_id)
+  expect_error(dcf_ask("cell", memory = NULL), class = "dcf_error_memory")
+})
+
+test_that("a finished run takes no more tells and the next ask starts a new run", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  status <- ask_tell_loop("cell", memory, seed = 8, budget = budget)
+  expect_equal(status$status, "finished")
+  expect_equal(status$evaluations, 6L)
+  expect_null(status$pending)
+  expect_output(print(status), "finished")
+  expect_error(dcf_tell(status$run_id, iteration = 6, score = 1, memory = memory),
+               class = "dcf_error_proposal_told")
+  p <- dcf_ask("cell", space = ask_space(), budget = budget, memory = memory)
+  expect_equal(p$run_id, status$run_id + 1L)
+  expect_equal(p$iteration, 1L)
+  # A run of ask/tell has no process to lose while it waits: it is never resumable.
+  expect_equal(nrow(memory_runs_resumable(memory, stale_after = 0)), 0L)
+})
+
+test_that("ask and tell in separate R processes, with a restart, make the dcf_optimize() run", {
+  skip_on_cran()
+  withr::local_options(dcf.verbose = FALSE)
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "cell.sqlite"))
+  asker <- function(pkg, url) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    options(dcf.verbose = FALSE)
+    ask <<- function(url, space, budget) {
+      memory <- dcf::dcf_memory(url)
+      on.exit(dcf::dcf_memory_close(memory))
+      p <- dcf::dcf_ask("cell", space = space, budget = budget, seed = 21, memory = memory)
+      unclass(p)
+    }
+    invisible()
+  }
+  memory <- local_memory(url)
+  session <- NULL
+  start <- function() {
+    s <- callr::r_session$new()
+    s$run(asker, list(pkg = dcf_source_path(), url = url))
+    s
+  }
+  session <- start()
+  withr::defer(session$close())
+  for (k in 1:9) {
+    if (k == 6) { # R restarted in the middle of the infill phase
+      session$close()
+      session <- start()
+    }
+    p <- session$run(function(url, space, budget) ask(url, space, budget),
+                     list(url = url, space = ask_space(), budget = ask_budget()))
+    status <- dcf_tell(p$run_id, p$iteration, score = ask_cell(p$parameters), memory = memory)
+  }
+  expect_equal(status$status, "finished")
+  run <- dcf_optimize(ask_cell, space = ask_space(), task = "reference", budget = ask_budget(),
+                      seed = 21, memory = NULL)
+  ev <- run_rows(memory, status$run_id)
+  expect_identical(ev[c("a", "b", "c", "score")], as.data.frame(run)[c("a", "b", "c", "score")],
+                   ignore_attr = TRUE)
+  expect_identical(status$result$real, run$final$real)
+  expect_identical(status$result$final_mean, run$final$final_mean)
+})
