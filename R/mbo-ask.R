@@ -242,23 +242,23 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
     })
     if (told) {
       dcf_abort("Iteration {iteration} of run {run_id} is already recorded.",
-                class = c("proposal_told", "proposal"), call = call)
+                class = "proposal_told", call = call)
     }
     dcf_abort(c("Run {run_id} was never asked for iteration {iteration}.",
                 i = "{.code dcf ask} gives the pending iteration; {.code dcf status} shows it."),
-              class = c("proposal_unknown", "proposal"), call = call)
+              class = "proposal_unknown", call = call)
   }
   if (pending$status != "pending") {
     dcf_abort("Iteration {iteration} of run {run_id} is already {pending$status}.",
-              class = c("proposal_told", "proposal"), call = call)
+              class = "proposal_told", call = call)
   }
   if (!is.null(target$phase) && !identical(target$phase, pending$phase)) {
     dcf_abort("Iteration {iteration} of run {run_id} is a {.val {pending$phase}} point, not {.val {target$phase}}.",
-              class = c("proposal_phase", "proposal"), call = call)
+              class = "proposal_phase", call = call)
   }
   if (!is.null(target$unit) && !identical(unname(target$unit), unname(pending$unit))) {
     dcf_abort("Run {run_id} was not asked for this point at iteration {iteration}.",
-              class = c("proposal_unknown", "proposal"), call = call)
+              class = "proposal_unknown", call = call)
   }
   ctx <- asktell_context(memory, run_id, call = call)
   step <- list(iteration = iteration, phase = pending$phase, unit = pending$unit,

@@ -30,7 +30,7 @@ memory_proposal_add <- function(memory, run_id, proposal, call = rlang::caller_e
     memory_proposal_claim(memory, run_id, call)
     if (memory_evaluation_exists(memory, run_id, proposal$iteration)) {
       dcf_abort("Iteration {proposal$iteration} of run {run_id} is already in the memory.",
-                class = c("proposal_told", "proposal"), call = call)
+                class = "proposal_told", call = call)
     }
     if (is.null(memory_proposal_row(memory, run_id, proposal$iteration))) {
       db_exec(memory, paste(
@@ -104,7 +104,7 @@ memory_proposal_close <- function(memory, run_id, ev, status = c("told", "abando
     ), list(status, now_seconds(), run_id, row$iteration))
     if (n == 0L || done()) {
       dcf_abort("Iteration {row$iteration} of run {run_id} was told meanwhile.",
-                class = c("proposal_told", "proposal"), call = call)
+                class = "proposal_told", call = call)
     }
     db_exec(memory, insert, c(list(run_id), unname(row)))
   })
