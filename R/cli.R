@@ -106,8 +106,9 @@ cli_usage <- function() {
 cli_parse <- function(option_list, args, prog) {
   parser <- optparse::OptionParser(usage = paste("dcf", prog, "[options]"),
                                    option_list = option_list)
+  # Malformed numbers are reported by the commands' own checks, in one line.
   parsed <- tryCatch(
-    optparse::parse_args(parser, args = args, positional_arguments = FALSE),
+    suppressWarnings(optparse::parse_args(parser, args = args, positional_arguments = FALSE)),
     error = function(e) dcf_abort("Bad options: {conditionMessage(e)}", class = "argument", call = NULL)
   )
   parsed
@@ -360,10 +361,10 @@ cli_format <- function(format, allowed) {
   format
 }
 
-# optparse turns a malformed integer into NA (with a warning): refuse it.
+# optparse keeps a malformed integer as the string it got (and warns): refuse it.
 cli_integer <- function(opts, name) {
   value <- opts[[name]]
-  if (!is.null(value) && (length(value) != 1L || is.na(value))) {
+  if (!is.null(value) && !(is.numeric(value) && length(value) == 1L && !is.na(value))) {
     dcf_abort("{.arg --{name}} must be a whole number.", class = "argument", call = NULL)
   }
 }

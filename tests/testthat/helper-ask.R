@@ -26,3 +26,63 @@ run_rows <- function(memory, run_id) {
   ev <- dcf_iterations(memory, run_id = run_id)
   ev[setdiff(names(ev), c("run_id", "task", "duration", "time"))]
 }
+
+# The example robot cell (inst/examples), as an R objective: the same program the shell
+# loop calls, given the same text for each number, so both get the same scores.
+example_file <- function(name) {
+  path <- system.file("examples", name, package = "dcf")
+  if (!nzchar(path)) path <- testthat::test_path("..", "..", "inst", "examples", name)
+  normalizePath(path)
+}
+
+cell_objective <- function(x) {
+  args <- c(example_file("robot-cell.py"), paste0(names(x), "=", sprintf("%.17g", x)))
+  as.numeric(system2("python3", args, stdout = TRUE))
+}
+
+cell_space <- function() {
+  env <- new.env()
+  sys.source(example_file("robot-cell-space.R"), envir = env)
+  env$space
+}
+
+# An executable that runs dcf's command line as the tests load dcf (source tree or installed
+# package), one fresh R process per call; removed when `env` ends.
+local_dcf_executable <- function(env = parent.frame()) {
+  path <- withr::local_tempfile(.local_envir = env)
+  pkg <- dcf_source_path()
+  load <- if (nzchar(pkg)) {
+    sprintf(paste0("suppressMessages(pkgload::load_all('%s', quiet = TRUE, helpers = FALSE, ",
+                   "attach_testthat = FALSE))"), pkg)
+  } else {
+    "library(dcf)"
+  }
+  writeLines(c("#!/usr/bin/env Rscript", load, "quit(status = dcf_cli(commandArgs(TRUE)))"),
+             path)
+  Sys.chmod(path, "0755")
+  path
+}
+
+# A SQLite memory file holding a finished run, a running ask/tell run with a pending point,
+# reduced bounds and two embedded objects: what the dashboard tests look at.
+local_dashboard_memory <- function(env = parent.frame()) {
+  dir <- withr::local_tempdir(.local_envir = env)
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  memory <- dcf_memory(url)
+  withr::defer(dcf_memory_close(memory), envir = env)
+  withr::local_options(dcf.verbose = FALSE, .local_envir = env)
+  budget <- dcf_budget(init = 4, infill = 2, final = 2, transfer = 0)
+  for (seed in 1:3) {
+    dcf_optimize(ask_cell, space = ask_space(), task = "cell A", budget = budget, seed = seed,
+                 memory = memory)
+  }
+  dcf_reduce_bounds("cell A", memory, top = 0.5, seed = 1)
+  dcf_ask("cell B", space = ask_space(), budget = budget, seed = 1, memory = memory)
+  memory_objects_save(memory, "bracket", embedding = c(0, 0, 1), model = "test-net",
+                      label = "bracket")
+  memory_objects_save(memory, "flange", embedding = c(0, 1, 1), model = "test-net",
+                      label = "flange")
+  memory_objects_save(memory, "hammer", embedding = c(3, 3, 3), model = "test-net",
+                      label = "hammer")
+  list(memory = memory, url = url)
+}

@@ -79,3 +79,100 @@ test_that("experiment, reduce-bounds, compare and report work from the shell", {
                  "Unknown target")
   expect_equal(status, 2L)
 })
+
+test_that("ask prints the next point as JSON or shell lines, tell and status record it", {
+  withr::local_options(dcf.verbose = FALSE)
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  space <- withr::local_tempfile(fileext = ".R")
+  writeLines("space <- dcf::dcf_space(a = c(0, 1), b = c(0, 10), c = c(-1, 1))", space)
+  ask <- c("ask", "--task", "cell", "--space", space, "--seed", "4", "--init", "4",
+           "--infill", "1", "--final", "1", "--transfer", "0", "--memory", url)
+  json <- utils::capture.output(status <- dcf_cli(ask))
+  expect_equal(status, 0L)
+  p <- jsonlite::fromJSON(json)
+  expect_equal(p[c("run_id", "iteration", "phase")], list(run_id = 1L, iteration = 1L,
+                                                           phase = "init"))
+  expect_named(p$parameters, c("a", "b", "c"))
+  env <- utils::capture.output(dcf_cli(c(ask, "--format", "env")))
+  expect_equal(env[1:3], c("run_id=1", "iteration=1", "phase=init"))
+  # Numbers are written so that they read back exactly.
+  memory <- local_memory(url)
+  stored <- dcf:::memory_proposal_pending(memory, 1)$real
+  expect_identical(as.numeric(sub("^.=", "", env[4:6])), unname(stored))
+  expect_identical(unlist(p$parameters), stored)
+
+  details <- withr::local_tempfile(fileext = ".json")
+  writeLines('{"trials": [1, 0, 1], "operator": "ada"}', details)
+  out <- utils::capture.output(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "1",
+                                                   "--score", "66.7", "--details", details,
+                                                   "--memory", url)))
+  expect_equal(status, 0L)
+  expect_match(out[1], "run 1 of \"cell\"")
+  ev <- dcf:::memory_run_evaluations(memory, 1)
+  expect_equal(ev$raw, 66.7)
+  expect_equal(ev$details[[1]]$objective, list(trials = c(1L, 0L, 1L), operator = "ada"))
+  utils::capture.output(dcf_cli(ask))
+  out <- utils::capture.output(dcf_cli(c("status", "--run", "1", "--memory", url)))
+  expect_match(paste(out, collapse = "\n"), "1 of 6 evaluations.*pending: iteration 2")
+  expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "1", "--score", "1",
+                                     "--memory", url)), "already told")
+  expect_equal(status, 2L)
+  utils::capture.output(dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--abandon",
+                                  "cell door open", "--memory", url)))
+  expect_equal(dcf_iterations(memory)$error[2], "cell door open")
+})
+
+test_that("bad ask and tell input exits 2 with one line, before the memory is touched", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  url <- paste0("sqlite://", path)
+  bad <- list(
+    c("ask", "--memory", url),
+    c("ask", "--task", "t", "--format", "xml", "--memory", url),
+    c("ask", "--task", "t", "--seed", "one", "--memory", url),
+    c("ask", "--task", "t", "--strategy", "magic", "--memory", url),
+    c("ask", "--task", "t", "--init", "3", "--memory", url),
+    c("ask", "--task", "t", "--space", "nowhere.R", "--memory", url),
+    c("tell", "--run", "1", "--score", "3", "--memory", url),
+    c("tell", "--run", "1", "--iteration", "1", "--memory", url),
+    c("tell", "--run", "1", "--iteration", "1", "--score", "high", "--memory", url),
+    c("tell", "--run", "1", "--iteration", "1", "--score", "1", "--abandon", "x",
+      "--memory", url),
+    c("tell", "--run", "1", "--iteration", "1", "--score", "1", "--details", "none.json",
+      "--memory", url),
+    c("status", "--memory", url)
+  )
+  for (args in bad) {
+    lines <- character()
+    status <- withCallingHandlers(dcf_cli(args), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    })
+    expect_equal(status, 2L, label = paste(args, collapse = " "))
+    expect_length(lines, 1L)
+    expect_match(lines, "^dcf: error: ", label = paste(args, collapse = " "))
+    expect_false(file.exists(path), label = paste(args, collapse = " "))
+  }
+})
+
+test_that("a shell loop of dcf ask and dcf tell, no R process between calls, is the dcf_optimize() run", {
+  skip_on_cran()
+  skip_if(Sys.which("bash") == "" || Sys.which("python3") == "")
+  withr::local_options(dcf.verbose = FALSE)
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "cell.sqlite"))
+  withr::local_envvar(DCF = local_dcf_executable())
+  out <- system2("bash", c(example_file("robot-cell-loop.sh"), url, "3", "4", "2", "1"),
+                 stdout = TRUE, stderr = TRUE)
+  expect_match(paste(out, collapse = "\n"), "7 of 7 evaluations.*finished|finished.*7 of 7")
+  memory <- local_memory(url)
+  runs <- dcf_runs(memory)
+  expect_equal(runs$status, "finished")
+  expect_equal(runs$n_evaluations, 7L)
+  run <- dcf_optimize(cell_objective, space = cell_space(), task = "robot cell",
+                      budget = dcf_budget(init = 4, infill = 2, final = 1, transfer = 0),
+                      seed = 3, memory = NULL)
+  it <- dcf_iterations(memory)
+  expect_identical(it[c("speed", "force", "depth", "score")],
+                   as.data.frame(run)[c("speed", "force", "depth", "score")], ignore_attr = TRUE)
+  expect_identical(memory_run_info(memory, runs$run_id)$result$real, run$final$real)
+})

@@ -1,0 +1,55 @@
+test_that("the dashboard's server shows the runs, a run's plot and a task's bounds", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  fixture <- local_dashboard_memory()
+  app <- dcf_dashboard_app(fixture$url, refresh = 0.2)
+  shiny::testServer(app, {
+    session$flushReact()
+    expect_equal(runs()$run, 1:4)
+    expect_match(output$runs, "<table")
+    expect_match(output$runs, "cell B")
+    session$setInputs(run = "2", task = "cell A", object = "bracket")
+    expect_match(output$run_plot$src, "^data:image/png;base64")
+    expect_match(output$evaluations, "infill")
+    expect_match(output$bounds_note, "Reduced bounds of \"cell A\"")
+    expect_match(output$bounds_plot$src, "^data:image/png")
+    expect_match(output$neighbours, "flange")
+    session$setInputs(task = "cell B")
+    expect_match(output$bounds_note, "No reduced bounds")
+    # A tell from elsewhere shows at the next poll.
+    p <- dcf_ask("cell B", memory = fixture$memory)
+    dcf_tell(p, score = 12, memory = fixture$memory)
+    session$elapse(500)
+    expect_equal(runs()$progress[4], "1/8")
+  })
+})
+
+test_that("an experiment's comparison is shown, brought up to date from the memory", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  fixture <- local_dashboard_memory()
+  conditions <- c("raw", "tl", "ml", "ml+tl")
+  # Saved while the memory's runs 1 to 3 (object "cell", raw) were still running.
+  runs <- do.call(rbind, lapply(c("cell", "other"), function(obj) {
+    do.call(rbind, lapply(conditions, function(cond) {
+      data.frame(stage = "target", target = obj, reference = "ref", condition = cond,
+                 rep = 1:3, run_id = if (obj == "cell" && cond == "raw") 1:3 else NA_integer_,
+                 final_mean = if (obj == "cell" && cond == "raw") NA_real_ else 50 + 1:3,
+                 regret = NA_real_, status = "running")
+    }))
+  }))
+  ex <- structure(list(name = "saved early", conditions = conditions, runs_per_condition = 3,
+                       runs = runs, convergence = data.frame()), class = "dcf_experiment")
+  finals <- dcf_runs(fixture$memory)$final_mean[1:3]
+  app <- dcf_dashboard_app(fixture$url, experiment = ex)
+  shiny::testServer(app, {
+    session$flushReact()
+    table <- comparison()$table
+    expect_equal(table$mean[table$object == "cell" & table$condition == "raw"], mean(finals))
+    expect_match(output$comparison, "other")
+    expect_match(output$paired_tl$src, "^data:image/png")
+    expect_match(output$paired_ml$src, "^data:image/png")
+  })
+  expect_error(dcf_dashboard_app(fixture$url, experiment = "none.rds"),
+               class = "dcf_error_argument")
+})

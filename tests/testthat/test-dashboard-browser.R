@@ -1,0 +1,61 @@
+# The dashboard as a person sees it: served by a separate R process and opened in a real
+# headless browser (Debian's chromium, driven by chromote).
+
+skip_if_no_browser <- function() {
+  required <- nzchar(Sys.getenv("DCF_REQUIRE_BROWSER"))
+  ok <- requireNamespace("chromote", quietly = TRUE) && requireNamespace("shiny", quietly = TRUE) &&
+    !is.null(tryCatch(chromote::find_chrome(), error = function(e) NULL))
+  if (!ok && required) stop("DCF_REQUIRE_BROWSER is set but chromote or chromium is missing")
+  skip_if_not(ok, "chromote or chromium is missing")
+}
+
+serve_dashboard <- function(pkg, url, port) {
+  if (nzchar(pkg)) {
+    pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+  } else {
+    library(dcf)
+  }
+  shiny::runApp(dcf_dashboard_app(url, refresh = 0.5), port = port, host = "127.0.0.1",
+                launch.browser = FALSE)
+}
+
+# Evaluates `js` in the page until it is true, or fails after `timeout` seconds.
+wait_for_page <- function(b, js, timeout = 60) {
+  deadline <- Sys.time() + timeout
+  repeat {
+    ok <- tryCatch(isTRUE(b$Runtime$evaluate(js)$result$value), error = function(e) FALSE)
+    if (ok) return(TRUE)
+    if (Sys.time() > deadline) return(FALSE)
+    Sys.sleep(0.5)
+  }
+}
+
+test_that("the dashboard opens in a browser on a memory with a finished run, with its table and plot", {
+  skip_on_cran()
+  skip_if_no_browser()
+  fixture <- local_dashboard_memory()
+  port <- httpuv::randomPort()
+  server <- callr::r_bg(serve_dashboard, list(pkg = dcf_source_path(), url = fixture$url,
+                                              port = port))
+  withr::defer(server$kill())
+  b <- chromote::ChromoteSession$new(width = 1200, height = 1600)
+  withr::defer(b$close())
+  page <- sprintf("http://127.0.0.1:%d/", port)
+  deadline <- Sys.time() + 90
+  repeat { # the server process loads dcf first
+    loaded <- tryCatch({
+      b$Page$navigate(page)
+      Sys.sleep(1)
+      wait_for_page(b, "document.querySelector('#runs table') !== null", timeout = 5)
+    }, error = function(e) FALSE)
+    if (loaded || Sys.time() > deadline || !server$is_alive()) break
+  }
+  expect_true(loaded, label = paste(server$read_all_error_lines(), collapse = "\n"))
+  text <- b$Runtime$evaluate("document.querySelector('#runs table').innerText")$result$value
+  expect_match(text, "finished")
+  expect_match(text, "cell A")
+  expect_match(text, "8/8")
+  expect_true(wait_for_page(b, "document.querySelector('#run_plot img') !== null &&
+                                document.querySelector('#run_plot img').naturalWidth > 0"))
+  expect_true(wait_for_page(b, "document.querySelector('#evaluations table') !== null"))
+})
