@@ -45,7 +45,8 @@ dcf_abandon(
 to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
-default bounds that normalisation refers to.}
+default bounds that normalisation refers to. By default the objective's
+space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}}.}
 
