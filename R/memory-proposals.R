@@ -90,11 +90,6 @@ memory_proposal_close <- function(memory, run_id, ev, status = c("told", "abando
   run_id <- as.integer(run_id)
   space <- memory_run_space(memory, run_id, call)
   row <- memory_evaluation_row(ev, space, call)
-  insert <- paste(
-    "INSERT INTO evaluations (run_id, iteration, phase, unit_params, real_params, score, raw,",
-    "error, duration, evaluated_at, details)",
-    "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"
-  )
   done <- function() memory_evaluation_exists(memory, run_id, row$iteration)
   memory_do(memory, transaction = TRUE, done = done, call = call, function() {
     memory_proposal_claim(memory, run_id, call)
@@ -106,7 +101,7 @@ memory_proposal_close <- function(memory, run_id, ev, status = c("told", "abando
       dcf_abort("Iteration {row$iteration} of run {run_id} was told meanwhile.",
                 class = "proposal_told", call = call)
     }
-    db_exec(memory, insert, c(list(run_id), unname(row)))
+    memory_insert_evaluation(memory, run_id, row)
   })
   invisible(run_id)
 }

@@ -137,11 +137,6 @@ memory_record_evaluation <- function(memory, run_id, ev, call = rlang::caller_en
   run_id <- as.integer(run_id)
   space <- memory_run_space(memory, run_id, call)
   row <- memory_evaluation_row(ev, space, call)
-  insert <- paste(
-    "INSERT INTO evaluations (run_id, iteration, phase, unit_params, real_params, score, raw,",
-    "error, duration, evaluated_at, details)",
-    "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"
-  )
   exists <- function() memory_evaluation_exists(memory, run_id, row$iteration)
   memory_do(memory, transaction = TRUE, done = exists, call = call, function() {
     memory_touch_running(memory, run_id, call)
@@ -149,9 +144,19 @@ memory_record_evaluation <- function(memory, run_id, ev, call = rlang::caller_en
       dcf_abort("Iteration {row$iteration} of run {run_id} is already in the memory.",
                 class = "memory", call = call)
     }
-    db_exec(memory, insert, c(list(run_id), unname(row)))
+    memory_insert_evaluation(memory, run_id, row)
   })
   invisible(run_id)
+}
+
+# The INSERT of a checked evaluation row (memory_evaluation_row()), inside the caller's
+# transaction.
+memory_insert_evaluation <- function(memory, run_id, row) {
+  db_exec(memory, paste(
+    "INSERT INTO evaluations (run_id, iteration, phase, unit_params, real_params, score, raw,",
+    "error, duration, evaluated_at, details)",
+    "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"
+  ), c(list(run_id), unname(row)))
 }
 
 memory_evaluation_row <- function(ev, space, call) {

@@ -5,15 +5,16 @@
 #   Rscript data-raw/dashboard-screenshot.R
 library(dcf)
 options(dcf.verbose = FALSE)
-dir <- tempfile("dcf-dashboard-")
-dir.create(dir)
+dir <- Sys.getenv("DCF_SCREENSHOT_DIR", tempfile("dcf-dashboard-"))
+dir.create(dir, showWarnings = FALSE)
 url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+rds <- file.path(dir, "experiment.rds")
+if (!file.exists(rds)) { # the memory is kept for another try at the screenshot
 memory <- dcf_memory(url)
 ex <- dcf_experiment(targets = "hammer_slim", references = c(hammer_slim = "hammer_claw"),
                      conditions = c("raw", "tl"), runs = 1, reference_runs = 2,
                      budget = dcf_budget(init = 10, infill = 3, final = 2), memory = memory,
                      seed = 1, name = "small")
-rds <- file.path(dir, "experiment.rds")
 saveRDS(ex, rds)
 env <- new.env()
 sys.source(system.file("examples", "robot-cell-space.R", package = "dcf"), envir = env)
@@ -27,6 +28,7 @@ for (i in 1:12) {
 }
 dcf_ask("robot cell", memory = memory)
 dcf_memory_close(memory)
+}
 
 port <- httpuv::randomPort()
 server <- callr::r_bg(function(url, rds, port) {
@@ -44,7 +46,7 @@ for (k in 1:120) {
     error = function(e) FALSE))
   if (ready) break
 }
-stopifnot(ready)
+if (!ready) stop("The dashboard did not show: ", paste(server$read_all_error_lines(), collapse = "\n"))
 Sys.sleep(2)
 b$screenshot("vignettes/dashboard.png", selector = "body", scale = 0.8)
 b$close()
