@@ -36,10 +36,15 @@ server <- callr::r_bg(function(url, rds, port) {
                 launch.browser = FALSE)
 }, list(url = url, rds = rds, port = port))
 b <- chromote::ChromoteSession$new(width = 1100, height = 1500)
+page <- sprintf("http://127.0.0.1:%d/", port)
+for (k in 1:180) { # the server process loads dcf first
+  if (!inherits(try(readLines(page, n = 1L), silent = TRUE), "try-error")) break
+  Sys.sleep(1)
+}
+b$Page$navigate(page, timeout_ = 60)
 ready <- FALSE
 for (k in 1:120) {
-  try(b$Page$navigate(sprintf("http://127.0.0.1:%d/", port)), silent = TRUE)
-  Sys.sleep(2)
+  Sys.sleep(1)
   ready <- isTRUE(tryCatch(b$Runtime$evaluate(paste(
     "document.querySelector('#run_plot img') !== null &&",
     "document.querySelector('#run_plot img').naturalWidth > 0"))$result$value,

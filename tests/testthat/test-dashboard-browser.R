@@ -19,8 +19,21 @@ serve_dashboard <- function(pkg, url, port) {
                 launch.browser = FALSE)
 }
 
+wait_for_server <- function(page, server, timeout = 180) {
+  deadline <- Sys.time() + timeout
+  repeat {
+    up <- tryCatch({
+      suppressWarnings(readLines(page, n = 1L, warn = FALSE))
+      TRUE
+    }, error = function(e) FALSE)
+    if (up) return(TRUE)
+    if (Sys.time() > deadline || !server$is_alive()) return(FALSE)
+    Sys.sleep(1)
+  }
+}
+
 # Evaluates `js` in the page until it is true, or fails after `timeout` seconds.
-wait_for_page <- function(b, js, timeout = 60) {
+wait_for_page <- function(b, js, timeout = 120) {
   deadline <- Sys.time() + timeout
   repeat {
     ok <- tryCatch(isTRUE(b$Runtime$evaluate(js)$result$value), error = function(e) FALSE)
@@ -41,15 +54,12 @@ test_that("the dashboard opens in a browser on a memory with a finished run, wit
   b <- chromote::ChromoteSession$new(width = 1200, height = 1600)
   withr::defer(b$close())
   page <- sprintf("http://127.0.0.1:%d/", port)
-  deadline <- Sys.time() + 90
-  repeat { # the server process loads dcf first
-    loaded <- tryCatch({
-      b$Page$navigate(page)
-      Sys.sleep(1)
-      wait_for_page(b, "document.querySelector('#runs table') !== null", timeout = 5)
-    }, error = function(e) FALSE)
-    if (loaded || Sys.time() > deadline || !server$is_alive()) break
-  }
+  # The server process loads dcf first; the page is opened once it answers, then given time
+  # (a reload would start its session again).
+  expect_true(wait_for_server(page, server), label = paste(server$read_all_error_lines(),
+                                                           collapse = "\n"))
+  b$Page$navigate(page, timeout_ = 60)
+  loaded <- wait_for_page(b, "document.querySelector('#runs table') !== null", timeout = 120)
   expect_true(loaded, label = paste(server$read_all_error_lines(), collapse = "\n"))
   text <- b$Runtime$evaluate("document.querySelector('#runs table').innerText")$result$value
   expect_match(text, "finished")
