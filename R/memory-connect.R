@@ -178,6 +178,7 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 }
 
 memory_connect <- function(spec, call = rlang::caller_env()) {
+  read_only <- isTRUE(spec$read_only)
   tryCatch(
     memory_dialect(spec)$connect(spec),
     dcf_error = function(e) stop(e),
@@ -209,6 +210,30 @@ memory_configure <- function(memory) {
   invisible(memory)
 }
 
+# A memory for readers that must never write or hold a write lock (the dashboard): the
+# SQLite file is opened read-only (each query is a short read; under WAL it never blocks a
+# writer), a PostgreSQL session is read-only. The schema is checked, never migrated.
+memory_open_read_only <- function(url, call = rlang::caller_env()) {
+  if (!(is.character(url) && length(url) == 1L && !is.na(url) && nzchar(url))) {
+    dcf_abort("{.arg url} must be a memory URL, not {.obj_type_friendly {url}}.",
+              class = "memory_url", call = call)
+  }
+  spec <- memory_parse_url(url, call = call)
+  if (identical(spec$path, ":memory:")) {
+    dcf_abort("An in-memory SQLite memory can't be opened by another reader.",
+              class = "memory_url", call = call)
+  }
+  spec$read_only <- TRUE
+  memory <- new_memory(memory_connect(spec, call = call), spec, owned = TRUE)
+  ok <- FALSE
+  on.exit(if (!ok) dcf_memory_close(memory))
+  memory_configure(memory)
+  memory_check_schema(memory_do(memory, function() memory_schema_version(memory), call = call),
+                      memory_schema_known(), call)
+  ok <- TRUE
+  memory
+}
+
 # The memory is an environment so that a reconnection replaces the connection for every
 # holder of the object.
 new_memory <- function(con, spec, owned) {
@@ -220,6 +245,7 @@ new_memory <- function(con, spec, owned) {
   memory$args <- spec$args
   memory$owned <- owned
   memory$pid <- Sys.getpid()
+  memory$read_only <- isTRUE(spec$read_only)
   memory$spaces <- list()
   memory$tokens <- list()
   class(memory) <- "dcf_memory"

@@ -5,12 +5,17 @@
 # memory asks memory_dialect() and never tests the dialect itself.
 
 # Top-level, so that R CMD check sees the drivers the memory uses.
-memory_connect_sqlite <- function(path) {
+memory_connect_sqlite <- function(path, read_only = FALSE) {
   if (path != ":memory:" && !dir.exists(dirname(path))) {
     stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
   }
   if (path != ":memory:" && !sqlite_file_or_new(path)) {
     stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+  }
+  if (read_only) {
+    if (!file.exists(path)) stop("There is no memory at ", path, ".", call. = FALSE)
+    return(DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer",
+                          flags = RSQLite::SQLITE_RO))
   }
   # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
   DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
@@ -19,7 +24,7 @@ memory_connect_sqlite <- function(path) {
 memory_dialects <- list(
   sqlite = list(
     connection_class = "SQLiteConnection",
-    connect = function(spec) memory_connect_sqlite(spec$path),
+    connect = function(spec) memory_connect_sqlite(spec$path, isTRUE(spec$read_only)),
     # WAL lets readers work while one process writes; the busy timeout makes a writer wait
     # for another instead of failing at once.
     configure = function(memory) {
@@ -27,7 +32,9 @@ memory_dialects <- list(
       timeout <- as.integer(getOption("dcf.memory.busy_timeout", 30000L))
       DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", timeout))
       DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
-      if (!memory$path %in% c("", ":memory:")) DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+      if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
+        DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+      }
     },
     # BEGIN IMMEDIATE takes the write lock at once, so the busy timeout applies. A deferred
     # transaction that reads first and writes later can fail with "database is locked"
@@ -52,10 +59,15 @@ memory_dialects <- list(
       }
       # Fixed time zones: RPostgres would otherwise ask the system for one at every
       # connection.
-      without_timezone_probe(
+      con <- without_timezone_probe(
         do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
                                        timezone = "UTC", timezone_out = "UTC"), spec$args))
       )
+      # A reader (the dashboard) can't write, whatever it runs.
+      if (isTRUE(spec$read_only)) {
+        DBI::dbExecute(con, "SET SESSION CHARACTERISTICS AS TRANSACTION READ ONLY")
+      }
+      con
     },
     # Quiet: "relation already exists, skipping" is no news.
     configure = function(memory) DBI::dbExecute(memory$con, "SET client_min_messages TO warning"),

@@ -146,11 +146,6 @@ memory_record_evaluation <- function(memory, run_id, ev,
   run_id <- as.integer(run_id)
   space <- memory_run_space(memory, run_id, call)
   row <- memory_evaluation_row(ev, space, call)
-  insert <- paste(
-    "INSERT INTO evaluations (run_id, iteration, phase, unit_params, real_params, score, raw,",
-    "error, duration, evaluated_at, details)",
-    "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"
-  )
   exists <- function() memory_evaluation_exists(memory, run_id, row$iteration)
   memory_do(memory, transaction = TRUE, done = exists, call = call, function() {
     memory_touch_running(memory, run_id, token, call)
@@ -158,9 +153,19 @@ memory_record_evaluation <- function(memory, run_id, ev,
       dcf_abort("Iteration {row$iteration} of run {run_id} is already in the memory.",
                 class = "memory", call = call)
     }
-    db_exec(memory, insert, c(list(run_id), unname(row)))
+    memory_insert_evaluation(memory, run_id, row)
   })
   invisible(run_id)
+}
+
+# The INSERT of a checked evaluation row (memory_evaluation_row()), inside the caller's
+# transaction.
+memory_insert_evaluation <- function(memory, run_id, row) {
+  db_exec(memory, paste(
+    "INSERT INTO evaluations (run_id, iteration, phase, unit_params, real_params, score, raw,",
+    "error, duration, evaluated_at, details)",
+    "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $9, $10, $11)"
+  ), c(list(run_id), unname(row)))
 }
 
 memory_evaluation_row <- function(ev, space, call) {
@@ -453,12 +458,14 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
 }
 
 # Runs a resume can pick up: interrupted ones, and running ones whose owner is provably gone
-# (see owner_gone_reason()).
+# (see owner_gone_reason()). A run driven by ask/tell has no process to lose: it waits for
+# its next tell, and is never resumable.
 memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
                                   call = rlang::caller_env()) {
   check_number(stale_after, min = 0, call = call)
   runs <- dcf_runs(memory, task = task)
   runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
+  runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id, call), , drop = FALSE]
   owners <- memory_do(memory, call = call, function() {
     db_get(memory, "SELECT run_id, owner_started FROM runs WHERE status = 'running'")
   })

@@ -16,6 +16,8 @@ dcf_condition_table <- data.frame(
     "dcf_error_schema",
     "dcf_error_reference", "dcf_error_resume", "dcf_error_evaluation", "dcf_error_python",
     "dcf_error_pybullet", "dcf_error_run_busy", "dcf_error_objective_mismatch",
+    "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
+    "dcf_error_proposal_phase", "dcf_error_dashboard",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password"
   ),
@@ -24,6 +26,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_memory", 3),
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
+    "dcf_error", rep("dcf_error_proposal", 3), "dcf_error",
     NA, "dcf_warning", "dcf_warning", "dcf_warning"
   ),
   raised = c(
@@ -49,6 +52,11 @@ dcf_condition_table <- data.frame(
     paste("A run belongs to a live process (a resume refused), or this process lost it to",
           "another one (it stops and leaves the run's status alone); names the owner."),
     "A run is resumed with another objective than the one it recorded.",
+    "An ask/tell run can't take this tell or ask (e.g. the run is no longer running).",
+    "A tell of an iteration the run was never asked for, or of another point.",
+    "A tell of an iteration that is already told or abandoned.",
+    "A tell with another phase than the asked point's.",
+    "The dashboard can't start (shiny is missing).",
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",

@@ -21,6 +21,9 @@ apt_packages=(
   r-cran-blob r-cran-hms r-cran-lubridate r-cran-plogr r-cran-rcpp r-cran-rcpparmadillo
   r-cran-backports r-cran-rcolorbrewer r-cran-plot3d r-cran-misc3d r-cran-callr
   r-cran-processx r-cran-ps r-cran-patchwork r-cran-scales r-cran-tibble
+  # The live dashboard (dcf_dashboard()), and the headless browser its test drives
+  # through chromote.
+  r-cran-shiny chromium
 )
 
 missing_apt=()
@@ -41,7 +44,8 @@ fi
 # --vanilla for this step). dependencies = NA: Depends, Imports and LinkingTo only, and only
 # the ones not installed yet, so nothing already present is upgraded.
 Rscript - <<'REOF'
-cran <- c("DiceKriging", "smoof", "mlrMBO", "cmaes", "RPostgres", "DiceOptim")
+# chromote drives the headless browser of the dashboard's test.
+cran <- c("DiceKriging", "smoof", "mlrMBO", "cmaes", "RPostgres", "DiceOptim", "chromote")
 missing <- cran[!vapply(cran, requireNamespace, logical(1), quietly = TRUE)]
 if (length(missing) > 0) {
   repos <- getOption("repos")
