@@ -32,7 +32,7 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   if (is.null(seed)) seed <- draw_seed()
   shapes <- py_dcf("shapes")
   pts <- tryCatch(
-    shapes$sample_obj(normalizePath(file), as.integer(n), as.integer(seed), normalize),
+    shapes$sample_mesh(normalizePath(file), as.integer(n), as.integer(seed), normalize),
     error = function(e) {
       dcf_abort("Can't sample points from the mesh {.file {file}}.", class = "argument",
                 parent = e)

@@ -26,7 +26,7 @@ def main():
         objects = list(csv.DictReader(f))
     rows = []
     for obj in objects:
-        vertices, faces = shapes.read_obj(os.path.join(HERE, obj["file"]))
+        vertices, faces = shapes.read_mesh(os.path.join(HERE, obj["file"]))
         d = shapes.shape_descriptors(vertices, faces)
         row = {"name": obj["name"]}
         row.update({k: "%.6g" % d[k] for k in shapes.DESCRIPTOR_NAMES})

@@ -186,7 +186,7 @@ def finetune_set(refs):
         for j in range(FT_VARIANTS):
             rng = stream(7, ri, j)
             if j == 0:
-                v, f = shapes.read_obj(os.path.join(OBJECTS, row["file"]))
+                v, f = shapes.read_mesh(os.path.join(OBJECTS, row["file"]))
             else:
                 v, f = shapes.make_shape(row["family"], perturb(params, rng))
             pts = shapes.sample_surface(v, f, N_POINTS, rng)
@@ -268,7 +268,7 @@ def library_pairs(model):
         rows = list(csv.DictReader(fh))
     clouds = []
     for i, row in enumerate(rows):
-        v, f = shapes.read_obj(os.path.join(OBJECTS, row["file"]))
+        v, f = shapes.read_mesh(os.path.join(OBJECTS, row["file"]))
         clouds.append(shapes.normalize(shapes.sample_surface(v, f, N_POINTS, stream(5, i))))
     feats = pn.embed(model, clouds)
     names = [r["name"] for r in rows]

@@ -181,7 +181,7 @@ def test_each_target_of_the_library_is_nearest_to_its_paired_reference(shipped):
     model, _ = shipped
     with open(os.path.join(OBJECTS, "objects.csv"), newline="") as fh:
         rows = list(csv.DictReader(fh))
-    clouds_ = [shapes.sample_obj(os.path.join(OBJECTS, r["file"]), 1024, 100 + i)
+    clouds_ = [shapes.sample_mesh(os.path.join(OBJECTS, r["file"]), 1024, 100 + i)
                for i, r in enumerate(rows)]
     emb = pn.embed(model, clouds_)
     refs = [i for i, r in enumerate(rows) if r["role"] == "reference"]

@@ -63,16 +63,16 @@ def test_obj_round_trip(tmp_path):
     v, f, _ = shapes.random_shape("mug", 3)
     path = tmp_path / "mug.obj"
     shapes.write_obj(str(path), v, f, comment="a mug\nsecond line")
-    v2, f2 = shapes.read_obj(str(path))
+    v2, f2 = shapes.read_mesh(str(path))
     np.testing.assert_array_equal(f2, f)
     np.testing.assert_allclose(v2, v, atol=1e-6)
 
 
-def test_read_obj_fans_polygons_and_reads_slashes_and_negative_indices(tmp_path):
+def test_read_mesh_fans_polygons_and_reads_slashes_and_negative_indices(tmp_path):
     path = tmp_path / "quad.obj"
     path.write_text("o quad\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvn 0 0 1\n"
                     "f 1//1 2//1 3//1 4//1\nf -4 -3 -1\n")
-    v, f = shapes.read_obj(str(path))
+    v, f = shapes.read_mesh(str(path))
     assert v.shape == (4, 3)
     np.testing.assert_array_equal(f, [[0, 1, 2], [0, 2, 3], [0, 1, 3]])
 

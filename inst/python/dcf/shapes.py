@@ -19,9 +19,11 @@ import math
 
 import numpy as np
 
+from dcf import mesh
+
 __all__ = [
     "FAMILIES", "as_rng", "sample_params", "make_shape", "random_shape", "write_obj",
-    "read_obj", "sample_surface", "sample_obj", "normalize", "rotate_z", "mesh_area",
+    "read_mesh", "sample_surface", "sample_mesh", "normalize", "rotate_z", "mesh_area",
     "mesh_volume", "shape_descriptors", "DESCRIPTOR_NAMES", "params_json",
 ]
 
@@ -490,44 +492,9 @@ def random_shape(family, rng):
 # OBJ files
 
 
-def write_obj(path, vertices, faces, comment=None):
-    """Write a Wavefront OBJ file (vertices and triangular faces, 1-based indices)."""
-    vertices = np.asarray(vertices, dtype=np.float64)
-    faces = np.asarray(faces, dtype=np.int64)
-    with open(path, "w", encoding="utf-8") as fh:
-        if comment:
-            for line in str(comment).splitlines():
-                fh.write("# %s\n" % line)
-        for x, y, z in vertices:
-            fh.write("v %.6f %.6f %.6f\n" % (x, y, z))
-        for a, b, c in faces + 1:
-            fh.write("f %d %d %d\n" % (a, b, c))
-
-
-def read_obj(path):
-    """Read the vertices and faces of an OBJ file; polygons are fanned into triangles.
-
-    Accepts ``f`` entries such as ``1``, ``1/2``, ``1//3`` and ``1/2/3``, and negative
-    (relative) indices; ignores normals, texture coordinates, groups and materials.
-    """
-    verts, faces = [], []
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
-        for line in fh:
-            parts = line.split()
-            if not parts:
-                continue
-            if parts[0] == "v":
-                verts.append([float(x) for x in parts[1:4]])
-            elif parts[0] == "f":
-                idx = []
-                for token in parts[1:]:
-                    i = int(token.split("/")[0])
-                    idx.append(i - 1 if i > 0 else len(verts) + i)
-                for j in range(1, len(idx) - 1):
-                    faces.append((idx[0], idx[j], idx[j + 1]))
-    if not verts or not faces:
-        raise ValueError("%s holds no triangles" % path)
-    return np.array(verts, dtype=np.float64), np.array(faces, dtype=np.int64)
+# Files are read and written by dcf.mesh, the one reader of the simulator and the memory.
+write_obj = mesh.write_obj
+read_mesh = mesh.read_mesh
 
 
 # --------------------------------------------------------------------------------------
@@ -572,9 +539,9 @@ def normalize(points):
     return centred / radius
 
 
-def sample_obj(path, n, seed, normalise=True):
-    """``n`` surface points of the mesh in an OBJ file, normalised by default."""
-    v, f = read_obj(path)
+def sample_mesh(path, n, seed, normalise=True):
+    """``n`` surface points of the mesh in an OBJ, STL or PLY file, normalised by default."""
+    v, f = mesh.read_mesh(path)
     pts = sample_surface(v, f, n, as_rng(seed))
     return normalize(pts) if normalise else pts
 
