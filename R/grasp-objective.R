@@ -30,34 +30,62 @@
 #' | `p8` | 5:20 | mm | depth below the local top that must be free under each finger |
 #' | `p9` | 1:10 | ratio | ranking weight of height against centrality in the bin |
 #'
-#' # Seeds and noise
-#' A seed fixes the heap and everything random in an evaluation, so an evaluation is
-#' reproducible. With `crn = TRUE` (common random numbers) the first evaluation of every
-#' parameter vector uses the same seed, so differences between parameter vectors are not
-#' swamped by differences between heaps, and the `k`-th evaluation of the same vector (the
-#' final evaluations of a run) uses `seed + k - 1`, so repeated evaluations estimate its
-#' performance over different heaps; with `crn = FALSE` evaluation `i` uses `seed + i - 1`, so repeated evaluations of a
-#' point differ as they would on a real cell. Calling the objective with `seed = ` overrides
-#' both. The seed used is recorded in the details.
+#' # Noise and seeds
+#' As in the paper, every evaluation is a new heap: the objective is noisy, which is why the
+#' optimiser models it with a nugget and uses the expected quantile improvement. A heap is
+#' built from one seed (recorded as `details$seed`; [grasp_snapshot()] shows it again), drawn
+#' from a stream: evaluation `k` of a stream with seed `s` gets the `k`-th number of R's
+#' Mersenne-Twister stream seeded with `s`. In [dcf_optimize()] the stream is the run's:
+#' `s` is the run's seed and `k` the evaluation's number in the run, so the same run seed
+#' gives the same heaps (a resumed run too) and runs with different seeds share no heap
+#' ([dcf_experiment()] gives every run its own seed). Called directly, the objective uses
+#' its own stream (`seed`, `k` = the number of the call).
 #'
-#' @param object The part: the path of a Wavefront OBJ file, or the name of an object of the
-#'   package's library (`inst/extdata/objects/<name>.obj`).
+#' `crn = TRUE` (common random numbers) is a variance-reduction choice that departs from the
+#' paper: the first evaluation of every parameter vector sees the stream's first heap, the
+#' `k`-th evaluation of the same vector (the final evaluations of a run) its `k`-th heap, so
+#' differences between vectors are not differences between heaps, but the optimiser then
+#' fits the scores of a few heaps. Calling the objective with `seed =` fixes the heap.
+#'
+#' # Isolation and failures
+#' The simulation runs in a worker process that dcf starts on first use and reuses (one per
+#' R process; parallel workers of [dcf_experiment()] each have their own), reached through
+#' reticulate. When the objective is created, the worker reads, checks and decomposes the
+#' mesh: a file that can't be read, has no faces, is not a closed surface (beyond a few
+#' open edges), or makes the convex decomposition crash is an error of class
+#' `dcf_error_mesh`, before anything is evaluated. During a run, a simulation that crashes
+#' (the worker dies, e.g. of a segmentation fault), runs past `timeout` or raises a Python
+#' error is a failed evaluation of class `dcf_error_evaluation` whose `details$failure` is
+#' `"crash"`, `"timeout"` or `"error"`: [dcf_optimize()] records it and goes on (see its
+#' `on_error`), and the next evaluation starts a new worker if the old one died.
+#'
+#' @param object The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
+#'   of an object of the package's library (`inst/extdata/objects/<name>.obj`).
 #' @param trials Number of pick-and-place trials per evaluation.
-#' @param seed Base seed of the simulated worlds, or `NULL` to draw one.
-#' @param crn Use the same seed for every evaluation (common random numbers)?
+#' @param seed Seed of the objective's own heap stream (used when it is called outside
+#'   [dcf_optimize()]), or `NULL` to draw one.
+#' @param crn Common random numbers (see Noise and seeds)? `FALSE`, the paper's noise, by
+#'   default.
 #' @param ... Fidelity settings of the simulation: `solver_iterations` (30), `heap_size` (8),
 #'   `image_size` (180 pixels), `cell` (0.002 m), `time_step` (1/240 s), `vhacd_resolution`
 #'   (1e5), `vhacd_concavity` (0.02), `settle_steps` (240), `speed` (0.8 m/s). The bin, the
 #'   drop box and the camera are sized for the part: a 0.30 m bin for parts up to 12 cm.
-#' @param scale Factor from the OBJ file's units to metres, or `"auto"` (metres when the
+#' @param scale Factor from the mesh file's units to metres, or `"auto"` (metres when the
 #'   largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 #'   rescaled to 8 cm).
-#' @param cache_dir Where the convex decompositions of the parts are cached.
-#' @returns A function `f(x, seed = NULL)` of a named numeric vector `x` (`p1` to `p9`, real
-#'   scale) that returns the score in \[0, 100\] with an attribute `"details"`: a list with
-#'   `seed`, `trials` (a data frame, one row per trial: `score`, `stage`, `reason` and the
-#'   grasp pose), `steps` (physics steps) and `cpu_seconds`. The function carries attributes
-#'   `space` ([grasp_space()]), `object`, `trials` and `seed`.
+#' @param cache_dir Where the cleaned meshes and their convex decompositions are cached.
+#' @param timeout Seconds an evaluation may take before its worker is stopped and the
+#'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
+#'   objective's evaluations so far (at least 60 s), 600 s before the first one.
+#' @returns A function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
+#'   to `p9`, real scale) that returns the score in \[0, 100\] with an attribute `"details"`:
+#'   a list with `seed` (the heap's), `stream` (its stream seed and number), `crn`, `trials`
+#'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
+#'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
+#'   signals an error whose field `details` holds `seed`, `stream`, `failure` and `message`.
+#'   [dcf_optimize()] passes `stream`. The function carries attributes `space`
+#'   ([grasp_space()]), `object`, `part` (what the worker found in the mesh: scale, extent,
+#'   mass, number of convex hulls), `trials`, `seed` and `crn`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -75,48 +103,98 @@
 #' score <- f(x)
 #' score
 #' attr(score, "details")$trials
-grasp_objective <- function(object, trials = 15, seed = NULL, crn = TRUE, ...,
-                            scale = "auto", cache_dir = grasp_cache_dir()) {
+grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
+                            scale = "auto", cache_dir = grasp_cache_dir(), timeout = NULL) {
   path <- grasp_object_path(object)
   check_count(trials, min = 1)
   check_seed(seed)
   check_flag(crn)
   check_scale(scale)
   check_string(cache_dir)
-  check_pybullet()
+  if (!is.null(timeout)) check_number(timeout, min = 0)
   fidelity <- check_fidelity(list(...))
-  base_seed <- if (is.null(seed)) draw_seed() else as.integer(seed)
-  count <- 0L
-  repeats <- new.env(parent = emptyenv())
-  objective <- function(x, seed = NULL) {
+  part <- grasp_check_part(path, scale, cache_dir, fidelity, timeout = timeout %||% 600)
+  own_seed <- if (is.null(seed)) draw_seed() else as.integer(seed)
+  state <- new.env(parent = emptyenv())
+  state$calls <- 0L
+  state$repeats <- list()
+  state$seconds <- numeric()
+  objective <- function(x, seed = NULL, stream = NULL) {
     check_seed(seed)
     params <- check_grasp_params(x)
-    count <<- count + 1L
-    # Common random numbers: every point's first evaluation sees the same
-    # worlds; a point evaluated again (the final evaluations) sees new ones.
+    state$calls <- state$calls + 1L
     key <- paste(format(params, digits = 12), collapse = ",")
-    seen <- repeats[[key]] %||% 0L
-    repeats[[key]] <- seen + 1L
-    eval_seed <- if (!is.null(seed)) seed else if (crn) base_seed + seen else base_seed + count - 1L
-    grasp_evaluate(path, params, trials, eval_seed, scale, cache_dir, fidelity)
+    state$repeats[[key]] <- (state$repeats[[key]] %||% 0L) + 1L
+    stream <- c(seed = if (is.null(stream)) own_seed else as.integer(stream[["seed"]]),
+                index = if (crn) state$repeats[[key]]
+                        else if (is.null(stream)) state$calls
+                        else as.integer(stream[["iteration"]]))
+    heap <- if (is.null(seed)) grasp_heap_seed(stream[["seed"]], stream[["index"]]) else seed
+    limit <- timeout %||% grasp_default_timeout(state$seconds)
+    value <- grasp_evaluate(path, params, trials, heap, scale, cache_dir, fidelity, limit)
+    details <- utils::modifyList(attr(value, "details"), list(stream = stream, crn = crn))
+    state$seconds <- c(state$seconds, details$seconds)
+    structure(value, details = details)
   }
-  structure(objective, space = grasp_space(), object = path, trials = as.integer(trials),
-            seed = base_seed)
+  structure(objective, space = grasp_space(), object = path, part = part,
+            trials = as.integer(trials), seed = own_seed, crn = crn)
 }
 
-# One evaluation in the Python simulation, its outcome as a score with details.
+# The seed of heap `index` of the stream `seed`: that number of R's Mersenne-Twister stream
+# seeded with `seed`, whatever the session's random number generator is.
+grasp_heap_seed <- function(seed, index) {
+  draws <- withr::with_seed(seed, stats::runif(index), .rng_kind = "Mersenne-Twister",
+                            .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection")
+  as.integer(floor(draws[[index]] * .Machine$integer.max))
+}
+
+grasp_default_timeout <- function(seconds) {
+  if (length(seconds) == 0L) return(600)
+  max(60, 10 * stats::median(seconds))
+}
+
+# Asks the worker whether pybullet is there and the part can be simulated: a classed error
+# before any evaluation when not. A crash of the worker here is V-HACD's (or the reader's).
+grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
+                             call = rlang::caller_env()) {
+  args <- c(list(path, scale = scale, cache_dir = cache_dir), fidelity)
+  res <- grasp_worker_call("check_part", args, timeout = timeout, call = call)
+  if (!is.null(res$failure)) {
+    what <- switch(res$failure,
+                   crash = "Reading or decomposing the mesh crashed the simulation's worker.",
+                   timeout = "Reading or decomposing the mesh took too long.",
+                   "The mesh could not be prepared for the simulation.")
+    dcf_abort(c("{.file {path}} can't be simulated.", x = what, i = res$message),
+              class = "mesh", failure = res$failure, call = call)
+  }
+  if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
+  if (!is.null(res$value$problem)) {
+    dcf_abort(c("{.file {path}} can't be simulated.", x = res$value$problem),
+              class = "mesh", call = call)
+  }
+  res$value$part
+}
+
+# One evaluation in the worker, its outcome as a score with details; a failure is a classed
+# error carrying the details (dcf_optimize() records them with the failed evaluation).
 grasp_evaluate <- function(path, params, trials, seed, scale, cache_dir, fidelity,
-                           call = rlang::caller_env()) {
-  binpick <- py_dcf("binpick")
+                           timeout = Inf, call = rlang::caller_env()) {
   args <- c(list(path, as.list(params), trials = as.integer(trials),
                  seed = as.integer(seed), scale = scale, cache_dir = cache_dir), fidelity)
-  res <- tryCatch(do.call(binpick$evaluate, args), error = function(e) {
-    dcf_abort("The bin-picking simulation failed.", class = "evaluation", parent = e,
-              call = call)
-  })
-  details <- list(seed = as.integer(seed), trials = grasp_trials_frame(res$trials),
-                  steps = as.integer(res$steps), cpu_seconds = res$cpu_seconds)
-  structure(as.numeric(res$score), details = details)
+  clock <- proc.time()[["elapsed"]]
+  res <- grasp_worker_call("evaluate", args, timeout = timeout, call = call)
+  seconds <- proc.time()[["elapsed"]] - clock
+  if (!is.null(res$failure)) {
+    dcf_abort(c("The bin-picking simulation failed ({res$failure}).", x = res$message),
+              class = "evaluation", call = call,
+              details = list(seed = as.integer(seed), failure = res$failure,
+                             message = res$message, seconds = seconds))
+  }
+  out <- res$value
+  details <- list(seed = as.integer(seed), trials = grasp_trials_frame(out$trials),
+                  steps = as.integer(out$steps), cpu_seconds = out$cpu_seconds,
+                  seconds = seconds)
+  structure(as.numeric(out$score), details = details)
 }
 
 # Per-trial outcomes as a data frame: every trial has every column (NA where a trial
@@ -175,7 +253,7 @@ grasp_cache_dir <- function() {
   getOption("dcf.cache_dir", tools::R_user_dir("dcf", which = "cache"))
 }
 
-# An OBJ file given by path, or by name in the package's object library.
+# A mesh file given by path, or by name in the package's object library.
 grasp_object_path <- function(object, call = rlang::caller_env()) {
   check_string(object, call = call)
   if (file.exists(object) && !dir.exists(object)) return(normalizePath(object))
@@ -183,7 +261,7 @@ grasp_object_path <- function(object, call = rlang::caller_env()) {
   candidate <- file.path(lib, paste0(object, ".obj"))
   if (nzchar(lib) && file.exists(candidate)) return(normalizePath(candidate))
   dcf_abort(c(
-    "{.arg object} must be an OBJ file or the name of an object of dcf's library.",
+    "{.arg object} must be a mesh file (OBJ, STL, PLY) or the name of an object of dcf's library.",
     x = "There is no file {.file {object}} and no library object {.val {object}}."
   ), class = "argument", call = call)
 }

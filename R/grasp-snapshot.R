@@ -37,15 +37,15 @@ grasp_snapshot <- function(object, params, file, seed = 1, ..., scale = "auto",
   check_seed(seed)
   check_scale(scale)
   check_string(cache_dir)
-  check_pybullet()
   fidelity <- check_fidelity(utils::modifyList(list(image_size = 360L), list(...)))
-  binpick <- py_dcf("binpick")
+  grasp_check_part(path, scale, cache_dir, fidelity, timeout = 600)
   if (is.null(seed)) seed <- 1L
   args <- c(list(path, as.list(params), seed = as.integer(seed),
                  file = path.expand(file), scale = scale, cache_dir = cache_dir), fidelity)
-  tryCatch(do.call(binpick$snapshot, args), error = function(e) {
-    dcf_abort("The bin-picking simulation failed to picture the grasp.", class = "evaluation",
-              parent = e)
-  })
+  res <- grasp_worker_call("snapshot_file", args, timeout = 600)
+  if (!is.null(res$failure)) {
+    dcf_abort(c("The bin-picking simulation failed to picture the grasp ({res$failure}).",
+                x = res$message), class = "evaluation")
+  }
   invisible(file)
 }

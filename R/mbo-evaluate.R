@@ -3,16 +3,26 @@
 
 # Returns a list: raw (the number returned, NA on failure), error (NA or the
 # message), duration (seconds), time (start), details (attribute "details" of
-# the value, if any).
-call_objective <- function(objective, real) {
+# the value, or field `details` of the error, if any).
+#
+# An objective with a `stream` argument (a simulation, see grasp_objective())
+# is given the run's random stream, c(seed = run seed, iteration = number of
+# the evaluation in the run): its noise then depends on the run's seed only,
+# the same after dcf_resume().
+call_objective <- function(objective, real, stream = NULL) {
   start <- Sys.time()
   clock <- proc.time()[["elapsed"]]
-  value <- tryCatch(objective(real), error = function(e) e)
+  takes_stream <- !is.null(stream) && "stream" %in% names(formals(objective))
+  value <- tryCatch(
+    if (takes_stream) objective(real, stream = stream) else objective(real),
+    error = function(e) e
+  )
   duration <- proc.time()[["elapsed"]] - clock
   error <- NA_character_
   details <- NULL
   if (inherits(value, "error")) {
     error <- conditionMessage(value)
+    details <- if (is.list(value$details)) value$details
     value <- NA_real_
   } else {
     details <- attr(value, "details", exact = TRUE)

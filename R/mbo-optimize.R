@@ -29,7 +29,11 @@
 #' @param objective A function taking a named numeric vector of parameters on
 #'   the real scale and returning one finite number to maximise (for grasping,
 #'   the percentage of successes). It may attach an attribute `"details"` (a
-#'   list) that is recorded with the evaluation.
+#'   list) that is recorded with the evaluation; an error it signals may carry
+#'   a field `details`, recorded with the failed evaluation. When it has an
+#'   argument `stream`, each call gets `stream = c(seed = <the run's seed>,
+#'   iteration = <the evaluation's number>)`, for objectives that draw their
+#'   own noise (a simulation's heaps, see [grasp_objective()]).
 #' @param space The task's parameter space, a [dcf_space()]: its bounds are the
 #'   default bounds that normalisation refers to.
 #' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
@@ -274,7 +278,8 @@ best_observed_record <- function(records) {
 evaluate_and_record <- function(ctx, unit, phase, details = NULL, bar = NULL) {
   unit <- unit[ctx$plan$ids]
   real <- space_to_real(ctx$space, unit)
-  out <- call_objective(ctx$objective, real)
+  stream <- c(seed = ctx$seed, iteration = length(ctx$records) + 1L)
+  out <- call_objective(ctx$objective, real, stream = stream)
   failed <- !is.na(out$error)
   scores <- vapply(ctx$records, function(r) r$raw, numeric(1))
   ev <- list(

@@ -23,3 +23,30 @@ skip_if_no_pybullet <- function() {
 good_grasp_params <- function() {
   c(p1 = 0, p2 = 12, p3 = 60, p4 = 18, p5 = 20, p6 = 30, p7 = 100, p8 = 14, p9 = 3)
 }
+
+# The simulation's worker with the test suite's stand-in for pybullet
+# (fixtures/standin/dcf_standin.py: scripted outcomes, no physics), so CI exercises the R
+# side of grasp_objective() without pybullet. `script` lists one action per evaluation
+# ("ok", "abort", "sleep 5", "raise"); the worker is restarted so that it reads it.
+local_standin_worker <- function(script = character(), env = parent.frame()) {
+  skip_if_no_python_numpy()
+  file <- withr::local_tempfile(.local_envir = env)
+  writeLines(script, file)
+  withr::local_envvar(DCF_STANDIN_SCRIPT = file,
+                      DCF_STANDIN_DCF_PATH = python_path(), .local_envir = env)
+  withr::local_options(dcf.grasp_worker_module = c(
+    module = "dcf_standin", path = normalizePath(testthat::test_path("fixtures", "standin"))
+  ), .local_envir = env)
+  withr::local_options(dcf.cache_dir = withr::local_tempdir(.local_envir = env),
+                       .local_envir = env)
+  grasp_worker_stop()
+  withr::defer(grasp_worker_stop(), envir = env)
+  invisible(file)
+}
+
+# How many evaluations the stand-in has been asked for (it counts in a file next to the
+# script, across crashes of its worker).
+standin_evaluations <- function(script) {
+  counter <- paste0(script, ".count")
+  if (file.exists(counter)) as.integer(readLines(counter, warn = FALSE)) else 0L
+}

@@ -11,3 +11,15 @@ skip_if_no_torch <- function() {
   }
   testthat::skip("Python with numpy and torch is not available")
 }
+
+skip_if_no_python_numpy <- function() {
+  ok <- tryCatch(isTRUE(require_python_modules("numpy")), error = function(e) FALSE)
+  if (ok) {
+    return(invisible(TRUE))
+  }
+  if (identical(Sys.getenv("DCF_REQUIRE_PYTHON"), "1")) {
+    rlang::abort(paste("DCF_REQUIRE_PYTHON=1 but Python with numpy is not usable:",
+                       python_in_use()))
+  }
+  testthat::skip("Python with numpy is not available")
+}

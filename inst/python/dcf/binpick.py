@@ -50,7 +50,7 @@ import time
 
 import numpy as np
 
-from dcf import picture, planner
+from dcf import mesh, picture, planner
 
 FIDELITY = {
     "solver_iterations": 30,
@@ -139,29 +139,6 @@ def fidelity(**settings):
 # ---------------------------------------------------------------------------------------------
 # Meshes and their convex decomposition
 
-def obj_vertices(path):
-    """Vertices of a Wavefront OBJ file as an (n, 3) array."""
-    rows = []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("v "):
-                rows.append([float(t) for t in line.split()[1:4]])
-    if not rows:
-        raise ValueError("no vertices in %s" % path)
-    return np.asarray(rows)
-
-
-def obj_faces(path):
-    """Triangles (fan-split polygons) of an OBJ file as an (m, 3) array of vertex indices."""
-    faces = []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("f "):
-                idx = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
-                faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, len(idx) - 1))
-    return np.asarray(faces, dtype=int).reshape(-1, 3)
-
-
 def mesh_scale(vertices, scale="auto"):
     """The factor turning the file's units into metres (see the module docs)."""
     if scale != "auto":
@@ -208,9 +185,9 @@ def silenced():
 
 
 def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
-    """Path of the cached convex decomposition of an OBJ file, computing it the first time.
-    The cache key is the file's content and the settings; writing is atomic, so processes
-    may share the cache."""
+    """Path of the cached convex decomposition of an OBJ file that dcf wrote (see ``prepare``),
+    computing it the first time. The cache key is the file's content and the settings; writing
+    is atomic, so processes may share the cache."""
     import pybullet
     cache_dir = os.path.join(cache_dir or default_cache_dir(), "vhacd")
     os.makedirs(cache_dir, exist_ok=True)
@@ -228,13 +205,92 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
             pybullet.vhacd(path, tmp, log, resolution=int(resolution),
                            concavity=float(concavity))
         if os.path.getsize(tmp) == 0:
-            raise RuntimeError("V-HACD produced nothing for %s" % path)
+            raise mesh.MeshError("V-HACD found no convex hull in it")
         os.replace(tmp, out)
     finally:
         for f in (tmp, log):
             if os.path.exists(f):
                 os.remove(f)
     return out
+
+
+def hull_count(path):
+    """Number of convex hulls (objects) in a V-HACD output file."""
+    with open(path) as f:
+        return sum(1 for line in f if line.startswith("o "))
+
+
+@dataclass(frozen=True)
+class Part:
+    """A part ready for the simulation: ``clean`` is the plain triangulated OBJ that dcf wrote
+    from the user's file (V-HACD and the visual shape read it, never the user's file),
+    ``hulls`` its cached convex decomposition; ``scale`` turns file units into metres;
+    ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the file's frame) follow."""
+
+    source: str
+    clean: str
+    hulls: str
+    n_hulls: int
+    scale: float
+    extent: tuple
+    mass: float
+    com: tuple
+    vertices: int
+    faces: int
+    open_edges: int
+
+
+_PARTS = {}
+
+
+def prepare(path, scale="auto", cache_dir=None, vhacd_resolution=100000, vhacd_concavity=0.02):
+    """Read, check and decompose a part once (then remembered by this process). Raises
+    ``dcf.mesh.MeshError`` saying why a file can't be simulated. A crash inside V-HACD kills
+    the process: dcf calls this in a worker process (R/grasp-worker.R)."""
+    stat = os.stat(path)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size, str(scale),
+           int(vhacd_resolution), float(vhacd_concavity), cache_dir)
+    if key in _PARTS:
+        return _PARTS[key]
+    verts, faces = mesh.read_mesh(path)
+    problem = mesh.check_mesh(verts, faces)
+    if problem:
+        raise mesh.MeshError("%s can't be simulated: %s" % (path, problem))
+    k = mesh_scale(verts, scale)
+    cache_root = cache_dir or default_cache_dir()
+    parts_dir = os.path.join(cache_root, "parts")
+    os.makedirs(parts_dir, exist_ok=True)
+    digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:20]
+    clean = os.path.join(parts_dir, digest + ".obj")
+    if not os.path.exists(clean):
+        fd, tmp = tempfile.mkstemp(suffix=".obj", dir=parts_dir)
+        os.close(fd)
+        mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
+        os.replace(tmp, clean)
+    hulls = vhacd(clean, cache_root, vhacd_resolution, vhacd_concavity)
+    volume, centroid = mesh_mass_properties(verts * k, faces)
+    part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
+                extent=tuple(float(e) for e in np.ptp(verts, axis=0) * k),
+                mass=float(np.clip(volume * DENSITY, 0.02, 0.5)),
+                com=tuple(float(c) for c in centroid), vertices=len(verts), faces=len(faces),
+                open_edges=mesh.open_edges(faces)[0])
+    _PARTS[key] = part
+    return part
+
+
+def check_part(path, scale="auto", cache_dir=None, **settings):
+    """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
+    can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
+    a dict, or None) and ``problem`` (why the mesh can't be used, or None). A crash inside
+    V-HACD ends the worker instead: R reports it as a mesh problem."""
+    if not has_pybullet():
+        return {"pybullet": False, "part": None, "problem": None}
+    s = fidelity(**settings)
+    try:
+        part = prepare(path, scale, cache_dir, s["vhacd_resolution"], s["vhacd_concavity"])
+    except mesh.MeshError as e:
+        return {"pybullet": True, "part": None, "problem": str(e)}
+    return {"pybullet": True, "part": dict(part.__dict__), "problem": None}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -338,17 +394,17 @@ class BinPicking:
 
     def _load_part(self, path, scale, cache_dir):
         c = self.c
-        verts = obj_vertices(path)
-        k = mesh_scale(verts, scale)
-        volume, centroid = mesh_mass_properties(verts * k, obj_faces(path))
-        self.part_mass = float(np.clip(volume * DENSITY, 0.02, 0.5))
-        self.part_extent = (verts.max(0) - verts.min(0)) * k
-        hulls = vhacd(path, cache_dir, self.settings["vhacd_resolution"],
-                      self.settings["vhacd_concavity"])
-        self.part_col = c.createCollisionShape(c.pb.GEOM_MESH, fileName=hulls, meshScale=[k] * 3)
-        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=path, meshScale=[k] * 3,
-                                            rgbaColor=[0.8, 0.75, 0.2, 1])
-        self.part_com = [float(v) for v in centroid]
+        part = prepare(path, scale, cache_dir, self.settings["vhacd_resolution"],
+                       self.settings["vhacd_concavity"])
+        k = part.scale
+        self.part = part
+        self.part_mass = part.mass
+        self.part_extent = np.array(part.extent)
+        self.part_col = c.createCollisionShape(c.pb.GEOM_MESH, fileName=part.hulls,
+                                               meshScale=[k] * 3)
+        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=part.clean,
+                                            meshScale=[k] * 3, rgbaColor=[0.8, 0.75, 0.2, 1])
+        self.part_com = list(part.com)
 
     def _load_gripper(self):
         c = self.c
@@ -651,3 +707,12 @@ def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=Non
     if file is not None:
         picture.write_png(file, img)
     return img
+
+
+def snapshot_file(object_path, params, seed=0, file=None, scale="auto", cache_dir=None,
+                  **settings):
+    """``snapshot`` writing the PNG only: what R's grasp_snapshot() asks the worker for (the
+    image itself need not travel back)."""
+    snapshot(object_path, params, seed=seed, file=file, scale=scale, cache_dir=cache_dir,
+             **settings)
+    return file

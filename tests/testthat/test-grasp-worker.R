@@ -1,0 +1,165 @@
+# The simulation's worker process, driven with the test suite's stand-in for pybullet
+# (fixtures/standin/dcf_standin.py): everything of grasp_objective() but the physics.
+
+test_that("evaluations run in a worker process that is reused", {
+  local_standin_worker()
+  f <- grasp_objective(local_box_obj(), trials = 5, seed = 3)
+  expect_equal(attr(f, "part")$faces, 12L)
+  pid <- the$grasp_worker$pid
+  expect_false(identical(pid, Sys.getpid()))
+  score <- f(good_grasp_params())
+  details <- attr(score, "details")
+  expect_equal(nrow(details$trials), 5L)
+  expect_equal(as.numeric(score), 100 * mean(details$trials$score))
+  expect_named(details$trials, c("trial", "score", "stage", "reason", "x", "y", "z", "angle",
+                                 "opening"))
+  expect_equal(details$stream, c(seed = 3L, index = 1L))
+  expect_equal(details$seed, grasp_heap_seed(3L, 1L))
+  f(good_grasp_params())
+  expect_equal(the$grasp_worker$pid, pid)
+  expect_no_error(jsonlite::toJSON(details, auto_unbox = TRUE, na = "null"))
+})
+
+test_that("by default every evaluation is a new heap from the objective's stream", {
+  local_standin_worker()
+  f <- grasp_objective(local_box_obj(), trials = 15, seed = 11)
+  x <- good_grasp_params()
+  seeds <- vapply(1:4, function(i) attr(f(x), "details")$seed, integer(1))
+  expect_equal(anyDuplicated(seeds), 0L)
+  expect_equal(seeds, vapply(1:4, grasp_heap_seed, integer(1), seed = 11L))
+  # Fixing the heap: the same seed, the same score.
+  a <- f(x, seed = seeds[[2]])
+  expect_equal(attr(a, "details")$seed, seeds[[2]])
+  g <- grasp_objective(local_box_obj(), trials = 15, seed = 11)
+  expect_equal(as.numeric(g(x)), as.numeric(f(x, seed = seeds[[1]])))
+})
+
+test_that("common random numbers are an option: new points see the same heaps", {
+  local_standin_worker()
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 7, crn = TRUE)
+  x <- good_grasp_params()
+  other <- replace(x, "p3", 70)
+  seeds <- c(attr(f(x), "details")$seed, attr(f(other), "details")$seed,
+             attr(f(x), "details")$seed)
+  expect_equal(seeds, vapply(c(1L, 1L, 2L), grasp_heap_seed, integer(1), seed = 7L))
+  expect_true(attr(f(x), "details")$crn)
+})
+
+test_that("heap seeds come from the stream's seed and number only", {
+  expect_equal(grasp_heap_seed(5L, 3L), grasp_heap_seed(5L, 3L))
+  set.seed(1, kind = "L'Ecuyer-CMRG")
+  on.exit(RNGkind("default", "default", "default"), add = TRUE)
+  expect_equal(withr::with_seed(99, grasp_heap_seed(5L, 3L)), grasp_heap_seed(5L, 3L))
+  heaps <- function(s) vapply(1:50, grasp_heap_seed, integer(1), seed = s)
+  expect_length(intersect(heaps(1L), heaps(2L)), 0L)
+  expect_length(unique(heaps(1L)), 50L)
+})
+
+test_that("a run's heaps follow its seed: rerun the same, another seed new heaps", {
+  local_standin_worker()
+  f <- grasp_objective(local_box_obj(), trials = 15, seed = 1)
+  budget <- dcf_budget(init = 10, infill = 2, final = 2)
+  run <- function(seed) {
+    memory <- local_memory()
+    r <- dcf_optimize(f, space = grasp_space(), task = "grasp box", budget = budget,
+                      seed = seed, memory = memory)
+    ev <- memory_run_evaluations(memory, r$run_id)
+    list(scores = ev$raw,
+         heaps = vapply(ev$details, function(d) d$objective$seed, numeric(1)),
+         iterations = vapply(ev$details, function(d) d$objective$stream[["index"]], numeric(1)))
+  }
+  a <- run(21)
+  b <- run(21)
+  c <- run(22)
+  expect_equal(b$scores, a$scores)
+  expect_equal(b$heaps, a$heaps)
+  expect_equal(a$iterations, 1:14)
+  expect_equal(a$heaps, vapply(1:14, grasp_heap_seed, integer(1), seed = 21L))
+  expect_length(intersect(a$heaps, c$heaps), 0L)
+  expect_false(identical(a$scores, c$scores))
+})
+
+test_that("a crash, a timeout and a Python error are recorded failures; the run goes on", {
+  script <- local_standin_worker(c("ok", "ok", "abort", "ok", "raise", "sleep 30", "ok"))
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 3)
+  memory <- local_memory()
+  run <- dcf_optimize(f, space = grasp_space(), task = "grasp box", seed = 5,
+                      budget = dcf_budget(init = 10, infill = 2, final = 2), memory = memory)
+  ev <- memory_run_evaluations(memory, run$run_id)
+  expect_equal(nrow(ev), 14L)
+  expect_equal(dcf_runs(memory)$status, "finished")
+  expect_equal(standin_evaluations(script), 14L)
+  failure <- vapply(ev$details, function(d) d$objective$failure %||% NA_character_, "")
+  expect_equal(failure[3:6], c("crash", NA, "error", "timeout"))
+  expect_true(all(is.na(failure[-c(3, 5, 6)])))
+  expect_true(all(is.na(ev$raw[c(3, 5, 6)])))
+  expect_match(ev$error[[3]], "died \\(signal 6\\)")
+  expect_match(ev$error[[5]], "scripted failure")
+  expect_match(ev$error[[6]], "longer than 3 s")
+  # The failed evaluations are imputed, the others scored.
+  expect_true(all(is.finite(ev$score)))
+  expect_true(all(is.finite(ev$raw[-c(3, 5, 6)])))
+  # The session lives on, with a new worker after the timeout.
+  expect_true(the$grasp_worker$session$is_alive())
+})
+
+test_that("a failed evaluation called directly is a classed error with details", {
+  local_standin_worker("abort")
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2)
+  pid <- the$grasp_worker$pid
+  err <- expect_error(f(good_grasp_params()), class = "dcf_error_evaluation")
+  expect_equal(err$details$failure, "crash")
+  expect_equal(err$details$seed, grasp_heap_seed(2L, 1L))
+  # The next evaluation starts a new worker.
+  expect_true(is.finite(f(good_grasp_params())))
+  expect_false(identical(the$grasp_worker$pid, pid))
+})
+
+test_that("meshes are checked in the worker before any evaluation", {
+  script <- local_standin_worker()
+  bad <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c("v 0 0 0", "v 1 0 0", "v 0 1 0"), bad)
+  expect_error(grasp_objective(bad), class = "dcf_error_mesh", regexp = "no faces")
+  open <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(readLines(local_box_obj())[1:8], "f 1 2 3", "f 1 3 4"), open)
+  expect_error(grasp_objective(open), class = "dcf_error_mesh", regexp = "not a closed")
+  odd <- withr::local_tempfile(fileext = ".step")
+  writeLines("ISO-10303-21;", odd)
+  expect_error(grasp_objective(odd), class = "dcf_error_mesh", regexp = "unknown mesh format")
+  expect_equal(standin_evaluations(script), 0L)
+})
+
+test_that("a mesh that crashes the decomposition is a mesh error, and the session lives", {
+  local_standin_worker()
+  crash <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c("# crash-decomposition", readLines(local_box_obj())), crash)
+  err <- expect_error(grasp_objective(crash), class = "dcf_error_mesh")
+  expect_equal(err$failure, "crash")
+  expect_match(conditionMessage(err), "crashed")
+  # A good part works right after, in a new worker.
+  f <- grasp_objective(local_box_obj(), trials = 2, seed = 1)
+  expect_true(is.finite(f(good_grasp_params())))
+})
+
+test_that("the worker does not outlive the R process that started it", {
+  skip_on_cran()
+  local_standin_worker()
+  skip_if_not_installed("callr")
+  # From the source tree (test_local) or the installed package (R CMD check).
+  pkg <- normalizePath(testthat::test_path("..", ".."))
+  if (!file.exists(file.path(pkg, "DESCRIPTION"))) pkg <- NULL
+  pid <- callr::r(function(pkg, module, env) {
+    do.call(Sys.setenv, as.list(env))
+    options(dcf.grasp_worker_module = module, dcf.verbose = FALSE)
+    if (is.null(pkg)) {
+      loadNamespace("dcf")
+    } else {
+      suppressMessages(pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE))
+    }
+    w <- get("grasp_worker", asNamespace("dcf"))()
+    w$pid
+  }, list(pkg = pkg, module = getOption("dcf.grasp_worker_module"),
+          env = Sys.getenv(c("DCF_STANDIN_SCRIPT", "DCF_STANDIN_DCF_PATH"))))
+  Sys.sleep(1)
+  expect_false(pid %in% ps::ps_pids())
+})
