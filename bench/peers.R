@@ -58,7 +58,7 @@ setups <- list(
   binpick = list(
     name = "binpick", seed = 7, runs = 2, reference_runs = 6,
     targets = c(l_bracket_wide = "l_bracket_narrow"),
-    objective = function(object) grasp_objective(object, trials = 15, seed = 1),
+    objective = function(object) grasp_objective(object, trials = 15),
     budget = dcf_budget(init = 10, infill = 20, final = 5),
     memory = "sqlite:///tmp/dcf-binpick-protocol.sqlite", out = "peers-binpick",
     data = "peer_binpick"

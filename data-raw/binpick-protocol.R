@@ -23,7 +23,9 @@ started <- Sys.time()
 binpick_protocol <- dcf_experiment(
   targets = "l_bracket_wide", references = c(l_bracket_wide = "l_bracket_narrow"),
   conditions = c("raw", "tl", "ml", "ml+tl"), runs = 2, reference_runs = 6,
-  objective = function(object) grasp_objective(object, trials = 15, seed = 1),
+  # Each run draws its heaps from its own stream (its seed, from dcf_experiment()'s `seed`):
+  # every evaluation is a new heap, as in the paper.
+  objective = function(object) grasp_objective(object, trials = 15),
   budget = dcf_budget(init = 10, infill = 20, final = 5),
   memory = memory, seed = 7, name = "binpick"
 )

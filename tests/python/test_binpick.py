@@ -41,9 +41,6 @@ def test_units_of_meshes_are_guessed(tmp_path):
     assert binpick.mesh_scale(v * 1000) == 1e-3
     assert binpick.mesh_scale(v / 0.06) == pytest.approx(0.08)
     assert binpick.mesh_scale(v, scale=0.5) == 0.5
-    path = meshes.write_obj(tmp_path / "b.obj", v, f)
-    assert np.allclose(binpick.obj_vertices(path), v, atol=1e-6)
-    assert binpick.obj_faces(path).shape == (12, 3)
 
 
 def test_mass_properties_of_a_closed_mesh():
@@ -164,6 +161,26 @@ def test_snapshot_pictures_the_plan(pybullet, box_obj, cache, tmp_path):
                            image_size=100)
     assert img.shape == (100, 200, 3) and img.dtype == np.uint8
     assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_part_is_prepared_from_a_clean_copy(pybullet, tmp_path):
+    # The tube in millimetres with quads and texture indices: V-HACD reads dcf's clean file.
+    v, f = meshes.tube(30.0, 24.0, 30.0)
+    lines = ["v %.4f %.4f %.4f" % tuple(p) for p in v] + ["vt 0 0", "vt 1 1"]
+    lines += ["f %d/1 %d/2 %d/1" % tuple(t + 1) for t in f]
+    path = tmp_path / "tube.obj"
+    path.write_text("\n".join(lines) + "\n")
+    part = binpick.prepare(str(path), cache_dir=str(tmp_path / "cache"))
+    assert part.scale == 1e-3 and part.n_hulls > 1
+    assert part.clean != str(path) and open(part.clean).read().count("vt") == 0
+    assert np.allclose(part.extent, (0.06, 0.06, 0.03), atol=1e-6)
+    assert binpick.prepare(str(path), cache_dir=str(tmp_path / "cache")) is part
+    checked = binpick.check_part(str(path), cache_dir=str(tmp_path / "cache"))
+    assert checked["problem"] is None and checked["part"]["n_hulls"] == part.n_hulls
+    open_box = tmp_path / "open.obj"
+    bv, bf = meshes.box(0.06, 0.04, 0.02)
+    meshes.write_obj(open_box, bv, bf[2:])
+    assert "not a closed surface" in binpick.check_part(str(open_box))["problem"]
 
 
 def test_has_pybullet(pybullet):

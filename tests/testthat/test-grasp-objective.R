@@ -55,19 +55,19 @@ test_that("an evaluation scores picks and records every trial", {
   expect_no_error(jsonlite::toJSON(details, auto_unbox = TRUE, na = "null"))
 })
 
-test_that("common random numbers: new points see the base worlds, repeats see new ones", {
+test_that("common random numbers in the simulation: a new point sees the first heap", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())
-  f <- grasp_objective(local_box_obj(), trials = 1, seed = 7, heap_size = 2)
+  f <- grasp_objective(local_box_obj(), trials = 1, seed = 7, heap_size = 2, crn = TRUE)
   other <- good_grasp_params()
   other[["p3"]] <- 70
   seeds <- c(attr(f(good_grasp_params()), "details")$seed, attr(f(other), "details")$seed,
              attr(f(good_grasp_params()), "details")$seed)
-  expect_equal(seeds, c(7L, 7L, 8L))
-  # The same point and seed give the same outcome.
-  g <- grasp_objective(local_box_obj(), trials = 1, seed = 7, heap_size = 2)
+  expect_equal(seeds, vapply(c(1L, 1L, 2L), grasp_heap_seed, integer(1), seed = 7L))
+  # The same point and heap give the same outcome, in a new objective too.
+  g <- grasp_objective(local_box_obj(), trials = 1, seed = 7, heap_size = 2, crn = TRUE)
   expect_equal(as.numeric(g(good_grasp_params())),
-               as.numeric(f(good_grasp_params(), seed = 7)))
+               as.numeric(f(good_grasp_params(), seed = seeds[[1]])))
 })
 
 test_that("an optimisation of a few iterations runs end to end in the simulation", {
@@ -90,11 +90,30 @@ test_that("an optimisation of a few iterations runs end to end in the simulation
   expect_equal(length(unique(final_seeds)), 2L)
 })
 
-test_that("without common random numbers each evaluation gets the next seed", {
+test_that("by default each evaluation in the simulation is a new heap", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())
-  f <- grasp_objective(local_box_obj(), trials = 1, seed = 20, crn = FALSE, heap_size = 2)
+  f <- grasp_objective(local_box_obj(), trials = 1, seed = 20, heap_size = 2)
   seeds <- vapply(1:2, function(i) attr(f(good_grasp_params()), "details")$seed, integer(1))
-  expect_equal(seeds, c(20L, 21L))
+  expect_equal(seeds, vapply(1:2, grasp_heap_seed, integer(1), seed = 20L))
   expect_equal(attr(f(good_grasp_params(), seed = 5), "details")$seed, 5L)
+})
+
+test_that("a real part file is checked and decomposed before any evaluation", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  # A box written as modelling tools do (quads, texture and normal indices), in millimetres.
+  obj <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c("o box", "v -30 -17.5 -12.5", "v 30 -17.5 -12.5", "v 30 17.5 -12.5",
+               "v -30 17.5 -12.5", "v -30 -17.5 12.5", "v 30 -17.5 12.5", "v 30 17.5 12.5",
+               "v -30 17.5 12.5", "vt 0 0", "vt 1 0", "vt 1 1", "vn 0 0 1",
+               "f 1/1/1 4/2/1 3/3/1 2/1/1", "f 5/1/1 6/2/1 7/3/1 8/1/1",
+               "f -8/1 -7/2 -3/3 -4/1", "f 2//1 3//1 7//1 6//1", "f 3 4 8 7", "f 4 1 5 8"),
+             obj)
+  f <- grasp_objective(obj, trials = 1, seed = 1, heap_size = 2)
+  part <- attr(f, "part")
+  expect_equal(part$scale, 1e-3)
+  expect_equal(unlist(part$extent), c(0.06, 0.035, 0.025), tolerance = 1e-9)
+  expect_gte(part$n_hulls, 1L)
+  expect_true(is.finite(f(good_grasp_params())))
 })
