@@ -3,11 +3,12 @@
 
 #' Sample a point cloud from a mesh file
 #'
-#' Draws `n` points uniformly over the surface of a Wavefront OBJ mesh: a triangle is
+#' Draws `n` points uniformly over the surface of a mesh file (Wavefront OBJ, STL or PLY,
+#' read by the same reader as the simulation of [grasp_objective()]): a triangle is
 #' chosen with probability proportional to its area, then a uniform point inside it.
 #' Uses Python with numpy (not torch).
 #'
-#' @param file Path to an OBJ file.
+#' @param file Path to a mesh file: OBJ, STL (binary or ASCII) or PLY.
 #' @param n Number of points; PointNet in dcf works with 1024.
 #' @param seed Seed of the sampling. `NULL` draws one from R's random stream; the seed
 #'   used is returned as the attribute `"seed"`, so the sample can be replayed.
@@ -34,7 +35,7 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   pts <- tryCatch(
     shapes$sample_mesh(normalizePath(file), as.integer(n), as.integer(seed), normalize),
     error = function(e) {
-      dcf_abort("Can't sample points from the mesh {.file {file}}.", class = "argument",
+      dcf_abort("Can't sample points from the mesh {.file {file}}.", class = "mesh",
                 parent = e)
     }
   )

@@ -10,7 +10,8 @@
 #' Registering a name again replaces its shape; a `NULL` label keeps the stored one.
 #'
 #' @param name The object's unique name, for instance `"hammer_claw"`.
-#' @param mesh Path to a Wavefront OBJ file. Give either `mesh` or `points`.
+#' @param mesh Path to a mesh file (OBJ, STL or PLY, see [dcf_sample_mesh()]). Give either
+#'   `mesh` or `points`.
 #' @param points An N x 3 numeric matrix (x, y, z).
 #' @param label An optional class label, such as `"hammer"`; [dcf_similar()] can rank
 #'   objects of the same label first.
@@ -39,7 +40,7 @@ dcf_object <- function(name, mesh = NULL, points = NULL, label = NULL, memory,
   check_string(label, allow_null = TRUE)
   check_memory(memory)
   if (is.null(mesh) == is.null(points)) {
-    dcf_abort("Give exactly one of {.arg mesh} (an OBJ file) and {.arg points} (a matrix).",
+    dcf_abort("Give exactly one of {.arg mesh} (a mesh file) and {.arg points} (a matrix).",
               class = "argument")
   }
   if (!is.null(mesh)) {

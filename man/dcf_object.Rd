@@ -17,7 +17,8 @@ dcf_object(
 \arguments{
 \item{name}{The object's unique name, for instance \code{"hammer_claw"}.}
 
-\item{mesh}{Path to a Wavefront OBJ file. Give either \code{mesh} or \code{points}.}
+\item{mesh}{Path to a mesh file (OBJ, STL or PLY, see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}). Give either
+\code{mesh} or \code{points}.}
 
 \item{points}{An N x 3 numeric matrix (x, y, z).}
 

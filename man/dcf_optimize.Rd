@@ -23,7 +23,10 @@ dcf_optimize(
 \item{objective}{A function taking a named numeric vector of parameters on
 the real scale and returning one finite number to maximise (for grasping,
 the percentage of successes). It may attach an attribute \code{"details"} (a
-list) that is recorded with the evaluation.}
+list) that is recorded with the evaluation; an error it signals may carry
+a field \code{details}, recorded with the failed evaluation. When it has an
+argument \code{stream}, each call gets \verb{stream = c(seed = <the run's seed>, iteration = <the evaluation's number>)}, for objectives that draw their
+own noise (a simulation's heaps, see \code{\link[=grasp_objective]{grasp_objective()}}).}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
 default bounds that normalisation refers to.}

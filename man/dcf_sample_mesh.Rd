@@ -7,7 +7,7 @@
 dcf_sample_mesh(file, n = 1024, seed = NULL, normalize = TRUE)
 }
 \arguments{
-\item{file}{Path to an OBJ file.}
+\item{file}{Path to a mesh file: OBJ, STL (binary or ASCII) or PLY.}
 
 \item{n}{Number of points; PointNet in dcf works with 1024.}
 
@@ -22,7 +22,8 @@ A numeric matrix with \code{n} rows and columns \code{x}, \code{y}, \code{z}, wi
 \code{"seed"}.
 }
 \description{
-Draws \code{n} points uniformly over the surface of a Wavefront OBJ mesh: a triangle is
+Draws \code{n} points uniformly over the surface of a mesh file (Wavefront OBJ, STL or PLY,
+read by the same reader as the simulation of \code{\link[=grasp_objective]{grasp_objective()}}): a triangle is
 chosen with probability proportional to its area, then a uniform point inside it.
 Uses Python with numpy (not torch).
 }

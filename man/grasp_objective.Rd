@@ -8,39 +8,50 @@ grasp_objective(
   object,
   trials = 15,
   seed = NULL,
-  crn = TRUE,
+  crn = FALSE,
   ...,
   scale = "auto",
-  cache_dir = grasp_cache_dir()
+  cache_dir = grasp_cache_dir(),
+  timeout = NULL
 )
 }
 \arguments{
-\item{object}{The part: the path of a Wavefront OBJ file, or the name of an object of the
-package's library (\verb{inst/extdata/objects/<name>.obj}).}
+\item{object}{The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
+of an object of the package's library (\verb{inst/extdata/objects/<name>.obj}).}
 
 \item{trials}{Number of pick-and-place trials per evaluation.}
 
-\item{seed}{Base seed of the simulated worlds, or \code{NULL} to draw one.}
+\item{seed}{Seed of the objective's own heap stream (used when it is called outside
+\code{\link[=dcf_optimize]{dcf_optimize()}}), or \code{NULL} to draw one.}
 
-\item{crn}{Use the same seed for every evaluation (common random numbers)?}
+\item{crn}{Common random numbers (see Noise and seeds)? \code{FALSE}, the paper's noise, by
+default.}
 
 \item{...}{Fidelity settings of the simulation: \code{solver_iterations} (30), \code{heap_size} (8),
 \code{image_size} (180 pixels), \code{cell} (0.002 m), \code{time_step} (1/240 s), \code{vhacd_resolution}
 (1e5), \code{vhacd_concavity} (0.02), \code{settle_steps} (240), \code{speed} (0.8 m/s). The bin, the
 drop box and the camera are sized for the part: a 0.30 m bin for parts up to 12 cm.}
 
-\item{scale}{Factor from the OBJ file's units to metres, or \code{"auto"} (metres when the
+\item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 rescaled to 8 cm).}
 
-\item{cache_dir}{Where the convex decompositions of the parts are cached.}
+\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached.}
+
+\item{timeout}{Seconds an evaluation may take before its worker is stopped and the
+evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the median of this
+objective's evaluations so far (at least 60 s), 600 s before the first one.}
 }
 \value{
-A function \code{f(x, seed = NULL)} of a named numeric vector \code{x} (\code{p1} to \code{p9}, real
-scale) that returns the score in [0, 100] with an attribute \code{"details"}: a list with
-\code{seed}, \code{trials} (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the
-grasp pose), \code{steps} (physics steps) and \code{cpu_seconds}. The function carries attributes
-\code{space} (\code{\link[=grasp_space]{grasp_space()}}), \code{object}, \code{trials} and \code{seed}.
+A function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
+to \code{p9}, real scale) that returns the score in [0, 100] with an attribute \code{"details"}:
+a list with \code{seed} (the heap's), \code{stream} (its stream seed and number), \code{crn}, \code{trials}
+(a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),
+\code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
+signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{failure} and \code{message}.
+\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. The function carries attributes \code{space}
+(\code{\link[=grasp_space]{grasp_space()}}), \code{object}, \code{part} (what the worker found in the mesh: scale, extent,
+mass, number of convex hulls), \code{trials}, \code{seed} and \code{crn}.
 }
 \description{
 Returns the function that the optimiser tunes the grasp planner with: it takes the nine
@@ -71,15 +82,35 @@ Default bounds as in the paper's Table I (see \code{\link[=grasp_space]{grasp_sp
 }
 }
 
-\section{Seeds and noise}{
-A seed fixes the heap and everything random in an evaluation, so an evaluation is
-reproducible. With \code{crn = TRUE} (common random numbers) the first evaluation of every
-parameter vector uses the same seed, so differences between parameter vectors are not
-swamped by differences between heaps, and the \code{k}-th evaluation of the same vector (the
-final evaluations of a run) uses \code{seed + k - 1}, so repeated evaluations estimate its
-performance over different heaps; with \code{crn = FALSE} evaluation \code{i} uses \code{seed + i - 1}, so repeated evaluations of a
-point differ as they would on a real cell. Calling the objective with \verb{seed = } overrides
-both. The seed used is recorded in the details.
+\section{Noise and seeds}{
+As in the paper, every evaluation is a new heap: the objective is noisy, which is why the
+optimiser models it with a nugget and uses the expected quantile improvement. A heap is
+built from one seed (recorded as \code{details$seed}; \code{\link[=grasp_snapshot]{grasp_snapshot()}} shows it again), drawn
+from a stream: evaluation \code{k} of a stream with seed \code{s} gets the \code{k}-th number of R's
+Mersenne-Twister stream seeded with \code{s}. In \code{\link[=dcf_optimize]{dcf_optimize()}} the stream is the run's:
+\code{s} is the run's seed and \code{k} the evaluation's number in the run, so the same run seed
+gives the same heaps (a resumed run too) and runs with different seeds share no heap
+(\code{\link[=dcf_experiment]{dcf_experiment()}} gives every run its own seed). Called directly, the objective uses
+its own stream (\code{seed}, \code{k} = the number of the call).
+
+\code{crn = TRUE} (common random numbers) is a variance-reduction choice that departs from the
+paper: the first evaluation of every parameter vector sees the stream's first heap, the
+\code{k}-th evaluation of the same vector (the final evaluations of a run) its \code{k}-th heap, so
+differences between vectors are not differences between heaps, but the optimiser then
+fits the scores of a few heaps. Calling the objective with \verb{seed =} fixes the heap.
+}
+
+\section{Isolation and failures}{
+The simulation runs in a worker process that dcf starts on first use and reuses (one per
+R process; parallel workers of \code{\link[=dcf_experiment]{dcf_experiment()}} each have their own), reached through
+reticulate. When the objective is created, the worker reads, checks and decomposes the
+mesh: a file that can't be read, has no faces, is not a closed surface (beyond a few
+open edges), or makes the convex decomposition crash is an error of class
+\code{dcf_error_mesh}, before anything is evaluated. During a run, a simulation that crashes
+(the worker dies, e.g. of a segmentation fault), runs past \code{timeout} or raises a Python
+error is a failed evaluation of class \code{dcf_error_evaluation} whose \code{details$failure} is
+\code{"crash"}, \code{"timeout"} or \code{"error"}: \code{\link[=dcf_optimize]{dcf_optimize()}} records it and goes on (see its
+\code{on_error}), and the next evaluation starts a new worker if the old one died.
 }
 
 \examples{

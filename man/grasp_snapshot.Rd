@@ -15,8 +15,8 @@ grasp_snapshot(
 )
 }
 \arguments{
-\item{object}{The part: the path of a Wavefront OBJ file, or the name of an object of the
-package's library (\verb{inst/extdata/objects/<name>.obj}).}
+\item{object}{The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
+of an object of the package's library (\verb{inst/extdata/objects/<name>.obj}).}
 
 \item{params}{The nine planner parameters: a named numeric vector (\code{p1} to \code{p9}, real
 scale), a named list or a one-row data frame.}
@@ -28,11 +28,11 @@ scale), a named list or a one-row data frame.}
 \item{...}{Fidelity settings, as for \code{\link[=grasp_objective]{grasp_objective()}}; \code{image_size} also sets the
 picture's height in pixels (default 360 here).}
 
-\item{scale}{Factor from the OBJ file's units to metres, or \code{"auto"} (metres when the
+\item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 rescaled to 8 cm).}
 
-\item{cache_dir}{Where the convex decompositions of the parts are cached.}
+\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached.}
 }
 \value{
 \code{file}, invisibly.

@@ -35,7 +35,24 @@ test_that("dcf_sample_mesh() samples a normalised cloud, reproducibly", {
   expect_error(dcf_sample_mesh(tempfile(fileext = ".obj")), class = "dcf_error_argument")
   bad <- withr::local_tempfile(fileext = ".obj")
   writeLines("not a mesh", bad)
-  expect_error(dcf_sample_mesh(bad), class = "dcf_error_argument")
+  expect_error(dcf_sample_mesh(bad), class = "dcf_error_mesh")
+})
+
+test_that("dcf_sample_mesh() reads the part as the simulation does, in any format", {
+  skip_if_no_python_numpy()
+  obj <- local_box_obj()
+  lines <- readLines(obj)
+  v <- do.call(rbind, lapply(strsplit(sub("^v ", "", grep("^v ", lines, value = TRUE)), " "),
+                             as.numeric))
+  f <- do.call(rbind, lapply(strsplit(sub("^f ", "", grep("^f ", lines, value = TRUE)), " "),
+                             as.integer))
+  stl <- withr::local_tempfile(fileext = ".stl")
+  facets <- apply(f, 1, function(t) {
+    c("facet normal 0 0 0", "outer loop", sprintf("vertex %.4f %.4f %.4f", v[t, 1], v[t, 2],
+                                                    v[t, 3]), "endloop", "endfacet")
+  })
+  writeLines(c("solid box", facets, "endsolid box"), stl)
+  expect_equal(dcf_sample_mesh(stl, n = 50, seed = 3), dcf_sample_mesh(obj, n = 50, seed = 3))
 })
 
 test_that("dcf_embed() gives deterministic 1024-d features", {
