@@ -1,15 +1,19 @@
-"""Benchmark of the bin-picking objective: cost per evaluation with 1 and 2 processes, and the
-scores of a few parameter settings on several parts (does the landscape respond to tuning?).
+"""Benchmark of the bin-picking objective: CPU cost of one evaluation on every part of the
+object library (the speed target: median <= 2.5 s, max <= 5 s), where the time goes, and the
+scores of a few parameter settings (does the landscape respond to tuning?).
 
 Run from the package root with a Python that has numpy and pybullet:
 
-    /usr/bin/python3 bench/grasp.py                  # full run, a few minutes on 2 cores
+    /usr/bin/python3 bench/grasp.py                  # per-part table over the whole library
+    /usr/bin/python3 bench/grasp.py --profile        # the same with the CPU per phase
+    /usr/bin/python3 bench/grasp.py --landscape      # scores of hand-picked settings
+    /usr/bin/python3 bench/grasp.py --parallel       # trials per second, 1 and 2 processes
+    /usr/bin/python3 bench/grasp.py --set solver_iterations=15   # another fidelity
     /usr/bin/python3 bench/grasp.py --quick          # a smoke run
-    /usr/bin/python3 bench/grasp.py --objects inst/extdata/objects
 
-Parts: the OBJ files of --objects if given, else simple meshes generated in a temporary folder
-(box, cube, plate, lying cylinder, tube, L-bracket). Results are printed as markdown and written
-to bench/results/grasp.json.
+Parts: the library (inst/extdata/objects) or the OBJ files of --objects; --generated uses
+simple meshes written to a temporary folder (box, cube, plate, lying cylinder, tube,
+L-bracket). Results are printed as markdown and written to bench/results/grasp.json.
 """
 
 import argparse
@@ -121,9 +125,56 @@ def landscape(parts, trials, seeds, cache, settings, processes):
     return table
 
 
+PHASES = ["heap", "plan", "approach", "close", "lift", "carry", "refill"]
+
+
+def library_cost(parts, trials, seeds, cache, settings, profile):
+    """Per part: CPU seconds of each evaluation of ``tuned`` (one per seed), its score and, with
+    ``profile``, the CPU seconds and steps per phase summed over the evaluations."""
+    rows = []
+    for name, path in parts.items():
+        part = binpick.prepare(path, cache_dir=cache, **settings)
+        runs = [binpick.evaluate(path, TUNED, trials=trials, seed=seed, cache_dir=cache,
+                                 **settings) for seed in seeds]
+        row = {"part": name, "hulls": part.n_hulls,
+               "cpu": [r["cpu_seconds"] for r in runs], "score": [r["score"] for r in runs],
+               "steps": [r["steps"] for r in runs]}
+        if profile:
+            row["profile"] = {ph: [sum(r["profile"].get(ph, [0, 0])[0] for r in runs),
+                                   sum(r["profile"].get(ph, [0, 0])[1] for r in runs)]
+                              for ph in PHASES}
+        rows.append(row)
+        print("  %-20s %5.2f s  %3.0f %%" % (name, np.mean(row["cpu"]), np.mean(row["score"])),
+              file=sys.stderr, flush=True)
+    return rows
+
+
+def cost_markdown(rows, profile):
+    head = "| part | hulls | CPU s / eval (mean) | max | score % (mean) | steps / eval |"
+    sep = "|---|---:|---:|---:|---:|---:|"
+    if profile:
+        head += "".join(" %s |" % ph for ph in PHASES)
+        sep += "---:|" * len(PHASES)
+    lines = [head, sep]
+    for r in rows:
+        line = "| %s | %d | %.2f | %.2f | %.0f | %.0f |" % (
+            r["part"], r["hulls"], np.mean(r["cpu"]), np.max(r["cpu"]), np.mean(r["score"]),
+            np.mean(r["steps"]))
+        if profile:
+            total = sum(v[0] for v in r["profile"].values()) or 1.0
+            line += "".join(" %.0f %% |" % (100 * r["profile"][ph][0] / total) for ph in PHASES)
+        lines.append(line)
+    per_part = [np.mean(r["cpu"]) for r in rows]
+    lines += ["", "Over %d parts: median %.2f s, max %.2f s (%s) of CPU per evaluation; "
+              "mean score %.1f %%." % (len(rows), np.median(per_part), np.max(per_part),
+                                       rows[int(np.argmax(per_part))]["part"],
+                                       np.mean([np.mean(r["score"]) for r in rows]))]
+    return "\n".join(lines)
+
+
 def markdown(times, table):
     lines = ["| part | CPU s / eval | wall s / eval (1 proc) | trials/s (1 proc) | "
-             "trials/s (2 procs) | steps / eval |", "|---|---|---|---|---|---|"]
+             "trials/s (2 procs) | steps / eval |", "|---|---|---|---|---|---|"] if times else []
     for r in times:
         lines.append("| %s | %.2f | %.2f | %.1f | %.1f | %.0f |" % (
             r["part"], r["cpu_per_eval"], r["wall_per_eval_1p"], r["trials_per_s_1p"],
@@ -131,7 +182,7 @@ def markdown(times, table):
     if not table:
         return "\n".join(lines)
     labels = list(SETTINGS)
-    lines += ["", "Mean score (%) over the seeds, common random numbers:", "",
+    lines += ["", "Mean score (%) over the seeds (the same seeds for every setting):", "",
               "| setting | " + " | ".join(table) + " |", "|---" * (len(table) + 1) + "|"]
     for label in labels:
         lines.append("| %s | " % label + " | ".join(
@@ -139,39 +190,58 @@ def markdown(times, table):
     return "\n".join(lines)
 
 
+def parse_settings(items):
+    out = {}
+    for item in items or []:
+        key, value = item.split("=", 1)
+        out[key] = float(value) if "." in value or "e" in value else int(value)
+    return binpick.fidelity(**out) and out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--objects", help="folder of OBJ files (default: generated parts)")
-    ap.add_argument("--limit", type=int, default=6, help="most parts taken from --objects")
+    ap.add_argument("--objects", default=os.path.join(ROOT, "inst", "extdata", "objects"),
+                    help="folder of mesh files (default: the library)")
+    ap.add_argument("--generated", action="store_true", help="generated parts instead")
+    ap.add_argument("--limit", type=int, default=100, help="most parts taken")
     ap.add_argument("--trials", type=int, default=15)
-    ap.add_argument("--seeds", type=int, default=2, help="seeds per setting in the landscape")
-    ap.add_argument("--repeats", type=int, default=3, help="evaluations per timing")
+    ap.add_argument("--seeds", type=int, default=3, help="evaluations (seeds) per part")
+    ap.add_argument("--profile", action="store_true", help="CPU per phase")
+    ap.add_argument("--landscape", action="store_true", help="scores of hand-picked settings")
+    ap.add_argument("--parallel", action="store_true", help="1 and 2 processes (3 parts)")
     ap.add_argument("--processes", type=int, default=2, help="workers for the landscape")
+    ap.add_argument("--set", action="append", metavar="NAME=VALUE",
+                    help="a fidelity setting (repeatable)")
     ap.add_argument("--quick", action="store_true", help="2 parts, 3 trials, 1 seed")
-    ap.add_argument("--no-timing", action="store_true", help="only the landscape")
-    ap.add_argument("--no-landscape", action="store_true", help="only the timing")
     ap.add_argument("--out", default=os.path.join(ROOT, "bench", "results", "grasp.json"))
     args = ap.parse_args()
     if not binpick.has_pybullet():
         sys.exit("pybullet is needed for this benchmark")
+    settings = parse_settings(args.set)
     tmp = tempfile.mkdtemp(prefix="dcf-bench-")
     cache = os.path.join(tmp, "cache")
-    parts = library_parts(args.objects, args.limit) if args.objects else generated_parts(tmp)
-    trials, seeds, repeats = args.trials, list(range(1, args.seeds + 1)), args.repeats
+    parts = generated_parts(tmp) if args.generated else library_parts(args.objects, args.limit)
+    trials, seeds = args.trials, list(range(1, args.seeds + 1))
     if args.quick:
         parts = dict(list(parts.items())[:2])
-        trials, seeds, repeats = 3, [1], 2
-    timing_parts = dict(list(parts.items())[::2][:3])
-    times = [] if args.no_timing else timing(timing_parts, trials, repeats, cache, {})
-    table = {} if args.no_landscape else landscape(parts, trials, seeds, cache, {},
-                                                   args.processes)
-    report = markdown(times, table)
-    print(report)
+        trials, seeds = 3, [1]
+    out = {"fidelity": binpick.fidelity(**settings), "trials": trials, "seeds": seeds,
+           "cpus": os.cpu_count()}
+    if args.landscape:
+        table = landscape(parts, trials, seeds, cache, settings, args.processes)
+        print(markdown([], table))
+        out["landscape"] = table
+    elif args.parallel:
+        times = timing(dict(list(parts.items())[::2][:3]), trials, len(seeds), cache, settings)
+        print(markdown(times, {}))
+        out["timing"] = times
+    else:
+        rows = library_cost(parts, trials, seeds, cache, settings, args.profile)
+        print(cost_markdown(rows, args.profile))
+        out["cost"] = rows
     os.makedirs(os.path.dirname(args.out), exist_ok=True)
     with open(args.out, "w") as f:
-        json.dump({"timing": times, "landscape": table, "settings": SETTINGS, "seeds": seeds,
-                   "trials": trials, "fidelity": binpick.FIDELITY, "cpus": os.cpu_count()},
-                  f, indent=1)
+        json.dump(out, f, indent=1)
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ Fidelity settings (``FIDELITY``, keyword arguments of ``evaluate``):
 * ``vhacd_concavity`` (0.02): largest concavity V-HACD leaves in a hull. V-HACD's own default,
   0.0025, splits an elbow tube into 43 hulls and makes it four times dearer to simulate;
   0.02 gives it 15 and still keeps rings and tubes open.
+* ``vhacd_max_vertices`` (64, V-HACD's default): most vertices of one convex hull.
 * ``settle_steps`` (240): most steps to wait for a dropped part to come to rest.
 * ``speed`` (0.8 m/s): speed of the loaded gripper's moves (it goes down at 0.25 m/s).
 
@@ -60,6 +61,7 @@ FIDELITY = {
     "cell": 0.002,
     "vhacd_resolution": 100000,
     "vhacd_concavity": 0.02,
+    "vhacd_max_vertices": 64,
     "settle_steps": 240,
     "speed": 0.8,
 }
@@ -184,7 +186,7 @@ def silenced():
             os.close(fd)
 
 
-def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
+def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=64):
     """Path of the cached convex decomposition of an OBJ file that dcf wrote (see ``prepare``),
     computing it the first time. The cache key is the file's content and the settings; writing
     is atomic, so processes may share the cache."""
@@ -192,6 +194,8 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
     cache_dir = os.path.join(cache_dir or default_cache_dir(), "vhacd")
     os.makedirs(cache_dir, exist_ok=True)
     settings = "%d %.6g" % (int(resolution), float(concavity))
+    if int(max_vertices) != 64:  # (the key of V-HACD's default stays as it was)
+        settings += " %d" % int(max_vertices)
     with open(path, "rb") as f:
         key = hashlib.sha1(f.read() + settings.encode()).hexdigest()[:20]
     out = os.path.join(cache_dir, key + ".obj")
@@ -203,7 +207,7 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
     try:
         with silenced():
             pybullet.vhacd(path, tmp, log, resolution=int(resolution),
-                           concavity=float(concavity))
+                           concavity=float(concavity), maxNumVerticesPerCH=int(max_vertices))
         if os.path.getsize(tmp) == 0:
             raise mesh.MeshError("V-HACD found no convex hull in it")
         os.replace(tmp, out)
@@ -243,13 +247,17 @@ class Part:
 _PARTS = {}
 
 
-def prepare(path, scale="auto", cache_dir=None, vhacd_resolution=100000, vhacd_concavity=0.02):
-    """Read, check and decompose a part once (then remembered by this process). Raises
-    ``dcf.mesh.MeshError`` saying why a file can't be simulated. A crash inside V-HACD kills
-    the process: dcf calls this in a worker process (R/grasp-worker.R)."""
+def prepare(path, scale="auto", cache_dir=None, **settings):
+    """Read, check and decompose a part once (then remembered by this process), with the
+    decomposition's fidelity ``settings`` (``vhacd_*``). Raises ``dcf.mesh.MeshError`` saying
+    why a file can't be simulated. A crash inside V-HACD kills the process: dcf calls this in
+    a worker process (R/grasp-worker.R)."""
+    s = fidelity(**settings)
+    decomposition = (int(s["vhacd_resolution"]), float(s["vhacd_concavity"]),
+                     int(s["vhacd_max_vertices"]))
     stat = os.stat(path)
-    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size, str(scale),
-           int(vhacd_resolution), float(vhacd_concavity), cache_dir)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size, str(scale), decomposition,
+           cache_dir)
     if key in _PARTS:
         return _PARTS[key]
     verts, faces = mesh.read_mesh(path)
@@ -267,7 +275,7 @@ def prepare(path, scale="auto", cache_dir=None, vhacd_resolution=100000, vhacd_c
         os.close(fd)
         mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
         os.replace(tmp, clean)
-    hulls = vhacd(clean, cache_root, vhacd_resolution, vhacd_concavity)
+    hulls = vhacd(clean, cache_root, *decomposition)
     volume, centroid = mesh_mass_properties(verts * k, faces)
     part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
                 extent=tuple(float(e) for e in np.ptp(verts, axis=0) * k),
@@ -285,9 +293,8 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     V-HACD ends the worker instead: R reports it as a mesh problem."""
     if not has_pybullet():
         return {"pybullet": False, "part": None, "problem": None}
-    s = fidelity(**settings)
     try:
-        part = prepare(path, scale, cache_dir, s["vhacd_resolution"], s["vhacd_concavity"])
+        part = prepare(path, scale, cache_dir, **settings)
     except mesh.MeshError as e:
         return {"pybullet": True, "part": None, "problem": str(e)}
     return {"pybullet": True, "part": dict(part.__dict__), "problem": None}
@@ -336,6 +343,9 @@ class BinPicking:
         self.rs = np.random.RandomState(int(seed) % (2 ** 32))
         self.c = Client()
         self.steps = 0
+        # Where the CPU and the steps go (bench/grasp.py --profile): phase -> [seconds, steps].
+        self.profile = {}
+        self.phase = None
         try:
             self._build(object_path, scale, cache_dir)
         except Exception:
@@ -374,7 +384,8 @@ class BinPicking:
         floor_pixel = 2.0 * h * math.tan(math.radians(CAMERA_FOV / 2)) / n
         self.cell = max(float(s["cell"]), floor_pixel)
         self.parts = []
-        self.refill()
+        with self.timed("heap"):
+            self.refill()
 
     def _tray(self, centre, inner, height, colour):
         """A floorless box of four static walls around ``centre``."""
@@ -394,8 +405,7 @@ class BinPicking:
 
     def _load_part(self, path, scale, cache_dir):
         c = self.c
-        part = prepare(path, scale, cache_dir, self.settings["vhacd_resolution"],
-                       self.settings["vhacd_concavity"])
+        part = prepare(path, scale, cache_dir, **self.settings)
         k = part.scale
         self.part = part
         self.part_mass = part.mass
@@ -501,6 +511,27 @@ class BinPicking:
         for _ in range(int(n)):
             self.c.stepSimulation()
         self.steps += int(n)
+        if self.phase is not None:
+            self.profile[self.phase][1] += int(n)
+
+    @contextlib.contextmanager
+    def timed(self, phase):
+        """Count the CPU time and the steps inside the block as ``phase`` (nested blocks
+        count as theirs only)."""
+        outer, start = self.phase, time.process_time()
+        if outer is not None:
+            self.profile[outer][0] += start
+        self.profile.setdefault(phase, [0.0, 0])
+        self.phase = phase
+        self.profile[phase][0] -= start
+        try:
+            yield
+        finally:
+            now = time.process_time()
+            self.profile[phase][0] += now
+            self.phase = outer
+            if outer is not None:
+                self.profile[outer][0] -= now
 
     # -- camera -------------------------------------------------------------------------------
     def image(self):
@@ -594,10 +625,12 @@ class BinPicking:
     def finger_contacts(self, finger):
         return {pt[2] for pt in self.c.getContactPoints(bodyA=self.gripper, linkIndexA=finger)}
 
+    def jaws_shut(self):
+        return sum(self.c.getJointState(self.gripper, j)[0] for j in self.fingers) < 0.002
+
     def held_part(self):
         """The part both fingers touch while the jaws are not fully closed, or None."""
-        opening = sum(self.c.getJointState(self.gripper, j)[0] for j in self.fingers)
-        if opening < 0.002:
+        if self.jaws_shut():
             return None
         both = self.finger_contacts(0) & self.finger_contacts(1) & set(self.parts)
         return min(both) if both else None
@@ -616,27 +649,36 @@ class BinPicking:
         yaw = grasp["angle"] - math.pi / 2.0
         half = min(grasp["opening"], GRIPPER.max_opening) / 2.0
         above = max(self.heap_top() + 0.01, grasp["z"] + 0.02)
-        self.teleport((grasp["x"], grasp["y"], above), yaw, half)
-        self.wait(5)
-        reached = self.move((grasp["x"], grasp["y"], grasp["z"]), speed=0.25,
-                            stop_on_collision=True)
-        self.command_fingers(0.0)
-        self.wait_until(self.fingers_stopped, 0.4)
-        lift = self.target[0].copy()
-        lift[2] = self.layout.carry_height
-        self.move(lift)
-        self.wait(10)
-        body = self.held_part()
+        with self.timed("approach"):
+            self.teleport((grasp["x"], grasp["y"], above), yaw, half)
+            self.wait(5)
+            reached = self.move((grasp["x"], grasp["y"], grasp["z"]), speed=0.25,
+                                stop_on_collision=True)
+        with self.timed("close"):
+            self.command_fingers(0.0)
+            self.wait_until(self.fingers_stopped, 0.4)
+        if self.jaws_shut():
+            # Nothing between the fingers: lifting could not make it a grasp (held_part needs
+            # open jaws), so the trial's outcome is known now.
+            self.park()
+            return 0.0, "missed" if reached else "collision", None
+        with self.timed("lift"):
+            lift = self.target[0].copy()
+            lift[2] = self.layout.carry_height
+            self.move(lift)
+            self.wait(10)
+            body = self.held_part()
         if body is None:
             stage = "missed" if reached else "collision"
             self.park()
             return 0.0, stage, None
-        self.rest()
-        self.move((*self.layout.box_centre, self.layout.carry_height))
-        self.wait(10)
-        self.command_fingers(half)
-        if self.wait_until(lambda: self.in_box(body), 0.5):
-            self.wait(24)  # time to bounce out, if it does
+        with self.timed("carry"):
+            self.rest()
+            self.move((*self.layout.box_centre, self.layout.carry_height))
+            self.wait(10)
+            self.command_fingers(half)
+            if self.wait_until(lambda: self.in_box(body), 0.5):
+                self.wait(24)  # time to bounce out, if it does
         self.park()
         if self.in_box(body):
             return 1.0, "delivered", body
@@ -651,20 +693,23 @@ class BinPicking:
 
     def trial(self, params):
         """Plan on the current image, execute, tidy the bin. A dict describing the outcome."""
-        result = self.plan(params)
+        with self.timed("plan"):
+            result = self.plan(params)
         if result.grasp is None:
-            self.stir()
+            with self.timed("refill"):
+                self.stir()
             return {"score": 0.0, "stage": "no grasp", "reason": result.reason}
         g = result.grasp
         score, stage, body = self.execute(g)
-        for b in list(self.parts):
-            if self.in_box(b):
-                self.remove(b)
-        if score == 0.0:
-            # A failed pick mostly leaves the heap as it was; without a stir the next trial
-            # would repeat the same failure.
-            self.stir()
-        self.refill()
+        with self.timed("refill"):
+            for b in list(self.parts):
+                if self.in_box(b):
+                    self.remove(b)
+            if score == 0.0:
+                # A failed pick mostly leaves the heap as it was; without a stir the next trial
+                # would repeat the same failure.
+                self.stir()
+            self.refill()
         return {"score": score, "stage": stage, "reason": result.reason,
                 "x": g["x"], "y": g["y"], "z": g["z"], "angle": g["angle"],
                 "opening": g["opening"], "target": g["target"], "held": body}
@@ -676,7 +721,9 @@ class BinPicking:
 def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=None, **settings):
     """Score one parameter vector: ``trials`` pick-and-place trials on a heap built from
     ``seed``. Returns a dict: ``score`` (percent), ``trials`` (one dict per trial: score, stage,
-    reason, grasp pose), ``steps`` (physics steps) and ``cpu_seconds`` (informative only)."""
+    reason, grasp pose), ``steps`` (physics steps), ``cpu_seconds`` (informative only) and
+    ``profile`` (phase -> [CPU seconds, steps]: heap, plan, approach, close, lift, carry,
+    refill)."""
     p = planner.as_params(params)
     start = time.process_time()
     sim = BinPicking(object_path, seed=seed, scale=scale, cache_dir=cache_dir, **settings)
@@ -687,7 +734,8 @@ def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=Non
         sim.close()
     scores = [o["score"] for o in outcomes]
     return {"score": 100.0 * float(np.mean(scores)) if scores else 0.0, "trials": outcomes,
-            "steps": steps, "cpu_seconds": time.process_time() - start}
+            "steps": steps, "cpu_seconds": time.process_time() - start,
+            "profile": sim.profile}
 
 
 def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=None, **settings):
