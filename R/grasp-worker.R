@@ -23,7 +23,14 @@ grasp_worker <- function(call = rlang::caller_env()) {
 }
 
 grasp_worker_start <- function(module, call = rlang::caller_env()) {
-  python_use_system(call = call) # checks the interpreter exists; Python itself starts there
+  # The worker's Python: the one this session already runs, else option `dcf.python`. It
+  # starts there only, not in this process.
+  python <- python_in_use()
+  if (!file.exists(python)) {
+    dcf_abort(c("The simulation needs Python at {.file {python}}, which does not exist.",
+                i = "Point {.code options(dcf.python = )} at a Python 3 with numpy and pybullet."),
+              class = "python", call = call)
+  }
   log <- tempfile("dcf-sim-", fileext = ".log")
   options <- callr::r_session_options(supervise = TRUE, stdout = NULL, stderr = log,
                                       env = c(RETICULATE_MINICONDA_ENABLED = "FALSE"))
@@ -34,7 +41,7 @@ grasp_worker_start <- function(module, call = rlang::caller_env()) {
       sim <- reticulate::import_from_path(module, path = path)
       assign(".dcf_sim", sim, envir = globalenv())
       TRUE
-    }, list(python_in_use(), module[["module"]], module[["path"]])),
+    }, list(python, module[["module"]], module[["path"]])),
     error = function(e) e
   )
   if (inherits(started, "error")) {

@@ -138,7 +138,8 @@ def library_cost(parts, trials, seeds, cache, settings, profile):
                                  **settings) for seed in seeds]
         row = {"part": name, "hulls": part.n_hulls,
                "cpu": [r["cpu_seconds"] for r in runs], "score": [r["score"] for r in runs],
-               "steps": [r["steps"] for r in runs]}
+               "steps": [r["steps"] for r in runs],
+               "contacts": [r["heap_contacts"] for r in runs]}
         if profile:
             row["profile"] = {ph: [sum(r["profile"].get(ph, [0, 0])[0] for r in runs),
                                    sum(r["profile"].get(ph, [0, 0])[1] for r in runs)]
@@ -150,15 +151,16 @@ def library_cost(parts, trials, seeds, cache, settings, profile):
 
 
 def cost_markdown(rows, profile):
-    head = "| part | hulls | CPU s / eval (mean) | max | score % (mean) | steps / eval |"
-    sep = "|---|---:|---:|---:|---:|---:|"
+    head = ("| part | hulls | heap contacts | CPU s / eval (mean) | max | score % (mean) | "
+            "steps / eval |")
+    sep = "|---|---:|---:|---:|---:|---:|---:|"
     if profile:
         head += "".join(" %s |" % ph for ph in PHASES)
         sep += "---:|" * len(PHASES)
     lines = [head, sep]
     for r in rows:
-        line = "| %s | %d | %.2f | %.2f | %.0f | %.0f |" % (
-            r["part"], r["hulls"], np.mean(r["cpu"]), np.max(r["cpu"]), np.mean(r["score"]),
+        line = "| %s | %d | %.0f | %.2f | %.2f | %.0f | %.0f |" % (
+            r["part"], r["hulls"], np.mean(r["contacts"]), np.mean(r["cpu"]), np.max(r["cpu"]), np.mean(r["score"]),
             np.mean(r["steps"]))
         if profile:
             total = sum(v[0] for v in r["profile"].values()) or 1.0

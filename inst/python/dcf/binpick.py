@@ -386,6 +386,8 @@ class BinPicking:
         self.parts = []
         with self.timed("heap"):
             self.refill()
+        # Contact points in the settled heap: what the hulls cost per step once awake.
+        self.heap_contacts = len(c.getContactPoints())
 
     def _tray(self, centre, inner, height, colour):
         """A floorless box of four static walls around ``centre``."""
@@ -735,7 +737,7 @@ def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=Non
     scores = [o["score"] for o in outcomes]
     return {"score": 100.0 * float(np.mean(scores)) if scores else 0.0, "trials": outcomes,
             "steps": steps, "cpu_seconds": time.process_time() - start,
-            "profile": sim.profile}
+            "profile": sim.profile, "heap_contacts": sim.heap_contacts}
 
 
 def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=None, **settings):
