@@ -51,7 +51,8 @@ test_that("an evaluation scores picks and records every trial", {
   expect_equal(as.numeric(score), 100 * mean(details$trials$score))
   expect_true(all(details$trials$stage %in%
                     c("no grasp", "collision", "missed", "slipped", "delivered")))
-  expect_equal(details$seed, 7L)
+  expect_equal(details$seed, grasp_heap_seed(7L, 1L))
+  expect_equal(details$stream, c(seed = 7L, index = 1L))
   expect_no_error(jsonlite::toJSON(details, auto_unbox = TRUE, na = "null"))
 })
 
