@@ -78,15 +78,15 @@
 #' @param timeout Seconds an evaluation may take before its worker is stopped and the
 #'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
 #'   objective's evaluations so far (at least 60 s), 600 s before the first one.
-#' @returns A function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
+#' @returns A [dcf_objective()] (space [grasp_space()], `object` the mesh file, `trials`,
+#'   id `"grasp:<object>"`): a function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
 #'   to `p9`, real scale) that returns the score in \[0, 100\] with an attribute `"details"`:
 #'   a list with `seed` (the heap's), `stream` (its stream seed and number), `crn`, `trials`
 #'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
 #'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
 #'   signals an error whose field `details` holds `seed`, `stream`, `failure` and `message`.
-#'   [dcf_optimize()] passes `stream`. The function carries attributes `space`
-#'   ([grasp_space()]), `object`, `part` (what the worker found in the mesh: scale, extent,
-#'   mass, number of convex hulls), `trials`, `seed` and `crn`.
+#'   [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker found in the mesh: scale, extent,
+#'   mass, number of convex hulls), `seed` and `crn`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -137,8 +137,9 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
     state$seconds <- c(state$seconds, details$seconds)
     structure(value, details = details)
   }
-  structure(objective, space = grasp_space(), object = path, part = part,
-            trials = as.integer(trials), seed = own_seed, crn = crn)
+  f <- dcf_objective(objective, grasp_space(), trials = trials, object = path,
+                     id = paste0("grasp:", tools::file_path_sans_ext(basename(path))))
+  structure(f, part = part, seed = own_seed, crn = crn)
 }
 
 # The seed of heap `index` of the stream `seed`: that number of R's Mersenne-Twister stream
@@ -231,7 +232,7 @@ grasp_trials_frame <- function(trials) {
 dcf_has_pybullet <- function() {
   if (is.null(the$has_pybullet)) {
     the$has_pybullet <- tryCatch(
-      isTRUE(py_dcf("binpick")$has_pybullet()),
+      isTRUE(dcf_py_module("binpick")$has_pybullet()),
       error = function(e) FALSE
     )
   }

@@ -12,7 +12,8 @@
 call_objective <- function(objective, real, stream = NULL) {
   start <- Sys.time()
   clock <- proc.time()[["elapsed"]]
-  takes_stream <- !is.null(stream) && "stream" %in% names(formals(objective))
+  fun <- if (is_objective(objective)) objective$fun else objective
+  takes_stream <- !is.null(stream) && "stream" %in% names(formals(fun))
   value <- tryCatch(
     if (takes_stream) objective(real, stream = stream) else objective(real),
     error = function(e) e

@@ -14,7 +14,7 @@
 #'
 #' @param run_id The run's id, as in [dcf_runs()].
 #' @param objective The same objective as the original run (the memory stores
-#'   results, not code).
+#'   results, not code): a [dcf_objective()] or a bare function.
 #' @param memory The [dcf_memory()] holding the run.
 #' @inheritParams dcf_optimize
 #' @returns A `dcf_run`, as [dcf_optimize()].
@@ -44,11 +44,12 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
               class = "objective")
   }
   if (is.null(memory)) {
-    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.", class = "memory")
+    dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.",
+              class = "argument")
   }
   check_memory_arg(memory)
   check_flag(progress)
-  on_error <- rlang::arg_match(on_error)
+  on_error <- arg_match_dcf(on_error)
 
   info <- memory_run_info(memory, run_id)
   if (identical(info$status, "finished")) {
@@ -56,8 +57,9 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                 i = "Read it with {.code dcf_iterations(memory, run_id = {run_id})}."),
               class = "resume")
   }
+  objective <- as_objective(objective, info$space)
   done <- evaluation_records(memory_run_evaluations(memory, run_id), info$space)
-  plan <- resumed_plan(info)
+  plan <- plan_from_record(info)
   settings <- resumed_settings(info$settings)
   ctx <- new_run_context(objective, info$space, info$task, info$strategy,
                          dcf_budget(init = info$budget$init, infill = info$budget$infill,
@@ -87,25 +89,6 @@ evaluation_records <- function(evals, space) {
       details = if ("details" %in% names(row)) row$details[[1]] else NULL
     )
   })
-}
-
-resumed_plan <- function(info) {
-  ids <- space_names(info$space)
-  transfer <- info$transfer
-  transfer_unit <- if (is.null(transfer) || NROW(transfer) == 0L) {
-    matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids))
-  } else {
-    as.matrix(space_to_unit(info$space, as.data.frame(transfer)))
-  }
-  box <- info$bounds %||% unit_box(info$space)
-  list(
-    ids = ids,
-    box = list(lower = stats::setNames(as.numeric(unlist(box$lower)), ids),
-               upper = stats::setNames(as.numeric(unlist(box$upper)), ids)),
-    transfer_unit = transfer_unit,
-    reference = info$reference,
-    notes = as.character(unlist(info$settings$plan_notes))
-  )
 }
 
 resumed_settings <- function(recorded) {

@@ -13,7 +13,8 @@
 #'   `object`, `strategy`, `reference` (the task knowledge was taken from), `status`
 #'   (`"running"`, `"finished"`, `"failed"` or `"interrupted"`), `error`, `seed`,
 #'   `started_at`, `ended_at`, `heartbeat_at` (UTC times), `budget_init`, `budget_infill`,
-#'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `n_evaluations`,
+#'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `objective` (the
+#'   id of the [dcf_objective()] optimised, `NA` when it had none), `n_evaluations`,
 #'   `predicted` and `final_mean` (of the optimised point, for finished runs), `host`,
 #'   `pid`, `dcf_version` and `mlrmbo_version`.
 #' @family memory
@@ -36,7 +37,7 @@ dcf_runs <- function(memory, task = NULL) {
       "SELECT r.run_id, t.name AS task, o.name AS object, r.strategy,",
       "r.reference_task AS reference, r.status, r.error, r.seed, r.started_at, r.ended_at,",
       "r.heartbeat_at, r.budget_init, r.budget_infill, r.budget_final, r.budget_transfer,",
-      "r.trials, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = r.run_id)",
+      "r.trials, r.objective, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = r.run_id)",
       "AS n_evaluations, res.predicted, res.final_mean, r.host, r.pid, r.dcf_version,",
       "r.mlrmbo_version FROM runs r JOIN tasks t ON t.task_id = r.task_id",
       "LEFT JOIN objects o ON o.object_id = t.object_id",
@@ -222,14 +223,16 @@ dcf_best_params <- function(memory, task, n = 3) {
 
 #' Best iterations of a task
 #'
-#' The top share of a task's optimisation iterations by score, over all its runs: what the
-#' meta-learning analysis of the paper (its top 35 %) reads. The `final` re-evaluations of
-#' the chosen point are left out, since they would count one point many times; failed
-#' evaluations count with the score the optimiser imputed.
+#' The top share of a task's optimisation iterations by score, over all its runs: exactly
+#' the evaluations that the meta-learning analysis of the paper (its top 35 %,
+#' [dcf_reduce_bounds()] on this task with the same `top`) keeps and tests. The `final`
+#' re-evaluations of the chosen point are left out, since they would count one point many
+#' times; failed evaluations count with the score the optimiser imputed.
 #'
 #' @inheritParams dcf_best_params
 #' @param top The share of iterations to keep, in (0, 1]. The number kept is rounded up:
-#'   `ceiling(top * n)` of `n` iterations, so at least one.
+#'   `ceiling(top * n)` of `n` iterations (with a tolerance of 1e-9, so 35 % of 20 is 7),
+#'   so at least one; the rule of [dcf_reduce_bounds()].
 #' @returns A data frame with the columns of [dcf_iterations()], best score first (ties in
 #'   run and iteration order).
 #' @family memory
@@ -262,8 +265,7 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
       paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
     ), as.list(runs))$n
   })
-  # Rounded first: 0.35 * 20 is 7.000000000000001 in floating point, and must keep 7.
-  keep <- ceiling(round(top * n, 8))
+  keep <- top_count(n, top)
   memory_iterations_query(memory, runs, where, order = "score DESC, run_id, iteration",
                           limit = keep, space = found$space)
 }

@@ -44,15 +44,15 @@ evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the media
 objective's evaluations so far (at least 60 s), 600 s before the first one.}
 }
 \value{
-A function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
+A \code{\link[=dcf_objective]{dcf_objective()}} (space \code{\link[=grasp_space]{grasp_space()}}, \code{object} the mesh file, \code{trials},
+id \code{"grasp:<object>"}): a function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
 to \code{p9}, real scale) that returns the score in [0, 100] with an attribute \code{"details"}:
 a list with \code{seed} (the heap's), \code{stream} (its stream seed and number), \code{crn}, \code{trials}
 (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),
 \code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
 signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{failure} and \code{message}.
-\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. The function carries attributes \code{space}
-(\code{\link[=grasp_space]{grasp_space()}}), \code{object}, \code{part} (what the worker found in the mesh: scale, extent,
-mass, number of convex hulls), \code{trials}, \code{seed} and \code{crn}.
+\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker found in the mesh: scale, extent,
+mass, number of convex hulls), \code{seed} and \code{crn}.
 }
 \description{
 Returns the function that the optimiser tunes the grasp planner with: it takes the nine

@@ -13,7 +13,7 @@ skip_if_no_torch <- function() {
 }
 
 skip_if_no_python_numpy <- function() {
-  ok <- tryCatch(isTRUE(require_python_modules("numpy")), error = function(e) FALSE)
+  ok <- tryCatch(is.character(dcf_py_module("shapes")$FAMILIES[[1]]), error = function(e) FALSE)
   if (ok) {
     return(invisible(TRUE))
   }

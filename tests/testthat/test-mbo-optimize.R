@@ -55,6 +55,28 @@ test_that("an unseeded run records the seed that replays it", {
   expect_equal(as.data.frame(a)$raw, as.data.frame(b)$raw)
 })
 
+test_that("a dcf_objective gives the run its space, task and trials, all recorded", {
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 2), c = c(-1, 1))
+  f <- dcf_objective(function(x) sum(x), space, trials = 15, id = "plane")
+  run <- dcf_optimize(f, budget = dcf_budget(init = 4, infill = 1, final = 1), seed = 1,
+                      memory = memory)
+  expect_identical(run$space, space)
+  expect_identical(run$task, "plane")
+  runs <- dcf_runs(memory)
+  expect_identical(runs$trials, 15L)
+  expect_identical(runs$objective, "plane")
+  expect_identical(memory_run_info(memory, run$run_id)$trials, 15L)
+  land <- landscape_objective("hammer_claw")
+  run <- dcf_optimize(land, budget = dcf_budget(init = 10, infill = 1, final = 1), seed = 1,
+                      memory = memory)
+  expect_identical(dcf_runs(memory, task = "landscape:hammer_claw")$trials, 15L)
+  # A bare function still works, on the grasp space; it has no trials to record.
+  dcf_optimize(function(x) sum(x), task = "bare", budget = quick_budget(), seed = 1,
+               memory = memory)
+  expect_true(is.na(dcf_runs(memory, task = "bare")$trials))
+})
+
 test_that("bad input fails with a classed error before any evaluation", {
   obj <- counting_objective()
   expect_error(dcf_optimize("sum"), class = "dcf_error_objective")
@@ -64,7 +86,7 @@ test_that("bad input fails with a classed error before any evaluation", {
   expect_error(dcf_optimize(obj$f, strategy = "magic"), class = "dcf_error_strategy")
   expect_error(dcf_optimize(obj$f, seed = 1.5), class = "dcf_error_seed")
   expect_error(dcf_optimize(obj$f, strategy = "tl", memory = NULL), class = "dcf_error_reference")
-  expect_error(dcf_optimize(obj$f, memory = "db.sqlite"), class = "dcf_error_memory")
+  expect_error(dcf_optimize(obj$f, memory = "db.sqlite"), class = "dcf_error_argument")
   expect_equal(obj$calls(), 0)
   expect_snapshot(dcf_optimize(obj$f, strategy = "magic"), error = TRUE)
 })
@@ -107,21 +129,29 @@ test_that("on_error = 'stop' aborts and keeps the evaluations done", {
 })
 
 test_that("a surrogate that cannot be fitted falls back to recorded random proposals", {
+  memory <- local_memory()
   run <- dcf_optimize(function(x) 0, space = dcf_space(a = c(0, 1), b = c(0, 1)),
-                      budget = dcf_budget(init = 4, infill = 2, final = 1), seed = 1,
-                      memory = NULL)
+                      task = "flat", budget = dcf_budget(init = 4, infill = 2, final = 1),
+                      seed = 1, memory = memory)
   ev <- as.data.frame(run)
   expect_equal(nrow(ev), 7L)
   expect_equal(ev$proposal[ev$phase == "infill"], c("random_error", "random_error"))
   expect_match(run$notes, "final model failed")
+  # A note made at the end of the run reaches the memory too.
+  expect_identical(memory_run_info(memory, run$run_id)$notes, run$notes)
   expect_true(is.na(run$final$predicted))
 })
 
 test_that("a run prints, summarises and plots", {
   run <- full_toy_run()
   expect_snapshot(print(summary(run)$by_phase[c("phase", "n", "failed")]))
-  out <- cli::cli_fmt(print(run))
+  # Print methods write to stdout, headings included.
+  out <- utils::capture.output(print(run), type = "output")
+  expect_match(out[[1]], "<dcf_run> task \"toy\"", fixed = TRUE)
   expect_match(paste(out, collapse = " "), "40 evaluations")
+  out <- utils::capture.output(print(summary(run)), type = "output")
+  expect_match(out[[1]], "duration: the phase's total seconds", fixed = TRUE)
+  expect_match(paste(out, collapse = " "), "final point: p1 = ")
   p <- plot(run)
   expect_s3_class(p, "ggplot")
   expect_silent(ggplot2::ggplot_build(p))
