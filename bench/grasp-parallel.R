@@ -22,7 +22,11 @@ experiment <- function() {
   ex <- dcf_experiment(
     targets = "l_bracket_wide", references = c(l_bracket_wide = "l_bracket_narrow"),
     conditions = "raw", runs = 2, reference_runs = 2,
-    objective = function(object) grasp_objective(object, trials = trials),
+    # (trials travels with the function to the workers: a local environment, not the global.)
+    objective = local({
+      n <- trials
+      function(object) grasp_objective(object, trials = n)
+    }),
     budget = dcf_budget(init = 10, infill = 2, final = 2), memory = memory, seed = 3,
     name = "parallel"
   )

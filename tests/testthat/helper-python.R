@@ -13,7 +13,7 @@ skip_if_no_torch <- function() {
 }
 
 skip_if_no_python_numpy <- function() {
-  ok <- tryCatch(is.character(dcf_py_module("shapes")$FAMILIES[[1]]), error = function(e) FALSE)
+  ok <- tryCatch(length(names(dcf_py_module("shapes")$FAMILIES)) > 0L, error = function(e) FALSE)
   if (ok) {
     return(invisible(TRUE))
   }
