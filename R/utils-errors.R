@@ -11,7 +11,7 @@ dcf_condition_table <- data.frame(
   class = c(
     "dcf_error", "dcf_error_argument", "dcf_error_space", "dcf_error_names",
     "dcf_error_bounds", "dcf_error_budget", "dcf_error_objective", "dcf_error_strategy",
-    "dcf_error_seed", "dcf_error_memory_url",
+    "dcf_error_seed", "dcf_error_memory_url", "dcf_error_mesh",
     "dcf_error_memory", "dcf_error_memory_connect", "dcf_error_memory_query",
     "dcf_error_schema",
     "dcf_error_reference", "dcf_error_resume", "dcf_error_evaluation", "dcf_error_python",
@@ -19,7 +19,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate"
   ),
   parent = c(
-    NA, "dcf_error", rep("dcf_error_argument", 8),
+    NA, "dcf_error", rep("dcf_error_argument", 9),
     "dcf_error", rep("dcf_error_memory", 3),
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     NA, "dcf_warning", "dcf_warning"
@@ -35,6 +35,8 @@ dcf_condition_table <- data.frame(
     "A strategy (or experimental condition) other than raw, tl, ml, ml+tl.",
     "A seed that is not `NULL` or a whole number.",
     "A memory URL that is malformed (e.g. a bare file name).",
+    paste("A mesh file that can't be read, has no faces, is not a closed surface or crashes",
+          "the convex decomposition (checked by `grasp_objective()` before any evaluation)."),
     "The memory failed: an unknown run or task, a refused write, a value it can't store.",
     "The memory can't be opened or reached, or the connection was lost.",
     "The memory couldn't carry out a query.",

@@ -31,6 +31,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_strategy} < \code{dcf_error_argument} < \code{dcf_error} \tab A strategy (or experimental condition) other than raw, tl, ml, ml+tl. \cr
    \code{dcf_error_seed} < \code{dcf_error_argument} < \code{dcf_error} \tab A seed that is not \code{NULL} or a whole number. \cr
    \code{dcf_error_memory_url} < \code{dcf_error_argument} < \code{dcf_error} \tab A memory URL that is malformed (e.g. a bare file name). \cr
+   \code{dcf_error_mesh} < \code{dcf_error_argument} < \code{dcf_error} \tab A mesh file that can't be read, has no faces, is not a closed surface or crashes the convex decomposition (checked by \code{grasp_objective()} before any evaluation). \cr
    \code{dcf_error_memory} < \code{dcf_error} \tab The memory failed: an unknown run or task, a refused write, a value it can't store. \cr
    \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory can't be opened or reached, or the connection was lost. \cr
    \code{dcf_error_memory_query} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory couldn't carry out a query. \cr
