@@ -30,7 +30,12 @@
 #'   numeric vector of parameters on the real scale and returning one finite
 #'   number to maximise (for grasping, the percentage of successes). It may
 #'   attach an attribute `"details"` (a list) that is recorded with the
-#'   evaluation. A `dcf_objective`'s `trials` and `id` are recorded with the run.
+#'   evaluation; an error it signals may carry a field `details`, recorded with
+#'   the failed evaluation. When its function has an argument `stream`, each
+#'   call gets `stream = c(seed = <the run's seed>, iteration = <the
+#'   evaluation's number>)`, for objectives that draw their own noise (a
+#'   simulation's heaps, see [grasp_objective()]). A `dcf_objective`'s `trials`
+#'   and `id` are recorded with the run.
 #' @param space The task's parameter space, a [dcf_space()]: its bounds are the
 #'   default bounds that normalisation refers to. By default the objective's
 #'   space ([grasp_space()] for a bare function).
@@ -346,10 +351,13 @@ best_observed_record <- function(records) {
 }
 
 # Evaluates a step of next_step() with the random state of its iteration (the
-# objective's own stream) and records it.
+# objective's own stream) and records it. A simulation is handed the run's heap
+# stream (see call_objective()).
 evaluate_and_record <- function(ctx, step, bar = NULL) {
   real <- space_to_real(ctx$space, step$unit[ctx$plan$ids])
-  out <- with_step_seed(ctx$seed, step$iteration, call_objective(ctx$objective, real),
+  stream <- c(seed = ctx$seed, iteration = step$iteration)
+  out <- with_step_seed(ctx$seed, step$iteration,
+                        call_objective(ctx$objective, real, stream = stream),
                         stream = "evaluate")
   ev <- evaluation_record(ctx, step, out)
   ctx$records[[length(ctx$records) + 1L]] <- ev

@@ -29,6 +29,7 @@ Fidelity settings (``FIDELITY``, keyword arguments of ``evaluate``):
 * ``vhacd_concavity`` (0.02): largest concavity V-HACD leaves in a hull. V-HACD's own default,
   0.0025, splits an elbow tube into 43 hulls and makes it four times dearer to simulate;
   0.02 gives it 15 and still keeps rings and tubes open.
+* ``vhacd_max_vertices`` (64, V-HACD's default): most vertices of one convex hull.
 * ``settle_steps`` (240): most steps to wait for a dropped part to come to rest.
 * ``speed`` (0.8 m/s): speed of the loaded gripper's moves (it goes down at 0.25 m/s).
 
@@ -50,7 +51,7 @@ import time
 
 import numpy as np
 
-from dcf import picture, planner
+from dcf import mesh, picture, planner
 
 FIDELITY = {
     "solver_iterations": 30,
@@ -60,6 +61,7 @@ FIDELITY = {
     "cell": 0.002,
     "vhacd_resolution": 100000,
     "vhacd_concavity": 0.02,
+    "vhacd_max_vertices": 64,
     "settle_steps": 240,
     "speed": 0.8,
 }
@@ -139,29 +141,6 @@ def fidelity(**settings):
 # ---------------------------------------------------------------------------------------------
 # Meshes and their convex decomposition
 
-def obj_vertices(path):
-    """Vertices of a Wavefront OBJ file as an (n, 3) array."""
-    rows = []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("v "):
-                rows.append([float(t) for t in line.split()[1:4]])
-    if not rows:
-        raise ValueError("no vertices in %s" % path)
-    return np.asarray(rows)
-
-
-def obj_faces(path):
-    """Triangles (fan-split polygons) of an OBJ file as an (m, 3) array of vertex indices."""
-    faces = []
-    with open(path) as f:
-        for line in f:
-            if line.startswith("f "):
-                idx = [int(t.split("/")[0]) - 1 for t in line.split()[1:]]
-                faces.extend([idx[0], idx[i], idx[i + 1]] for i in range(1, len(idx) - 1))
-    return np.asarray(faces, dtype=int).reshape(-1, 3)
-
-
 def mesh_scale(vertices, scale="auto"):
     """The factor turning the file's units into metres (see the module docs)."""
     if scale != "auto":
@@ -207,14 +186,16 @@ def silenced():
             os.close(fd)
 
 
-def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
-    """Path of the cached convex decomposition of an OBJ file, computing it the first time.
-    The cache key is the file's content and the settings; writing is atomic, so processes
-    may share the cache."""
+def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=64):
+    """Path of the cached convex decomposition of an OBJ file that dcf wrote (see ``prepare``),
+    computing it the first time. The cache key is the file's content and the settings; writing
+    is atomic, so processes may share the cache."""
     import pybullet
     cache_dir = os.path.join(cache_dir or default_cache_dir(), "vhacd")
     os.makedirs(cache_dir, exist_ok=True)
     settings = "%d %.6g" % (int(resolution), float(concavity))
+    if int(max_vertices) != 64:  # (the key of V-HACD's default stays as it was)
+        settings += " %d" % int(max_vertices)
     with open(path, "rb") as f:
         key = hashlib.sha1(f.read() + settings.encode()).hexdigest()[:20]
     out = os.path.join(cache_dir, key + ".obj")
@@ -226,15 +207,97 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02):
     try:
         with silenced():
             pybullet.vhacd(path, tmp, log, resolution=int(resolution),
-                           concavity=float(concavity))
+                           concavity=float(concavity), maxNumVerticesPerCH=int(max_vertices))
         if os.path.getsize(tmp) == 0:
-            raise RuntimeError("V-HACD produced nothing for %s" % path)
+            raise mesh.MeshError("V-HACD found no convex hull in it")
         os.replace(tmp, out)
     finally:
         for f in (tmp, log):
             if os.path.exists(f):
                 os.remove(f)
     return out
+
+
+def hull_count(path):
+    """Number of convex hulls (objects) in a V-HACD output file."""
+    with open(path) as f:
+        return sum(1 for line in f if line.startswith("o "))
+
+
+@dataclass(frozen=True)
+class Part:
+    """A part ready for the simulation: ``clean`` is the plain triangulated OBJ that dcf wrote
+    from the user's file (V-HACD and the visual shape read it, never the user's file),
+    ``hulls`` its cached convex decomposition; ``scale`` turns file units into metres;
+    ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the file's frame) follow."""
+
+    source: str
+    clean: str
+    hulls: str
+    n_hulls: int
+    scale: float
+    extent: tuple
+    mass: float
+    com: tuple
+    vertices: int
+    faces: int
+    open_edges: int
+
+
+_PARTS = {}
+
+
+def prepare(path, scale="auto", cache_dir=None, **settings):
+    """Read, check and decompose a part once (then remembered by this process), with the
+    decomposition's fidelity ``settings`` (``vhacd_*``). Raises ``dcf.mesh.MeshError`` saying
+    why a file can't be simulated. A crash inside V-HACD kills the process: dcf calls this in
+    a worker process (R/grasp-worker.R)."""
+    s = fidelity(**settings)
+    decomposition = (int(s["vhacd_resolution"]), float(s["vhacd_concavity"]),
+                     int(s["vhacd_max_vertices"]))
+    stat = os.stat(path)
+    key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size, str(scale), decomposition,
+           cache_dir)
+    if key in _PARTS:
+        return _PARTS[key]
+    verts, faces = mesh.read_mesh(path)
+    problem = mesh.check_mesh(verts, faces)
+    if problem:
+        raise mesh.MeshError("%s can't be simulated: %s" % (path, problem))
+    k = mesh_scale(verts, scale)
+    cache_root = cache_dir or default_cache_dir()
+    parts_dir = os.path.join(cache_root, "parts")
+    os.makedirs(parts_dir, exist_ok=True)
+    digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:20]
+    clean = os.path.join(parts_dir, digest + ".obj")
+    if not os.path.exists(clean):
+        fd, tmp = tempfile.mkstemp(suffix=".obj", dir=parts_dir)
+        os.close(fd)
+        mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
+        os.replace(tmp, clean)
+    hulls = vhacd(clean, cache_root, *decomposition)
+    volume, centroid = mesh_mass_properties(verts * k, faces)
+    part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
+                extent=tuple(float(e) for e in np.ptp(verts, axis=0) * k),
+                mass=float(np.clip(volume * DENSITY, 0.02, 0.5)),
+                com=tuple(float(c) for c in centroid), vertices=len(verts), faces=len(faces),
+                open_edges=mesh.open_edges(faces)[0])
+    _PARTS[key] = part
+    return part
+
+
+def check_part(path, scale="auto", cache_dir=None, **settings):
+    """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
+    can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
+    a dict, or None) and ``problem`` (why the mesh can't be used, or None). A crash inside
+    V-HACD ends the worker instead: R reports it as a mesh problem."""
+    if not has_pybullet():
+        return {"pybullet": False, "part": None, "problem": None}
+    try:
+        part = prepare(path, scale, cache_dir, **settings)
+    except mesh.MeshError as e:
+        return {"pybullet": True, "part": None, "problem": str(e)}
+    return {"pybullet": True, "part": dict(part.__dict__), "problem": None}
 
 
 # ---------------------------------------------------------------------------------------------
@@ -280,6 +343,9 @@ class BinPicking:
         self.rs = np.random.RandomState(int(seed) % (2 ** 32))
         self.c = Client()
         self.steps = 0
+        # Where the CPU and the steps go (bench/grasp.py --profile): phase -> [seconds, steps].
+        self.profile = {}
+        self.phase = None
         try:
             self._build(object_path, scale, cache_dir)
         except Exception:
@@ -318,7 +384,10 @@ class BinPicking:
         floor_pixel = 2.0 * h * math.tan(math.radians(CAMERA_FOV / 2)) / n
         self.cell = max(float(s["cell"]), floor_pixel)
         self.parts = []
-        self.refill()
+        with self.timed("heap"):
+            self.refill()
+        # Contact points in the settled heap: what the hulls cost per step once awake.
+        self.heap_contacts = len(c.getContactPoints())
 
     def _tray(self, centre, inner, height, colour):
         """A floorless box of four static walls around ``centre``."""
@@ -338,17 +407,16 @@ class BinPicking:
 
     def _load_part(self, path, scale, cache_dir):
         c = self.c
-        verts = obj_vertices(path)
-        k = mesh_scale(verts, scale)
-        volume, centroid = mesh_mass_properties(verts * k, obj_faces(path))
-        self.part_mass = float(np.clip(volume * DENSITY, 0.02, 0.5))
-        self.part_extent = (verts.max(0) - verts.min(0)) * k
-        hulls = vhacd(path, cache_dir, self.settings["vhacd_resolution"],
-                      self.settings["vhacd_concavity"])
-        self.part_col = c.createCollisionShape(c.pb.GEOM_MESH, fileName=hulls, meshScale=[k] * 3)
-        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=path, meshScale=[k] * 3,
-                                            rgbaColor=[0.8, 0.75, 0.2, 1])
-        self.part_com = [float(v) for v in centroid]
+        part = prepare(path, scale, cache_dir, **self.settings)
+        k = part.scale
+        self.part = part
+        self.part_mass = part.mass
+        self.part_extent = np.array(part.extent)
+        self.part_col = c.createCollisionShape(c.pb.GEOM_MESH, fileName=part.hulls,
+                                               meshScale=[k] * 3)
+        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=part.clean,
+                                            meshScale=[k] * 3, rgbaColor=[0.8, 0.75, 0.2, 1])
+        self.part_com = list(part.com)
 
     def _load_gripper(self):
         c = self.c
@@ -445,6 +513,27 @@ class BinPicking:
         for _ in range(int(n)):
             self.c.stepSimulation()
         self.steps += int(n)
+        if self.phase is not None:
+            self.profile[self.phase][1] += int(n)
+
+    @contextlib.contextmanager
+    def timed(self, phase):
+        """Count the CPU time and the steps inside the block as ``phase`` (nested blocks
+        count as theirs only)."""
+        outer, start = self.phase, time.process_time()
+        if outer is not None:
+            self.profile[outer][0] += start
+        self.profile.setdefault(phase, [0.0, 0])
+        self.phase = phase
+        self.profile[phase][0] -= start
+        try:
+            yield
+        finally:
+            now = time.process_time()
+            self.profile[phase][0] += now
+            self.phase = outer
+            if outer is not None:
+                self.profile[outer][0] -= now
 
     # -- camera -------------------------------------------------------------------------------
     def image(self):
@@ -538,10 +627,12 @@ class BinPicking:
     def finger_contacts(self, finger):
         return {pt[2] for pt in self.c.getContactPoints(bodyA=self.gripper, linkIndexA=finger)}
 
+    def jaws_shut(self):
+        return sum(self.c.getJointState(self.gripper, j)[0] for j in self.fingers) < 0.002
+
     def held_part(self):
         """The part both fingers touch while the jaws are not fully closed, or None."""
-        opening = sum(self.c.getJointState(self.gripper, j)[0] for j in self.fingers)
-        if opening < 0.002:
+        if self.jaws_shut():
             return None
         both = self.finger_contacts(0) & self.finger_contacts(1) & set(self.parts)
         return min(both) if both else None
@@ -560,27 +651,36 @@ class BinPicking:
         yaw = grasp["angle"] - math.pi / 2.0
         half = min(grasp["opening"], GRIPPER.max_opening) / 2.0
         above = max(self.heap_top() + 0.01, grasp["z"] + 0.02)
-        self.teleport((grasp["x"], grasp["y"], above), yaw, half)
-        self.wait(5)
-        reached = self.move((grasp["x"], grasp["y"], grasp["z"]), speed=0.25,
-                            stop_on_collision=True)
-        self.command_fingers(0.0)
-        self.wait_until(self.fingers_stopped, 0.4)
-        lift = self.target[0].copy()
-        lift[2] = self.layout.carry_height
-        self.move(lift)
-        self.wait(10)
-        body = self.held_part()
+        with self.timed("approach"):
+            self.teleport((grasp["x"], grasp["y"], above), yaw, half)
+            self.wait(5)
+            reached = self.move((grasp["x"], grasp["y"], grasp["z"]), speed=0.25,
+                                stop_on_collision=True)
+        with self.timed("close"):
+            self.command_fingers(0.0)
+            self.wait_until(self.fingers_stopped, 0.4)
+        if self.jaws_shut():
+            # Nothing between the fingers: lifting could not make it a grasp (held_part needs
+            # open jaws), so the trial's outcome is known now.
+            self.park()
+            return 0.0, "missed" if reached else "collision", None
+        with self.timed("lift"):
+            lift = self.target[0].copy()
+            lift[2] = self.layout.carry_height
+            self.move(lift)
+            self.wait(10)
+            body = self.held_part()
         if body is None:
             stage = "missed" if reached else "collision"
             self.park()
             return 0.0, stage, None
-        self.rest()
-        self.move((*self.layout.box_centre, self.layout.carry_height))
-        self.wait(10)
-        self.command_fingers(half)
-        if self.wait_until(lambda: self.in_box(body), 0.5):
-            self.wait(24)  # time to bounce out, if it does
+        with self.timed("carry"):
+            self.rest()
+            self.move((*self.layout.box_centre, self.layout.carry_height))
+            self.wait(10)
+            self.command_fingers(half)
+            if self.wait_until(lambda: self.in_box(body), 0.5):
+                self.wait(24)  # time to bounce out, if it does
         self.park()
         if self.in_box(body):
             return 1.0, "delivered", body
@@ -595,20 +695,23 @@ class BinPicking:
 
     def trial(self, params):
         """Plan on the current image, execute, tidy the bin. A dict describing the outcome."""
-        result = self.plan(params)
+        with self.timed("plan"):
+            result = self.plan(params)
         if result.grasp is None:
-            self.stir()
+            with self.timed("refill"):
+                self.stir()
             return {"score": 0.0, "stage": "no grasp", "reason": result.reason}
         g = result.grasp
         score, stage, body = self.execute(g)
-        for b in list(self.parts):
-            if self.in_box(b):
-                self.remove(b)
-        if score == 0.0:
-            # A failed pick mostly leaves the heap as it was; without a stir the next trial
-            # would repeat the same failure.
-            self.stir()
-        self.refill()
+        with self.timed("refill"):
+            for b in list(self.parts):
+                if self.in_box(b):
+                    self.remove(b)
+            if score == 0.0:
+                # A failed pick mostly leaves the heap as it was; without a stir the next trial
+                # would repeat the same failure.
+                self.stir()
+            self.refill()
         return {"score": score, "stage": stage, "reason": result.reason,
                 "x": g["x"], "y": g["y"], "z": g["z"], "angle": g["angle"],
                 "opening": g["opening"], "target": g["target"], "held": body}
@@ -620,7 +723,9 @@ class BinPicking:
 def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=None, **settings):
     """Score one parameter vector: ``trials`` pick-and-place trials on a heap built from
     ``seed``. Returns a dict: ``score`` (percent), ``trials`` (one dict per trial: score, stage,
-    reason, grasp pose), ``steps`` (physics steps) and ``cpu_seconds`` (informative only)."""
+    reason, grasp pose), ``steps`` (physics steps), ``cpu_seconds`` (informative only) and
+    ``profile`` (phase -> [CPU seconds, steps]: heap, plan, approach, close, lift, carry,
+    refill)."""
     p = planner.as_params(params)
     start = time.process_time()
     sim = BinPicking(object_path, seed=seed, scale=scale, cache_dir=cache_dir, **settings)
@@ -631,7 +736,8 @@ def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=Non
         sim.close()
     scores = [o["score"] for o in outcomes]
     return {"score": 100.0 * float(np.mean(scores)) if scores else 0.0, "trials": outcomes,
-            "steps": steps, "cpu_seconds": time.process_time() - start}
+            "steps": steps, "cpu_seconds": time.process_time() - start,
+            "profile": sim.profile, "heap_contacts": sim.heap_contacts}
 
 
 def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=None, **settings):
@@ -651,3 +757,12 @@ def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=Non
     if file is not None:
         picture.write_png(file, img)
     return img
+
+
+def snapshot_file(object_path, params, seed=0, file=None, scale="auto", cache_dir=None,
+                  **settings):
+    """``snapshot`` writing the PNG only: what R's grasp_snapshot() asks the worker for (the
+    image itself need not travel back)."""
+    snapshot(object_path, params, seed=seed, file=file, scale=scale, cache_dir=cache_dir,
+             **settings)
+    return file
