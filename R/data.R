@@ -96,3 +96,35 @@
 #' @examples
 #' peer_binpick$summary[c("method", "runs", "mean_final", "proposal_s")]
 "peer_binpick"
+
+#' The negative-transfer control and the guarded strategy on the landscape protocol
+#'
+#' The results of `data-raw/negative-transfer.R`: the protocol of
+#' [paper_protocol] (same memory layout, reference runs, budget and seeds) with
+#' two additions. The negative-transfer control pairs every target with the
+#' reference of another family (`dcf_experiment(references = "mismatched")`)
+#' under TL, ML and ML+TL; each of its runs has the seed of the same run with
+#' the right reference, so the two differ in the reference only. And the
+#' guarded strategy `"auto"` ([dcf_optimize()]) runs with the right references
+#' and with the mismatched ones. Raw runs need no reference: they are those of
+#' [paper_protocol], as are TL, ML and ML+TL with the right references, so the
+#' two datasets are compared together: `dcf_compare(c(paper_protocol,
+#' negative_transfer))`.
+#'
+#' @format A `dcf_experiment`, as [paper_protocol]; `runs` has a column
+#'   `pairing` (`"right"` or `"mismatched"`), and `pairs` the mismatched
+#'   pairing. One more element, `guard`: the guarded runs' decisions, one row
+#'   each (`target`, `pairing`, `rep`, `run_id`, `after`, the evaluations the
+#'   decision was taken on, `check`, `action`, `text`); and `coverage`, the
+#'   number of targets each `condition`, `pairing` and `rep` covers (see
+#'   Source).
+#' @source `data-raw/negative-transfer.R`, run on this project's shared
+#'   2-core machine, which allowed fewer replicates than the protocol's 6: see
+#'   `coverage`. The script resumes to complete them.
+#' @seealso `vignette("paper", package = "dcf")`, section "When the reference
+#'   is wrong".
+#' @examples
+#' cmp <- dcf_compare(c(paper_protocol, negative_transfer))
+#' cmp$control$overall
+#' head(negative_transfer$guard[c("target", "pairing", "action", "text")])
+"negative_transfer"

@@ -52,7 +52,8 @@ experiment_convergence <- function(units, memory) {
   it$best <- stats::ave(ifelse(is.na(it$raw), -Inf, it$raw), it$run_id, FUN = cummax)
   key <- match(it$run_id, units$run_id)
   data.frame(target = units$target[key], condition = units$condition[key],
-             rep = units$rep[key], iteration = it$iteration, best = it$best)
+             rep = units$rep[key], pairing = units$pairing[key] %||% "right",
+             iteration = it$iteration, best = it$best)
 }
 
 #' @export
@@ -69,28 +70,135 @@ print.dcf_experiment <- function(x, ...) {
 #' @export
 as.data.frame.dcf_experiment <- function(x, ...) x$runs
 
+#' Combine the runs of experiments of one protocol
+#'
+#' Parts of one protocol run at different times (the paper's conditions, the
+#' negative-transfer control, a strategy added later) become one experiment
+#' for [dcf_compare()]. They must share the protocol: name, seed, budget and
+#' runs per condition. A run present in several parts is kept once.
+#'
+#' @param ... [dcf_experiment()] results.
+#' @returns A `dcf_experiment`.
+#' @family experiment
+#' @export
+#' @examples
+#' # The shipped protocol and its negative-transfer control, compared together:
+#' both <- c(paper_protocol, negative_transfer)
+#' dcf_compare(both)$control$overall
+c.dcf_experiment <- function(...) {
+  parts <- list(...)
+  if (!all(vapply(parts, inherits, logical(1), "dcf_experiment"))) {
+    dcf_abort("Only {.fn dcf_experiment} results can be combined.", class = "argument")
+  }
+  first <- parts[[1]]
+  for (p in parts[-1]) {
+    same <- identical(p$name, first$name) && identical(p$seed, first$seed) &&
+      identical(unclass(p$budget), unclass(first$budget)) &&
+      identical(p$runs_per_condition, first$runs_per_condition)
+    if (!same) {
+      dcf_abort("Experiments can be combined only when they share name, seed, budget and runs.",
+                class = "argument")
+    }
+  }
+  with_pairing <- function(df) {
+    if (nrow(df) && is.null(df$pairing)) df$pairing <- ifelse(df$stage == "target", "right", NA)
+    df
+  }
+  runs <- do.call(rbind, lapply(parts, function(p) with_pairing(p$runs)))
+  key <- paste(runs$stage, runs$target, runs$condition, runs$rep, runs$seed,
+               ifelse(runs$condition == "raw", "", runs$reference))
+  keep <- !duplicated(key)
+  runs <- runs[keep, , drop = FALSE]
+  rownames(runs) <- NULL
+  convergence <- do.call(rbind, lapply(parts, function(p) {
+    cv <- p$convergence
+    if (nrow(cv) && is.null(cv$pairing)) cv$pairing <- "right"
+    cv
+  }))
+  cv_key <- paste(convergence$target, convergence$condition, convergence$rep,
+                  ifelse(convergence$condition == "raw", "", convergence$pairing),
+                  convergence$iteration)
+  convergence <- convergence[!duplicated(cv_key), , drop = FALSE]
+  pairs <- do.call(rbind, lapply(parts, function(p) {
+    pr <- p$pairs
+    data.frame(target = pr$target, reference = pr$reference,
+               pairing = pr$pairing %||% rep("right", nrow(pr)))
+  }))
+  pairs <- pairs[!duplicated(paste(pairs$target, pairs$pairing)), , drop = FALSE]
+  conditions <- unique(unlist(lapply(parts, `[[`, "conditions")))
+  bounds <- do.call(c, lapply(parts, `[[`, "bounds"))
+  structure(
+    list(name = first$name, pairs = pairs,
+         conditions = dcf_strategies[dcf_strategies %in% conditions],
+         runs_per_condition = first$runs_per_condition, reference_runs = first$reference_runs,
+         budget = first$budget, seed = first$seed, memory = first$memory, runs = runs,
+         convergence = convergence, bounds = bounds[!duplicated(names(bounds))],
+         elapsed = first$elapsed),
+    class = "dcf_experiment"
+  )
+}
+
 #' Compare the conditions of an experiment
 #'
 #' The paper's analysis: per object and condition, the mean ± sd and median of
 #' the final performance over runs, the worst and the best run (Table II); the
 #' overall means and the mean of the worst runs; and paired Wilcoxon
 #' signed-rank tests over the per-object means and over the per-object worst
-#' runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML.
+#' runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML, and
+#' for the guarded strategy Auto > Raw and Auto vs ML+TL (two-sided).
 #'
-#' @param experiment A [dcf_experiment()] result.
+#' Runs of the negative-transfer control (`references = "mismatched"` in
+#' [dcf_experiment()]) form a block of their own, `control`, with the same
+#' table and overall means, and the tests that say whether a wrong reference
+#' hurts: each strategy < Raw, one-sided, over objects. Raw runs need no
+#' reference, so both blocks share them.
+#'
+#' @param experiment A [dcf_experiment()] result, or several combined with
+#'   [c()][c.dcf_experiment] (for example `c(paper_protocol, negative_transfer)`).
 #' @returns A `dcf_comparison` object: `table` (one row per object and
 #'   condition), `overall` (one row per condition), `tests` (one row per test
-#'   and statistic), and `experiment`. It has `print()` and `plot()` methods;
-#'   `plot(x, type = )` draws `"box"` (the paper's Fig. 7), `"paired_tl"` and
-#'   `"paired_ml"` (Figs. 8 and 9), or `"convergence"`.
+#'   and statistic), all for the right references; `control` (`NULL`, or a list
+#'   of `table`, `overall` and `tests` for the mismatched references); and
+#'   `experiment`. It has `print()` and `plot()` methods; `plot(x, type = )`
+#'   draws `"box"` (the paper's Fig. 7), `"paired_tl"` and `"paired_ml"` (Figs.
+#'   8 and 9), `"convergence"`, or `"control"` (each strategy's per-object gain
+#'   over Raw with right and with mismatched references).
 #' @family experiment
 #' @export
 dcf_compare <- function(experiment) {
   if (!inherits(experiment, "dcf_experiment")) {
     dcf_abort("{.arg experiment} must be a {.fn dcf_experiment} result.", class = "argument")
   }
-  tgt <- experiment$runs[experiment$runs$stage == "target" & !is.na(experiment$runs$final_mean), ]
-  conditions <- experiment$conditions
+  runs <- experiment$runs
+  tgt <- runs[runs$stage == "target" & !is.na(runs$final_mean), ]
+  pairing <- tgt$pairing %||% rep("right", nrow(tgt))
+  is_raw <- tgt$condition == "raw"
+  right <- comparison_block(tgt[is_raw | pairing %in% c("right", NA), ], experiment$conditions,
+                            comparison_plan_right)
+  mismatched <- tgt[!is_raw & pairing %in% "mismatched", ]
+  control <- if (nrow(mismatched)) {
+    comparison_block(rbind(tgt[is_raw, ], mismatched), experiment$conditions,
+                     comparison_plan_control)
+  }
+  structure(c(right, list(control = control, experiment = experiment)),
+            class = "dcf_comparison")
+}
+
+# The paper's paired tests, then the guarded strategy's, where both conditions were run.
+comparison_plan_right <- data.frame(
+  a = c("tl", "ml", "ml", "ml+tl", "ml+tl", "auto", "auto"),
+  b = c("raw", "raw", "tl", "tl", "ml", "raw", "ml+tl"),
+  alternative = c("greater", "greater", "two.sided", "greater", "greater", "greater",
+                  "two.sided")
+)
+
+# With a wrong reference the question is whether transfer hurts.
+comparison_plan_control <- data.frame(
+  a = c("tl", "ml", "ml+tl", "auto"), b = "raw", alternative = "less"
+)
+
+comparison_block <- function(tgt, conditions, plan) {
+  conditions <- intersect(conditions, unique(tgt$condition))
   tgt$condition <- factor(tgt$condition, levels = conditions)
   groups <- split(tgt, list(tgt$target, tgt$condition), drop = TRUE)
   table <- do.call(rbind, lapply(groups, function(g) {
@@ -109,19 +217,13 @@ dcf_compare <- function(experiment) {
                mean_worst = mean(t$worst), mean_best = mean(t$best),
                mean_regret = if (all(is.na(t$regret))) NA_real_ else mean(t$regret, na.rm = TRUE))
   }))
-  tests <- comparison_tests(table, conditions)
-  structure(list(table = table, overall = overall, tests = tests, experiment = experiment),
-            class = "dcf_comparison")
+  list(table = table, overall = overall, tests = comparison_tests(table, conditions, plan))
 }
 
-# The paper's paired tests, where both conditions were run.
-comparison_tests <- function(table, conditions) {
-  plan <- data.frame(
-    a = c("tl", "ml", "ml", "ml+tl", "ml+tl"),
-    b = c("raw", "raw", "tl", "tl", "ml"),
-    alternative = c("greater", "greater", "two.sided", "greater", "greater")
-  )
+# Paired Wilcoxon signed-rank tests over objects, where both conditions were run.
+comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
   plan <- plan[plan$a %in% conditions & plan$b %in% conditions, , drop = FALSE]
+  sign <- c(greater = ">", less = "<", two.sided = "vs")
   rows <- list()
   for (i in seq_len(nrow(plan))) {
     for (stat in c("mean", "worst")) {
@@ -138,8 +240,8 @@ comparison_tests <- function(table, conditions) {
         NA_real_
       }
       rows[[length(rows) + 1L]] <- data.frame(
-        comparison = sprintf("%s %s %s", toupper(plan$a[i]),
-                             if (plan$alternative[i] == "greater") ">" else "vs", toupper(plan$b[i])),
+        comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
+                             toupper(plan$b[i])),
         statistic = stat, objects = sum(ok), mean_a = mean(x[ok]), mean_b = mean(y[ok]),
         wins = sum(x[ok] > y[ok]), p_value = p, alternative = plan$alternative[i]
       )
@@ -151,7 +253,17 @@ comparison_tests <- function(table, conditions) {
 
 #' @export
 print.dcf_comparison <- function(x, ...) {
-  t <- x$table
+  comparison_print_block(x)
+  if (!is.null(x$control)) {
+    cli::cli_text("")
+    cli::cli_rule("Negative-transfer control: mismatched references")
+    comparison_print_block(x$control)
+  }
+  invisible(x)
+}
+
+comparison_print_block <- function(block) {
+  t <- block$table
   shown <- data.frame(
     object = ifelse(t$condition == "raw", t$object,
                     sprintf("%s_%s_%s", t$object, toupper(t$condition), t$reference)),
@@ -163,29 +275,61 @@ print.dcf_comparison <- function(x, ...) {
   print(shown, row.names = FALSE, right = FALSE)
   cli::cli_text("")
   cli::cli_text("Overall:")
-  print(x$overall, row.names = FALSE, digits = 4)
-  if (nrow(x$tests)) {
+  print(block$overall, row.names = FALSE, digits = 4)
+  if (nrow(block$tests)) {
     cli::cli_text("")
     cli::cli_text("Paired Wilcoxon signed-rank tests over objects:")
-    print(x$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins", "p_value")],
+    print(block$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins",
+                        "p_value")],
           row.names = FALSE, digits = 4)
   }
-  invisible(x)
 }
 
 #' @export
-plot.dcf_comparison <- function(x, type = c("box", "paired_tl", "paired_ml", "convergence"), ...) {
+plot.dcf_comparison <- function(x, type = c("box", "paired_tl", "paired_ml", "convergence",
+                                             "control"), ...) {
   type <- rlang::arg_match(type)
   switch(type,
     box = comparison_plot_box(x),
     paired_tl = comparison_plot_paired(x, c("raw", "tl", "ml+tl")),
     paired_ml = comparison_plot_paired(x, c("raw", "ml", "ml+tl")),
-    convergence = comparison_plot_convergence(x)
+    convergence = comparison_plot_convergence(x),
+    control = comparison_plot_control(x)
   )
 }
 
-condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL")
-condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` = "#756bb1")
+condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL", auto = "Auto")
+condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` = "#756bb1",
+                       Auto = "#e6550d")
+
+# Each strategy's per-object gain over Raw, with the right and with the
+# mismatched references: transfer that cannot hurt stays above zero on both.
+comparison_plot_control <- function(x) {
+  if (is.null(x$control)) {
+    dcf_abort("The experiment has no runs with mismatched references.", class = "argument")
+  }
+  gains <- function(table, pairing) {
+    raw <- table[table$condition == "raw", c("object", "mean")]
+    other <- table[table$condition != "raw", c("object", "condition", "mean")]
+    other$gain <- other$mean - raw$mean[match(other$object, raw$object)]
+    other$pairing <- pairing
+    other
+  }
+  g <- rbind(gains(x$table, "right reference"), gains(x$control$table, "mismatched reference"))
+  g$condition <- factor(condition_labels[g$condition],
+                        levels = setdiff(condition_labels, "Raw"))
+  g$pairing <- factor(g$pairing, levels = c("right reference", "mismatched reference"))
+  ggplot2::ggplot(g, ggplot2::aes(.data$condition, .data$gain, fill = .data$condition)) +
+    ggplot2::geom_hline(yintercept = 0, colour = "grey40") +
+    ggplot2::geom_boxplot(alpha = 0.5, outlier.shape = NA) +
+    ggplot2::geom_jitter(width = 0.08, height = 0, size = 1.6) +
+    ggplot2::facet_wrap(~pairing) +
+    ggplot2::scale_fill_manual(values = condition_colours, guide = "none") +
+    ggplot2::labs(x = NULL, y = "Gain over Raw (points of % success)",
+                  title = "What transfer gains with a right reference, and costs with a wrong one",
+                  subtitle = "Each dot is one object: mean over its runs, less Raw's") +
+    ggplot2::theme_minimal()
+}
 
 comparison_plot_box <- function(x) {
   t <- x$table

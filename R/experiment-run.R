@@ -24,9 +24,16 @@
 #' @param references Names of the known objects. Unnamed: each target's
 #'   reference is its most similar one by shape ([dcf_similar()]; needs the
 #'   objects registered with [dcf_object()]). Named by target: the pairing
-#'   given by a person (the paper's human-in-the-loop variant).
+#'   given by a person (the paper's human-in-the-loop variant). Or
+#'   `"mismatched"`, the negative-transfer control for targets of
+#'   [dcf_library()]: each target learns from a reference object of another
+#'   family than its own and its right reference's, drawn from `seed`. The
+#'   runs keep the seeds they have with the library's right pairing (the
+#'   reference runs are the same ones), so the control differs from the
+#'   protocol in the reference only; raw runs, which need no reference, are
+#'   shared.
 #' @param conditions Strategies to compare, a subset of `"raw"`, `"tl"`,
-#'   `"ml"`, `"ml+tl"`.
+#'   `"ml"`, `"ml+tl"` and `"auto"` (see [dcf_optimize()]).
 #' @param runs Independent runs per target and condition.
 #' @param objective A function of an object name returning the objective to
 #'   optimise for that object, e.g. [landscape_objective()] or
@@ -38,6 +45,10 @@
 #'   `"<name>:<object>"`, so experiments with different objectives can share a
 #'   memory.
 #' @param reference_runs Raw runs per reference object.
+#' @param reps Which of the `runs` replicates of each target and condition to
+#'   run and report (by default all of them). A subset keeps the seeds the
+#'   replicates have in the whole protocol, so a protocol can be run, or
+#'   reported, replicate by replicate.
 #' @param settings [dcf_settings()] for every run.
 #' @returns A `dcf_experiment` object: the settings and a data frame `runs`
 #'   with one row per unit (`target`, `reference`, `condition`, `rep`,
@@ -56,7 +67,8 @@
 dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml", "ml+tl"),
                            runs = 6, objective = landscape_objective, budget = dcf_budget(),
                            memory = dcf_memory(), seed = 1, name = "dcf",
-                           reference_runs = runs, settings = dcf_settings()) {
+                           reference_runs = runs, settings = dcf_settings(),
+                           reps = seq_len(runs)) {
   if (!is.character(targets) || length(targets) == 0L || anyNA(targets)) {
     dcf_abort("{.arg targets} must be object names.", class = "argument")
   }
@@ -70,6 +82,10 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   }
   check_count(runs, min = 1)
   check_count(reference_runs, min = 1)
+  if (!is.numeric(reps) || length(reps) == 0L || anyNA(reps) || any(reps != round(reps)) ||
+      any(reps < 1 | reps > runs)) {
+    dcf_abort("{.arg reps} must be replicates among 1 to {runs}.", class = "argument")
+  }
   if (!is.function(objective)) {
     dcf_abort("{.arg objective} must be a function of an object name.", class = "objective")
   }
@@ -80,8 +96,9 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   check_string(name)
   check_settings(settings)
 
-  pairs <- experiment_pairs(targets, references, memory)
+  pairs <- experiment_pairs(targets, references, memory, seed)
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
+  units <- units[units$stage == "reference" | units$rep %in% reps, , drop = FALSE]
   url <- experiment_memory_url(memory)
   job <- list(objective = objective, budget = budget, settings = settings, url = url)
 
@@ -100,7 +117,8 @@ experiment_task <- function(name, object) paste0(name, ":", object)
 
 # Each target's reference: given (named `references`) or the most similar
 # reference object by shape.
-experiment_pairs <- function(targets, references, memory, call = rlang::caller_env()) {
+experiment_pairs <- function(targets, references, memory, seed, call = rlang::caller_env()) {
+  if (identical(references, "mismatched")) return(mismatched_pairs(targets, seed, call = call))
   if (!is.null(names(references)) && all(nzchar(names(references)))) {
     missing <- setdiff(targets, names(references))
     if (length(missing)) {
@@ -122,22 +140,42 @@ experiment_pairs <- function(targets, references, memory, call = rlang::caller_e
 }
 
 # The units of work in a fixed order, each with its seed from its own
-# L'Ecuyer-CMRG stream.
+# L'Ecuyer-CMRG stream. The streams follow one fixed layout whatever is asked
+# for: the reference runs of the right pairing's references, then target x
+# paper strategy x run, then target x strategy x run for the strategies
+# beyond the paper, then the reference runs of any other reference that a
+# mismatched pairing needs. A unit's seed therefore depends neither on the
+# other conditions asked for nor on the pairing: the paper's protocol keeps
+# its seeds, and a strategy or a control can be added to a finished experiment.
 experiment_units <- function(pairs, conditions, runs, reference_runs, name, seed) {
-  refs <- unique(pairs$reference)
+  right <- unique(pairs$right_reference %||% pairs$reference)
+  refs <- c(right, setdiff(unique(pairs$reference), right))
   ref_units <- expand.grid(rep = seq_len(reference_runs), object = refs, stringsAsFactors = FALSE)
   ref_units <- data.frame(stage = "reference", target = ref_units$object, reference = NA_character_,
-                          condition = "raw", rep = ref_units$rep)
-  grid <- expand.grid(rep = seq_len(runs), condition = conditions, target = pairs$target,
-                      stringsAsFactors = FALSE)
+                          condition = "raw", rep = ref_units$rep, pairing = NA_character_)
+  n_right <- reference_runs * length(right)
+  layout <- list(paper_strategies, setdiff(dcf_strategies, paper_strategies))
+  blocks <- lapply(layout, function(strategies) {
+    expand.grid(rep = seq_len(runs), condition = strategies, target = pairs$target,
+                stringsAsFactors = FALSE)
+  })
+  grid <- do.call(rbind, blocks)
+  grid$stream <- n_right + seq_len(nrow(grid))
+  ref_streams <- c(seq_len(n_right), n_right + nrow(grid) + seq_len(nrow(ref_units) - n_right))
+  grid <- grid[grid$condition %in% conditions, , drop = FALSE]
+  grid <- grid[order(match(grid$target, pairs$target), match(grid$condition, conditions),
+                     grid$rep), , drop = FALSE]
+  at <- match(grid$target, pairs$target)
   tgt_units <- data.frame(stage = "target", target = grid$target,
-                          reference = pairs$reference[match(grid$target, pairs$target)],
-                          condition = grid$condition, rep = grid$rep)
+                          reference = pairs$reference[at], condition = grid$condition,
+                          rep = grid$rep, pairing = pairs$pairing[at] %||% "right")
   units <- rbind(ref_units, tgt_units)
   units$task <- experiment_task(name, units$target)
   units$reference_task <- ifelse(is.na(units$reference), NA_character_,
                                  experiment_task(name, units$reference))
-  units$seed <- stream_seeds(seed, nrow(units))
+  seeds <- stream_seeds(seed, nrow(ref_units) + nrow(do.call(rbind, blocks)))
+  units$seed <- seeds[c(ref_streams, grid$stream)]
+  rownames(units) <- NULL
   units
 }
 
@@ -178,6 +216,9 @@ experiment_run_units <- function(units, job, memory) {
   if (nrow(units) == 0L) return(cbind(units, run_id = integer(), status = character()))
   existing <- experiment_existing(units, memory)
   todo <- which(existing$status != "finished" | is.na(existing$status))
+  # Replicate by replicate, so that a protocol stopped early has runs of every
+  # target and condition (seeds are per unit: the order changes no result).
+  todo <- todo[order(units$rep[todo])]
   if (length(todo)) {
     unit_list <- lapply(todo, function(i) c(as.list(units[i, ]), run_id = existing$run_id[i]))
     results <- experiment_map(unit_list, job, memory)
@@ -187,14 +228,18 @@ experiment_run_units <- function(units, job, memory) {
   cbind(units, existing)
 }
 
-# The run of each unit already in the memory (same task, strategy and seed).
+# The run of each unit already in the memory (same task, strategy and seed,
+# and, for a strategy that learns, the same reference: the negative-transfer
+# control reuses the seeds of the right pairing).
 experiment_existing <- function(units, memory) {
   runs <- tryCatch(dcf_runs(memory), error = function(e) NULL)
   out <- data.frame(run_id = rep(NA_integer_, nrow(units)), status = NA_character_)
   if (is.null(runs) || nrow(runs) == 0L) return(out)
   for (i in seq_len(nrow(units))) {
+    learns <- units$condition[i] != "raw" && !is.na(units$reference_task[i])
+    same_reference <- if (learns) runs$reference %in% units$reference_task[i] else TRUE
     hit <- runs[runs$task == units$task[i] & runs$strategy == units$condition[i] &
-                  runs$seed == units$seed[i], , drop = FALSE]
+                  runs$seed == units$seed[i] & same_reference, , drop = FALSE]
     if (nrow(hit)) {
       best <- hit[order(hit$status != "finished", -hit$run_id), , drop = FALSE][1, ]
       out$run_id[i] <- best$run_id
@@ -215,8 +260,9 @@ experiment_map <- function(unit_list, job, memory) {
     experiment_run_unit(unit, job, memory)
   }
   if (!is.null(job$url) && requireNamespace("future.apply", quietly = TRUE)) {
+    # One unit a future: workers take the units in order, replicate by replicate.
     future.apply::future_lapply(unit_list, worker, future.seed = TRUE,
-                                future.packages = "dcf")
+                                future.packages = "dcf", future.chunk.size = 1L)
   } else {
     lapply(unit_list, worker)
   }

@@ -11,6 +11,12 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
   ids <- ParamHelpers::getParamIds(par.set, repeated = TRUE, with.nr = TRUE)
   lower <- ParamHelpers::getLower(par.set)
   upper <- ParamHelpers::getUpper(par.set)
+  # A strategy may propose from a narrower box than the surrogate's domain.
+  box <- control$dcf.search$box
+  if (!is.null(box)) {
+    lower <- pmax(lower, box$lower[ids])
+    upper <- pmin(upper, box$upper[ids])
+  }
   cfg <- control$dcf.cmaes
   scale <- criterion_scale(designs[[1L]][[control$y.name]])
 
@@ -25,7 +31,7 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
   # the penalty work; the scale keeps exp() away from underflow.
   fitness <- function(x) exp(crit(x) / scale)
 
-  starts <- c(list(best_observed_point(opt.path, ids)),
+  starts <- c(list(pmin(pmax(best_observed_point(opt.path, ids), lower), upper)),
               lapply(seq_len(cfg$cmaes_restarts - 1L), function(i) stats::runif(length(ids), lower, upper)))
   best <- NULL
   for (start in starts) {

@@ -26,6 +26,32 @@
 #' A surrogate model that fails to fit makes mlrMBO propose a random point;
 #' that is recorded with the evaluation too.
 #'
+#' @section Choosing a strategy:
+#' * `"raw"` learns nothing and risks nothing: the choice for a task unlike
+#'   any in the memory.
+#' * `"tl"`, `"ml"` and `"ml+tl"` are the paper's strategies, kept exactly as
+#'   it defines them. They trust the reference completely: TL puts its 3 best
+#'   parameter sets into the initial design, ML searches only inside its
+#'   reduced bounds, ML+TL does both and gains most when the reference is
+#'   right (on the landscape protocol 74.0 % against Raw's 64.9 %). When the
+#'   reference is wrong they can lose to Raw, ML and ML+TL most, since the
+#'   reduced box can leave the target's optimum out (see [negative_transfer]).
+#'   Pick them to reproduce the paper, or when a person has checked the
+#'   pairing.
+#' * `"auto"` is ML+TL with a guard: some of the initial Latin hypercube
+#'   points cover the whole space (insurance), the surrogate always models the
+#'   whole space, and after the initial design the run checks what the target
+#'   says. If the transferred points keep less than half of the score they had
+#'   on the reference, or an insurance point beats everything in the reduced
+#'   box, the reference is distrusted and the infill searches the whole space,
+#'   as Raw does; otherwise it searches the reduced box, and widens a face of
+#'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
+#'   evaluations). Pick it when the reference is chosen automatically (by
+#'   [dcf_similar()]) or may be wrong. Its decisions are in `run$guard`, in
+#'   `summary(run)`, and in the memory with the first evaluation each one
+#'   shaped. What it gains and costs on the landscape protocol is in
+#'   [negative_transfer] and `vignette("paper")`.
+#'
 #' @param objective A function taking a named numeric vector of parameters on
 #'   the real scale and returning one finite number to maximise (for grasping,
 #'   the percentage of successes). It may attach an attribute `"details"` (a
@@ -35,7 +61,8 @@
 #' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
 #'   Defaults to the objective's expression.
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
-#'   `"ml"` (meta-learning: reduced bounds) or `"ml+tl"`.
+#'   `"ml"` (meta-learning: reduced bounds), `"ml+tl"`, or `"auto"`, the
+#'   guarded ML+TL beyond the paper; see "Choosing a strategy".
 #' @param budget A [dcf_budget()].
 #' @param seed A whole number; the same seed gives the same run. `NULL` draws
 #'   one from the session's random stream; either way it is recorded.
@@ -90,7 +117,9 @@ dcf_optimize <- function(objective, space = grasp_space(), task = NULL, strategy
 #' @importFrom rlang %||%
 NULL
 
-dcf_strategies <- c("raw", "tl", "ml", "ml+tl")
+# The paper's strategies, then the ones beyond it.
+paper_strategies <- c("raw", "tl", "ml", "ml+tl")
+dcf_strategies <- c(paper_strategies, "auto")
 
 check_strategy <- function(strategy, call = rlang::caller_env()) {
   ok <- is.character(strategy) && length(strategy) == 1L && strategy %in% dcf_strategies
@@ -127,6 +156,11 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
   ctx$on_error <- on_error
   ctx$settings <- settings
   ctx$control <- mbo_control(settings)
+  # The box infill proposals come from: the search domain unless a strategy's
+  # component narrows it during the run (the control shares this environment).
+  ctx$search <- new.env(parent = emptyenv())
+  ctx$control$dcf.search <- ctx$search
+  ctx$guard_log <- list()
   ctx$param_set <- mbo_param_set(space, plan$box)
   ctx$learner <- mbo_learner(ctx$control, ctx$param_set, settings)
   ctx$records <- list()
@@ -154,20 +188,25 @@ run_optimization <- function(ctx, done = list()) {
     error = function(cnd) record_run_status(ctx, "failed", conditionMessage(cnd)),
     withr::with_seed(ctx$seed, .rng_kind = "Mersenne-Twister",
                              .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection", {
-    design <- initial_design(ctx)
+    design <- (ctx$plan$hooks$design %||% initial_design)(ctx)
     for (i in seq_len(nrow(design))) {
       if (i > n_design_done) {
         evaluate_and_record(ctx, unlist(design[i, ctx$plan$ids]), design$phase[i], bar = bar)
       }
     }
+    # What a strategy's components decide goes with the next evaluation's details.
+    decided <- run_hook(ctx, "after_design")
     n_infill_left <- ctx$budget$infill -
       sum(vapply(ctx$records, function(r) r$phase == "infill", logical(1)))
     # mlrMBO counts loops from this state's start: keep the model of the last.
     ctx$control$store.model.at <- n_infill_left + 1L
     state <- init_surrogate(ctx)
     for (k in seq_len(n_infill_left)) {
+      decided <- c(decided, run_hook(ctx, "before_infill"))
       proposal <- propose_point(state)
-      ev <- evaluate_and_record(ctx, proposal$x, "infill", details = proposal$details, bar = bar)
+      ev <- evaluate_and_record(ctx, proposal$x, "infill", details = c(proposal$details, decided),
+                                bar = bar)
+      decided <- NULL
       collect_warnings(mlrMBO::updateSMBO(state, as.data.frame(as.list(proposal$x)), ev$score))
     }
     finalize_run(ctx, state, bar)
@@ -175,6 +214,12 @@ run_optimization <- function(ctx, done = list()) {
   record_run_finish(ctx, result)
   finish_progress(bar)
   new_dcf_run(ctx, result)
+}
+
+# A strategy's component of the loop, when its plan has one (see transfer-guard.R).
+run_hook <- function(ctx, name) {
+  hook <- ctx$plan$hooks[[name]]
+  if (is.function(hook)) hook(ctx) else NULL
 }
 
 initial_design <- function(ctx) {

@@ -18,7 +18,7 @@ run_info <- function(ctx) {
     bounds = ctx$plan$box,
     transfer = transfer_frame(ctx),
     settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
-                 list(plan_notes = ctx$plan$notes)),
+                 list(plan_notes = ctx$plan$notes), guard_record(ctx$plan)),
     trials = ctx$plan$trials %||% NA_integer_
   )
 }

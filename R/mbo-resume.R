@@ -98,7 +98,7 @@ resumed_plan <- function(info) {
     as.matrix(space_to_unit(info$space, as.data.frame(transfer)))
   }
   box <- info$bounds %||% unit_box(info$space)
-  list(
+  plan <- list(
     ids = ids,
     box = list(lower = stats::setNames(as.numeric(unlist(box$lower)), ids),
                upper = stats::setNames(as.numeric(unlist(box$upper)), ids)),
@@ -106,6 +106,8 @@ resumed_plan <- function(info) {
     reference = info$reference,
     notes = as.character(unlist(info$settings$plan_notes))
   )
+  if (!is.null(info$settings$guard)) plan <- guard_resumed_plan(plan, info$settings$guard)
+  plan
 }
 
 resumed_settings <- function(recorded) {

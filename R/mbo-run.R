@@ -19,7 +19,8 @@ new_dcf_run <- function(ctx, result) {
       control = ctx$control,
       settings = ctx$settings,
       mbo_settings = mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
-      notes = ctx$plan$notes
+      notes = ctx$plan$notes,
+      guard = guard_decisions(ctx$guard_log)
     ),
     class = "dcf_run"
   )
@@ -123,7 +124,7 @@ summary.dcf_run <- function(object, ...) {
   }))
   structure(
     list(task = object$task, strategy = object$strategy, seed = object$seed,
-         by_phase = by_phase, final = object$final,
+         by_phase = by_phase, final = object$final, guard = object$guard,
          best_observed = max(ev$raw[ev$phase != "final"], na.rm = TRUE),
          settings = object$mbo_settings),
     class = "dcf_run_summary"
@@ -139,6 +140,11 @@ print.dcf_run_summary <- function(x, ...) {
     "*" = "final point predicted {fmt_num(x$final$predicted)}, evaluated {fmt_num(x$final$final_mean)} on average",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}"
   ))
+  if (NROW(x$guard)) {
+    cli::cli_text("Guard decisions:")
+    cli::cli_bullets(stats::setNames(sprintf("after evaluation %d: %s", x$guard$after,
+                                             x$guard$text), rep("*", nrow(x$guard))))
+  }
   invisible(x)
 }
 

@@ -29,6 +29,9 @@ plan_strategy <- function(strategy, task, reference, object, space, budget, memo
               call = call)
   }
   plan$reference <- reference
+  if (strategy == "auto") {
+    return(guard_plan(plan, memory, reference, space, budget, seed, call = call))
+  }
   if (strategy %in% c("ml", "ml+tl")) {
     reduced <- reference_box(memory, reference, space, seed = seed, call = call)
     plan$box <- reduced$box

@@ -20,6 +20,8 @@
 #                 the same BO as dcf raw inside them
 #   dcf raw, tl, ml, ml+tl   the paper protocol's runs, read from its memory
 #                 (run or resumed by this script when missing)
+#   dcf auto      the guarded ML+TL beyond the paper (R/transfer-guard.R), the
+#                 runs of data-raw/negative-transfer.R with the right references
 #
 # Each run of a peer uses the seed of dcf's raw run of the same object and
 # replicate. The landscape's noise-free score (attr "expected") and optimum
@@ -79,10 +81,11 @@ future::plan(future::multisession, workers = workers)
 memory <- dcf_memory(url)
 started <- Sys.time()
 
-# dcf's four conditions: the protocol's runs, reused from the memory when they are there.
+# dcf's four conditions and the guarded strategy: the protocols' runs, reused from the
+# memory when they are there (a unit's seed does not depend on the conditions asked for).
 experiment <- dcf_experiment(
   targets = names(setup$targets), references = setup$targets,
-  conditions = c("raw", "tl", "ml", "ml+tl"), runs = runs,
+  conditions = c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
   reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
   memory = memory, seed = setup$seed, name = setup$name
 )

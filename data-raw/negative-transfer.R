@@ -1,0 +1,130 @@
+# The negative-transfer control of the landscape protocol and the guarded
+# strategy, whose results ship as `negative_transfer`
+# (data/negative_transfer.rda; vignette "Reproducing the paper", section
+# "When the reference is wrong").
+#
+# The protocol of data-raw/paper-protocol.R (the same tasks, budget and unit
+# seeds: 10 targets x 6 runs of 10 initial + 20 infill + 10 final evaluations
+# of 15 grasps), with two additions:
+#   * the control: every target learns from the reference of another family
+#     (references = "mismatched"), under tl, ml and ml+tl; a run keeps the
+#     seed it has with the right reference, so it differs in the reference only;
+#   * the guarded strategy "auto", with the right references and with the
+#     mismatched ones.
+# Raw runs need no reference: they are paper_protocol's (same seeds), and so
+# are tl, ml and ml+tl with the right references.
+#
+# The reference knowledge is paper_protocol's, rebuilt at the cost of what the
+# strategies read of it: the reduced bounds of each reference (shipped in
+# paper_protocol$bounds) are stored as they are, and of the 36 reference runs
+# only the 3 best of each reference (by paper_protocol) are redone, with their
+# seeds; the script checks that they end as they did there. dcf_best_params()
+# reads those 3, so TL's points are the protocol's; Perrone's box, which needs
+# all 6 runs of a reference, is not used here.
+#
+# Target runs go replicate by replicate, the guarded runs first, so a run
+# stopped early (the 2-core machine is shared) still covers every target:
+# `coverage` says how many targets each condition and replicate covers.
+# Resumable: run it again.
+#
+#   Rscript data-raw/negative-transfer.R [memory-url] [workers] [reps] [stages]
+#
+# reps: e.g. "1:6" (the default) or "1"; stages: any of "knowledge", "runs",
+# "save" (the default: all three).
+library(dcf)
+args <- commandArgs(trailingOnly = TRUE)
+url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-paper-protocol.sqlite"
+workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
+reps <- if (length(args) >= 3) eval(parse(text = args[[3]])) else 1:6
+stages <- if (length(args) >= 4) strsplit(args[[4]], ",")[[1]] else c("knowledge", "runs", "save")
+
+future::plan(future::multisession, workers = workers)
+memory <- dcf_memory(url)
+lib <- dcf_library()
+targets <- lib[lib$role == "target", ]
+right <- stats::setNames(targets$reference, targets$name)
+seed <- 20190521
+name <- "paper"
+budget <- dcf_budget(init = 10, infill = 20, final = 10, transfer = 3)
+job <- list(objective = landscape_objective, budget = budget, settings = dcf_settings(),
+            url = url)
+units_of <- function(references, conditions) {
+  pairs <- dcf:::experiment_pairs(targets$name, references, memory, seed)
+  dcf:::experiment_units(pairs, conditions, runs = 6, reference_runs = 6, name = name,
+                         seed = seed)
+}
+started <- Sys.time()
+
+if ("knowledge" %in% stages) {
+  for (ref in names(paper_protocol$bounds)) {
+    task <- paste0(name, ":", ref)
+    b <- paper_protocol$bounds[[ref]]
+    if (is.null(dcf:::memory_bounds_load(memory, task))) {
+      dcf:::memory_bounds_save(memory, task, b, settings = b$settings,
+                               n_evaluations = b$counts[["evaluations"]])
+    }
+  }
+  shipped <- paper_protocol$runs[paper_protocol$runs$stage == "reference", ]
+  shipped <- shipped[order(shipped$target, -shipped$final_mean), ]
+  best3 <- do.call(rbind, lapply(split(shipped, shipped$target), utils::head, 3))
+  ref_units <- units_of(right, "raw")
+  ref_units <- ref_units[ref_units$stage == "reference", ]
+  ref_units <- ref_units[paste(ref_units$target, ref_units$rep) %in%
+                           paste(best3$target, best3$rep), ]
+  stopifnot(nrow(ref_units) == 18L, all(ref_units$seed %in% best3$seed))
+  done <- dcf:::experiment_run_units(ref_units, job, memory)
+  runs <- dcf_runs(memory)
+  again <- runs$final_mean[match(done$run_id, runs$run_id)]
+  was <- best3$final_mean[match(done$seed, best3$seed)]
+  stopifnot(isTRUE(all.equal(again, was)))
+  message("the 18 reference runs end as in paper_protocol")
+}
+
+# Replicate by replicate: the guard with mismatched and with right references,
+# then the control under ML+TL, then under TL and ML.
+blocks <- list(
+  list(references = "mismatched", conditions = "auto"),
+  list(references = right, conditions = "auto"),
+  list(references = "mismatched", conditions = "ml+tl"),
+  list(references = "mismatched", conditions = c("tl", "ml"))
+)
+if ("runs" %in% stages) {
+  for (r in reps) {
+    for (b in blocks) {
+      u <- units_of(b$references, b$conditions)
+      u <- u[u$stage == "target" & u$rep == r, ]
+      dcf:::experiment_run_units(u, job, memory)
+      message(sprintf("%s: replicate %d of %s (%s) done", format(Sys.time()), r,
+                      paste(b$conditions, collapse = ", "),
+                      if (identical(b$references, "mismatched")) "mismatched" else "right"))
+    }
+  }
+}
+
+# The finished target runs as one experiment, with the guard's decisions.
+if ("save" %in% stages) {
+  parts <- lapply(blocks, function(b) {
+    u <- units_of(b$references, b$conditions)
+    u <- cbind(u, dcf:::experiment_existing(u, memory))
+    u <- u[u$stage == "reference" | u$status %in% "finished", ]
+    pairs <- dcf:::experiment_pairs(targets$name, b$references, memory, seed)
+    dcf:::new_dcf_experiment(name, pairs, b$conditions, 6, 6, budget, seed, u, memory,
+                             landscape_objective)
+  })
+  negative_transfer <- do.call(c, parts)
+  negative_transfer$runs <- negative_transfer$runs[negative_transfer$runs$stage == "target", ]
+  auto <- negative_transfer$runs[negative_transfer$runs$condition == "auto", ]
+  negative_transfer$guard <- do.call(rbind, lapply(seq_len(nrow(auto)), function(i) {
+    d <- dcf_guard_decisions(memory, auto$run_id[i])
+    if (nrow(d) == 0L) return(NULL)
+    cbind(auto[rep(i, nrow(d)), c("target", "pairing", "rep", "run_id")], d)
+  }))
+  rownames(negative_transfer$guard) <- NULL
+  # How many targets each condition, pairing and replicate covers.
+  x <- negative_transfer$runs
+  negative_transfer$coverage <- stats::aggregate(list(targets = x$target),
+                                                 x[c("condition", "pairing", "rep")], length)
+  negative_transfer$elapsed <- difftime(Sys.time(), started, units = "mins")
+  print(dcf_compare(c(paper_protocol, negative_transfer)))
+  save(negative_transfer, file = "data/negative_transfer.rda", compress = "xz")
+}
