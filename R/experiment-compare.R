@@ -288,7 +288,7 @@ comparison_print_block <- function(block) {
 #' @export
 plot.dcf_comparison <- function(x, type = c("box", "paired_tl", "paired_ml", "convergence",
                                              "control"), ...) {
-  type <- rlang::arg_match(type)
+  type <- arg_match_dcf(type)
   switch(type,
     box = comparison_plot_box(x),
     paired_tl = comparison_plot_paired(x, c("raw", "tl", "ml+tl")),
