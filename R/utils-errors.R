@@ -32,7 +32,7 @@ dcf_condition_table <- data.frame(
     "Bounds or a search box outside `0 <= lower < upper <= 1`, or of other parameters.",
     "A budget not built by `dcf_budget()`, or too small for the space.",
     "An objective that is not a function, or a malformed one.",
-    "A strategy (or experimental condition) other than raw, tl, ml, ml+tl.",
+    "A strategy (or experimental condition) other than raw, tl, ml, ml+tl, auto.",
     "A seed that is not `NULL` or a whole number.",
     "A memory URL that is malformed (e.g. a bare file name).",
     "The memory failed: an unknown run or task, a refused write, a value it can't store.",

@@ -104,7 +104,8 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
   hurt <- ctl$tests[ctl$tests$statistic == "mean", ]
   expect_equal(hurt$comparison, c("ML+TL < RAW", "AUTO < RAW"))
   expect_equal(hurt$p_value[1],
-               stats::wilcox.test(51:56, 61:66, paired = TRUE, alternative = "less")$p.value)
+               suppressWarnings(stats::wilcox.test(51:56, 61:66, paired = TRUE,
+                                                   alternative = "less"))$p.value)
   printed <- utils::capture.output(out <- cli::cli_fmt(print(cmp)))
   expect_true(any(grepl("Negative-transfer control", out)))
   expect_true(any(grepl("o1_ML\\+TL_o1_mismatched", printed)))
