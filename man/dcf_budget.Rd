@@ -33,6 +33,7 @@ dcf_budget(init = 12, infill = 40)
 }
 \seealso{
 Other optimisation: 
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}},

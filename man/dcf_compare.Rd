@@ -7,24 +7,37 @@
 dcf_compare(experiment)
 }
 \arguments{
-\item{experiment}{A \code{\link[=dcf_experiment]{dcf_experiment()}} result.}
+\item{experiment}{A \code{\link[=dcf_experiment]{dcf_experiment()}} result, or several combined with
+\link[=c.dcf_experiment]{c()} (for example \code{c(paper_protocol, negative_transfer)}).}
 }
 \value{
 A \code{dcf_comparison} object: \code{table} (one row per object and
 condition), \code{overall} (one row per condition), \code{tests} (one row per test
-and statistic), and \code{experiment}. It has \code{print()} and \code{plot()} methods;
-\code{plot(x, type = )} draws \code{"box"} (the paper's Fig. 7), \code{"paired_tl"} and
-\code{"paired_ml"} (Figs. 8 and 9), or \code{"convergence"}.
+and statistic), all for the right references; \code{control} (\code{NULL}, or a list
+of \code{table}, \code{overall} and \code{tests} for the mismatched references); and
+\code{experiment}. It has \code{print()} and \code{plot()} methods; \code{plot(x, type = )}
+draws \code{"box"} (the paper's Fig. 7), \code{"paired_tl"} and \code{"paired_ml"} (Figs.
+8 and 9), \code{"convergence"}, or \code{"control"} (each strategy's per-object gain
+over Raw with right and with mismatched references).
 }
 \description{
 The paper's analysis: per object and condition, the mean ± sd and median of
 the final performance over runs, the worst and the best run (Table II); the
 overall means and the mean of the worst runs; and paired Wilcoxon
 signed-rank tests over the per-object means and over the per-object worst
-runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML.
+runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML, and
+for the guarded strategy Auto > Raw and Auto vs ML+TL (two-sided).
+}
+\details{
+Runs of the negative-transfer control (\code{references = "mismatched"} in
+\code{\link[=dcf_experiment]{dcf_experiment()}}) form a block of their own, \code{control}, with the same
+table and overall means, and the tests that say whether a wrong reference
+hurts: each strategy < Raw, one-sided, over objects. Raw runs need no
+reference, so both blocks share them.
 }
 \seealso{
 Other experiment: 
+\code{\link{c.dcf_experiment}()},
 \code{\link{dcf_experiment}()},
 \code{\link{dcf_report}()}
 }

@@ -15,7 +15,8 @@ dcf_experiment(
   seed = 1,
   name = "dcf",
   reference_runs = runs,
-  settings = dcf_settings()
+  settings = dcf_settings(),
+  reps = seq_len(runs)
 )
 }
 \arguments{
@@ -24,10 +25,17 @@ dcf_experiment(
 \item{references}{Names of the known objects. Unnamed: each target's
 reference is its most similar one by shape (\code{\link[=dcf_similar]{dcf_similar()}}; needs the
 objects registered with \code{\link[=dcf_object]{dcf_object()}}). Named by target: the pairing
-given by a person (the paper's human-in-the-loop variant).}
+given by a person (the paper's human-in-the-loop variant). Or
+\code{"mismatched"}, the negative-transfer control for targets of
+\code{\link[=dcf_library]{dcf_library()}}: each target learns from a reference object of another
+family than its own and its right reference's, drawn from \code{seed}. The
+runs keep the seeds they have with the library's right pairing (the
+reference runs are the same ones), so the control differs from the
+protocol in the reference only; raw runs, which need no reference, are
+shared.}
 
 \item{conditions}{Strategies to compare, a subset of \code{"raw"}, \code{"tl"},
-\code{"ml"}, \code{"ml+tl"}.}
+\code{"ml"}, \code{"ml+tl"} and \code{"auto"} (see \code{\link[=dcf_optimize]{dcf_optimize()}}).}
 
 \item{runs}{Independent runs per target and condition.}
 
@@ -48,6 +56,11 @@ memory.}
 \item{reference_runs}{Raw runs per reference object.}
 
 \item{settings}{\code{\link[=dcf_settings]{dcf_settings()}} for every run.}
+
+\item{reps}{Which of the \code{runs} replicates of each target and condition to
+run and report (by default all of them). A subset keeps the seeds the
+replicates have in the whole protocol, so a protocol can be run, or
+reported, replicate by replicate.}
 }
 \value{
 A \code{dcf_experiment} object: the settings and a data frame \code{runs}
@@ -83,6 +96,7 @@ ex$runs
 }
 \seealso{
 Other experiment: 
+\code{\link{c.dcf_experiment}()},
 \code{\link{dcf_compare}()},
 \code{\link{dcf_report}()}
 }

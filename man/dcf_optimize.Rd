@@ -32,7 +32,8 @@ default bounds that normalisation refers to.}
 Defaults to the objective's expression.}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
-\code{"ml"} (meta-learning: reduced bounds) or \code{"ml+tl"}.}
+\code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the
+guarded ML+TL beyond the paper; see "Choosing a strategy".}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}}.}
 
@@ -83,6 +84,36 @@ the condition's field \code{evaluations}.
 A surrogate model that fails to fit makes mlrMBO propose a random point;
 that is recorded with the evaluation too.
 }
+\section{Choosing a strategy}{
+
+\itemize{
+\item \code{"raw"} learns nothing and risks nothing: the choice for a task unlike
+any in the memory.
+\item \code{"tl"}, \code{"ml"} and \code{"ml+tl"} are the paper's strategies, kept exactly as
+it defines them. They trust the reference completely: TL puts its 3 best
+parameter sets into the initial design, ML searches only inside its
+reduced bounds, ML+TL does both and gains most when the reference is
+right (on the landscape protocol 74.0 \% against Raw's 64.9 \%). When the
+reference is wrong they can lose to Raw, ML and ML+TL most, since the
+reduced box can leave the target's optimum out (see \link{negative_transfer}).
+Pick them to reproduce the paper, or when a person has checked the
+pairing.
+\item \code{"auto"} is ML+TL with a guard: some of the initial Latin hypercube
+points cover the whole space (insurance), the surrogate always models the
+whole space, and after the initial design the run checks what the target
+says. If the transferred points keep less than half of the score they had
+on the reference, or an insurance point beats everything in the reduced
+box, the reference is distrusted and the infill searches the whole space,
+as Raw does; otherwise it searches the reduced box, and widens a face of
+it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
+evaluations). Pick it when the reference is chosen automatically (by
+\code{\link[=dcf_similar]{dcf_similar()}}) or may be wrong. Its decisions are in \code{run$guard}, in
+\code{summary(run)}, and in the memory with the first evaluation each one
+shaped. What it gains and costs on the landscape protocol is in
+\link{negative_transfer} and \code{vignette("paper")}.
+}
+}
+
 \examples{
 \donttest{
 run <- dcf_optimize(toy_objective(), space = grasp_space(),
@@ -93,6 +124,7 @@ run
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}},
 \code{\link{dcf_settings}()}

@@ -29,6 +29,7 @@ dcf_report(paper_protocol, tempfile(fileext = ".html"))
 }
 \seealso{
 Other experiment: 
+\code{\link{c.dcf_experiment}()},
 \code{\link{dcf_compare}()},
 \code{\link{dcf_experiment}()}
 }

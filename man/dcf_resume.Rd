@@ -57,6 +57,7 @@ table(as.data.frame(run)$phase)
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_run}},
 \code{\link{dcf_settings}()}

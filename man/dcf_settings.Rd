@@ -68,6 +68,7 @@ dcf_settings(eqi_beta = 0.8)
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}}
