@@ -81,6 +81,7 @@ if ("knowledge" %in% stages) {
 }
 
 # Replicate by replicate: the guard with mismatched and with right references,
+# target by target (the poor pair first, so that its decisions come early),
 # then the control under ML+TL, then under TL and ML.
 blocks <- list(
   list(references = "mismatched", conditions = "auto"),
@@ -88,15 +89,18 @@ blocks <- list(
   list(references = "mismatched", conditions = "ml+tl"),
   list(references = "mismatched", conditions = c("tl", "ml"))
 )
+priority <- c("flange_hub", setdiff(targets$name, "flange_hub"))
 if ("runs" %in% stages) {
   for (r in reps) {
-    for (b in blocks) {
-      u <- units_of(b$references, b$conditions)
-      u <- u[u$stage == "target" & u$rep == r, ]
+    for (group in list(1:2, 3, 4)) {
+      u <- do.call(rbind, lapply(blocks[group], function(b) {
+        u <- units_of(b$references, b$conditions)
+        u[u$stage == "target" & u$rep == r, ]
+      }))
+      u <- u[order(match(u$target, priority)), ]
       dcf:::experiment_run_units(u, job, memory)
-      message(sprintf("%s: replicate %d of %s (%s) done", format(Sys.time()), r,
-                      paste(b$conditions, collapse = ", "),
-                      if (identical(b$references, "mismatched")) "mismatched" else "right"))
+      message(sprintf("%s: replicate %d of block(s) %s done", format(Sys.time()), r,
+                      paste(group, collapse = ", ")))
     }
   }
 }
