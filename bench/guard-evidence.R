@@ -6,7 +6,7 @@
 # For every target and every reference object, right or wrong: how much of
 # their reference score the reference's 3 best points keep on the target
 # (noise-free), how many of the target optimum's parameters the reference's
-# reduced box leaves out, and how often the guard's trust check, drawn 400
+# reduced box leaves out, and how often the guard's trust check, drawn 100
 # times on the real noisy objective as a run would draw it (4 Latin hypercube
 # points in the reduced box, 3 in the whole space, the 3 transferred points),
 # trusts the reference.
@@ -24,7 +24,7 @@ refs <- lib$name[lib$role == "reference"]
 g <- dcf:::guard_defaults
 wrong <- dcf:::mismatched_pairs(targets$name, 20190521)
 
-trust_check <- function(f, box, transfer_unit, reference_scores, n_draws = 400) {
+trust_check <- function(f, box, transfer_unit, reference_scores, n_draws = 100) {
   to_real <- function(u) dcf:::space_to_real(space, stats::setNames(u, ids))
   scaled <- function(n, lower, upper) {
     u <- lhs::maximinLHS(n, 9)

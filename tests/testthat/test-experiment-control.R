@@ -117,3 +117,16 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                                            class = "dcf_experiment")), type = "control"),
                class = "dcf_error_argument")
 })
+
+test_that("replicates outside the protocol fail before any run", {
+  memory <- local_memory()
+  expect_error(dcf_experiment("hammer_slim", c(hammer_slim = "hammer_claw"), runs = 2, reps = 3,
+                              memory = memory),
+               class = "dcf_error_argument")
+  expect_error(dcf_experiment("hammer_slim", c(hammer_slim = "hammer_claw"), runs = 2,
+                              reps = 1.5, memory = memory),
+               class = "dcf_error_argument")
+  expect_error(dcf_experiment("flange", "mismatched", memory = memory),
+               class = "dcf_error_reference")
+  expect_equal(nrow(dcf_runs(memory)), 0L)
+})
