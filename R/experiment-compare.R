@@ -31,12 +31,11 @@ experiment_truth <- function(units, memory, objective) {
     target <- units$target[i]
     f <- cache[[target]] %||% objective(target)
     cache[[target]] <- f
-    expected <- attr(f, "expected")
-    if (!is.function(expected) || is.na(units$run_id[i])) next
+    if (!is_objective(f) || is.null(f$expected) || is.na(units$run_id[i])) next
     result <- memory_run_info(memory, units$run_id[i])$result
     if (is.null(result)) next
-    out$final_expected[i] <- expected(result$real)
-    out$optimum[i] <- attr(f, "optimum_score") %||% NA_real_
+    out$final_expected[i] <- f$expected(result$real)
+    out$optimum[i] <- objective_optimum_score(f)
   }
   out
 }
@@ -59,11 +58,12 @@ experiment_convergence <- function(units, memory) {
 #' @export
 print.dcf_experiment <- function(x, ...) {
   tgt <- x$runs[x$runs$stage == "target", ]
-  cli::cli_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
-                "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
-                "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
+  cat_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
+          "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
+          "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
   means <- tapply(tgt$final_mean, factor(tgt$condition, levels = x$conditions), mean, na.rm = TRUE)
-  cli::cli_text("Mean final performance: {paste(names(means), vapply(means, fmt_num, character(1)), sep = ' ', collapse = ', ')}")
+  shown <- paste(names(means), vapply(means, fmt_num, character(1)), collapse = ", ")
+  cat_text("Mean final performance: {shown}")
   invisible(x)
 }
 
@@ -255,8 +255,8 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
 print.dcf_comparison <- function(x, ...) {
   comparison_print_block(x)
   if (!is.null(x$control)) {
-    cli::cli_text("")
-    cli::cli_rule("Negative-transfer control: mismatched references")
+    cat_text("")
+    cli::cat_rule("Negative-transfer control: mismatched references")
     comparison_print_block(x$control)
   }
   invisible(x)
@@ -271,14 +271,14 @@ comparison_print_block <- function(block) {
     worst = sprintf("%.1f", t$worst), best = sprintf("%.1f", t$best),
     check.names = FALSE
   )
-  cli::cli_text("Final performance (% success) by object and condition:")
+  cat_text("Final performance (% success) by object and condition:")
   print(shown, row.names = FALSE, right = FALSE)
-  cli::cli_text("")
-  cli::cli_text("Overall:")
+  cat_text("")
+  cat_text("Overall:")
   print(block$overall, row.names = FALSE, digits = 4)
   if (nrow(block$tests)) {
-    cli::cli_text("")
-    cli::cli_text("Paired Wilcoxon signed-rank tests over objects:")
+    cat_text("")
+    cat_text("Paired Wilcoxon signed-rank tests over objects:")
     print(block$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins",
                         "p_value")],
           row.names = FALSE, digits = 4)

@@ -56,8 +56,9 @@
 #' @returns A function `f(x, seed = NULL)` of a named numeric vector `x` (`p1` to `p9`, real
 #'   scale) that returns the score in \[0, 100\] with an attribute `"details"`: a list with
 #'   `seed`, `trials` (a data frame, one row per trial: `score`, `stage`, `reason` and the
-#'   grasp pose), `steps` (physics steps) and `cpu_seconds`. The function carries attributes
-#'   `space` ([grasp_space()]), `object`, `trials` and `seed`.
+#'   grasp pose), `steps` (physics steps) and `cpu_seconds`. It is a [dcf_objective()] with
+#'   the `space` [grasp_space()], the `object` (the OBJ file), `trials` and the id
+#'   `"grasp:<object>"`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -100,14 +101,14 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = TRUE, ...,
     eval_seed <- if (!is.null(seed)) seed else if (crn) base_seed + seen else base_seed + count - 1L
     grasp_evaluate(path, params, trials, eval_seed, scale, cache_dir, fidelity)
   }
-  structure(objective, space = grasp_space(), object = path, trials = as.integer(trials),
-            seed = base_seed)
+  dcf_objective(objective, grasp_space(), trials = trials, object = path,
+                id = paste0("grasp:", tools::file_path_sans_ext(basename(path))))
 }
 
 # One evaluation in the Python simulation, its outcome as a score with details.
 grasp_evaluate <- function(path, params, trials, seed, scale, cache_dir, fidelity,
                            call = rlang::caller_env()) {
-  binpick <- py_dcf("binpick")
+  binpick <- dcf_py_module("binpick")
   args <- c(list(path, as.list(params), trials = as.integer(trials),
                  seed = as.integer(seed), scale = scale, cache_dir = cache_dir), fidelity)
   res <- tryCatch(do.call(binpick$evaluate, args), error = function(e) {
@@ -152,7 +153,7 @@ grasp_trials_frame <- function(trials) {
 dcf_has_pybullet <- function() {
   if (is.null(the$has_pybullet)) {
     the$has_pybullet <- tryCatch(
-      isTRUE(py_dcf("binpick")$has_pybullet()),
+      isTRUE(dcf_py_module("binpick")$has_pybullet()),
       error = function(e) FALSE
     )
   }

@@ -34,17 +34,17 @@ guard_defaults <- list(
 )
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
-# reference's reduced box as the first search box, the reference's best points
-# (not clamped: the space is whole) with their scores on the reference.
-guard_plan <- function(plan, memory, reference, space, budget, seed, call = rlang::caller_env()) {
-  reduced <- reference_box(memory, reference, space, seed = seed, call = call)
-  best <- dcf_best_params(memory, reference, n = budget$transfer)
+# reference's reduced box (`reduced`, on this task's normalised scale) as the
+# first search box, the reference's best points (not clamped: the space is
+# whole) with their scores on the reference.
+guard_plan <- function(space, ref, reduced, budget, memory, notes = character()) {
+  best <- reference_best_params(memory, ref, n = budget$transfer)
   transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
   n <- nrow(transfer$points)
-  plan$transfer_unit <- transfer$points
-  plan$notes <- c(plan$notes, reduced$notes, transfer$notes)
+  plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
+                   notes = c(notes, transfer$notes))
   plan$guard <- c(guard_defaults, list(
-    reduced = reduced$box,
+    reduced = reduced,
     reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
   ))
   guard_components(plan)

@@ -106,8 +106,8 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
   expect_equal(hurt$p_value[1],
                suppressWarnings(stats::wilcox.test(51:56, 61:66, paired = TRUE,
                                                    alternative = "less"))$p.value)
-  printed <- utils::capture.output(out <- cli::cli_fmt(print(cmp)))
-  expect_true(any(grepl("Negative-transfer control", out)))
+  printed <- utils::capture.output(print(cmp))
+  expect_true(any(grepl("Negative-transfer control", printed)))
   expect_true(any(grepl("o1_ML\\+TL_o1_mismatched", printed)))
   p <- plot(cmp, type = "control")
   expect_s3_class(p, "ggplot")

@@ -36,14 +36,16 @@ test_that("fidelity settings are checked against the simulation's list", {
   expect_error(check_fidelity(list(4)), class = "dcf_error_argument")
   expect_error(check_fidelity(list(heap_size = -1)), class = "dcf_error_argument")
   skip_if_no_pybullet()
-  expect_setequal(grasp_fidelity_names, names(py_dcf("binpick")$FIDELITY))
+  expect_setequal(grasp_fidelity_names, names(dcf_py_module("binpick")$FIDELITY))
 })
 
 test_that("an evaluation scores picks and records every trial", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())
   f <- grasp_objective(local_box_obj(), trials = 3, seed = 7, heap_size = 4)
-  expect_equal(attr(f, "space"), grasp_space())
+  expect_equal(f$space, grasp_space())
+  expect_identical(f$trials, 3L)
+  expect_match(f$id, "^grasp:")
   score <- f(good_grasp_params())
   details <- attr(score, "details")
   expect_true(score >= 0 && score <= 100)

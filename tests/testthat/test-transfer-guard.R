@@ -93,7 +93,8 @@ test_that("an auto run designs, checks and records its decisions with the run", 
                       memory = memory, progress = FALSE)
   ev <- as.data.frame(run)
   units <- as.matrix(ev[ev$phase != "final", paste0(space_names(grasp_space()), "_unit")])
-  reduced <- dcf:::reference_box(memory, "g:ref", grasp_space())$box
+  stored <- memory_bounds_load(memory, "g:ref")
+  reduced <- box_between_spaces(bounds_to_box(stored), stored$space, grasp_space())
   inside <- function(u) all(u >= reduced$lower - 1e-9 & u <= reduced$upper + 1e-9)
   # Latin hypercube points in the reduced box, 3 in the whole space, then the
   # reference's best points as they are (one per reference run: 2 here).
@@ -120,12 +121,12 @@ test_that("an auto run designs, checks and records its decisions with the run", 
   box <- if (run$guard$action[1] == "trust") reduced else unit_box(grasp_space())
   expect_true(inside(units[11, ]) || run$guard$action[1] == "distrust")
   expect_true(all(units[11, ] >= box$lower - 1e-9 & units[11, ] <= box$upper + 1e-9))
-  utils::capture.output(out <- cli::cli_fmt(print(summary(run))))
+  out <- utils::capture.output(print(summary(run)))
   expect_true(any(grepl("Guard decisions", out)))
   expect_true(any(grepl("after evaluation 10", out)))
   # What the run recorded lets a resume rebuild the guard.
   info <- memory_run_info(memory, run$run_id)
-  plan <- resumed_plan(info)
+  plan <- plan_from_record(info)
   expect_equal(plan$guard$reduced, reduced, tolerance = 1e-9)
   expect_equal(plan$guard$reference_scores, best$final_mean)
   expect_true(is.function(plan$hooks$after_design))
