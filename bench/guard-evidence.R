@@ -52,7 +52,8 @@ for (i in seq_len(nrow(targets))) {
     task <- paste0("paper:", r)
     best <- dcf_best_params(memory, task, n = 3)
     tu <- as.matrix(best[paste0(ids, "_unit")])
-    box <- dcf:::reference_box(memory, task, space)$box
+    stored <- dcf:::memory_bounds_load(memory, task)
+    box <- dcf:::box_between_spaces(dcf:::bounds_to_box(stored), stored$space, space)
     exp_t <- apply(best[ids], 1, function(x) expected(stats::setNames(as.numeric(x), ids)))
     trusted <- trust_check(f, box, tu, best$final_mean)
     rows[[length(rows) + 1L]] <- data.frame(
