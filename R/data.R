@@ -119,8 +119,11 @@
 #'   number of targets each `condition`, `pairing` and `rep` covers (see
 #'   Source).
 #' @source `data-raw/negative-transfer.R`, run on this project's shared
-#'   2-core machine, which allowed fewer replicates than the protocol's 6: see
-#'   `coverage`. The script resumes to complete them.
+#'   2-core machine, which allowed only part of the protocol: the guarded
+#'   strategy on 6 of the 10 targets (the poor pair first), replicate 1, with
+#'   the right and the mismatched references; the control runs of TL, ML and
+#'   ML+TL are not in it yet (see `coverage`). The script resumes to complete
+#'   the protocol.
 #' @seealso `vignette("paper", package = "dcf")`, section "When the reference
 #'   is wrong".
 #' @examples

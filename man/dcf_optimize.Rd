@@ -97,7 +97,8 @@ parameter sets into the initial design, ML searches only inside its
 reduced bounds, ML+TL does both and gains most when the reference is
 right (on the landscape protocol 74.0 \% against Raw's 64.9 \%). When the
 reference is wrong they can lose to Raw, ML and ML+TL most, since the
-reduced box can leave the target's optimum out (see \link{negative_transfer}).
+reduced box can leave the target's optimum out (on the landscape's poor
+pair ML+TL ends 3 points below Raw; \link{negative_transfer} is the control).
 Pick them to reproduce the paper, or when a person has checked the
 pairing.
 \item \code{"auto"} is ML+TL with a guard: some of the initial Latin hypercube

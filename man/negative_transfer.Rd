@@ -15,8 +15,11 @@ Source).
 }
 \source{
 \code{data-raw/negative-transfer.R}, run on this project's shared
-2-core machine, which allowed fewer replicates than the protocol's 6: see
-\code{coverage}. The script resumes to complete them.
+2-core machine, which allowed only part of the protocol: the guarded
+strategy on 6 of the 10 targets (the poor pair first), replicate 1, with
+the right and the mismatched references; the control runs of TL, ML and
+ML+TL are not in it yet (see \code{coverage}). The script resumes to complete
+the protocol.
 }
 \usage{
 negative_transfer
