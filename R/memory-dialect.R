@@ -43,15 +43,17 @@ memory_dialects <- list(
   postgres = list(
     connection_class = "PqConnection",
     connect = function(spec) {
-      if (!requireNamespace("RPostgres", quietly = TRUE)) {
+      if (!without_timezone_probe(requireNamespace("RPostgres", quietly = TRUE))) {
         dcf_abort(c("A PostgreSQL memory needs the package {.pkg RPostgres}.",
                     i = "Install it with {.code install.packages(\"RPostgres\")}."),
                   class = "memory_connect")
       }
       # Fixed time zones: RPostgres would otherwise ask the system for one at every
       # connection.
-      do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
-                                     timezone = "UTC", timezone_out = "UTC"), spec$args))
+      without_timezone_probe(
+        do.call(DBI::dbConnect, c(list(RPostgres::Postgres(), bigint = "integer",
+                                       timezone = "UTC", timezone_out = "UTC"), spec$args))
+      )
     },
     # Quiet: "relation already exists, skipping" is no news.
     configure = function(memory) DBI::dbExecute(memory$con, "SET client_min_messages TO warning"),

@@ -15,14 +15,16 @@ dcf_condition_table <- data.frame(
     "dcf_error_memory", "dcf_error_memory_connect", "dcf_error_memory_query",
     "dcf_error_schema",
     "dcf_error_reference", "dcf_error_resume", "dcf_error_evaluation", "dcf_error_python",
-    "dcf_error_pybullet",
-    "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate"
+    "dcf_error_pybullet", "dcf_error_run_busy", "dcf_error_objective_mismatch",
+    "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
+    "dcf_warning_password"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 8),
     "dcf_error", rep("dcf_error_memory", 3),
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
-    NA, "dcf_warning", "dcf_warning"
+    "dcf_error", "dcf_error_objective",
+    NA, "dcf_warning", "dcf_warning", "dcf_warning"
   ),
   raised = c(
     "Every error dcf raises.",
@@ -44,9 +46,13 @@ dcf_condition_table <- data.frame(
     "An evaluation failed under `on_error = \"stop\"`, or the simulation failed.",
     "Python (or a Python module dcf needs) can't be started or imported.",
     "The bin-picking simulation needs pybullet, which can't be imported.",
+    paste("A run belongs to a live process (a resume refused), or this process lost it to",
+          "another one (it stops and leaves the run's status alone); names the owner."),
+    "A run is resumed with another objective than the one it recorded.",
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
-    "Algorithm 1 kept a parameter's old bounds: the new ones would have no width."
+    "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",
+    "A memory URL on the command line holds a password, which other users can see."
   ),
   stringsAsFactors = FALSE
 )

@@ -40,9 +40,12 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_evaluation} < \code{dcf_error} \tab An evaluation failed under \code{on_error = "stop"}, or the simulation failed. \cr
    \code{dcf_error_python} < \code{dcf_error} \tab Python (or a Python module dcf needs) can't be started or imported. \cr
    \code{dcf_error_pybullet} < \code{dcf_error_python} < \code{dcf_error} \tab The bin-picking simulation needs pybullet, which can't be imported. \cr
+   \code{dcf_error_run_busy} < \code{dcf_error} \tab A run belongs to a live process (a resume refused), or this process lost it to another one (it stops and leaves the run's status alone); names the owner. \cr
+   \code{dcf_error_objective_mismatch} < \code{dcf_error_objective} < \code{dcf_error_argument} < \code{dcf_error} \tab A run is resumed with another objective than the one it recorded. \cr
    \code{dcf_warning} \tab Every warning dcf raises. \cr
    \code{dcf_warning_memory} < \code{dcf_warning} \tab A stopped run could not be marked as stopped in the memory. \cr
    \code{dcf_warning_bounds_degenerate} < \code{dcf_warning} \tab Algorithm 1 kept a parameter's old bounds: the new ones would have no width. \cr
+   \code{dcf_warning_password} < \code{dcf_warning} \tab A memory URL on the command line holds a password, which other users can see. \cr
 }
 }
 \examples{

@@ -16,6 +16,7 @@ dcf_experiment(
   name = "dcf",
   reference_runs = runs,
   settings = dcf_settings(),
+  stale_after = 600,
   reps = seq_len(runs)
 )
 }
@@ -57,6 +58,10 @@ memory.}
 
 \item{settings}{\code{\link[=dcf_settings]{dcf_settings()}} for every run.}
 
+\item{stale_after}{Seconds without a heartbeat after which another process
+takes over a unit (and its run); see \code{\link[=dcf_heartbeat]{dcf_heartbeat()}} for objectives
+whose evaluations take longer.}
+
 \item{reps}{Which of the \code{runs} replicates of each target and condition to
 run and report (by default all of them). A subset keeps the seeds the
 replicates have in the whole protocol, so a protocol can be run, or
@@ -84,6 +89,15 @@ worker opens its own connection to \code{memory}, which must then be a file or a
 server, not \verb{sqlite::memory:}. Re-running the same call skips finished runs
 and resumes interrupted ones. Progress is reported through progressr when it
 is installed (wrap the call in \code{progressr::with_progress()}).
+
+Several processes, on one machine or many, may run the same call on one
+shared memory (PostgreSQL): each unit (a run, or a reference's bounds
+reduction) is claimed in the memory before it runs, so the processes split
+the units and none runs twice. A process that finds every remaining unit
+claimed by others waits for them; a claim whose owner is gone (its process
+died on this host, or it has been silent for \code{stale_after} seconds) is
+taken over, and its run resumed. Every call returns the whole protocol. See
+\code{vignette("shared-memory")} for a cluster of machines.
 }
 \examples{
 \donttest{

@@ -37,6 +37,7 @@ dcf_guard_decisions(memory, run$run_id)
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_heartbeat}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}},

@@ -69,6 +69,7 @@ dcf_settings(eqi_beta = 0.8)
 Other optimisation: 
 \code{\link{dcf_budget}()},
 \code{\link{dcf_guard_decisions}()},
+\code{\link{dcf_heartbeat}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}}
