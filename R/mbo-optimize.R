@@ -26,6 +26,33 @@
 #' A surrogate model that fails to fit makes mlrMBO propose a random point;
 #' that is recorded with the evaluation too.
 #'
+#' @section Choosing a strategy:
+#' * `"raw"` learns nothing and risks nothing: the choice for a task unlike
+#'   any in the memory.
+#' * `"tl"`, `"ml"` and `"ml+tl"` are the paper's strategies, kept exactly as
+#'   it defines them. They trust the reference completely: TL puts its 3 best
+#'   parameter sets into the initial design, ML searches only inside its
+#'   reduced bounds, ML+TL does both and gains most when the reference is
+#'   right (on the landscape protocol 74.0 % against Raw's 64.9 %). When the
+#'   reference is wrong they can lose to Raw, ML and ML+TL most, since the
+#'   reduced box can leave the target's optimum out (on the landscape's poor
+#'   pair ML+TL ends 3 points below Raw; [negative_transfer] is the control).
+#'   Pick them to reproduce the paper, or when a person has checked the
+#'   pairing.
+#' * `"auto"` is ML+TL with a guard: some of the initial Latin hypercube
+#'   points cover the whole space (insurance), the surrogate always models the
+#'   whole space, and after the initial design the run checks what the target
+#'   says. If the transferred points keep less than half of the score they had
+#'   on the reference, or an insurance point beats everything in the reduced
+#'   box, the reference is distrusted and the infill searches the whole space,
+#'   as Raw does; otherwise it searches the reduced box, and widens a face of
+#'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
+#'   evaluations). Pick it when the reference is chosen automatically (by
+#'   [dcf_similar()]) or may be wrong. Its decisions are in `run$guard`, in
+#'   `summary(run)`, and in the memory with the first evaluation each one
+#'   shaped. What it gains and costs on the landscape protocol is in
+#'   [negative_transfer] and `vignette("paper")`.
+#'
 #' @param objective A [dcf_objective()], or a bare function taking a named
 #'   numeric vector of parameters on the real scale and returning one finite
 #'   number to maximise (for grasping, the percentage of successes). It may
@@ -42,7 +69,8 @@
 #' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
 #'   Defaults to the objective's id, or else its expression.
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
-#'   `"ml"` (meta-learning: reduced bounds) or `"ml+tl"`.
+#'   `"ml"` (meta-learning: reduced bounds), `"ml+tl"`, or `"auto"`, the
+#'   guarded ML+TL beyond the paper; see "Choosing a strategy".
 #' @param budget A [dcf_budget()].
 #' @param seed A whole number; the same seed gives the same run. `NULL` draws
 #'   one from the session's random stream; either way it is recorded.
@@ -109,7 +137,9 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
 #' @importFrom rlang %||%
 NULL
 
-dcf_strategies <- c("raw", "tl", "ml", "ml+tl")
+# The paper's strategies, then the ones beyond it.
+paper_strategies <- c("raw", "tl", "ml", "ml+tl")
+dcf_strategies <- c(paper_strategies, "auto")
 
 check_strategy <- function(strategy, call = rlang::caller_env()) {
   ok <- is.character(strategy) && length(strategy) == 1L && strategy %in% dcf_strategies
@@ -146,6 +176,11 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
   ctx$on_error <- on_error
   ctx$settings <- settings
   ctx$control <- mbo_control(settings)
+  # The box infill proposals come from: the search domain unless a strategy's
+  # component narrows it during the run (the control shares this environment).
+  ctx$search <- new.env(parent = emptyenv())
+  ctx$control$dcf.search <- ctx$search
+  ctx$guard_log <- list()
   ctx$param_set <- mbo_param_set(space, plan$box)
   ctx$learner <- mbo_learner(ctx$control, ctx$param_set, settings)
   ctx$records <- list()
@@ -195,7 +230,7 @@ next_step <- function(ctx) {
   records <- ctx$records
   iteration <- length(records) + 1L
   phases <- vapply(records, function(r) r$phase, character(1))
-  design <- ctx$design %||% (ctx$design <- initial_design(ctx))
+  design <- ctx$design %||% (ctx$design <- run_design(ctx))
   step <- function(phase, unit, details = NULL) {
     list(iteration = iteration, phase = phase, unit = unit[ctx$plan$ids], details = details)
   }
@@ -203,8 +238,9 @@ next_step <- function(ctx) {
     return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids])))
   }
   if (sum(phases == "infill") < ctx$budget$infill) {
+    decided <- strategy_decisions(ctx)
     proposal <- with_step_seed(ctx$seed, iteration, propose_point(init_surrogate(ctx)))
-    return(step("infill", proposal$x, proposal$details))
+    return(step("infill", proposal$x, c(proposal$details, decided)))
   }
   if (sum(phases == "final") < ctx$budget$final) {
     done_final <- records[phases == "final"]
@@ -224,14 +260,41 @@ proposal_details <- function(details) {
   details[setdiff(names(details), "objective")]
 }
 
-# The initial design: a maximin Latin hypercube drawn with the run's seed
-# (step 0), then the transferred points.
+# The initial design, drawn with the run's seed (step 0): a strategy's own
+# (see transfer-guard.R) or the paper's.
+run_design <- function(ctx) {
+  design <- ctx$plan$hooks$design %||% initial_design
+  with_step_seed(ctx$seed, 0L, design(ctx))
+}
+
+# What a strategy's components decide before an infill proposal; it goes with
+# that proposal's details. They decide from the recorded evaluations only, so
+# a context rebuilt from the memory (a resume, an ask) decides the same: the
+# check after the design runs once per context, the others at their own
+# checkpoints.
+strategy_decisions <- function(ctx) {
+  decided <- NULL
+  if (!isTRUE(ctx$design_checked)) {
+    ctx$design_checked <- TRUE
+    decided <- run_hook(ctx, "after_design")
+  }
+  c(decided, run_hook(ctx, "before_infill"))
+}
+
+# A strategy's component of the loop, when its plan has one.
+run_hook <- function(ctx, name) {
+  hook <- ctx$plan$hooks[[name]]
+  if (is.function(hook)) hook(ctx) else NULL
+}
+
+# The paper's initial design: a maximin Latin hypercube in the search box, then
+# the transferred points.
 initial_design <- function(ctx) {
   box <- ctx$plan$box
   ids <- ctx$plan$ids
   transfer <- ctx$plan$transfer_unit
   n_lhs <- ctx$budget$init - nrow(transfer)
-  u <- with_step_seed(ctx$seed, 0L, lhs::maximinLHS(n_lhs, length(ids)))
+  u <- lhs::maximinLHS(n_lhs, length(ids))
   lhs_points <- as.data.frame(sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`))
   names(lhs_points) <- ids
   design <- rbind(lhs_points, as.data.frame(transfer)[ids])

@@ -22,7 +22,8 @@ run_record <- function(ctx) {
     trials = ctx$objective$trials,
     objective = ctx$objective_id %||% ctx$objective$id,
     notes = ctx$plan$notes,
-    settings = mbo_settings_record(ctx$settings, ctx$control, ctx$learner)
+    settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),
+                 guard_record(ctx$plan))
   )
 }
 

@@ -14,7 +14,8 @@ new_dcf_run <- function(ctx, result) {
         final = result[c("unit", "real", "predicted", "predicted_se", "final_mean", "final_sd")],
         model = result$model,
         control = ctx$control,
-        settings = ctx$settings
+        settings = ctx$settings,
+        guard = guard_decisions(ctx$guard_log)
       )
     ),
     class = "dcf_run"
@@ -123,7 +124,7 @@ summary.dcf_run <- function(object, ...) {
   structure(
     list(run_id = object$run_id, task = object$task, strategy = object$strategy,
          reference = object$reference, seed = object$seed,
-         by_phase = by_phase, final = object$final,
+         by_phase = by_phase, final = object$final, guard = object$guard,
          best_observed = max(ev$raw[ev$phase != "final"], na.rm = TRUE),
          settings = object$mbo_settings),
     class = "dcf_run_summary"
@@ -143,6 +144,10 @@ print.dcf_run_summary <- function(x, ...) {
     "*" = "final point predicted {fmt_num(x$final$predicted)}, evaluated {fmt_num(x$final$final_mean)} on average",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}"
   ))
+  if (NROW(x$guard)) {
+    cat_text("Guard decisions:")
+    cli::cat_bullet(sprintf("after evaluation %d: %s", x$guard$after, x$guard$text))
+  }
   invisible(x)
 }
 

@@ -4,8 +4,9 @@
 # run starts (plan_strategy()) or resumes (plan_from_record()).
 
 # A strategy is a set of components, each learnt from the reference.
+# "auto" is ML+TL guarded (R/transfer-guard.R).
 strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
-                            `ml+tl` = c("box", "transfer"))
+                            `ml+tl` = c("box", "transfer"), auto = c("box", "transfer", "guard"))
 
 # The one constructor of a plan: the search box on the task's normalised scale (all of
 # [0, 1] by default), the forced points (normalised, one column per parameter), the
@@ -37,6 +38,7 @@ plan_strategy <- function(strategy, ref, space, budget, memory, call = rlang::ca
   if ("box" %in% components) {
     box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
+  if ("guard" %in% components) return(guard_plan(space, ref, box, budget, memory, notes))
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)
     transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)
@@ -51,8 +53,10 @@ plan_strategy <- function(strategy, ref, space, budget, memory, call = rlang::ca
 plan_from_record <- function(info) {
   transfer <- info$transfer
   transfer_unit <- if (NROW(transfer) > 0L) space_to_unit(info$space, as.data.frame(transfer))
-  new_plan(info$space, box = info$bounds, transfer_unit = transfer_unit,
-           reference = info$reference, notes = info$notes %||% info$settings$plan_notes)
+  plan <- new_plan(info$space, box = info$bounds, transfer_unit = transfer_unit,
+                   reference = info$reference, notes = info$notes %||% info$settings$plan_notes)
+  if (!is.null(info$settings$guard)) plan <- guard_resumed_plan(plan, info$settings$guard)
+  plan
 }
 
 unit_box <- function(space) {

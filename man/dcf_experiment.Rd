@@ -16,7 +16,8 @@ dcf_experiment(
   name = "dcf",
   reference_runs = runs,
   settings = dcf_settings(),
-  stale_after = 600
+  stale_after = 600,
+  reps = seq_len(runs)
 )
 }
 \arguments{
@@ -25,10 +26,17 @@ dcf_experiment(
 \item{references}{Names of the known objects. Unnamed: each target's
 reference is its most similar one by shape (\code{\link[=dcf_similar]{dcf_similar()}}; needs the
 objects registered with \code{\link[=dcf_object]{dcf_object()}}). Named by target: the pairing
-given by a person (the paper's human-in-the-loop variant).}
+given by a person (the paper's human-in-the-loop variant). Or
+\code{"mismatched"}, the negative-transfer control for targets of
+\code{\link[=dcf_library]{dcf_library()}}: each target learns from a reference object of another
+family than its own and its right reference's, drawn from \code{seed}. The
+runs keep the seeds they have with the library's right pairing (the
+reference runs are the same ones), so the control differs from the
+protocol in the reference only; raw runs, which need no reference, are
+shared.}
 
 \item{conditions}{Strategies to compare, a subset of \code{"raw"}, \code{"tl"},
-\code{"ml"}, \code{"ml+tl"}.}
+\code{"ml"}, \code{"ml+tl"} and \code{"auto"} (see \code{\link[=dcf_optimize]{dcf_optimize()}}).}
 
 \item{runs}{Independent runs per target and condition.}
 
@@ -53,6 +61,11 @@ memory.}
 \item{stale_after}{Seconds without a heartbeat after which another process
 takes over a unit (and its run); see \code{\link[=dcf_heartbeat]{dcf_heartbeat()}} for objectives
 whose evaluations take longer.}
+
+\item{reps}{Which of the \code{runs} replicates of each target and condition to
+run and report (by default all of them). A subset keeps the seeds the
+replicates have in the whole protocol, so a protocol can be run, or
+reported, replicate by replicate.}
 }
 \value{
 A \code{dcf_experiment} object: the settings and a data frame \code{runs}
@@ -97,6 +110,7 @@ ex$runs
 }
 \seealso{
 Other experiment: 
+\code{\link{c.dcf_experiment}()},
 \code{\link{dcf_compare}()},
 \code{\link{dcf_report}()}
 }

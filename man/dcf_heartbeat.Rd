@@ -33,6 +33,7 @@ slow(c(a = 1, b = 2))
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_resume}()},
 \code{\link{dcf_run}},

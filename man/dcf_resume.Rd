@@ -73,6 +73,7 @@ table(as.data.frame(run)$phase)
 \seealso{
 Other optimisation: 
 \code{\link{dcf_budget}()},
+\code{\link{dcf_guard_decisions}()},
 \code{\link{dcf_heartbeat}()},
 \code{\link{dcf_optimize}()},
 \code{\link{dcf_run}},
