@@ -82,8 +82,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
     asktell_finish(ctx)
   }
   seed <- seed %||% draw_seed()
-  plan <- plan_strategy(strategy, task = task, reference = reference, object = object,
-                        space = space, budget = budget, memory = memory, seed = seed)
+  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed)
   ctx <- new_run_context(NULL, space, task, strategy, budget, seed, FALSE, memory, plan,
                          object, "impute", settings)
   ctx$run_id <- record_run_start(ctx)

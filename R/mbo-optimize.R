@@ -120,14 +120,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   check_memory_arg(memory)
 
   seed <- seed %||% draw_seed()
-  ref <- NULL
-  if (strategy != "raw") {
-    ref <- resolve_reference(memory, task, reference, object, strategy = strategy)
-    if ("box" %in% strategy_components[[strategy]] && is.null(ref$bounds)) {
-      ref <- reference_reduce_bounds(memory, ref, seed)
-    }
-  }
-  plan <- plan_strategy(strategy, ref, space, budget, memory)
+  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed)
   ctx <- new_run_context(objective, space, task, strategy, budget, seed, progress,
                          memory, plan, object, on_error, settings)
   ctx$objective_id <- objective_id

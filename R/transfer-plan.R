@@ -26,6 +26,22 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
        notes = as.character(unlist(notes)))
 }
 
+# The plan of a new run, for dcf_optimize() and dcf_ask() alike: the reference
+# resolved, its bounds reduced when a strategy with a box needs them and the
+# memory has none yet (an explicit step, noted in the run), then the
+# strategy's components.
+plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
+                         call = rlang::caller_env()) {
+  ref <- NULL
+  if (strategy != "raw") {
+    ref <- resolve_reference(memory, task, reference, object, strategy = strategy, call = call)
+    if ("box" %in% strategy_components[[strategy]] && is.null(ref$bounds)) {
+      ref <- reference_reduce_bounds(memory, ref, seed)
+    }
+  }
+  plan_strategy(strategy, ref, space, budget, memory, call = call)
+}
+
 # The plan of a new run: the components of its strategy, learnt from the reference that
 # resolve_reference() found. Planning only reads the memory: the reference's reduced bounds
 # must be there (dcf_optimize() reduces them first, as a step of its own, when needed).
