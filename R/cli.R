@@ -217,6 +217,21 @@ cli_memory <- function(url) {
   dcf_memory(url)
 }
 
+# The memory of --memory for commands that read what is already there (tell, status): a
+# SQLite file that does not exist, or is empty, is refused before anything is created (opening
+# it would make an empty memory, and report the run unknown from it).
+cli_existing_memory <- function(url) {
+  url <- url %||% memory_default_url(create = FALSE)
+  spec <- memory_parse_url(url, call = NULL)
+  missing <- identical(spec$dialect, "sqlite") && !identical(spec$path, ":memory:") &&
+    !isTRUE(file.size(spec$path) > 0)
+  if (missing) {
+    dcf_abort("There is no memory at {.file {spec$path}}: {.arg --memory} must name an existing one.",
+              class = "memory_missing", call = NULL)
+  }
+  cli_memory(url)
+}
+
 cli_resume <- function(args) {
   opts <- cli_parse(list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id"),
@@ -377,6 +392,10 @@ cli_ask_options <- function() {
                           help = "final evaluations [10]"),
     optparse::make_option("--transfer", type = "integer", default = NULL,
                           help = "transferred points [3]"),
+    optparse::make_option("--objective", default = NULL,
+                          help = "name of the black box, recorded with the run"),
+    optparse::make_option("--trials", type = "integer", default = NULL,
+                          help = "trials (e.g. grasps) per evaluation, recorded with the run"),
     optparse::make_option("--format", default = "json", help = "json or env [%default]"),
     cli_memory_option()
   )
@@ -386,9 +405,12 @@ cli_ask <- function(args) {
   opts <- cli_parse(cli_ask_options(), args, "ask")
   cli_require(opts, "task")
   format <- cli_format(opts$format, c("json", "env"))
-  for (name in c("seed", "init", "infill", "final", "transfer")) cli_integer(opts, name)
+  for (name in c("seed", "init", "infill", "final", "transfer", "trials")) cli_integer(opts, name)
   ask <- list(task = opts$task, reference = opts$reference, object = opts$object,
-              seed = opts$seed)
+              seed = opts$seed, objective_id = opts$objective, trials = opts$trials)
+  if (!is.null(opts$trials) && opts$trials < 1) {
+    dcf_abort("{.arg --trials} must be at least 1.", class = "argument", call = NULL)
+  }
   if (!is.null(opts$strategy)) ask$strategy <- check_strategy(opts$strategy, call = NULL)
   if (!is.null(opts$space)) ask$space <- cli_space(opts$space)
   sizes <- opts[intersect(c("init", "infill", "final", "transfer"), names(opts))]
@@ -491,7 +513,7 @@ cli_tell <- function(args) {
     }
   }
   details <- if (!is.null(opts$details)) cli_details(opts$details)
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- if (is.null(score)) {
     dcf_abandon(opts$run, opts$iteration, reason = opts$abandon, phase = opts$phase,
@@ -527,7 +549,7 @@ cli_status <- function(args) {
   ), args, "status")
   cli_require(opts, "run")
   cli_integer(opts, "run")
-  memory <- dcf_memory(opts$memory)
+  memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- dcf_status(opts$run, memory)
   print(status)

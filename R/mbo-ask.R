@@ -31,6 +31,10 @@
 #'
 #' @param task Name of the task.
 #' @param seed A whole number, or `NULL` to draw one (recorded with the run).
+#' @param objective_id A string naming the black box (the cell, its program and version),
+#'   recorded with the run as [dcf_optimize()] records its objective's id; `NULL`: unknown.
+#' @param trials Trials (e.g. grasps) per evaluation, recorded with the run as
+#'   [dcf_optimize()] records a [dcf_objective()]'s; `NA`: unknown.
 #' @param memory The [dcf_memory()] that holds the run.
 #' @inheritParams dcf_optimize
 #' @returns `dcf_ask()`: a `dcf_proposal`, a list with `run_id`, `task`, `iteration`,
@@ -55,6 +59,7 @@
 #' }
 dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_space(),
                     budget = dcf_budget(), seed = NULL, object = NULL,
+                    objective_id = NULL, trials = NA,
                     settings = dcf_settings(), memory = dcf_memory()) {
   check_string(task)
   strategy <- check_strategy(strategy)
@@ -63,11 +68,14 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   check_budget(budget, space)
   check_seed(seed)
   check_string(object, allow_null = TRUE)
+  check_string(objective_id, allow_null = TRUE)
+  if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
   check_settings(settings)
   check_asktell_memory(memory)
   given <- list(strategy = if (!missing(strategy)) strategy, reference = reference,
                 space = if (!missing(space)) space, budget = if (!missing(budget)) budget,
-                seed = seed, object = object)
+                seed = seed, object = object, objective_id = objective_id,
+                trials = if (!is.na(trials)) as.integer(trials))
 
   local_infill_optimizer()
   local_quiet_mlr()
@@ -85,6 +93,8 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed)
   ctx <- new_run_context(NULL, space, task, strategy, budget, seed, FALSE, memory, plan,
                          object, "impute", settings)
+  ctx$objective_id <- objective_id
+  ctx$trials <- as.integer(trials)
   ctx$run_id <- record_run_start(ctx)
   ask_step(ctx)
 }
@@ -107,6 +117,8 @@ asktell_context <- function(memory, run_id, call = rlang::caller_env()) {
   }
   ctx <- resumed_context(info, objective = NULL, memory = memory, progress = FALSE,
                          on_error = "impute")
+  ctx$objective_id <- info$objective
+  ctx$trials <- info$trials
   ctx$records <- evaluation_records(memory_run_evaluations(memory, run_id, call = call),
                                     info$space)
   ctx
@@ -120,7 +132,10 @@ check_open_run_agrees <- function(ctx, given, call = rlang::caller_env()) {
     space = !is.null(given$space) && !isTRUE(all.equal(unclass(given$space), unclass(ctx$space))),
     budget = !is.null(given$budget) && !identical(unclass(given$budget), unclass(ctx$budget)),
     seed = !is.null(given$seed) && !identical(as.integer(given$seed), ctx$seed),
-    object = !is.null(given$object) && !identical(given$object, ctx$object)
+    object = !is.null(given$object) && !identical(given$object, ctx$object),
+    objective_id = !is.null(given$objective_id) &&
+      !identical(given$objective_id, ctx$objective_id),
+    trials = !is.null(given$trials) && !identical(given$trials, as.integer(ctx$trials))
   )
   if (any(differs)) {
     dcf_abort(c("Task {.val {ctx$task}} has an open run ({ctx$run_id}) with another {.arg {names(differs)[differs]}}.",

@@ -19,7 +19,8 @@ run_record <- function(ctx) {
     budget = ctx$budget,
     bounds = ctx$plan$box,
     transfer = transfer_frame(ctx),
-    trials = ctx$objective$trials,
+    # An ask/tell run has no objective in the process: it records what it was told.
+    trials = ctx$objective$trials %||% ctx$trials,
     objective = ctx$objective_id %||% ctx$objective$id,
     notes = ctx$plan$notes,
     settings = c(mbo_settings_record(ctx$settings, ctx$control, ctx$learner),

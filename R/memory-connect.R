@@ -64,11 +64,12 @@ memory_default <- function() {
   memory
 }
 
-memory_default_url <- function() {
+# `create = FALSE` only names the file, for callers that must not create anything.
+memory_default_url <- function(create = TRUE) {
   env <- Sys.getenv("DCF_MEMORY_URL", "")
   if (nzchar(env)) return(env)
   dir <- tools::R_user_dir("dcf", "data")
-  dir.create(dir, recursive = TRUE, showWarnings = FALSE)
+  if (create) dir.create(dir, recursive = TRUE, showWarnings = FALSE)
   paste0("sqlite://", normalizePath(file.path(dir, "memory.sqlite"), mustWork = FALSE))
 }
 

@@ -17,7 +17,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_reference", "dcf_error_resume", "dcf_error_evaluation", "dcf_error_python",
     "dcf_error_pybullet", "dcf_error_run_busy", "dcf_error_objective_mismatch",
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
-    "dcf_error_proposal_phase", "dcf_error_dashboard",
+    "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password"
   ),
@@ -26,7 +26,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_memory", 3),
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
-    "dcf_error", rep("dcf_error_proposal", 3), "dcf_error",
+    "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     NA, "dcf_warning", "dcf_warning", "dcf_warning"
   ),
   raised = c(
@@ -59,6 +59,8 @@ dcf_condition_table <- data.frame(
     "A tell of an iteration that is already told or abandoned.",
     "A tell with another phase than the asked point's.",
     "The dashboard can't start (shiny is missing).",
+    paste("A command that reads an existing memory (`dcf tell`, `dcf status`) is given a SQLite",
+          "file that does not exist or is empty."),
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",

@@ -14,6 +14,8 @@ dcf_ask(
   budget = dcf_budget(),
   seed = NULL,
   object = NULL,
+  objective_id = NULL,
+  trials = NA,
   settings = dcf_settings(),
   memory = dcf_memory()
 )
@@ -55,6 +57,12 @@ space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
 \item{object}{Name of the object this task is about (a registered
 \code{\link[=dcf_object]{dcf_object()}}), used to find similar tasks; optional.}
+
+\item{objective_id}{A string naming the black box (the cell, its program and version),
+recorded with the run as \code{\link[=dcf_optimize]{dcf_optimize()}} records its objective's id; \code{NULL}: unknown.}
+
+\item{trials}{Trials (e.g. grasps) per evaluation, recorded with the run as
+\code{\link[=dcf_optimize]{dcf_optimize()}} records a \code{\link[=dcf_objective]{dcf_objective()}}'s; \code{NA}: unknown.}
 
 \item{settings}{\code{\link[=dcf_settings]{dcf_settings()}}.}
 

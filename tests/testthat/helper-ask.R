@@ -11,11 +11,12 @@ ask_cell <- function(x) {
   round(100 * exp(-sum(((x - c(0.6, 3, 0.2)) / c(0.4, 5, 0.8))^2)), 6)
 }
 
-# Drives a run through ask/tell until it finishes; returns its status.
+# Drives a run through ask/tell until it finishes (`...` to every dcf_ask()); returns its
+# status.
 ask_tell_loop <- function(task, memory, seed, budget = ask_budget(), space = ask_space(),
-                          cell = ask_cell) {
+                          cell = ask_cell, ...) {
   repeat {
-    p <- dcf_ask(task, space = space, budget = budget, seed = seed, memory = memory)
+    p <- dcf_ask(task, space = space, budget = budget, seed = seed, memory = memory, ...)
     status <- dcf_tell(p, score = cell(p$parameters), memory = memory)
     if (status$status == "finished") return(status)
   }

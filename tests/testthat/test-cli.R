@@ -214,6 +214,61 @@ test_that("bad ask and tell input exits 2 with one line, before the memory is to
   }
 })
 
+test_that("tell and status on a missing or empty SQLite memory exit 2 and create nothing", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  url <- paste0("sqlite://", path)
+  cli_lines <- function(args) {
+    lines <- character()
+    status <- withCallingHandlers(dcf_cli(args), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    })
+    list(status = status, lines = lines)
+  }
+  commands <- list(c("tell", "--run", "1", "--iteration", "1", "--score", "3"),
+                   c("tell", "--run", "1", "--iteration", "1", "--abandon", "door open"),
+                   c("status", "--run", "1"))
+  for (args in commands) {
+    label <- paste(args, collapse = " ")
+    out <- cli_lines(c(args, "--memory", url))
+    expect_equal(out$status, 2L, label = label)
+    expect_length(out$lines, 1L)
+    expect_match(out$lines, "^dcf: error: There is no memory at .*must name an existing one",
+                 label = label)
+    expect_false(file.exists(path), label = label)
+    # The memory named by DCF_MEMORY_URL is checked alike.
+    withr::with_envvar(c(DCF_MEMORY_URL = url), out <- cli_lines(args))
+    expect_equal(out$status, 2L, label = label)
+    expect_false(file.exists(path), label = label)
+  }
+  # An empty file (which opening would turn into a memory) is refused and left empty.
+  file.create(path)
+  out <- cli_lines(c("status", "--run", "1", "--memory", url))
+  expect_equal(out$status, 2L)
+  expect_equal(file.size(path), 0)
+  expect_error(dcf:::cli_existing_memory(url), class = "dcf_error_memory_missing")
+})
+
+test_that("ask records the objective's name and trials given on the command line", {
+  withr::local_options(dcf.verbose = FALSE)
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  ask <- c("ask", "--task", "cell", "--seed", "4", "--init", "10", "--infill", "1",
+           "--final", "1", "--memory", url)
+  out <- utils::capture.output(status <- dcf_cli(c(ask, "--objective", "cell v2",
+                                                   "--trials", "15")))
+  expect_equal(status, 0L)
+  memory <- local_memory(url)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$objective, "cell v2")
+  expect_identical(runs$trials, 15L)
+  # Continuing the open run with another objective is refused; without one, continued.
+  expect_message(status <- dcf_cli(c(ask, "--objective", "cell v3")), "another")
+  expect_equal(status, 2L)
+  expect_equal(jsonlite::fromJSON(utils::capture.output(dcf_cli(ask)))$run_id, 1L)
+  expect_message(status <- dcf_cli(c(ask, "--trials", "0")), "at least 1")
+  expect_equal(status, 2L)
+})
+
 test_that("a shell loop of dcf ask and dcf tell, no R process between calls, is the dcf_optimize() run", {
   skip_on_cran()
   skip_if(Sys.which("bash") == "" || Sys.which("python3") == "")

@@ -23,6 +23,27 @@ test_that("a run driven by ask/tell is the run dcf_optimize() makes with the sam
   expect_identical(lapply(ev_a, `[`, keys), lapply(ev_b, `[`, keys))
 })
 
+test_that("an ask/tell run records its objective and trials as dcf_optimize() does", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  cell <- dcf_objective(ask_cell, ask_space(), trials = 15, id = "cell v1")
+  dcf_optimize(cell, task = "by optimize", budget = ask_budget(), seed = 3, memory = memory)
+  ask_tell_loop("by ask", memory, seed = 3, objective_id = "cell v1", trials = 15)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$objective, c("cell v1", "cell v1"))
+  expect_identical(runs$trials, c(15L, 15L))
+  # Unknown when not told: NA, as for a bare function under dcf_optimize().
+  p <- dcf_ask("untold", space = ask_space(), budget = ask_budget(), seed = 3, memory = memory)
+  expect_identical(memory_run_info(memory, p$run_id)$trials, NA_integer_)
+  expect_null(memory_run_info(memory, p$run_id)$objective)
+  expect_error(dcf_ask("untold", objective_id = "cell v1", memory = memory),
+               class = "dcf_error_argument")
+  expect_error(dcf_ask("untold", trials = 15, memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_ask("new", trials = 0, memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_ask("new", objective_id = 1, memory = memory), class = "dcf_error_argument")
+  expect_equal(nrow(dcf_runs(memory)), 3L)
+})
+
 test_that("asking again before telling gives the same pending point", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
