@@ -3,7 +3,7 @@
 It plays the part of the industrial planner of the paper (section IV): it sees the bin through a
 top-view depth camera, knows where the bin is, and proposes one grasp (centre, closing direction,
 opening, depth) for a two-finger gripper, or none with the reasons why every candidate was
-turned down. It depends on numpy only, so it is tested without a physics engine.
+turned down. It depends on numpy and scipy only, so it is tested without a physics engine.
 
 How it works
 ------------
@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 import math
 
 import numpy as np
+from scipy import ndimage
 
 #: (name, lower, upper, unit, meaning) of the nine parameters, in order.
 PARAMETERS = (
@@ -203,7 +204,12 @@ class HeightMap:
         h = (z - bin.floor) * 1000.0
         flat = iy[ok] * self.nx + ix[ok]
         hm = np.full(self.nx * self.ny, -np.inf)
-        np.maximum.at(hm, flat, h[ok])
+        # The highest point of each cell: sort by cell, then height, and keep each cell's last
+        # (what np.maximum.at does, several times faster).
+        order = np.lexsort((h[ok], flat))
+        cells, heights = flat[order], h[ok][order]
+        last = np.append(cells[1:] != cells[:-1], True)
+        hm[cells[last]] = heights[last]
         self.seg = None
         if segmentation is not None:
             seg = np.full(self.nx * self.ny, -1, dtype=int)
@@ -260,29 +266,10 @@ def edge_mask(h, cell_mm, threshold):
 
 
 def label_regions(mask):
-    """4-connected components of a boolean mask: labels 0..n-1, -1 outside. Label propagation
-    with pointer jumping, vectorised (numpy has no connected-components routine)."""
-    ny, nx = mask.shape
-    idx = np.arange(ny * nx).reshape(ny, nx)
-    lab = np.where(mask, idx, ny * nx)
-    big = ny * nx
-    while True:
-        pad = np.pad(lab, 1, constant_values=big)
-        neigh = np.minimum.reduce([pad[:-2, 1:-1], pad[2:, 1:-1], pad[1:-1, :-2],
-                                   pad[1:-1, 2:], lab])
-        neigh = np.where(mask, neigh, big)
-        flat = neigh.ravel()
-        inside = flat < big
-        # Pointer jumping: follow each label to its own label, so long chains collapse fast.
-        flat[inside] = np.minimum(flat[inside], flat[flat[inside]])
-        new = flat.reshape(ny, nx)
-        if np.array_equal(new, lab):
-            break
-        lab = new
-    out = np.full((ny, nx), -1, dtype=int)
-    roots = np.unique(lab[mask])
-    out[mask] = np.searchsorted(roots, lab[mask])
-    return out
+    """4-connected components of a boolean mask: labels 0..n-1 in the order of each component's
+    first cell (row-major), -1 outside."""
+    labels, _ = ndimage.label(mask)
+    return labels.astype(int) - 1
 
 
 def plan(depth, camera, bin, params, gripper=Gripper(), segmentation=None, cell=0.002):
