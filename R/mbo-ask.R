@@ -304,8 +304,10 @@ asktell_finish <- function(ctx) {
 #' @returns A `dcf_status`: a list with `run_id`, `task`, `strategy`, `reference`, `seed`,
 #'   `status`, `budget`, `evaluations` (the number recorded), `total` (of the budget),
 #'   `phases` (evaluations per phase), `failed`, `best` (best score observed before the
-#'   final phase), `pending` (the pending `dcf_proposal` or `NULL`) and `result` (the final
-#'   point, its prediction and the mean of its final evaluations, once finished).
+#'   final phase), `pending` (the pending `dcf_proposal` or `NULL`), `result` (the final
+#'   point, its prediction and the mean of its final evaluations, once finished) and `guard`
+#'   (the guarded strategy's decisions so far, as from [dcf_guard_decisions()]; no rows for
+#'   another strategy).
 #' @family ask/tell
 #' @export
 dcf_status <- function(run_id, memory = dcf_memory()) {
@@ -326,7 +328,7 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
          pending = if (!is.null(pending)) {
            new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
          },
-         result = info$result),
+         result = info$result, guard = guard_decisions(ev$iteration, ev$details)),
     class = "dcf_status"
   )
 }
@@ -345,6 +347,9 @@ format.dcf_status <- function(x, ...) {
   if (!is.null(x$pending)) {
     lines <- c(lines, sprintf("* pending: iteration %d (%s), %s", x$pending$iteration,
                               x$pending$phase, fmt_point(x$pending$parameters)))
+  }
+  if (NROW(x$guard)) {
+    lines <- c(lines, sprintf("* guard, after evaluation %d: %s", x$guard$after, x$guard$text))
   }
   if (!is.null(x$result)) {
     lines <- c(lines, sprintf("* final point %s, predicted %s, scored %s on average",

@@ -48,9 +48,10 @@
 #'   as Raw does; otherwise it searches the reduced box, and widens a face of
 #'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
 #'   evaluations). Pick it when the reference is chosen automatically (by
-#'   [dcf_similar()]) or may be wrong. Its decisions are in `run$guard`, in
-#'   `summary(run)`, and in the memory with the first evaluation each one
-#'   shaped. What it gains and costs on the landscape protocol is in
+#'   [dcf_similar()]) or may be wrong. Its decisions are in the memory with
+#'   the first evaluation each one shaped, and read back from there into
+#'   `run$guard` (the rows of [dcf_guard_decisions()], a resumed run's
+#'   included), `summary(run)` and [dcf_status()]. What it gains and costs on the landscape protocol is in
 #'   [negative_transfer] and `vignette("paper")`.
 #'
 #' @param objective A [dcf_objective()], or a bare function taking a named
@@ -173,7 +174,6 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
   # component narrows it during the run (the control shares this environment).
   ctx$search <- new.env(parent = emptyenv())
   ctx$control$dcf.search <- ctx$search
-  ctx$guard_log <- list()
   ctx$param_set <- mbo_param_set(space, plan$box)
   ctx$learner <- mbo_learner(ctx$control, ctx$param_set, settings)
   ctx$records <- list()
@@ -264,7 +264,8 @@ run_design <- function(ctx) {
 # that proposal's details. They decide from the recorded evaluations only, so
 # a context rebuilt from the memory (a resume, an ask) decides the same: the
 # check after the design runs once per context, the others at their own
-# checkpoints.
+# checkpoints, and checks replayed there only restore their state (their
+# decisions are recorded already, with the evaluations they shaped).
 strategy_decisions <- function(ctx) {
   decided <- NULL
   if (!isTRUE(ctx$design_checked)) {

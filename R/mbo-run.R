@@ -5,17 +5,20 @@
 new_dcf_run <- function(ctx, result) {
   record <- run_record(ctx)
   names(record)[names(record) == "settings"] <- "mbo_settings"
+  evaluations <- records_frame(ctx$records, ctx$space)
   structure(
     c(
       list(run_id = ctx$run_id),
       record,
       list(
-        evaluations = records_frame(ctx$records, ctx$space),
+        evaluations = evaluations,
         final = result[c("unit", "real", "predicted", "predicted_se", "final_mean", "final_sd")],
         model = result$model,
         control = ctx$control,
         settings = ctx$settings,
-        guard = guard_decisions(ctx$guard_log)
+        # From the evaluations, as the memory holds them: a resumed run lists
+        # the decisions taken before it stopped too.
+        guard = guard_decisions(evaluations$iteration, lapply(ctx$records, function(r) r$details))
       )
     ),
     class = "dcf_run"

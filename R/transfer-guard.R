@@ -17,10 +17,12 @@
 #    the space is evidence that the box cuts the optimum off: that face is
 #    widened by the box's width in that parameter.
 #
-# Every decision is logged with its evidence: in the run (`run$guard`, shown
-# by summary(run)) and in the memory, in the details of the first evaluation
-# that the decision shaped. The decisions depend on the recorded evaluations
-# only, so a resumed run replays them.
+# Every decision is stored with its evidence in the details of the first
+# evaluation that it shaped, so the memory holds it, and `run$guard` (shown by
+# summary(run)), dcf_guard_decisions() and dcf_status() read it back from the
+# evaluations. The decisions depend on the recorded evaluations only, so a
+# context rebuilt from the memory (a resume, an ask) replays the checks already
+# passed to restore the search box, without recording their decisions again.
 
 guard_defaults <- list(
   # Latin hypercube points of the initial design drawn in the whole space.
@@ -140,7 +142,7 @@ guard_trust_check <- function(ctx) {
     text <- sprintf("reference distrusted: %s; infill in the whole space",
                     paste(why, collapse = "; "))
   }
-  guard_log(ctx, check = "trust", action = action, after = length(design), evidence = evidence,
+  guard_entry(ctx, check = "trust", action = action, after = length(design), evidence = evidence,
             text = text)
 }
 
@@ -156,8 +158,7 @@ guard_face_check <- function(ctx) {
   out <- NULL
   for (cp in sort(due)) {
     ctx$guard_done <- c(ctx$guard_done, cp)
-    decision <- guard_widen_faces(ctx, records[seq_len(n_design + cp)], cp)
-    if (cp == n_infill) out <- c(out, decision)
+    out <- c(out, guard_widen_faces(ctx, records[seq_len(n_design + cp)], cp))
   }
   out
 }
@@ -181,30 +182,33 @@ guard_widen_faces <- function(ctx, records, checkpoint) {
   text <- sprintf("after %d infill evaluations the incumbent (%.1f) sits on the %s face%s of the search box: widened",
                   checkpoint, best_observed_record(records)$score, paste(faces, collapse = ", "),
                   if (length(faces) > 1L) "s" else "")
-  guard_log(ctx, check = "face", action = "widen", after = length(records),
+  guard_entry(ctx, check = "face", action = "widen", after = length(records),
             evidence = list(faces = faces, incumbent = unname(best_observed_record(records)$score)),
             text = text)
 }
 
-# One decision, taken on the first `after` evaluations: kept in the run's log
-# and returned for the details of the next evaluation, which the memory stores.
-guard_log <- function(ctx, check, action, after, evidence, text) {
+# One decision, taken on the first `after` evaluations, for the details of the
+# next evaluation. A check replayed on a rebuilt context (`after` is before its
+# last record) restores the search box only: its decision is recorded already,
+# with the evaluation it shaped.
+guard_entry <- function(ctx, check, action, after, evidence, text) {
+  if (after < length(ctx$records)) return(NULL)
   entry <- list(check = check, action = action, after = as.integer(after),
                 box = ctx$search$box, evidence = evidence, text = text)
-  ctx$guard_log[[length(ctx$guard_log) + 1L]] <- entry
   list(guard = entry)
 }
 
-# The guard's decisions of a run as a data frame: one row each.
-guard_decisions <- function(log) {
-  if (length(log) == 0L) {
-    return(data.frame(after = integer(), check = character(), action = character(),
-                      text = character()))
-  }
-  data.frame(after = vapply(log, function(e) as.integer(e$after), integer(1)),
-             check = vapply(log, function(e) e$check, character(1)),
-             action = vapply(log, function(e) e$action, character(1)),
-             text = vapply(log, function(e) e$text, character(1)))
+# The guard's decisions of a run, one row each, in order, from its evaluations'
+# `iteration` and `details` (the loop's records, or rows read from the memory):
+# each decision is stored with the evaluation it shaped. No rows for a run of
+# another strategy.
+guard_decisions <- function(iteration, details) {
+  shaped <- which(vapply(details, function(d) !is.null(d[["guard"]]), logical(1)))
+  entries <- lapply(details[shaped], function(d) d[["guard"]])
+  text <- function(f) vapply(entries, function(e) as.character(e[[f]]), character(1))
+  data.frame(iteration = as.integer(iteration[shaped]),
+             after = vapply(entries, function(e) as.integer(e[["after"]]), integer(1)),
+             check = text("check"), action = text("action"), text = text("text"))
 }
 
 #' The guarded strategy's decisions in a run
@@ -236,19 +240,5 @@ dcf_guard_decisions <- function(memory, run_id) {
   check_memory(memory)
   check_count(run_id, min = 1)
   ev <- memory_run_evaluations(memory, run_id)
-  rows <- list()
-  for (i in seq_len(nrow(ev))) {
-    entry <- ev$details[[i]]$guard
-    if (is.null(entry)) next
-    rows[[length(rows) + 1L]] <- data.frame(
-      iteration = as.integer(ev$iteration[i]), after = as.integer(unlist(entry$after)),
-      check = as.character(unlist(entry$check)), action = as.character(unlist(entry$action)),
-      text = as.character(unlist(entry$text))
-    )
-  }
-  if (length(rows) == 0L) {
-    return(data.frame(iteration = integer(), after = integer(), check = character(),
-                      action = character(), text = character()))
-  }
-  do.call(rbind, rows)
+  guard_decisions(ev$iteration, ev$details)
 }

@@ -119,9 +119,10 @@ box, the reference is distrusted and the infill searches the whole space,
 as Raw does; otherwise it searches the reduced box, and widens a face of
 it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
 evaluations). Pick it when the reference is chosen automatically (by
-\code{\link[=dcf_similar]{dcf_similar()}}) or may be wrong. Its decisions are in \code{run$guard}, in
-\code{summary(run)}, and in the memory with the first evaluation each one
-shaped. What it gains and costs on the landscape protocol is in
+\code{\link[=dcf_similar]{dcf_similar()}}) or may be wrong. Its decisions are in the memory with
+the first evaluation each one shaped, and read back from there into
+\code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed run's
+included), \code{summary(run)} and \code{\link[=dcf_status]{dcf_status()}}. What it gains and costs on the landscape protocol is in
 \link{negative_transfer} and \code{vignette("paper")}.
 }
 }

@@ -27,7 +27,6 @@ guard_context <- function(scores, roles, reference_scores = c(80, 80, 80),
   ctx$search <- new.env(parent = emptyenv())
   ctx$search$box <- reduced
   ctx$guard_roles <- roles
-  ctx$guard_log <- list()
   ctx$records <- lapply(seq_along(scores), function(i) {
     list(phase = if (roles[i] == "transfer") "transfer" else "init", score = scores[i],
          unit = stats::setNames(rep(0.4, 9), ids))
@@ -45,7 +44,15 @@ test_that("the trust check keeps the reduced box when the target agrees with the
   expect_equal(decided$guard$evidence$kept_share, 65 / 80)
   expect_equal(decided$guard$after, 10L)
   expect_match(decided$guard$text, "trusted")
-  expect_equal(guard_decisions(ctx$guard_log)$action, "trust")
+  # Stored with the next evaluation, and read back from there.
+  read <- guard_decisions(c(10L, 11L), list(NULL, decided))
+  expect_equal(read$iteration, 11L)
+  expect_equal(read$action, "trust")
+  # A context that holds more evaluations replays the check: the box it chose, no decision.
+  ctx$records[[11]] <- list(phase = "infill", score = 50, unit = ctx$records[[1]]$unit)
+  ctx$search$box <- unit_box(ctx$space)
+  expect_null(guard_trust_check(ctx))
+  expect_equal(ctx$search$box, ctx$plan$guard$reduced)
 })
 
 test_that("the trust check searches the whole space when the transfer does not hold", {
@@ -114,7 +121,7 @@ test_that("an auto run designs, checks and records its decisions with the run", 
   expect_equal(stored$action, run$guard$action[1])
   expect_equal(stored$text, run$guard$text[1])
   read <- dcf_guard_decisions(memory, run$run_id)
-  expect_equal(read[c("after", "check", "action", "text")], run$guard, ignore_attr = TRUE)
+  expect_equal(read, run$guard)
   expect_equal(read$iteration[1], 11L)
   expect_equal(nrow(dcf_guard_decisions(memory, 1L)), 0L)
   # Infill proposals come from the box the guard chose.
@@ -133,9 +140,6 @@ test_that("an auto run designs, checks and records its decisions with the run", 
 })
 
 test_that("a resumed auto run replays the decisions taken before it stopped", {
-  # Known defect (issue 15 stays open): since the guard's hooks run inside next_step(), a
-  # resumed auto run no longer lists the decisions taken before the stop in run$guard.
-  skip("known defect: resumed auto runs do not replay earlier guard decisions into run$guard")
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 7, final = 1)
   f <- landscape_objective("hammer_slim", seed = 3)
@@ -155,8 +159,62 @@ test_that("a resumed auto run replays the decisions taken before it stopped", {
   cut <- dcf_runs(memory)
   cut_id <- cut$run_id[cut$task == "g:cut"]
   resumed <- dcf_resume(cut_id, landscape_objective("hammer_slim", seed = 3), memory = memory)
-  before <- function(run) run$guard[run$guard$after <= 16, ]
-  expect_equal(before(resumed), before(whole))
-  expect_true(nrow(before(whole)) >= 1L)
+  # Evaluation 17 failed in the cut run: the decisions taken on the 16 before it are the
+  # uninterrupted run's, each once, in the resumed run and in the memory.
+  before <- function(d) d[d$after <= 16, ]
+  expect_true(nrow(before(whole$guard)) >= 1L)
+  expect_equal(before(resumed$guard), before(whole$guard), ignore_attr = "row.names")
+  expect_equal(resumed$guard, dcf_guard_decisions(memory, cut_id))
+  expect_equal(anyDuplicated(resumed$guard[c("check", "after")]), 0L)
   expect_equal(nrow(as.data.frame(resumed)), nrow(as.data.frame(whole)))
+  out <- utils::capture.output(print(summary(resumed)))
+  expect_true(any(grepl("Guard decisions", out)))
+  expect_true(any(grepl(paste("after evaluation 10:", whole$guard$text[1]), out, fixed = TRUE)))
+})
+
+test_that("a resume before the first infill proposal records the trust decision once", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  whole <- dcf_optimize(landscape_objective("hammer_slim", seed = 3), task = "g:whole",
+                        strategy = "auto", reference = "g:ref", budget = budget, seed = 9,
+                        memory = memory, progress = FALSE)
+  n <- 0
+  g <- landscape_objective("hammer_slim", seed = 3)
+  unplugged <- function(x) {
+    n <<- n + 1
+    if (n == 12) stop("robot unplugged") else g(x)
+  }
+  expect_error(dcf_optimize(unplugged, task = "g:cut", strategy = "auto", reference = "g:ref",
+                            budget = budget, seed = 9, memory = memory, progress = FALSE,
+                            on_error = "stop", objective_id = g$id),
+               class = "dcf_error_evaluation")
+  cut_id <- max(dcf_runs(memory)$run_id)
+  resumed <- dcf_resume(cut_id, landscape_objective("hammer_slim", seed = 3), memory = memory)
+  # The trust decision went with evaluation 11 before the stop; the resume, which rebuilt the
+  # guard from evaluation 13 on, replays it without storing it again.
+  expect_equal(resumed$guard$iteration[resumed$guard$check == "trust"], 11L)
+  expect_equal(resumed$guard[1, ], whole$guard[1, ])
+  expect_equal(resumed$guard, dcf_guard_decisions(memory, cut_id))
+})
+
+test_that("an auto run driven by ask/tell records the decisions dcf_optimize() makes, once", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  f <- landscape_objective("hammer_slim", seed = 3)
+  whole <- dcf_optimize(f, task = "g:whole", strategy = "auto", reference = "g:ref",
+                        budget = budget, seed = 9, memory = memory, progress = FALSE)
+  scores <- as.data.frame(whole)$raw
+  repeat {
+    p <- dcf_ask("g:asked", strategy = "auto", reference = "g:ref", space = grasp_space(),
+                 budget = budget, seed = 9, memory = memory)
+    status <- dcf_tell(p, score = scores[p$iteration], memory = memory)
+    if (status$status == "finished") break
+  }
+  # Each ask rebuilds the run from the memory and replays the guard's checks: the same points.
+  units <- paste0(space_names(grasp_space()), "_unit")
+  asked <- dcf_iterations(memory, run_id = status$run_id)
+  expect_equal(asked[units], as.data.frame(whole)[units], tolerance = 1e-12)
+  expect_equal(status$guard, whole$guard)
+  expect_equal(dcf_guard_decisions(memory, status$run_id), whole$guard)
+  expect_true(any(grepl("guard, after evaluation 10", format(status), fixed = TRUE)))
 })
