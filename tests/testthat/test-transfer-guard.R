@@ -139,32 +139,38 @@ test_that("an auto run designs, checks and records its decisions with the run", 
   expect_true(is.function(plan$hooks$after_design))
 })
 
-test_that("a resumed auto run replays the decisions taken before it stopped", {
-  memory <- local_reference_memory()
-  budget <- dcf_budget(init = 10, infill = 7, final = 1)
-  f <- landscape_objective("hammer_slim", seed = 3)
-  whole <- dcf_optimize(f, task = "g:whole", strategy = "auto", reference = "g:ref",
+# An uninterrupted auto run, and the same run stopped by a failed evaluation `stop_at` (the
+# same robot behind a flaky plug: the same objective, as the run records it), then resumed.
+whole_and_resumed_auto_runs <- function(memory, budget, stop_at) {
+  slim <- function() landscape_objective("hammer_slim", seed = 3)
+  whole <- dcf_optimize(slim(), task = "g:whole", strategy = "auto", reference = "g:ref",
                         budget = budget, seed = 9, memory = memory, progress = FALSE)
   n <- 0
-  g <- landscape_objective("hammer_slim", seed = 3)
+  g <- slim()
   unplugged <- function(x) {
     n <<- n + 1
-    if (n == 17) stop("robot unplugged") else g(x)
+    if (n == stop_at) stop("robot unplugged") else g(x)
   }
-  # The same robot behind a flaky plug: the same objective, as the run records it.
   expect_error(dcf_optimize(unplugged, task = "g:cut", strategy = "auto", reference = "g:ref",
                             budget = budget, seed = 9, memory = memory, progress = FALSE,
                             on_error = "stop", objective_id = g$id),
                class = "dcf_error_evaluation")
-  cut <- dcf_runs(memory)
-  cut_id <- cut$run_id[cut$task == "g:cut"]
-  resumed <- dcf_resume(cut_id, landscape_objective("hammer_slim", seed = 3), memory = memory)
+  cut_id <- max(dcf_runs(memory)$run_id)
+  list(whole = whole, cut_id = cut_id, resumed = dcf_resume(cut_id, slim(), memory = memory))
+}
+
+test_that("a resumed auto run replays the decisions taken before it stopped", {
+  memory <- local_reference_memory()
+  runs <- whole_and_resumed_auto_runs(memory, dcf_budget(init = 10, infill = 7, final = 1),
+                                      stop_at = 17)
+  whole <- runs$whole
+  resumed <- runs$resumed
   # Evaluation 17 failed in the cut run: the decisions taken on the 16 before it are the
   # uninterrupted run's, each once, in the resumed run and in the memory.
   before <- function(d) d[d$after <= 16, ]
   expect_true(nrow(before(whole$guard)) >= 1L)
   expect_equal(before(resumed$guard), before(whole$guard), ignore_attr = "row.names")
-  expect_equal(resumed$guard, dcf_guard_decisions(memory, cut_id))
+  expect_equal(resumed$guard, dcf_guard_decisions(memory, runs$cut_id))
   expect_equal(anyDuplicated(resumed$guard[c("check", "after")]), 0L)
   expect_equal(nrow(as.data.frame(resumed)), nrow(as.data.frame(whole)))
   out <- utils::capture.output(print(summary(resumed)))
@@ -174,27 +180,14 @@ test_that("a resumed auto run replays the decisions taken before it stopped", {
 
 test_that("a resume before the first infill proposal records the trust decision once", {
   memory <- local_reference_memory()
-  budget <- dcf_budget(init = 10, infill = 6, final = 1)
-  whole <- dcf_optimize(landscape_objective("hammer_slim", seed = 3), task = "g:whole",
-                        strategy = "auto", reference = "g:ref", budget = budget, seed = 9,
-                        memory = memory, progress = FALSE)
-  n <- 0
-  g <- landscape_objective("hammer_slim", seed = 3)
-  unplugged <- function(x) {
-    n <<- n + 1
-    if (n == 12) stop("robot unplugged") else g(x)
-  }
-  expect_error(dcf_optimize(unplugged, task = "g:cut", strategy = "auto", reference = "g:ref",
-                            budget = budget, seed = 9, memory = memory, progress = FALSE,
-                            on_error = "stop", objective_id = g$id),
-               class = "dcf_error_evaluation")
-  cut_id <- max(dcf_runs(memory)$run_id)
-  resumed <- dcf_resume(cut_id, landscape_objective("hammer_slim", seed = 3), memory = memory)
+  runs <- whole_and_resumed_auto_runs(memory, dcf_budget(init = 10, infill = 6, final = 1),
+                                      stop_at = 12)
+  resumed <- runs$resumed
   # The trust decision went with evaluation 11 before the stop; the resume, which rebuilt the
   # guard from evaluation 13 on, replays it without storing it again.
   expect_equal(resumed$guard$iteration[resumed$guard$check == "trust"], 11L)
-  expect_equal(resumed$guard[1, ], whole$guard[1, ])
-  expect_equal(resumed$guard, dcf_guard_decisions(memory, cut_id))
+  expect_equal(resumed$guard[1, ], runs$whole$guard[1, ])
+  expect_equal(resumed$guard, dcf_guard_decisions(memory, runs$cut_id))
 })
 
 test_that("an auto run driven by ask/tell records the decisions dcf_optimize() makes, once", {
