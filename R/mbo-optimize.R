@@ -288,12 +288,20 @@ initial_design <- function(ctx) {
   ids <- ctx$plan$ids
   transfer <- ctx$plan$transfer_unit
   n_lhs <- ctx$budget$init - nrow(transfer)
-  u <- lhs::maximinLHS(n_lhs, length(ids))
-  lhs_points <- as.data.frame(sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`))
-  names(lhs_points) <- ids
+  lhs_points <- as.data.frame(latin_hypercube_in_box(n_lhs, box, ids))
   design <- rbind(lhs_points, as.data.frame(transfer)[ids])
   design$phase <- c(rep("init", n_lhs), rep("transfer", nrow(transfer)))
   design
+}
+
+# `n` points of a maximin Latin hypercube in a normalised `box`, one column per
+# parameter `ids` (none drawn for n = 0).
+latin_hypercube_in_box <- function(n, box, ids) {
+  if (n == 0L) return(matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids)))
+  u <- lhs::maximinLHS(n, length(ids))
+  points <- sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`)
+  dimnames(points) <- list(NULL, ids)
+  points
 }
 
 # A fresh mlrMBO state on every recorded evaluation except the final ones: the

@@ -90,12 +90,8 @@ guard_initial_design <- function(ctx) {
   n_lhs <- ctx$budget$init - nrow(transfer)
   n_out <- min(g$n_insurance, max(n_lhs - 1L, 0L))
   n_in <- n_lhs - n_out
-  scaled <- function(n, box) {
-    if (n == 0L) return(matrix(numeric(), 0L, length(ids)))
-    u <- lhs::maximinLHS(n, length(ids))
-    sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`)
-  }
-  points <- rbind(scaled(n_in, g$reduced), scaled(n_out, unit_box(ctx$space)), transfer)
+  points <- rbind(latin_hypercube_in_box(n_in, g$reduced, ids),
+                  latin_hypercube_in_box(n_out, unit_box(ctx$space), ids), transfer)
   design <- as.data.frame(points)
   names(design) <- ids
   design$phase <- c(rep("init", n_lhs), rep("transfer", nrow(transfer)))
