@@ -48,9 +48,10 @@
 #'   as Raw does; otherwise it searches the reduced box, and widens a face of
 #'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
 #'   evaluations). Pick it when the reference is chosen automatically (by
-#'   [dcf_similar()]) or may be wrong. Its decisions are in `run$guard`, in
-#'   `summary(run)`, and in the memory with the first evaluation each one
-#'   shaped. What it gains and costs on the landscape protocol is in
+#'   [dcf_similar()]) or may be wrong. Its decisions are in the memory with
+#'   the first evaluation each one shaped, and read back from there into
+#'   `run$guard` (the rows of [dcf_guard_decisions()], a resumed run's
+#'   included), `summary(run)` and [dcf_status()]. What it gains and costs on the landscape protocol is in
 #'   [negative_transfer] and `vignette("paper")`.
 #'
 #' @param objective A [dcf_objective()], or a bare function taking a named
@@ -173,7 +174,6 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
   # component narrows it during the run (the control shares this environment).
   ctx$search <- new.env(parent = emptyenv())
   ctx$control$dcf.search <- ctx$search
-  ctx$guard_log <- list()
   ctx$param_set <- mbo_param_set(space, plan$box)
   ctx$learner <- mbo_learner(ctx$control, ctx$param_set, settings)
   ctx$records <- list()
@@ -264,7 +264,8 @@ run_design <- function(ctx) {
 # that proposal's details. They decide from the recorded evaluations only, so
 # a context rebuilt from the memory (a resume, an ask) decides the same: the
 # check after the design runs once per context, the others at their own
-# checkpoints.
+# checkpoints, and checks replayed there only restore their state (their
+# decisions are recorded already, with the evaluations they shaped).
 strategy_decisions <- function(ctx) {
   decided <- NULL
   if (!isTRUE(ctx$design_checked)) {
@@ -287,12 +288,20 @@ initial_design <- function(ctx) {
   ids <- ctx$plan$ids
   transfer <- ctx$plan$transfer_unit
   n_lhs <- ctx$budget$init - nrow(transfer)
-  u <- lhs::maximinLHS(n_lhs, length(ids))
-  lhs_points <- as.data.frame(sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`))
-  names(lhs_points) <- ids
+  lhs_points <- as.data.frame(latin_hypercube_in_box(n_lhs, box, ids))
   design <- rbind(lhs_points, as.data.frame(transfer)[ids])
   design$phase <- c(rep("init", n_lhs), rep("transfer", nrow(transfer)))
   design
+}
+
+# `n` points of a maximin Latin hypercube in a normalised `box`, one column per
+# parameter `ids` (none drawn for n = 0).
+latin_hypercube_in_box <- function(n, box, ids) {
+  if (n == 0L) return(matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids)))
+  u <- lhs::maximinLHS(n, length(ids))
+  points <- sweep(sweep(u, 2, box$upper - box$lower, `*`), 2, box$lower, `+`)
+  dimnames(points) <- list(NULL, ids)
+  points
 }
 
 # A fresh mlrMBO state on every recorded evaluation except the final ones: the
