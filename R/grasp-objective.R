@@ -68,9 +68,10 @@
 #'   default.
 #' @param ... Fidelity settings of the simulation: `solver_iterations` (30), `heap_size` (8),
 #'   `image_size` (180 pixels), `cell` (0.002 m), `time_step` (1/240 s), `vhacd_resolution`
-#'   (1e5), `vhacd_concavity` (0.02), `vhacd_max_vertices` (64), `settle_steps` (240),
-#'   `speed` (0.8 m/s). The bin, the
-#'   drop box and the camera are sized for the part: a 0.30 m bin for parts up to 12 cm.
+#'   (1e5), `vhacd_concavity` (0.02), `vhacd_max_vertices` (64), `settle_steps` (120),
+#'   `settle_time_step` (1/120 s: the step while the heap settles, the trials run at
+#'   `time_step`), `speed` (0.8 m/s). The bin, the drop box and the camera are sized for the
+#'   part: a 0.30 m bin for parts up to 12 cm.
 #' @param scale Factor from the mesh file's units to metres, or `"auto"` (metres when the
 #'   largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 #'   rescaled to 8 cm).
@@ -297,7 +298,7 @@ check_scale <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
 # Fidelity settings are checked against the simulation's own list.
 grasp_fidelity_names <- c("solver_iterations", "time_step", "heap_size", "image_size", "cell",
                           "vhacd_resolution", "vhacd_concavity", "vhacd_max_vertices",
-                          "settle_steps", "speed")
+                          "settle_steps", "settle_time_step", "speed")
 
 check_fidelity <- function(settings, call = rlang::caller_env()) {
   nms <- names(settings)

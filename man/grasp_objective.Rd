@@ -29,9 +29,10 @@ default.}
 
 \item{...}{Fidelity settings of the simulation: \code{solver_iterations} (30), \code{heap_size} (8),
 \code{image_size} (180 pixels), \code{cell} (0.002 m), \code{time_step} (1/240 s), \code{vhacd_resolution}
-(1e5), \code{vhacd_concavity} (0.02), \code{vhacd_max_vertices} (64), \code{settle_steps} (240),
-\code{speed} (0.8 m/s). The bin, the
-drop box and the camera are sized for the part: a 0.30 m bin for parts up to 12 cm.}
+(1e5), \code{vhacd_concavity} (0.02), \code{vhacd_max_vertices} (64), \code{settle_steps} (120),
+\code{settle_time_step} (1/120 s: the step while the heap settles, the trials run at
+\code{time_step}), \code{speed} (0.8 m/s). The bin, the drop box and the camera are sized for the
+part: a 0.30 m bin for parts up to 12 cm.}
 
 \item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else

@@ -30,7 +30,10 @@ Fidelity settings (``FIDELITY``, keyword arguments of ``evaluate``):
   0.0025, splits an elbow tube into 43 hulls and makes it four times dearer to simulate;
   0.02 gives it 15 and still keeps rings and tubes open.
 * ``vhacd_max_vertices`` (64, V-HACD's default): most vertices of one convex hull.
-* ``settle_steps`` (240): most steps to wait for a dropped part to come to rest.
+* ``settle_steps`` (120): most steps to wait for dropped parts to come to rest.
+* ``settle_time_step`` (1/120 s): physics step while the heap settles, with the gripper away
+  (the trials themselves run at ``time_step``). Settling is most of an evaluation's cost; parts
+  falling 1 cm onto a heap need no finer step.
 * ``speed`` (0.8 m/s): speed of the loaded gripper's moves (it goes down at 0.25 m/s).
 
 Parts come from Wavefront OBJ files. The collision shape is a volumetric hierarchical approximate
@@ -62,7 +65,8 @@ FIDELITY = {
     "vhacd_resolution": 100000,
     "vhacd_concavity": 0.02,
     "vhacd_max_vertices": 64,
-    "settle_steps": 240,
+    "settle_steps": 120,
+    "settle_time_step": 1.0 / 120.0,
     "speed": 0.8,
 }
 
@@ -71,7 +75,6 @@ BIN_WALL_HEIGHT = 0.08
 BOX_WALL_HEIGHT = 0.06
 WALL_THICKNESS = 0.01
 CAMERA_FOV = 32.0
-DROP_HEIGHT = 0.16
 FINGER_FORCE = 15.0
 GRIPPER_FORCE = 120.0
 FRICTION = 0.9
@@ -229,7 +232,8 @@ class Part:
     """A part ready for the simulation: ``clean`` is the plain triangulated OBJ that dcf wrote
     from the user's file (V-HACD and the visual shape read it, never the user's file),
     ``hulls`` its cached convex decomposition; ``scale`` turns file units into metres;
-    ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the file's frame) follow."""
+    ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the clean file's
+    frame, whose origin is the centre of the part's bounding box) follow."""
 
     source: str
     clean: str
@@ -265,6 +269,9 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
     if problem:
         raise mesh.MeshError("%s can't be simulated: %s" % (path, problem))
     k = mesh_scale(verts, scale)
+    # The clean file is centred on the part's bounding box: CAD files often put their origin
+    # far from the part, and the simulation places and drops parts by their frame's origin.
+    verts = verts - 0.5 * (verts.min(0) + verts.max(0))
     cache_root = cache_dir or default_cache_dir()
     parts_dir = os.path.join(cache_root, "parts")
     os.makedirs(parts_dir, exist_ok=True)
@@ -360,7 +367,7 @@ class BinPicking:
         c.setPhysicsEngineParameter(numSolverIterations=int(s["solver_iterations"]),
                                     deterministicOverlappingPairs=1)
         plane = c.createCollisionShape(c.pb.GEOM_PLANE)
-        self.ground = c.createMultiBody(0, plane)
+        self.ground = c.createMultiBody(0, plane, useMaximalCoordinates=True)
         self._load_part(object_path, scale, cache_dir)
         self.layout = lay = layout_for(float(self.part_extent.max()))
         half = lay.bin_inner / 2
@@ -400,7 +407,7 @@ class BinPicking:
             col = c.createCollisionShape(c.pb.GEOM_BOX, halfExtents=ext)
             vis = c.createVisualShape(c.pb.GEOM_BOX, halfExtents=ext, rgbaColor=colour)
             pos = [centre[0] + dx * (inner + t) / 2, centre[1] + dy * (inner + t) / 2, height / 2]
-            body = c.createMultiBody(0, col, vis, pos)
+            body = c.createMultiBody(0, col, vis, pos, useMaximalCoordinates=True)
             c.changeDynamics(body, -1, lateralFriction=0.5)
             ids.append(body)
         return ids
@@ -417,6 +424,10 @@ class BinPicking:
         self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=part.clean,
                                             meshScale=[k] * 3, rgbaColor=[0.8, 0.75, 0.2, 1])
         self.part_com = list(part.com)
+        # Corners of the part's bounding box in its own frame (centred on it, see ``prepare``).
+        half = 0.5 * self.part_extent
+        self.part_corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
+                                      for sz in (-1, 1)]) * half
 
     def _load_gripper(self):
         c = self.c
@@ -436,20 +447,28 @@ class BinPicking:
 
     # -- heap ---------------------------------------------------------------------------------
     def drop_part(self):
-        """Drop one part from above the bin with a random pose and let it settle."""
+        """Drop one part with a random pose from just above the heap and let it settle."""
         c, rs = self.c, self.rs
         # Drop around the middle so that parts pile up, touch and cover each other.
         lay = self.layout
         extent = float(self.part_extent.max())
         margin = 0.5 * min(extent, lay.bin_inner / 2) + 0.01
         room = max(lay.bin_inner / 2 - margin, 0.005)
-        height = max(DROP_HEIGHT, self.heap_top() + 0.5 * extent + 0.02)
-        pos = [float(np.clip(rs.normal(0.0, lay.drop_spread), -room, room)),
-               float(np.clip(rs.normal(0.0, lay.drop_spread), -room, room)), height]
+        x = float(np.clip(rs.normal(0.0, lay.drop_spread), -room, room))
+        y = float(np.clip(rs.normal(0.0, lay.drop_spread), -room, room))
         q = rs.normal(size=4)
         q /= np.linalg.norm(q)
+        # Released 1 cm above whatever lies under it: a long fall only adds steps in which the
+        # whole heap is awake, which is most of the cost of a refill.
+        rotation = np.reshape(self.c.getMatrixFromQuaternion(q.tolist()), (3, 3))
+        corners = self.part_corners @ rotation.T
+        footprint = float(np.linalg.norm(corners[:, :2], axis=1).max())
+        pos = [x, y, self.surface_below(x, y, footprint) - float(corners[:, 2].min()) + 0.01]
+        # Parts are single rigid bodies (maximal coordinates): Bullet's multibody form, the
+        # default of createMultiBody, costs twice the CPU per step for the same free body.
         body = c.createMultiBody(self.part_mass, self.part_col, self.part_vis, pos, q.tolist(),
-                                 baseInertialFramePosition=self.part_com)
+                                 baseInertialFramePosition=self.part_com,
+                                 useMaximalCoordinates=True)
         # Parts at rest may sleep: a still heap then costs almost nothing per step. Contacts
         # with moving bodies wake them.
         c.changeDynamics(body, -1, lateralFriction=FRICTION, spinningFriction=0.002,
@@ -459,15 +478,33 @@ class BinPicking:
         self.settle()
         return body
 
+    def surface_below(self, x, y, radius):
+        """Highest point of the heap (or the floor) under a disc of ``radius`` around
+        (``x``, ``y``), from vertical rays."""
+        top = BIN_WALL_HEIGHT + 2.0 * radius + 0.5
+        angles = np.linspace(0.0, 2.0 * math.pi, 8, endpoint=False)
+        xs = np.concatenate([[x], x + radius * np.cos(angles), x + 0.5 * radius * np.cos(angles)])
+        ys = np.concatenate([[y], y + radius * np.sin(angles), y + 0.5 * radius * np.sin(angles)])
+        hits = self.c.rayTestBatch([[a, b, top] for a, b in zip(xs, ys)],
+                                   [[a, b, -0.01] for a, b in zip(xs, ys)])
+        heap = set(self.parts)
+        z = [h[3][2] for h in hits if h[0] in heap]
+        return max(z) if z else 0.0
+
     def settle(self):
         """Step until every part is still or ``settle_steps`` ran out, then let them sleep."""
-        limit = int(self.settings["settle_steps"])
+        s = self.settings
+        limit = int(s["settle_steps"])
         done = 0
-        while done < limit:
-            self.step(10)
-            done += 10
-            if all(self.still(b) for b in self.parts):
-                break
+        self.c.setTimeStep(s["settle_time_step"])
+        try:
+            while done < limit:
+                self.step(5)
+                done += 5
+                if all(self.still(b) for b in self.parts):
+                    break
+        finally:
+            self.c.setTimeStep(s["time_step"])
         self.rest()
 
     def still(self, body):
