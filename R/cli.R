@@ -226,7 +226,8 @@ cli_existing_memory <- function(url) {
   missing <- identical(spec$dialect, "sqlite") && !identical(spec$path, ":memory:") &&
     !isTRUE(file.size(spec$path) > 0)
   if (missing) {
-    dcf_abort("There is no memory at {.file {spec$path}}: {.arg --memory} must name an existing one.",
+    dcf_abort(paste("There is no memory at {.file {spec$path}}:",
+                    "{.arg --memory} must name an existing one."),
               class = "memory_missing", call = NULL)
   }
   cli_memory(url)
