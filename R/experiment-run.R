@@ -112,8 +112,7 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
   units <- units[units$stage == "reference" | units$rep %in% reps, , drop = FALSE]
   url <- experiment_memory_url(memory)
-  job <- list(objective = objective, budget = budget, settings = settings, url = url,
-              name = name, stale_after = stale_after)
+  job <- experiment_job(objective, budget, settings, url, name, stale_after)
 
   dcf_inform("Experiment {.val {name}}: {sum(units$stage == 'reference')} reference run{?s}, then {sum(units$stage == 'target')} target run{?s}.")
   ref_units <- units[units$stage == "reference", , drop = FALSE]
@@ -279,6 +278,13 @@ experiment_existing <- function(units, memory) {
     }
   }
   out
+}
+
+# What every unit of an experiment shares, for whichever process runs it (data-raw scripts
+# that run chosen units build it here too, so they claim units as dcf_experiment() does).
+experiment_job <- function(objective, budget, settings, url, name, stale_after = 600) {
+  list(objective = objective, budget = budget, settings = settings, url = url, name = name,
+       stale_after = stale_after)
 }
 
 experiment_map <- function(unit_list, job, memory) {

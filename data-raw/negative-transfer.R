@@ -46,8 +46,7 @@ right <- stats::setNames(targets$reference, targets$name)
 seed <- 20190521
 name <- "paper"
 budget <- dcf_budget(init = 10, infill = 20, final = 10, transfer = 3)
-job <- list(objective = landscape_objective, budget = budget, settings = dcf_settings(),
-            url = url)
+job <- dcf:::experiment_job(landscape_objective, budget, dcf_settings(), url, name)
 units_of <- function(references, conditions) {
   pairs <- dcf:::experiment_pairs(targets$name, references, memory, seed)
   dcf:::experiment_units(pairs, conditions, runs = 6, reference_runs = 6, name = name,
