@@ -67,13 +67,24 @@ grasp_worker_stop <- function() {
 grasp_worker_call <- function(fun, args, timeout = Inf, call = rlang::caller_env()) {
   w <- grasp_worker(call = call)
   session <- w$session
-  session$call(function(fun, args) {
-    sim <- get(".dcf_sim", envir = globalenv())
-    tryCatch(list(value = do.call(sim[[fun]], args)),
-             error = function(e) list(error = conditionMessage(e)))
-  }, list(fun, args))
   done <- FALSE
   on.exit(if (!done) grasp_worker_stop(), add = TRUE)
+  sent <- tryCatch({
+    session$call(function(fun, args) {
+      sim <- get(".dcf_sim", envir = globalenv())
+      tryCatch(list(value = do.call(sim[[fun]], args)),
+               error = function(e) list(error = conditionMessage(e)))
+    }, list(fun, args))
+    TRUE
+  }, error = function(e) e)
+  if (!isTRUE(sent)) {
+    # callr sends a call as two writes, the call and then a request to report back: a
+    # simulation that dies at once (V-HACD aborting on the part) closes the pipe in between.
+    if (!session$is_alive()) {
+      return(list(failure = "crash", message = grasp_worker_crash_message(w)))
+    }
+    stop(sent)
+  }
   deadline <- proc.time()[["elapsed"]] + timeout
   repeat {
     left <- deadline - proc.time()[["elapsed"]]

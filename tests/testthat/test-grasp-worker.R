@@ -115,6 +115,20 @@ test_that("a failed evaluation called directly is a classed error with details",
   expect_false(identical(the$grasp_worker$pid, pid))
 })
 
+test_that("a worker that dies as the call reaches it is a crash, every time", {
+  # callr writes a call in two pieces; a simulation that aborts at once can close the pipe
+  # between them (seen on a loaded machine), which must still read as a crash.
+  script <- local_standin_worker(rep("abort", 8))
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 3)
+  failures <- vapply(1:8, function(i) {
+    err <- tryCatch(f(good_grasp_params()), dcf_error_evaluation = function(e) e)
+    if (inherits(err, "dcf_error_evaluation")) err$details$failure else "no error"
+  }, character(1))
+  expect_equal(failures, rep("crash", 8))
+  expect_equal(standin_evaluations(script), 8L)
+  expect_true(is.finite(f(good_grasp_params())))
+})
+
 test_that("meshes are checked in the worker before any evaluation", {
   script <- local_standin_worker()
   bad <- withr::local_tempfile(fileext = ".obj")
