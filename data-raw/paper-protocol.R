@@ -10,7 +10,9 @@
 # inst/extdata/pointnet/pointnet.json and tests/testthat/test-similarity-embed.R).
 #
 # Resumable: run it again to finish an interrupted protocol. Two workers on
-# this project's 2-core machine took 33 minutes.
+# this project's 2-core machine took 33 minutes, run in two pieces (the 18 reference runs
+# that data-raw/negative-transfer.R redoes, 3 minutes, then the rest, 30); the shipped
+# `elapsed` is their sum.
 #
 #   Rscript data-raw/paper-protocol.R [memory-url] [workers]
 library(dcf)
