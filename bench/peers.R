@@ -28,7 +28,13 @@
 # give the regret and the evaluations needed to reach 90 % of the optimum; the
 # optimizers never see them.
 #
-#   Rscript bench/peers.R [landscape|binpick] [memory-url] [workers]
+#   Rscript bench/peers.R [landscape|mismatched|binpick] [memory-url] [workers]
+#
+# mismatched: the negative-transfer control of data-raw/negative-transfer.R
+# (every target paired with the reference of another family, same seeds) for
+# the peers that learn from the reference, Optuna warm-started and Perrone's
+# box; dcf's runs are the control's and the guarded strategy's, read from the
+# same memory, and the tests compare dcf auto with every other method.
 #
 # binpick needs pybullet; its protocol has one target, so it reports no tests.
 #
@@ -57,6 +63,14 @@ setups <- list(
     objective = landscape_objective, budget = dcf_budget(init = 10, infill = 20, final = 10),
     memory = "sqlite:///tmp/dcf-paper-protocol.sqlite", out = "peers", data = "peer_benchmark"
   ),
+  mismatched = list(
+    name = "paper", seed = 20190521, runs = 6, reference_runs = 6,
+    targets = stats::setNames(library_targets$reference, library_targets$name),
+    references = "mismatched", methods = c("optuna_warm", "perrone"), against = "dcf_auto",
+    objective = landscape_objective, budget = dcf_budget(init = 10, infill = 20, final = 10),
+    memory = "sqlite:///tmp/dcf-paper-protocol.sqlite", out = "peers-mismatched",
+    data = "peer_mismatched"
+  ),
   binpick = list(
     name = "binpick", seed = 7, runs = 2, reference_runs = 6,
     targets = c(l_bracket_wide = "l_bracket_narrow"),
@@ -84,7 +98,7 @@ started <- Sys.time()
 # dcf's four conditions and the guarded strategy: the protocols' runs, reused from the
 # memory when they are there (a unit's seed does not depend on the conditions asked for).
 experiment <- dcf_experiment(
-  targets = names(setup$targets), references = setup$targets,
+  targets = names(setup$targets), references = setup$references %||% setup$targets,
   conditions = c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
   reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
   memory = memory, seed = setup$seed, name = setup$name
@@ -216,6 +230,7 @@ perrone_box <- function(reference_task) {
 
 peers <- list(random = peer_random, mlrmbo = peer_mlrmbo, mlr3mbo = peer_mlr3mbo,
               optuna = peer_optuna, optuna_warm = peer_optuna, perrone = peer_perrone)
+if (!is.null(setup$methods)) peers <- peers[setup$methods]
 # Only checked, not loaded: mlr3's paradox and mlr's ParamHelpers must not share a
 # session (both register c.ParamSet), so mlr3mbo runs in workers of its own, below.
 has_mlr3mbo <- nzchar(system.file(package = "mlr3mbo"))
@@ -321,16 +336,20 @@ summary_table <- do.call(rbind, lapply(methods, function(m) {
 }))
 wide <- stats::reshape(per_object[c("method", "target", "final_mean")], idvar = "target",
                        timevar = "method", direction = "wide")
-# Paired over objects, as the paper's tests: meaningless with a handful of objects.
+# Paired over objects, as the paper's tests: meaningless with a handful of objects. Each
+# method against dcf ML+TL, or against the method the setup names (dcf auto for the control).
+against <- setup$against %||% "dcf_ml+tl"
+label <- sub("^dcf_", "dcf ", against)
+label <- sub("ml\\+tl$", "ML+TL", label)
 paired_test <- function(m) {
-  a <- wide[["final_mean.dcf_ml+tl"]]
+  a <- wide[[paste0("final_mean.", against)]]
   b <- wide[[paste0("final_mean.", m)]]
-  data.frame(comparison = paste("dcf ML+TL >", m), wins = sum(a > b),
+  data.frame(comparison = paste(label, ">", m), wins = sum(a > b),
              p_value = suppressWarnings(stats::wilcox.test(a, b, paired = TRUE,
                                                           alternative = "greater")$p.value))
 }
 tests <- if (nrow(wide) < 5) data.frame() else
-  do.call(rbind, lapply(setdiff(methods, "dcf_ml+tl"), paired_test))
+  do.call(rbind, lapply(setdiff(methods, against), paired_test))
 
 benchmark <- list(results = results, summary = summary_table, per_object = per_object,
                   tests = tests, budget = budget, runs = runs, elapsed = elapsed,
