@@ -77,6 +77,28 @@
 #' peer_benchmark$summary
 "peer_benchmark"
 
+#' dcf and the peers that learn from a reference, with the wrong reference
+#'
+#' The results of `bench/peers.R mismatched`: the negative-transfer control of
+#' [negative_transfer] (every target paired with the reference of another
+#' family, `dcf_experiment(references = "mismatched")`, the seeds of
+#' [paper_protocol]) for the two peers that learn from a reference, Optuna's
+#' TPE warm-started with the wrong reference's 3 best points and Perrone et
+#' al.'s box drawn around the wrong reference's runs, next to dcf's runs of
+#' the control (Raw, which needs no reference, TL, ML, ML+TL and the guarded
+#' strategy `"auto"`).
+#'
+#' @format As [peer_benchmark]; `tests` are paired one-sided Wilcoxon
+#'   signed-rank tests over per-object means of dcf auto against each other
+#'   method.
+#' @source `bench/peers.R mismatched`, run with 2 workers on the memory of
+#'   `data-raw/paper-protocol.R` and `data-raw/negative-transfer.R`.
+#' @seealso `vignette("paper", package = "dcf")`, section "When the reference
+#'   is wrong".
+#' @examples
+#' peer_mismatched$summary[c("method", "runs", "mean_final", "mean_regret")]
+"peer_mismatched"
+
 #' dcf and its peers in the pybullet bin-picking simulation
 #'
 #' The results of `bench/peers.R binpick`: the peers of [peer_benchmark]
@@ -118,12 +140,9 @@
 #'   decision was taken on, `check`, `action`, `text`); and `coverage`, the
 #'   number of targets each `condition`, `pairing` and `rep` covers (see
 #'   Source).
-#' @source `data-raw/negative-transfer.R`, run on this project's shared
-#'   2-core machine, which allowed only part of the protocol: the guarded
-#'   strategy on 6 of the 10 targets (the poor pair first), replicate 1, with
-#'   the right and the mismatched references; the control runs of TL, ML and
-#'   ML+TL are not in it yet (see `coverage`). The script resumes to complete
-#'   the protocol.
+#' @source `data-raw/negative-transfer.R`, run with 2 workers on the memory of
+#'   `data-raw/paper-protocol.R`: 10 targets x 6 runs of each condition and
+#'   pairing (`coverage` counts them).
 #' @seealso `vignette("paper", package = "dcf")`, section "When the reference
 #'   is wrong".
 #' @examples

@@ -32,11 +32,12 @@
 #' * `"tl"`, `"ml"` and `"ml+tl"` are the paper's strategies, kept exactly as
 #'   it defines them. They trust the reference completely: TL puts its 3 best
 #'   parameter sets into the initial design, ML searches only inside its
-#'   reduced bounds, ML+TL does both and gains most when the reference is
-#'   right (on the landscape protocol 74.0 % against Raw's 64.9 %). When the
-#'   reference is wrong they can lose to Raw, ML and ML+TL most, since the
-#'   reduced box can leave the target's optimum out (on the landscape's poor
-#'   pair ML+TL ends 3 points below Raw; [negative_transfer] is the control).
+#'   reduced bounds, ML+TL does both. TL and ML+TL gain most when the
+#'   reference is right (on the landscape protocol 72.8 and 72.9 % against
+#'   Raw's 66.0 %; ML 66.5 %). When the reference is wrong they can lose to
+#'   Raw, ML and ML+TL most, since the reduced box can leave the target's
+#'   optimum out (on the landscape's poor pair ML ends 10 points below Raw and
+#'   ML+TL 2; [negative_transfer] is the control).
 #'   Pick them to reproduce the paper, or when a person has checked the
 #'   pairing.
 #' * `"auto"` is ML+TL with a guard: some of the initial Latin hypercube
@@ -47,12 +48,17 @@
 #'   box, the reference is distrusted and the infill searches the whole space,
 #'   as Raw does; otherwise it searches the reduced box, and widens a face of
 #'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
-#'   evaluations). Pick it when the reference is chosen automatically (by
-#'   [dcf_similar()]) or may be wrong. Its decisions are in the memory with
+#'   evaluations). It is built for references chosen automatically (by
+#'   [dcf_similar()]), but it does not yet make a wrong one harmless: on the
+#'   landscape protocol it kept ML+TL's gains with the right references
+#'   (72.1 against 72.9 %), lost 2.1 points to Raw with mismatched ones, and
+#'   ended 12 points below Raw on the poor pair. When the match is doubtful,
+#'   TL is the safer pick there (2.2 points above Raw even with mismatched
+#'   references). Its decisions are in the memory with
 #'   the first evaluation each one shaped, and read back from there into
 #'   `run$guard` (the rows of [dcf_guard_decisions()], a resumed run's
-#'   included), `summary(run)` and [dcf_status()]. What it gains and costs on the landscape protocol is in
-#'   [negative_transfer] and `vignette("paper")`.
+#'   included), `summary(run)` and [dcf_status()]. What it gains and costs on
+#'   the landscape protocol is in [negative_transfer] and `vignette("paper")`.
 #'
 #' @param objective A [dcf_objective()], or a bare function taking a named
 #'   numeric vector of parameters on the real scale and returning one finite

@@ -45,7 +45,7 @@
 # mlr3mbo is not a dependency of dcf, and its mlr3 stack needs a newer checkmate
 # (>= 2.3) than Debian 12's: install them into a library of their own,
 #   mkdir -p ~/R/bench && Rscript -e '.libPaths(c("~/R/bench", .libPaths()));
-#     install.packages(c("checkmate", "mlr3mbo", "mlr3learners"), lib = "~/R/bench",
+#     install.packages(c("checkmate", "mlr3mbo", "mlr3learners", "ranger"), lib = "~/R/bench",
 #                      dependencies = NA)'
 # and run with R_LIBS=~/R/bench; without mlr3mbo that method is skipped.
 suppressPackageStartupMessages(library(dcf))
@@ -233,7 +233,9 @@ peers <- list(random = peer_random, mlrmbo = peer_mlrmbo, mlr3mbo = peer_mlr3mbo
 if (!is.null(setup$methods)) peers <- peers[setup$methods]
 # Only checked, not loaded: mlr3's paradox and mlr's ParamHelpers must not share a
 # session (both register c.ParamSet), so mlr3mbo runs in workers of its own, below.
-has_mlr3mbo <- nzchar(system.file(package = "mlr3mbo"))
+# mlr3mbo's default surrogate is a random forest from ranger, loaded only when it first fits.
+has_mlr3mbo <- all(vapply(c("mlr3mbo", "mlr3learners", "ranger"),
+                          function(p) nzchar(system.file(package = p)), logical(1)))
 if (!has_mlr3mbo) {
   message("mlr3mbo is not installed: skipping it")
   peers$mlr3mbo <- NULL
@@ -310,6 +312,10 @@ run_units <- function(which) {
 }
 message(sprintf("%d peer runs on %d workers", nrow(units), workers))
 peer_results <- run_units(which(units$method != "mlr3mbo"))
+# Kept before mlr3mbo runs: a failure there must not lose the other peers' runs.
+dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
+utils::write.csv(peer_results, file.path("bench/results", paste0(setup$out, "-partial.csv")),
+                 row.names = FALSE)
 # Fresh workers for mlr3mbo, where nothing of mlr's runs after paradox is loaded.
 future::plan(future::sequential)
 future::plan(future::multisession, workers = workers)

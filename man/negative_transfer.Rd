@@ -14,12 +14,9 @@ number of targets each \code{condition}, \code{pairing} and \code{rep} covers (s
 Source).
 }
 \source{
-\code{data-raw/negative-transfer.R}, run on this project's shared
-2-core machine, which allowed only part of the protocol: the guarded
-strategy on 6 of the 10 targets (the poor pair first), replicate 1, with
-the right and the mismatched references; the control runs of TL, ML and
-ML+TL are not in it yet (see \code{coverage}). The script resumes to complete
-the protocol.
+\code{data-raw/negative-transfer.R}, run with 2 workers on the memory of
+\code{data-raw/paper-protocol.R}: 10 targets x 6 runs of each condition and
+pairing (\code{coverage} counts them).
 }
 \usage{
 negative_transfer
