@@ -57,12 +57,14 @@ wait_for_evaluations <- function(url, n, timeout = 120) {
 
 # Resumes run `run_id` of the SQLite file or server at `url` with a slow objective, and
 # tells how it ended: "finished", or the class of its dcf error.
-resume_worker <- function(pkg, url, run_id, start_file) {
+resume_worker <- function(pkg, url, run_id, start_file, ready_file = NULL) {
   if (nzchar(pkg)) {
     pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
   } else {
     library(dcf)
   }
+  # Loading takes seconds on a busy machine: the test waits for this before its run can end.
+  if (!is.null(ready_file)) file.create(ready_file)
   while (!file.exists(start_file)) Sys.sleep(0.01)
   slow <- function(x) {
     Sys.sleep(0.2)
@@ -93,4 +95,13 @@ experiment_worker <- function(pkg, url, start_file) {
     name = "tiny"
   )
   ex$runs
+}
+
+# Waits until every file exists (worker processes signal with files), at most `timeout` s.
+wait_for_files <- function(files, timeout = 120) {
+  deadline <- Sys.time() + timeout
+  while (!all(file.exists(files))) {
+    if (Sys.time() > deadline) stop("the worker processes did not get ready in time")
+    Sys.sleep(0.05)
+  }
 }

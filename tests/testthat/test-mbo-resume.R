@@ -165,14 +165,18 @@ test_that("two processes resuming one live run: one finishes it, the other is re
   skip_on_cran()
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)
+  start <- withr::local_tempfile()
+  ready <- withr::local_tempfile()
+  # A second process that will want the run, loaded before the run starts so that the
+  # owner cannot finish while it loads.
+  rival <- callr::r_bg(resume_worker, list(pkg = dcf_source_path(), url = url, run_id = 1L,
+                                           start_file = start, ready_file = ready))
+  withr::defer(if (rival$is_alive()) rival$kill())
+  wait_for_files(ready)
   owner <- callr::r_bg(slow_run_worker, list(pkg = dcf_source_path(), url = url, seed = 3))
   withr::defer(if (owner$is_alive()) owner$kill())
   wait_for_evaluations(url, 3)
-  start <- withr::local_tempfile()
-  # The run is live: its owner is evaluating. A second process wants it too.
-  rival <- callr::r_bg(resume_worker, list(pkg = dcf_source_path(), url = url, run_id = 1L,
-                                           start_file = start))
-  withr::defer(if (rival$is_alive()) rival$kill())
+  # The run is live: its owner is evaluating. The rival asks for it now.
   file.create(start)
   rival$wait(120000)
   owner$wait(120000)
@@ -191,12 +195,13 @@ test_that("two processes resuming one live run: one finishes it, the other is re
   again$kill()
   again$wait()
   start2 <- withr::local_tempfile()
+  ready2 <- c(withr::local_tempfile(), withr::local_tempfile())
   rivals <- lapply(1:2, function(k) {
     callr::r_bg(resume_worker, list(pkg = dcf_source_path(), url = url, run_id = 2L,
-                                    start_file = start2))
+                                    start_file = start2, ready_file = ready2[[k]]))
   })
   withr::defer(for (r in rivals) if (r$is_alive()) r$kill())
-  Sys.sleep(1)
+  wait_for_files(ready2)
   file.create(start2)
   for (r in rivals) r$wait(120000)
   ends <- vapply(rivals, function(r) r$get_result(), character(1))
