@@ -325,6 +325,7 @@ elapsed <- difftime(Sys.time(), started, units = "mins")
 dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
 out <- file.path("bench/results", setup$out)
 utils::write.csv(results, paste0(out, ".csv"), row.names = FALSE)  # before anything can fail
+unlink(file.path("bench/results", paste0(setup$out, "-partial.csv")))
 
 # ---- the report --------------------------------------------------------------
 methods <- unique(results$method)
