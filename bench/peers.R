@@ -1,8 +1,9 @@
 # Benchmark: dcf against the optimizers a user would pick instead, on the same
 # tasks, seeds and budget as the paper protocol (data-raw/paper-protocol.R):
 # 10 target objects of the landscape family x 6 runs, 30 evaluations, then 10
-# re-evaluations of each method's chosen point; or, at a reduced scale, as the
-# bin-picking protocol in pybullet (data-raw/binpick-protocol.R).
+# re-evaluations of each method's chosen point; or on the bin-picking protocol in
+# pybullet (data-raw/binpick-protocol.R): its 10 targets, the first 2 of its 3
+# replicates, the same budget.
 #
 #   random        uniform random search in the default bounds; chosen: best observed
 #   mlrmbo        plain mlrMBO::mbo() with mlrMBO's defaults (kriging, confidence
@@ -36,7 +37,10 @@
 # box; dcf's runs are the control's and the guarded strategy's, read from the
 # same memory, and the tests compare dcf auto with every other method.
 #
-# binpick needs pybullet; its protocol has one target, so it reports no tests.
+# binpick needs pybullet and reads the finished protocol's memory: its references
+# are paired by dcf_similar(), as the protocol's were. It runs the peers the issue
+# of the simulated protocol lists (random, mlrMBO, Optuna cold and warm, Perrone's
+# box), not mlr3mbo, whose runs would add a fifth of the cost.
 #
 # The memory defaults to the protocol's own; the results go to
 # bench/results/peers[-binpick].{csv,md} and ship as data/peer_benchmark.rda
@@ -72,10 +76,13 @@ setups <- list(
     data = "peer_mismatched"
   ),
   binpick = list(
-    name = "binpick", seed = 7, runs = 2, reference_runs = 6,
-    targets = c(l_bracket_wide = "l_bracket_narrow"),
+    name = "binpick", seed = 7, runs = 3, reps = 1:2, reference_runs = 3,
+    targets = stats::setNames(library_targets$reference, library_targets$name),
+    references = lib$name[lib$role == "reference"],  # unnamed: paired by dcf_similar()
+    methods = c("random", "mlrmbo", "optuna", "optuna_warm", "perrone"),
+    conditions = c("raw", "tl", "ml", "ml+tl"),
     objective = function(object) grasp_objective(object, trials = 15),
-    budget = dcf_budget(init = 10, infill = 20, final = 5),
+    budget = dcf_budget(init = 10, infill = 20, final = 10),
     memory = "sqlite:///tmp/dcf-binpick-protocol.sqlite", out = "peers-binpick",
     data = "peer_binpick"
   )
@@ -87,6 +94,7 @@ if (is.null(setup)) stop("the first argument must be one of: ", toString(names(s
 url <- if (length(args) >= 2) args[[2]] else setup$memory
 workers <- if (length(args) >= 3) as.integer(args[[3]]) else 2L
 runs <- setup$runs
+reps <- setup$reps %||% seq_len(runs)
 budget <- setup$budget
 n_evals <- budget$init + budget$infill
 space <- grasp_space()
@@ -99,9 +107,9 @@ started <- Sys.time()
 # memory when they are there (a unit's seed does not depend on the conditions asked for).
 experiment <- dcf_experiment(
   targets = names(setup$targets), references = setup$references %||% setup$targets,
-  conditions = c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
+  conditions = setup$conditions %||% c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
   reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
-  memory = memory, seed = setup$seed, name = setup$name
+  memory = memory, seed = setup$seed, name = setup$name, reps = reps
 )
 
 # ---- the peers -------------------------------------------------------------
@@ -254,12 +262,32 @@ units <- expand.grid(method = names(peers), i = seq_len(nrow(raw_units)),
 units$target <- raw_units$target[units$i]
 units$rep <- raw_units$rep[units$i]
 units$seed <- raw_units$seed[units$i]
+# Replicate by replicate, as dcf_experiment() runs its units: a benchmark stopped early
+# has runs of every method and target.
+units <- units[order(units$rep, units$i), ]
+rownames(units) <- NULL
 # A smoke test of the script: DCF_PEERS_UNITS=12 runs only the first 12 peer runs.
 max_units <- as.integer(Sys.getenv("DCF_PEERS_UNITS", nrow(units)))
 units <- units[seq_len(min(max_units, nrow(units))), ]
 
+# Each peer run's row is kept in a file of its own as soon as it ends, so that a
+# benchmark stopped before its end (a crash, the end of a sitting) resumes with the
+# runs it has not done; the folder goes once the whole results are written.
+units_dir <- file.path("bench/results", paste0(setup$out, "-units"))
+dir.create(units_dir, showWarnings = FALSE, recursive = TRUE)
+unit_file <- function(u) file.path(units_dir, sprintf("%s-%s-%d.csv", u$method, u$target, u$rep))
+
 run_unit <- function(k) {
   u <- units[k, ]
+  done <- unit_file(u)
+  if (file.exists(done)) return(utils::read.csv(done, stringsAsFactors = FALSE))
+  row <- run_peer(u)
+  utils::write.csv(row, paste0(done, ".tmp"), row.names = FALSE)
+  file.rename(paste0(done, ".tmp"), done)
+  row
+}
+
+run_peer <- function(u) {
   f <- setup$objective(u$target)
   ctx <- contexts[[u$target]]
   warm <- if (u$method == "optuna_warm") ctx$warm else NULL
@@ -301,7 +329,8 @@ dcf_rows <- function() {
   }))
 }
 
-bench_globals <- c("units", "peers", "contexts", "run_unit", "summarise_unit", "budget",
+bench_globals <- c("units", "peers", "contexts", "run_unit", "run_peer", "unit_file", "units_dir",
+                   "summarise_unit", "budget",
                    "n_evals", "space", "unit_to_real", "proposal_seconds", "setup", "%||%")
 run_units <- function(which) {
   if (length(which) == 0L) return(NULL)
@@ -312,10 +341,6 @@ run_units <- function(which) {
 }
 message(sprintf("%d peer runs on %d workers", nrow(units), workers))
 peer_results <- run_units(which(units$method != "mlr3mbo"))
-# Kept before mlr3mbo runs: a failure there must not lose the other peers' runs.
-dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
-utils::write.csv(peer_results, file.path("bench/results", paste0(setup$out, "-partial.csv")),
-                 row.names = FALSE)
 # Fresh workers for mlr3mbo, where nothing of mlr's runs after paradox is loaded.
 future::plan(future::sequential)
 future::plan(future::multisession, workers = workers)
@@ -325,7 +350,7 @@ elapsed <- difftime(Sys.time(), started, units = "mins")
 dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
 out <- file.path("bench/results", setup$out)
 utils::write.csv(results, paste0(out, ".csv"), row.names = FALSE)  # before anything can fail
-unlink(file.path("bench/results", paste0(setup$out, "-partial.csv")))
+unlink(units_dir, recursive = TRUE)
 
 # ---- the report --------------------------------------------------------------
 methods <- unique(results$method)
@@ -359,7 +384,7 @@ tests <- if (nrow(wide) < 5) data.frame() else
   do.call(rbind, lapply(setdiff(methods, against), paired_test))
 
 benchmark <- list(results = results, summary = summary_table, per_object = per_object,
-                  tests = tests, budget = budget, runs = runs, elapsed = elapsed,
+                  tests = tests, budget = budget, runs = length(reps), elapsed = elapsed,
                   versions = c(mlrMBO = as.character(utils::packageVersion("mlrMBO")),
                                optuna = reticulate::import("optuna")$`__version__`,
                                mlr3mbo = if (has_mlr3mbo)
@@ -368,7 +393,7 @@ print(summary_table, digits = 3, row.names = FALSE)
 if (nrow(tests)) print(tests, digits = 3, row.names = FALSE)
 md <- c(sprintf("# dcf against its peers (bench/peers.R %s)", setup_name), "",
         sprintf("%d target(s) x %d runs, %d evaluations + %d re-evaluations; %s min on %d workers.",
-                length(unique(results$target)), runs, n_evals, budget$final,
+                length(unique(results$target)), length(reps), n_evals, budget$final,
                 format(round(as.numeric(elapsed), 1)), workers),
         "", knitr::kable(summary_table, digits = 3), "",
         if (nrow(tests)) knitr::kable(tests, digits = 4))
