@@ -37,10 +37,11 @@
 # box; dcf's runs are the control's and the guarded strategy's, read from the
 # same memory, and the tests compare dcf auto with every other method.
 #
-# binpick needs pybullet and reads the finished protocol's memory: its references
-# are paired by dcf_similar(), as the protocol's were. It runs the peers the issue
-# of the simulated protocol lists (random, mlrMBO, Optuna cold and warm, Perrone's
-# box), not mlr3mbo, whose runs would add a fifth of the cost.
+# binpick needs pybullet and the finished protocol's shipped results
+# (data/binpick_protocol.rda, with every evaluation: no memory; a memory-url given is
+# ignored). It runs the peers the issue of the simulated protocol lists (random,
+# mlrMBO, Optuna cold and warm, Perrone's box), not mlr3mbo, whose runs would add a
+# fifth to the cost.
 #
 # The memory defaults to the protocol's own; the results go to
 # bench/results/peers[-binpick].{csv,md} and ship as data/peer_benchmark.rda
@@ -76,15 +77,11 @@ setups <- list(
     data = "peer_mismatched"
   ),
   binpick = list(
-    name = "binpick", seed = 7, runs = 3, reps = 1:2, reference_runs = 3,
-    targets = stats::setNames(library_targets$reference, library_targets$name),
-    references = lib$name[lib$role == "reference"],  # unnamed: paired by dcf_similar()
+    protocol = "data/binpick_protocol.rda", runs = 3, reps = 1:2,
     methods = c("random", "mlrmbo", "optuna", "optuna_warm", "perrone"),
-    conditions = c("raw", "tl", "ml", "ml+tl"),
     objective = function(object) grasp_objective(object, trials = 15),
     budget = dcf_budget(init = 10, infill = 20, final = 10),
-    memory = "sqlite:///tmp/dcf-binpick-protocol.sqlite", out = "peers-binpick",
-    data = "peer_binpick"
+    out = "peers-binpick", data = "peer_binpick"
   )
 )
 args <- commandArgs(trailingOnly = TRUE)
@@ -95,22 +92,57 @@ url <- if (length(args) >= 2) args[[2]] else setup$memory
 workers <- if (length(args) >= 3) as.integer(args[[3]]) else 2L
 runs <- setup$runs
 reps <- setup$reps %||% seq_len(runs)
+# DCF_PEERS_REPS=1 reports the first replicate alone (of a benchmark not finished yet),
+# keeping the finished peer runs for the whole one.
+complete <- !nzchar(Sys.getenv("DCF_PEERS_REPS"))
+if (!complete) reps <- intersect(reps, eval(parse(text = Sys.getenv("DCF_PEERS_REPS"))))
 budget <- setup$budget
 n_evals <- budget$init + budget$infill
 space <- grasp_space()
 
 future::plan(future::multisession, workers = workers)
-memory <- dcf_memory(url)
 started <- Sys.time()
 
-# dcf's four conditions and the guarded strategy: the protocols' runs, reused from the
-# memory when they are there (a unit's seed does not depend on the conditions asked for).
-experiment <- dcf_experiment(
-  targets = names(setup$targets), references = setup$references %||% setup$targets,
-  conditions = setup$conditions %||% c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
-  reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
-  memory = memory, seed = setup$seed, name = setup$name, reps = reps
-)
+# dcf's runs. From the shipped results of a protocol that keeps every evaluation (binpick:
+# data/binpick_protocol.rda, whose pieces may come from several machines), so that the peers
+# need no memory and resume anywhere; else from the protocol's memory, where dcf_experiment()
+# reuses its runs (a unit's seed does not depend on the conditions asked for) or runs them.
+if (!is.null(setup$protocol)) {
+  experiment <- local({
+    e <- new.env()
+    get(load(setup$protocol, envir = e), envir = e)
+  })
+  keep <- experiment$runs$stage == "reference" | experiment$runs$rep %in% reps
+  experiment$runs <- experiment$runs[keep, ]
+  memory <- NULL
+} else {
+  memory <- dcf_memory(url)
+  experiment <- dcf_experiment(
+    targets = names(setup$targets), references = setup$references %||% setup$targets,
+    conditions = setup$conditions %||% c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
+    reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
+    memory = memory, seed = setup$seed, name = setup$name, reps = reps
+  )
+}
+
+# The evaluations of one of dcf's runs (a row of experiment$runs), in one layout whatever the
+# source: phase, score (the objective's value, NA when it failed), time, duration and the
+# parameters on the real scale.
+run_evaluations <- function(r) {
+  ev <- experiment$evaluations
+  if (is.null(ev)) {
+    it <- run_evaluations(r)
+    it$score <- it$raw
+    return(it)
+  }
+  ev[ev$stage == r$stage & ev$target == r$target & ev$condition == r$condition &
+       ev$rep == r$rep, ]
+}
+
+reference_runs <- function(reference) {
+  runs <- experiment$runs
+  runs[runs$stage == "reference" & runs$target == reference & runs$status == "finished", ]
+}
 
 # ---- the peers -------------------------------------------------------------
 # Each returns the evaluated points (real scale, one row each), their scores,
@@ -223,10 +255,13 @@ peer_perrone <- function(f, seed, box, ...) {
 
 # Syne Tune's BoundingBox with num_hyperparameters_per_task = 1: the best
 # evaluation of each previous tuning job (each reference run), min/max per parameter.
-perrone_box <- function(reference_task) {
-  it <- dcf_iterations(memory, task = reference_task)
-  it <- it[it$phase != "final" & !is.na(it$raw), ]
-  best <- do.call(rbind, lapply(split(it, it$run_id), function(r) r[which.max(r$raw), ]))
+perrone_box <- function(reference) {
+  refs <- reference_runs(reference)
+  best <- do.call(rbind, lapply(seq_len(nrow(refs)), function(k) {
+    it <- run_evaluations(refs[k, ])
+    it <- it[it$phase != "final" & !is.na(it$score), ]
+    it[which.max(it$score), ]
+  }))
   lo <- vapply(names(space$lower), function(p) min(best[[p]]), numeric(1))
   hi <- vapply(names(space$lower), function(p) max(best[[p]]), numeric(1))
   # A box flat in one parameter cannot be searched; keep 1 % of its range.
@@ -234,6 +269,17 @@ perrone_box <- function(reference_task) {
   lo <- pmax(space$lower, lo - pad)
   hi <- pmin(space$upper, hi + pad)
   do.call(dcf_space, stats::setNames(Map(c, lo, hi), names(space$lower)))
+}
+
+# The points dcf's TL transfers: the optimised sets (final points) of the reference's
+# best runs by their final mean, as dcf_best_params() ranks them.
+transferred_points <- function(reference, n) {
+  refs <- reference_runs(reference)
+  refs <- refs[order(-refs$final_mean), ][seq_len(min(n, nrow(refs))), ]
+  do.call(rbind, lapply(seq_len(nrow(refs)), function(k) {
+    it <- run_evaluations(refs[k, ])
+    as.data.frame(it[it$phase == "final", names(space$lower)][1, ])
+  }))
 }
 
 peers <- list(random = peer_random, mlrmbo = peer_mlrmbo, mlr3mbo = peer_mlr3mbo,
@@ -253,9 +299,8 @@ if (!has_mlr3mbo) {
 raw_units <- experiment$runs[experiment$runs$stage == "target" &
                                experiment$runs$condition == "raw", ]
 contexts <- lapply(split(raw_units, raw_units$target), function(u) {
-  ref_task <- u$reference_task[1]
-  list(box = perrone_box(ref_task),
-       warm = dcf_best_params(memory, ref_task, n = budget$transfer))
+  reference <- u$reference[1]
+  list(box = perrone_box(reference), warm = transferred_points(reference, budget$transfer))
 })
 units <- expand.grid(method = names(peers), i = seq_len(nrow(raw_units)),
                      stringsAsFactors = FALSE)
@@ -272,7 +317,7 @@ units <- units[seq_len(min(max_units, nrow(units))), ]
 
 # Each peer run's row is kept in a file of its own as soon as it ends, so that a
 # benchmark stopped before its end (a crash, the end of a sitting) resumes with the
-# runs it has not done; the folder goes once the whole results are written.
+# runs it has not done; the folder goes once the whole benchmark's results are written.
 units_dir <- file.path("bench/results", paste0(setup$out, "-units"))
 dir.create(units_dir, showWarnings = FALSE, recursive = TRUE)
 unit_file <- function(u) file.path(units_dir, sprintf("%s-%s-%d.csv", u$method, u$target, u$rep))
@@ -312,14 +357,14 @@ summarise_unit <- function(method, target, rep, f, x, chosen, final, proposal) {
              proposal_s = mean(proposal[(budget$init + 1L):length(proposal)], na.rm = TRUE))
 }
 
-# dcf's runs, from the memory: the same summaries.
+# dcf's runs: the same summaries.
 dcf_rows <- function() {
   tgt <- experiment$runs[experiment$runs$stage == "target", ]
   objectives <- lapply(split(tgt$target, tgt$target), function(t) setup$objective(t[1]))
   do.call(rbind, lapply(seq_len(nrow(tgt)), function(k) {
     r <- tgt[k, ]
     f <- objectives[[r$target]]
-    it <- dcf_iterations(memory, run_id = r$run_id)
+    it <- run_evaluations(r)
     x <- as.matrix(it[it$phase != "final", names(space$lower)])
     chosen <- unlist(it[it$phase == "final", names(space$lower)][1, ])
     nf <- it[it$phase != "final", ]
@@ -350,7 +395,7 @@ elapsed <- difftime(Sys.time(), started, units = "mins")
 dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
 out <- file.path("bench/results", setup$out)
 utils::write.csv(results, paste0(out, ".csv"), row.names = FALSE)  # before anything can fail
-unlink(units_dir, recursive = TRUE)
+if (complete) unlink(units_dir, recursive = TRUE)
 
 # ---- the report --------------------------------------------------------------
 methods <- unique(results$method)

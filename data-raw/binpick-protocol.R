@@ -69,7 +69,7 @@ piece_evaluations <- function(experiment) {
   at <- match(it$run_id, runs$run_id)
   data.frame(stage = runs$stage[at], target = runs$target[at], condition = runs$condition[at],
              rep = runs$rep[at], phase = it$phase, iteration = it$iteration, score = it$raw,
-             error = it$error, duration = it$duration, it[paste0("p", 1:9)])
+             error = it$error, duration = it$duration, time = it$time, it[paste0("p", 1:9)])
 }
 
 # The reference runs a piece learned from must score here as they did there.
