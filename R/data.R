@@ -30,20 +30,28 @@
 #' dcf_compare(paper_protocol)$overall
 "paper_protocol"
 
-#' A reduced protocol in the pybullet bin-picking simulation
+#' The paper's protocol in the pybullet bin-picking simulation
 #'
 #' The results of `data-raw/binpick-protocol.R`, produced with the real
-#' pybullet simulation of [grasp_objective()]: the wide L-bracket (the paper's
-#' object D) learns from the narrow one (D'). Six raw runs of the reference,
-#' as in the paper, then two runs of the target in each of the conditions Raw,
-#' TL, ML and ML+TL, each of 10 initial + 20 infill + 5 final evaluations of
-#' 15 grasps: 14 runs, 490 simulated evaluations, 11 minutes on 2 workers.
-#' It is small (pybullet evaluations cost seconds each), so it shows the
-#' pipeline working on the real simulator rather than settling which
-#' condition is best.
+#' pybullet simulation of [grasp_objective()] on the 16 objects of
+#' [dcf_library()]. Every object is registered with [dcf_object()], and each
+#' of the 10 targets learns from the reference object that [dcf_similar()]
+#' finds closest (the paper's pairing, for all 10). Three raw runs of each of
+#' the 6 references fill the memory and give the reduced bounds, then each
+#' target is optimised 3 times in each of the conditions Raw, TL, ML and ML+TL
+#' (the paper: 6). Every run has the paper's budget, 10 initial + 20 infill
+#' evaluations and 10 final evaluations of the chosen point, each evaluation 15
+#' simulated grasps on a new heap (`crn = FALSE`), at the default fidelity: 138
+#' runs, 5,520 evaluations. `elapsed` is the protocol's time on 2 workers, in
+#' minutes.
 #'
 #' @format A `dcf_experiment`, as [paper_protocol] (without known optima, so
-#'   `final_expected`, `optimum` and `regret` are `NA`).
+#'   `final_expected`, `optimum` and `regret` are `NA`), with one more element,
+#'   `evaluations`: every evaluation of every run, one row each (`stage`,
+#'   `target`, `condition`, `rep`, `phase`, `iteration`, `score` in % success,
+#'   `NA` when the evaluation failed, `error`, `duration` in seconds, `time`, when
+#'   it ended, and the
+#'   parameters `p1` to `p9` on the real scale).
 #' @source `data-raw/binpick-protocol.R`; needs pybullet.
 #' @seealso `vignette("binpicking", package = "dcf")`
 #' @examples
@@ -101,19 +109,21 @@
 
 #' dcf and its peers in the pybullet bin-picking simulation
 #'
-#' The results of `bench/peers.R binpick`: the peers of [peer_benchmark]
-#' (random search, mlrMBO and mlr3mbo defaults, Optuna TPE cold and warm,
-#' Perrone et al.'s search-space baseline) on the reduced protocol of
-#' [binpick_protocol], with its seeds and budget (30 evaluations of 15
-#' simulated grasps, then 5 re-evaluations of the chosen point), next to
-#' dcf's four conditions from that protocol. One object and two runs per
-#' method: a check that the comparison runs on the real simulator, too small
-#' to rank the methods.
+#' The results of `bench/peers.R binpick`: random search, plain mlrMBO with its
+#' defaults, Optuna's TPE sampler cold and warm-started with the 3 points dcf's
+#' TL transfers, and Perrone et al.'s search-space baseline (the box of the
+#' reference runs' best points searched by dcf's BO) on the 10 targets of
+#' [binpick_protocol], with its seeds (each peer run has the seed of dcf's raw
+#' run of the same object and replicate) and budget (30 evaluations of 15
+#' simulated grasps, then 10 re-evaluations of the chosen point), next to
+#' dcf's four conditions from that protocol. `runs` is the number of the
+#' protocol's replicates it covers, each method one run per target and
+#' replicate.
 #'
-#' @format As [peer_benchmark], without `tests`, and with `NA` for what needs
-#'   a known optimum (`final_expected`, `optimum`, `regret`, `evals_to_90`).
-#' @source `bench/peers.R binpick`, run with 2 workers on the memory of
-#'   `data-raw/binpick-protocol.R`; needs pybullet.
+#' @format As [peer_benchmark], with `NA` for what needs a known optimum
+#'   (`final_expected`, `optimum`, `regret`, `evals_to_90`).
+#' @source `bench/peers.R binpick`, run with 2 workers from the shipped
+#'   [binpick_protocol]; needs pybullet.
 #' @seealso `vignette("binpicking", package = "dcf")`
 #' @examples
 #' peer_binpick$summary[c("method", "runs", "mean_final", "proposal_s")]

@@ -1,0 +1,40 @@
+# The shipped datasets are the project's evidence: each must hold the whole
+# protocol its script runs, every run finished.
+
+test_that("binpick_protocol holds the paper's protocol on all 10 simulated targets", {
+  runs <- binpick_protocol$runs
+  expect_true(all(runs$status == "finished"))
+  ref <- runs[runs$stage == "reference", ]
+  tgt <- runs[runs$stage == "target", ]
+  expect_equal(nrow(ref), 18)
+  expect_setequal(unique(ref$target), dcf_library()$name[dcf_library()$role == "reference"])
+  expect_equal(nrow(tgt), 120)
+  cells <- table(tgt$target, tgt$condition)
+  expect_equal(dim(cells), c(10, 4))
+  expect_true(all(cells == 3))
+  expect_false(anyNA(tgt$final_mean))
+  expect_equal(anyDuplicated(tgt$seed), 0L)  # every target run has its own heap stream
+  # Every evaluation is kept: 10 + 20 + 10 per run.
+  ev <- binpick_protocol$evaluations
+  expect_equal(nrow(ev), 138 * 40)
+  per_run <- table(paste(ev$stage, ev$target, ev$condition, ev$rep))
+  expect_true(all(per_run == 40))
+  expect_true(all(ev$score >= 0 & ev$score <= 100, na.rm = TRUE))
+  final <- ev[ev$phase == "final" & ev$stage == "target", ]
+  means <- tapply(final$score, paste(final$target, final$condition, final$rep), mean)
+  key <- paste(tgt$target, tgt$condition, tgt$rep)
+  expect_equal(unname(means[key]), tgt$final_mean)
+})
+
+test_that("dcf_compare(binpick_protocol) gives Table II and the paper's five tests", {
+  cmp <- dcf_compare(binpick_protocol)
+  expect_equal(nrow(cmp$table), 40)
+  expect_true(all(cmp$table$runs == 3))
+  means <- cmp$tests[cmp$tests$statistic == "mean", ]
+  expect_setequal(means$comparison,
+                  c("TL > RAW", "ML > RAW", "ML vs TL", "ML+TL > TL", "ML+TL > ML"))
+  expect_true(all(means$objects == 10))
+  out <- capture.output(print(cmp))
+  expect_true(any(grepl("l_bracket_wide_TL_l_bracket_narrow", out, fixed = TRUE)))
+  expect_true(any(grepl("Paired Wilcoxon", out)))
+})
