@@ -23,7 +23,7 @@ test_that("binpick_protocol holds the paper's protocol on all 10 simulated targe
   final <- ev[ev$phase == "final" & ev$stage == "target", ]
   means <- tapply(final$score, paste(final$target, final$condition, final$rep), mean)
   key <- paste(tgt$target, tgt$condition, tgt$rep)
-  expect_equal(unname(means[key]), tgt$final_mean)
+  expect_equal(as.numeric(means[key]), tgt$final_mean)
 })
 
 test_that("dcf_compare(binpick_protocol) gives Table II and the paper's five tests", {
