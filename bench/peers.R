@@ -92,10 +92,13 @@ url <- if (length(args) >= 2) args[[2]] else setup$memory
 workers <- if (length(args) >= 3) as.integer(args[[3]]) else 2L
 runs <- setup$runs
 reps <- setup$reps %||% seq_len(runs)
-# DCF_PEERS_REPS=1 reports the first replicate alone (of a benchmark not finished yet),
-# keeping the finished peer runs for the whole one.
-complete <- !nzchar(Sys.getenv("DCF_PEERS_REPS"))
-if (!complete) reps <- intersect(reps, eval(parse(text = Sys.getenv("DCF_PEERS_REPS"))))
+# A benchmark not finished yet can be reported in part, keeping its finished peer runs
+# for the whole one: DCF_PEERS_REPS=1 reports the first replicate alone, and
+# DCF_PEERS_FINISHED=1 runs nothing and reports the targets whose peer runs are all done.
+complete <- !nzchar(Sys.getenv("DCF_PEERS_REPS")) && !nzchar(Sys.getenv("DCF_PEERS_FINISHED"))
+if (nzchar(Sys.getenv("DCF_PEERS_REPS"))) {
+  reps <- intersect(reps, eval(parse(text = Sys.getenv("DCF_PEERS_REPS"))))
+}
 budget <- setup$budget
 n_evals <- budget$init + budget$infill
 space <- grasp_space()
@@ -380,9 +383,18 @@ bench_globals <- c("units", "peers", "contexts", "run_unit", "run_peer", "unit_f
 run_units <- function(which) {
   if (length(which) == 0L) return(NULL)
   do.call(rbind, future.apply::future_lapply(
-    which, run_unit, future.seed = TRUE,
+    which, run_unit, future.seed = TRUE, future.chunk.size = 1L,  # in order: replicate 1 first
     future.globals = mget(bench_globals, envir = globalenv()), future.packages = "dcf"
   ))
+}
+if (nzchar(Sys.getenv("DCF_PEERS_FINISHED"))) {
+  finished <- vapply(seq_len(nrow(units)), function(k) file.exists(unit_file(units[k, ])),
+                     logical(1))
+  whole <- tapply(finished, paste(units$target, units$rep), all)
+  units <- units[whole[paste(units$target, units$rep)], ]
+  experiment$runs <- experiment$runs[experiment$runs$stage == "reference" |
+                                       paste(experiment$runs$target, experiment$runs$rep) %in%
+                                       paste(units$target, units$rep), ]
 }
 message(sprintf("%d peer runs on %d workers", nrow(units), workers))
 peer_results <- run_units(which(units$method != "mlr3mbo"))
@@ -429,7 +441,7 @@ tests <- if (nrow(wide) < 5) data.frame() else
   do.call(rbind, lapply(setdiff(methods, against), paired_test))
 
 benchmark <- list(results = results, summary = summary_table, per_object = per_object,
-                  tests = tests, budget = budget, runs = length(reps), elapsed = elapsed,
+                  tests = tests, budget = budget, runs = length(unique(units$rep)), elapsed = elapsed,
                   versions = c(mlrMBO = as.character(utils::packageVersion("mlrMBO")),
                                optuna = reticulate::import("optuna")$`__version__`,
                                mlr3mbo = if (has_mlr3mbo)
@@ -438,7 +450,7 @@ print(summary_table, digits = 3, row.names = FALSE)
 if (nrow(tests)) print(tests, digits = 3, row.names = FALSE)
 md <- c(sprintf("# dcf against its peers (bench/peers.R %s)", setup_name), "",
         sprintf("%d target(s) x %d runs, %d evaluations + %d re-evaluations; %s min on %d workers.",
-                length(unique(results$target)), length(reps), n_evals, budget$final,
+                length(unique(results$target)), length(unique(units$rep)), n_evals, budget$final,
                 format(round(as.numeric(elapsed), 1)), workers),
         "", knitr::kable(summary_table, digits = 3), "",
         if (nrow(tests)) knitr::kable(tests, digits = 4))
