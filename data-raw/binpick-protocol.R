@@ -116,9 +116,13 @@ if (length(differs)) {
 binpick_protocol <- do.call(c, parts)
 binpick_protocol$elapsed <- sum(vapply(parts, function(p) as.numeric(p$elapsed), numeric(1)))
 binpick_protocol$elapsed <- as.difftime(binpick_protocol$elapsed, units = "mins")
-binpick_protocol$evaluations <- unique(do.call(rbind, lapply(parts, `[[`, "evaluations")))
+# Every piece holds the reference runs: keep them once (their times differ between machines).
+evaluations <- do.call(rbind, lapply(parts, `[[`, "evaluations"))
+evaluations <- evaluations[!duplicated(evaluations[c("stage", "target", "condition", "rep",
+                                                     "iteration")]), ]
+rownames(evaluations) <- NULL
+binpick_protocol$evaluations <- evaluations
 binpick_protocol$memory <- "<binpick protocol>"
-rownames(binpick_protocol$evaluations) <- NULL
 print(binpick_protocol)
 print(dcf_compare(binpick_protocol))
 if (length(replicates) < runs) quit(save = "no")
