@@ -449,9 +449,11 @@ benchmark <- list(results = results, summary = summary_table, per_object = per_o
 print(summary_table, digits = 3, row.names = FALSE)
 if (nrow(tests)) print(tests, digits = 3, row.names = FALSE)
 md <- c(sprintf("# dcf against its peers (bench/peers.R %s)", setup_name), "",
-        sprintf("%d target(s) x %d runs, %d evaluations + %d re-evaluations; %s min on %d workers.",
+        sprintf("%d target(s) x %d runs, %d evaluations + %d re-evaluations; %s.",
                 length(unique(results$target)), length(unique(units$rep)), n_evals, budget$final,
-                format(round(as.numeric(elapsed), 1)), workers),
+                if (complete) sprintf("%s min on %d workers", format(round(as.numeric(elapsed), 1)),
+                                      workers)
+                else "a part of the benchmark, reported from its finished peer runs"),
         "", knitr::kable(summary_table, digits = 3), "",
         if (nrow(tests)) knitr::kable(tests, digits = 4))
 writeLines(md, paste0(out, ".md"))

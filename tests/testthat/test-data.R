@@ -38,3 +38,22 @@ test_that("dcf_compare(binpick_protocol) gives Table II and the paper's five tes
   expect_true(any(grepl("l_bracket_wide_TL_l_bracket_narrow", out, fixed = TRUE)))
   expect_true(any(grepl("Paired Wilcoxon", out)))
 })
+
+test_that("peer_binpick compares every peer with dcf on the same simulated runs", {
+  r <- peer_binpick$results
+  is_dcf <- startsWith(r$method, "dcf_")
+  peers <- r[!is_dcf, ]
+  expect_setequal(unique(peers$method), c("random", "mlrmbo", "optuna", "optuna_warm", "perrone"))
+  # Every peer ran once on each target and replicate that the benchmark covers...
+  cells <- table(peers$method, paste(peers$target, peers$rep))
+  expect_true(all(cells == 1))
+  # ... and dcf's rows are the protocol's runs of those targets and replicates.
+  dcf <- r[is_dcf, ]
+  expect_setequal(paste(dcf$target, dcf$rep), colnames(cells))
+  tgt <- binpick_protocol$runs[binpick_protocol$runs$stage == "target", ]
+  at <- match(paste(dcf$method, dcf$target, dcf$rep),
+              paste0("dcf_", tgt$condition, " ", tgt$target, " ", tgt$rep))
+  expect_false(anyNA(at))
+  expect_equal(dcf$final_mean, tgt$final_mean[at])
+  expect_true(all(peers$final_mean >= 0 & peers$final_mean <= 100))
+})
