@@ -3,10 +3,15 @@
 \docType{data}
 \name{binpick_protocol}
 \alias{binpick_protocol}
-\title{A reduced protocol in the pybullet bin-picking simulation}
+\title{The paper's protocol in the pybullet bin-picking simulation}
 \format{
 A \code{dcf_experiment}, as \link{paper_protocol} (without known optima, so
-\code{final_expected}, \code{optimum} and \code{regret} are \code{NA}).
+\code{final_expected}, \code{optimum} and \code{regret} are \code{NA}), with one more element,
+\code{evaluations}: every evaluation of every run, one row each (\code{stage},
+\code{target}, \code{condition}, \code{rep}, \code{phase}, \code{iteration}, \code{score} in \% success,
+\code{NA} when the evaluation failed, \code{error}, \code{duration} in seconds, \code{time}, when
+it ended, and the
+parameters \code{p1} to \code{p9} on the real scale).
 }
 \source{
 \code{data-raw/binpick-protocol.R}; needs pybullet.
@@ -16,14 +21,17 @@ binpick_protocol
 }
 \description{
 The results of \code{data-raw/binpick-protocol.R}, produced with the real
-pybullet simulation of \code{\link[=grasp_objective]{grasp_objective()}}: the wide L-bracket (the paper's
-object D) learns from the narrow one (D'). Six raw runs of the reference,
-as in the paper, then two runs of the target in each of the conditions Raw,
-TL, ML and ML+TL, each of 10 initial + 20 infill + 5 final evaluations of
-15 grasps: 14 runs, 490 simulated evaluations, 11 minutes on 2 workers.
-It is small (pybullet evaluations cost seconds each), so it shows the
-pipeline working on the real simulator rather than settling which
-condition is best.
+pybullet simulation of \code{\link[=grasp_objective]{grasp_objective()}} on the 16 objects of
+\code{\link[=dcf_library]{dcf_library()}}. Every object is registered with \code{\link[=dcf_object]{dcf_object()}}, and each
+of the 10 targets learns from the reference object that \code{\link[=dcf_similar]{dcf_similar()}}
+finds closest (the paper's pairing, for all 10). Three raw runs of each of
+the 6 references fill the memory and give the reduced bounds, then each
+target is optimised 3 times in each of the conditions Raw, TL, ML and ML+TL
+(the paper: 6). Every run has the paper's budget, 10 initial + 20 infill
+evaluations and 10 final evaluations of the chosen point, each evaluation 15
+simulated grasps on a new heap (\code{crn = FALSE}), at the default fidelity: 138
+runs, 5,520 evaluations. \code{elapsed} is the protocol's time on 2 workers, in
+minutes.
 }
 \examples{
 dcf_compare(binpick_protocol)

@@ -5,25 +5,27 @@
 \alias{peer_binpick}
 \title{dcf and its peers in the pybullet bin-picking simulation}
 \format{
-As \link{peer_benchmark}, without \code{tests}, and with \code{NA} for what needs
-a known optimum (\code{final_expected}, \code{optimum}, \code{regret}, \code{evals_to_90}).
+As \link{peer_benchmark}, with \code{NA} for what needs a known optimum
+(\code{final_expected}, \code{optimum}, \code{regret}, \code{evals_to_90}).
 }
 \source{
-\verb{bench/peers.R binpick}, run with 2 workers on the memory of
-\code{data-raw/binpick-protocol.R}; needs pybullet.
+\verb{bench/peers.R binpick}, run with 2 workers from the shipped
+\link{binpick_protocol}; needs pybullet.
 }
 \usage{
 peer_binpick
 }
 \description{
-The results of \verb{bench/peers.R binpick}: the peers of \link{peer_benchmark}
-(random search, mlrMBO and mlr3mbo defaults, Optuna TPE cold and warm,
-Perrone et al.'s search-space baseline) on the reduced protocol of
-\link{binpick_protocol}, with its seeds and budget (30 evaluations of 15
-simulated grasps, then 5 re-evaluations of the chosen point), next to
-dcf's four conditions from that protocol. One object and two runs per
-method: a check that the comparison runs on the real simulator, too small
-to rank the methods.
+The results of \verb{bench/peers.R binpick}: random search, plain mlrMBO with its
+defaults, Optuna's TPE sampler cold and warm-started with the 3 points dcf's
+TL transfers, and Perrone et al.'s search-space baseline (the box of the
+reference runs' best points searched by dcf's BO) on the 10 targets of
+\link{binpick_protocol}, with its seeds (each peer run has the seed of dcf's raw
+run of the same object and replicate) and budget (30 evaluations of 15
+simulated grasps, then 10 re-evaluations of the chosen point), next to
+dcf's four conditions from that protocol. \code{runs} is the number of the
+protocol's replicates it covers, each method one run per target and
+replicate.
 }
 \examples{
 peer_binpick$summary[c("method", "runs", "mean_final", "proposal_s")]
