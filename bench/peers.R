@@ -134,7 +134,7 @@ if (!is.null(setup$protocol)) {
 run_evaluations <- function(r) {
   ev <- experiment$evaluations
   if (is.null(ev)) {
-    it <- run_evaluations(r)
+    it <- dcf_iterations(memory, run_id = r$run_id)
     it$score <- it$raw
     return(it)
   }
