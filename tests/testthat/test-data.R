@@ -44,9 +44,13 @@ test_that("peer_binpick compares every peer with dcf on the same simulated runs"
   is_dcf <- startsWith(r$method, "dcf_")
   peers <- r[!is_dcf, ]
   expect_setequal(unique(peers$method), c("random", "mlrmbo", "optuna", "optuna_warm", "perrone"))
-  # Every peer ran once on each target and replicate that the benchmark covers...
+  # Every peer ran once on each of the 10 targets in each of the protocol's first 2
+  # replicates...
   cells <- table(peers$method, paste(peers$target, peers$rep))
   expect_true(all(cells == 1))
+  expect_equal(ncol(cells), 20L)
+  expect_setequal(unique(peers$rep), 1:2)
+  expect_equal(peer_binpick$runs, 2L)
   # ... and dcf's rows are the protocol's runs of those targets and replicates.
   dcf <- r[is_dcf, ]
   expect_setequal(paste(dcf$target, dcf$rep), colnames(cells))
