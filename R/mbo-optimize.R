@@ -229,12 +229,13 @@ next_step <- function(ctx) {
   records <- ctx$records
   iteration <- length(records) + 1L
   phases <- vapply(records, function(r) r$phase, character(1))
-  design <- ctx$design %||% (ctx$design <- run_design(ctx))
+  design <- current_design(ctx)
   step <- function(phase, unit, details = NULL) {
     list(iteration = iteration, phase = phase, unit = unit[ctx$plan$ids], details = details)
   }
   if (iteration <= nrow(design)) {
-    return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids])))
+    return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids]),
+                attr(design, "details")[[as.character(iteration)]]))
   }
   if (sum(phases == "infill") < ctx$budget$infill) {
     decided <- strategy_decisions(ctx)
@@ -260,7 +261,19 @@ proposal_details <- function(details) {
 }
 
 # The initial design, drawn with the run's seed (step 0): a strategy's own
-# (see transfer-guard.R) or the paper's.
+# (see transfer-guard.R) or the paper's. A strategy's design may come in
+# stages, each decided on the evaluations of the one before: a design marked
+# `complete = FALSE` is drawn again once its points are all evaluated. Its
+# attribute `details` (a list named by iteration) goes with those evaluations.
+current_design <- function(ctx) {
+  design <- ctx$design
+  if (is.null(design) ||
+      (isFALSE(attr(design, "complete")) && length(ctx$records) >= nrow(design))) {
+    design <- ctx$design <- run_design(ctx)
+  }
+  design
+}
+
 run_design <- function(ctx) {
   design <- ctx$plan$hooks$design %||% initial_design
   with_step_seed(ctx$seed, 0L, design(ctx))
@@ -268,17 +281,11 @@ run_design <- function(ctx) {
 
 # What a strategy's components decide before an infill proposal; it goes with
 # that proposal's details. They decide from the recorded evaluations only, so
-# a context rebuilt from the memory (a resume, an ask) decides the same: the
-# check after the design runs once per context, the others at their own
-# checkpoints, and checks replayed there only restore their state (their
-# decisions are recorded already, with the evaluations they shaped).
+# a context rebuilt from the memory (a resume, an ask) decides the same: a
+# check replayed there only restores its state (its decision is recorded
+# already, with the evaluation it shaped).
 strategy_decisions <- function(ctx) {
-  decided <- NULL
-  if (!isTRUE(ctx$design_checked)) {
-    ctx$design_checked <- TRUE
-    decided <- run_hook(ctx, "after_design")
-  }
-  c(decided, run_hook(ctx, "before_infill"))
+  run_hook(ctx, "before_infill")
 }
 
 # A strategy's component of the loop, when its plan has one.
@@ -313,7 +320,7 @@ latin_hypercube_in_box <- function(n, box, ids) {
 # A fresh mlrMBO state on every recorded evaluation except the final ones: the
 # surrogate sees the same data in the same order whichever process built it.
 init_surrogate <- function(ctx) {
-  recs <- Filter(function(r) r$phase != "final", ctx$records)
+  recs <- surrogate_records(ctx$records)
   design <- as.data.frame(do.call(rbind, lapply(recs, function(r) r$unit[ctx$plan$ids])))
   design$y <- vapply(recs, function(r) r$score, numeric(1))
   # Models are read from the state when needed; storing one would fit it once more.
@@ -321,6 +328,18 @@ init_surrogate <- function(ctx) {
   control$store.model.at <- integer()
   mlrMBO::initSMBO(ctx$param_set, design, learner = ctx$learner, control = control,
                    minimize = FALSE, noisy = TRUE, show.info = FALSE)
+}
+
+# The evaluations a surrogate is fitted on, in one order whatever the order of
+# evaluation: the design's Latin hypercube points, the transferred points, the
+# infill points (the paper's design is evaluated in this order; the guarded
+# strategy evaluates the transferred points first, and then fits the model its
+# design would have given).
+surrogate_records <- function(records) {
+  phase_rank <- c(init = 1L, transfer = 2L, infill = 3L)
+  recs <- Filter(function(r) r$phase != "final", records)
+  ranks <- phase_rank[vapply(recs, function(r) r$phase, character(1))]
+  recs[order(ranks)]
 }
 
 # One infill proposal, with the surrogate's prediction there. mlrMBO falls
@@ -373,7 +392,7 @@ collect_warnings <- function(expr) {
 # score equal), the best observed point stands in, and its details say so.
 final_point <- function(ctx) {
   if (!is.null(ctx$final)) return(ctx$final)
-  search <- Filter(function(r) r$phase != "final", ctx$records)
+  search <- surrogate_records(ctx$records)
   ctx$final <- with_step_seed(ctx$seed, length(search) + 1L, {
     state <- init_surrogate(ctx)
     finalized <- collect_warnings(mlrMBO::finalizeSMBO(state))

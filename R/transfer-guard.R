@@ -1,17 +1,20 @@
 # The guarded strategy "auto": the paper's ML+TL (the reference's reduced box
-# and its best points), made safe against a wrong reference. It searches the
-# whole space but proposes inside a search box that it chooses from what the
-# target itself says:
+# and its best points), made safe against a wrong reference. The reference's
+# best points are a cheap bet, its box an expensive one: on the landscape
+# protocol TL's points alone gained with a wrong reference (data-raw/
+# negative-transfer.R: TL 68.2 %, Raw 66.0 %), while every strategy that
+# searched the wrong reference's box lost (ML 64.9, ML+TL 64.6 %). So:
 #
-# 1. Insurance. The initial design keeps the 3 transferred points, but some of
-#    its Latin hypercube points cover the whole space instead of the reduced
-#    box, so the surrogate sees the space outside the box from the start.
-# 2. Trust check, after the initial design. The transferred points must score
-#    on the target like they scored on the reference, and the best point in
-#    the reduced box (transferred or not) must not lose to the best insurance
-#    point. If either fails, the reference is not trusted: infill proposals
-#    come from the whole space, as in a raw run (with the design's points
-#    kept in the surrogate).
+# 1. The transferred points are evaluated first, and checked at once: the
+#    reference is trusted only when they keep most of the score they had on
+#    it (`keep_share`; a wrong reference's points keep less, bench/
+#    guard-evidence.R).
+# 2. The rest of the initial design follows the check, a Latin hypercube with
+#    the run's seed: in the reduced box (stretched to hold the best transferred
+#    point if that lies outside it) when the reference is trusted, in the
+#    whole space when it is not. Infill proposals come from the same box. So a
+#    trusted run is ML+TL's (its points in another order) and a distrusted one
+#    is TL's, which a wrong reference does not hurt.
 # 3. Face check, during the infill. While the reduced box is trusted, an
 #    incumbent (best observed point) on a face of the box that is not a face of
 #    the space is evidence that the box cuts the optimum off: that face is
@@ -25,10 +28,8 @@
 # passed to restore the search box, without recording their decisions again.
 
 guard_defaults <- list(
-  # Latin hypercube points of the initial design drawn in the whole space.
-  n_insurance = 3L,
   # The transferred points must keep this share of their reference score.
-  keep_share = 0.5,
+  keep_share = 0.8,
   # Infill iterations after which the incumbent is checked against the box.
   checkpoints = c(5L, 10L, 15L),
   # An incumbent this close to a face (as a share of the box's width) is on it.
@@ -36,9 +37,9 @@ guard_defaults <- list(
 )
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
-# reference's reduced box (`reduced`, on this task's normalised scale) as the
-# first search box, the reference's best points (not clamped: the space is
-# whole) with their scores on the reference.
+# reference's best points (not clamped: the space is whole) with their scores
+# on the reference, and the reference's reduced box (`reduced`, on this task's
+# normalised scale) for the design and the infill if the target confirms it.
 guard_plan <- function(space, ref, reduced, budget, memory, notes = character()) {
   best <- reference_best_params(memory, ref, n = budget$transfer)
   transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
@@ -52,11 +53,11 @@ guard_plan <- function(space, ref, reduced, budget, memory, notes = character())
   guard_components(plan)
 }
 
-# The guard's parts of the loop (see run_optimization()): the initial design,
-# the check after it, and the check before each infill proposal.
+# The guard's parts of the loop (see run_optimization()): the initial design
+# in two stages with the trust check between them, and the check before each
+# infill proposal.
 guard_components <- function(plan) {
-  plan$hooks <- list(design = guard_initial_design, after_design = guard_trust_check,
-                     before_infill = guard_face_check)
+  plan$hooks <- list(design = guard_initial_design, before_infill = guard_face_check)
   plan
 }
 
@@ -67,7 +68,7 @@ guard_resumed_plan <- function(plan, recorded) {
                             upper = stats::setNames(as.numeric(unlist(b$upper)), ids))
   g <- recorded
   plan$guard <- list(
-    n_insurance = as.integer(unlist(g$n_insurance)), keep_share = as.numeric(unlist(g$keep_share)),
+    keep_share = as.numeric(unlist(g$keep_share)),
     checkpoints = as.integer(unlist(g$checkpoints)),
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
     reduced = unbox(g$reduced), reference_scores = as.numeric(unlist(g$reference_scores))
@@ -81,65 +82,90 @@ guard_record <- function(plan) {
   list(guard = plan$guard)
 }
 
-# The initial design: Latin hypercube points in the reduced box, insurance
-# points from a Latin hypercube of the whole space, then the transferred points.
+# The initial design in two stages (see current_design()): the transferred
+# points; once they are evaluated, the trust check and a Latin hypercube in
+# the box it chose, the decision going with the first of those points.
 guard_initial_design <- function(ctx) {
-  g <- ctx$plan$guard
   ids <- ctx$plan$ids
-  transfer <- ctx$plan$transfer_unit
-  n_lhs <- ctx$budget$init - nrow(transfer)
-  n_out <- min(g$n_insurance, max(n_lhs - 1L, 0L))
-  n_in <- n_lhs - n_out
-  points <- rbind(latin_hypercube_in_box(n_in, g$reduced, ids),
-                  latin_hypercube_in_box(n_out, unit_box(ctx$space), ids), transfer)
-  design <- as.data.frame(points)
-  names(design) <- ids
-  design$phase <- c(rep("init", n_lhs), rep("transfer", nrow(transfer)))
-  ctx$guard_roles <- c(rep("box", n_in), rep("insurance", n_out), rep("transfer", nrow(transfer)))
-  ctx$search$box <- g$reduced
-  design
+  transfer <- as.data.frame(ctx$plan$transfer_unit)[ids]
+  transfer$phase <- rep("transfer", nrow(transfer))
+  n_tr <- nrow(transfer)
+  if (n_tr > 0L && length(ctx$records) < n_tr) {
+    return(structure(transfer, complete = FALSE))
+  }
+  decided <- guard_trust_check(ctx)
+  n_lhs <- ctx$budget$init - n_tr
+  lhs_points <- as.data.frame(latin_hypercube_in_box(n_lhs, ctx$search$box, ids))
+  lhs_points$phase <- rep("init", n_lhs)
+  design <- rbind(transfer, lhs_points)
+  rownames(design) <- NULL
+  structure(design, complete = TRUE,
+            details = stats::setNames(list(decided), as.character(n_tr + 1L)))
 }
 
-# After the initial design: trust the reference's box, or search the whole space.
+# On the evaluated transferred points: trust the reference's box (stretched to
+# hold the best of them), or search the whole space.
 guard_trust_check <- function(ctx) {
   g <- ctx$plan$guard
-  design <- Filter(function(r) r$phase %in% c("init", "transfer"), ctx$records)
-  scores <- vapply(design, function(r) r$score, numeric(1))
-  roles <- ctx$guard_roles[seq_along(scores)]
-  transferred <- scores[roles == "transfer"]
-  in_box <- scores[roles %in% c("box", "transfer")]
-  insurance <- scores[roles == "insurance"]
-  kept <- if (length(transferred) && length(g$reference_scores)) {
-    mean(transferred) / max(mean(g$reference_scores[seq_along(transferred)]), 1e-8)
-  } else {
-    NA_real_
-  }
-  transfer_holds <- is.na(kept) || kept >= g$keep_share
-  box_holds <- length(insurance) == 0L || max(in_box) >= max(insurance)
-  trusted <- transfer_holds && box_holds
-  evidence <- list(
-    transfer_target = mean(transferred), transfer_reference = mean(g$reference_scores),
-    kept_share = kept, best_in_box = max(in_box),
-    best_insurance = if (length(insurance)) max(insurance) else NA_real_
-  )
-  why <- c(if (!transfer_holds) sprintf(
-             "the transferred points kept %.0f %% of their reference score (%.1f vs %.1f)",
-             100 * kept, evidence$transfer_target, evidence$transfer_reference),
-           if (!box_holds) sprintf("the best insurance point (%.1f) beat the reduced box (%.1f)",
-                                   evidence$best_insurance, evidence$best_in_box))
-  if (trusted) {
-    ctx$search$box <- g$reduced
+  transferred <- Filter(function(r) r$phase == "transfer", ctx$records)
+  evidence <- guard_trust_evidence(transferred, g)
+  kept <- evidence$kept_share
+  if (!is.na(kept) && kept >= g$keep_share) {
+    scored <- Filter(function(r) is.finite(r$raw), transferred)
+    best <- best_observed_record(scored)$unit[ctx$plan$ids]
+    ctx$search$box <- stretch_box(g$reduced, best, g$face_tolerance)
     action <- "trust"
-    text <- sprintf("reference trusted: transferred points kept %.0f %% of their reference score, the box's best %.1f >= insurance's %.1f; infill in the reduced box",
-                    100 * kept, evidence$best_in_box, evidence$best_insurance)
+    text <- sprintf("reference trusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f); design and infill in the reduced box%s",
+                    100 * kept, evidence$transfer_target, evidence$transfer_reference,
+                    if (evidence$incumbent_in_box) "" else
+                      sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent))
   } else {
     ctx$search$box <- unit_box(ctx$space)
     action <- "distrust"
-    text <- sprintf("reference distrusted: %s; infill in the whole space",
-                    paste(why, collapse = "; "))
+    text <- if (is.na(kept)) {
+      "reference distrusted: no transferred point was scored; design and infill in the whole space"
+    } else {
+      sprintf("reference distrusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f), less than %.0f %%; design and infill in the whole space",
+              100 * kept, evidence$transfer_target, evidence$transfer_reference,
+              100 * g$keep_share)
+    }
   }
-  guard_entry(ctx, check = "trust", action = action, after = length(design), evidence = evidence,
-            text = text)
+  guard_entry(ctx, check = "trust", action = action, after = length(transferred),
+              evidence = evidence, text = text)
+}
+
+# The smallest box holding `box` and the point `unit` with a margin of
+# `tolerance` box widths (a point inside leaves the box as it is), clipped to
+# the space: the incumbent must stay inside the search box, and off its faces.
+stretch_box <- function(box, unit, tolerance) {
+  margin <- tolerance * (box$upper - box$lower)
+  lower <- ifelse(unit < box$lower, pmax(0, unit - margin), box$lower)
+  upper <- ifelse(unit > box$upper, pmin(1, unit + margin), box$upper)
+  list(lower = stats::setNames(lower, names(box$lower)),
+       upper = stats::setNames(upper, names(box$upper)))
+}
+
+# What the evaluated transferred points say of the reference: the share of
+# their reference score they kept, and whether the best of them lies in the
+# reduced box.
+guard_trust_evidence <- function(transferred, g) {
+  # What the objective returned: a transferred point whose evaluation failed (scored as
+  # the run's settings say, for the surrogate) says nothing of the transfer.
+  scores <- vapply(transferred, function(r) as.numeric(r$raw), numeric(1))
+  scored <- is.finite(scores)
+  reference <- g$reference_scores[seq_along(scores)][scored]
+  kept <- if (any(scored)) mean(scores[scored]) / max(mean(reference), 1e-8) else NA_real_
+  best <- if (any(scored)) best_observed_record(transferred[scored])
+  list(
+    transfer_target = if (any(scored)) mean(scores[scored]) else NA_real_,
+    transfer_reference = if (any(scored)) mean(reference) else NA_real_,
+    kept_share = kept, incumbent = if (any(scored)) unname(best$score) else NA_real_,
+    incumbent_in_box = any(scored) && in_box(best$unit[names(g$reduced$lower)], g$reduced)
+  )
+}
+
+in_box <- function(unit, box, tolerance = 1e-9) {
+  all(unit >= box$lower - tolerance & unit <= box$upper + tolerance)
 }
 
 # Before an infill proposal: at each checkpoint, widen the faces of the

@@ -13,10 +13,13 @@ local_reference_memory <- function(env = parent.frame()) {
   memory
 }
 
-# A run's state as the guard sees it after its initial design: records with
-# these scores, the design's roles, the reduced box and the reference's scores.
-guard_context <- function(scores, roles, reference_scores = c(80, 80, 80),
-                          reduced = list(lower = rep(0.2, 9), upper = rep(0.6, 9))) {
+# A run's state as the guard sees it: the transferred points evaluated first
+# with scores `transferred`, then design points with scores `others`, all at
+# 0.4 on the normalised scale unless `units` (named by iteration) says
+# otherwise; the reduced box and the reference's scores.
+guard_context <- function(transferred, others = numeric(), reference_scores = c(70, 70, 70),
+                          reduced = list(lower = rep(0.2, 9), upper = rep(0.6, 9)),
+                          units = NULL) {
   space <- grasp_space()
   ids <- space_names(space)
   ctx <- new.env(parent = emptyenv())
@@ -25,31 +28,31 @@ guard_context <- function(scores, roles, reference_scores = c(80, 80, 80),
   ctx$plan <- list(ids = ids, guard = c(guard_defaults, list(
     reduced = reduced, reference_scores = reference_scores)))
   ctx$search <- new.env(parent = emptyenv())
-  ctx$search$box <- reduced
-  ctx$guard_roles <- roles
+  scores <- c(transferred, others)
   ctx$records <- lapply(seq_along(scores), function(i) {
-    list(phase = if (roles[i] == "transfer") "transfer" else "init", score = scores[i],
-         unit = stats::setNames(rep(0.4, 9), ids))
+    unit <- if (is.null(units[[as.character(i)]])) rep(0.4, 9) else units[[as.character(i)]]
+    # A failed evaluation (NA) is scored 0 for the surrogate.
+    list(phase = if (i <= length(transferred)) "transfer" else "init", raw = scores[i],
+         score = if (is.na(scores[i])) 0 else scores[i], unit = stats::setNames(unit, ids))
   })
   ctx
 }
 
-design_roles <- c(rep("box", 4), rep("insurance", 3), rep("transfer", 3))
-
-test_that("the trust check keeps the reduced box when the target agrees with the reference", {
-  ctx <- guard_context(c(30, 20, 40, 35, 10, 25, 20, 70, 60, 65), design_roles)
+test_that("the trust check keeps the reduced box when the transferred points hold", {
+  ctx <- guard_context(c(70, 60, 65))
   decided <- guard_trust_check(ctx)
   expect_equal(decided$guard$action, "trust")
   expect_equal(ctx$search$box, ctx$plan$guard$reduced)
-  expect_equal(decided$guard$evidence$kept_share, 65 / 80)
-  expect_equal(decided$guard$after, 10L)
-  expect_match(decided$guard$text, "trusted")
+  expect_equal(decided$guard$evidence$kept_share, 65 / 70)
+  expect_true(decided$guard$evidence$incumbent_in_box)
+  expect_equal(decided$guard$after, 3L)
+  expect_match(decided$guard$text, "trusted.*kept 93 %")
   # Stored with the next evaluation, and read back from there.
-  read <- guard_decisions(c(10L, 11L), list(NULL, decided))
-  expect_equal(read$iteration, 11L)
+  read <- guard_decisions(c(3L, 4L), list(NULL, decided))
+  expect_equal(read$iteration, 4L)
   expect_equal(read$action, "trust")
   # A context that holds more evaluations replays the check: the box it chose, no decision.
-  ctx$records[[11]] <- list(phase = "infill", score = 50, unit = ctx$records[[1]]$unit)
+  ctx$records[[4]] <- list(phase = "init", raw = 50, score = 50, unit = ctx$records[[1]]$unit)
   ctx$search$box <- unit_box(ctx$space)
   expect_null(guard_trust_check(ctx))
   expect_equal(ctx$search$box, ctx$plan$guard$reduced)
@@ -57,27 +60,55 @@ test_that("the trust check keeps the reduced box when the target agrees with the
 
 test_that("the trust check searches the whole space when the transfer does not hold", {
   # The reference's best points score a third of what they scored there.
-  ctx <- guard_context(c(30, 20, 40, 35, 10, 25, 20, 30, 20, 25), design_roles)
+  ctx <- guard_context(c(30, 20, 25), reference_scores = c(80, 80, 80))
   decided <- guard_trust_check(ctx)
   expect_equal(decided$guard$action, "distrust")
   expect_equal(ctx$search$box, unit_box(ctx$space))
   expect_match(decided$guard$text, "kept 31 %")
-  # The best insurance point beats everything in the reduced box.
-  ctx <- guard_context(c(30, 20, 40, 35, 10, 85, 20, 70, 60, 65), design_roles)
+  # 75 % is below the 80 % the guard asks for.
+  ctx <- guard_context(c(70, 60, 50), reference_scores = c(80, 80, 80))
   decided <- guard_trust_check(ctx)
   expect_equal(decided$guard$action, "distrust")
-  expect_match(decided$guard$text, "insurance point \\(85.0\\) beat")
+  expect_match(decided$guard$text, "kept 75 %.*less than 80 %")
+  # No scored transferred point: no evidence for the reference.
+  ctx <- guard_context(c(NA, NA, NA))
+  decided <- guard_trust_check(ctx)
+  expect_equal(decided$guard$action, "distrust")
+  expect_match(decided$guard$text, "no transferred point was scored")
+})
+
+test_that("a trusted box is stretched to hold the best transferred point", {
+  ctx <- guard_context(c(70, 85, 65), units = list("2" = c(0.9, 0.1, rep(0.4, 7))))
+  decided <- guard_trust_check(ctx)
+  expect_equal(decided$guard$action, "trust")
+  expect_false(decided$guard$evidence$incumbent_in_box)
+  expect_match(decided$guard$text, "stretched to hold the best of them \\(85.0\\)")
+  box <- ctx$search$box
+  # Past the point by 5 % of the box's width (0.4), on the two faces it lies beyond only.
+  expect_equal(unname(box$upper), c(0.92, rep(0.6, 8)))
+  expect_equal(unname(box$lower), c(0.2, 0.08, rep(0.2, 7)))
+  expect_true(in_box(ctx$records[[2]]$unit, box))
+  # Clipped to the space.
+  stretched <- stretch_box(ctx$plan$guard$reduced, stats::setNames(c(1, 0, rep(0.4, 7)),
+                                                                    ctx$plan$ids), 0.05)
+  expect_equal(unname(c(stretched$upper[1], stretched$lower[2])), c(1, 0))
+  # A transferred point whose evaluation failed is left out of the share, and its
+  # reference score with it.
+  ctx <- guard_context(c(70, NA, 65), reference_scores = c(70, 10, 70))
+  expect_equal(guard_trust_check(ctx)$guard$evidence$kept_share, 67.5 / 70)
 })
 
 test_that("the face check widens the faces of the box that the incumbent sits on", {
-  ctx <- guard_context(c(30, 20, 40, 35, 10, 25, 20, 70, 60, 65), design_roles,
+  ctx <- guard_context(c(70, 60, 65), others = c(30, 20, 40, 35, 10, 25, 20),
                        reduced = list(lower = c(0, rep(0.2, 8)), upper = rep(0.6, 9)))
+  ctx$search$box <- ctx$plan$guard$reduced  # trusted
   ids <- ctx$plan$ids
   # Five infill evaluations; the best one on p2's lower face and p3's upper face.
   for (i in 1:5) {
     unit <- stats::setNames(rep(0.4, 9), ids)
     if (i == 3) unit[c("p1", "p2", "p3")] <- c(0, 0.201, 0.6)
-    ctx$records[[length(ctx$records) + 1L]] <- list(phase = "infill", score = 50 + 40 * (i == 3),
+    score <- 50 + 40 * (i == 3)
+    ctx$records[[length(ctx$records) + 1L]] <- list(phase = "infill", raw = score, score = score,
                                                     unit = unit)
   }
   decided <- guard_face_check(ctx)
@@ -92,51 +123,84 @@ test_that("the face check widens the faces of the box that the incumbent sits on
   expect_equal(ctx$guard_done, 5L)
 })
 
-test_that("an auto run designs, checks and records its decisions with the run", {
-  memory <- local_reference_memory()
-  run <- dcf_optimize(landscape_objective("hammer_slim", seed = 3), task = "g:tgt",
-                      strategy = "auto", reference = "g:ref",
-                      budget = dcf_budget(init = 10, infill = 6, final = 1), seed = 4,
-                      memory = memory, progress = FALSE)
+# The normalised unit cube points that a design's Latin hypercube drew, given the box it
+# was scaled into: the same for two runs with one seed, whatever their boxes.
+unit_lhs <- function(points, box) {
+  sweep(sweep(points, 2, box$lower), 2, box$upper - box$lower, `/`)
+}
+
+design_units <- function(run, phase) {
   ev <- as.data.frame(run)
-  units <- as.matrix(ev[ev$phase != "final", paste0(space_names(grasp_space()), "_unit")])
-  stored <- memory_bounds_load(memory, "g:ref")
-  reduced <- box_between_spaces(bounds_to_box(stored), stored$space, grasp_space())
-  inside <- function(u) all(u >= reduced$lower - 1e-9 & u <= reduced$upper + 1e-9)
-  # Latin hypercube points in the reduced box, 3 in the whole space, then the
-  # reference's best points as they are (one per reference run: 2 here).
+  unname(as.matrix(ev[ev$phase == phase, paste0(space_names(grasp_space()), "_unit")]))
+}
+
+test_that("a trusted auto run evaluates the transferred points first, then ML+TL's design", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  # The reference's own task, another noise stream: its best points hold.
+  claw <- function() landscape_objective("hammer_claw", seed = 3)
+  run <- dcf_optimize(claw(), task = "g:tgt", strategy = "auto", reference = "g:ref",
+                      budget = budget, seed = 4, memory = memory, progress = FALSE)
+  mltl <- dcf_optimize(claw(), task = "g:mltl", strategy = "ml+tl", reference = "g:ref",
+                       budget = budget, seed = 4, memory = memory, progress = FALSE)
+  ev <- as.data.frame(run)
+  ids <- space_names(grasp_space())
   best <- dcf_best_params(memory, "g:ref", n = 3)
   n_tr <- nrow(best)
-  expect_equal(n_tr, 2L)
-  n_in <- 10 - n_tr - 3
-  expect_true(all(apply(units[seq_len(n_in), ], 1, inside)))
-  expect_equal(ev$phase[1:10], c(rep("init", 10 - n_tr), rep("transfer", n_tr)))
-  expect_equal(unname(units[(10 - n_tr + 1):10, ]),
-               unname(as.matrix(best[paste0(space_names(grasp_space()), "_unit")])),
-               tolerance = 1e-9)
-  # The trust decision, in the run and in the memory with evaluation 11.
+  expect_equal(n_tr, 2L)  # one per reference run
+  expect_equal(ev$phase[1:10], c(rep("transfer", n_tr), rep("init", 10 - n_tr)))
+  expect_equal(unname(design_units(run, "transfer")),
+               unname(as.matrix(best[paste0(ids, "_unit")])), tolerance = 1e-9)
+  # Trusted, with the decision stored with the first evaluation it shaped.
   expect_equal(run$guard$check[1], "trust")
-  expect_equal(run$guard$after[1], 10L)
-  stored <- memory_run_evaluations(memory, run$run_id)$details[[11]]$guard
-  expect_equal(stored$action, run$guard$action[1])
+  expect_equal(run$guard$action[1], "trust")
+  expect_equal(run$guard$after[1], n_tr)
+  expect_equal(run$guard$iteration[1], n_tr + 1L)
+  stored <- memory_run_evaluations(memory, run$run_id)$details[[n_tr + 1L]]$guard
   expect_equal(stored$text, run$guard$text[1])
-  read <- dcf_guard_decisions(memory, run$run_id)
-  expect_equal(read, run$guard)
-  expect_equal(read$iteration[1], 11L)
-  expect_equal(nrow(dcf_guard_decisions(memory, 1L)), 0L)
-  # Infill proposals come from the box the guard chose.
-  box <- if (run$guard$action[1] == "trust") reduced else unit_box(grasp_space())
-  expect_true(inside(units[11, ]) || run$guard$action[1] == "distrust")
-  expect_true(all(units[11, ] >= box$lower - 1e-9 & units[11, ] <= box$upper + 1e-9))
+  expect_equal(dcf_guard_decisions(memory, run$run_id), run$guard)
+  expect_equal(nrow(dcf_guard_decisions(memory, mltl$run_id)), 0L)
+  # The Latin hypercube is ML+TL's, drawn in the box the guard chose (the reduced box,
+  # stretched to hold the best transferred point if that lay outside it), and the
+  # infill proposals come from that box.
+  stored <- memory_bounds_load(memory, "g:ref")
+  reduced <- box_between_spaces(bounds_to_box(stored), stored$space, grasp_space())
+  box <- memory_run_evaluations(memory, run$run_id)$details[[n_tr + 1L]]$guard$box
+  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
+  expect_true(all(box$lower <= reduced$lower + 1e-12 & box$upper >= reduced$upper - 1e-12))
+  expect_equal(unit_lhs(design_units(run, "init"), box),
+               unit_lhs(design_units(mltl, "init"), reduced), tolerance = 1e-9)
+  expect_true(all(apply(design_units(run, "infill"), 1, in_box, box = box)))
   out <- utils::capture.output(print(summary(run)))
   expect_true(any(grepl("Guard decisions", out)))
-  expect_true(any(grepl("after evaluation 10", out)))
+  expect_true(any(grepl(paste0("after evaluation ", n_tr), out)))
   # What the run recorded lets a resume rebuild the guard.
-  info <- memory_run_info(memory, run$run_id)
-  plan <- plan_from_record(info)
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$reduced, reduced, tolerance = 1e-9)
   expect_equal(plan$guard$reference_scores, best$final_mean)
-  expect_true(is.function(plan$hooks$after_design))
+  expect_true(is.function(plan$hooks$design))
+})
+
+test_that("a distrusted auto run is the TL run of the same seed", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  # A task where everything, the reference's best points included, scores a fifth of what
+  # it scores on the reference. Noise-free: a noisy objective's noise depends on the
+  # iteration, and auto evaluates the design in another order.
+  claw <- landscape_objective("hammer_claw")
+  flipped <- function() dcf_objective(function(x) claw$expected(x) / 5, space = grasp_space(),
+                                      id = "claw / 5")
+  run <- dcf_optimize(flipped(), task = "g:tgt", strategy = "auto", reference = "g:ref",
+                      budget = budget, seed = 4, memory = memory, progress = FALSE)
+  tl <- dcf_optimize(flipped(), task = "g:tl", strategy = "tl", reference = "g:ref",
+                     budget = budget, seed = 4, memory = memory, progress = FALSE)
+  expect_equal(run$guard$action[1], "distrust")
+  expect_match(run$guard$text[1], "less than 80 %")
+  # The same points and scores as TL's, the transferred ones first.
+  for (phase in c("transfer", "init", "infill")) {
+    expect_equal(design_units(run, phase), design_units(tl, phase), tolerance = 1e-12)
+  }
+  expect_equal(run$final$mean, tl$final$mean)
 })
 
 # An uninterrupted auto run, and the same run stopped by a failed evaluation `stop_at` (the
@@ -175,19 +239,32 @@ test_that("a resumed auto run replays the decisions taken before it stopped", {
   expect_equal(nrow(as.data.frame(resumed)), nrow(as.data.frame(whole)))
   out <- utils::capture.output(print(summary(resumed)))
   expect_true(any(grepl("Guard decisions", out)))
-  expect_true(any(grepl(paste("after evaluation 10:", whole$guard$text[1]), out, fixed = TRUE)))
+  expect_true(any(grepl(paste(paste0("after evaluation ", whole$guard$after[1], ":"),
+                              whole$guard$text[1]), out, fixed = TRUE)))
 })
 
-test_that("a resume before the first infill proposal records the trust decision once", {
+test_that("a resume at the trust decision records it once", {
   memory <- local_reference_memory()
-  runs <- whole_and_resumed_auto_runs(memory, dcf_budget(init = 10, infill = 6, final = 1),
-                                      stop_at = 12)
-  resumed <- runs$resumed
-  # The trust decision went with evaluation 11 before the stop; the resume, which rebuilt the
-  # guard from evaluation 13 on, replays it without storing it again.
-  expect_equal(resumed$guard$iteration[resumed$guard$check == "trust"], 11L)
-  expect_equal(resumed$guard[1, ], runs$whole$guard[1, ])
-  expect_equal(resumed$guard, dcf_guard_decisions(memory, runs$cut_id))
+  # 2 transferred points: the decision goes with evaluation 3. The run stops when
+  # evaluation 3 fails, or evaluation 4; the resume rebuilds the design and the guard from
+  # the evaluations recorded, and replays the decision without storing it again.
+  for (stop_at in 3:4) {
+    runs <- whole_and_resumed_auto_runs(memory, dcf_budget(init = 10, infill = 6, final = 1),
+                                        stop_at = stop_at)
+    resumed <- runs$resumed
+    expect_equal(resumed$guard$iteration[resumed$guard$check == "trust"], 3L)
+    expect_equal(resumed$guard[1, ], runs$whole$guard[1, ])
+    expect_equal(resumed$guard, dcf_guard_decisions(memory, runs$cut_id))
+    units <- paste0(space_names(grasp_space()), "_unit")
+    ok <- function(run) {
+      ev <- as.data.frame(run)
+      ev[!is.na(ev$score), c("phase", units)]
+    }
+    # The resumed run draws the whole run's design.
+    expect_equal(ok(resumed)[ok(resumed)$phase == "init", ],
+                 ok(runs$whole)[ok(runs$whole)$phase == "init", ], ignore_attr = "row.names",
+                 tolerance = 1e-12)
+  }
 })
 
 test_that("an auto run driven by ask/tell records the decisions dcf_optimize() makes, once", {
@@ -209,5 +286,6 @@ test_that("an auto run driven by ask/tell records the decisions dcf_optimize() m
   expect_equal(asked[units], as.data.frame(whole)[units], tolerance = 1e-12)
   expect_equal(status$guard, whole$guard)
   expect_equal(dcf_guard_decisions(memory, status$run_id), whole$guard)
-  expect_true(any(grepl("guard, after evaluation 10", format(status), fixed = TRUE)))
+  expect_true(any(grepl(paste("guard, after evaluation", whole$guard$after[1]), format(status),
+                        fixed = TRUE)))
 })
