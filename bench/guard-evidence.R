@@ -7,9 +7,11 @@
 # their reference score the reference's 3 best points keep on the target
 # (noise-free), how many of the target optimum's parameters the reference's
 # reduced box leaves out, and how often the guard's trust check, drawn 100
-# times on the real noisy objective as a run would draw it (4 Latin hypercube
-# points in the reduced box, 3 in the whole space, the 3 transferred points),
-# trusts the reference.
+# times on the real noisy objective as a run draws it (one evaluation of each
+# transferred point), trusts the reference, for a range of thresholds
+# `keep_share` (columns trust_<share>; the guard's default is in
+# dcf:::guard_defaults), and how often the best of those points lies in the
+# reduced box (in_box_rate; when it does not, a trusted box is stretched).
 #
 #   Rscript bench/guard-evidence.R [memory-url]
 suppressPackageStartupMessages(library(dcf))
@@ -21,24 +23,21 @@ ids <- names(space$lower)
 lib <- dcf_library()
 targets <- lib[lib$role == "target", ]
 refs <- lib$name[lib$role == "reference"]
-g <- dcf:::guard_defaults
 wrong <- dcf:::mismatched_pairs(targets$name, 20190521)
 
-trust_check <- function(f, box, transfer_unit, reference_scores, n_draws = 100) {
+shares <- c(0.5, 0.7, 0.8, 0.85, 0.9, 0.95)
+
+# The trust check's evidence, drawn `n_draws` times: the share of their reference score
+# that the transferred points keep, and whether the best of them lies in the reduced box.
+trust_draws <- function(f, box, transfer_unit, reference_scores, n_draws = 100) {
   to_real <- function(u) dcf:::space_to_real(space, stats::setNames(u, ids))
-  scaled <- function(n, lower, upper) {
-    u <- lhs::maximinLHS(n, 9)
-    sweep(sweep(u, 2, upper - lower, `*`), 2, lower, `+`)
-  }
-  vapply(seq_len(n_draws), function(i) {
-    inbox <- scaled(4, box$lower, box$upper)
-    ins <- scaled(g$n_insurance, rep(0, 9), rep(1, 9))
-    s_in <- apply(inbox, 1, function(u) f(to_real(u)))
-    s_ins <- apply(ins, 1, function(u) f(to_real(u)))
-    s_tr <- apply(transfer_unit, 1, function(u) f(to_real(u)))
-    kept <- mean(s_tr) / mean(reference_scores)
-    kept >= g$keep_share && max(c(s_in, s_tr)) >= max(s_ins)
-  }, logical(1))
+  draws <- lapply(seq_len(n_draws), function(i) {
+    s <- apply(transfer_unit, 1, function(u) f(to_real(u)))
+    best <- transfer_unit[which.max(s), ]
+    c(kept = mean(s) / mean(reference_scores),
+      in_box = all(best >= box$lower - 1e-9 & best <= box$upper + 1e-9))
+  })
+  do.call(rbind, draws)
 }
 
 set.seed(20190521)
@@ -46,8 +45,8 @@ rows <- list()
 for (i in seq_len(nrow(targets))) {
   t <- targets$name[i]
   f <- landscape_objective(t)
-  expected <- attr(f, "expected")
-  opt <- attr(f, "optimum_unit")
+  expected <- f$expected
+  opt <- dcf:::space_to_unit(space, f$optimum)
   for (r in refs) {
     task <- paste0("paper:", r)
     best <- dcf_best_params(memory, task, n = 3)
@@ -55,7 +54,8 @@ for (i in seq_len(nrow(targets))) {
     stored <- dcf:::memory_bounds_load(memory, task)
     box <- dcf:::box_between_spaces(dcf:::bounds_to_box(stored), stored$space, space)
     exp_t <- apply(best[ids], 1, function(x) expected(stats::setNames(as.numeric(x), ids)))
-    trusted <- trust_check(f, box, tu, best$final_mean)
+    draws <- trust_draws(f, box, tu, best$final_mean)
+    rates <- vapply(shares, function(k) mean(draws[, "kept"] >= k), numeric(1))
     rows[[length(rows) + 1L]] <- data.frame(
       target = t, reference = r,
       pairing = if (r == targets$reference[i]) "right" else if (r == wrong$reference[i])
@@ -63,13 +63,14 @@ for (i in seq_len(nrow(targets))) {
       reference_score = mean(best$final_mean), target_expected = mean(exp_t),
       kept_share = mean(exp_t) / mean(best$final_mean),
       optimum_outside = sum(opt < box$lower | opt > box$upper),
-      trust_rate = mean(trusted)
+      in_box_rate = mean(draws[, "in_box"]),
+      stats::setNames(as.list(rates), paste0("trust_", shares))
     )
   }
 }
 evidence <- do.call(rbind, rows)
 print(evidence[evidence$pairing != "other", ], digits = 3, row.names = FALSE)
-print(stats::aggregate(cbind(kept_share, optimum_outside, trust_rate) ~ pairing, evidence, mean),
-      digits = 3)
+rate_columns <- c("kept_share", "optimum_outside", "in_box_rate", paste0("trust_", shares))
+print(stats::aggregate(evidence[rate_columns], evidence["pairing"], mean), digits = 3)
 dir.create("bench/results", showWarnings = FALSE)
 utils::write.csv(evidence, "bench/results/guard-evidence.csv", row.names = FALSE)
