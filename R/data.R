@@ -150,9 +150,15 @@
 #'   decision was taken on, `check`, `action`, `text`); and `coverage`, the
 #'   number of targets each `condition`, `pairing` and `rep` covers (see
 #'   Source).
-#' @source `data-raw/negative-transfer.R`, run with 2 workers on the memory of
-#'   `data-raw/paper-protocol.R`: 10 targets x 6 runs of each condition and
-#'   pairing (`coverage` counts them).
+#' @source `data-raw/negative-transfer.R`, run with 2 workers on a memory
+#'   holding [paper_protocol]'s reduced bounds and the 3 best runs of each
+#'   reference (which the script redoes with their seeds): 10 targets x 6 runs
+#'   of each condition and pairing (`coverage` counts them). The guarded runs
+#'   are those of the guard as it is now, rerun alone after its last change
+#'   (blocks `"auto"`, 120 runs, the 13 minutes in `elapsed`); the control's
+#'   runs do not depend on the guard and are kept from the first run (65
+#'   minutes for all 300). `bench/guard-paired.R` compares the guarded runs
+#'   with ML+TL and Raw on their own seeds.
 #' @seealso `vignette("paper", package = "dcf")`, section "When the reference
 #'   is wrong".
 #' @examples

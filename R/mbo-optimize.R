@@ -40,25 +40,31 @@
 #'   ML+TL 2; [negative_transfer] is the control).
 #'   Pick them to reproduce the paper, or when a person has checked the
 #'   pairing.
-#' * `"auto"` is ML+TL with a guard: some of the initial Latin hypercube
-#'   points cover the whole space (insurance), the surrogate always models the
-#'   whole space, and after the initial design the run checks what the target
-#'   says. If the transferred points keep less than half of the score they had
-#'   on the reference, or an insurance point beats everything in the reduced
-#'   box, the reference is distrusted and the infill searches the whole space,
-#'   as Raw does; otherwise it searches the reduced box, and widens a face of
-#'   it whenever the incumbent sits on one (checked after 5, 10 and 15 infill
-#'   evaluations). It is built for references chosen automatically (by
-#'   [dcf_similar()]), but it does not yet make a wrong one harmless: on the
-#'   landscape protocol it kept ML+TL's gains with the right references
-#'   (72.1 against 72.9 %), lost 2.1 points to Raw with mismatched ones, and
-#'   ended 12 points below Raw on the poor pair. When the match is doubtful,
-#'   TL is the safer pick there (2.2 points above Raw even with mismatched
-#'   references). Its decisions are in the memory with
-#'   the first evaluation each one shaped, and read back from there into
-#'   `run$guard` (the rows of [dcf_guard_decisions()], a resumed run's
-#'   included), `summary(run)` and [dcf_status()]. What it gains and costs on
-#'   the landscape protocol is in [negative_transfer] and `vignette("paper")`.
+#' * `"auto"` is ML+TL with a guard, for references chosen automatically (by
+#'   [dcf_similar()]). It evaluates the reference's best points first and
+#'   trusts the reference only if they keep at least 80 % of the score they
+#'   had on it (a wrong reference's points keep less: on the landscape family
+#'   the right references were trusted in 79 % of draws, mismatched ones in
+#'   29 %, the poor pair never; `bench/guard-evidence.R`). Trusted, the rest of
+#'   the run is ML+TL's: the Latin hypercube and the infill in the reduced box
+#'   (stretched to hold the best transferred point if that lies outside it,
+#'   and widened on a face whenever the incumbent sits on one, checked after
+#'   5, 10 and 15 infill evaluations). Distrusted, it is TL's: the whole
+#'   space, with the transferred points kept as data. So it pays at most the
+#'   cost of TL when the reference is wrong, which on the landscape protocol
+#'   was a gain (TL with mismatched references 68.2 % against Raw's 66.0 %).
+#'   Measured there ([negative_transfer], `bench/guard-paired.R`): with the
+#'   right references it is level with ML+TL run on the same seeds (69.8
+#'   against 69.9 %) and 6.9 points above Raw; with mismatched references
+#'   0.9 points above Raw (4.0 on the same seeds), where ML and ML+TL lose
+#'   1.1 and 1.4. It does not rescue the poor pair (the flange hub, 50.6 %
+#'   against Raw's 62.4 % on the same seeds: distrusted every time, it runs as
+#'   TL, whose poor transferred points still steer it), and it does not beat
+#'   Perrone et al.'s learned box. Pick it when nobody has checked the
+#'   pairing; pick `"ml+tl"` when a person has. Its decisions are in the
+#'   memory with the first evaluation each one shaped, and read back from
+#'   there into `run$guard` (the rows of [dcf_guard_decisions()], a resumed
+#'   run's included), `summary(run)` and [dcf_status()].
 #'
 #' @param objective A [dcf_objective()], or a bare function taking a named
 #'   numeric vector of parameters on the real scale and returning one finite

@@ -27,16 +27,21 @@
 # `coverage` says how many targets each condition and replicate covers.
 # Resumable: run it again.
 #
-#   Rscript data-raw/negative-transfer.R [memory-url] [workers] [reps] [stages]
+#   Rscript data-raw/negative-transfer.R [memory-url] [workers] [reps] [stages] [blocks]
 #
 # reps: e.g. "1:6" (the default) or "1"; stages: any of "knowledge", "runs",
-# "save" (the default: all three).
+# "save" (the default: all three); blocks: "all" (the default) or "auto", the
+# guarded runs alone. The control's runs (tl, ml, ml+tl) do not depend on the
+# guard, so after a change to it "auto" reruns only its 120 runs, and "save"
+# takes the control's runs from the shipped data/negative_transfer.rda for the
+# blocks the memory lacks.
 library(dcf)
 args <- commandArgs(trailingOnly = TRUE)
 url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-paper-protocol.sqlite"
 workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
 reps <- if (length(args) >= 3) eval(parse(text = args[[3]])) else 1:6
 stages <- if (length(args) >= 4) strsplit(args[[4]], ",")[[1]] else c("knowledge", "runs", "save")
+only_auto <- length(args) >= 5 && identical(args[[5]], "auto")
 
 future::plan(future::multisession, workers = workers)
 memory <- dcf_memory(url)
@@ -88,10 +93,13 @@ blocks <- list(
   list(references = "mismatched", conditions = "ml+tl"),
   list(references = "mismatched", conditions = c("tl", "ml"))
 )
+is_auto <- vapply(blocks, function(b) identical(b$conditions, "auto"), logical(1))
+run_blocks <- if (only_auto) which(is_auto) else seq_along(blocks)
+groups <- Filter(length, lapply(list(1:2, 3, 4), intersect, run_blocks))
 priority <- c("flange_hub", setdiff(targets$name, "flange_hub"))
 if ("runs" %in% stages) {
   for (r in reps) {
-    for (group in list(1:2, 3, 4)) {
+    for (group in groups) {
       u <- do.call(rbind, lapply(blocks[group], function(b) {
         u <- units_of(b$references, b$conditions)
         u[u$stage == "target" & u$rep == r, ]
@@ -104,9 +112,28 @@ if ("runs" %in% stages) {
   }
 }
 
+# A block of the control as the shipped data holds it: its runs and convergence.
+control_block <- function(shipped, b) {
+  pairing <- if (identical(b$references, "mismatched")) "mismatched" else "right"
+  keep <- function(df) df$condition %in% b$conditions & df$pairing %in% pairing
+  x <- shipped
+  x$runs <- x$runs[keep(x$runs), ]
+  x$convergence <- x$convergence[keep(x$convergence), ]
+  x$pairs <- x$pairs[x$pairs$pairing %in% pairing, ]
+  x$conditions <- b$conditions
+  x$guard <- x$coverage <- NULL
+  x
+}
+
 # The finished target runs as one experiment, with the guard's decisions.
 if ("save" %in% stages) {
-  parts <- lapply(blocks, function(b) {
+  shipped <- if (only_auto) local({
+    e <- new.env()
+    get(load("data/negative_transfer.rda", envir = e), envir = e)
+  })
+  parts <- lapply(seq_along(blocks), function(k) {
+    b <- blocks[[k]]
+    if (!k %in% run_blocks) return(control_block(shipped, b))
     u <- units_of(b$references, b$conditions)
     u <- cbind(u, dcf:::experiment_existing(u, memory))
     u <- u[u$stage == "reference" | u$status %in% "finished", ]
@@ -127,7 +154,15 @@ if ("save" %in% stages) {
   x <- negative_transfer$runs
   negative_transfer$coverage <- stats::aggregate(list(targets = x$target),
                                                  x[c("condition", "pairing", "rep")], length)
-  negative_transfer$elapsed <- difftime(Sys.time(), started, units = "mins")
+  # The wall time of what this script ran: with blocks "auto" rerun alone, the span of
+  # the guarded runs in the memory.
+  negative_transfer$elapsed <- if (only_auto) {
+    r <- dcf_runs(memory)
+    r <- r[r$run_id %in% auto$run_id, ]
+    difftime(max(r$ended_at), min(r$started_at), units = "mins")
+  } else {
+    difftime(Sys.time(), started, units = "mins")
+  }
   print(dcf_compare(c(paper_protocol, negative_transfer)))
   save(negative_transfer, file = "data/negative_transfer.rda", compress = "xz")
 }

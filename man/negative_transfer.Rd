@@ -14,9 +14,15 @@ number of targets each \code{condition}, \code{pairing} and \code{rep} covers (s
 Source).
 }
 \source{
-\code{data-raw/negative-transfer.R}, run with 2 workers on the memory of
-\code{data-raw/paper-protocol.R}: 10 targets x 6 runs of each condition and
-pairing (\code{coverage} counts them).
+\code{data-raw/negative-transfer.R}, run with 2 workers on a memory
+holding \link{paper_protocol}'s reduced bounds and the 3 best runs of each
+reference (which the script redoes with their seeds): 10 targets x 6 runs
+of each condition and pairing (\code{coverage} counts them). The guarded runs
+are those of the guard as it is now, rerun alone after its last change
+(blocks \code{"auto"}, 120 runs, the 13 minutes in \code{elapsed}); the control's
+runs do not depend on the guard and are kept from the first run (65
+minutes for all 300). \code{bench/guard-paired.R} compares the guarded runs
+with ML+TL and Raw on their own seeds.
 }
 \usage{
 negative_transfer

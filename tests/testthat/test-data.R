@@ -61,3 +61,30 @@ test_that("peer_binpick compares every peer with dcf on the same simulated runs"
   expect_equal(dcf$final_mean, tgt$final_mean[at])
   expect_true(all(peers$final_mean >= 0 & peers$final_mean <= 100))
 })
+
+test_that("negative_transfer holds the whole control and the guard's decisions", {
+  x <- negative_transfer$runs
+  expect_true(all(x$status == "finished"))
+  cells <- table(paste(x$condition, x$pairing), x$target)
+  expect_setequal(rownames(cells), c("tl mismatched", "ml mismatched", "ml+tl mismatched",
+                                     "auto mismatched", "auto right"))
+  expect_equal(ncol(cells), 10L)
+  expect_true(all(cells == 6L))
+  # A mismatched run has the seed of the same run with the right reference, and another
+  # reference.
+  right <- paper_protocol$runs[paper_protocol$runs$stage == "target", ]
+  wrong <- x[x$condition %in% c("tl", "ml", "ml+tl"), ]
+  at <- match(paste(wrong$target, wrong$condition, wrong$rep),
+              paste(right$target, right$condition, right$rep))
+  expect_equal(wrong$seed, right$seed[at])
+  expect_true(all(wrong$reference != right$reference[at]))
+  # Every guarded run took its trust decision once, on its transferred points, before the
+  # rest of its design.
+  auto <- x[x$condition == "auto", ]
+  g <- negative_transfer$guard
+  trust <- g[g$check == "trust", ]
+  expect_setequal(trust$run_id, auto$run_id)
+  expect_equal(anyDuplicated(trust$run_id), 0L)
+  expect_true(all(trust$after == 3L & trust$iteration == 4L))
+  expect_true(all(trust$action %in% c("trust", "distrust")))
+})

@@ -1,0 +1,84 @@
+# The guarded strategy against ML+TL and Raw on the same seeds.
+#
+# The protocol gives every condition its own seeds, and on the landscape family
+# a run's seed moves its final score by as much as the strategy does (one
+# target's Raw runs span 32-78 %). This benchmark removes that noise from the
+# comparisons the guard is measured by: it reruns ML+TL (right references) and
+# Raw with the seeds of the guarded runs of data-raw/negative-transfer.R, on
+# the same memory, and compares each guarded run with the run of the same
+# seed, paired over objects (Wilcoxon signed-rank on per-object means).
+#
+#   Rscript bench/guard-paired.R [memory-url] [workers]
+#
+# The memory must hold the guarded runs (data-raw/negative-transfer.R with
+# stages "knowledge,runs"). Results: bench/results/guard-paired.{csv,md}.
+suppressPackageStartupMessages(library(dcf))
+args <- commandArgs(trailingOnly = TRUE)
+url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-paper-protocol.sqlite"
+workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
+future::plan(future::multisession, workers = workers)
+memory <- dcf_memory(url)
+lib <- dcf_library()
+targets <- lib[lib$role == "target", ]
+right <- stats::setNames(targets$reference, targets$name)
+seed <- 20190521
+name <- "paper"
+budget <- dcf_budget(init = 10, infill = 20, final = 10, transfer = 3)
+job <- dcf:::experiment_job(landscape_objective, budget, dcf_settings(), url, name)
+started <- Sys.time()
+
+guarded_units <- function(references) {
+  pairs <- dcf:::experiment_pairs(targets$name, references, memory, seed)
+  u <- dcf:::experiment_units(pairs, "auto", runs = 6, reference_runs = 6, name = name,
+                              seed = seed)
+  u[u$stage == "target", ]
+}
+auto_right <- guarded_units(right)
+auto_wrong <- guarded_units("mismatched")
+# The same units under another strategy: the guarded runs' seeds (the right and the
+# mismatched guarded runs of a target and replicate share theirs).
+as_condition <- function(units, condition) {
+  units$condition <- condition
+  if (condition == "raw") units$reference <- units$reference_task <- NA_character_
+  units
+}
+runs_of <- function(units) {
+  done <- dcf:::experiment_run_units(units, job, memory)
+  runs <- dcf_runs(memory)
+  cbind(done[c("target", "rep", "seed")],
+        final_mean = runs$final_mean[match(done$run_id, runs$run_id)])
+}
+results <- rbind(
+  cbind(method = "auto, right", runs_of(auto_right)),
+  cbind(method = "auto, mismatched", runs_of(auto_wrong)),
+  cbind(method = "ml+tl, right", runs_of(as_condition(auto_right, "ml+tl"))),
+  cbind(method = "raw", runs_of(as_condition(auto_right, "raw")))
+)
+stopifnot(!anyNA(results$final_mean))
+per_object <- tapply(results$final_mean, list(results$target, results$method), mean)
+paired <- function(a, b, alternative) {
+  x <- per_object[, a]
+  y <- per_object[, b]
+  data.frame(comparison = paste(a, "vs", b), alternative = alternative,
+             mean_a = mean(x), mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
+             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
+                                                           alternative = alternative)$p.value))
+}
+tests <- rbind(
+  paired("auto, right", "ml+tl, right", "two.sided"),
+  paired("auto, right", "raw", "greater"),
+  paired("auto, mismatched", "raw", "less"),
+  paired("auto, mismatched", "raw", "two.sided")
+)
+elapsed <- difftime(Sys.time(), started, units = "mins")
+print(round(per_object, 1))
+print(tests, digits = 3, row.names = FALSE)
+dir.create("bench/results", showWarnings = FALSE)
+utils::write.csv(results, "bench/results/guard-paired.csv", row.names = FALSE)
+md <- c("# The guarded strategy against ML+TL and Raw on the same seeds (bench/guard-paired.R)", "",
+        sprintf("10 targets x 6 runs per method, the seeds of the guarded runs; %.1f min on %d workers.",
+                as.numeric(elapsed), workers), "",
+        knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
+                     row.names = FALSE),
+        "", knitr::kable(tests, digits = 4, row.names = FALSE))
+writeLines(md, "bench/results/guard-paired.md")
