@@ -166,8 +166,21 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
             class = "memory_url", call = call)
 }
 
+# A failure while opening (connecting, configuring, migrating) is a classed error.
 memory_open <- function(spec, call = rlang::caller_env()) {
   owned <- is.null(spec$con)
+  tryCatch(
+    memory_open_once(spec, owned, call),
+    dcf_error = function(e) stop(e),
+    error = function(e) {
+      dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
+                  x = memory_redact_message(conditionMessage(e), spec)),
+                class = "memory_connect", call = call)
+    }
+  )
+}
+
+memory_open_once <- function(spec, owned, call) {
   con <- if (owned) memory_connect(spec, call = call) else spec$con
   memory <- new_memory(con, spec, owned)
   ok <- FALSE

@@ -9,17 +9,35 @@ memory_connect_sqlite <- function(path, read_only = FALSE) {
   if (path != ":memory:" && !dir.exists(dirname(path))) {
     stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
   }
-  if (path != ":memory:" && !sqlite_file_or_new(path)) {
-    stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+  if (read_only && !file.exists(path)) stop("There is no memory at ", path, ".", call. = FALSE)
+  # No statement yet: the busy timeout must come first (see check_sqlite_file(), configure).
+  con <- if (read_only) {
+    DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", flags = RSQLite::SQLITE_RO)
+  } else {
+    DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = NULL)
   }
-  if (read_only) {
-    if (!file.exists(path)) stop("There is no memory at ", path, ".", call. = FALSE)
-    return(DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer",
-                          flags = RSQLite::SQLITE_RO))
-  }
-  # synchronous = "full": an evaluation is on disk once committed, even after a power cut.
-  DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = "full")
+  if (path != ":memory:") check_sqlite_file(con, path)
+  con
 }
+
+# SQLite itself reads the file's header, so a file that is not a database is refused
+# before the memory writes anything. The file is never opened outside SQLite (readBin()
+# and the like): closing any descriptor of it drops every POSIX lock this process holds on
+# it, those of its other connections included (SQLite's "How To Corrupt An SQLite Database
+# File", section 2.2), and their next read fails with "disk I/O error", or worse.
+check_sqlite_file <- function(con, path) {
+  DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", memory_busy_timeout()))
+  tryCatch(DBI::dbGetQuery(con, "PRAGMA schema_version"), error = function(e) {
+    DBI::dbDisconnect(con)
+    if (grepl("not a database", conditionMessage(e), fixed = TRUE)) {
+      stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+    }
+    stop(e)
+  })
+  invisible(con)
+}
+
+memory_busy_timeout <- function() as.integer(getOption("dcf.memory.busy_timeout", 30000L))
 
 memory_dialects <- list(
   sqlite = list(
@@ -29,8 +47,11 @@ memory_dialects <- list(
     # for another instead of failing at once.
     configure = function(memory) {
       con <- memory$con
-      timeout <- as.integer(getOption("dcf.memory.busy_timeout", 30000L))
-      DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", timeout))
+      # First, so that every statement after it waits for a lock instead of failing at
+      # once: another process's connection may be recovering or checkpointing the WAL.
+      DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", memory_busy_timeout()))
+      # An evaluation is on disk once committed, even after a power cut.
+      DBI::dbExecute(con, "PRAGMA synchronous = FULL")
       DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
       if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
         DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
@@ -94,13 +115,6 @@ memory_dialect_of_connection <- function(con) {
 }
 
 # An existing file must start with SQLite's header; an absent or empty one becomes a memory.
-sqlite_file_or_new <- function(path) {
-  size <- file.size(path)
-  if (is.na(size) || size == 0) return(TRUE)
-  header <- readBin(path, "raw", n = 16L)
-  identical(header, c(charToRaw("SQLite format 3"), as.raw(0L)))
-}
-
 # user@host:port/dbname of a connection the caller opened, whose URL dcf never saw.
 memory_describe_postgres <- function(memory) {
   if (!is.null(memory$url)) return(memory_redact_url(memory$url))

@@ -172,3 +172,58 @@ test_that("with TZ unset, opening a PostgreSQL memory prints and warns nothing",
   stderr = "2>&1", stdout = tmp <- withr::local_tempfile())
   expect_identical(readLines(tmp), character())
 })
+
+# Opens and closes a SQLite memory as fast as it can until `stop_file` exists.
+open_close_worker <- function(pkg, url, stop_file) {
+  if (file.exists(file.path(pkg, "DESCRIPTION")) && dir.exists(file.path(pkg, "R"))) {
+    pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+  } else {
+    library(dcf)
+  }
+  ns <- asNamespace("dcf")
+  n <- 0L
+  while (!file.exists(stop_file)) {
+    m <- ns$dcf_memory(url)
+    nrow(ns$dcf_runs(m))
+    ns$dcf_memory_close(m)
+    n <- n + 1L
+  }
+  n
+}
+
+test_that("a SQLite memory opens while another process opens and closes it", {
+  # Opening a memory must not touch the file outside SQLite: closing any descriptor of it
+  # drops this process's POSIX locks on it, the held connection's included, and with
+  # another process at work the next open failed with "disk I/O error" (it did here, every
+  # time, when the header was checked with readBin()).
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "shared.sqlite"))
+  memory <- dcf_memory(url)
+  dcf_memory_close(memory)
+  stop_file <- file.path(dir, "stop")
+  worker <- callr::r_bg(open_close_worker,
+                        list(pkg = dcf_source_path(), url = url, stop_file = stop_file))
+  withr::defer(worker$kill())
+  # Wait for the worker's first open.
+  deadline <- Sys.time() + 60
+  while (worker$is_alive() && Sys.time() < deadline &&
+         !file.exists(file.path(dir, "shared.sqlite-wal"))) Sys.sleep(0.05)
+  # Short runs, each on a memory of its own opened while the worker opens and closes it,
+  # next to one connection held open all along (a robot cell's dashboard, say).
+  held <- dcf_memory(url)
+  withr::defer(dcf_memory_close(held))
+  opened <- 0L
+  budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  for (i in 1:12) {
+    m <- dcf_memory(url)
+    dcf_optimize(landscape_objective("hammer_claw"), task = paste0("t", i), budget = budget,
+                 seed = i, memory = m, progress = FALSE)
+    dcf_memory_close(m)
+    opened <- opened + 1L
+  }
+  file.create(stop_file)
+  worker$wait(30)
+  expect_equal(opened, 12L)
+  expect_equal(nrow(dcf_runs(held)), 12L)
+  expect_gt(worker$get_result(), 0L)
+})
