@@ -114,7 +114,6 @@ memory_dialect_of_connection <- function(con) {
   NULL
 }
 
-# An existing file must start with SQLite's header; an absent or empty one becomes a memory.
 # user@host:port/dbname of a connection the caller opened, whose URL dcf never saw.
 memory_describe_postgres <- function(memory) {
   if (!is.null(memory$url)) return(memory_redact_url(memory$url))
