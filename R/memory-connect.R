@@ -169,15 +169,14 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
 # A failure while opening (connecting, configuring, migrating) is a classed error.
 memory_open <- function(spec, call = rlang::caller_env()) {
   owned <- is.null(spec$con)
-  tryCatch(
-    memory_open_once(spec, owned, call),
-    dcf_error = function(e) stop(e),
-    error = function(e) {
-      dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-                  x = memory_redact_message(conditionMessage(e), spec)),
-                class = "memory_connect", call = call)
-    }
-  )
+  # One handler: with a second, for dcf's own errors, R would nest the two, and the outer
+  # one would catch what the inner one signals again.
+  tryCatch(memory_open_once(spec, owned, call), error = function(e) {
+    if (inherits(e, "dcf_error")) stop(e)
+    dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
+                x = memory_redact_message(conditionMessage(e), spec)),
+              class = "memory_connect", call = call)
+  })
 }
 
 memory_open_once <- function(spec, owned, call) {
@@ -193,15 +192,12 @@ memory_open_once <- function(spec, owned, call) {
 
 memory_connect <- function(spec, call = rlang::caller_env()) {
   read_only <- isTRUE(spec$read_only)
-  tryCatch(
-    memory_dialect(spec)$connect(spec),
-    dcf_error = function(e) stop(e),
-    error = function(e) {
-      dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-                  x = memory_redact_message(conditionMessage(e), spec)),
-                class = "memory_connect", call = call)
-    }
-  )
+  tryCatch(memory_dialect(spec)$connect(spec), error = function(e) {
+    if (inherits(e, "dcf_error")) stop(e)
+    dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
+                x = memory_redact_message(conditionMessage(e), spec)),
+              class = "memory_connect", call = call)
+  })
 }
 
 # RPostgres loads lubridate, and its connections ask Sys.timezone(); with TZ unset, on a

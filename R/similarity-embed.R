@@ -34,9 +34,11 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   shapes <- dcf_py_module("shapes")
   pts <- tryCatch(
     shapes$sample_mesh(normalizePath(file), as.integer(n), as.integer(seed), normalize),
-    # Python failing to start or import (dcf_error_python) is not a bad mesh.
-    dcf_error = function(e) stop(e),
     error = function(e) {
+      # Python failing to start or import (dcf_error_python) is not a bad mesh. One
+      # handler: a second one for it would be nested inside this one, which would catch
+      # it again.
+      if (inherits(e, "dcf_error")) stop(e)
       dcf_abort("Can't sample points from the mesh {.file {file}}.", class = "mesh",
                 parent = e)
     }

@@ -187,6 +187,7 @@ open_close_worker <- function(pkg, url, stop_file) {
     nrow(ns$dcf_runs(m))
     ns$dcf_memory_close(m)
     n <- n + 1L
+    if (n == 1L) file.create(file.path(dirname(stop_file), "ready"))
   }
   n
 }
@@ -204,10 +205,11 @@ test_that("a SQLite memory opens while another process opens and closes it", {
   worker <- callr::r_bg(open_close_worker,
                         list(pkg = dcf_source_path(), url = url, stop_file = stop_file))
   withr::defer(worker$kill())
-  # Wait for the worker's first open.
-  deadline <- Sys.time() + 60
+  # Wait for the worker's first open and close.
+  deadline <- Sys.time() + 120
   while (worker$is_alive() && Sys.time() < deadline &&
-         !file.exists(file.path(dir, "shared.sqlite-wal"))) Sys.sleep(0.05)
+         !file.exists(file.path(dir, "ready"))) Sys.sleep(0.05)
+  expect_true(file.exists(file.path(dir, "ready")))
   # Short runs, each on a memory of its own opened while the worker opens and closes it,
   # next to one connection held open all along (a robot cell's dashboard, say).
   held <- dcf_memory(url)
@@ -222,7 +224,7 @@ test_that("a SQLite memory opens while another process opens and closes it", {
     opened <- opened + 1L
   }
   file.create(stop_file)
-  worker$wait(30)
+  worker$wait(120000)
   expect_equal(opened, 12L)
   expect_equal(nrow(dcf_runs(held)), 12L)
   expect_gt(worker$get_result(), 0L)
