@@ -171,7 +171,7 @@ memory_open <- function(spec, call = rlang::caller_env()) {
   owned <- is.null(spec$con)
   # One handler: with a second, for dcf's own errors, R would nest the two, and the outer
   # one would catch what the inner one signals again.
-  tryCatch(memory_open_once(spec, owned, call), error = function(e) {
+  tryCatch(memory_connect_and_migrate(spec, owned, call), error = function(e) {
     if (inherits(e, "dcf_error")) stop(e)
     dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
                 x = memory_redact_message(conditionMessage(e), spec)),
@@ -179,7 +179,7 @@ memory_open <- function(spec, call = rlang::caller_env()) {
   })
 }
 
-memory_open_once <- function(spec, owned, call) {
+memory_connect_and_migrate <- function(spec, owned, call) {
   con <- if (owned) memory_connect(spec, call = call) else spec$con
   memory <- new_memory(con, spec, owned)
   ok <- FALSE

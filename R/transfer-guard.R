@@ -108,12 +108,16 @@ guard_initial_design <- function(ctx) {
 guard_trust_check <- function(ctx) {
   g <- ctx$plan$guard
   transferred <- Filter(function(r) r$phase == "transfer", ctx$records)
-  evidence <- guard_trust_evidence(transferred, g)
+  # What the objective returned: a transferred point whose evaluation failed (scored as
+  # the run's settings say, for the surrogate) says nothing of the transfer.
+  scored <- vapply(transferred, function(r) is.finite(r$raw), logical(1))
+  best <- if (any(scored)) best_observed_record(transferred[scored])
+  evidence <- guard_trust_evidence(transferred[scored],
+                                   g$reference_scores[seq_along(transferred)][scored], best,
+                                   g$reduced)
   kept <- evidence$kept_share
   if (!is.na(kept) && kept >= g$keep_share) {
-    scored <- Filter(function(r) is.finite(r$raw), transferred)
-    best <- best_observed_record(scored)$unit[ctx$plan$ids]
-    ctx$search$box <- stretch_box(g$reduced, best, g$face_tolerance)
+    ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     action <- "trust"
     text <- sprintf("reference trusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f); design and infill in the reduced box%s",
                     100 * kept, evidence$transfer_target, evidence$transfer_reference,
@@ -145,22 +149,18 @@ stretch_box <- function(box, unit, tolerance) {
        upper = stats::setNames(upper, names(box$upper)))
 }
 
-# What the evaluated transferred points say of the reference: the share of
-# their reference score they kept, and whether the best of them lies in the
-# reduced box.
-guard_trust_evidence <- function(transferred, g) {
-  # What the objective returned: a transferred point whose evaluation failed (scored as
-  # the run's settings say, for the surrogate) says nothing of the transfer.
-  scores <- vapply(transferred, function(r) as.numeric(r$raw), numeric(1))
-  scored <- is.finite(scores)
-  reference <- g$reference_scores[seq_along(scores)][scored]
-  kept <- if (any(scored)) mean(scores[scored]) / max(mean(reference), 1e-8) else NA_real_
-  best <- if (any(scored)) best_observed_record(transferred[scored])
+# What the scored transferred points say of the reference: the share of their
+# `reference` scores they kept, and whether the best of them lies in the reduced box.
+guard_trust_evidence <- function(scored, reference, best, reduced) {
+  if (length(scored) == 0L) {
+    return(list(transfer_target = NA_real_, transfer_reference = NA_real_,
+                kept_share = NA_real_, incumbent = NA_real_, incumbent_in_box = FALSE))
+  }
+  target <- mean(vapply(scored, function(r) as.numeric(r$raw), numeric(1)))
   list(
-    transfer_target = if (any(scored)) mean(scores[scored]) else NA_real_,
-    transfer_reference = if (any(scored)) mean(reference) else NA_real_,
-    kept_share = kept, incumbent = if (any(scored)) unname(best$score) else NA_real_,
-    incumbent_in_box = any(scored) && in_box(best$unit[names(g$reduced$lower)], g$reduced)
+    transfer_target = target, transfer_reference = mean(reference),
+    kept_share = target / max(mean(reference), 1e-8), incumbent = unname(best$score),
+    incumbent_in_box = in_box(best$unit[names(reduced$lower)], reduced)
   )
 }
 
