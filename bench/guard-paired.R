@@ -18,19 +18,17 @@ url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-paper-protocol.s
 workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
 future::plan(future::multisession, workers = workers)
 memory <- dcf_memory(url)
-lib <- dcf_library()
-targets <- lib[lib$role == "target", ]
-right <- stats::setNames(targets$reference, targets$name)
-seed <- 20190521
-name <- "paper"
-budget <- dcf_budget(init = 10, infill = 20, final = 10, transfer = 3)
-job <- dcf:::experiment_job(landscape_objective, budget, dcf_settings(), url, name)
+# The landscape protocol's pairing, seed, name and budget, as paper_protocol ran them (and
+# data-raw/negative-transfer.R after it).
+right <- stats::setNames(paper_protocol$pairs$reference, paper_protocol$pairs$target)
+job <- dcf:::experiment_job(landscape_objective, paper_protocol$budget, dcf_settings(), url,
+                            paper_protocol$name)
 started <- Sys.time()
 
 guarded_units <- function(references) {
-  pairs <- dcf:::experiment_pairs(targets$name, references, memory, seed)
-  u <- dcf:::experiment_units(pairs, "auto", runs = 6, reference_runs = 6, name = name,
-                              seed = seed)
+  pairs <- dcf:::experiment_pairs(names(right), references, memory, paper_protocol$seed)
+  u <- dcf:::experiment_units(pairs, "auto", runs = 6, reference_runs = 6,
+                              name = paper_protocol$name, seed = paper_protocol$seed)
   u[u$stage == "target", ]
 }
 auto_right <- guarded_units(right)
