@@ -166,3 +166,28 @@
 #' cmp$control$overall
 #' head(negative_transfer$guard[c("target", "pairing", "action", "text")])
 "negative_transfer"
+
+#' The guarded strategy in the pybullet bin-picking simulation
+#'
+#' The results of `data-raw/binpick-guard.R`: the guarded strategy `"auto"`
+#' ([dcf_optimize()]) on the simulated protocol of [binpick_protocol], the same
+#' experiment (name, seed, objects, the pairing the similarity module chose,
+#' budget and reference runs) with that condition alone. Its runs have the
+#' seeds the protocol gives them and sit next to the protocol's raw, tl, ml and
+#' ml+tl runs of the same replicates: `dcf_compare(c(binpick_protocol,
+#' binpick_guard))`.
+#'
+#' @format A `dcf_experiment`, as [binpick_protocol], holding the target runs
+#'   (`runs`, `convergence`, and `evaluations`, every evaluation of them); one
+#'   more element, `guard`: the guarded runs' decisions, one row each (`target`,
+#'   `rep`, `run_id`, `iteration`, the evaluation that carries it, `after`, the
+#'   evaluations it was taken on, `check`, `action`, `text`).
+#' @source `data-raw/binpick-guard.R`, run with 2 workers with pybullet; it
+#'   redoes the protocol's 18 reference runs and checks that they and their
+#'   reduced bounds are [binpick_protocol]'s before any target run learns from
+#'   them.
+#' @seealso `vignette("binpicking", package = "dcf")`
+#' @examples
+#' table(binpick_guard$guard$check, binpick_guard$guard$action)
+#' aggregate(final_mean ~ condition, rbind(binpick_protocol$runs, binpick_guard$runs), mean)
+"binpick_guard"

@@ -39,6 +39,33 @@ test_that("dcf_compare(binpick_protocol) gives Table II and the paper's five tes
   expect_true(any(grepl("Paired Wilcoxon", out)))
 })
 
+test_that("binpick_guard holds the guarded strategy on the simulated protocol's units", {
+  runs <- binpick_guard$runs
+  expect_true(all(runs$status == "finished" & runs$stage == "target"))
+  expect_true(all(runs$condition == "auto"))
+  cells <- table(runs$target, runs$rep)
+  expect_equal(dim(cells), c(10, binpick_protocol$runs_per_condition))
+  expect_true(all(cells == 1))
+  pairing <- function(x) x$pairs[c("target", "reference")]
+  expect_identical(pairing(binpick_guard), pairing(binpick_protocol))
+  # Its runs learn from the protocol's references, each with a seed of its own.
+  tgt <- binpick_protocol$runs[binpick_protocol$runs$stage == "target", ]
+  expect_equal(runs$reference_task, tgt$reference_task[match(runs$target, tgt$target)])
+  expect_length(intersect(runs$seed, tgt$seed), 0L)
+  # Every evaluation is kept, and the final ones give the final means.
+  ev <- binpick_guard$evaluations
+  expect_true(all(table(paste(ev$target, ev$rep)) == 40))
+  final <- ev[ev$phase == "final", ]
+  means <- tapply(final$score, paste(final$target, final$rep), mean)
+  expect_equal(as.numeric(means[paste(runs$target, runs$rep)]), runs$final_mean)
+  # Every run took its trust decision once, on its 3 transferred points.
+  trust <- binpick_guard$guard[binpick_guard$guard$check == "trust", ]
+  expect_setequal(trust$run_id, runs$run_id)
+  expect_equal(anyDuplicated(trust$run_id), 0L)
+  expect_true(all(trust$after == binpick_protocol$budget$transfer))
+  expect_true(all(trust$action %in% c("trust", "distrust")))
+})
+
 test_that("peer_binpick compares every peer with dcf on the same simulated runs", {
   r <- peer_binpick$results
   is_dcf <- startsWith(r$method, "dcf_")
