@@ -43,7 +43,9 @@
 #' * `"auto"` is ML+TL with a guard, for references chosen automatically (by
 #'   [dcf_similar()]). It evaluates the reference's best points first and
 #'   trusts the reference only if they keep at least 80 % of the score they
-#'   had on it (a wrong reference's points keep less: on the landscape family
+#'   had on it (a share of a score needs scores above zero: for an objective whose
+#'   scores on the reference are not, such as a negated cost, it distrusts the
+#'   reference; a wrong reference's points keep less: on the landscape family
 #'   the right references were trusted in 79 % of draws, mismatched ones in
 #'   29 %, the poor pair never; `bench/guard-evidence.R`). Trusted, the rest of
 #'   the run is ML+TL's: the Latin hypercube and the infill in the reduced box

@@ -126,8 +126,11 @@ guard_trust_check <- function(ctx) {
   } else {
     ctx$search$box <- unit_box(ctx$space)
     action <- "distrust"
-    text <- if (is.na(kept)) {
+    text <- if (is.na(evidence$transfer_reference)) {
       "reference distrusted: no transferred point was scored; design and infill in the whole space"
+    } else if (is.na(kept)) {
+      sprintf("reference distrusted: the transferred points scored %.3g on the reference, not above zero, so the share of it they kept (%.3g here) says nothing; design and infill in the whole space",
+              evidence$transfer_reference, evidence$transfer_target)
     } else {
       sprintf("reference distrusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f), less than %.0f %%; design and infill in the whole space",
               100 * kept, evidence$transfer_target, evidence$transfer_reference,
@@ -150,16 +153,20 @@ stretch_box <- function(box, unit, tolerance) {
 }
 
 # What the scored transferred points say of the reference: the share of their
-# `reference` scores they kept, and whether the best of them lies in the reduced box.
+# `reference` scores they kept (NA when those are not above zero), and whether the
+# best of them lies in the reduced box.
 guard_trust_evidence <- function(scored, reference, best, reduced) {
   if (length(scored) == 0L) {
     return(list(transfer_target = NA_real_, transfer_reference = NA_real_,
                 kept_share = NA_real_, incumbent = NA_real_, incumbent_in_box = FALSE))
   }
   target <- mean(vapply(scored, function(r) as.numeric(r$raw), numeric(1)))
+  # A share of a score is a share of something only above zero: for an objective whose
+  # scores can be zero or negative (a negated cost) no share says whether the points held.
+  kept <- if (mean(reference) > 0) target / mean(reference) else NA_real_
   list(
     transfer_target = target, transfer_reference = mean(reference),
-    kept_share = target / max(mean(reference), 1e-8), incumbent = unname(best$score),
+    kept_share = kept, incumbent = unname(best$score),
     incumbent_in_box = in_box(best$unit[names(reduced$lower)], reduced)
   )
 }

@@ -75,6 +75,14 @@ test_that("the trust check searches the whole space when the transfer does not h
   decided <- guard_trust_check(ctx)
   expect_equal(decided$guard$action, "distrust")
   expect_match(decided$guard$text, "no transferred point was scored")
+  # Scores that are not above zero (a negated cost) have no share: distrusted, whatever
+  # the ratio would say (here -12 / -10 would "keep" 120 %).
+  ctx <- guard_context(c(-12, -11, -13), reference_scores = c(-10, -10, -10))
+  decided <- guard_trust_check(ctx)
+  expect_equal(decided$guard$action, "distrust")
+  expect_true(is.na(decided$guard$evidence$kept_share))
+  expect_match(decided$guard$text, "scored -10 on the reference, not above zero")
+  expect_equal(ctx$search$box, unit_box(ctx$space))
 })
 
 test_that("a trusted box is stretched to hold the best transferred point", {
