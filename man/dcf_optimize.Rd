@@ -130,10 +130,11 @@ Measured there (\link{negative_transfer}, \code{bench/guard-paired.R}): with the
 right references it is level with ML+TL run on the same seeds (69.8
 against 69.9 \%) and 6.9 points above Raw; with mismatched references
 0.9 points above Raw (4.0 on the same seeds), where ML and ML+TL lose
-1.1 and 1.4. It does not rescue the poor pair (the flange hub, 50.6 \%
-against Raw's 62.4 \% on the same seeds: distrusted every time, it runs as
-TL, whose poor transferred points still steer it), and it does not beat
-Perrone et al.'s learned box. Pick it when nobody has checked the
+1.1 and 1.4. On the poor pair (the flange hub) it distrusts the
+reference every time and runs as TL: on the protocol's 6 seeds 50.6 \%
+against Raw's 62.4 \%, on 20 seeds of their own (\code{bench/guard-poor-pair.R})
+61.0 against 62.5 \%, level (p = 0.67), so most of that gap was the seeds'.
+It does not beat Perrone et al.'s learned box. Pick it when nobody has checked the
 pairing; pick \code{"ml+tl"} when a person has. Its decisions are in the
 memory with the first evaluation each one shaped, and read back from
 there into \code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed
