@@ -22,14 +22,9 @@ args <- commandArgs(trailingOnly = TRUE)
 url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-binpick-guard.sqlite"
 workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
 reps <- if (length(args) >= 3) eval(parse(text = args[[3]])) else 1:3
-future::plan(future::multisession, workers = workers)
-progressr::handlers(progressr::handler_txtprogressbar(style = 3))
-memory <- dcf_memory(url)
+source("data-raw/binpick-memory.R")
+memory <- binpick_memory(url, workers)
 lib <- dcf_library()
-# The semantic memory, as binpick-protocol.R builds it (the same seeds).
-for (i in seq_len(nrow(lib))) {
-  dcf_object(lib$name[[i]], mesh = lib$file[[i]], memory = memory, seed = i)
-}
 targets <- lib[lib$role == "target", ]
 binpick_guard <- progressr::with_progress(dcf_experiment(
   targets = targets$name, references = lib$name[lib$role == "reference"],

@@ -40,15 +40,9 @@ replicates <- if (length(args) >= 3) eval(parse(text = args[[3]])) else seq_len(
 pieces <- "data-raw/binpick-protocol"
 dir.create(pieces, showWarnings = FALSE)
 
-future::plan(future::multisession, workers = workers)
-progressr::handlers(progressr::handler_txtprogressbar(style = 3))
-memory <- dcf_memory(url)
+source("data-raw/binpick-memory.R")
+memory <- binpick_memory(url, workers)
 lib <- dcf_library()
-
-# The semantic memory: every object's shape, sampled reproducibly.
-for (i in seq_len(nrow(lib))) {
-  dcf_object(lib$name[[i]], mesh = lib$file[[i]], memory = memory, seed = i)
-}
 targets <- lib[lib$role == "target", ]
 references <- lib$name[lib$role == "reference"]
 
