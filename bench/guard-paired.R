@@ -1,12 +1,14 @@
-# The guarded strategy against ML+TL and Raw on the same seeds.
+# The guarded strategy against ML+TL, Raw and Perrone's box on the same seeds.
 #
 # The protocol gives every condition its own seeds, and on the landscape family
 # a run's seed moves its final score by as much as the strategy does (one
 # target's Raw runs span 32-78 %). This benchmark removes that noise from the
 # comparisons the guard is measured by: it reruns ML+TL (right references) and
 # Raw with the seeds of the guarded runs of data-raw/negative-transfer.R, on
-# the same memory, and compares each guarded run with the run of the same
-# seed, paired over objects (Wilcoxon signed-rank on per-object means).
+# the same memory, and Perrone et al.'s box (bench/peers.R's peer, the box of
+# the best evaluation of each of the reference's 6 runs searched by dcf's raw
+# BO) with the same seeds, and compares each guarded run with the run of the
+# same seed, paired over objects (Wilcoxon signed-rank on per-object means).
 #
 #   Rscript bench/guard-paired.R [memory-url] [workers]
 #
@@ -46,11 +48,53 @@ runs_of <- function(units) {
   cbind(done[c("target", "rep", "seed")],
         final_mean = runs$final_mean[match(done$run_id, runs$run_id)])
 }
+# Perrone et al.'s box needs every run of a reference (the best evaluation of each):
+# the reference runs the memory lacks are run with the protocol's seeds (data-raw/
+# negative-transfer.R redoes only the 3 best), and must end as in paper_protocol.
+complete_references <- function() {
+  pairs <- dcf:::experiment_pairs(names(right), right, memory, paper_protocol$seed)
+  u <- dcf:::experiment_units(pairs, "raw", runs = 6, reference_runs = 6,
+                              name = paper_protocol$name, seed = paper_protocol$seed)
+  u <- u[u$stage == "reference", ]
+  done <- dcf:::experiment_run_units(u, job, memory)
+  runs <- dcf_runs(memory)
+  shipped <- paper_protocol$runs[paper_protocol$runs$stage == "reference", ]
+  again <- runs$final_mean[match(done$run_id, runs$run_id)]
+  stopifnot(isTRUE(all.equal(again, shipped$final_mean[match(done$seed, shipped$seed)])))
+  split(done$run_id, done$target)
+}
+source("bench/perrone.R")
+space <- grasp_space()
+perrone_boxes <- lapply(complete_references(), function(run_ids) {
+  best <- do.call(rbind, lapply(run_ids, function(id) {
+    it <- dcf_iterations(memory, run_id = id)
+    it <- it[it$phase != "final" & !is.na(it$raw), ]
+    it[which.max(it$raw), ]
+  }))
+  perrone_box_of(best, space)
+})
+# Perrone's box searched by dcf's raw BO, with a guarded run's seed; its chosen point is
+# re-evaluated as bench/peers.R does.
+perrone_runs <- function(units) {
+  rows <- future.apply::future_lapply(seq_len(nrow(units)), function(k) {
+    u <- units[k, ]
+    f <- landscape_objective(u$target)
+    run <- dcf_optimize(f, space = perrone_boxes[[right[[u$target]]]],
+                        budget = dcf_budget(init = 10, infill = 20, final = 0), seed = u$seed,
+                        memory = NULL, progress = FALSE)
+    set.seed(u$seed + 1L)
+    final <- mean(vapply(seq_len(paper_protocol$budget$final),
+                         function(i) f(run$final$real[names(space$lower)]), numeric(1)))
+    data.frame(target = u$target, rep = u$rep, seed = u$seed, final_mean = final)
+  }, future.seed = TRUE, future.packages = "dcf", future.chunk.size = 1L)
+  do.call(rbind, rows)
+}
 results <- rbind(
   cbind(method = "auto, right", runs_of(auto_right)),
   cbind(method = "auto, mismatched", runs_of(auto_wrong)),
   cbind(method = "ml+tl, right", runs_of(as_condition(auto_right, "ml+tl"))),
-  cbind(method = "raw", runs_of(as_condition(auto_right, "raw")))
+  cbind(method = "raw", runs_of(as_condition(auto_right, "raw"))),
+  cbind(method = "perrone, right", perrone_runs(auto_right))
 )
 stopifnot(!anyNA(results$final_mean))
 per_object <- tapply(results$final_mean, list(results$target, results$method), mean)
@@ -64,6 +108,8 @@ paired <- function(a, b, alternative) {
 }
 tests <- rbind(
   paired("auto, right", "ml+tl, right", "two.sided"),
+  paired("auto, right", "perrone, right", "greater"),
+  paired("ml+tl, right", "perrone, right", "two.sided"),
   paired("auto, right", "raw", "greater"),
   paired("auto, mismatched", "raw", "less"),
   paired("auto, mismatched", "raw", "two.sided")
@@ -73,8 +119,8 @@ print(round(per_object, 1))
 print(tests, digits = 3, row.names = FALSE)
 dir.create("bench/results", showWarnings = FALSE)
 utils::write.csv(results, "bench/results/guard-paired.csv", row.names = FALSE)
-md <- c("# The guarded strategy against ML+TL and Raw on the same seeds (bench/guard-paired.R)", "",
-        sprintf("10 targets x 6 runs per method, the seeds of the guarded runs; %.1f min on %d workers.",
+md <- c("# The guarded strategy against ML+TL, Raw and Perrone's box on the same seeds (bench/guard-paired.R)", "",
+        sprintf("10 targets x 6 runs per method, the seeds of the guarded runs; %.1f min on %d workers (the runs the memory held already are read back, not run again).",
                 as.numeric(elapsed), workers), "",
         knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
                      row.names = FALSE),

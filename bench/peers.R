@@ -256,8 +256,8 @@ peer_perrone <- function(f, seed, box, ...) {
        proposal = proposal_seconds(d$time, d$duration))
 }
 
-# Syne Tune's BoundingBox with num_hyperparameters_per_task = 1: the best
-# evaluation of each previous tuning job (each reference run), min/max per parameter.
+# The previous tuning jobs are the reference's runs: the best evaluation of each.
+source("bench/perrone.R")
 perrone_box <- function(reference) {
   refs <- reference_runs(reference)
   best <- do.call(rbind, lapply(seq_len(nrow(refs)), function(k) {
@@ -265,13 +265,7 @@ perrone_box <- function(reference) {
     it <- it[it$phase != "final" & !is.na(it$score), ]
     it[which.max(it$score), ]
   }))
-  lo <- vapply(names(space$lower), function(p) min(best[[p]]), numeric(1))
-  hi <- vapply(names(space$lower), function(p) max(best[[p]]), numeric(1))
-  # A box flat in one parameter cannot be searched; keep 1 % of its range.
-  pad <- pmax(0, 0.01 * (space$upper - space$lower) - (hi - lo)) / 2
-  lo <- pmax(space$lower, lo - pad)
-  hi <- pmin(space$upper, hi + pad)
-  do.call(dcf_space, stats::setNames(Map(c, lo, hi), names(space$lower)))
+  perrone_box_of(best, space)
 }
 
 # The points dcf's TL transfers: the optimised sets (final points) of the reference's

@@ -1,0 +1,15 @@
+# Perrone et al.'s learned search space (NeurIPS 2019) as Syne Tune's BoundingBox
+# implements it with num_hyperparameters_per_task = 1: the best configuration of each
+# previous tuning job, min/max per parameter. Shared by bench/peers.R and
+# bench/guard-paired.R; `best` has one row per previous job and a column per parameter
+# of `space`, on the real scale.
+perrone_box_of <- function(best, space) {
+  ids <- names(space$lower)
+  lo <- vapply(ids, function(p) min(best[[p]]), numeric(1))
+  hi <- vapply(ids, function(p) max(best[[p]]), numeric(1))
+  # A box flat in one parameter cannot be searched; keep 1 % of its range.
+  pad <- pmax(0, 0.01 * (space$upper - space$lower) - (hi - lo)) / 2
+  lo <- pmax(space$lower, lo - pad)
+  hi <- pmin(space$upper, hi + pad)
+  do.call(dcf_space, stats::setNames(Map(c, lo, hi), ids))
+}
