@@ -169,14 +169,19 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
 # A failure while opening (connecting, configuring, migrating) is a classed error.
 memory_open <- function(spec, call = rlang::caller_env()) {
   owned <- is.null(spec$con)
-  # One handler: with a second, for dcf's own errors, R would nest the two, and the outer
-  # one would catch what the inner one signals again.
-  tryCatch(memory_connect_and_migrate(spec, owned, call), error = function(e) {
-    if (inherits(e, "dcf_error")) stop(e)
-    dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-                x = memory_redact_message(conditionMessage(e), spec)),
-              class = "memory_connect", call = call)
-  })
+  tryCatch(memory_connect_and_migrate(spec, owned, call),
+           error = function(e) abort_memory_open(e, spec, call))
+}
+
+# What a failure to open the memory at `spec` raises: dcf's own errors as they are, any
+# other as dcf_error_memory_connect, with the URL's password redacted. One handler does
+# both: with a second, for dcf's own errors, R would nest the two, and the outer one would
+# catch what the inner one signals again.
+abort_memory_open <- function(e, spec, call) {
+  if (inherits(e, "dcf_error")) stop(e)
+  dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
+              x = memory_redact_message(conditionMessage(e), spec)),
+            class = "memory_connect", call = call)
 }
 
 memory_connect_and_migrate <- function(spec, owned, call) {
@@ -191,13 +196,8 @@ memory_connect_and_migrate <- function(spec, owned, call) {
 }
 
 memory_connect <- function(spec, call = rlang::caller_env()) {
-  read_only <- isTRUE(spec$read_only)
-  tryCatch(memory_dialect(spec)$connect(spec), error = function(e) {
-    if (inherits(e, "dcf_error")) stop(e)
-    dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-                x = memory_redact_message(conditionMessage(e), spec)),
-              class = "memory_connect", call = call)
-  })
+  tryCatch(memory_dialect(spec)$connect(spec),
+           error = function(e) abort_memory_open(e, spec, call))
 }
 
 # RPostgres loads lubridate, and its connections ask Sys.timezone(); with TZ unset, on a

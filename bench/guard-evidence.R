@@ -34,8 +34,7 @@ trust_draws <- function(f, box, transfer_unit, reference_scores, n_draws = 100) 
   draws <- lapply(seq_len(n_draws), function(i) {
     s <- apply(transfer_unit, 1, function(u) f(to_real(u)))
     best <- transfer_unit[which.max(s), ]
-    c(kept = mean(s) / mean(reference_scores),
-      in_box = all(best >= box$lower - 1e-9 & best <= box$upper + 1e-9))
+    c(kept = mean(s) / mean(reference_scores), in_box = dcf:::in_box(best, box))
   })
   do.call(rbind, draws)
 }
