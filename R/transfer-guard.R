@@ -63,15 +63,12 @@ guard_components <- function(plan) {
 
 # Rebuilding the plan of a resumed "auto" run from what its start recorded.
 guard_resumed_plan <- function(plan, recorded) {
-  ids <- plan$ids
-  unbox <- function(b) list(lower = stats::setNames(as.numeric(unlist(b$lower)), ids),
-                            upper = stats::setNames(as.numeric(unlist(b$upper)), ids))
   g <- recorded
   plan$guard <- list(
     keep_share = as.numeric(unlist(g$keep_share)),
     checkpoints = as.integer(unlist(g$checkpoints)),
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
-    reduced = unbox(g$reduced), reference_scores = as.numeric(unlist(g$reference_scores))
+    reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores))
   )
   guard_components(plan)
 }

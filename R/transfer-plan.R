@@ -14,14 +14,13 @@ strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
 new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
                      notes = character()) {
   ids <- space_names(space)
-  box <- box %||% unit_box(space)
-  named <- function(v) stats::setNames(as.numeric(unlist(v)), ids)
+  box <- named_box(box %||% unit_box(space), ids)
   if (is.null(transfer_unit) || NROW(transfer_unit) == 0L) {
     transfer_unit <- matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids))
   }
   transfer_unit <- as.matrix(as.data.frame(transfer_unit)[ids])
   dimnames(transfer_unit) <- list(NULL, ids)
-  list(ids = ids, box = list(lower = named(box$lower), upper = named(box$upper)),
+  list(ids = ids, box = box,
        transfer_unit = transfer_unit, reference = reference,
        notes = as.character(unlist(notes)))
 }
@@ -75,6 +74,13 @@ plan_from_record <- function(info) {
   plan
 }
 
+# A box as named numeric vectors, `ids` in order; a box read back from the memory's JSON
+# holds lists.
+named_box <- function(box, ids) {
+  list(lower = stats::setNames(as.numeric(unlist(box$lower)), ids),
+       upper = stats::setNames(as.numeric(unlist(box$upper)), ids))
+}
+
 unit_box <- function(space) {
   ids <- space_names(space)
   list(lower = stats::setNames(rep(0, length(ids)), ids),
@@ -91,10 +97,9 @@ box_between_spaces <- function(box, from, to, call = rlang::caller_env()) {
     dcf_abort("The reference task has no parameter {.field {missing}}.", class = "reference",
               call = call)
   }
-  lower <- stats::setNames(as.numeric(unlist(box$lower)), space_names(from))
-  upper <- stats::setNames(as.numeric(unlist(box$upper)), space_names(from))
-  real_lower <- space_to_real(from, lower)[ids]
-  real_upper <- space_to_real(from, upper)[ids]
+  box <- named_box(box, space_names(from))
+  real_lower <- space_to_real(from, box$lower)[ids]
+  real_upper <- space_to_real(from, box$upper)[ids]
   new <- list(lower = pmin(pmax(space_to_unit(to, real_lower), 0), 1),
               upper = pmin(pmax(space_to_unit(to, real_upper), 0), 1))
   empty <- ids[new$lower >= new$upper]
