@@ -109,14 +109,16 @@ sql_in <- function(column, n, offset = 0L) {
 }
 
 # The shared query of the iteration readers: evaluations of the runs `runs` (NULL for all)
-# that meet the conditions `where` (SQL on evaluations, without parameters). Evaluations are
+# that meet the conditions `where` (SQL on evaluations, whose placeholders, numbered after
+# those of `runs`, take `where_params`). Evaluations are
 # read alone and their runs' tasks apart: joined in one query, PostgreSQL without fresh
 # statistics planned sequential scans of runs and tasks (90 ms instead of 1 at 10^6 rows).
 memory_iterations_query <- function(memory, runs = NULL, where = character(),
                                     order = "run_id, iteration", limit = NULL,
-                                    details = FALSE, space = NULL,
+                                    details = FALSE, space = NULL, where_params = list(),
                                     call = rlang::caller_env()) {
-  params <- as.list(runs)
+  # `where` numbers its own placeholders after those of `runs`.
+  params <- c(as.list(runs), where_params)
   if (!is.null(runs)) where <- c(sql_in("run_id", length(runs)), where)
   sql <- paste(
     "SELECT run_id, iteration, phase, unit_params, real_params, score, raw, error, duration,",
@@ -234,7 +236,9 @@ dcf_best_params <- function(memory, task, n = 3) {
 #'   `ceiling(top * n)` of `n` iterations (with a tolerance of 1e-9, so 35 % of 20 is 7),
 #'   so at least one; the rule of [dcf_reduce_bounds()].
 #' @returns A data frame with the columns of [dcf_iterations()], best score first (ties in
-#'   run and iteration order).
+#'   run and iteration order). Iterations that tie in score with the last one kept are kept
+#'   too, as [dcf_reduce_bounds()] keeps them, so more than `ceiling(top * n)` rows can
+#'   come back.
 #' @family memory
 #' @export
 #' @examples
@@ -266,8 +270,21 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
     ), as.list(runs))$n
   })
   keep <- top_count(n, top)
-  memory_iterations_query(memory, runs, where, order = "score DESC, run_id, iteration",
-                          limit = keep, space = found$space)
+  if (keep == 0L) {
+    return(memory_iterations_query(memory, runs, where, limit = 0L, space = found$space))
+  }
+  # The score at the cut, then every iteration scoring as well: a whole tie, as
+  # dcf_reduce_bounds() keeps it (top_rows()).
+  cut <- memory_do(memory, function() {
+    db_get(memory, paste(
+      "SELECT score FROM evaluations WHERE",
+      paste(c(sql_in("run_id", length(runs)), where), collapse = " AND "),
+      paste0("ORDER BY score DESC LIMIT 1 OFFSET $", length(runs) + 1L)
+    ), c(as.list(runs), list(keep - 1L)))$score
+  })
+  memory_iterations_query(memory, runs, c(where, sprintf("score >= $%d", length(runs) + 1L)),
+                          order = "score DESC, run_id, iteration", space = found$space,
+                          where_params = list(cut))
 }
 
 #' Forget a task

@@ -40,9 +40,14 @@
 #'   among the kept values would pass for a concentration of the best
 #'   iterations (ties raise the statistic of [dvdm_test()]).
 #' * **Top share.** The `ceiling(top * n)` best of the `n` evaluations
-#'   analysed are kept (computed with a tolerance of 1e-9, so 35 % of 20 is 7).
-#'   Ties in score at the cut are broken by the order of the evaluations
-#'   (run, then iteration): the earlier is kept.
+#'   analysed are kept (computed with a tolerance of 1e-9, so 35 % of 20 is 7),
+#'   and with them every evaluation whose score ties with the last of them.
+#'   Scores tie often (15 grasps give 31 possible scores), and a tie cut by the
+#'   order of the evaluations would make the bounds depend on the order of the
+#'   runs in the memory, that is on which worker or robot started first: kept
+#'   whole, the same evaluations give the same bounds in any memory. (An
+#'   earlier rule kept the earlier evaluations of a tie; the reduced bounds
+#'   shipped with `paper_protocol` and `binpick_protocol` come from it.)
 #' * **Too few evaluations.** With fewer than 10 evaluations kept (fewer than
 #'   26 analysed at the default `top`) the tests have little power (see
 #'   [dvdm_test()]):
@@ -192,8 +197,8 @@ reduce_bounds_unit <- function(values, bounds = NULL, top = 0.35, alpha_dm = 0.1
   old <- bounds_box(bounds, params, call = call)
 
   used <- bounds_usable(values, params, old)
-  k <- top_count(nrow(used$values), top)
-  best <- order(-used$values$score)[seq_len(k)]
+  best <- top_rows(used$values$score, top_count(nrow(used$values), top))
+  k <- length(best)
   kept <- used$values[best, params, drop = FALSE]
   rownames(kept) <- NULL
   counts <- c(used$counts, kept = k)
@@ -322,6 +327,16 @@ bounds_usable <- function(values, params, old, tol = 1e-9) {
 # because of binary floating point. The one top-share rule, dcf_top_iterations()'s too.
 top_count <- function(n, top) {
   as.integer(min(n, ceiling(top * n - 1e-9)))
+}
+
+# The rows of the `k` best scores and of every score tied with the k-th, best first (ties
+# in row order). Keeping the whole tie makes the kept set a function of the scores alone:
+# a tie cut by row order would depend on the order of the runs in the memory, which is the
+# order in which parallel workers or robots happened to start them.
+top_rows <- function(score, k) {
+  if (k == 0L) return(integer())
+  ranked <- order(-score)
+  ranked[score[ranked] >= score[ranked[k]]]
 }
 
 bounds_inform_too_few <- function(k, n, min_kept) {

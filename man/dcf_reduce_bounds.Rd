@@ -89,9 +89,14 @@ point up to ten times per run, and as many tied copies of the best point
 among the kept values would pass for a concentration of the best
 iterations (ties raise the statistic of \code{\link[=dvdm_test]{dvdm_test()}}).
 \item \strong{Top share.} The \code{ceiling(top * n)} best of the \code{n} evaluations
-analysed are kept (computed with a tolerance of 1e-9, so 35 \% of 20 is 7).
-Ties in score at the cut are broken by the order of the evaluations
-(run, then iteration): the earlier is kept.
+analysed are kept (computed with a tolerance of 1e-9, so 35 \% of 20 is 7),
+and with them every evaluation whose score ties with the last of them.
+Scores tie often (15 grasps give 31 possible scores), and a tie cut by the
+order of the evaluations would make the bounds depend on the order of the
+runs in the memory, that is on which worker or robot started first: kept
+whole, the same evaluations give the same bounds in any memory. (An
+earlier rule kept the earlier evaluations of a tie; the reduced bounds
+shipped with \code{paper_protocol} and \code{binpick_protocol} come from it.)
 \item \strong{Too few evaluations.} With fewer than 10 evaluations kept (fewer than
 26 analysed at the default \code{top}) the tests have little power (see
 \code{\link[=dvdm_test]{dvdm_test()}}):

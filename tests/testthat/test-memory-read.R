@@ -65,13 +65,17 @@ test_memory("dcf_best_params() ranks finished runs by final mean, then predictio
 
 test_memory("dcf_top_iterations() keeps the best ceiling(top * n) optimisation iterations", {
   runs <- fill_test_memory(memory)
-  # 3 runs x 12 init/infill iterations (the final ones don't count): 36, so 0.35 keeps 13.
+  # 3 runs x 12 init/infill iterations (the final ones don't count): 36, so 0.35 keeps 13,
+  # and the iteration that ties with the 13th.
   top <- dcf_top_iterations(memory, "grasp A")
-  expect_identical(nrow(top), 13L)
+  expect_identical(nrow(top), 14L)
   expect_false("final" %in% top$phase)
   # Run r scores 10 r + i: 42 down to 33 from run 3, then ties at 32 and 31 (run 2 first).
-  expect_identical(top$score, as.double(c(42:33, 32, 32, 31)))
-  expect_identical(top$run_id, runs[c(rep(3, 10), 2, 3, 2)])
+  expect_identical(top$score, as.double(c(42:33, 32, 32, 31, 31)))
+  expect_identical(top$run_id, runs[c(rep(3, 10), 2, 3, 2, 3)])
+  # The iterations that dcf_reduce_bounds() keeps, as it counts them.
+  reduced <- dcf_reduce_bounds("grasp A", memory, seed = 1)
+  expect_identical(reduced$counts[["kept"]], nrow(top))
   expect_identical(names(top), names(dcf_iterations(memory, task = "grasp A")))
   expect_identical(nrow(dcf_top_iterations(memory, "grasp A", top = 1)), 36L)
   expect_identical(nrow(dcf_top_iterations(memory, "grasp A", top = 0.01)), 1L)

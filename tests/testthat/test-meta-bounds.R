@@ -174,10 +174,33 @@ test_that("the kept count is ceiling(top * n) without floating-point surprises",
   expect_identical(top_count(0, 0.35), 0L)
 })
 
-test_that("ties in score at the cut keep the earlier evaluations", {
-  values <- data.frame(p1 = seq(0.01, 0.99, length.out = 30), score = 0.5)
+test_that("a tie in score at the cut is kept whole", {
+  # 30 evaluations keep 11; the 11th best scores 0.5, as do 4 more.
+  values <- data.frame(p1 = seq(0.01, 0.99, length.out = 30),
+                       score = c(1:10, rep(0.5, 5), rep(0, 15)))
   res <- reduce_bounds_unit(values, seed = 1)
-  expect_identical(res$kept$p1, values$p1[1:11])
+  expect_identical(res$kept$p1, values$p1[1:15][order(-values$score[1:15])])
+  expect_identical(res$counts[["kept"]], 15L)
+  expect_identical(res$settings$m, 7L)
+  flat <- data.frame(p1 = seq(0.01, 0.99, length.out = 30), score = 0.5)
+  expect_identical(nrow(reduce_bounds_unit(flat, seed = 1)$kept), 30L)
+  expect_identical(top_rows(numeric(), 0L), integer())
+  expect_identical(top_rows(c(3, 1, 2), 2L), c(1L, 3L))
+})
+
+test_that("the same evaluations give the same bounds in any order", {
+  # Scores of 15 grasps tie often: a tie cut by row order would depend on the order of the
+  # runs in the memory.
+  withr::local_seed(5)
+  n <- 60
+  values <- data.frame(p1 = stats::runif(n), p2 = stats::rbeta(n, 4, 2))
+  values$score <- round(30 * values$p2) / 30
+  shuffled <- values[sample(n), ]
+  a <- reduce_bounds_unit(values, seed = 1)
+  b <- reduce_bounds_unit(shuffled, seed = 1)
+  expect_gt(a$counts[["kept"]], top_count(n, 0.35))  # the cut fell in a tie
+  expect_identical(a$new, b$new)
+  expect_identical(a$table, b$table)
 })
 
 test_that("final re-evaluations and evaluations without score are left out", {

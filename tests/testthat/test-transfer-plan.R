@@ -28,12 +28,15 @@ test_that("bounds of a corner optimum are reduced toward the corner", {
   # Every reduced parameter keeps its corner value inside its new bounds.
   inside <- corner >= box$lower - 0.05 & corner <= box$upper + 0.05
   expect_true(all(inside[reduced]))
-  # Reduced toward the corner: a high corner keeps its upper bound, a low one its lower
-  # bound. The toy objective hardly depends on some parameters, so the best iterations of a
-  # few short runs may lean the other way on one of them (p7 with today's seeds); Algorithm 1
-  # follows the data there, and at most one parameter may.
+  # Reduced toward the corner: a high corner's parameter is not cut from above alone
+  # ("reduce_upper"), a low one's not from below alone ("raise_lower"); "both" trims the
+  # tails of the best values on either side (the Wilcoxon test saw no lean). The toy
+  # objective hardly depends on some parameters, so the best iterations of a few short runs
+  # may lean the other way on one of them (p7 with today's seeds); Algorithm 1 follows the
+  # data there, and at most one parameter may.
+  decision <- b$parameters$decision[match(names(box$lower), b$parameters$parameter)]
   high <- corner > 0.5
-  away <- (reduced & high & box$upper < 1) | (reduced & !high & box$lower > 0)
+  away <- (high & decision == "reduce_upper") | (!high & decision == "raise_lower")
   expect_lte(sum(away), 1)
   expect_s3_class(memory_bounds_load(memory, "corner"), "dcf_bounds")
 })
