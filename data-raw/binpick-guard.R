@@ -8,9 +8,9 @@
 # gives them (a unit's seed does not depend on the conditions asked for), and
 # its runs sit next to the protocol's raw, tl, ml and ml+tl runs of the same
 # replicates. The 18 reference runs are run again, as binpick-protocol.R does on
-# a new machine (the simulation is deterministic for a seed), and the script
-# checks that they end as in binpick_protocol before any target run learns from
-# them.
+# a new machine (the simulation is deterministic for a seed), the reduced bounds
+# are the protocol's (stored, not reduced again: data-raw/protocol-bounds.R), and
+# the script checks that the reference runs end as in binpick_protocol.
 #
 # Needs pybullet for /usr/bin/python3 (not in Debian 12; see the vignette).
 # Resumable from its memory: run it again to finish.
@@ -24,6 +24,8 @@ workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
 reps <- if (length(args) >= 3) eval(parse(text = args[[3]])) else 1:3
 source("data-raw/binpick-memory.R")
 memory <- binpick_memory(url, workers)
+source("data-raw/protocol-bounds.R")
+store_protocol_bounds(memory, binpick_protocol)
 lib <- dcf_library()
 targets <- lib[lib$role == "target", ]
 binpick_guard <- progressr::with_progress(dcf_experiment(
@@ -49,11 +51,7 @@ shipped <- binpick_protocol$runs[binpick_protocol$runs$stage == "reference", ]
 again <- binpick_guard$runs[binpick_guard$runs$stage == "reference", ]
 stopifnot(nrow(again) == nrow(shipped),
           isTRUE(all.equal(again$final_mean[match(key(shipped), key(again))], shipped$final_mean)))
-same_box <- vapply(names(binpick_protocol$bounds), function(r) {
-  isTRUE(all.equal(binpick_guard$bounds[[r]]$new, binpick_protocol$bounds[[r]]$new))
-}, logical(1))
-stopifnot(all(same_box))
-message("the ", nrow(shipped), " reference runs and their reduced bounds are binpick_protocol's")
+message("the ", nrow(shipped), " reference runs are binpick_protocol's")
 
 # What ships: the guarded target runs, every evaluation of them (the layout of
 # binpick_protocol$evaluations) and the guard's decisions.

@@ -21,8 +21,9 @@
 # evaluation's score: never the memory database). A piece found there is not
 # run again: a new machine reruns only the 18 reference runs, which the
 # target runs learn from (the simulation is deterministic for a seed, and the
-# script checks that they score as the piece's did), and the pieces are
-# merged with c(). Delete the folder to run the whole protocol afresh.
+# script checks that they score as the piece's did), takes the reduced bounds
+# of the stored pieces, and the pieces are merged with c(). Delete the folder
+# to run the whole protocol afresh.
 #
 # Needs pybullet for /usr/bin/python3 (not in Debian 12; see the vignette).
 # Two workers on this project's 2-core machine: see `elapsed` (minutes, the
@@ -73,6 +74,15 @@ check_references <- function(piece, current) {
   b <- current$runs[current$runs$stage == "reference", ]
   same <- isTRUE(all.equal(a$final_mean, b$final_mean[match(key(a), key(b))]))
   if (!same) warning("the reference runs score differently from those of a stored piece")
+}
+
+# A new piece learns from the reduced bounds that the stored pieces learned from (each
+# holds them): reduced again, by the rule of another dcf version, they could differ
+# (data-raw/protocol-bounds.R).
+stored <- Filter(file.exists, file.path(pieces, sprintf("rep-%d.rds", seq_len(runs))))
+if (length(stored)) {
+  source("data-raw/protocol-bounds.R")
+  store_protocol_bounds(memory, readRDS(stored[[1]]))
 }
 
 parts <- list()

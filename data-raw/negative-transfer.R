@@ -60,14 +60,8 @@ units_of <- function(references, conditions) {
 started <- Sys.time()
 
 if ("knowledge" %in% stages) {
-  for (ref in names(paper_protocol$bounds)) {
-    task <- paste0(name, ":", ref)
-    b <- paper_protocol$bounds[[ref]]
-    if (is.null(dcf:::memory_bounds_load(memory, task))) {
-      dcf:::memory_bounds_save(memory, task, b, settings = b$settings,
-                               n_evaluations = b$counts[["evaluations"]])
-    }
-  }
+  source("data-raw/protocol-bounds.R")
+  store_protocol_bounds(memory, paper_protocol)
   shipped <- paper_protocol$runs[paper_protocol$runs$stage == "reference", ]
   shipped <- shipped[order(shipped$target, -shipped$final_mean), ]
   best3 <- do.call(rbind, lapply(split(shipped, shipped$target), utils::head, 3))

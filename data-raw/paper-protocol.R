@@ -14,15 +14,28 @@
 # that data-raw/negative-transfer.R redoes, 3 minutes, then the rest, 30); the shipped
 # `elapsed` is their sum.
 #
-#   Rscript data-raw/paper-protocol.R [memory-url] [workers]
+# The shipped runs searched boxes that Algorithm 1 reduced when it still broke a
+# tie in score at its top-35 % cut by the order of the runs in the memory
+# (README, "Reproducing the paper"). Reduced again, by today's rule (a tie is
+# kept whole), the 6 boxes differ a little, and so do the ml and ml+tl runs.
+# `bounds` = "shipped" stores paper_protocol's boxes in the memory first, and
+# the script then gives the shipped runs, every one of them; "reduce" (the
+# default) reduces them anew.
+#
+#   Rscript data-raw/paper-protocol.R [memory-url] [workers] [bounds]
 library(dcf)
 args <- commandArgs(trailingOnly = TRUE)
 url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-paper-protocol.sqlite"
 workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
+bounds <- if (length(args) >= 3) match.arg(args[[3]], c("reduce", "shipped")) else "reduce"
 
 future::plan(future::multisession, workers = workers)
 progressr::handlers(progressr::handler_txtprogressbar(style = 3))
 memory <- dcf_memory(url)
+if (bounds == "shipped") {
+  source("data-raw/protocol-bounds.R")
+  store_protocol_bounds(memory, dcf::paper_protocol)
+}
 lib <- dcf_library()
 targets <- lib[lib$role == "target", ]
 started <- Sys.time()
