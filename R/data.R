@@ -66,7 +66,9 @@
 #' mlrMBO with its own defaults, mlr3mbo's default Bayesian optimization,
 #' Optuna's TPE sampler cold and warm-started with the 3 points dcf's TL
 #' transfers, the search-space learning baseline of Perrone et al. (2019),
-#' and dcf's four conditions (whose runs are those of [paper_protocol]).
+#' dcf's four conditions (whose runs are those of [paper_protocol]) and its
+#' guarded strategy `"auto"` (the runs of [negative_transfer] with the right
+#' references). The script checks that each of dcf's runs is the shipped one.
 #'
 #' @format A list: `results` (one row per run: `method`, `target`, `rep`,
 #'   `final_mean`, the mean of the 10 re-evaluations, `final_expected`, the
@@ -77,9 +79,13 @@
 #'   per method); `per_object` (mean final score and regret per method and
 #'   object); `tests` (paired one-sided Wilcoxon signed-rank tests over
 #'   per-object means of dcf ML+TL against each other method); `budget`,
-#'   `runs`, `elapsed` and `versions`.
-#' @source `bench/peers.R`, run with 2 workers on the memory of
-#'   `data-raw/paper-protocol.R`.
+#'   `runs`, `elapsed`, `versions` and `carried`, the peers whose runs were
+#'   carried over from the benchmark's previous results rather than run again
+#'   (mlr3mbo, which reads nothing of the reference and could not be installed
+#'   on the machine of the rerun).
+#' @source `bench/peers.R`, run with 2 workers on a memory holding the
+#'   reference runs of `data-raw/paper-protocol.R`, its shipped reduced bounds
+#'   and the guarded runs of `data-raw/negative-transfer.R`.
 #' @seealso `vignette("paper", package = "dcf")`
 #' @examples
 #' peer_benchmark$summary

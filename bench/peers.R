@@ -20,9 +20,12 @@
 #                 tuning job (here: each of the reference object's 6 runs), then
 #                 the same BO as dcf raw inside them
 #   dcf raw, tl, ml, ml+tl   the paper protocol's runs, read from its memory
-#                 (run or resumed by this script when missing)
+#                 (run or resumed by this script when missing, in the protocol's
+#                 reduced bounds, which it stores there: data-raw/protocol-bounds.R)
 #   dcf auto      the guarded ML+TL beyond the paper (R/transfer-guard.R), the
 #                 runs of data-raw/negative-transfer.R with the right references
+#   The script stops unless each of dcf's runs ends as in the shipped paper_protocol
+#   and negative_transfer, so that the table goes with the figures they give.
 #
 # Each run of a peer uses the seed of dcf's raw run of the same object and
 # replicate. The landscape's noise-free score (attr "expected") and optimum
@@ -52,7 +55,8 @@
 #   mkdir -p ~/R/bench && Rscript -e '.libPaths(c("~/R/bench", .libPaths()));
 #     install.packages(c("checkmate", "mlr3mbo", "mlr3learners", "ranger"), lib = "~/R/bench",
 #                      dependencies = NA)'
-# and run with R_LIBS=~/R/bench; without mlr3mbo that method is skipped.
+# and run with R_LIBS=~/R/bench; without mlr3mbo that method is skipped, unless
+# DCF_PEERS_KEEP=mlr3mbo carries its runs over from bench/results/<table>.csv (below).
 suppressPackageStartupMessages(library(dcf))
 `%||%` <- function(a, b) if (is.null(a)) b else a
 
@@ -120,12 +124,40 @@ if (!is.null(setup$protocol)) {
   memory <- NULL
 } else {
   memory <- dcf_memory(url)
+  # The protocol's reduced bounds, not bounds reduced again (data-raw/protocol-bounds.R):
+  # with them dcf's runs are the shipped ones, which check_shipped() makes sure of below.
+  source("data-raw/protocol-bounds.R")
+  store_protocol_bounds(memory, paper_protocol)
   experiment <- dcf_experiment(
     targets = names(setup$targets), references = setup$references %||% setup$targets,
     conditions = setup$conditions %||% c("raw", "tl", "ml", "ml+tl", "auto"), runs = runs,
     reference_runs = setup$reference_runs, objective = setup$objective, budget = budget,
     memory = memory, seed = setup$seed, name = setup$name, reps = reps
   )
+}
+
+# dcf's runs must be the shipped ones (paper_protocol, and negative_transfer for the guarded
+# runs and the control) for the table to go with the figures of the README and vignettes: a
+# run of the same unit (target, strategy, reference and seed) that ended otherwise stops the
+# benchmark before any peer runs.
+check_shipped <- function(runs, shipped) {
+  # A raw run reads no reference: the control's raw runs are the protocol's.
+  key <- function(r) paste(r$target, r$condition, ifelse(r$condition == "raw", "", r$reference),
+                           r$seed)
+  at <- match(key(runs), key(shipped))
+  compared <- !is.na(at)
+  differs <- compared & abs(runs$final_mean - shipped$final_mean[at]) > 1e-9
+  if (any(differs)) {
+    print(cbind(runs[differs, c("target", "condition", "reference", "rep")],
+                here = runs$final_mean[differs], shipped = shipped$final_mean[at[differs]]))
+    stop(sum(differs), " of dcf's runs end otherwise than in the shipped data")
+  }
+  message(sprintf("%d of dcf's %d runs checked against the shipped data: identical",
+                  sum(compared), nrow(runs)))
+}
+if (!is.null(memory)) {
+  check_shipped(experiment$runs, rbind(paper_protocol$runs,
+                                       negative_transfer$runs[names(paper_protocol$runs)]))
 }
 
 # The evaluations of one of dcf's runs (a row of experiment$runs), in one layout whatever the
@@ -287,7 +319,19 @@ if (!is.null(setup$methods)) peers <- peers[setup$methods]
 # mlr3mbo's default surrogate is a random forest from ranger, loaded only when it first fits.
 has_mlr3mbo <- all(vapply(c("mlr3mbo", "mlr3learners", "ranger"),
                           function(p) nzchar(system.file(package = p)), logical(1)))
-if (!has_mlr3mbo) {
+# Peers carried over from the benchmark's previous results (bench/results/<out>.csv) instead
+# of run, e.g. DCF_PEERS_KEEP=mlr3mbo where mlr3mbo cannot be installed: only for a peer that
+# reads nothing of the reference, whose runs depend on the unit's seed and the objective
+# alone. The other peers of that kind are run again and must end as in those results, which
+# shows that neither changed.
+carried <- setdiff(strsplit(Sys.getenv("DCF_PEERS_KEEP"), ",")[[1]], "")
+if (length(setdiff(carried, c("random", "mlrmbo", "mlr3mbo", "optuna")))) {
+  stop("DCF_PEERS_KEEP can only name peers that read nothing of the reference")
+}
+previous_file <- file.path("bench/results", paste0(setup$out, ".csv"))
+previous <- if (length(carried)) utils::read.csv(previous_file, stringsAsFactors = FALSE)
+peers[carried] <- NULL
+if (!has_mlr3mbo && !"mlr3mbo" %in% carried) {
   message("mlr3mbo is not installed: skipping it")
   peers$mlr3mbo <- NULL
 }
@@ -396,6 +440,26 @@ peer_results <- run_units(which(units$method != "mlr3mbo"))
 future::plan(future::sequential)
 future::plan(future::multisession, workers = workers)
 peer_results <- rbind(peer_results, suppressWarnings(run_units(which(units$method == "mlr3mbo"))))
+if (length(carried)) {
+  unit_key <- function(d) paste(d$method, d$target, d$rep)
+  seed_only <- intersect(c("random", "mlrmbo", "optuna"), unique(peer_results$method))
+  again <- peer_results[peer_results$method %in% seed_only, ]
+  before <- previous[match(unit_key(again), unit_key(previous)), ]
+  if (!nrow(again) || anyNA(before$final_mean) ||
+      any(abs(again$final_mean - before$final_mean) > 1e-9)) {
+    stop("the peers run again (", toString(seed_only), ") do not end as in ", previous_file,
+         ": its rows of ", toString(carried), " cannot be carried over")
+  }
+  wanted <- unique(paste(units$target, units$rep))
+  kept <- previous[previous$method %in% carried &
+                     paste(previous$target, previous$rep) %in% wanted, names(peer_results)]
+  if (nrow(kept) != length(carried) * length(wanted)) {
+    stop(previous_file, " lacks runs of ", toString(carried))
+  }
+  message(sprintf("%d runs of %s carried over from %s (%d runs of %s ended as there)",
+                  nrow(kept), toString(carried), previous_file, nrow(again), toString(seed_only)))
+  peer_results <- rbind(peer_results, kept)
+}
 results <- rbind(peer_results, dcf_rows())
 elapsed <- difftime(Sys.time(), started, units = "mins")
 dir.create("bench/results", showWarnings = FALSE, recursive = TRUE)
@@ -434,12 +498,20 @@ paired_test <- function(m) {
 tests <- if (nrow(wide) < 5) data.frame() else
   do.call(rbind, lapply(setdiff(methods, against), paired_test))
 
+# The version of a carried-over peer is the one its rows were run with.
+shipped_versions <- if (length(carried)) local({
+  e <- new.env()
+  get(load(file.path("data", paste0(setup$data, ".rda")), envir = e), envir = e)$versions
+})
 benchmark <- list(results = results, summary = summary_table, per_object = per_object,
                   tests = tests, budget = budget, runs = length(unique(units$rep)), elapsed = elapsed,
                   versions = c(mlrMBO = as.character(utils::packageVersion("mlrMBO")),
                                optuna = reticulate::import("optuna")$`__version__`,
                                mlr3mbo = if (has_mlr3mbo)
-                                 as.character(utils::packageVersion("mlr3mbo")) else NA))
+                                 as.character(utils::packageVersion("mlr3mbo"))
+                               else if ("mlr3mbo" %in% carried) shipped_versions[["mlr3mbo"]]
+                               else NA),
+                  carried = carried)
 print(summary_table, digits = 3, row.names = FALSE)
 if (nrow(tests)) print(tests, digits = 3, row.names = FALSE)
 md <- c(sprintf("# dcf against its peers (bench/peers.R %s)", setup_name), "",
@@ -448,6 +520,9 @@ md <- c(sprintf("# dcf against its peers (bench/peers.R %s)", setup_name), "",
                 if (complete) sprintf("%s min on %d workers", format(round(as.numeric(elapsed), 1)),
                                       workers)
                 else "a part of the benchmark, reported from its finished peer runs"),
+        if (length(carried)) c("", sprintf(
+          "The runs of %s are carried over from the previous results (DCF_PEERS_KEEP).",
+          toString(carried))),
         "", knitr::kable(summary_table, digits = 3), "",
         if (nrow(tests)) knitr::kable(tests, digits = 4))
 writeLines(md, paste0(out, ".md"))

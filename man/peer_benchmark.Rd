@@ -14,11 +14,15 @@ mean seconds per proposal after the initial design); \code{summary} (one row
 per method); \code{per_object} (mean final score and regret per method and
 object); \code{tests} (paired one-sided Wilcoxon signed-rank tests over
 per-object means of dcf ML+TL against each other method); \code{budget},
-\code{runs}, \code{elapsed} and \code{versions}.
+\code{runs}, \code{elapsed}, \code{versions} and \code{carried}, the peers whose runs were
+carried over from the benchmark's previous results rather than run again
+(mlr3mbo, which reads nothing of the reference and could not be installed
+on the machine of the rerun).
 }
 \source{
-\code{bench/peers.R}, run with 2 workers on the memory of
-\code{data-raw/paper-protocol.R}.
+\code{bench/peers.R}, run with 2 workers on a memory holding the
+reference runs of \code{data-raw/paper-protocol.R}, its shipped reduced bounds
+and the guarded runs of \code{data-raw/negative-transfer.R}.
 }
 \usage{
 peer_benchmark
@@ -30,7 +34,9 @@ re-evaluations of each method's chosen point): random search, plain
 mlrMBO with its own defaults, mlr3mbo's default Bayesian optimization,
 Optuna's TPE sampler cold and warm-started with the 3 points dcf's TL
 transfers, the search-space learning baseline of Perrone et al. (2019),
-and dcf's four conditions (whose runs are those of \link{paper_protocol}).
+dcf's four conditions (whose runs are those of \link{paper_protocol}) and its
+guarded strategy \code{"auto"} (the runs of \link{negative_transfer} with the right
+references). The script checks that each of dcf's runs is the shipped one.
 }
 \examples{
 peer_benchmark$summary
