@@ -115,3 +115,31 @@ test_that("negative_transfer holds the whole control and the guard's decisions",
   expect_true(all(trust$after == 3L & trust$iteration == 4L))
   expect_true(all(trust$action %in% c("trust", "distrust")))
 })
+
+test_that("the landscape peers tables hold the shipped runs of dcf", {
+  # dcf's rows of peer_benchmark and peer_mismatched are the runs of paper_protocol and
+  # negative_transfer (bench/peers.R checks it as it runs): a table left from another run of
+  # the protocol would compare the peers with figures that no longer ship.
+  protocol <- paper_protocol$runs
+  protocol$pairing <- "right"
+  shipped <- rbind(protocol[names(negative_transfer$runs)], negative_transfer$runs)
+  shipped <- shipped[shipped$stage == "target", ]
+  for (case in list(list(table = peer_benchmark, pairing = "right"),
+                    list(table = peer_mismatched, pairing = "mismatched"))) {
+    r <- case$table$results
+    dcf <- r[startsWith(r$method, "dcf_"), ]
+    runs <- shipped[shipped$pairing == case$pairing | shipped$condition == "raw", ]
+    runs <- runs[!duplicated(paste(runs$condition, runs$target, runs$rep)), ]
+    at <- match(paste(dcf$method, dcf$target, dcf$rep),
+                paste0("dcf_", runs$condition, " ", runs$target, " ", runs$rep))
+    expect_false(anyNA(at))
+    expect_equal(dcf$final_mean, runs$final_mean[at])
+    expect_setequal(unique(dcf$method), c("dcf_raw", "dcf_tl", "dcf_ml", "dcf_ml+tl", "dcf_auto"))
+    expect_equal(nrow(dcf), 5L * 60L)
+  }
+  # The peers that read nothing of the reference ran once per target and replicate, the
+  # carried-over ones included.
+  peers <- peer_benchmark$results[!startsWith(peer_benchmark$results$method, "dcf_"), ]
+  expect_true(all(table(peers$method, paste(peers$target, peers$rep)) == 1))
+  expect_identical(peer_benchmark$carried, "mlr3mbo")
+})
