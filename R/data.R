@@ -189,9 +189,9 @@
 #'   `rep`, `run_id`, `iteration`, the evaluation that carries it, `after`, the
 #'   evaluations it was taken on, `check`, `action`, `text`).
 #' @source `data-raw/binpick-guard.R`, run with 2 workers with pybullet; it
-#'   redoes the protocol's 18 reference runs and checks that they and their
-#'   reduced bounds are [binpick_protocol]'s before any target run learns from
-#'   them.
+#'   redoes the protocol's 18 reference runs, checks that they end as in
+#'   [binpick_protocol], and stores that protocol's reduced bounds for the
+#'   target runs to learn from.
 #' @seealso `vignette("binpicking", package = "dcf")`
 #' @examples
 #' table(binpick_guard$guard$check, binpick_guard$guard$action)

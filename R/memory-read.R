@@ -263,11 +263,10 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   found <- memory_task_require(memory, task)
   runs <- memory_do(memory, function() memory_task_runs(memory, found$task_id))
   where <- c("phase <> 'final'", "score IS NOT NULL")
+  analysed <- paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
   n <- memory_do(memory, function() {
-    db_get(memory, paste(
-      "SELECT COUNT(*) AS n FROM evaluations WHERE",
-      paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
-    ), as.list(runs))$n
+    db_get(memory, paste("SELECT COUNT(*) AS n FROM evaluations WHERE", analysed),
+           as.list(runs))$n
   })
   keep <- top_count(n, top)
   if (keep == 0L) {
@@ -276,11 +275,9 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   # The score at the cut, then every iteration scoring as well: a whole tie, as
   # dcf_reduce_bounds() keeps it (top_rows()).
   cut <- memory_do(memory, function() {
-    db_get(memory, paste(
-      "SELECT score FROM evaluations WHERE",
-      paste(c(sql_in("run_id", length(runs)), where), collapse = " AND "),
-      paste0("ORDER BY score DESC LIMIT 1 OFFSET $", length(runs) + 1L)
-    ), c(as.list(runs), list(keep - 1L)))$score
+    db_get(memory, paste("SELECT score FROM evaluations WHERE", analysed,
+                         sprintf("ORDER BY score DESC LIMIT 1 OFFSET $%d", length(runs) + 1L)),
+           c(as.list(runs), list(keep - 1L)))$score
   })
   memory_iterations_query(memory, runs, c(where, sprintf("score >= $%d", length(runs) + 1L)),
                           order = "score DESC, run_id, iteration", space = found$space,

@@ -66,12 +66,11 @@ complete_references <- function() {
 source("bench/perrone.R")
 space <- grasp_space()
 perrone_boxes <- lapply(complete_references(), function(run_ids) {
-  best <- do.call(rbind, lapply(run_ids, function(id) {
+  perrone_box_of(lapply(run_ids, function(id) {
     it <- dcf_iterations(memory, run_id = id)
-    it <- it[it$phase != "final" & !is.na(it$raw), ]
-    it[which.max(it$raw), ]
-  }))
-  perrone_box_of(best, space)
+    it$score <- it$raw  # the objective's value, as bench/peers.R reads it
+    it
+  }), space)
 })
 # Perrone's box searched by dcf's raw BO, with a guarded run's seed; its chosen point is
 # re-evaluated as bench/peers.R does.

@@ -292,12 +292,7 @@ peer_perrone <- function(f, seed, box, ...) {
 source("bench/perrone.R")
 perrone_box <- function(reference) {
   refs <- reference_runs(reference)
-  best <- do.call(rbind, lapply(seq_len(nrow(refs)), function(k) {
-    it <- run_evaluations(refs[k, ])
-    it <- it[it$phase != "final" & !is.na(it$score), ]
-    it[which.max(it$score), ]
-  }))
-  perrone_box_of(best, space)
+  perrone_box_of(lapply(seq_len(nrow(refs)), function(k) run_evaluations(refs[k, ])), space)
 }
 
 # The points dcf's TL transfers: the optimised sets (final points) of the reference's

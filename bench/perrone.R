@@ -1,9 +1,14 @@
 # Perrone et al.'s learned search space (NeurIPS 2019) as Syne Tune's BoundingBox
 # implements it with num_hyperparameters_per_task = 1: the best configuration of each
 # previous tuning job, min/max per parameter. Shared by bench/peers.R and
-# bench/guard-paired.R; `best` has one row per previous job and a column per parameter
-# of `space`, on the real scale.
-perrone_box_of <- function(best, space) {
+# bench/guard-paired.R; `jobs` has the evaluations of one previous job a data frame: its
+# `phase`, `score` (the objective's value, NA when it failed) and a column per parameter of
+# `space`, on the real scale.
+perrone_box_of <- function(jobs, space) {
+  best <- do.call(rbind, lapply(jobs, function(it) {
+    it <- it[it$phase != "final" & !is.na(it$score), ]
+    it[which.max(it$score), ]
+  }))
   ids <- names(space$lower)
   lo <- vapply(ids, function(p) min(best[[p]]), numeric(1))
   hi <- vapply(ids, function(p) max(best[[p]]), numeric(1))

@@ -13,9 +13,9 @@ evaluations it was taken on, \code{check}, \code{action}, \code{text}).
 }
 \source{
 \code{data-raw/binpick-guard.R}, run with 2 workers with pybullet; it
-redoes the protocol's 18 reference runs and checks that they and their
-reduced bounds are \link{binpick_protocol}'s before any target run learns from
-them.
+redoes the protocol's 18 reference runs, checks that they end as in
+\link{binpick_protocol}, and stores that protocol's reduced bounds for the
+target runs to learn from.
 }
 \usage{
 binpick_guard
