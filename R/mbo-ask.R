@@ -90,7 +90,8 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
     asktell_finish(ctx)
   }
   seed <- seed %||% draw_seed()
-  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed)
+  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
+                       settings)
   ctx <- new_run_context(NULL, space, task, strategy, budget, seed, FALSE, memory, plan,
                          object, "impute", settings)
   ctx$objective_id <- objective_id

@@ -136,7 +136,8 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   check_memory_arg(memory)
 
   seed <- seed %||% draw_seed()
-  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed)
+  plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
+                       settings)
   ctx <- new_run_context(objective, space, task, strategy, budget, seed, progress,
                          memory, plan, object, on_error, settings)
   ctx$objective_id <- objective_id

@@ -36,15 +36,29 @@
 #'   there is none yet) or a number.
 #' @param impute_empty Score imputed for a failure before any success; 0
 #'   suits percentages.
+#' @param guard_keep_share,guard_checkpoints,guard_face_tolerance The checks of
+#'   the guarded strategy `"auto"` of [dcf_optimize()] (other strategies ignore
+#'   them). The reference is trusted when its transferred points keep at least
+#'   `guard_keep_share` of the score they had on it (in \[0, 1\]; 0 trusts any
+#'   reference whose points scored above zero there). After each of
+#'   `guard_checkpoints` infill evaluations (whole numbers of at least 1;
+#'   `NULL` for none) the incumbent is checked against the faces of the trusted
+#'   box, and a face it sits on, within `guard_face_tolerance` of the box's width
+#'   (in \[0, 0.5\]), is widened. The defaults suit a score whose noise is that of
+#'   15 grasps; a noisier objective loses more of a right reference's score to
+#'   noise and wants a lower share. `bench/guard-settings.R` measures other
+#'   values on the landscape protocol.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
 #' @examples
 #' dcf_settings()
 #' dcf_settings(eqi_beta = 0.8)
+#' dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
-                         impute = "worst", impute_empty = 0) {
+                         impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
+                         guard_checkpoints = c(5, 10, 15), guard_face_tolerance = 0.05) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -56,13 +70,30 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
     dcf_abort("{.arg impute} must be {.val worst} or a finite number.", class = "argument")
   }
   check_number(impute_empty)
+  check_number(guard_keep_share, min = 0, max = 1)
+  guard_checkpoints <- check_checkpoints(guard_checkpoints)
+  check_number(guard_face_tolerance, min = 0, max = 0.5)
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
-         impute = impute, impute_empty = impute_empty),
+         impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
+         guard_checkpoints = guard_checkpoints, guard_face_tolerance = guard_face_tolerance),
     class = "dcf_settings"
   )
+}
+
+# Infill counts after which the guard checks the box's faces: distinct whole numbers of at
+# least 1, in order; none for NULL (or an empty vector, as a recorded run reads back).
+check_checkpoints <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  if (length(x) == 0L && (is.null(x) || is.numeric(x) || is.list(x))) return(integer())
+  ok <- is.numeric(x) && all(!is.na(x) & is.finite(x) & x == round(x) & x >= 1 &
+                               x <= .Machine$integer.max) && !anyDuplicated(x)
+  if (!ok) {
+    dcf_abort("{.arg {arg}} must be `NULL` or distinct whole numbers of at least 1, not {.obj_type_friendly {x}}.",
+              class = "argument", call = call)
+  }
+  sort(as.integer(x))
 }
 
 #' @export
@@ -73,7 +104,8 @@ print.dcf_settings <- function(x, ...) {
     "*" = "infill: EQI, beta = {x$eqi_beta}",
     "*" = "criterion optimiser: cmaes::cma_es, {x$cmaes_restarts} run{?s} of at most {x$cmaes_maxit} iterations of {x$cmaes_lambda} candidates",
     "*" = "final point: best predicted over all visited points",
-    "*" = "failed evaluations scored: {x$impute}"
+    "*" = "failed evaluations scored: {x$impute}",
+    "*" = guard_settings_text(x)
   ))
   invisible(x)
 }

@@ -27,26 +27,37 @@
 # context rebuilt from the memory (a resume, an ask) replays the checks already
 # passed to restore the search box, without recording their decisions again.
 
-guard_defaults <- list(
-  # The transferred points must keep this share of their reference score.
-  keep_share = 0.8,
-  # Infill iterations after which the incumbent is checked against the box.
-  checkpoints = c(5L, 10L, 15L),
-  # An incumbent this close to a face (as a share of the box's width) is on it.
-  face_tolerance = 0.05
-)
+# The guard's checks as dcf_settings() gives them (its guard_* arguments): the share of
+# their reference score the transferred points must keep, the infill evaluations after
+# which the incumbent is checked against the box, and how close to a face (as a share of
+# the box's width) an incumbent is on it.
+guard_settings <- function(settings) {
+  list(keep_share = settings$guard_keep_share, checkpoints = settings$guard_checkpoints,
+       face_tolerance = settings$guard_face_tolerance)
+}
+
+guard_settings_text <- function(settings) {
+  g <- guard_settings(settings)
+  faces <- if (length(g$checkpoints)) {
+    sprintf("faces checked after %s infill evaluations", paste(g$checkpoints, collapse = ", "))
+  } else {
+    "no face checks"
+  }
+  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% of their score, %s",
+          100 * g$keep_share, faces)
+}
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
 # reference's best points (not clamped: the space is whole) with their scores
 # on the reference, and the reference's reduced box (`reduced`, on this task's
 # normalised scale) for the design and the infill if the target confirms it.
-guard_plan <- function(space, ref, reduced, budget, memory, notes = character()) {
+guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character()) {
   best <- reference_best_params(memory, ref, n = budget$transfer)
   transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
-  plan$guard <- c(guard_defaults, list(
+  plan$guard <- c(guard_settings(settings), list(
     reduced = reduced,
     reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
   ))

@@ -30,7 +30,7 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
 # memory has none yet (an explicit step, noted in the run), then the
 # strategy's components.
 plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
-                         call = rlang::caller_env()) {
+                         settings, call = rlang::caller_env()) {
   ref <- NULL
   if (strategy != "raw") {
     ref <- resolve_reference(memory, task, reference, object, strategy = strategy, call = call)
@@ -38,13 +38,15 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
       ref <- reference_reduce_bounds(memory, ref, seed)
     }
   }
-  plan_strategy(strategy, ref, space, budget, memory, call = call)
+  plan_strategy(strategy, ref, space, budget, memory, settings, call = call)
 }
 
 # The plan of a new run: the components of its strategy, learnt from the reference that
-# resolve_reference() found. Planning only reads the memory: the reference's reduced bounds
-# must be there (dcf_optimize() reduces them first, as a step of its own, when needed).
-plan_strategy <- function(strategy, ref, space, budget, memory, call = rlang::caller_env()) {
+# resolve_reference() found, and the guard's checks from the run's dcf_settings(). Planning
+# only reads the memory: the reference's reduced bounds must be there (dcf_optimize()
+# reduces them first, as a step of its own, when needed).
+plan_strategy <- function(strategy, ref, space, budget, memory, settings,
+                          call = rlang::caller_env()) {
   components <- strategy_components[[strategy]]
   if (length(components) == 0L) return(new_plan(space))
   box <- NULL
@@ -53,7 +55,7 @@ plan_strategy <- function(strategy, ref, space, budget, memory, call = rlang::ca
   if ("box" %in% components) {
     box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
-  if ("guard" %in% components) return(guard_plan(space, ref, box, budget, memory, notes))
+  if ("guard" %in% components) return(guard_plan(space, ref, box, budget, memory, settings, notes))
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)
     transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)

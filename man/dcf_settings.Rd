@@ -12,7 +12,10 @@ dcf_settings(
   cmaes_restarts = 2,
   cmaes_sigma = 0.3,
   impute = "worst",
-  impute_empty = 0
+  impute_empty = 0,
+  guard_keep_share = 0.8,
+  guard_checkpoints = c(5, 10, 15),
+  guard_face_tolerance = 0.05
 )
 }
 \arguments{
@@ -44,6 +47,19 @@ there is none yet) or a number.}
 
 \item{impute_empty}{Score imputed for a failure before any success; 0
 suits percentages.}
+
+\item{guard_keep_share, guard_checkpoints, guard_face_tolerance}{The checks of
+the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other strategies ignore
+them). The reference is trusted when its transferred points keep at least
+\code{guard_keep_share} of the score they had on it (in [0, 1]; 0 trusts any
+reference whose points scored above zero there). After each of
+\code{guard_checkpoints} infill evaluations (whole numbers of at least 1;
+\code{NULL} for none) the incumbent is checked against the faces of the trusted
+box, and a face it sits on, within \code{guard_face_tolerance} of the box's width
+(in [0, 0.5]), is widened. The defaults suit a score whose noise is that of
+15 grasps; a noisier objective loses more of a right reference's score to
+noise and wants a lower share. \code{bench/guard-settings.R} measures other
+values on the landscape protocol.}
 }
 \value{
 A \code{dcf_settings} object.
@@ -64,6 +80,7 @@ its formula.
 \examples{
 dcf_settings()
 dcf_settings(eqi_beta = 0.8)
+dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 }
 \seealso{
 Other optimisation: 

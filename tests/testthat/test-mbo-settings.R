@@ -46,3 +46,21 @@ test_that("settings are validated", {
   expect_error(dcf_optimize(sum, settings = list()), class = "dcf_error_argument")
   expect_snapshot(print(dcf_settings()))
 })
+
+test_that("the guard's checks are validated and read back as a run records them", {
+  expect_error(dcf_settings(guard_keep_share = 1.2), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_keep_share = NA), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = 0), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = c(5, 5)), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = 2.5), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = "5"), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_face_tolerance = 0.6), class = "dcf_error_argument")
+  expect_identical(dcf_settings()$guard_checkpoints, c(5L, 10L, 15L))
+  expect_identical(dcf_settings(guard_checkpoints = c(12, 4))$guard_checkpoints, c(4L, 12L))
+  expect_identical(dcf_settings(guard_checkpoints = NULL)$guard_checkpoints, integer())
+  expect_snapshot(print(dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)))
+  # A run's settings go to the memory as JSON; no checkpoints come back as an empty list.
+  settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL)
+  recorded <- json_unpack(json_pack(list(dcf_settings = unclass(settings))))
+  expect_identical(resumed_settings(recorded), settings)
+})

@@ -25,7 +25,7 @@ guard_context <- function(transferred, others = numeric(), reference_scores = c(
   ctx <- new.env(parent = emptyenv())
   ctx$space <- space
   names(reduced$lower) <- names(reduced$upper) <- ids
-  ctx$plan <- list(ids = ids, guard = c(guard_defaults, list(
+  ctx$plan <- list(ids = ids, guard = c(guard_settings(dcf_settings()), list(
     reduced = reduced, reference_scores = reference_scores)))
   ctx$search <- new.env(parent = emptyenv())
   scores <- c(transferred, others)
@@ -209,6 +209,36 @@ test_that("a distrusted auto run is the TL run of the same seed", {
     expect_equal(design_units(run, phase), design_units(tl, phase), tolerance = 1e-12)
   }
   expect_equal(run$final$mean, tl$final$mean)
+})
+
+test_that("the guard's checks come from the run's settings, and a resume keeps them", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  # The points keep a fifth of their reference score: distrusted by default (above), trusted
+  # by a guard that asks for 15 %, which then checks no faces.
+  claw <- landscape_objective("hammer_claw")
+  flipped <- dcf_objective(function(x) claw$expected(x) / 5, space = grasp_space(),
+                           id = "claw / 5")
+  lenient <- dcf_settings(guard_keep_share = 0.15, guard_checkpoints = NULL)
+  run <- dcf_optimize(flipped, task = "g:lenient", strategy = "auto", reference = "g:ref",
+                      budget = budget, seed = 4, memory = memory, progress = FALSE,
+                      settings = lenient)
+  expect_identical(run$guard$action, "trust")
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_equal(plan$guard$keep_share, 0.15)
+  expect_identical(plan$guard$checkpoints, integer())
+  # Checked after every infill evaluation, the same run has the same design, and its face
+  # decisions can only come at those checkpoints.
+  checked <- dcf_optimize(flipped, task = "g:checked", strategy = "auto", reference = "g:ref",
+                          budget = budget, seed = 4, memory = memory, progress = FALSE,
+                          settings = dcf_settings(guard_keep_share = 0.15,
+                                                  guard_checkpoints = 1:6))
+  expect_identical(checked$guard$action[1], "trust")
+  expect_equal(design_units(checked, "init"), design_units(run, "init"), tolerance = 1e-12)
+  expect_identical(plan_from_record(memory_run_info(memory, checked$run_id))$guard$checkpoints,
+                   1:6)
+  faces <- checked$guard[checked$guard$check == "face", ]
+  expect_true(all(faces$after %in% (10L + 1:6)))
 })
 
 # An uninterrupted auto run, and the same run stopped by a failed evaluation `stop_at` (the

@@ -176,7 +176,7 @@ test_that("a group scope of reduced bounds is a reference of ml and tl", {
   expect_setequal(ref$tasks, c("corner", "corner twin"))
   n_bounds <- nrow(memory_bounds_list(memory))
   # Planning only reads the memory.
-  plan <- plan_strategy("ml+tl", ref, grasp_space(), dcf_budget(), memory)
+  plan <- plan_strategy("ml+tl", ref, grasp_space(), dcf_budget(), memory, dcf_settings())
   expect_identical(nrow(memory_bounds_list(memory)), n_bounds)
   expect_equal(plan$box, bounds_to_box(group))
   run <- dcf_optimize(toy_objective(optimum = shifted), task = "shifted group",
