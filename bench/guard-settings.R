@@ -18,7 +18,6 @@ args <- commandArgs(trailingOnly = TRUE)
 folder <- if (length(args) >= 1) args[[1]] else "/tmp/dcf-guard-settings"
 workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
 dir.create(folder, showWarnings = FALSE, recursive = TRUE)
-started <- Sys.time()
 
 variants <- list(
   `keep 70 %` = dcf_settings(guard_keep_share = 0.7),
@@ -38,6 +37,10 @@ right <- stats::setNames(paper_protocol$pairs$reference, paper_protocol$pairs$ta
 shipped <- negative_transfer$runs[negative_transfer$runs$condition == "auto", ]
 shipped_guard <- negative_transfer$guard
 
+# The wall time of the variant runs, from the memories (a resumed call reads finished runs
+# back).
+minutes <- 0
+
 # The guarded runs of one variant, in its memory: target, pairing, rep, seed, final mean
 # and the guard's decisions (trust or distrust; widened or not).
 variant_runs <- function(label, settings) {
@@ -55,6 +58,9 @@ variant_runs <- function(label, settings) {
                                 name = paper_protocol$name, seed = paper_protocol$seed)
     done <- dcf:::experiment_run_units(u[u$stage == "target", ], job, memory)
     runs <- dcf_runs(memory)
+    ran <- runs[runs$run_id %in% done$run_id, ]
+    minutes <<- minutes + as.numeric(difftime(max(ran$ended_at), min(ran$started_at),
+                                              units = "mins"))
     decisions <- lapply(done$run_id, function(id) dcf_guard_decisions(memory, id))
     cbind(variant = label, pairing = pairing, done[c("target", "rep", "seed")],
           final_mean = runs$final_mean[match(done$run_id, runs$run_id)],
@@ -94,6 +100,7 @@ per_object <- function(x) tapply(x$final_mean, x$target, mean)
 peer <- function(method) per_object(paired[paired$method == method, ])
 test <- function(x, y, alternative) {
   y <- y[names(x)]
+  if (identical(unname(x), unname(y))) return("-")
   sprintf("%+.1f, %d/10, p = %.2f", mean(x - y), sum(x > y),
           suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
                                               alternative = alternative)$p.value))
@@ -118,13 +125,12 @@ summary_of <- function(label) {
   )
 }
 table <- do.call(rbind, lapply(unique(results$variant), summary_of))
-elapsed <- difftime(Sys.time(), started, units = "mins")
 print(table, row.names = FALSE)
 dir.create("bench/results", showWarnings = FALSE)
 utils::write.csv(results, "bench/results/guard-settings.csv", row.names = FALSE)
 md <- c("# The guarded strategy under other settings of its checks (bench/guard-settings.R)", "",
         sprintf("10 targets x 6 runs per variant and pairing, the seeds and reference knowledge of `negative_transfer`'s guarded runs (the default row); %d variant runs in %.0f min on %d workers; %d of them took the default's decisions and ended as the shipped run.",
-                nrow(others), as.numeric(elapsed), workers, sum(same)), "",
+                nrow(others), minutes, workers, sum(same)), "",
         "Mean final % over the objects; each test is paired over the 10 objects (Wilcoxon signed-rank on per-object means): the difference, the objects where the variant is ahead, and p. `right_gt_perrone` is one-sided (the variant above Perrone's box), `mismatched_lt_raw` one-sided (the variant below Raw), both on the guarded runs' seeds (`bench/results/guard-paired.csv`).", "",
         knitr::kable(table, row.names = FALSE))
 writeLines(md, "bench/results/guard-settings.md")
