@@ -51,8 +51,9 @@ suits percentages.}
 \item{guard_keep_share, guard_checkpoints, guard_face_tolerance}{The checks of
 the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other strategies ignore
 them). The reference is trusted when its transferred points keep at least
-\code{guard_keep_share} of the score they had on it (in [0, 1]; 0 trusts any
-reference whose points scored above zero there). After each of
+\code{guard_keep_share} of the score they had on it (in [0, 1]; 0 trusts a
+reference whose points scored above zero there unless they score below
+zero here). After each of
 \code{guard_checkpoints} infill evaluations (whole numbers of at least 1;
 \code{NULL} for none) the incumbent is checked against the faces of the trusted
 box, and a face it sits on, within \code{guard_face_tolerance} of the box's width
