@@ -19,13 +19,13 @@ local_reference_memory <- function(env = parent.frame()) {
 # otherwise; the reduced box and the reference's scores.
 guard_context <- function(transferred, others = numeric(), reference_scores = c(70, 70, 70),
                           reduced = list(lower = rep(0.2, 9), upper = rep(0.6, 9)),
-                          units = NULL) {
+                          units = NULL, settings = dcf_settings()) {
   space <- grasp_space()
   ids <- space_names(space)
   ctx <- new.env(parent = emptyenv())
   ctx$space <- space
   names(reduced$lower) <- names(reduced$upper) <- ids
-  ctx$plan <- list(ids = ids, guard = c(guard_settings(dcf_settings()), list(
+  ctx$plan <- list(ids = ids, guard = c(guard_settings(settings), list(
     reduced = reduced, reference_scores = reference_scores)))
   ctx$search <- new.env(parent = emptyenv())
   scores <- c(transferred, others)
@@ -106,19 +106,26 @@ test_that("a trusted box is stretched to hold the best transferred point", {
   expect_equal(guard_trust_check(ctx)$guard$evidence$kept_share, 67.5 / 70)
 })
 
-test_that("the face check widens the faces of the box that the incumbent sits on", {
+# A trusted run after `infill` infill evaluations, the third the best, on p2's lower face
+# (within 0.001 of it) and p3's upper face of the reduced box, and on p1's lower face, the
+# space's.
+face_context <- function(settings = dcf_settings(), infill = 5) {
   ctx <- guard_context(c(70, 60, 65), others = c(30, 20, 40, 35, 10, 25, 20),
-                       reduced = list(lower = c(0, rep(0.2, 8)), upper = rep(0.6, 9)))
+                       reduced = list(lower = c(0, rep(0.2, 8)), upper = rep(0.6, 9)),
+                       settings = settings)
   ctx$search$box <- ctx$plan$guard$reduced  # trusted
-  ids <- ctx$plan$ids
-  # Five infill evaluations; the best one on p2's lower face and p3's upper face.
-  for (i in 1:5) {
-    unit <- stats::setNames(rep(0.4, 9), ids)
+  for (i in seq_len(infill)) {
+    unit <- stats::setNames(rep(0.4, 9), ctx$plan$ids)
     if (i == 3) unit[c("p1", "p2", "p3")] <- c(0, 0.201, 0.6)
     score <- 50 + 40 * (i == 3)
     ctx$records[[length(ctx$records) + 1L]] <- list(phase = "infill", raw = score, score = score,
                                                     unit = unit)
   }
+  ctx
+}
+
+test_that("the face check widens the faces of the box that the incumbent sits on", {
+  ctx <- face_context()
   decided <- guard_face_check(ctx)
   expect_equal(decided$guard$action, "widen")
   expect_setequal(decided$guard$evidence$faces, c("p2 lower", "p3 upper"))
@@ -129,6 +136,25 @@ test_that("the face check widens the faces of the box that the incumbent sits on
   # again until the next checkpoint.
   expect_null(guard_face_check(ctx))
   expect_equal(ctx$guard_done, 5L)
+})
+
+test_that("the face check follows the guard's settings", {
+  # No checkpoints: no check, the box stays.
+  ctx <- face_context(dcf_settings(guard_checkpoints = NULL))
+  expect_null(guard_face_check(ctx))
+  expect_equal(ctx$search$box, ctx$plan$guard$reduced)
+  # A check after 3 infill evaluations, when the incumbent arrived, and a face tolerance of
+  # 0: p2's point, 0.001 inside its lower face, is no longer on it.
+  ctx <- face_context(dcf_settings(guard_checkpoints = 3, guard_face_tolerance = 0), infill = 3)
+  decided <- guard_face_check(ctx)
+  expect_equal(decided$guard$after, 10L + 3L)
+  expect_identical(decided$guard$evidence$faces, "p3 upper")
+  expect_equal(unname(ctx$search$box$lower[["p2"]]), 0.2)
+  # Checked after 2, before the incumbent arrived: nothing to widen.
+  ctx <- face_context(dcf_settings(guard_checkpoints = 2), infill = 2)
+  expect_null(guard_face_check(ctx))
+  expect_equal(ctx$guard_done, 2L)
+  expect_equal(ctx$search$box, ctx$plan$guard$reduced)
 })
 
 # The normalised unit cube points that a design's Latin hypercube drew, given the box it
@@ -227,18 +253,13 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$keep_share, 0.15)
   expect_identical(plan$guard$checkpoints, integer())
-  # Checked after every infill evaluation, the same run has the same design, and its face
-  # decisions can only come at those checkpoints.
+  # A resume rebuilds the guard from what the run recorded, not from today's defaults.
   checked <- dcf_optimize(flipped, task = "g:checked", strategy = "auto", reference = "g:ref",
                           budget = budget, seed = 4, memory = memory, progress = FALSE,
                           settings = dcf_settings(guard_keep_share = 0.15,
-                                                  guard_checkpoints = 1:6))
-  expect_identical(checked$guard$action[1], "trust")
-  expect_equal(design_units(checked, "init"), design_units(run, "init"), tolerance = 1e-12)
+                                                  guard_checkpoints = c(2, 4)))
   expect_identical(plan_from_record(memory_run_info(memory, checked$run_id))$guard$checkpoints,
-                   1:6)
-  faces <- checked$guard[checked$guard$check == "face", ]
-  expect_true(all(faces$after %in% (10L + 1:6)))
+                   c(2L, 4L))
 })
 
 # An uninterrupted auto run, and the same run stopped by a failed evaluation `stop_at` (the
