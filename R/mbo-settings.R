@@ -41,12 +41,11 @@
 #'   them). The reference is trusted when its transferred points keep at least
 #'   `guard_keep_share` of the score they had on it (in \[0, 1\]; 0 trusts a
 #'   reference whose points scored above zero there unless they score below
-#'   zero here). After each of
-#'   `guard_checkpoints` infill evaluations (whole numbers of at least 1;
-#'   `NULL` for none) the incumbent is checked against the faces of the trusted
-#'   box, and a face it sits on, within `guard_face_tolerance` of the box's width
-#'   (in \[0, 0.5\]), is widened. The defaults suit a score whose noise is that of
-#'   15 grasps; a noisier objective loses more of a right reference's score to
+#'   zero here). After each of `guard_checkpoints` infill evaluations (whole
+#'   numbers of at least 1; `NULL` for none) the incumbent is checked against
+#'   the faces of the trusted box, and a face it sits on, within
+#'   `guard_face_tolerance` of the box's width (in \[0, 0.5\]), is widened.
+#'   The defaults suit a score whose noise is that of 15 grasps; a noisier objective loses more of a right reference's score to
 #'   noise and wants a lower share. `bench/guard-settings.R` measures other
 #'   values on the landscape protocol.
 #' @returns A `dcf_settings` object.
@@ -85,9 +84,9 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
 }
 
 # Infill counts after which the guard checks the box's faces: distinct whole numbers of at
-# least 1, in order; none for NULL (or an empty vector, as a recorded run reads back).
+# least 1, in order; none for NULL or an empty vector.
 check_checkpoints <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
-  if (length(x) == 0L && (is.null(x) || is.numeric(x) || is.list(x))) return(integer())
+  if (is.null(x) || (is.numeric(x) && length(x) == 0L)) return(integer())
   ok <- is.numeric(x) && all(!is.na(x) & is.finite(x) & x == round(x) & x >= 1 &
                                x <= .Machine$integer.max) && !anyDuplicated(x)
   if (!ok) {

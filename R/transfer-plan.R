@@ -55,7 +55,9 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
   if ("box" %in% components) {
     box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
-  if ("guard" %in% components) return(guard_plan(space, ref, box, budget, memory, settings, notes))
+  if ("guard" %in% components) {
+    return(guard_plan(space, ref, box, budget, memory, settings, notes))
+  }
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)
     transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)

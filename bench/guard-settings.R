@@ -109,15 +109,15 @@ summary_of <- function(label) {
   x <- results[results$variant == label, ]
   r <- x[x$pairing == "right", ]
   w <- x[x$pairing == "mismatched", ]
-  d <- base
   data.frame(
     variant = label,
     right = round(mean(per_object(r)), 1), mismatched = round(mean(per_object(w)), 1),
     flange_hub_right = round(per_object(r)[["flange_hub"]], 1),
     trusted_right = sum(r$trusted), trusted_mismatched = sum(w$trusted),
     widened = sum(x$widened),
-    right_vs_default = test(per_object(r), per_object(d[d$pairing == "right", ]), "two.sided"),
-    mismatched_vs_default = test(per_object(w), per_object(d[d$pairing == "mismatched", ]),
+    right_vs_default = test(per_object(r), per_object(base[base$pairing == "right", ]),
+                            "two.sided"),
+    mismatched_vs_default = test(per_object(w), per_object(base[base$pairing == "mismatched", ]),
                                  "two.sided"),
     right_gt_perrone = test(per_object(r), peer("perrone, right"), "greater"),
     mismatched_lt_raw = test(per_object(w), peer("raw"), "less"),

@@ -116,15 +116,16 @@ pairing.
 trusts the reference only if they keep at least 80 \% of the score they
 had on it (\code{guard_keep_share} of \code{\link[=dcf_settings]{dcf_settings()}}; a share of a score
 needs scores above zero: for an objective whose scores on the reference
-are not, such as a negated cost, it distrusts the reference; a wrong reference's points keep less: on the landscape family
-the right references were trusted in 79 \% of draws, mismatched ones in
-29 \%, the poor pair never; \code{bench/guard-evidence.R}). Trusted, the rest of
+are not, such as a negated cost, it distrusts the reference; a wrong
+reference's points keep less: on the landscape family the right
+references were trusted in 79 \% of draws, mismatched ones in 29 \%, the
+poor pair never; \code{bench/guard-evidence.R}). Trusted, the rest of
 the run is ML+TL's: the Latin hypercube and the infill in the reduced box
 (stretched to hold the best transferred point if that lies outside it,
 and widened on a face whenever the incumbent sits on one, checked after
 5, 10 and 15 infill evaluations, \code{guard_checkpoints}). Distrusted, it is
-TL's: the whole space, with the transferred points kept as data. So it pays at most the
-cost of TL when the reference is wrong, which on the landscape protocol
+TL's: the whole space, with the transferred points kept as data. So it
+pays at most the cost of TL when the reference is wrong, which on the landscape protocol
 was a gain (TL with mismatched references 68.2 \% against Raw's 66.0 \%).
 Measured there (\link{negative_transfer}, \code{bench/guard-paired.R}): with the
 right references it is level with ML+TL run on the same seeds (69.8

@@ -53,12 +53,11 @@ the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}
 them). The reference is trusted when its transferred points keep at least
 \code{guard_keep_share} of the score they had on it (in [0, 1]; 0 trusts a
 reference whose points scored above zero there unless they score below
-zero here). After each of
-\code{guard_checkpoints} infill evaluations (whole numbers of at least 1;
-\code{NULL} for none) the incumbent is checked against the faces of the trusted
-box, and a face it sits on, within \code{guard_face_tolerance} of the box's width
-(in [0, 0.5]), is widened. The defaults suit a score whose noise is that of
-15 grasps; a noisier objective loses more of a right reference's score to
+zero here). After each of \code{guard_checkpoints} infill evaluations (whole
+numbers of at least 1; \code{NULL} for none) the incumbent is checked against
+the faces of the trusted box, and a face it sits on, within
+\code{guard_face_tolerance} of the box's width (in [0, 0.5]), is widened.
+The defaults suit a score whose noise is that of 15 grasps; a noisier objective loses more of a right reference's score to
 noise and wants a lower share. \code{bench/guard-settings.R} measures other
 values on the landscape protocol.}
 }

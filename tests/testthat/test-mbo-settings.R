@@ -59,7 +59,7 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_identical(dcf_settings(guard_checkpoints = c(12, 4))$guard_checkpoints, c(4L, 12L))
   expect_identical(dcf_settings(guard_checkpoints = NULL)$guard_checkpoints, integer())
   expect_snapshot(print(dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)))
-  # A run's settings go to the memory as JSON; no checkpoints come back as an empty list.
+  # A run's settings go to the memory as JSON and are read back for a resume.
   settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL)
   recorded <- json_unpack(json_pack(list(dcf_settings = unclass(settings))))
   expect_identical(resumed_settings(recorded), settings)
