@@ -36,18 +36,28 @@
 #'   there is none yet) or a number.
 #' @param impute_empty Score imputed for a failure before any success; 0
 #'   suits percentages.
-#' @param guard_keep_share,guard_checkpoints,guard_face_tolerance The checks of
-#'   the guarded strategy `"auto"` of [dcf_optimize()] (other strategies ignore
-#'   them). The reference is trusted when its transferred points keep at least
-#'   `guard_keep_share` of the score they had on it (in \[0, 1\]; 0 trusts a
+#' @param guard_keep_share,guard_baseline,guard_checkpoints,guard_face_tolerance
+#'   The checks of the guarded strategy `"auto"` of [dcf_optimize()] (other
+#'   strategies ignore them). The reference is trusted when its transferred
+#'   points keep at least `guard_keep_share` of the score they had on it (in
+#'   \[0, 1\]), measured from `guard_baseline`, the score of a worthless point:
+#'   they keep \eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r}
+#'   on the reference and baseline \eqn{b}. The default 0 suits a success
+#'   rate, where nothing working scores 0; a share of 0 then trusts a
 #'   reference whose points scored above zero there unless they score below
-#'   zero here). After each of `guard_checkpoints` infill evaluations (whole
-#'   numbers of at least 1; `NULL` for none) the incumbent is checked against
-#'   the faces of the trusted box, and a face it sits on, within
-#'   `guard_face_tolerance` of the box's width (in \[0, 0.5\]), is widened.
-#'   The defaults suit a score whose noise is that of 15 grasps; a noisier objective loses more of a right reference's score to
-#'   noise and wants a lower share. `bench/guard-settings.R` measures other
-#'   values on the landscape protocol.
+#'   zero here. For an objective with no natural zero (a negated cost, a score
+#'   with an offset), give the worthless score, or `"reference"`: the median
+#'   score of the reference runs' initial designs, what a typical point of the
+#'   space scores there, which makes the check indifferent to the objective's
+#'   offset and unit. With the default, a reference whose points scored 0 or
+#'   less is always distrusted. After each of `guard_checkpoints` infill
+#'   evaluations (whole numbers of at least 1; `NULL` for none) the incumbent
+#'   is checked against the faces of the trusted box, and a face it sits on,
+#'   within `guard_face_tolerance` of the box's width (in \[0, 0.5\]), is
+#'   widened. The defaults suit a score whose noise is that of 15 grasps; a
+#'   noisier objective loses more of a right reference's score to noise and
+#'   wants a lower share. `bench/guard-settings.R` measures other values on
+#'   the landscape protocol.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -55,22 +65,23 @@
 #' dcf_settings()
 #' dcf_settings(eqi_beta = 0.8)
 #' dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
+#' # A cost to minimise, negated: the share is measured from a typical point's score.
+#' dcf_settings(guard_baseline = "reference")
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
-                         guard_checkpoints = c(5, 10, 15), guard_face_tolerance = 0.05) {
+                         guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
+                         guard_face_tolerance = 0.05) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
   check_count(cmaes_lambda, min = 4)
   check_count(cmaes_restarts, min = 1)
   check_number(cmaes_sigma, min = 1e-6, max = 1)
-  if (!(identical(impute, "worst") || (is.numeric(impute) && length(impute) == 1L &&
-                                       is.finite(impute)))) {
-    dcf_abort("{.arg impute} must be {.val worst} or a finite number.", class = "argument")
-  }
+  check_number_or_word(impute, "worst")
   check_number(impute_empty)
   check_number(guard_keep_share, min = 0, max = 1)
+  check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)
   structure(
@@ -78,7 +89,8 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
          impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
-         guard_checkpoints = guard_checkpoints, guard_face_tolerance = guard_face_tolerance),
+         guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
+         guard_face_tolerance = guard_face_tolerance),
     class = "dcf_settings"
   )
 }

@@ -8,7 +8,10 @@
 # 1. The transferred points are evaluated first, and checked at once: the
 #    reference is trusted only when they keep most of the score they had on
 #    it (`keep_share`; a wrong reference's points keep less, bench/
-#    guard-evidence.R).
+#    guard-evidence.R). The share is measured from a baseline, the score of a
+#    worthless point: 0 by default (a success rate), or what a typical point
+#    scores on the reference, for an objective with no natural zero (a negated
+#    cost, a score with an offset), where a share of the raw score means nothing.
 # 2. The rest of the initial design follows the check, a Latin hypercube with
 #    the run's seed: in the reduced box (stretched to hold the best transferred
 #    point if that lies outside it) when the reference is trusted, in the
@@ -28,12 +31,29 @@
 # passed to restore the search box, without recording their decisions again.
 
 # The guard's checks as dcf_settings() gives them (its guard_* arguments): the share of
-# their reference score the transferred points must keep, the infill evaluations after
-# which the incumbent is checked against the box, and how close to a face (as a share of
-# the box's width) an incumbent is on it.
+# their reference score the transferred points must keep, the baseline it is measured from
+# (a number, or "reference", which guard_plan() resolves to a score), the infill
+# evaluations after which the incumbent is checked against the box, and how close to a
+# face (as a share of the box's width) an incumbent is on it.
 guard_settings <- function(settings) {
-  list(keep_share = settings$guard_keep_share, checkpoints = settings$guard_checkpoints,
-       face_tolerance = settings$guard_face_tolerance)
+  list(keep_share = settings$guard_keep_share, baseline = settings$guard_baseline,
+       checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance)
+}
+
+# The baseline in words: NULL for the default 0, which the decisions have always left
+# unsaid; the reference's median initial score (with its value once resolved); a number.
+guard_baseline_words <- function(baseline, source) {
+  if (identical(source, "reference")) {
+    return(paste0("the reference's median initial score",
+                  if (is.numeric(baseline)) sprintf(" (%.3g)", baseline)))
+  }
+  if (baseline != 0) sprintf("%.3g", baseline)
+}
+
+# What the kept share is a share of: "of their <score_words>", above the baseline.
+guard_share_of <- function(score_words, baseline, source) {
+  words <- guard_baseline_words(baseline, source)
+  paste0("of their ", score_words, if (!is.null(words)) paste0(" above ", words))
 }
 
 guard_settings_text <- function(settings) {
@@ -43,22 +63,29 @@ guard_settings_text <- function(settings) {
   } else {
     "no face checks"
   }
-  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% of their score, %s",
-          100 * g$keep_share, faces)
+  source <- if (identical(g$baseline, "reference")) "reference" else "setting"
+  share_of <- guard_share_of("score", g$baseline, source)
+  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s",
+          100 * g$keep_share, share_of, faces)
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
 # reference's best points (not clamped: the space is whole) with their scores
-# on the reference, and the reference's reduced box (`reduced`, on this task's
-# normalised scale) for the design and the infill if the target confirms it.
-guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character()) {
+# on the reference, the baseline of the trust check (a score), and the
+# reference's reduced box (`reduced`, on this task's normalised scale) for the
+# design and the infill if the target confirms it.
+guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character(),
+                       call = rlang::caller_env()) {
+  g <- guard_settings(settings)
+  source <- if (identical(g$baseline, "reference")) "reference" else "setting"
+  if (source == "reference") g$baseline <- reference_baseline(memory, ref, call = call)
   best <- reference_best_params(memory, ref, n = budget$transfer)
   transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
-  plan$guard <- c(guard_settings(settings), list(
-    reduced = reduced,
+  plan$guard <- c(g, list(
+    baseline_source = source, reduced = reduced,
     reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
   ))
   guard_components(plan)
@@ -77,6 +104,9 @@ guard_resumed_plan <- function(plan, recorded) {
   g <- recorded
   plan$guard <- list(
     keep_share = as.numeric(unlist(g$keep_share)),
+    # Runs recorded before the baseline was a setting measured from 0.
+    baseline = as.numeric(unlist(g$baseline %||% 0)),
+    baseline_source = as.character(unlist(g$baseline_source %||% "setting")),
     checkpoints = as.integer(unlist(g$checkpoints)),
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
     reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores))
@@ -122,13 +152,14 @@ guard_trust_check <- function(ctx) {
   best <- if (any(scored)) best_observed_record(transferred[scored])
   evidence <- guard_trust_evidence(transferred[scored],
                                    g$reference_scores[seq_along(transferred)][scored], best,
-                                   g$reduced)
+                                   g$reduced, g$baseline)
   kept <- evidence$kept_share
+  share_of <- guard_share_of("reference score", g$baseline, g$baseline_source %||% "setting")
   if (!is.na(kept) && kept >= g$keep_share) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     action <- "trust"
-    text <- sprintf("reference trusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f); design and infill in the reduced box%s",
-                    100 * kept, evidence$transfer_target, evidence$transfer_reference,
+    text <- sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in the reduced box%s",
+                    100 * kept, share_of, guard_scores_text(evidence),
                     if (evidence$incumbent_in_box) "" else
                       sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent))
   } else {
@@ -137,11 +168,10 @@ guard_trust_check <- function(ctx) {
     text <- if (is.na(evidence$transfer_reference)) {
       "reference distrusted: no transferred point was scored; design and infill in the whole space"
     } else if (is.na(kept)) {
-      sprintf("reference distrusted: the transferred points scored %.3g on the reference, not above zero, so the share of it they kept (%.3g here) says nothing; design and infill in the whole space",
-              evidence$transfer_reference, evidence$transfer_target)
+      guard_no_share_text(evidence, g$baseline, g$baseline_source %||% "setting")
     } else {
-      sprintf("reference distrusted: the transferred points kept %.0f %% of their reference score (%.1f vs %.1f), less than %.0f %%; design and infill in the whole space",
-              100 * kept, evidence$transfer_target, evidence$transfer_reference,
+      sprintf("reference distrusted: the transferred points kept %.0f %% %s (%s), less than %.0f %%; design and infill in the whole space",
+              100 * kept, share_of, guard_scores_text(evidence),
               100 * g$keep_share)
     }
   }
@@ -161,22 +191,37 @@ stretch_box <- function(box, unit, tolerance) {
 }
 
 # What the scored transferred points say of the reference: the share of their
-# `reference` scores they kept (NA when those are not above zero), and whether the
-# best of them lies in the reduced box.
-guard_trust_evidence <- function(scored, reference, best, reduced) {
+# `reference` scores above `baseline` they kept (NA when those are not above it), and
+# whether the best of them lies in the reduced box.
+guard_trust_evidence <- function(scored, reference, best, reduced, baseline = 0) {
   if (length(scored) == 0L) {
     return(list(transfer_target = NA_real_, transfer_reference = NA_real_,
-                kept_share = NA_real_, incumbent = NA_real_, incumbent_in_box = FALSE))
+                baseline = baseline, kept_share = NA_real_, incumbent = NA_real_,
+                incumbent_in_box = FALSE))
   }
   target <- mean(vapply(scored, function(r) as.numeric(r$raw), numeric(1)))
-  # A share of a score is a share of something only above zero: for an objective whose
-  # scores can be zero or negative (a negated cost) no share says whether the points held.
-  kept <- if (mean(reference) > 0) target / mean(reference) else NA_real_
+  # A share is a share of something only above the baseline: where the reference's points
+  # scored no better than a worthless point, no share says whether they held.
+  gain <- mean(reference) - baseline
+  kept <- if (gain > 0) (target - baseline) / gain else NA_real_
   list(
-    transfer_target = target, transfer_reference = mean(reference),
+    transfer_target = target, transfer_reference = mean(reference), baseline = baseline,
     kept_share = kept, incumbent = unname(best$score),
     incumbent_in_box = in_box(best$unit[names(reduced$lower)], reduced)
   )
+}
+
+guard_scores_text <- function(evidence) {
+  sprintf("%.1f vs %.1f", evidence$transfer_target, evidence$transfer_reference)
+}
+
+# The decision's words when the reference's points scored no better than the baseline.
+guard_no_share_text <- function(evidence, baseline, source) {
+  above <- paste("not above", guard_baseline_words(baseline, source) %||% "zero")
+  hint <- if (source == "reference") "" else
+    "; for an objective without a natural zero (a negated cost) see dcf_settings(guard_baseline = \"reference\")"
+  sprintf("reference distrusted: the transferred points scored %.3g on the reference, %s, so the share of it they kept (%.3g here) says nothing%s; design and infill in the whole space",
+          evidence$transfer_reference, above, evidence$transfer_target, hint)
 }
 
 in_box <- function(unit, box, tolerance = 1e-9) {

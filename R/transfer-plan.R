@@ -56,7 +56,7 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
     box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
   if ("guard" %in% components) {
-    return(guard_plan(space, ref, box, budget, memory, settings, notes))
+    return(guard_plan(space, ref, box, budget, memory, settings, notes, call = call))
   }
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)

@@ -53,3 +53,24 @@ reference_best_params <- function(memory, ref, n) {
   order <- order(-best$final_mean, -best$predicted, best$run_id, na.last = TRUE)
   utils::head(best[order, , drop = FALSE], n)
 }
+
+# What a typical point of the space scores on the reference: the median of its runs'
+# scored initial-design evaluations (phase "init", the Latin hypercube; pooled over the
+# tasks of a group). The baseline of the guard's trust check under
+# dcf_settings(guard_baseline = "reference"), for an objective without a natural zero.
+# Runs that searched a reduced box drew their design there, so their median is higher and
+# the check stricter.
+reference_baseline <- function(memory, ref, call = rlang::caller_env()) {
+  scores <- unlist(lapply(ref$tasks, function(t) {
+    it <- dcf_iterations(memory, task = t)
+    it$raw[it$phase == "init"]
+  }))
+  scores <- scores[is.finite(scores)]
+  if (length(scores) == 0L) {
+    dcf_abort(c("{.code guard_baseline = \"reference\"} measures the transfer from what a typical point scores on the reference.",
+                x = "The reference {.val {ref$name}} has no scored initial-design evaluation.",
+                i = "Give {.arg guard_baseline} of {.fn dcf_settings} a number instead."),
+              class = "reference", call = call)
+  }
+  stats::median(scores)
+}

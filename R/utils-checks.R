@@ -33,6 +33,17 @@ check_number <- function(x, min = -Inf, max = Inf, arg = rlang::caller_arg(x),
   invisible(x)
 }
 
+# A finite number, or the one word that names a rule instead of a value (impute's "worst",
+# the guard baseline's "reference").
+check_number_or_word <- function(x, word, arg = rlang::caller_arg(x),
+                                 call = rlang::caller_env()) {
+  if (identical(x, word) || (is.numeric(x) && length(x) == 1L && is.finite(x))) {
+    return(invisible(x))
+  }
+  dcf_abort("{.arg {arg}} must be a finite number or {.val {word}}, not {.obj_type_friendly {x}}.",
+            class = "argument", call = call)
+}
+
 check_flag <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   if (!(is.logical(x) && length(x) == 1L && !is.na(x))) {
     dcf_abort("{.arg {arg}} must be `TRUE` or `FALSE`, not {.obj_type_friendly {x}}.",

@@ -114,9 +114,11 @@ pairing.
 \item \code{"auto"} is ML+TL with a guard, for references chosen automatically (by
 \code{\link[=dcf_similar]{dcf_similar()}}). It evaluates the reference's best points first and
 trusts the reference only if they keep at least 80 \% of the score they
-had on it (\code{guard_keep_share} of \code{\link[=dcf_settings]{dcf_settings()}}; a share of a score
-needs scores above zero: for an objective whose scores on the reference
-are not, such as a negated cost, it distrusts the reference; a wrong
+had on it (\code{guard_keep_share} of \code{\link[=dcf_settings]{dcf_settings()}}), measured from 0 by
+default: for an objective without a natural zero, such as a negated cost
+or a score with an offset, measure it from a typical point's score with
+\code{dcf_settings(guard_baseline = "reference")} (with the default, a
+reference whose points scored 0 or less is always distrusted). A wrong
 reference's points keep less: on the landscape family the right
 references were trusted in 79 \% of draws, mismatched ones in 29 \%, the
 poor pair never; \code{bench/guard-evidence.R}). Trusted, the rest of

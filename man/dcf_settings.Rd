@@ -14,6 +14,7 @@ dcf_settings(
   impute = "worst",
   impute_empty = 0,
   guard_keep_share = 0.8,
+  guard_baseline = 0,
   guard_checkpoints = c(5, 10, 15),
   guard_face_tolerance = 0.05
 )
@@ -48,18 +49,27 @@ there is none yet) or a number.}
 \item{impute_empty}{Score imputed for a failure before any success; 0
 suits percentages.}
 
-\item{guard_keep_share, guard_checkpoints, guard_face_tolerance}{The checks of
-the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other strategies ignore
-them). The reference is trusted when its transferred points keep at least
-\code{guard_keep_share} of the score they had on it (in [0, 1]; 0 trusts a
+\item{guard_keep_share, guard_baseline, guard_checkpoints, guard_face_tolerance}{The checks of the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other
+strategies ignore them). The reference is trusted when its transferred
+points keep at least \code{guard_keep_share} of the score they had on it (in
+[0, 1]), measured from \code{guard_baseline}, the score of a worthless point:
+they keep \eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r}
+on the reference and baseline \eqn{b}. The default 0 suits a success
+rate, where nothing working scores 0; a share of 0 then trusts a
 reference whose points scored above zero there unless they score below
-zero here). After each of \code{guard_checkpoints} infill evaluations (whole
-numbers of at least 1; \code{NULL} for none) the incumbent is checked against
-the faces of the trusted box, and a face it sits on, within
-\code{guard_face_tolerance} of the box's width (in [0, 0.5]), is widened.
-The defaults suit a score whose noise is that of 15 grasps; a noisier objective loses more of a right reference's score to
-noise and wants a lower share. \code{bench/guard-settings.R} measures other
-values on the landscape protocol.}
+zero here. For an objective with no natural zero (a negated cost, a score
+with an offset), give the worthless score, or \code{"reference"}: the median
+score of the reference runs' initial designs, what a typical point of the
+space scores there, which makes the check indifferent to the objective's
+offset and unit. With the default, a reference whose points scored 0 or
+less is always distrusted. After each of \code{guard_checkpoints} infill
+evaluations (whole numbers of at least 1; \code{NULL} for none) the incumbent
+is checked against the faces of the trusted box, and a face it sits on,
+within \code{guard_face_tolerance} of the box's width (in [0, 0.5]), is
+widened. The defaults suit a score whose noise is that of 15 grasps; a
+noisier objective loses more of a right reference's score to noise and
+wants a lower share. \code{bench/guard-settings.R} measures other values on
+the landscape protocol.}
 }
 \value{
 A \code{dcf_settings} object.
@@ -81,6 +91,8 @@ its formula.
 dcf_settings()
 dcf_settings(eqi_beta = 0.8)
 dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
+# A cost to minimise, negated: the share is measured from a typical point's score.
+dcf_settings(guard_baseline = "reference")
 }
 \seealso{
 Other optimisation: 

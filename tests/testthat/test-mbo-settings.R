@@ -55,12 +55,23 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_error(dcf_settings(guard_checkpoints = 2.5), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_checkpoints = "5"), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_face_tolerance = 0.6), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_baseline = "median"), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_baseline = NA_real_), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_baseline = c(0, 1)), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_baseline = Inf), class = "dcf_error_argument")
+  expect_identical(dcf_settings()$guard_baseline, 0)
   expect_identical(dcf_settings()$guard_checkpoints, c(5L, 10L, 15L))
   expect_identical(dcf_settings(guard_checkpoints = c(12, 4))$guard_checkpoints, c(4L, 12L))
   expect_identical(dcf_settings(guard_checkpoints = NULL)$guard_checkpoints, integer())
   expect_snapshot(print(dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)))
+  expect_snapshot(print(dcf_settings(guard_baseline = "reference")))
+  expect_match(guard_settings_text(dcf_settings(guard_baseline = -40)),
+               "keep 80 % of their score above -40,")
   # A run's settings go to the memory as JSON and are read back for a resume.
-  settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL)
-  recorded <- json_unpack(json_pack(list(dcf_settings = unclass(settings))))
-  expect_identical(resumed_settings(recorded), settings)
+  for (baseline in list(0, -12.5, "reference")) {
+    settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL,
+                             guard_baseline = baseline)
+    recorded <- json_unpack(json_pack(list(dcf_settings = unclass(settings))))
+    expect_identical(resumed_settings(recorded), settings)
+  }
 })

@@ -82,7 +82,45 @@ test_that("the trust check searches the whole space when the transfer does not h
   expect_equal(decided$guard$action, "distrust")
   expect_true(is.na(decided$guard$evidence$kept_share))
   expect_match(decided$guard$text, "scored -10 on the reference, not above zero")
+  expect_match(decided$guard$text, 'guard_baseline = "reference"', fixed = TRUE)
   expect_equal(ctx$search$box, unit_box(ctx$space))
+})
+
+test_that("the trust check measures the share from the baseline", {
+  with_baseline <- function(ctx, baseline, source = "setting") {
+    ctx$plan$guard$baseline <- baseline
+    ctx$plan$guard$baseline_source <- source
+    ctx
+  }
+  # 50 here, 70 on the reference, 30 for a worthless point: the points kept half of what
+  # made them better than a worthless one, though 71 % of their raw score.
+  decided <- guard_trust_check(with_baseline(guard_context(c(45, 55, 50)), 30))$guard
+  expect_equal(decided$evidence$kept_share, 0.5)
+  expect_equal(decided$evidence$baseline, 30)
+  expect_equal(decided$action, "distrust")
+  expect_match(decided$text,
+               "kept 50 % of their reference score above 30 \\(50.0 vs 70.0\\), less than 80 %")
+  # The share and the decision do not depend on the objective's offset or unit: the same
+  # runs scored by s -> 2 s - 300, a cost negated (every score below zero).
+  map <- function(s) 2 * s - 300
+  for (here in list(c(45, 55, 50), c(66, 68, 67))) {
+    plain <- guard_trust_check(with_baseline(guard_context(here), 30))$guard
+    mapped <- guard_trust_check(with_baseline(
+      guard_context(map(here), reference_scores = map(c(70, 70, 70))), map(30)))$guard
+    expect_equal(mapped$evidence$kept_share, plain$evidence$kept_share)
+    expect_identical(mapped$action, plain$action)
+  }
+  expect_identical(mapped$action, "trust")
+  # Reference points that scored no better than the baseline keep no share.
+  decided <- guard_trust_check(with_baseline(
+    guard_context(c(20, 20, 20), reference_scores = c(25, 25, 25)), 30))$guard
+  expect_equal(decided$action, "distrust")
+  expect_true(is.na(decided$evidence$kept_share))
+  expect_match(decided$text, "scored 25 on the reference, not above 30, so")
+  # The reference's median initial score is named as such.
+  decided <- guard_trust_check(with_baseline(guard_context(c(66, 68, 67)), 30,
+                                             "reference"))$guard
+  expect_match(decided$text, "kept 92 % of their reference score above the reference's median initial score \\(30\\)")
 })
 
 test_that("a trusted box is stretched to hold the best transferred point", {
@@ -260,6 +298,95 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
                                                   guard_checkpoints = c(2, 4)))
   expect_identical(plan_from_record(memory_run_info(memory, checked$run_id))$guard$checkpoints,
                    c(2L, 4L))
+})
+
+# Two short raw runs of a reference task "<prefix>:ref" on `objective()`, noise-free.
+local_reference_runs <- function(objective, prefix, memory) {
+  budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  for (s in 1:2) {
+    dcf_optimize(objective(), task = paste0(prefix, ":ref"), budget = budget, seed = s,
+                 memory = memory, progress = FALSE)
+  }
+}
+
+test_that("a negated cost's right reference is trusted when the share starts at a typical point", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  claw <- landscape_objective("hammer_claw")
+  # The claw's failure rate, a cost to minimise, negated: every score is 0 or below.
+  cost <- function() dcf_objective(function(x) claw$expected(x) - 100, space = grasp_space(),
+                                   id = "-(claw failures)")
+  local_reference_runs(cost, "c", memory)
+  budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  # The target is the reference's own objective: its best points keep all their score.
+  auto <- function(task, settings = dcf_settings()) {
+    dcf_optimize(cost(), task = task, strategy = "auto", reference = "c:ref", budget = budget,
+                 seed = 3, memory = memory, progress = FALSE, settings = settings)
+  }
+  plain <- auto("c:zero")
+  expect_identical(plain$guard$action, "distrust")
+  expect_match(plain$guard$text, "not above zero.*guard_baseline")
+  typical <- auto("c:typical", dcf_settings(guard_baseline = "reference"))
+  expect_identical(typical$guard$action[1], "trust")
+  expect_match(typical$guard$text[1],
+               "kept 100 % of their reference score above the reference's median initial score")
+  # The baseline is resolved once, at the start, and recorded for a resume.
+  init <- dcf_iterations(memory, task = "c:ref")
+  plan <- plan_from_record(memory_run_info(memory, typical$run_id))
+  expect_equal(plan$guard$baseline, stats::median(init$raw[init$phase == "init"]))
+  expect_identical(plan$guard$baseline_source, "reference")
+  expect_lt(plan$guard$baseline, 0)
+  expect_equal(plan_from_record(memory_run_info(memory, plain$run_id))$guard$baseline, 0)
+})
+
+test_that("an offset hides a wrong reference from a share of the raw score, not from the baseline", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  claw <- landscape_objective("hammer_claw")
+  # Scores 1000 points above the claw's; on the target everything gains a fifth of that.
+  offset <- function() dcf_objective(function(x) 1000 + claw$expected(x), space = grasp_space(),
+                                     id = "claw + 1000")
+  local_reference_runs(offset, "o", memory)
+  wrong <- dcf_objective(function(x) 1000 + claw$expected(x) / 5, space = grasp_space(),
+                         id = "claw / 5 + 1000")
+  budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  auto <- function(task, settings = dcf_settings()) {
+    dcf_optimize(wrong, task = task, strategy = "auto", reference = "o:ref", budget = budget,
+                 seed = 3, memory = memory, progress = FALSE, settings = settings)
+  }
+  # From 0, the points keep over 90 % of their score: trusted.
+  expect_identical(auto("o:zero")$guard$action[1], "trust")
+  # From a typical point's score they keep none of their gain: distrusted.
+  typical <- auto("o:typical", dcf_settings(guard_baseline = "reference"))
+  expect_identical(typical$guard$action, "distrust")
+  expect_match(typical$guard$text, "kept -[0-9]+ % of their reference score above")
+})
+
+test_that("a baseline from a reference without an initial design is refused before any evaluation", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_reference_memory()
+  # A reference whose only run stopped after its transferred points (an auto run evaluates
+  # them first), on the first point of its initial design, which failed.
+  slim <- landscape_objective("hammer_slim", seed = 1)
+  n <- 0
+  unplugged <- function(x) {
+    n <<- n + 1
+    if (n == 3) stop("robot unplugged") else slim(x)
+  }
+  expect_error(dcf_optimize(unplugged, task = "g:cut", strategy = "auto", reference = "g:ref",
+                            budget = dcf_budget(init = 10, infill = 1, final = 1), seed = 1,
+                            memory = memory, progress = FALSE, on_error = "stop",
+                            objective_id = slim$id),
+               class = "dcf_error_evaluation")
+  cut <- dcf_iterations(memory, task = "g:cut")
+  expect_false(any(is.finite(cut$raw[cut$phase == "init"])))
+  n_runs <- nrow(dcf_runs(memory))
+  expect_error(dcf_optimize(landscape_objective("hammer_slim", seed = 2), task = "g:auto",
+                            strategy = "auto", reference = "g:cut",
+                            settings = dcf_settings(guard_baseline = "reference"),
+                            memory = memory, progress = FALSE),
+               class = "dcf_error_reference")
+  expect_equal(nrow(dcf_runs(memory)), n_runs)
 })
 
 # An uninterrupted auto run, and the same run stopped by a failed evaluation `stop_at` (the
