@@ -88,7 +88,20 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = ch
     baseline_source = source, reduced = reduced,
     reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
   ))
+  guard_warn_foregone(plan$guard)
   guard_components(plan)
+}
+
+# Reference points that all scored no better than the baseline there keep no share of
+# anything, whatever they score here: the trust check is decided before it runs, which a
+# user with a negated cost and the default baseline should hear before the evaluations.
+guard_warn_foregone <- function(g) {
+  scores <- g$reference_scores
+  if (length(scores) == 0L || any(scores > g$baseline)) return(invisible())
+  dcf_warn(c("The reference's best points scored {signif(max(scores), 3)} at most there, not above the guard's baseline ({signif(g$baseline, 3)}): the guard will distrust the reference, and the run will search the whole space, as {.val tl} does.",
+             i = if (g$baseline_source != "reference")
+               "For an objective without a natural zero (a negated cost), measure from a typical point: {.code dcf_settings(guard_baseline = \"reference\")}."),
+           class = "guard_foregone")
 }
 
 # The guard's parts of the loop (see run_optimization()): the initial design

@@ -19,7 +19,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
-    "dcf_warning_password"
+    "dcf_warning_password", "dcf_warning_guard_foregone"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -27,7 +27,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
-    NA, "dcf_warning", "dcf_warning", "dcf_warning"
+    NA, "dcf_warning", "dcf_warning", "dcf_warning", "dcf_warning"
   ),
   raised = c(
     "Every error dcf raises.",
@@ -46,7 +46,8 @@ dcf_condition_table <- data.frame(
     "The memory can't be opened or reached, or the connection was lost.",
     "The memory couldn't carry out a query.",
     "The memory's schema is newer than this dcf.",
-    "No usable reference task: none given or found, unknown, or its bounds don't fit.",
+    paste("No usable reference task: none given or found, unknown, its bounds don't fit, or",
+          "no scored initial design to take the guard's baseline from."),
     "A run that can't be resumed (already finished).",
     "An evaluation failed under `on_error = \"stop\"`, or the simulation failed.",
     "Python (or a Python module dcf needs) can't be started or imported.",
@@ -64,7 +65,9 @@ dcf_condition_table <- data.frame(
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",
-    "A memory URL on the command line holds a password, which other users can see."
+    "A memory URL on the command line holds a password, which other users can see.",
+    paste("A guarded run's reference points all scored no better than the trust check's",
+          "baseline there: the guard will distrust the reference (a negated cost from 0).")
   ),
   stringsAsFactors = FALSE
 )

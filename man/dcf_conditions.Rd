@@ -36,7 +36,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory can't be opened or reached, or the connection was lost. \cr
    \code{dcf_error_memory_query} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory couldn't carry out a query. \cr
    \code{dcf_error_schema} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's schema is newer than this dcf. \cr
-   \code{dcf_error_reference} < \code{dcf_error} \tab No usable reference task: none given or found, unknown, or its bounds don't fit. \cr
+   \code{dcf_error_reference} < \code{dcf_error} \tab No usable reference task: none given or found, unknown, its bounds don't fit, or no scored initial design to take the guard's baseline from. \cr
    \code{dcf_error_resume} < \code{dcf_error} \tab A run that can't be resumed (already finished). \cr
    \code{dcf_error_evaluation} < \code{dcf_error} \tab An evaluation failed under \code{on_error = "stop"}, or the simulation failed. \cr
    \code{dcf_error_python} < \code{dcf_error} \tab Python (or a Python module dcf needs) can't be started or imported. \cr
@@ -53,6 +53,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_memory} < \code{dcf_warning} \tab A stopped run could not be marked as stopped in the memory. \cr
    \code{dcf_warning_bounds_degenerate} < \code{dcf_warning} \tab Algorithm 1 kept a parameter's old bounds: the new ones would have no width. \cr
    \code{dcf_warning_password} < \code{dcf_warning} \tab A memory URL on the command line holds a password, which other users can see. \cr
+   \code{dcf_warning_guard_foregone} < \code{dcf_warning} \tab A guarded run's reference points all scored no better than the trust check's baseline there: the guard will distrust the reference (a negated cost from 0). \cr
 }
 }
 \examples{

@@ -323,7 +323,8 @@ test_that("a negated cost's right reference is trusted when the share starts at 
     dcf_optimize(cost(), task = task, strategy = "auto", reference = "c:ref", budget = budget,
                  seed = 3, memory = memory, progress = FALSE, settings = settings)
   }
-  plain <- auto("c:zero")
+  # From 0 the share is undefined, which the run says before it evaluates anything.
+  expect_warning(plain <- auto("c:zero"), class = "dcf_warning_guard_foregone")
   expect_identical(plain$guard$action, "distrust")
   expect_match(plain$guard$text, "not above zero.*guard_baseline")
   typical <- auto("c:typical", dcf_settings(guard_baseline = "reference"))
