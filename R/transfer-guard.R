@@ -32,11 +32,13 @@
 
 # The guard's checks as dcf_settings() gives them (its guard_* arguments): the share of
 # their reference score the transferred points must keep, the baseline it is measured from
-# (a number, or "reference", which guard_plan() resolves to a score), the infill
-# evaluations after which the incumbent is checked against the box, and how close to a
-# face (as a share of the box's width) an incumbent is on it.
+# (a number, or "reference", which guard_plan() resolves to a score) and where that comes
+# from, the infill evaluations after which the incumbent is checked against the box, and
+# how close to a face (as a share of the box's width) an incumbent is on it.
 guard_settings <- function(settings) {
-  list(keep_share = settings$guard_keep_share, baseline = settings$guard_baseline,
+  baseline <- settings$guard_baseline
+  list(keep_share = settings$guard_keep_share, baseline = baseline,
+       baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
        checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance)
 }
 
@@ -63,8 +65,7 @@ guard_settings_text <- function(settings) {
   } else {
     "no face checks"
   }
-  source <- if (identical(g$baseline, "reference")) "reference" else "setting"
-  share_of <- guard_share_of("score", g$baseline, source)
+  share_of <- guard_share_of("score", g$baseline, g$baseline_source)
   sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s",
           100 * g$keep_share, share_of, faces)
 }
@@ -77,15 +78,14 @@ guard_settings_text <- function(settings) {
 guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character(),
                        call = rlang::caller_env()) {
   g <- guard_settings(settings)
-  source <- if (identical(g$baseline, "reference")) "reference" else "setting"
-  if (source == "reference") g$baseline <- reference_baseline(memory, ref, call = call)
+  if (g$baseline_source == "reference") g$baseline <- reference_baseline(memory, ref, call = call)
   best <- reference_best_params(memory, ref, n = budget$transfer)
   transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
   plan$guard <- c(g, list(
-    baseline_source = source, reduced = reduced,
+    reduced = reduced,
     reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
   ))
   guard_warn_foregone(plan$guard)
@@ -167,7 +167,7 @@ guard_trust_check <- function(ctx) {
                                    g$reference_scores[seq_along(transferred)][scored], best,
                                    g$reduced, g$baseline)
   kept <- evidence$kept_share
-  share_of <- guard_share_of("reference score", g$baseline, g$baseline_source %||% "setting")
+  share_of <- guard_share_of("reference score", g$baseline, g$baseline_source)
   if (!is.na(kept) && kept >= g$keep_share) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     action <- "trust"
@@ -181,7 +181,7 @@ guard_trust_check <- function(ctx) {
     text <- if (is.na(evidence$transfer_reference)) {
       "reference distrusted: no transferred point was scored; design and infill in the whole space"
     } else if (is.na(kept)) {
-      guard_no_share_text(evidence, g$baseline, g$baseline_source %||% "setting")
+      guard_no_share_text(evidence, g$baseline, g$baseline_source)
     } else {
       sprintf("reference distrusted: the transferred points kept %.0f %% %s (%s), less than %.0f %%; design and infill in the whole space",
               100 * kept, share_of, guard_scores_text(evidence),

@@ -120,7 +120,8 @@ test_that("the trust check measures the share from the baseline", {
   # The reference's median initial score is named as such.
   decided <- guard_trust_check(with_baseline(guard_context(c(66, 68, 67)), 30,
                                              "reference"))$guard
-  expect_match(decided$text, "kept 92 % of their reference score above the reference's median initial score \\(30\\)")
+  expect_match(decided$text,
+               "kept 92 % of their reference score above the reference's median initial score \\(30\\)")
 })
 
 test_that("a trusted box is stretched to hold the best transferred point", {
@@ -340,7 +341,7 @@ test_that("a negated cost's right reference is trusted when the share starts at 
   expect_equal(plan_from_record(memory_run_info(memory, plain$run_id))$guard$baseline, 0)
 })
 
-test_that("an offset hides a wrong reference from a share of the raw score, not from the baseline", {
+test_that("an offset hides a wrong reference from a share of the score, not from the baseline", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
   claw <- landscape_objective("hammer_claw")
@@ -363,7 +364,7 @@ test_that("an offset hides a wrong reference from a share of the raw score, not 
   expect_match(typical$guard$text, "kept -[0-9]+ % of their reference score above")
 })
 
-test_that("a baseline from a reference without an initial design is refused before any evaluation", {
+test_that("a reference without an initial design to take the baseline from is refused", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_reference_memory()
   # A reference whose only run stopped after its transferred points (an auto run evaluates
