@@ -9,9 +9,10 @@
 # reduced box leaves out, and how often the guard's trust check, drawn 100
 # times on the real noisy objective as a run draws it (one evaluation of each
 # transferred point), trusts the reference, for a range of thresholds
-# `keep_share` (columns trust_<share>; the guard's default is in
-# dcf:::guard_defaults), and how often the best of those points lies in the
-# reduced box (in_box_rate; when it does not, a trusted box is stretched).
+# `keep_share` (columns trust_<share>; the guard's default is
+# dcf_settings()$guard_keep_share, measured from its default baseline 0), and
+# how often the best of those points lies in the reduced box (in_box_rate;
+# when it does not, a trusted box is stretched).
 #
 #   Rscript bench/guard-evidence.R [memory-url]
 suppressPackageStartupMessages(library(dcf))

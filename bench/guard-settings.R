@@ -22,7 +22,12 @@ dir.create(folder, showWarnings = FALSE, recursive = TRUE)
 variants <- list(
   `keep 70 %` = dcf_settings(guard_keep_share = 0.7),
   `keep 90 %` = dcf_settings(guard_keep_share = 0.9),
-  `no face checks` = dcf_settings(guard_checkpoints = NULL)
+  `no face checks` = dcf_settings(guard_checkpoints = NULL),
+  # The share of the gain over a typical point of the reference, the baseline for an
+  # objective without a natural zero: 65 % of it is the default's 80 % of the raw score on
+  # this family for all but a few runs (the reference's random points score about 30).
+  `baseline reference, keep 65 %` = dcf_settings(guard_baseline = "reference",
+                                                 guard_keep_share = 0.65)
 )
 
 knowledge <- file.path(folder, "knowledge.sqlite")
