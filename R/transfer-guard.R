@@ -86,17 +86,23 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = ch
                    notes = c(notes, transfer$notes))
   plan$guard <- c(g, list(
     reduced = reduced,
-    reference_scores = if (n) best$final_mean[seq_len(n)] else numeric()
+    reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric()
   ))
   guard_warn_foregone(plan$guard)
   guard_components(plan)
+}
+
+# What each of the reference's best points scored there: its run's mean final evaluation,
+# or, for a run that made none (a budget with `final = 0`), the surrogate's prediction at it.
+reference_point_scores <- function(best) {
+  ifelse(is.na(best$final_mean), best$predicted, best$final_mean)
 }
 
 # Reference points that all scored no better than the baseline there keep no share of
 # anything, whatever they score here: the trust check is decided before it runs, which a
 # user with a negated cost and the default baseline should hear before the evaluations.
 guard_warn_foregone <- function(g) {
-  scores <- g$reference_scores
+  scores <- g$reference_scores[is.finite(g$reference_scores)]
   if (length(scores) == 0L || any(scores > g$baseline)) return(invisible())
   dcf_warn(c("The reference's best points scored {signif(max(scores), 3)} at most there, not above the guard's baseline ({signif(g$baseline, 3)}): the guard will distrust the reference, and the run will search the whole space, as {.val tl} does.",
              i = if (g$baseline_source != "reference")
@@ -160,12 +166,13 @@ guard_trust_check <- function(ctx) {
   g <- ctx$plan$guard
   transferred <- Filter(function(r) r$phase == "transfer", ctx$records)
   # What the objective returned: a transferred point whose evaluation failed (scored as
-  # the run's settings say, for the surrogate) says nothing of the transfer.
-  scored <- vapply(transferred, function(r) is.finite(r$raw), logical(1))
+  # the run's settings say, for the surrogate) says nothing of the transfer, nor does one
+  # without a score on the reference.
+  reference <- g$reference_scores[seq_along(transferred)]
+  scored <- vapply(transferred, function(r) is.finite(r$raw), logical(1)) & is.finite(reference)
   best <- if (any(scored)) best_observed_record(transferred[scored])
-  evidence <- guard_trust_evidence(transferred[scored],
-                                   g$reference_scores[seq_along(transferred)][scored], best,
-                                   g$reduced, g$baseline)
+  evidence <- guard_trust_evidence(transferred[scored], reference[scored], best, g$reduced,
+                                   g$baseline)
   kept <- evidence$kept_share
   share_of <- guard_share_of("reference score", g$baseline, g$baseline_source)
   if (!is.na(kept) && kept >= g$keep_share) {

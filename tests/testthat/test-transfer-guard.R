@@ -143,6 +143,29 @@ test_that("a trusted box is stretched to hold the best transferred point", {
   # reference score with it.
   ctx <- guard_context(c(70, NA, 65), reference_scores = c(70, 10, 70))
   expect_equal(guard_trust_check(ctx)$guard$evidence$kept_share, 67.5 / 70)
+  # So is a point without a score on the reference.
+  ctx <- guard_context(c(70, 10, 65), reference_scores = c(70, NA, 70))
+  expect_equal(guard_trust_check(ctx)$guard$evidence$kept_share, 67.5 / 70)
+})
+
+test_that("a reference run without final evaluations lends its prediction as its score", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  for (s in 1:2) {
+    dcf_optimize(landscape_objective("hammer_claw", seed = s), task = "n:ref", seed = s,
+                 budget = dcf_budget(init = 10, infill = 1, final = 0), memory = memory,
+                 progress = FALSE)
+  }
+  best <- dcf_best_params(memory, "n:ref")
+  expect_true(all(is.na(best$final_mean)))
+  run <- dcf_optimize(landscape_objective("hammer_slim", seed = 3), task = "n:auto",
+                      strategy = "auto", reference = "n:ref", seed = 3, memory = memory,
+                      budget = dcf_budget(init = 10, infill = 1, final = 1), progress = FALSE)
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_equal(plan$guard$reference_scores, best$predicted)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$status[runs$run_id == run$run_id], "finished")
+  expect_match(run$guard$text[1], sprintf("vs %.1f\\)", mean(best$predicted)))
 })
 
 # A trusted run after `infill` infill evaluations, the third the best, on p2's lower face
