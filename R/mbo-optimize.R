@@ -247,7 +247,7 @@ next_step <- function(ctx) {
     list(iteration = iteration, phase = phase, unit = unit[ctx$plan$ids], details = details)
   }
   if (iteration <= nrow(design)) {
-    return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids]),
+    return(step(design$phase[iteration], unlist(design[iteration, ctx$plan$ids, drop = FALSE]),
                 attr(design, "details")[[as.character(iteration)]]))
   }
   if (sum(phases == "infill") < ctx$budget$infill) {
@@ -334,7 +334,11 @@ latin_hypercube_in_box <- function(n, box, ids) {
 # surrogate sees the same data in the same order whichever process built it.
 init_surrogate <- function(ctx) {
   recs <- surrogate_records(ctx$records)
-  design <- as.data.frame(do.call(rbind, lapply(recs, function(r) r$unit[ctx$plan$ids])))
+  # A matrix with the parameters' names: rbind() of one-parameter vectors alone would
+  # leave its column unnamed.
+  units <- matrix(unlist(lapply(recs, function(r) r$unit[ctx$plan$ids])), ncol = length(ctx$plan$ids),
+                  byrow = TRUE, dimnames = list(NULL, ctx$plan$ids))
+  design <- as.data.frame(units)
   design$y <- vapply(recs, function(r) r$score, numeric(1))
   # Models are read from the state when needed; storing one would fit it once more.
   control <- ctx$control
@@ -496,8 +500,11 @@ evaluation_record <- function(ctx, step, out) {
   )
 }
 
-# mlr and DiceKriging talk a lot; a run shows its own progress instead.
+# mlr and DiceKriging talk a lot; a run shows its own progress instead. mlr is loaded
+# first: its .onLoad sets these options, and loaded under them it would have them restored
+# to unset on exit, which mlr then refuses (a dcf_ask() that was the session's first call).
 local_quiet_mlr <- function(frame = parent.frame()) {
+  loadNamespace("mlrMBO")
   withr::local_options(list(mlrMBO.show.info = FALSE, mlr.show.info = FALSE,
                             mlr.show.learner.output = FALSE, parallelMap.suppress.local.errors = TRUE),
                        .local_envir = frame)

@@ -97,12 +97,17 @@ print.dcf_run <- function(x, ...) {
           "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
   cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
-    "*" = "best observed score: {fmt_num(max(ev$raw, na.rm = TRUE))}",
+    "*" = "best observed score: {fmt_num(max_scored(ev$raw))}",
     "*" = "final point (best predicted: {fmt_num(x$final$predicted)} \u00b1 {fmt_num(x$final$predicted_se)}): {fmt_point(x$final$real)}",
-    "*" = "final performance: {fmt_num(x$final$final_mean)} (mean of {phases[['final']] %||% 0} evaluation{?s})"
+    "*" = "final performance: {fmt_num(x$final$final_mean)} (mean of {sum(ev$phase == 'final')} evaluation{?s})"
   ))
   invisible(x)
 }
+
+# The best and the mean of a run's scores, NA where none was scored (every evaluation
+# failed), not max()'s -Inf and its warning.
+max_scored <- function(x) if (all(is.na(x))) NA_real_ else max(x, na.rm = TRUE)
+mean_scored <- function(x) if (all(is.na(x))) NA_real_ else mean(x, na.rm = TRUE)
 
 fmt_num <- function(x, digits = 3) {
   if (length(x) == 0L || is.na(x)) return("NA")
@@ -121,14 +126,14 @@ summary.dcf_run <- function(object, ...) {
   by_phase <- do.call(rbind, lapply(phases, function(p) {
     s <- ev$raw[ev$phase == p]
     data.frame(phase = p, n = length(s), failed = sum(is.na(s)),
-               mean = mean(s, na.rm = TRUE), max = suppressWarnings(max(s, na.rm = TRUE)),
+               mean = mean_scored(s), max = max_scored(s),
                duration = sum(ev$duration[ev$phase == p]))
   }))
   structure(
     list(run_id = object$run_id, task = object$task, strategy = object$strategy,
          reference = object$reference, seed = object$seed,
          by_phase = by_phase, final = object$final, guard = object$guard,
-         best_observed = max(ev$raw[ev$phase != "final"], na.rm = TRUE),
+         best_observed = max_scored(ev$raw[ev$phase != "final"]),
          settings = object$mbo_settings),
     class = "dcf_run_summary"
   )

@@ -169,3 +169,39 @@ test_that("parameter names the run's table needs are refused, with or without a 
                             budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)),
                class = "dcf_error_names")
 })
+
+test_that("a one-parameter space is optimised and told like any other", {
+  seen <- numeric()
+  f <- dcf_objective(function(x) { seen <<- c(seen, x[["a"]]); 100 - 100 * (x[["a"]] - 0.3)^2 },
+                     dcf_space(a = c(0, 1)))
+  budget <- dcf_budget(init = 3, infill = 3, final = 1, transfer = 1)
+  memory <- local_memory()
+  run <- dcf_optimize(f, task = "one", budget = budget, seed = 1, memory = memory)
+  expect_length(seen, 7L)
+  expect_true(all(is.finite(seen)))
+  expect_identical(as.data.frame(run)$proposal[4:6], rep("infill_eqi", 3))
+  expect_lt(abs(run$final$real[["a"]] - 0.3), 0.2)
+  for (strategy in c("tl", "auto")) {
+    other <- suppressMessages(
+      dcf_optimize(f, task = paste("one", strategy), strategy = strategy, reference = "one",
+                   budget = budget, seed = 2, memory = memory))
+    expect_identical(nrow(as.data.frame(other)), 7L)
+  }
+  told <- ask_tell_loop("one, told", memory, seed = 1, budget = budget, space = f$space,
+                        cell = function(x) f(x))
+  expect_identical(told$status, "finished")
+})
+
+test_that("runs without final evaluations, or without any score, print and summarise", {
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  run <- dcf_optimize(function(x) sum(x), space = space, budget = dcf_budget(3, 1, 0, 0),
+                      seed = 1, memory = NULL)
+  out <- utils::capture.output(print(run), type = "output")
+  expect_match(paste(out, collapse = " "), "final performance: NA (mean of 0 evaluations)",
+               fixed = TRUE)
+  broken <- dcf_optimize(function(x) stop("sensor offline"), space = space,
+                         budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL)
+  expect_no_warning(out <- utils::capture.output(print(broken), print(summary(broken))))
+  expect_match(paste(out, collapse = " "), "best observed score: NA", fixed = TRUE)
+  expect_true(all(is.na(summary(broken)$by_phase$max)))
+})
