@@ -79,16 +79,14 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
 
   local_infill_optimizer()
   local_quiet_mlr()
-  run_id <- memory_proposal_open_run(memory, task)
-  if (!is.null(run_id)) {
-    ctx <- asktell_context(memory, run_id)
-    check_open_run_agrees(ctx, given)
-    proposal <- ask_step(ctx)
-    if (!is.null(proposal)) return(proposal)
-    # Every evaluation is told but the process that told the last one stopped before it
-    # finished the run: finish it, and start the next one.
-    asktell_finish(ctx)
-  }
+  proposal <- ask_open_run(memory, task, given)
+  if (!is.null(proposal)) return(proposal)
+  # Of several processes asking at once for a task without an open run, one starts it: the
+  # others wait for that start and then continue the run it opened.
+  start <- ask_claim_start(memory, task)
+  on.exit(memory_claim_release(memory, start$key, start$token), add = TRUE)
+  proposal <- ask_open_run(memory, task, given)
+  if (!is.null(proposal)) return(proposal)
   seed <- seed %||% draw_seed()
   plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
                        settings)
@@ -98,6 +96,37 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   ctx$trials <- as.integer(trials)
   ctx$run_id <- record_run_start(ctx)
   ask_step(ctx)
+}
+
+# The next point of the task's open ask/tell run; NULL when it has none (or had one whose
+# evaluations were all told, which this finishes).
+ask_open_run <- function(memory, task, given, call = rlang::caller_env()) {
+  run_id <- memory_proposal_open_run(memory, task, call = call)
+  if (is.null(run_id)) return(NULL)
+  ctx <- asktell_context(memory, run_id, call = call)
+  check_open_run_agrees(ctx, given, call = call)
+  proposal <- ask_step(ctx)
+  # Every evaluation is told but the process that told the last one stopped before it
+  # finished the run: finish it, so that the next one starts.
+  if (is.null(proposal)) asktell_finish(ctx)
+  proposal
+}
+
+# The claim (see memory-claims.R) on starting the task's next ask/tell run, waited for while
+# another live process holds it: that process is starting the run.
+ask_claim_start <- function(memory, task, wait = 120, call = rlang::caller_env()) {
+  key <- paste0("ask-start:", task)
+  deadline <- Sys.time() + wait
+  repeat {
+    token <- memory_claim_unit(memory, "dcf_ask", key, call = call)
+    if (!is.null(token)) return(list(key = key, token = token))
+    if (Sys.time() > deadline) {
+      dcf_abort(c("Another process has been starting an ask/tell run of {.val {task}} for over {wait} s.",
+                  i = "Ask again once it has: the run it opens is continued."),
+                class = "proposal", call = call)
+    }
+    Sys.sleep(0.2)
+  }
 }
 
 check_asktell_memory <- function(memory, call = rlang::caller_env()) {

@@ -186,3 +186,59 @@ test_that("ask and tell in separate R processes, with a restart, make the dcf_op
   expect_identical(status$result$real, run$final$real)
   expect_identical(status$result$final_mean, run$final$final_mean)
 })
+
+test_that("an ask that loads mlr leaves mlr's options as mlr set them", {
+  # dcf_ask() as a session's first call loaded mlr under dcf's quieting options, which then
+  # restored mlr's own options to unset: every later tell or optimisation failed in mlr.
+  # Emulated in a fresh process: mlr unloaded, and its options gone as before it was loaded.
+  out <- callr::r(function(pkg) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    for (ns in c("mlrMBO", "mlr")) unloadNamespace(ns)
+    mlr_options <- grep("^mlr", names(options()), value = TRUE)
+    options(stats::setNames(vector("list", length(mlr_options)), mlr_options))
+    memory <- dcf_memory("sqlite::memory:")
+    space <- dcf_space(a = c(0, 1), b = c(0, 1))
+    p <- dcf_ask("cell", space = space, budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = memory)
+    told <- dcf_tell(p, score = 1, memory = memory)
+    run <- dcf_optimize(function(x) sum(x), space = space, budget = dcf_budget(3, 1, 1, 0),
+                        seed = 1, memory = NULL)
+    c(loaded_after = "mlr" %in% loadedNamespaces(), option = getOption("mlr.show.learner.output"),
+      told = inherits(told, "dcf_status"), ran = inherits(run, "dcf_run"))
+  }, args = list(pkg = dcf_source_path()))
+  expect_true(all(out))
+})
+
+test_that("processes asking at once for a task without an open run share one new run", {
+  skip_on_cran()
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "cell.sqlite"))
+  memory <- local_memory(url)
+  # Both processes load dcf first, then ask at the same instant.
+  at <- as.numeric(Sys.time()) + 15
+  asker <- function(pkg, url, at, space, budget) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    options(dcf.verbose = FALSE)
+    memory <- dcf_memory(url)
+    loadNamespace("mlrMBO")
+    while (as.numeric(Sys.time()) < at) Sys.sleep(0.001)
+    p <- dcf_ask("cell", space = space, budget = budget, seed = 3, memory = memory)
+    c(run_id = p$run_id, iteration = p$iteration)
+  }
+  args <- list(pkg = dcf_source_path(), url = url, at = at, space = ask_space(),
+               budget = ask_budget())
+  workers <- lapply(1:2, function(i) callr::r_bg(asker, args))
+  for (w in workers) w$wait(120000)
+  asked <- lapply(workers, function(w) w$get_result())
+  expect_identical(asked[[1]], asked[[2]])
+  runs <- dcf_runs(memory)
+  expect_identical(nrow(runs), 1L)
+  expect_identical(dcf_status(runs$run_id, memory)$pending$iteration, 1L)
+})
