@@ -133,6 +133,16 @@ check_objective_space <- function(objective, space, call = rlang::caller_env()) 
                 x = "{.arg space} has {.field {space_names(space)}}."),
               class = "space", call = call)
   }
+  # Outside its own bounds the objective is not defined: every evaluation there would fail.
+  wider <- space$lower < objective$space$lower | space$upper > objective$space$upper
+  if (any(wider)) {
+    ids <- space_names(space)[wider]
+    range <- function(s) sprintf("[%s, %s]", as.character(s$lower[ids]), as.character(s$upper[ids]))
+    beyond <- stats::setNames(sprintf("%s: %s, beyond the objective's %s", ids, range(space),
+                                      range(objective$space)), rep("x", length(ids)))
+    dcf_abort(c("{.arg space} may narrow the objective's bounds, not widen them.", beyond),
+              class = "space", call = call)
+  }
   invisible(space)
 }
 

@@ -79,7 +79,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_count(cmaes_restarts, min = 1)
   check_number(cmaes_sigma, min = 1e-6, max = 1)
   check_number_or_word(impute, "worst")
-  check_number(impute_empty)
+  check_number(impute_empty, finite = TRUE)
   check_number(guard_keep_share, min = 0, max = 1)
   check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)

@@ -53,6 +53,11 @@ new_space <- function(pairs, call = rlang::caller_env()) {
       dcf_abort("Lower bound of {.field {nm}} must be below its upper bound, not {b[[1]]} >= {b[[2]]}.",
                 class = "bounds", call = call)
     }
+    # The normalised scale divides by the width: one that overflows maps every point to Inf.
+    if (!is.finite(b[[2]] - b[[1]])) {
+      dcf_abort("The range of {.field {nm}} is too wide to normalise: {b[[2]]} - {b[[1]]} overflows.",
+                class = "bounds", call = call)
+    }
   }
   structure(
     list(

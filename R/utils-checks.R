@@ -22,12 +22,21 @@ check_count <- function(x, min = 0, arg = rlang::caller_arg(x), call = rlang::ca
   invisible(x)
 }
 
+# `finite`: a value that goes into the model as a score (an imputation) must be finite,
+# where a limit (a timeout, an age) may be infinite.
 check_number <- function(x, min = -Inf, max = Inf, arg = rlang::caller_arg(x),
-                         call = rlang::caller_env(), allow_null = FALSE) {
+                         call = rlang::caller_env(), allow_null = FALSE, finite = FALSE) {
   if (allow_null && is.null(x)) return(invisible(x))
-  ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x >= min && x <= max
+  ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x >= min && x <= max &&
+    (!finite || is.finite(x))
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be a number in [{min}, {max}], not {.obj_type_friendly {x}}.",
+    what <- sprintf("a %snumber in [%s, %s]", if (finite) "finite " else "", min, max)
+    if (finite && is.infinite(min) && is.infinite(max)) what <- "a finite number"
+    # A number out of range is shown as itself: "not a number" would say nothing of Inf.
+    if (is.numeric(x) && length(x) == 1L) {
+      dcf_abort("{.arg {arg}} must be {what}, not {x}.", class = "argument", call = call)
+    }
+    dcf_abort("{.arg {arg}} must be {what}, not {.obj_type_friendly {x}}.",
               class = "argument", call = call)
   }
   invisible(x)

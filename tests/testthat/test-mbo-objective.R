@@ -30,6 +30,16 @@ test_that("a bare function gets the grasp space; a given space must match the ob
   expect_identical(f$space, grasp_space())
   expect_true(is.na(f$trials))
   expect_error(as_objective(toy_objective(), dcf_space(a = c(0, 1))), class = "dcf_error_space")
+  # A space may narrow the objective's bounds, not widen them: outside them it is undefined.
+  f <- dcf_objective(function(x) 1, dcf_space(a = c(0, 1), b = c(0, 1)))
+  expect_identical(as_objective(f, dcf_space(a = c(0.2, 0.5), b = c(0, 1)))$space, f$space)
+  expect_error(as_objective(f, dcf_space(a = c(-10, 1), b = c(0, 1))),
+               "a: \\[-10, 1\\], beyond the objective's \\[0, 1\\]", class = "dcf_error_space")
+  evaluated <- 0
+  g <- dcf_objective(function(x) { evaluated <<- evaluated + 1; 1 }, f$space)
+  expect_error(dcf_optimize(g, space = dcf_space(a = c(0, 1), b = c(0, 2)), memory = NULL),
+               class = "dcf_error_space")
+  expect_identical(evaluated, 0)
   expect_error(as_objective(42), class = "dcf_error_objective")
 })
 

@@ -18,6 +18,8 @@ test_that("bad spaces give classed errors that name the problem", {
   expect_error(dcf_space(a = c(1, 1)), class = "dcf_error_bounds")
   expect_error(dcf_space(a = c(2, 1)), class = "dcf_error_bounds")
   expect_error(dcf_space(a = c(0, Inf)), class = "dcf_error_bounds")
+  # Finite bounds whose width overflows would map every point to Inf.
+  expect_error(dcf_space(a = c(-1.7e308, 1.7e308)), "too wide", class = "dcf_error_bounds")
   expect_error(dcf_space(a = c(NA, 1)), class = "dcf_error_bounds")
   expect_error(dcf_space(a = 1), class = "dcf_error_bounds")
   expect_error(dcf_space(c(0, 1)), class = "dcf_error_names")
