@@ -33,7 +33,23 @@ call_objective <- function(objective, real, stream = NULL) {
     error <- objective_value_problem(value)
     value <- if (is.na(error)) as.numeric(value) else NA_real_
   }
-  list(raw = value, error = error, duration = duration, time = start, details = details)
+  list(raw = value, error = error, duration = duration, time = start,
+       details = storable_details(details))
+}
+
+# Details the memory can't store would lose the evaluation they come with: they are kept as
+# their descriptions, and the user is told which.
+storable_details <- function(details) {
+  if (is.null(details)) return(NULL)
+  details <- json_storable(details)
+  replaced <- attr(details, "unstorable")
+  attr(details, "unstorable") <- NULL
+  if (length(replaced)) {
+    dcf_warn(c("The objective's details hold values the memory can't store: {.code {replaced}}.",
+               i = "They are recorded as their type; the evaluation itself is recorded."),
+             class = "details")
+  }
+  details
 }
 
 # A logical is no score: TRUE would be read as 1, FALSE as 0.

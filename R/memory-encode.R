@@ -62,6 +62,37 @@ json_pack <- function(x) {
   paste0("{", paste(fields, collapse = ","), "}")
 }
 
+# What the codec can store of a value an objective reports (its details): the value itself
+# where it can, and where it can't (an environment, a function, a connection's pointer) the
+# description "<type>", so that the evaluation is still recorded. Returns the value with
+# attribute "unstorable", the paths of the parts replaced.
+json_storable <- function(x, path = "details") {
+  storable <- c("NULL", "logical", "integer", "double", "character", "list")
+  if (!typeof(x) %in% storable) {
+    return(structure(sprintf("<%s>", typeof(x)), unstorable = path))
+  }
+  replaced <- character()
+  if (is.list(x)) {
+    labels <- names(x) %||% rep("", length(x))
+    for (i in seq_along(x)) {
+      if (is.null(x[[i]])) next
+      label <- if (nzchar(labels[[i]])) paste0("$", labels[[i]]) else sprintf("[[%d]]", i)
+      part <- json_storable(x[[i]], paste0(path, label))
+      replaced <- c(replaced, attr(part, "unstorable"))
+      attr(part, "unstorable") <- NULL
+      x[[i]] <- part
+    }
+  }
+  for (key in setdiff(names(attributes(x)), "unstorable")) {
+    if (!typeof(attr(x, key, exact = TRUE)) %in% storable) {
+      attr(x, key) <- NULL
+      replaced <- c(replaced, sprintf("attr(%s, \"%s\")", path, key))
+    }
+  }
+  attr(x, "unstorable") <- if (length(replaced)) replaced
+  x
+}
+
 json_pack_value <- function(x, type) {
   attributes(x) <- NULL
   switch(type,

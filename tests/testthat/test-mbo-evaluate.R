@@ -6,6 +6,29 @@ test_that("a good value is returned as is, with its details", {
   expect_gte(out$duration, 0)
 })
 
+test_that("details the memory can't store are kept as their type, with the evaluation", {
+  failing <- function(x) {
+    e <- simpleError("controller timeout")
+    e$details <- list(handle = new.env(), code = 7L, log = list(sum))
+    stop(e)
+  }
+  expect_warning(out <- call_objective(failing, c(a = 1)),
+                 "details\\$handle.*details\\$log\\[\\[1\\]\\]", class = "dcf_warning_details")
+  expect_equal(out$details, list(handle = "<environment>", code = 7L, log = list("<builtin>")))
+  # Details that are storable are left alone, without a warning.
+  expect_silent(out <- call_objective(function(x) structure(1, details = list(t = Sys.time())), c(a = 1)))
+  expect_s3_class(out$details$t, "POSIXct")
+
+  # The run goes on, and every evaluation reaches the memory.
+  memory <- local_memory()
+  run <- suppressWarnings(dcf_optimize(failing, space = dcf_space(a = c(0, 1), b = c(0, 1)),
+                                       task = "handles", budget = dcf_budget(3, 1, 1, 0), seed = 1,
+                                       memory = memory))
+  ev <- dcf_iterations(memory, run_id = run$run_id)
+  expect_equal(nrow(ev), 5L)
+  expect_identical(dcf_runs(memory)$status, "finished")
+})
+
 test_that("every kind of bad value becomes a recorded error", {
   cases <- list(
     function(x) stop("gripper jammed"),
