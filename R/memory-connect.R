@@ -291,9 +291,11 @@ memory_url <- function(memory) {
 }
 
 # Any "scheme://user:password@": the password runs to the last "@", whatever it holds.
+# Both places a URL holds a password: "user:password@" and libpq's "?password=" parameter.
 memory_redact_url <- function(url) {
   if (is.null(url)) return("a DBI connection")
-  sub("^([A-Za-z][A-Za-z0-9+.-]*://[^:@/]*):.*@", "\\1:****@", url)
+  url <- sub("^([A-Za-z][A-Za-z0-9+.-]*://[^:@/]*):.*@", "\\1:****@", url)
+  gsub("([?&]password=)[^&]*", "\\1****", url, ignore.case = TRUE)
 }
 
 # A driver's message with the password, if it ever shows it, masked.

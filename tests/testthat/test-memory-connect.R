@@ -65,6 +65,15 @@ test_that("printing a memory never shows its password", {
   expect_identical(memory_redact_url("postgresql://robot:s3cret@lab:5432/db"),
                    "postgresql://robot:****@lab:5432/db")
   expect_identical(memory_redact_url("postgres://robot@lab/db"), "postgres://robot@lab/db")
+  # libpq takes the password as a parameter too.
+  expect_identical(memory_redact_url("postgresql://robot@lab/db?sslmode=require&password=s3cret&x=1"),
+                   "postgresql://robot@lab/db?sslmode=require&password=****&x=1")
+  expect_identical(memory_redact_url("postgresql://robot@lab/db?PASSWORD=s3cret"),
+                   "postgresql://robot@lab/db?PASSWORD=****")
+  err <- tryCatch(dcf_memory("postgresql://robot@127.0.0.1:1/db?password=s3cret&connect_timeout=1"),
+                  error = identity)
+  expect_s3_class(err, "dcf_error_memory_connect")
+  expect_no_match(conditionMessage(err), "s3cret")
 })
 
 test_that("the PostgreSQL memory of DCF_TEST_POSTGRES_URL opens, and hides its password", {
