@@ -226,9 +226,12 @@ print.dcf_proposal <- function(x, ...) {
 dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = NULL,
                      memory = dcf_memory()) {
   target <- tell_target(proposal, iteration, phase)
+  abandon <- "A point that could not be evaluated is given up with {.fn dcf_abandon}."
+  if (missing(score)) {
+    dcf_abort(c("{.arg score} is needed: the score the point got.", i = abandon), class = "argument")
+  }
   if (!(is.numeric(score) && length(score) == 1L && is.finite(score))) {
-    dcf_abort(c("{.arg score} must be one finite number, not {.obj_type_friendly {score}}.",
-                i = "A point that could not be evaluated is given up with {.fn dcf_abandon}."),
+    dcf_abort(c("{.arg score} must be one finite number, not {what_was(score)}.", i = abandon),
               class = "argument")
   }
   if (!(is.null(details) || is.list(details))) {
@@ -237,7 +240,7 @@ dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = 
   }
   check_asktell_memory(memory)
   tell_outcome(memory, target, list(raw = as.double(score), error = NA_character_,
-                                    details = details), "told")
+                                    details = storable_details(details)), "told")
 }
 
 #' @rdname dcf_ask
@@ -246,6 +249,9 @@ dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = 
 dcf_abandon <- function(proposal, iteration = NULL, reason, phase = NULL,
                         memory = dcf_memory()) {
   target <- tell_target(proposal, iteration, phase)
+  if (missing(reason)) {
+    dcf_abort("{.arg reason} is needed: why the point could not be evaluated.", class = "argument")
+  }
   check_string(reason)
   check_asktell_memory(memory)
   tell_outcome(memory, target, list(raw = NA_real_, error = reason, details = NULL),

@@ -72,6 +72,13 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                 i = "Read it with {.code dcf_iterations(memory, run_id = {run_id})}."),
               class = "resume")
   }
+  # An ask/tell run is driven from outside: a resume would evaluate its pending point itself
+  # and finish the run, and the cell's measurement of that point could no longer be told.
+  if (length(memory_proposal_runs(memory, run_id))) {
+    dcf_abort(c("Run {run_id} is driven by ask/tell: it is continued by {.fn dcf_ask} and {.fn dcf_tell}, not resumed.",
+                i = "{.code dcf_status({run_id}, memory)} shows its pending point."),
+              class = "resume")
+  }
   check_same_objective(run_id, info$objective, objective_id, force)
   objective <- as_objective(objective, info$space)
   ctx <- resumed_context(info, objective, memory, progress, on_error)

@@ -1,6 +1,13 @@
 # Argument checks for exported functions: each fails with a classed error
 # that names the argument and says what it must be.
 
+# What an argument was, for "must be ..., not <this>": a single number is shown as itself,
+# since "not a number" says nothing of 0, 1.5 or Inf.
+what_was <- function(x) {
+  if (is.numeric(x) && length(x) == 1L && !is.object(x)) return(format(x))
+  cli::format_inline("{.obj_type_friendly {x}}")
+}
+
 check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(),
                          allow_null = FALSE) {
   if (allow_null && is.null(x)) return(invisible(x))
@@ -16,7 +23,7 @@ check_count <- function(x, min = 0, arg = rlang::caller_arg(x), call = rlang::ca
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && is.finite(x) &&
     x == round(x) && x >= min && x <= .Machine$integer.max
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be a whole number of at least {min}, not {.obj_type_friendly {x}}.",
+    dcf_abort("{.arg {arg}} must be a whole number of at least {min}, not {what_was(x)}.",
               class = "argument", call = call)
   }
   invisible(x)
@@ -32,12 +39,7 @@ check_number <- function(x, min = -Inf, max = Inf, arg = rlang::caller_arg(x),
   if (!ok) {
     what <- sprintf("a %snumber in [%s, %s]", if (finite) "finite " else "", min, max)
     if (finite && is.infinite(min) && is.infinite(max)) what <- "a finite number"
-    # A number out of range is shown as itself: "not a number" would say nothing of Inf.
-    if (is.numeric(x) && length(x) == 1L) {
-      dcf_abort("{.arg {arg}} must be {what}, not {x}.", class = "argument", call = call)
-    }
-    dcf_abort("{.arg {arg}} must be {what}, not {.obj_type_friendly {x}}.",
-              class = "argument", call = call)
+    dcf_abort("{.arg {arg}} must be {what}, not {what_was(x)}.", class = "argument", call = call)
   }
   invisible(x)
 }
@@ -49,7 +51,7 @@ check_number_or_word <- function(x, word, arg = rlang::caller_arg(x),
   if (identical(x, word) || (is.numeric(x) && length(x) == 1L && is.finite(x))) {
     return(invisible(x))
   }
-  dcf_abort("{.arg {arg}} must be a finite number or {.val {word}}, not {.obj_type_friendly {x}}.",
+  dcf_abort("{.arg {arg}} must be a finite number or {.val {word}}, not {what_was(x)}.",
             class = "argument", call = call)
 }
 
@@ -66,7 +68,7 @@ check_seed <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x == round(x) &&
     abs(x) <= .Machine$integer.max
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be `NULL` or a whole number, not {.obj_type_friendly {x}}.",
+    dcf_abort("{.arg {arg}} must be `NULL` or a whole number, not {what_was(x)}.",
               class = "seed", call = call)
   }
   invisible(x)

@@ -242,3 +242,18 @@ test_that("processes asking at once for a task without an open run share one new
   expect_identical(nrow(runs), 1L)
   expect_identical(dcf_status(runs$run_id, memory)$pending$iteration, 1L)
 })
+
+test_that("a tell or an abandon without its score or reason, or with bad details, is an argument error", {
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 4, memory = memory)
+  expect_error(dcf_tell(p, memory = memory), "is needed", class = "dcf_error_argument")
+  expect_error(dcf_abandon(p, memory = memory), "is needed", class = "dcf_error_argument")
+  expect_error(dcf_tell(p, score = Inf, memory = memory), "not Inf", class = "dcf_error_argument")
+  expect_error(dcf_tell(p$run_id, iteration = 0, score = 1, memory = memory), "not 0",
+               class = "dcf_error_argument")
+  # Details the memory can't store are recorded as their type, as an objective's are.
+  expect_warning(status <- dcf_tell(p, score = 1, details = list(f = function(x) x),
+                                    memory = memory), class = "dcf_warning_details")
+  expect_identical(status$evaluations, 1L)
+  expect_identical(memory_run_evaluations(memory, p$run_id)$details[[1]]$objective, list(f = "<closure>"))
+})

@@ -211,3 +211,12 @@ test_that("two processes resuming one live run: one finishes it, the other is re
   expect_identical(it2$iteration, 1:14)
   expect_equal(it2$score, it2$a + it2$b + it2$c)
 })
+
+test_that("an ask/tell run is not resumed: its pending point waits for the cell's tell", {
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 2, memory = memory)
+  # As after the asking process ended: no owner is alive, so only the proposals keep it.
+  expect_error(dcf_resume(p$run_id, ask_cell, memory = memory, stale_after = 0, force = TRUE),
+               "driven by ask/tell", class = "dcf_error_resume")
+  expect_identical(dcf_tell(p, score = ask_cell(p$parameters), memory = memory)$evaluations, 1L)
+})
