@@ -291,7 +291,12 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
 #' Its object stays in the semantic memory, since other tasks may share it. Reduced bounds
 #' of a group of tasks that includes it are kept too.
 #'
+#' A task with a run that a live process is still carrying out is not forgotten: that
+#' process would lose every evaluation it made, and stop at its next one.
+#'
 #' @inheritParams dcf_best_params
+#' @param force Forget the task even while a live process runs one of its runs (that run
+#'   then stops with `dcf_error_memory` at its next write).
 #' @returns A list with the numbers of `runs` and `evaluations` forgotten, invisibly.
 #' @family memory
 #' @export
@@ -302,11 +307,13 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
 #' run <- dcf:::memory_run_start(memory, info)
 #' dcf_forget(memory, "demo")
 #' dcf_memory_close(memory)
-dcf_forget <- function(memory, task) {
+dcf_forget <- function(memory, task, force = FALSE) {
   check_memory(memory)
   check_string(task)
+  check_flag(force)
   task_id <- memory_task_require(memory, task)$task_id
   counts <- memory_do(memory, transaction = TRUE, function() {
+    if (!force) check_task_runs_unowned(memory, task, task_id)
     runs <- memory_task_runs(memory, task_id)
     in_runs <- sql_in("run_id", length(runs))
     n_evaluations <- db_exec(memory, paste("DELETE FROM evaluations WHERE", in_runs),
@@ -322,4 +329,25 @@ dcf_forget <- function(memory, task) {
   dcf_inform(paste("Forgot task {.val {task}}: {counts$runs} run{?s},",
                    "{counts$evaluations} evaluation{?s}."))
   invisible(counts)
+}
+
+# A task whose run another live process is carrying out (see owner_gone_reason()) is not the
+# caller's to delete: dcf_error_run_busy, naming the owner. This process's own runs are its
+# own to forget: none of them is under way while it calls.
+check_task_runs_unowned <- function(memory, task, task_id, call = rlang::caller_env()) {
+  running <- db_get(memory, paste("SELECT run_id, host, pid, owner_started, heartbeat_at",
+                                  "FROM runs WHERE task_id = $1 AND status = 'running'"),
+                    list(task_id))
+  for (i in seq_len(nrow(running))) {
+    row <- running[i, , drop = FALSE]
+    own <- identical(row$host, memory_host()) && identical(as.integer(row$pid), Sys.getpid())
+    if (!own && is.na(owner_gone_reason(row, stale_after = 600))) {
+      dcf_abort(c("Task {.val {task}} has a run in progress: run {row$run_id}, by a live process ({owner_describe(row)}).",
+                  i = "Forget it once that run has ended, or with {.code force = TRUE}."),
+                class = "run_busy", run_id = row$run_id,
+                owner = list(host = row$host, pid = row$pid, heartbeat_at = row$heartbeat_at),
+                call = call)
+    }
+  }
+  invisible()
 }

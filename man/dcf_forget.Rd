@@ -4,12 +4,15 @@
 \alias{dcf_forget}
 \title{Forget a task}
 \usage{
-dcf_forget(memory, task)
+dcf_forget(memory, task, force = FALSE)
 }
 \arguments{
 \item{memory}{A memory opened by \code{\link[=dcf_memory]{dcf_memory()}}.}
 
 \item{task}{A task name.}
+
+\item{force}{Forget the task even while a live process runs one of its runs (that run
+then stops with \code{dcf_error_memory} at its next write).}
 }
 \value{
 A list with the numbers of \code{runs} and \code{evaluations} forgotten, invisibly.
@@ -19,6 +22,10 @@ Deletes everything the memory learnt about a task: its runs and their evaluation
 optimised parameter sets, the reduced bounds stored for the task, and the task itself.
 Its object stays in the semantic memory, since other tasks may share it. Reduced bounds
 of a group of tasks that includes it are kept too.
+}
+\details{
+A task with a run that a live process is still carrying out is not forgotten: that
+process would lose every evaluation it made, and stop at its next one.
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")
