@@ -35,9 +35,43 @@ transfer_frame <- function(ctx) {
 }
 
 record_evaluation <- function(ctx, ev) {
-  if (!is.null(ctx$memory)) memory_record_evaluation(ctx$memory, ctx$run_id, ev)
+  if (!is.null(ctx$memory)) record_held_evaluation(ctx$memory, ctx$run_id, ev)
   run_beat_hooks()
   invisible(ev)
+}
+
+# An evaluation is what the robot's time bought: when the memory can't be reached (a server
+# restarting, a network down for longer than a reconnection's few seconds), it is held and
+# its write retried for `getOption("dcf.memory.hold", 300)` seconds before the run stops.
+# A write whose commit got through before the connection broke is not written twice.
+record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.memory.hold", 300)) {
+  deadline <- Sys.time() + hold
+  wait <- 1
+  held <- FALSE
+  repeat {
+    lost <- tryCatch({
+      if (!held || !memory_do(memory, function() memory_evaluation_exists(memory, run_id, ev$iteration))) {
+        memory_record_evaluation(memory, run_id, ev)
+      }
+      NULL
+    }, dcf_error_memory_connect = function(e) e)
+    if (is.null(lost)) {
+      if (held) dcf_inform("The memory is back: evaluation {ev$iteration} of run {run_id} is recorded.")
+      return(invisible(run_id))
+    }
+    left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
+    if (left <= 0) {
+      dcf_abort(c("Evaluation {ev$iteration} of run {run_id} could not be recorded: the memory was out of reach for {hold} s.",
+                  i = "Raise {.code options(dcf.memory.hold)} to wait longer; {.fn dcf_resume} evaluates it again."),
+                class = "memory_connect", parent = lost)
+    }
+    if (!held) {
+      dcf_inform("The memory can't be reached: evaluation {ev$iteration} of run {run_id} is held, and written once it can (for up to {hold} s).")
+      held <- TRUE
+    }
+    Sys.sleep(min(wait, left))
+    wait <- min(2 * wait, 15)
+  }
 }
 
 record_run_finish <- function(ctx, result) {

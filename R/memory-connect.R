@@ -15,6 +15,12 @@
 #' takes from `PGPASSWORD` or `~/.pgpass`; extra `?key=value` pairs are passed to libpq
 #' (for instance `sslmode=require` or `options=-csearch_path%3Ddcf`).
 #'
+#' A lost connection (a server restarted, a network down) is reopened at once, with
+#' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
+#' while the memory stays out of reach is held by the run, which writes it once the memory
+#' is back, for up to `getOption("dcf.memory.hold", 300)` seconds, and only then stops (the
+#' run can be continued with [dcf_resume()]).
+#'
 #' @param url Where the memory is:
 #'   * `NULL` (default): the environment variable `DCF_MEMORY_URL` when it is set, otherwise
 #'     the SQLite file `memory.sqlite` under `tools::R_user_dir("dcf", "data")`;

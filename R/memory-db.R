@@ -102,12 +102,16 @@ memory_reconnect <- function(memory, e, call) {
     if (!is.null(con)) {
       try(DBI::dbDisconnect(memory$con), silent = TRUE)
       memory$con <- con
-      memory_configure(memory)
-      return(invisible(memory))
+      # A server still starting (or dropping connections) may refuse the session's settings.
+      configured <- tryCatch({
+        memory_configure(memory)
+        TRUE
+      }, error = function(e) FALSE)
+      if (configured) return(invisible(memory))
     }
   }
   dcf_abort(c("Lost the connection to the memory at {.val {where}}.",
               x = "Couldn't reconnect after {tries} tr{?y/ies}.",
-              i = "Nothing half-written was kept; a run left {.val running} can be resumed."),
+              i = "Nothing half-written was kept; the run can be continued with {.fn dcf_resume}."),
             class = "memory_connect", parent = e, call = call)
 }

@@ -34,6 +34,12 @@ SQLite memories use write-ahead logging and wait up to \code{getOption("dcf.memo
 once; use PostgreSQL for more. A PostgreSQL URL may leave out the password, which libpq then
 takes from \code{PGPASSWORD} or \verb{~/.pgpass}; extra \code{?key=value} pairs are passed to libpq
 (for instance \code{sslmode=require} or \verb{options=-csearch_path\%3Ddcf}).
+
+A lost connection (a server restarted, a network down) is reopened at once, with
+\code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends
+while the memory stays out of reach is held by the run, which writes it once the memory
+is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds, and only then stops (the
+run can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

@@ -266,3 +266,61 @@ test_memory("a run's objective and notes are stored at its start, notes again at
   expect_null(memory_run_info(memory, plain)$objective)
   expect_error(memory_run_start(memory, test_run_info(notes = 1)), class = "dcf_error_argument")
 })
+
+test_that("an evaluation that ends while the memory is out of reach is held, and written once it is back", {
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  admin <- local_memory(url)
+  database <- DBI::dbQuoteIdentifier(admin$con,
+                                     DBI::dbGetQuery(admin$con, "SELECT current_database() AS d")$d)
+  # A database that takes no new connection (its owner's existing ones go on) stands for a
+  # server that is down: the run's connection is cut and every reconnection refused.
+  limit <- function(con, n) DBI::dbExecute(con, paste("ALTER DATABASE", database, "CONNECTION LIMIT", n))
+  withr::defer(limit(admin$con, -1))
+  cut_off <- function() {
+    limit(admin$con, 0)
+    pid <- DBI::dbGetQuery(memory$con, "SELECT pg_backend_pid() AS pid")$pid
+    DBI::dbGetQuery(admin$con, "SELECT pg_terminate_backend($1)", params = list(pid))
+  }
+  run <- memory_run_start(memory, test_run_info())
+  withr::local_options(dcf.memory.reconnect = 1L)
+
+  # Out of reach for longer than the hold: the run stops, classed, and says how to go on.
+  cut_off()
+  withr::with_options(list(dcf.memory.hold = 2), {
+    expect_message(err <- expect_error(record_held_evaluation(memory, run, test_evaluation(1)),
+                                       "out of reach for 2 s", class = "dcf_error_memory_connect"),
+                   "is held")
+  })
+  expect_match(conditionMessage(err), "dcf_resume")
+
+  # Back within the hold: the evaluation is written, once. Another process, connected
+  # before the cut, lifts the limit 4 s after it.
+  limit(admin$con, -1)
+  ready <- withr::local_tempfile()
+  opener <- callr::r_bg(function(pkg, url, database, ready) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    con <- dcf:::memory_connect(dcf:::memory_parse_url(url))
+    writeLines("connected", ready)
+    cut <- function() {
+      DBI::dbGetQuery(con, paste("SELECT datconnlimit AS n FROM pg_database",
+                                 "WHERE datname = current_database()"))$n == 0
+    }
+    while (!cut()) Sys.sleep(0.1)
+    Sys.sleep(4)
+    DBI::dbExecute(con, paste("ALTER DATABASE", database, "CONNECTION LIMIT -1"))
+  }, list(pkg = dcf_source_path(), url = url, database = as.character(database), ready = ready))
+  withr::defer(opener$kill())
+  dcf_runs(memory) # reconnects
+  deadline <- Sys.time() + 60
+  while (opener$is_alive() && !file.exists(ready) && Sys.time() < deadline) Sys.sleep(0.2)
+  expect_true(file.exists(ready))
+  cut_off()
+  expect_message(expect_message(record_held_evaluation(memory, run, test_evaluation(1)), "is held"),
+                 "memory is back")
+  expect_identical(memory_run_evaluations(admin, run)$iteration, 1L)
+})
