@@ -52,12 +52,20 @@
 #' R process; parallel workers of [dcf_experiment()] each have their own), reached through
 #' reticulate. When the objective is created, the worker reads, checks and decomposes the
 #' mesh: a file that can't be read, has no faces, is not a closed surface (beyond a few
-#' open edges), or makes the convex decomposition crash is an error of class
-#' `dcf_error_mesh`, before anything is evaluated. During a run, a simulation that crashes
-#' (the worker dies, e.g. of a segmentation fault), runs past `timeout` or raises a Python
-#' error is a failed evaluation of class `dcf_error_evaluation` whose `details$failure` is
-#' `"crash"`, `"timeout"` or `"error"`: [dcf_optimize()] records it and goes on (see its
-#' `on_error`), and the next evaluation starts a new worker if the old one died.
+#' open edges), is, once scaled, larger than the largest bin holds (0.36 m) or too small
+#' for the camera's height map (under four of its cells, 8 mm by default), or makes the
+#' convex decomposition crash is an error of class `dcf_error_mesh`, before anything is
+#' evaluated. Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
+#' way, some the other) are turned outward over each closed piece of the mesh, a message
+#' (class `dcf_message`) says so, and the part is simulated as the correctly wound one.
+#' When `scale = "auto"` reads the file in millimetres or rescales it, a message gives the
+#' file's extent, the scale and the simulated size. These messages come once per session
+#' and file.
+#' During a run, a simulation that crashes (the worker dies, e.g. of a segmentation fault),
+#' runs past `timeout` or raises a Python error is a failed evaluation of class
+#' `dcf_error_evaluation` whose `details$failure` is `"crash"`, `"timeout"` or `"error"`:
+#' [dcf_optimize()] records it and goes on (see its `on_error`), and the next evaluation
+#' starts a new worker if the old one died.
 #'
 #' @param object The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
 #'   of an object of the package's library (`inst/extdata/objects/<name>.obj`).
@@ -87,7 +95,8 @@
 #'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
 #'   signals an error whose field `details` holds `seed`, `stream`, `failure` and `message`.
 #'   [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker found in the mesh: scale, extent,
-#'   mass, number of convex hulls), `seed` and `crn`.
+#'   mass, number of convex hulls, `scale_rule`, `file_extent` and `repairs`, the faces it
+#'   turned), `seed` and `crn`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -116,6 +125,7 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
   if (!is.null(timeout)) check_number(timeout, min = 0)
   fidelity <- check_fidelity(list(...))
   part <- grasp_check_part(path, scale, cache_dir, fidelity, timeout = timeout %||% 600)
+  grasp_inform_part(part, path)
   own_seed <- if (is.null(seed)) draw_seed() else as.integer(seed)
   state <- new.env(parent = emptyenv())
   state$calls <- 0L
@@ -176,6 +186,43 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
               class = "mesh", call = call)
   }
   res$value$part
+}
+
+# What the worker did to the user's file that the user should know, once per session and
+# prepared file: faces it turned outward, and the units or the size that `scale = "auto"`
+# chose (a part in metres is simulated as written, which needs no word).
+grasp_inform_part <- function(part, path) {
+  if (is.null(part$scale_rule)) return(invisible())
+  name <- basename(path)
+  key <- paste(part$clean, part$scale)
+  for (repair in unlist(part$repairs)) {
+    dcf_inform(c("Repaired the faces of {.file {name}} for the simulation.", i = "{repair}."),
+               .frequency = "once", .frequency_id = paste("dcf_grasp_repair", key))
+  }
+  if (part$scale_rule %in% c("millimetres", "rescaled")) grasp_inform_scale(part, name, key)
+  invisible()
+}
+
+# The file's extent, the scale chosen and the simulated size of a part whose units
+# `scale = "auto"` read as millimetres, or that it rescaled.
+grasp_inform_scale <- function(part, name, key) {
+  size <- function(x) paste(vapply(signif(x, 3), format, ""), collapse = " x ")
+  file_extent <- unlist(part$file_extent)
+  extent <- size(file_extent)
+  simulated <- size(1000 * unlist(part$extent))
+  scale <- format(signif(part$scale, 3))
+  message <- if (identical(part$scale_rule, "millimetres")) {
+    c(paste("Read {.file {name}} in millimetres ({.code scale = \"auto\"}): its extent",
+            "{extent} is simulated as {simulated} mm (scale {scale})."),
+      # 10 to 40 file units also make a plausible part in centimetres.
+      i = if (max(file_extent) <= 40) "If the file is in centimetres, give {.code scale = 0.01}.")
+  } else {
+    c(paste("Rescaled {.file {name}} to 8 cm ({.code scale = \"auto\"}): its extent {extent}",
+            "is neither metres (0.01 to 0.4) nor millimetres (10 to 400); it is simulated as",
+            "{simulated} mm (scale {scale})."),
+      i = "Give {.arg scale} (the factor from the file's units to metres) to keep its size.")
+  }
+  dcf_inform(message, .frequency = "once", .frequency_id = paste("dcf_grasp_scale", key))
 }
 
 # One evaluation in the worker, its outcome as a score with details; a failure is a classed

@@ -9,7 +9,8 @@
 #' Uses Python with numpy (not torch).
 #'
 #' @param file Path to a mesh file: OBJ, STL (binary or ASCII) or PLY.
-#' @param n Number of points; PointNet in dcf works with 1024.
+#' @param n Number of points; PointNet in dcf works with 1024. At least 2 when
+#'   `normalize` is `TRUE`.
 #' @param seed Seed of the sampling. `NULL` draws one from R's random stream; the seed
 #'   used is returned as the attribute `"seed"`, so the sample can be replayed.
 #' @param normalize Centre the cloud on its mean and scale it into the unit sphere
@@ -27,6 +28,7 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   check_count(n, min = 1)
   check_seed(seed)
   check_flag(normalize)
+  check_normalizable_count(n, normalize)
   if (!file.exists(file)) {
     dcf_abort("Mesh file {.file {file}} does not exist.", class = "argument")
   }
@@ -46,6 +48,16 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   pts <- as_point_matrix(pts)
   attr(pts, "seed") <- as.integer(seed)
   pts
+}
+
+# One point can't be scaled into the unit sphere: a bad `n`, not a bad mesh.
+check_normalizable_count <- function(n, normalize, call = rlang::caller_env()) {
+  if (normalize && n < 2) {
+    dcf_abort(c("{.arg n} must be at least 2 when {.arg normalize} is `TRUE`, not {n}.",
+                i = "A single point can't be scaled into the unit sphere."),
+              class = "argument", call = call)
+  }
+  invisible(n)
 }
 
 #' Normalise a point cloud

@@ -9,7 +9,8 @@ dcf_sample_mesh(file, n = 1024, seed = NULL, normalize = TRUE)
 \arguments{
 \item{file}{Path to a mesh file: OBJ, STL (binary or ASCII) or PLY.}
 
-\item{n}{Number of points; PointNet in dcf works with 1024.}
+\item{n}{Number of points; PointNet in dcf works with 1024. At least 2 when
+\code{normalize} is \code{TRUE}.}
 
 \item{seed}{Seed of the sampling. \code{NULL} draws one from R's random stream; the seed
 used is returned as the attribute \code{"seed"}, so the sample can be replayed.}

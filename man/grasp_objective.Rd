@@ -53,7 +53,8 @@ a list with \code{seed} (the heap's), \code{stream} (its stream seed and number)
 \code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
 signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{failure} and \code{message}.
 \code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker found in the mesh: scale, extent,
-mass, number of convex hulls), \code{seed} and \code{crn}.
+mass, number of convex hulls, \code{scale_rule}, \code{file_extent} and \code{repairs}, the faces it
+turned), \code{seed} and \code{crn}.
 }
 \description{
 Returns the function that the optimiser tunes the grasp planner with: it takes the nine
@@ -107,12 +108,20 @@ The simulation runs in a worker process that dcf starts on first use and reuses 
 R process; parallel workers of \code{\link[=dcf_experiment]{dcf_experiment()}} each have their own), reached through
 reticulate. When the objective is created, the worker reads, checks and decomposes the
 mesh: a file that can't be read, has no faces, is not a closed surface (beyond a few
-open edges), or makes the convex decomposition crash is an error of class
-\code{dcf_error_mesh}, before anything is evaluated. During a run, a simulation that crashes
-(the worker dies, e.g. of a segmentation fault), runs past \code{timeout} or raises a Python
-error is a failed evaluation of class \code{dcf_error_evaluation} whose \code{details$failure} is
-\code{"crash"}, \code{"timeout"} or \code{"error"}: \code{\link[=dcf_optimize]{dcf_optimize()}} records it and goes on (see its
-\code{on_error}), and the next evaluation starts a new worker if the old one died.
+open edges), is, once scaled, larger than the largest bin holds (0.36 m) or too small
+for the camera's height map (under four of its cells, 8 mm by default), or makes the
+convex decomposition crash is an error of class \code{dcf_error_mesh}, before anything is
+evaluated. Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
+way, some the other) are turned outward over each closed piece of the mesh, a message
+(class \code{dcf_message}) says so, and the part is simulated as the correctly wound one.
+When \code{scale = "auto"} reads the file in millimetres or rescales it, a message gives the
+file's extent, the scale and the simulated size. These messages come once per session
+and file.
+During a run, a simulation that crashes (the worker dies, e.g. of a segmentation fault),
+runs past \code{timeout} or raises a Python error is a failed evaluation of class
+\code{dcf_error_evaluation} whose \code{details$failure} is \code{"crash"}, \code{"timeout"} or \code{"error"}:
+\code{\link[=dcf_optimize]{dcf_optimize()}} records it and goes on (see its \code{on_error}), and the next evaluation
+starts a new worker if the old one died.
 }
 
 \examples{

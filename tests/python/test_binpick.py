@@ -43,6 +43,28 @@ def test_units_of_meshes_are_guessed(tmp_path):
     assert binpick.mesh_scale(v, scale=0.5) == 0.5
 
 
+def test_how_the_scale_was_chosen_is_known():
+    v, f = meshes.box(0.06, 0.035, 0.025)
+    assert binpick.scale_rule(v) == (1.0, "metres")
+    assert binpick.scale_rule(v * 1000) == (1e-3, "millimetres")
+    assert binpick.scale_rule(v * 10000) == (pytest.approx(0.08 / 600), "rescaled")
+    assert binpick.scale_rule(v, scale=0.5) == (0.5, "given")
+
+
+def test_parts_the_cell_cannot_hold_or_see_are_problems():
+    assert binpick.size_problem((0.06, 0.035, 0.025), {}) is None
+    assert binpick.size_problem((0.36, 0.2, 0.1), {}) is None
+    large = binpick.size_problem((0.5, 0.3, 0.2), {})
+    assert "too large" in large and "500 x 300 x 200 mm" in large and "360 mm" in large
+    small = binpick.size_problem((0.006, 0.004, 0.002), {})
+    assert "too small" in small and "6 x 4 x 2 mm" in small
+    # The height map's cell (no finer than a pixel on the floor) follows the fidelity: a finer
+    # one sees smaller parts.
+    assert "1.89 mm" in binpick.size_problem((0.006, 0.004, 0.002), {"cell": 0.001})
+    assert binpick.size_problem((0.006, 0.004, 0.002), {"cell": 0.001, "image_size": 400}) \
+        is None
+
+
 def test_mass_properties_of_a_closed_mesh():
     v, f = meshes.box(0.02, 0.03, 0.04)
     volume, centroid = binpick.mesh_mass_properties(v + [0.1, 0, 0], f)
@@ -181,6 +203,25 @@ def test_a_part_is_prepared_from_a_clean_copy(pybullet, tmp_path):
     bv, bf = meshes.box(0.06, 0.04, 0.02)
     meshes.write_obj(open_box, bv, bf[2:])
     assert "not a closed surface" in binpick.check_part(str(open_box))["problem"]
+
+
+def test_an_inside_out_part_is_simulated_as_the_outward_one(pybullet, tmp_path):
+    v, f = meshes.box(0.06, 0.035, 0.025)
+    good = meshes.write_obj(tmp_path / "good.obj", v, f)
+    bad = meshes.write_obj(tmp_path / "inside_out.obj", v, f[:, ::-1])
+    cache = str(tmp_path / "cache")
+    a, b = binpick.prepare(good, cache_dir=cache), binpick.prepare(bad, cache_dir=cache)
+    assert a.repairs == () and "inside out" in b.repairs[0]
+    assert (b.clean, b.mass, b.com, b.extent) == (a.clean, a.mass, a.com, a.extent)
+    scores = [binpick.evaluate(p, GOOD, trials=2, seed=4, cache_dir=cache, heap_size=3)["score"]
+              for p in (good, bad)]
+    assert scores[0] == scores[1]
+
+
+def test_a_part_too_small_to_see_fails_its_check(pybullet, tmp_path):
+    path = meshes.write_obj(tmp_path / "speck.obj", *meshes.box(0.001, 0.0006, 0.0004))
+    checked = binpick.check_part(path, scale=1, cache_dir=str(tmp_path / "cache"))
+    assert "too small" in checked["problem"] and checked["part"]["scale"] == 1.0
 
 
 def test_has_pybullet(pybullet):

@@ -3,6 +3,7 @@ with quads, an n-gon, v/vt/vn and negative indices, several objects and unwelded
 binary and ASCII STL (a binary one whose header starts with 'solid'); ASCII and binary PLY."""
 
 import struct
+import warnings
 
 import numpy as np
 import pytest
@@ -174,3 +175,180 @@ def test_written_obj_reads_back_exactly(tmp_path):
     v2, f2 = mesh.read_mesh(path)
     np.testing.assert_array_equal(f2, f)
     np.testing.assert_allclose(v2, v, atol=1e-9)
+
+
+# -- files as some tools write them: a byte-order mark, padded or ambiguous STL, PLY types ----
+
+BOM = b"\xef\xbb\xbf"
+
+
+def obj_text(v, f):
+    return "".join("v %.6f %.6f %.6f\n" % tuple(p) for p in v) + \
+        "".join("f %d %d %d\n" % tuple(t + 1) for t in f)
+
+
+def test_a_byte_order_mark_is_ignored(tmp_path):
+    v, f = BOX
+    # An unused vertex at the end: were the first one dropped, every face would shift by one.
+    (tmp_path / "bom.obj").write_bytes(BOM + (obj_text(v, f) + "v 1 1 1\n").encode())
+    got_v, got_f = mesh.read_mesh(str(tmp_path / "bom.obj"))
+    np.testing.assert_array_equal(got_f, f)
+    np.testing.assert_allclose(got_v, v, atol=1e-9)
+    stl = write_stl_ascii(tmp_path / "bom.stl", v, f)
+    with open(stl, "rb") as fh:
+        data = fh.read()
+    (tmp_path / "bom.stl").write_bytes(BOM + data)
+    assert mesh.read_mesh(stl)[1].shape == (12, 3)
+    ply = write_ply(tmp_path / "bom.ply", corners(), QUADS, binary=True)
+    with open(ply, "rb") as fh:
+        data = fh.read()
+    (tmp_path / "bom.ply").write_bytes(BOM + data)
+    assert mesh.read_mesh(ply)[1].shape == (12, 3)
+
+
+def test_binary_stl_with_trailing_bytes_is_binary(tmp_path):
+    v, f = BOX
+    for header in (b"solid but binary", b"binary"):
+        path = write_stl_binary(tmp_path / "pad.stl", v, f, header=header)
+        with open(path, "ab") as fh:
+            fh.write(b"\0\0")
+        got_v, got_f = mesh.read_mesh(path)
+        assert got_f.shape == (12, 3) and box_volume(got_v, got_f) == pytest.approx(
+            0.06 * 0.04 * 0.02, rel=1e-5)
+    path = write_stl_binary(tmp_path / "count0.stl", v, f)
+    with open(path, "r+b") as fh:
+        fh.seek(80)
+        fh.write(struct.pack("<I", 0))
+    with pytest.raises(mesh.MeshError, match="counts 0 triangles, yet 600 bytes follow"):
+        mesh.read_mesh(path)
+
+
+def ply_ascii(path, vertex_props, face_props, vertex_rows, face_rows):
+    head = ["ply", "format ascii 1.0", "element vertex %d" % len(vertex_rows)]
+    head += ["property %s" % p for p in vertex_props]
+    head += ["element face %d" % len(face_rows)] + ["property %s" % p for p in face_props]
+    body = [" ".join(map(str, r)) for r in list(vertex_rows) + list(face_rows)]
+    path.write_text("\n".join(head + ["end_header"] + body) + "\n")
+    return str(path)
+
+
+def test_ascii_ply_lists_and_64_bit_types_are_read_as_declared(tmp_path):
+    # MeshLab writes texture coordinates as a float list per face; some tools int64 columns.
+    verts = [list(p) + [2 ** 40] for p in corners()]
+    faces = []
+    for q in QUADS:
+        faces.append([4] + list(q) + [8] + [0.1, 0.25] * 4 + [7])
+    path = ply_ascii(tmp_path / "tex.ply",
+                     ["float x", "float y", "float z", "uint64 stamp"],
+                     ["list uchar int vertex_indices", "list uchar float texcoord",
+                      "int64 id"], verts, faces)
+    v, f = mesh.read_mesh(path)
+    assert v.shape == (8, 3) and f.shape == (12, 3)
+    assert box_volume(v, f) == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)
+
+
+def test_ply_reading_failures_are_mesh_errors(tmp_path):
+    path = ply_ascii(tmp_path / "odd.ply", ["float x", "float y", "float z", "quad w"],
+                     ["list uchar int vertex_indices"], [[0, 0, 0, 1]], [[3, 0, 0, 0]])
+    with pytest.raises(mesh.MeshError, match="unknown PLY property type 'quad'"):
+        mesh.read_mesh(path)
+    path = ply_ascii(tmp_path / "short.ply", ["float x", "float y", "float z"],
+                     ["list uchar int vertex_indices"], [[0, 0, 0]] * 3, [[3, 0, 1]])
+    with pytest.raises(mesh.MeshError, match="end inside the face element"):
+        mesh.read_mesh(path)
+
+
+def test_absurd_coordinates_are_a_clear_error_without_warnings(tmp_path):
+    v, f = BOX
+    (tmp_path / "huge.obj").write_text(obj_text(v * 1e160, f))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(mesh.MeshError, match="coordinates as large as"):
+            mesh.read_mesh(str(tmp_path / "huge.obj"))
+    # Far from the origin is not absurd.
+    (tmp_path / "far.obj").write_text(obj_text(v + 1e8, f))
+    assert mesh.read_mesh(str(tmp_path / "far.obj"))[1].shape == (12, 3)
+
+
+# -- orientation ----------------------------------------------------------------------------
+
+def mass_properties(v, f):
+    from dcf import binpick
+    return binpick.mesh_mass_properties(v, f)
+
+
+def wound(kind, f):
+    f = f.copy()
+    if kind == "inside out":
+        return f[:, ::-1].copy()
+    if kind == "checkerboard":
+        f[::2] = f[::2, ::-1]
+    elif kind == "one face":
+        f[5] = f[5, ::-1]
+    elif kind == "first face":  # the face orientation spreads from
+        f[0] = f[0, ::-1]
+    return f
+
+
+@pytest.mark.parametrize("kind", ["inside out", "checkerboard", "one face", "first face"])
+def test_faces_are_turned_outward_over_each_closed_piece(tmp_path, kind):
+    v, f = meshes.l_bracket(0.08, 0.08, 0.01, 0.03)
+    v = v + [0.01, -0.02, 0.03]
+    good_v, good_f = mesh.read_mesh(meshes.write_obj(tmp_path / "good.obj", v, f))
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "bad.obj", v, wound(kind, f)),
+                                  repairs)
+    assert mesh.check_mesh(got_v, got_f) is None
+    volume, com = mass_properties(got_v, got_f)
+    good_volume, good_com = mass_properties(good_v, good_f)
+    assert volume == pytest.approx(good_volume, rel=1e-12)
+    np.testing.assert_allclose(com, good_com, atol=1e-12)
+    assert mesh._signed_volumes(got_v, got_f).sum() > 0
+    assert len(repairs) == 1
+    if kind == "inside out":
+        np.testing.assert_array_equal(got_f, good_f)  # the very mesh: the same clean file
+        assert "inside out" in repairs[0]
+    else:
+        assert "inconsistently" in repairs[0]
+
+
+def test_a_well_wound_mesh_comes_back_as_it_was():
+    for v, f in (BOX, meshes.tube(0.03, 0.024, 0.03), meshes.cylinder(0.02, 0.05)):
+        got, repairs = mesh.orient(v, f)
+        assert got is f or np.array_equal(got, f)
+        assert repairs == []
+
+
+def box_at(size, centre, offset=0):
+    v, f = meshes.box(*size)
+    return v + centre, f + offset
+
+
+def test_a_cavity_stays_inward_and_crossing_pieces_outward():
+    # A hollow box: an inner shell wound inward is a cavity, not a part to turn over.
+    ov, of = box_at((0.06, 0.04, 0.04), (0, 0, 0))
+    iv, i_f = box_at((0.02, 0.02, 0.02), (0.01, 0, 0), offset=len(ov))
+    v, f = np.vstack([ov, iv]), np.vstack([of, i_f[:, ::-1]])
+    got, repairs = mesh.orient(v, f)
+    assert repairs == [] and np.array_equal(got, f)
+    assert mass_properties(v, got)[0] == pytest.approx(0.06 * 0.04 * 0.04 - 0.02 ** 3)
+    # Inside out as a whole, both shells are turned back.
+    got, repairs = mesh.orient(v, f[:, ::-1])
+    np.testing.assert_array_equal(got, f)
+    assert "in 2 of its 2 closed pieces" in repairs[0]
+    # A hammer: head and handle cross each other; each is outward, one comes inverted.
+    hv, hf = box_at((0.03, 0.1, 0.03), (0, 0, 0))
+    sv, sf = box_at((0.2, 0.015, 0.015), (0.09, 0, 0), offset=len(hv))
+    v, f = np.vstack([hv, sv]), np.vstack([hf, sf])
+    assert mesh.orient(v, f)[1] == []
+    got, repairs = mesh.orient(v, np.vstack([hf, sf[:, ::-1]]))
+    np.testing.assert_array_equal(got, f)
+    assert "in 1 of its 2 closed pieces" in repairs[0]
+
+
+def test_open_surfaces_keep_their_winding():
+    v, f = BOX
+    opened = wound("checkerboard", f)[2:]
+    got, repairs = mesh.orient(v, opened)
+    assert repairs == [] and np.array_equal(got, opened)
+    assert "not a closed surface" in mesh.check_mesh(v, got)

@@ -1,15 +1,48 @@
 # Fixtures for the bin-picking tests: a part written as an OBJ file, and a skip that
 # probes pybullet for real and turns into a failure where CI promises pybullet.
 
-local_box_obj <- function(sx = 0.06, sy = 0.035, sz = 0.025, env = parent.frame()) {
+# `inside_out`: every face wound inward, as a mirrored CAD body comes.
+local_box_obj <- function(sx = 0.06, sy = 0.035, sz = 0.025, inside_out = FALSE,
+                          env = parent.frame()) {
   path <- withr::local_tempfile(fileext = ".obj", .local_envir = env)
   x <- c(-1, 1, 1, -1, -1, 1, 1, -1) * sx / 2
   y <- c(-1, -1, 1, 1, -1, -1, 1, 1) * sy / 2
   z <- c(-1, -1, -1, -1, 1, 1, 1, 1) * sz / 2
   faces <- c("1 3 2", "1 4 3", "5 6 7", "5 7 8", "1 2 6", "1 6 5",
              "2 3 7", "2 7 6", "3 4 8", "3 8 7", "4 1 5", "4 5 8")
+  if (inside_out) {
+    faces <- vapply(strsplit(faces, " "), function(t) paste(rev(t), collapse = " "), "")
+  }
   writeLines(c(sprintf("v %.4f %.4f %.4f", x, y, z), paste("f", faces)), path)
   path
+}
+
+# A worker whose check_part answers `part` (what binpick.check_part returns for a prepared
+# part): a module written for the test, so the R side of grasp_objective() (messages, errors)
+# is tested without pybullet.
+local_checked_part <- function(part, problem = NULL, env = parent.frame()) {
+  skip_if_no_python_numpy()
+  dir <- withr::local_tempdir(.local_envir = env)
+  part$clean <- file.path(dir, "clean.obj")  # the key of "once per session" messages
+  answer <- list(pybullet = TRUE, part = part, problem = problem)
+  json <- jsonlite::toJSON(answer, auto_unbox = TRUE, null = "null", digits = NA)
+  writeLines(c("import json", "", "def has_pybullet():", "    return True", "",
+               "def check_part(path, scale='auto', cache_dir=None, **settings):",
+               sprintf("    return json.loads(%s)", encodeString(json, quote = "'"))),
+             file.path(dir, "dcf_checked_part.py"))
+  withr::local_options(dcf.grasp_worker_module = c(module = "dcf_checked_part", path = dir),
+                       .local_envir = env)
+  grasp_worker_stop()
+  withr::defer(grasp_worker_stop(), envir = env)
+  invisible(part)
+}
+
+# A prepared part as binpick.check_part describes it (metres; file units in `file_extent`).
+checked_part <- function(scale_rule = "metres", scale = 1, file_extent = c(0.06, 0.035, 0.025),
+                         repairs = character()) {
+  list(source = "part.obj", scale = scale, scale_rule = scale_rule,
+       extent = as.list(scale * file_extent), file_extent = as.list(file_extent),
+       repairs = as.list(repairs), mass = 0.03675, com = list(0, 0, 0), n_hulls = 1L)
 }
 
 skip_if_no_pybullet <- function() {

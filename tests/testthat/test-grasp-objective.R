@@ -113,10 +113,69 @@ test_that("a real part file is checked and decomposed before any evaluation", {
                "f 1/1/1 4/2/1 3/3/1 2/1/1", "f 5/1/1 6/2/1 7/3/1 8/1/1",
                "f -8/1 -7/2 -3/3 -4/1", "f 2//1 3//1 7//1 6//1", "f 3 4 8 7", "f 4 1 5 8"),
              obj)
-  f <- grasp_objective(obj, trials = 1, seed = 1, heap_size = 2)
+  expect_message(f <- grasp_objective(obj, trials = 1, seed = 1, heap_size = 2),
+                 class = "dcf_message", "in millimetres")
   part <- attr(f, "part")
   expect_equal(part$scale, 1e-3)
   expect_equal(unlist(part$extent), c(0.06, 0.035, 0.025), tolerance = 1e-9)
   expect_gte(part$n_hulls, 1L)
   expect_true(is.finite(f(good_grasp_params())))
+})
+
+test_that("a part in millimetres or rescaled by scale = \"auto\" is reported once", {
+  local_checked_part(checked_part("millimetres", 1e-3, c(60, 35, 25)))
+  obj <- local_box_obj()
+  expect_message(grasp_objective(obj), class = "dcf_message",
+                 "in millimetres.*60 x 35 x 25 is simulated as 60 x 35 x 25 mm \\(scale 0.001\\)")
+  expect_no_message(grasp_objective(obj))
+})
+
+test_that("an extent of 10 to 40 read as millimetres may be centimetres: the message says", {
+  local_checked_part(checked_part("millimetres", 1e-3, c(15, 7.5, 6)))
+  expect_message(grasp_objective(local_box_obj()), class = "dcf_message",
+                 "in centimetres, give `scale = 0.01`")
+})
+
+test_that("a rescaled part's message gives the file's extent, the scale and the size", {
+  local_checked_part(checked_part("rescaled", 0.08 / 600, c(600, 300, 240)))
+  msg <- expect_message(grasp_objective(local_box_obj()), class = "dcf_message")
+  expect_match(conditionMessage(msg), "Rescaled")
+  expect_match(conditionMessage(msg), "600 x 300 x 240")
+  expect_match(conditionMessage(msg), "80 x 40 x 32 mm \\(scale 0.000133\\)")
+})
+
+test_that("a part in metres, or at a given scale, needs no word", {
+  local_checked_part(checked_part("metres"))
+  expect_no_message(grasp_objective(local_box_obj()))
+})
+
+test_that("turned faces are reported, and the messages obey dcf.verbose", {
+  local_checked_part(checked_part(repairs = "Its faces were wound inward (inside out)"))
+  withr::with_options(list(dcf.verbose = FALSE),
+                      expect_no_message(grasp_objective(local_box_obj())))
+  expect_message(grasp_objective(local_box_obj()), class = "dcf_message",
+                 "Repaired the faces")
+})
+
+test_that("a part the cell can't hold or see is a mesh error with its size", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  expect_error(grasp_objective(local_box_obj(0.001, 0.0006, 0.0004), scale = 1),
+               class = "dcf_error_mesh", "1 x 0.6 x 0.4 mm.*too small")
+  expect_error(grasp_objective(local_box_obj(0.5, 0.3, 0.2), scale = 1),
+               class = "dcf_error_mesh", "500 x 300 x 200 mm.*too large")
+})
+
+test_that("an inside-out part is turned outward and simulated as the outward one", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  good <- grasp_objective(local_box_obj(), trials = 2, seed = 3, heap_size = 3)
+  expect_message(bad <- grasp_objective(local_box_obj(inside_out = TRUE), trials = 2,
+                                        seed = 3, heap_size = 3),
+                 class = "dcf_message", "wound inward")
+  expect_equal(attr(bad, "part")[c("clean", "mass", "com", "extent")],
+               attr(good, "part")[c("clean", "mass", "com", "extent")])
+  expect_length(attr(good, "part")$repairs, 0L)
+  x <- good_grasp_params()
+  expect_equal(as.numeric(bad(x, seed = 11)), as.numeric(good(x, seed = 11)))
 })

@@ -111,3 +111,21 @@ test_that("dcf_library() lists the 16 objects of the paper's pairing", {
                  m1109 = "hammer_t", m1110 = "hammer_t", m1111 = "hammer_t",
                  m784 = "m782", coke = "bathDet"))
 })
+
+test_that("dcf_sample_mesh() needs two points to normalise, checked before Python", {
+  obj <- local_box_obj()
+  expect_error(dcf_sample_mesh(obj, n = 1), class = "dcf_error_argument", "at least 2")
+  expect_error(dcf_sample_mesh(obj, n = 0), class = "dcf_error_argument")
+  skip_if_no_python_numpy()
+  expect_equal(dim(dcf_sample_mesh(obj, n = 1, seed = 1, normalize = FALSE)), c(1L, 3L))
+})
+
+test_that("absurd coordinates are a mesh error that says so", {
+  skip_if_no_python_numpy()
+  huge <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(sprintf("v %g %g %g", 1e160 * c(0, 1, 0, 0), 1e160 * c(0, 0, 1, 0),
+                       1e160 * c(0, 0, 0, 1)), "f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"),
+             huge)
+  err <- expect_error(dcf_sample_mesh(huge, n = 10, seed = 1), class = "dcf_error_mesh")
+  expect_match(conditionMessage(err$parent), "coordinates as large as")
+})

@@ -41,7 +41,8 @@ convex decomposition (pybullet's V-HACD), computed once per file and cached in `
 (default: ``$DCF_CACHE_DIR``, else ``$XDG_CACHE_HOME/dcf``, else ``~/.cache/dcf``); the original
 mesh is the visual shape. ``scale="auto"`` reads the mesh in metres when its largest extent is
 between 1 cm and 40 cm, in millimetres when it is between 10 and 400, and otherwise rescales it
-to a largest extent of 8 cm.
+to a largest extent of 8 cm. ``check_part`` refuses a part that, scaled, is larger than the
+largest bin holds (0.36 m) or spans under a few cells of the planner's height map.
 """
 
 import contextlib
@@ -102,11 +103,19 @@ class Layout:
     park: tuple
 
 
+# The bin is 2.5 times the part's largest extent, at most BIN_LARGEST: larger parts would not
+# make a heap in it (``size_problem``).
+BIN_PER_EXTENT = 2.5
+BIN_LARGEST = 0.90
+# The planner finds graspable regions on its height map: a part must span a few of its cells.
+PART_CELLS = 4
+
+
 def layout_for(extent):
     """The layout for a part whose largest extent is ``extent`` metres: a 0.30 m bin and a
     0.18 m drop box for parts up to 12 cm, larger ones for larger parts (2.5 and 1.5 times
     the extent, at most 0.9 and 0.54 m)."""
-    bin_inner = float(np.clip(2.5 * extent, 0.30, 0.90))
+    bin_inner = float(np.clip(BIN_PER_EXTENT * extent, 0.30, BIN_LARGEST))
     box_inner = float(np.clip(1.5 * extent, 0.18, 0.54))
     camera_height = (bin_inner / 2 + 0.02) / math.tan(math.radians(CAMERA_FOV / 2))
     return Layout(
@@ -146,14 +155,47 @@ def fidelity(**settings):
 
 def mesh_scale(vertices, scale="auto"):
     """The factor turning the file's units into metres (see the module docs)."""
+    return scale_rule(vertices, scale)[0]
+
+
+def scale_rule(vertices, scale="auto"):
+    """``mesh_scale`` and how it was chosen: ``"given"`` (a number), or what ``"auto"`` read
+    the file's units as, ``"metres"`` or ``"millimetres"``, or ``"rescaled"`` (to 8 cm)."""
     if scale != "auto":
-        return float(scale)
+        return float(scale), "given"
     extent = float((vertices.max(0) - vertices.min(0)).max())
     if 0.01 <= extent <= 0.4:
-        return 1.0
+        return 1.0, "metres"
     if 10.0 <= extent <= 400.0:
-        return 1e-3
-    return 0.08 / extent
+        return 1e-3, "millimetres"
+    return 0.08 / extent, "rescaled"
+
+
+def height_map_cell(layout, settings):
+    """The planner's height-map cell (metres) in ``layout``: the ``cell`` setting, but no
+    finer than a pixel of the camera on the bin's floor (large bins, coarse cells)."""
+    n = int(settings["image_size"])
+    floor_pixel = 2.0 * layout.camera_height * math.tan(math.radians(CAMERA_FOV / 2)) / n
+    return max(float(settings["cell"]), floor_pixel)
+
+
+def size_problem(extent, settings):
+    """Why a part of ``extent`` (metres, after scaling) can't be simulated, or None: the cell
+    makes no heap of a part larger than its largest bin allows, and the planner can't see
+    one that spans under ``PART_CELLS`` cells of its height map: either way every
+    evaluation would score 0."""
+    largest = float(max(extent))
+    size = " x ".join("%.3g" % (1000 * e) for e in extent)
+    if largest > BIN_LARGEST / BIN_PER_EXTENT:
+        return ("at %s mm (after scaling) it is too large for the simulated cell, whose "
+                "largest bin (%.2f m) holds a heap of parts up to %.0f mm" % (
+                    size, BIN_LARGEST, 1000 * BIN_LARGEST / BIN_PER_EXTENT))
+    cell = height_map_cell(layout_for(largest), fidelity(**settings))
+    if largest < PART_CELLS * cell:
+        return ("at %s mm (after scaling) it is too small for the simulated camera: the "
+                "planner's height map needs a part at least %d cells of %.3g mm long" % (
+                    size, PART_CELLS, 1000 * cell))
+    return None
 
 
 def mesh_mass_properties(vertices, faces):
@@ -233,7 +275,10 @@ class Part:
     from the user's file (V-HACD and the visual shape read it, never the user's file),
     ``hulls`` its cached convex decomposition; ``scale`` turns file units into metres;
     ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the clean file's
-    frame, whose origin is the centre of the part's bounding box) follow."""
+    frame, whose origin is the centre of the part's bounding box) follow. What the user may
+    want to know: ``scale_rule`` (how ``scale`` was chosen, see ``scale_rule``),
+    ``file_extent`` (in the file's units) and ``repairs`` (sentences: how the file's faces
+    were turned outward, see ``dcf.mesh.orient``)."""
 
     source: str
     clean: str
@@ -246,6 +291,9 @@ class Part:
     vertices: int
     faces: int
     open_edges: int
+    scale_rule: str = "given"
+    file_extent: tuple = ()
+    repairs: tuple = ()
 
 
 _PARTS = {}
@@ -264,11 +312,12 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
            cache_dir)
     if key in _PARTS:
         return _PARTS[key]
-    verts, faces = mesh.read_mesh(path)
+    repairs = []
+    verts, faces = mesh.read_mesh(path, repairs)
     problem = mesh.check_mesh(verts, faces)
     if problem:
         raise mesh.MeshError("%s can't be simulated: %s" % (path, problem))
-    k = mesh_scale(verts, scale)
+    k, rule = scale_rule(verts, scale)
     # The clean file is centred on the part's bounding box: CAD files often put their origin
     # far from the part, and the simulation places and drops parts by their frame's origin.
     verts = verts - 0.5 * (verts.min(0) + verts.max(0))
@@ -288,7 +337,9 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
                 extent=tuple(float(e) for e in np.ptp(verts, axis=0) * k),
                 mass=float(np.clip(volume * DENSITY, 0.02, 0.5)),
                 com=tuple(float(c) for c in centroid), vertices=len(verts), faces=len(faces),
-                open_edges=mesh.open_edges(faces)[0])
+                open_edges=mesh.open_edges(faces)[0], scale_rule=rule,
+                file_extent=tuple(float(e) for e in np.ptp(verts, axis=0)),
+                repairs=tuple(repairs))
     _PARTS[key] = part
     return part
 
@@ -296,7 +347,8 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
 def check_part(path, scale="auto", cache_dir=None, **settings):
     """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
     can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
-    a dict, or None) and ``problem`` (why the mesh can't be used, or None). A crash inside
+    a dict, or None) and ``problem`` (why the mesh can't be used, or None). A part too large or
+    too small for the simulated cell (``size_problem``) is a problem too. A crash inside
     V-HACD ends the worker instead: R reports it as a mesh problem."""
     if not has_pybullet():
         return {"pybullet": False, "part": None, "problem": None}
@@ -304,6 +356,10 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
         part = prepare(path, scale, cache_dir, **settings)
     except mesh.MeshError as e:
         return {"pybullet": True, "part": None, "problem": str(e)}
+    problem = size_problem(part.extent, settings)
+    if problem:
+        return {"pybullet": True, "part": dict(part.__dict__),
+                "problem": "%s can't be simulated: %s" % (path, problem)}
     return {"pybullet": True, "part": dict(part.__dict__), "problem": None}
 
 
@@ -387,9 +443,7 @@ class BinPicking:
         self.view = c.computeViewMatrix([0, 0, h], [0, 0, 0], [0, 1, 0])
         self.proj = c.computeProjectionMatrixFOV(CAMERA_FOV, 1.0, self.camera.near,
                                                  self.camera.far)
-        # The height map is no finer than a pixel on the floor (large bins, coarse cells).
-        floor_pixel = 2.0 * h * math.tan(math.radians(CAMERA_FOV / 2)) / n
-        self.cell = max(float(s["cell"]), floor_pixel)
+        self.cell = height_map_cell(lay, s)
         self.parts = []
         with self.timed("heap"):
             self.refill()

@@ -12,10 +12,14 @@ Formats, as CAD parts and public models arrive:
   ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties.
 
+A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
+
 The result is a triangle mesh: float64 vertices (n, 3) and int64 faces (m, 3), with
 coincident vertices welded (STL files and unwelded OBJ exports repeat each corner per
-triangle) and degenerate triangles dropped. ``check_mesh`` says what, if anything, makes a mesh
-unfit for simulation; ``write_obj`` writes the plain triangulated OBJ that V-HACD is given.
+triangle), degenerate triangles dropped and faces turned outward (``orient``: mirrored CAD
+bodies come inside out, and STL files from mixed tools wind some triangles one way, some the
+other). ``check_mesh`` says what, if anything, makes a mesh unfit for simulation;
+``write_obj`` writes the plain triangulated OBJ that V-HACD is given.
 """
 
 import os
@@ -28,9 +32,18 @@ class MeshError(ValueError):
     """A mesh file that cannot be used: unreadable, empty, or not a closed surface."""
 
 
-def read_mesh(path):
-    """Vertices (n, 3) and triangles (m, 3) of an OBJ, STL or PLY file, welded. Raises
-    ``MeshError`` with the reason when the file cannot be read or holds no triangle."""
+# Beyond any part in any unit (1e30 mm is 1e14 light years), and far below where the fourth
+# powers of coordinates that areas and volumes take overflow (about 1e77).
+MAX_COORDINATE = 1e30
+
+_BOM = b"\xef\xbb\xbf"
+
+
+def read_mesh(path, repairs=None):
+    """Vertices (n, 3) and triangles (m, 3) of an OBJ, STL or PLY file, welded and turned
+    outward (``orient``). Raises ``MeshError`` with the reason when the file cannot be read or
+    holds no triangle. ``repairs``, a list, receives a sentence for each repair of the file's
+    face orientation (none for a well-wound file)."""
     path = os.fspath(path)
     if not os.path.isfile(path):
         raise MeshError("%s is not a file" % path)
@@ -40,10 +53,11 @@ def read_mesh(path):
         raise MeshError("%s: unknown mesh format %r (OBJ, STL or PLY)" % (path, ext))
     try:
         vertices, faces = readers[ext](path)
-    except MeshError:
-        raise
-    except (ValueError, IndexError, struct.error, UnicodeDecodeError, OverflowError) as e:
-        raise MeshError("%s can't be read as %s: %s" % (path, ext[1:].upper(), e)) from e
+    except Exception as e:  # noqa: BLE001 - whatever a malformed file trips is a reading error
+        if isinstance(e, MeshError) and str(e).startswith(path):
+            raise
+        raise MeshError("%s can't be read as %s: %s" % (path, ext[1:].upper(),
+                                                         str(e) or type(e).__name__)) from e
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     faces = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0:
@@ -52,7 +66,15 @@ def read_mesh(path):
         raise MeshError("%s has faces that refer to missing vertices" % path)
     if not np.isfinite(vertices).all():
         raise MeshError("%s has vertices that are not finite numbers" % path)
-    return weld(vertices, faces)
+    largest = float(np.abs(vertices).max()) if len(vertices) else 0.0
+    if largest > MAX_COORDINATE:
+        raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
+                        "that a part" % (path, largest, MAX_COORDINATE))
+    vertices, faces = weld(vertices, faces)
+    faces, repaired = orient(vertices, faces)
+    if repairs is not None:
+        repairs.extend(repaired)
+    return vertices, faces
 
 
 def weld(vertices, faces, tolerance=1e-9):
@@ -75,6 +97,155 @@ def weld(vertices, faces, tolerance=1e-9):
     remap = np.full(len(vertices), -1, dtype=np.int64)
     remap[keep] = np.arange(len(keep))
     return vertices[keep], remap[faces]
+
+
+def orient(vertices, faces):
+    """Faces wound consistently over each closed piece and turned outward, and the repairs
+    made, as sentences (none for a well-wound mesh, which comes back as it was).
+
+    A piece is a set of triangles connected through edges that two triangles share; it is
+    closed when each of its edges belongs to two of its triangles. Orientation spreads over
+    the shared edges from each piece's first triangle, then a piece whose signed volume has
+    the wrong sign is turned over: outward, or inward for a cavity (a piece inside an odd
+    number of others). Open pieces and pieces that can't be oriented (a Moebius strip) keep
+    their winding: the orientation of such a surface is not defined."""
+    faces = np.asarray(faces, dtype=np.int64)
+    if len(faces) == 0:
+        return faces, []
+    directed, key = _edges(faces)
+    label, against, conflict = _orientation_spread(directed, key)
+    repairable = _closed_pieces(key, label) & ~conflict
+    against &= repairable[label]
+    spread = np.where(against[:, None], faces[:, ::-1], faces)
+    # About the mesh's centre: a closed piece's volume is the same about any point, and a
+    # part far from its file's origin would lose it to rounding about that origin.
+    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
+    volume = np.bincount(label, weights=_signed_volumes(centred, spread),
+                         minlength=len(repairable))
+    extent = float(np.ptp(vertices, axis=0).max())
+    solid = repairable & (np.abs(volume) > 1e-9 * extent ** 3)  # not flat (as check_mesh)
+    cavity = _nesting_depth(vertices, spread, label, solid) % 2 == 1
+    turn = solid & ((volume > 0) == cavity)
+    flipped = against ^ turn[label]
+    if not flipped.any():
+        return faces, []
+    return np.where(flipped[:, None], faces[:, ::-1], faces), \
+        [_orientation_repair(label, flipped, repairable)]
+
+
+def _orientation_repair(label, flipped, repairable):
+    """The sentence that says how a mesh's faces were turned."""
+    pieces = np.bincount(label, minlength=len(repairable))
+    turned = np.bincount(label, weights=flipped.astype(float), minlength=len(repairable))
+    if np.all((turned == 0) | (turned == pieces)):
+        where = "" if repairable.sum() == 1 else " in %d of its %d closed pieces" % (
+            int((turned > 0).sum()), int(repairable.sum()))
+        return "Its faces were wound inward (inside out)%s: all %d were turned outward" % (
+            where, int(turned.sum()))
+    return ("Its faces were wound inconsistently: %d of its %d faces were turned to face "
+            "outward like the others" % (int(flipped.sum()), len(flipped)))
+
+
+def _signed_volumes(vertices, faces):
+    """The signed volume of the tetrahedron of each triangle and the origin."""
+    a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
+    return np.einsum("ij,ij->i", a, np.cross(b, c)) / 6.0
+
+
+def _edges(faces):
+    """The three directed edges of each triangle, (3m, 2) (all first edges, then all second
+    ones, ...), and the number of each edge's undirected key (0, 1, ...)."""
+    directed = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+    ends = np.sort(directed, axis=1)
+    # One integer per edge: a one-dimensional unique is many times faster than rows'.
+    _, key = np.unique(ends[:, 0] * (int(faces.max()) + 1) + ends[:, 1], return_inverse=True)
+    return directed, key.reshape(-1)
+
+
+def _orientation_spread(directed, key):
+    """Each triangle's piece (a label), whether it runs against its piece's first triangle,
+    and which pieces hold a conflict (can't be oriented), from the triangles' edges
+    (``_edges``). Pieces connect through manifold edges only (two triangles): at a
+    non-manifold edge the right pairing is unknown."""
+    m = len(directed) // 3
+    owner = np.tile(np.arange(m), 3)
+    order = np.argsort(key, kind="stable")
+    shared = np.bincount(key)[key[order]] == 2
+    pairs = order[shared].reshape(-1, 2)  # the two half-edges of each manifold edge
+    first, second = pairs[:, 0], pairs[:, 1]
+    # Two consistently wound triangles run their shared edge in opposite directions.
+    same_way = directed[first, 0] == directed[second, 0]
+    a = np.concatenate([owner[first], owner[second]])
+    b = np.concatenate([owner[second], owner[first]])
+    parity = np.concatenate([same_way, same_way])
+    by = np.argsort(a, kind="stable")
+    start = np.searchsorted(a[by], np.arange(m + 1)).tolist()
+    neighbour, parity = b[by].tolist(), parity[by].tolist()
+    label, against, conflict = [-1] * m, [False] * m, []
+    for seed in range(m):
+        if label[seed] >= 0:
+            continue
+        piece = len(conflict)
+        conflict.append(False)
+        label[seed] = piece
+        stack = [seed]
+        while stack:
+            i = stack.pop()
+            for k in range(start[i], start[i + 1]):
+                j, want = neighbour[k], against[i] != parity[k]
+                if label[j] < 0:
+                    label[j], against[j] = piece, want
+                    stack.append(j)
+                elif against[j] != want:
+                    conflict[piece] = True
+    return np.array(label), np.array(against), np.array(conflict)
+
+
+def _closed_pieces(key, label):
+    """Whether each piece is closed: each of its edges (``key``, from ``_edges``) belongs to
+    two of its triangles."""
+    piece = np.tile(label, 3)
+    uses, counts = np.unique(piece * (int(key.max()) + 1) + key, return_counts=True)
+    open_piece = np.zeros(label.max() + 1, dtype=bool)
+    open_piece[uses[counts != 2] // (int(key.max()) + 1)] = True
+    return ~open_piece
+
+
+def _nesting_depth(vertices, faces, label, solid, samples=32):
+    """How many other solid pieces enclose each solid piece (0 for the others): a piece is
+    inside another when its bounding box is and so are (by winding number) up to ``samples``
+    of its vertices, all of them. Pieces that cross each other (a hammer's head and handle)
+    are not nested."""
+    depth = np.zeros(len(solid), dtype=np.int64)
+    pieces = np.flatnonzero(solid)
+    if len(pieces) < 2:
+        return depth
+    corners = vertices[faces]
+    lo = np.array([corners[label == p].reshape(-1, 3).min(0) for p in pieces])
+    hi = np.array([corners[label == p].reshape(-1, 3).max(0) for p in pieces])
+    boxed = (lo[:, None] >= lo[None]).all(-1) & (hi[:, None] <= hi[None]).all(-1)
+    np.fill_diagonal(boxed, False)
+    for i, j in zip(*np.nonzero(boxed)):
+        inner = np.unique(faces[label == pieces[i]])
+        points = vertices[inner[np.linspace(0, len(inner) - 1, min(samples, len(inner)))
+                                .astype(np.int64)]]
+        winding = _winding_numbers(points, corners[label == pieces[j]])
+        depth[pieces[i]] += bool(np.all(np.abs(winding) > 0.5))
+    return depth
+
+
+def _winding_numbers(points, triangles):
+    """How often a closed surface of ``triangles`` (k, 3, 3) winds around each point: +-1
+    inside, 0 outside (solid angles, van Oosterom and Strackee 1983)."""
+    out = np.empty(len(points))
+    for n, p in enumerate(points):
+        a, b, c = (triangles[:, i] - p for i in range(3))
+        la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+        num = np.einsum("ij,ij->i", a, np.cross(b, c))
+        den = (la * lb * lc + np.einsum("ij,ij->i", a, b) * lc
+               + np.einsum("ij,ij->i", a, c) * lb + np.einsum("ij,ij->i", b, c) * la)
+        out[n] = np.arctan2(num, den).sum() / (2.0 * np.pi)
+    return out
 
 
 # Real files are rarely watertight (a scanned mug, a brick with a stray seam): V-HACD voxelises
@@ -105,7 +276,7 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
     volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
     if not volume > 1e-9 * float(extent.max()) ** 3:
-        return "it encloses no volume (a flat or inside-out surface)"
+        return "it encloses no volume (a flat surface, or faces that can't be oriented)"
     return None
 
 
@@ -144,7 +315,8 @@ def _obj_lines(fh):
 
 def _read_obj(path):
     verts, faces = [], []
-    with open(path, "r", encoding="utf-8", errors="replace") as fh:
+    # utf-8-sig: a byte-order mark would make the first keyword unknown (and drop a vertex).
+    with open(path, "r", encoding="utf-8-sig", errors="replace") as fh:
         for number, line in enumerate(_obj_lines(fh), start=1):
             parts = line.split("#", 1)[0].split()
             if not parts:
@@ -172,14 +344,27 @@ def _read_obj(path):
 def _read_stl(path):
     with open(path, "rb") as fh:
         data = fh.read()
-    if len(data) >= 84:
-        (n,) = struct.unpack_from("<I", data, 80)
-        if 84 + 50 * n == len(data):
-            return _stl_binary(data, n)
-    if data.lstrip()[:5].lower() == b"solid":
-        return _stl_ascii(data.decode("utf-8", errors="replace"))
+    n = _stl_binary_count(data)
+    if n == 0 and len(data) > 84:
+        raise MeshError("%s: its binary header counts 0 triangles, yet %d bytes follow"
+                        % (path, len(data) - 84))
+    if n is not None:
+        return _stl_binary(data, n)
+    text = data[len(_BOM):] if data.startswith(_BOM) else data
+    if text.lstrip()[:5].lower() == b"solid":
+        return _stl_ascii(text.decode("utf-8", errors="replace"))
     raise MeshError("%s is neither a binary STL (size does not match its triangle count) nor "
                     "an ASCII STL" % path)
+
+
+def _stl_binary_count(data):
+    """The triangle count of a binary STL, or None when the file can't be one: its triangles
+    must fit in it. Bytes after them are tolerated (some exporters pad files). Text can't pass
+    for binary: four characters read as a count ask for gigabytes."""
+    if len(data) < 84:
+        return None
+    (n,) = struct.unpack_from("<I", data, 80)
+    return n if 84 + 50 * n <= len(data) else None
 
 
 def _stl_binary(data, n):
@@ -200,12 +385,20 @@ def _stl_ascii(text):
 
 _PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2",
               "int16": "i2", "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4",
-              "uint": "u4", "uint32": "u4", "float": "f4", "float32": "f4", "double": "f8",
-              "float64": "f8"}
+              "uint": "u4", "uint32": "u4", "int64": "i8", "uint64": "u8", "float": "f4",
+              "float32": "f4", "double": "f8", "float64": "f8"}
+
+
+def _ply_type(name, path):
+    if name not in _PLY_TYPES:
+        raise MeshError("%s: unknown PLY property type %r (known: %s)"
+                        % (path, name, ", ".join(sorted(_PLY_TYPES))))
+    return _PLY_TYPES[name]
 
 
 def _ply_header(fh, path):
-    if fh.readline().strip() != b"ply":
+    first = fh.readline()
+    if (first[len(_BOM):] if first.startswith(_BOM) else first).strip() != b"ply":
         raise MeshError("%s does not start with 'ply'" % path)
     fmt, elements = None, []
     while True:
@@ -222,11 +415,13 @@ def _ply_header(fh, path):
         elif words[0] == "element":
             elements.append((words[1], int(words[2]), []))
         elif words[0] == "property":
+            if not elements:
+                raise MeshError("%s: a PLY property before any element" % path)
             if words[1] == "list":
-                elements[-1][2].append((words[4], "list", _PLY_TYPES[words[2]],
-                                        _PLY_TYPES[words[3]]))
+                elements[-1][2].append((words[4], "list", _ply_type(words[2], path),
+                                        _ply_type(words[3], path)))
             else:
-                elements[-1][2].append((words[2], _PLY_TYPES[words[1]], None, None))
+                elements[-1][2].append((words[2], _ply_type(words[1], path), None, None))
 
 
 def _read_ply(path):
@@ -252,10 +447,14 @@ def _ply_ascii(tokens, elements):
     for name, count, props in elements:
         for _ in range(count):
             row = []
-            for _, kind, _, _ in props:
+            for _, kind, _, item_type in props:
                 if kind == "list":
+                    # Items as declared: texture coordinates are float lists.
                     k = int(tokens[pos])
-                    row.append([int(t) for t in tokens[pos + 1:pos + 1 + k]])
+                    if pos + 1 + k > len(tokens):
+                        raise MeshError("the PLY data end inside the %s element" % name)
+                    item = int if item_type[0] in "iu" else float
+                    row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
                     pos += 1 + k
                 else:
                     row.append(float(tokens[pos]))
@@ -270,7 +469,7 @@ def _ply_ascii(tokens, elements):
 def _ply_face_list(row, props):
     for value, (pname, kind, _, _) in zip(row, props):
         if kind == "list" and pname in ("vertex_indices", "vertex_index"):
-            return value
+            return [int(i) for i in value]
     raise MeshError("PLY faces have no vertex_indices")
 
 
@@ -292,7 +491,7 @@ def _ply_binary(body, elements, endian):
                     ct, it = np.dtype(endian + count_type), np.dtype(endian + item_type)
                     k = int(np.frombuffer(body, ct, 1, pos)[0])
                     pos += ct.itemsize
-                    row.append([int(i) for i in np.frombuffer(body, it, k, pos)])
+                    row.append(np.frombuffer(body, it, k, pos).tolist())
                     pos += it.itemsize * k
                 else:
                     t = np.dtype(endian + kind)
