@@ -25,11 +25,29 @@ memory_migrate <- function(memory, call = rlang::caller_env()) {
   known <- max(migrations$version)
   current <- memory_do(memory, function() memory_schema_version(memory), call = call)
   memory_check_schema(current, known, call)
+  if (current == 0L) memory_check_foreign(memory, migrations, call)
   for (i in which(migrations$version > current)) {
     memory_do(memory, function() memory_apply_migration(memory, migrations[i, ], call),
               transaction = TRUE, call = call)
   }
   invisible(memory)
+}
+
+# A database without dcf's schema is taken for an empty one and given it; one that holds
+# tables of the names dcf would create belongs to another program (or is another program's
+# copy of them), and is left alone with a message that says so.
+memory_check_foreign <- function(memory, migrations, call) {
+  sql <- unlist(lapply(migrations$path, readLines))
+  names <- unique(sub("^CREATE TABLE (IF NOT EXISTS )?([A-Za-z_]+).*$", "\\2",
+                      grep("^CREATE TABLE", sql, value = TRUE)))
+  taken <- names[vapply(names, function(n) {
+    memory_do(memory, function() DBI::dbExistsTable(memory$con, n), call = call)
+  }, logical(1))]
+  if (length(taken)) {
+    dcf_abort(c("{.val {memory_redact_url(memory$url)}} is not a dcf memory: it holds {cli::qty(length(taken))}table{?s} {.field {taken}} but no dcf schema.",
+                i = "Give dcf a database (or SQLite file) of its own."),
+              class = "schema", call = call)
+  }
 }
 
 memory_check_schema <- function(current, known, call) {

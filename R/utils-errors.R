@@ -45,7 +45,7 @@ dcf_condition_table <- data.frame(
     "The memory failed: an unknown run or task, a refused write, a value it can't store.",
     "The memory can't be opened or reached, or the connection was lost.",
     "The memory couldn't carry out a query.",
-    "The memory's schema is newer than this dcf.",
+    "The memory's schema is newer than this dcf, or the database is another program's.",
     paste("No usable reference task: none given or found, unknown, its bounds don't fit, or",
           "no scored initial design to take the guard's baseline from."),
     "A run that can't be resumed (already finished).",

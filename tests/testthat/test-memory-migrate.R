@@ -18,6 +18,18 @@ test_memory("a memory from a newer dcf is refused with dcf_error_schema", {
   expect_error(dcf_memory(reopen), class = "dcf_error_schema")
 })
 
+test_that("another program's database is refused, and left as it was", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  con <- DBI::dbConnect(RSQLite::SQLite(), path)
+  DBI::dbExecute(con, "CREATE TABLE runs (x INTEGER)")
+  DBI::dbDisconnect(con)
+  expect_error(dcf_memory(paste0("sqlite://", path)), "not a dcf memory: it holds table runs",
+               class = "dcf_error_schema")
+  con <- DBI::dbConnect(RSQLite::SQLite(), path)
+  withr::defer(DBI::dbDisconnect(con))
+  expect_identical(DBI::dbListTables(con), "runs")
+})
+
 test_that("the schema error says what to do", {
   expect_snapshot(memory_check_schema(7L, 1L, NULL), error = TRUE)
 })
