@@ -339,12 +339,27 @@ init_surrogate <- function(ctx) {
   units <- matrix(unlist(lapply(recs, function(r) r$unit[ctx$plan$ids])), ncol = length(ctx$plan$ids),
                   byrow = TRUE, dimnames = list(NULL, ctx$plan$ids))
   design <- as.data.frame(units)
-  design$y <- vapply(recs, function(r) r$score, numeric(1))
+  design$y <- surrogate_scores(recs, ctx$settings)
   # Models are read from the state when needed; storing one would fit it once more.
   control <- ctx$control
   control$store.model.at <- integer()
   mlrMBO::initSMBO(ctx$param_set, design, learner = ctx$learner, control = control,
                    minimize = FALSE, noisy = TRUE, show.info = FALSE)
+}
+
+# The scores the surrogate is fitted on: the recorded ones, but for failures before the
+# run's first success under impute = "worst", which could only be given `impute_empty`
+# then. Once a point has scored they count as the worst score, as a later failure does: 0
+# for a negated cost would otherwise stand above every real score and pull the search back
+# to the point that failed.
+surrogate_scores <- function(recs, settings) {
+  scores <- vapply(recs, function(r) r$score, numeric(1))
+  raw <- vapply(recs, function(r) r$raw, numeric(1))
+  if (!identical(settings$impute, "worst") || all(is.na(raw))) return(scores)
+  iteration <- vapply(recs, function(r) as.numeric(r$iteration), numeric(1))
+  early <- is.na(raw) & iteration < min(iteration[!is.na(raw)])
+  scores[early] <- min(raw, na.rm = TRUE)
+  scores
 }
 
 # The evaluations a surrogate is fitted on, in one order whatever the order of

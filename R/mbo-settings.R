@@ -34,8 +34,10 @@
 #' @param impute How a failed evaluation is scored so the run can go on:
 #'   `"worst"` (the worst score seen so far in the run, or `impute_empty` if
 #'   there is none yet) or a number.
-#' @param impute_empty Score imputed for a failure before any success; 0
-#'   suits percentages.
+#' @param impute_empty Score recorded for a failure before any success; 0
+#'   suits percentages. Under `"worst"`, once a point has scored, the surrogate
+#'   counts such failures as the worst score instead, so a value above the real
+#'   scores (0 for a negated cost) does not draw the search back to them.
 #' @param guard_keep_share,guard_baseline,guard_checkpoints,guard_face_tolerance
 #'   The checks of the guarded strategy `"auto"` of [dcf_optimize()] (other
 #'   strategies ignore them). The reference is trusted when its transferred

@@ -46,8 +46,10 @@ box's mean width.}
 \code{"worst"} (the worst score seen so far in the run, or \code{impute_empty} if
 there is none yet) or a number.}
 
-\item{impute_empty}{Score imputed for a failure before any success; 0
-suits percentages.}
+\item{impute_empty}{Score recorded for a failure before any success; 0
+suits percentages. Under \code{"worst"}, once a point has scored, the surrogate
+counts such failures as the worst score instead, so a value above the real
+scores (0 for a negated cost) does not draw the search back to them.}
 
 \item{guard_keep_share, guard_baseline, guard_checkpoints, guard_face_tolerance}{The checks of the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other
 strategies ignore them). The reference is trusted when its transferred

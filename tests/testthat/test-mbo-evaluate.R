@@ -65,3 +65,33 @@ test_that("an objective returning TRUE or FALSE fails: a logical is no score", {
   }
   expect_match(call_objective(function(x) NA, c(a = 1))$error, "NA")
 })
+
+test_that("a failure before the first success counts as the worst score once a point has scored", {
+  # A negated cost: the failure is recorded as impute_empty (0), above every real score.
+  recs <- list(
+    list(iteration = 1L, raw = NA_real_, score = 0),
+    list(iteration = 2L, raw = -101, score = -101),
+    list(iteration = 3L, raw = -120, score = -120),
+    list(iteration = 4L, raw = NA_real_, score = -120)
+  )
+  expect_identical(surrogate_scores(recs, dcf_settings()), c(-120, -101, -120, -120))
+  expect_identical(surrogate_scores(recs, dcf_settings(impute = -500)), c(0, -101, -120, -120))
+  expect_identical(surrogate_scores(recs[1], dcf_settings()), 0)
+
+  failed_first <- local({
+    calls <- 0
+    function(x) {
+      calls <<- calls + 1
+      if (calls == 1) stop("cell not ready")
+      -100 - sum(x)
+    }
+  })
+  run <- dcf_optimize(failed_first, space = dcf_space(a = c(0, 1), b = c(0, 1)),
+                      budget = dcf_budget(init = 3, infill = 2, final = 1, transfer = 0), seed = 1,
+                      memory = NULL)
+  ev <- as.data.frame(run)
+  # The failed point is recorded as it was scored, and the search does not go back to it.
+  expect_identical(ev$score[1], 0)
+  infill <- unlist(ev[ev$phase == "infill", c("a", "b")][1, ])
+  expect_gt(sqrt(sum((infill - unlist(ev[1, c("a", "b")]))^2)), 0.01)
+})
