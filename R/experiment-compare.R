@@ -170,7 +170,13 @@ dcf_compare <- function(experiment) {
     dcf_abort("{.arg experiment} must be a {.fn dcf_experiment} result.", class = "argument")
   }
   runs <- experiment$runs
-  tgt <- runs[runs$stage == "target" & !is.na(runs$final_mean), ]
+  target <- runs[runs$stage == "target", ]
+  tgt <- target[!is.na(target$final_mean), ]
+  if (nrow(tgt) == 0L) {
+    dcf_abort(c("The experiment has no target run with a final performance to compare.",
+                i = "Its {nrow(target)} target run{?s} failed or did not finish."),
+              class = "argument")
+  }
   pairing <- tgt$pairing %||% rep("right", nrow(tgt))
   is_raw <- tgt$condition == "raw"
   right <- comparison_block(tgt[is_raw | pairing %in% c("right", NA), ], experiment$conditions,
@@ -180,7 +186,11 @@ dcf_compare <- function(experiment) {
     comparison_block(rbind(tgt[is_raw, ], mismatched), experiment$conditions,
                      comparison_plan_control)
   }
-  structure(c(right, list(control = control, experiment = experiment)),
+  # A run without a final performance can't count; the comparison says which are missing.
+  left_out <- target[is.na(target$final_mean), intersect(c("target", "condition", "rep", "run_id",
+                                                            "status"), names(target))]
+  rownames(left_out) <- NULL
+  structure(c(right, list(control = control, left_out = left_out, experiment = experiment)),
             class = "dcf_comparison")
 }
 
@@ -254,6 +264,12 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
 #' @export
 print.dcf_comparison <- function(x, ...) {
   comparison_print_block(x)
+  if (NROW(x$left_out)) {
+    cat_text("")
+    lo <- x$left_out
+    cat_text("Left out: {nrow(lo)} target run{?s} without a final performance ",
+             "({paste(lo$target, lo$condition, 'rep', lo$rep, collapse = '; ')}).")
+  }
   if (!is.null(x$control)) {
     cat_text("")
     cli::cat_rule("Negative-transfer control: mismatched references")
@@ -264,18 +280,22 @@ print.dcf_comparison <- function(x, ...) {
 
 comparison_print_block <- function(block) {
   t <- block$table
+  num <- score_formatter(c(t$mean, t$worst, t$best))
   shown <- data.frame(
     object = ifelse(t$condition == "raw", t$object,
                     sprintf("%s_%s_%s", t$object, toupper(t$condition), t$reference)),
-    `mean +- sd, median` = sprintf("%.1f \u00b1 %.2f, %.1f", t$mean, t$sd, t$median),
-    worst = sprintf("%.1f", t$worst), best = sprintf("%.1f", t$best),
+    `mean +- sd, median` = sprintf("%s \u00b1 %s, %s", num(t$mean), num(t$sd, 1L), num(t$median)),
+    worst = num(t$worst), best = num(t$best),
     check.names = FALSE
   )
-  cat_text("Final performance (% success) by object and condition:")
+  cat_text("Final performance by object and condition:")
   print(shown, row.names = FALSE, right = FALSE)
   cat_text("")
   cat_text("Overall:")
   print(block$overall, row.names = FALSE, digits = 4)
+  if (length(unique(block$overall$objects)) > 1L) {
+    cat_text("The conditions cover different objects: their overall means are not comparable; the paired tests are.")
+  }
   if (nrow(block$tests)) {
     cat_text("")
     cat_text("Paired Wilcoxon signed-rank tests over objects:")
@@ -296,6 +316,16 @@ plot.dcf_comparison <- function(x, type = c("box", "paired_tl", "paired_ml", "co
     convergence = comparison_plot_convergence(x),
     control = comparison_plot_control(x)
   )
+}
+
+# Scores as the comparison prints them: one decimal for scores like success percentages,
+# three significant digits of the largest for scores on a smaller scale (a cost of 0.01).
+score_formatter <- function(scores) {
+  largest <- max(abs(scores), na.rm = TRUE)
+  decimals <- if (!is.finite(largest) || largest >= 10) 1L else
+    max(1L, 2L - floor(log10(max(largest, 1e-12))))
+  # `extra` decimals for a spread (the sd), as the paper's Table II prints it.
+  function(x, extra = 0L) ifelse(is.na(x), "NA", formatC(x, format = "f", digits = decimals + extra))
 }
 
 condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL", auto = "Auto")
@@ -325,7 +355,7 @@ comparison_plot_control <- function(x) {
     ggplot2::geom_jitter(width = 0.08, height = 0, size = 1.6) +
     ggplot2::facet_wrap(~pairing) +
     ggplot2::scale_fill_manual(values = condition_colours, guide = "none") +
-    ggplot2::labs(x = NULL, y = "Gain over Raw (points of % success)",
+    ggplot2::labs(x = NULL, y = "Gain over Raw (final performance)",
                   title = "What transfer gains with a right reference, and costs with a wrong one",
                   subtitle = "Each dot is one object: mean over its runs, less Raw's") +
     ggplot2::theme_minimal()
@@ -338,7 +368,7 @@ comparison_plot_box <- function(x) {
     ggplot2::geom_boxplot(alpha = 0.5, outlier.shape = NA) +
     ggplot2::geom_jitter(width = 0.08, height = 0, size = 2) +
     ggplot2::scale_fill_manual(values = condition_colours, guide = "none") +
-    ggplot2::labs(x = NULL, y = "Mean final performance (% success)",
+    ggplot2::labs(x = NULL, y = "Mean final performance",
                   title = "Mean final performance per object, by condition",
                   subtitle = "Each dot is one object's mean over its runs (the paper's Fig. 7)") +
     ggplot2::theme_minimal()
@@ -350,7 +380,7 @@ comparison_plot_paired <- function(x, conditions) {
   ggplot2::ggplot(t, ggplot2::aes(.data$condition, .data$mean, group = .data$object)) +
     ggplot2::geom_line(ggplot2::aes(colour = .data$object)) +
     ggplot2::geom_point(ggplot2::aes(colour = .data$object), size = 2) +
-    ggplot2::labs(x = NULL, y = "Mean final performance (% success)", colour = "Object",
+    ggplot2::labs(x = NULL, y = "Mean final performance", colour = "Object",
                   title = sprintf("Paired per-object means: %s",
                                   paste(condition_labels[conditions], collapse = " vs ")),
                   subtitle = "The paper's Figs. 8 and 9") +

@@ -39,6 +39,8 @@ dcf_report <- function(experiment, output = "report.html") {
                 i = "Write an HTML report, or install {.code texlive-latex-base}."),
               class = "argument")
   }
+  # What the report's template compares, checked before pandoc and knitr are started.
+  dcf_compare(experiment)
   template <- system.file("templates", "report.Rmd", package = "dcf", mustWork = TRUE)
   workdir <- withr::local_tempdir()
   file.copy(template, file.path(workdir, "report.Rmd"))

@@ -96,7 +96,7 @@ test_that("printing and plotting a comparison of a real experiment work", {
   # Print methods write to stdout: every heading is in what capture.output() sees.
   printed <- utils::capture.output(print(cmp), type = "output")
   expect_true(any(grepl("hammer_slim_TL_hammer_claw", printed)))
-  headings <- c("Final performance (% success) by object and condition:", "Overall:",
+  headings <- c("Final performance by object and condition:", "Overall:",
                 if (nrow(cmp$tests)) "Paired Wilcoxon signed-rank tests over objects:")
   expect_true(all(headings %in% printed))
   for (type in c("box", "paired_tl", "convergence")) {
@@ -110,4 +110,33 @@ test_that("printing and plotting a comparison of a real experiment work", {
                          function(b) all(diff(b) >= 0))))
   expect_error(plot(cmp, type = "violin"), class = "dcf_error_argument")
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
+})
+
+test_that("runs without a final performance are listed, and an experiment without any is refused", {
+  final <- five_objects()
+  ex <- known_experiment(final)
+  failed <- ex$runs$target == "obj1" & ex$runs$condition == "tl"
+  ex$runs$final_mean[failed] <- NA
+  ex$runs$status[failed] <- "failed"
+  cmp <- dcf_compare(ex)
+  expect_identical(nrow(cmp$left_out), 3L)
+  expect_false("obj1" %in% cmp$table$object[cmp$table$condition == "tl"])
+  printed <- paste(utils::capture.output(print(cmp)), collapse = " ")
+  expect_match(printed, "Left out: 3 target runs without a final performance (obj1 tl rep 1;",
+               fixed = TRUE)
+  expect_match(printed, "The conditions cover different objects")
+
+  ex$runs$final_mean <- NA
+  expect_error(dcf_compare(ex), "no target run with a final performance",
+               class = "dcf_error_argument")
+  expect_error(dcf_report(ex, withr::local_tempfile(fileext = ".html")),
+               class = "dcf_error_argument")
+})
+
+test_that("scores on a small scale print with the digits they need", {
+  num <- score_formatter(c(0.012, 0.005))
+  # Three significant digits of the largest score, and one more for a spread.
+  expect_identical(num(c(0.012, 0.0051, NA)), c("0.0120", "0.0051", "NA"))
+  expect_identical(num(0.0123, 1L), "0.01230")
+  expect_identical(score_formatter(c(79.5, 84))(c(79.53, 84)), c("79.5", "84.0"))
 })
