@@ -108,7 +108,7 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   check_number(stale_after, min = 0)
 
   pairs <- experiment_pairs(targets, references, memory, seed)
-  check_budget(budget, experiment_space(objective, targets))
+  check_budget(budget, experiment_space(objective, unique(c(pairs$reference, pairs$target))))
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
   units <- units[units$stage == "reference" | units$rep %in% reps, , drop = FALSE]
   url <- experiment_memory_url(memory)
@@ -127,9 +127,25 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
 
 experiment_task <- function(name, object) paste0(name, ":", object)
 
-# The space every run searches: the objective's, as the factory builds it for a target.
-experiment_space <- function(objective, targets, call = rlang::caller_env()) {
-  as_objective(objective(targets[[1]]), arg = "objective(target)", call = call)$space
+# The space every run searches: the objective's, as the factory builds it for each object
+# of the protocol. Every object's is built here, before any run: a factory that fails for
+# one object (an unknown name, a mesh the simulator can't use) would otherwise stop the
+# experiment after the runs before it had been spent.
+experiment_space <- function(objective, objects, call = rlang::caller_env()) {
+  spaces <- lapply(objects, function(object) {
+    built <- tryCatch(objective(object), dcf_error = function(e) stop(e), error = function(e) {
+      dcf_abort("{.arg objective} fails for the object {.val {object}}.", class = "objective",
+                parent = e, call = call)
+    })
+    as_objective(built, arg = sprintf("objective(\"%s\")", object), call = call)$space
+  })
+  differs <- !vapply(spaces, identical, logical(1), spaces[[1]])
+  if (any(differs)) {
+    dcf_abort(c("{.arg objective} must give every object the same space.",
+                x = "{.val {objects[differs]}} differ{?s/} from {.val {objects[[1]]}}."),
+              class = "space", call = call)
+  }
+  spaces[[1]]
 }
 
 # Each target's reference: given (named `references`) or the most similar

@@ -62,6 +62,31 @@ test_that("bad experiment settings fail before any run", {
   expect_equal(nrow(dcf_runs(memory)), 0L)
 })
 
+test_that("an objective factory that fails for one object stops the experiment before any run", {
+  memory <- local_memory()
+  evaluated <- 0
+  factory <- function(object) {
+    if (object == "t2") stop("no model for object 't2'")
+    space <- dcf_space(a = c(0, 1), b = c(0, 1))
+    dcf_objective(function(x) { evaluated <<- evaluated + 1; sum(x) }, space)
+  }
+  run <- function(factory) {
+    dcf_experiment(targets = c("t1", "t2"), references = c(t1 = "r", t2 = "r"),
+                   conditions = c("raw", "tl"), runs = 1, reference_runs = 1, objective = factory,
+                   budget = dcf_budget(init = 4, infill = 1, final = 1, transfer = 1), memory = memory,
+                   seed = 1)
+  }
+  expect_error(run(factory), "fails for the object \"t2\"", class = "dcf_error_objective")
+  # Every object must search one space: a transfer needs it.
+  other <- function(object) {
+    dcf_objective(function(x) sum(x), if (object == "t2") dcf_space(a = c(0, 2), b = c(0, 1)) else
+      dcf_space(a = c(0, 1), b = c(0, 1)))
+  }
+  expect_error(run(other), "same space", class = "dcf_error_space")
+  expect_identical(evaluated, 0)
+  expect_equal(nrow(dcf_runs(memory)), 0L)
+})
+
 test_that("a memory that fails while looking for done units stops the experiment", {
   withr::local_options(dcf.verbose = FALSE, dcf.memory.retries = 1L)
   memory <- local_memory()
