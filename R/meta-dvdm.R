@@ -112,24 +112,33 @@ dvdm_statistic <- function(x, m) {
   -colMeans(log2(n / (2 * m) * spacing))
 }
 
-# Null distribution of H: all replicates in one matrix, each column sorted
-# by a single radix order on (column, value), so one call costs milliseconds
-# and Algorithm 1 can afford it for every parameter. Cached per session:
-# the parameters of one bounds reduction share n, m, nrepl and seed.
-dvdm_null <- function(n, m, nrepl, seed) {
+# Null distribution of H: the replicates in matrices of `chunk` doubles at most, each column
+# sorted by a single radix order on (column, value), so one call costs milliseconds and
+# Algorithm 1 can afford it for every parameter, and a task with 10^6 evaluations needs
+# megabytes, not n x nrepl doubles at once. The uniforms come from one stream in one order
+# whatever the chunk, so the null is the same. Cached per session: the parameters of one
+# bounds reduction share n, m, nrepl and seed.
+dvdm_null <- function(n, m, nrepl, seed, chunk = 2e6) {
   key <- paste(n, m, nrepl, seed, sep = "/")
   cache <- dvdm_cache()
   if (!is.null(cache[[key]])) return(cache[[key]])
-  u <- withr::with_seed(
+  columns <- as.integer(max(1, min(nrepl, chunk %/% n)))
+  null <- withr::with_seed(
     seed,
-    stats::runif(n * nrepl),
+    {
+      null <- numeric(nrepl)
+      for (first in seq(1L, nrepl, by = columns)) {
+        k <- min(columns, nrepl - first + 1L)
+        u <- stats::runif(n * k)
+        u <- matrix(u[order(rep(seq_len(k), each = n), u, method = "radix")], nrow = n)
+        null[first - 1L + seq_len(k)] <- dvdm_statistic(u, m)
+      }
+      null
+    },
     .rng_kind = "Mersenne-Twister",
     .rng_normal_kind = "Inversion",
     .rng_sample_kind = "Rejection"
   )
-  column <- rep(seq_len(nrepl), each = n)
-  u <- matrix(u[order(column, u, method = "radix")], nrow = n)
-  null <- dvdm_statistic(u, m)
   # A small bound on the cache: each entry is nrepl doubles.
   if (length(cache) >= 64L) rm(list = ls(cache), envir = cache)
   assign(key, null, envir = cache)

@@ -149,3 +149,14 @@ test_that("dvdm_test() rejects bad input with classed errors", {
   expect_error(dvdm_test(runif(11), seed = "a"), class = "dcf_error_seed")
   expect_snapshot(dvdm_test(c(0.1, 0.2, 1.3)), error = TRUE)
 })
+
+test_that("the null distribution is the same whatever the chunk it is simulated in", {
+  # Large tasks simulate the null in chunks, to bound memory: the stream and its order stay.
+  dvdm_cache_clear()
+  whole <- dvdm_null(37, 18, 500, 11, chunk = Inf)
+  dvdm_cache_clear()
+  chunked <- dvdm_null(37, 18, 500, 11, chunk = 37 * 7)
+  dvdm_cache_clear()
+  expect_identical(chunked, whole)
+  expect_length(whole, 500)
+})
