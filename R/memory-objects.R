@@ -39,15 +39,7 @@ memory_objects_save <- function(memory, name, points = NULL, embedding = NULL, m
 
 memory_check_points <- function(points, call) {
   if (is.null(points)) return(NULL)
-  if (is.data.frame(points)) points <- as.matrix(points)
-  ok <- is.matrix(points) && is.numeric(points) && ncol(points) == 3L && nrow(points) > 0L &&
-    all(is.finite(points))
-  if (!ok) {
-    dcf_abort("{.arg points} must be a matrix of finite numbers with 3 columns (x, y, z).",
-              class = "argument", call = call)
-  }
-  storage.mode(points) <- "double"
-  points
+  check_points(points, arg = "points", call = call)
 }
 
 memory_check_embedding <- function(embedding, model, call) {

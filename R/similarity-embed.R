@@ -114,7 +114,9 @@ dcf_embed <- function(points, normalize = TRUE, model = NULL) {
   if (length(clouds) == 0L) {
     dcf_abort("{.arg points} must hold at least one point cloud.", class = "argument")
   }
-  clouds <- lapply(clouds, check_points)
+  clouds <- stats::setNames(lapply(seq_along(clouds), function(i) {
+    check_points(clouds[[i]], arg = if (length(clouds) > 1L) sprintf("points[[%d]]", i) else "points")
+  }), names(clouds))
   check_flag(normalize)
   if (normalize) clouds <- lapply(clouds, dcf_normalize_points)
   model <- pointnet_model_file(model)
@@ -159,21 +161,6 @@ set_torch_threads <- function(pn) {
   }
 }
 
-check_points <- function(points, arg = rlang::caller_arg(points), call = rlang::caller_env()) {
-  if (is.data.frame(points)) points <- as.matrix(points)
-  ok <- is.matrix(points) && is.numeric(points) && ncol(points) == 3L && nrow(points) >= 1L
-  if (!ok) {
-    dcf_abort(paste("{.arg {arg}} must be a numeric matrix with 3 columns (x, y, z),",
-                    "not {.obj_type_friendly {points}}."),
-              class = "argument", call = call)
-  }
-  if (any(!is.finite(points))) {
-    dcf_abort("{.arg {arg}} must hold finite coordinates only.", class = "argument",
-              call = call)
-  }
-  storage.mode(points) <- "double"
-  points
-}
 
 as_point_matrix <- function(x) {
   x <- matrix(as.numeric(x), ncol = 3L)

@@ -123,7 +123,10 @@ dcf_objects <- function(memory) {
 #' @param by `"shape"` ranks by distance only; `"label"` ranks the objects with the
 #'   same label first, each group by distance.
 #' @returns A data frame of at most `k` rows, most similar first: `name`, `distance`
-#'   (Euclidean distance of global features) and `label`.
+#'   (Euclidean distance of global features) and `label`. Objects at the same distance
+#'   (the same shape, registered twice) are in the order of their names, so the ranking is
+#'   the same in every memory; a reference chosen by similarity says when it won such a
+#'   tie.
 #' @family similarity
 #' @export
 #' @examplesIf dcf_has_torch()

@@ -13,14 +13,26 @@ similar_reference <- function(memory, task, object = NULL, by = "shape",
   tasks <- memory_tasks(memory)
   runs <- dcf_runs(memory)
   known <- setdiff(unique(runs$task[runs$status == "finished"]), task)
-  for (other in candidates$name) {
+  for (i in seq_along(candidates$name)) {
+    other <- candidates$name[[i]]
     found <- tasks$task[!is.na(tasks$object) & tasks$object == other & tasks$task %in% known]
     if (length(found)) {
       dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, the most similar with finished runs).")
+      similar_reference_tie(candidates, i)
       return(found[[1]])
     }
   }
   dcf_abort(c("Can't find a reference task for {.val {task}}.",
               x = "No object similar to {.val {object}} has a task with finished runs."),
             class = "reference", call = call)
+}
+
+# Objects as similar as the chosen one (row `i` of the ranking) were passed over by name
+# only: the user should know that the choice of reference was a tie.
+similar_reference_tie <- function(candidates, i) {
+  tied <- candidates$name[-i][abs(candidates$distance[-i] - candidates$distance[[i]]) <= 1e-9]
+  if (length(tied)) {
+    dcf_inform(c("!" = "{.val {candidates$name[[i]]}} ties with {.val {tied}} at the same distance; the first by name was taken.",
+                 i = "Name the reference with {.arg reference} to choose another."))
+  }
 }

@@ -79,3 +79,25 @@ check_seed <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()
 draw_seed <- function() {
   sample.int(.Machine$integer.max, 1L)
 }
+
+# A point cloud: a numeric matrix (or data frame) of finite x, y, z, one row per point,
+# returned as a double matrix. Each failure names what is wrong with it.
+check_points <- function(points, arg = rlang::caller_arg(points), call = rlang::caller_env()) {
+  if (is.data.frame(points)) points <- as.matrix(points)
+  if (!(is.matrix(points) && is.numeric(points))) {
+    dcf_abort("{.arg {arg}} must be a numeric matrix with 3 columns (x, y, z), not {.obj_type_friendly {points}}.",
+              class = "argument", call = call)
+  }
+  if (ncol(points) != 3L) {
+    dcf_abort("{.arg {arg}} must have 3 columns (x, y, z); it has {ncol(points)}.",
+              class = "argument", call = call)
+  }
+  if (nrow(points) == 0L) {
+    dcf_abort("{.arg {arg}} must hold at least one point.", class = "argument", call = call)
+  }
+  if (any(!is.finite(points))) {
+    dcf_abort("{.arg {arg}} must hold finite coordinates only.", class = "argument", call = call)
+  }
+  storage.mode(points) <- "double"
+  points
+}

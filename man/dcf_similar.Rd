@@ -19,7 +19,10 @@ same label first, each group by distance.}
 }
 \value{
 A data frame of at most \code{k} rows, most similar first: \code{name}, \code{distance}
-(Euclidean distance of global features) and \code{label}.
+(Euclidean distance of global features) and \code{label}. Objects at the same distance
+(the same shape, registered twice) are in the order of their names, so the ranking is
+the same in every memory; a reference chosen by similarity says when it won such a
+tie.
 }
 \description{
 Ranks the other objects of the memory by the Euclidean distance between their

@@ -129,3 +129,14 @@ test_that("absurd coordinates are a mesh error that says so", {
   err <- expect_error(dcf_sample_mesh(huge, n = 10, seed = 1), class = "dcf_error_mesh")
   expect_match(conditionMessage(err$parent), "coordinates as large as")
 })
+
+test_that("a malformed point cloud is refused with what is wrong with it, before Python", {
+  expect_error(dcf_embed(matrix(1:4, 2)), "must have 3 columns \\(x, y, z\\); it has 2",
+               class = "dcf_error_argument")
+  expect_error(dcf_embed(list(matrix(runif(30), 10), matrix(1:4, 2))), "points\\[\\[2\\]\\]",
+               class = "dcf_error_argument")
+  expect_error(dcf_embed(matrix(numeric(), 0, 3)), "at least one point", class = "dcf_error_argument")
+  memory <- local_memory()
+  expect_error(dcf_object("flat", points = matrix(1, 5, 2), memory = memory), "it has 2",
+               class = "dcf_error_argument")
+})

@@ -164,6 +164,23 @@ test_that("the similar object's task is the reference when none is named", {
   expect_equal(unlist(run$transfer[1, c("a", "b")]), unlist(best[1, c("a", "b")]))
 })
 
+test_that("a reference chosen among objects at the same distance says it won a tie", {
+  memory <- local_memory()
+  model <- pointnet_model_id()
+  memory_objects_save(memory, "hammer", embedding = c(1, 0, 0), model = model)
+  memory_objects_save(memory, "zeta", embedding = c(0.9, 0.1, 0), model = model)
+  memory_objects_save(memory, "alpha", embedding = c(0.9, 0.1, 0), model = model)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 1)
+  for (o in c("zeta", "alpha")) {
+    dcf_optimize(function(x) sum(x), space = space, task = paste("grasp", o), object = o,
+                 budget = budget, seed = 1, memory = memory)
+  }
+  expect_message(ref <- resolve_reference(memory, "grasp hammer", object = "hammer"),
+                 "ties with \"zeta\"")
+  expect_identical(ref$name, "grasp alpha")
+})
+
 test_that("a group scope of reduced bounds is a reference of ml and tl", {
   memory <- known_memory()
   dcf_optimize(toy_objective(optimum = corner), task = "corner twin", seed = 9,
