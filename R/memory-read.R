@@ -236,7 +236,8 @@ dcf_best_params <- function(memory, task, n = 3) {
 #'   `ceiling(top * n)` of `n` iterations (with a tolerance of 1e-9, so 35 % of 20 is 7),
 #'   so at least one; the rule of [dcf_reduce_bounds()].
 #' @returns A data frame with the columns of [dcf_iterations()], best score first (ties in
-#'   run and iteration order). Iterations that tie in score with the last one kept are kept
+#'   run and iteration order), among the evaluations that scored: a failed evaluation's
+#'   imputed score says nothing of its point. Iterations that tie in score with the last one kept are kept
 #'   too, as [dcf_reduce_bounds()] keeps them, so more than `ceiling(top * n)` rows can
 #'   come back.
 #' @family memory
@@ -262,7 +263,9 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   }
   found <- memory_task_require(memory, task)
   runs <- memory_do(memory, function() memory_task_runs(memory, found$task_id))
-  where <- c("phase <> 'final'", "score IS NOT NULL")
+  # What the evaluations measured: a failed one's score is imputed (for the surrogate),
+  # which says nothing of its point and may even rank it first (0 for a negated cost).
+  where <- c("phase <> 'final'", "raw IS NOT NULL")
   analysed <- paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
   n <- memory_do(memory, function() {
     db_get(memory, paste("SELECT COUNT(*) AS n FROM evaluations WHERE", analysed),
@@ -275,12 +278,12 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   # The score at the cut, then every iteration scoring as well: a whole tie, as
   # dcf_reduce_bounds() keeps it (top_rows()).
   cut <- memory_do(memory, function() {
-    db_get(memory, paste("SELECT score FROM evaluations WHERE", analysed,
-                         sprintf("ORDER BY score DESC LIMIT 1 OFFSET $%d", length(runs) + 1L)),
-           c(as.list(runs), list(keep - 1L)))$score
+    db_get(memory, paste("SELECT raw FROM evaluations WHERE", analysed,
+                         sprintf("ORDER BY raw DESC LIMIT 1 OFFSET $%d", length(runs) + 1L)),
+           c(as.list(runs), list(keep - 1L)))$raw
   })
-  memory_iterations_query(memory, runs, c(where, sprintf("score >= $%d", length(runs) + 1L)),
-                          order = "score DESC, run_id, iteration", space = found$space,
+  memory_iterations_query(memory, runs, c(where, sprintf("raw >= $%d", length(runs) + 1L)),
+                          order = "raw DESC, run_id, iteration", space = found$space,
                           where_params = list(cut))
 }
 

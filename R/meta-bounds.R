@@ -157,7 +157,9 @@ bounds_history <- function(memory, task, call = rlang::caller_env()) {
   evaluations <- do.call(rbind, lapply(task, function(t) dcf_iterations(memory, task = t)))
   unit <- evaluations[paste0(ids, "_unit")]
   names(unit) <- ids
-  evaluations <- cbind(evaluations[c("run_id", "phase", "score")], unit)
+  # Algorithm 1 ranks what the evaluations measured: a failed one's imputed score (for the
+  # surrogate) says nothing of its point, and counts as without score.
+  evaluations <- cbind(evaluations[c("run_id", "phase")], score = evaluations$raw, unit)
   list(evaluations = evaluations[order(evaluations$run_id), , drop = FALSE], space = space)
 }
 

@@ -17,7 +17,8 @@ so at least one; the rule of \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()
 }
 \value{
 A data frame with the columns of \code{\link[=dcf_iterations]{dcf_iterations()}}, best score first (ties in
-run and iteration order). Iterations that tie in score with the last one kept are kept
+run and iteration order), among the evaluations that scored: a failed evaluation's
+imputed score says nothing of its point. Iterations that tie in score with the last one kept are kept
 too, as \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} keeps them, so more than \code{ceiling(top * n)} rows can
 come back.
 }

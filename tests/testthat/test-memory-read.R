@@ -89,6 +89,27 @@ test_memory("dcf_top_iterations() keeps the best ceiling(top * n) optimisation i
   expect_identical(dim(dcf_top_iterations(memory, "new")), c(0L, 27L))
 })
 
+test_memory("dcf_top_iterations() and Algorithm 1 leave failed evaluations out", {
+  # A negated cost: every measured score is below 0, the failures' imputed 0 above them all.
+  run <- memory_run_start(memory, test_run_info(task = "cost"))
+  for (i in 1:20) {
+    ev <- test_evaluation(i, score = -i)
+    if (i %% 4 == 0) {
+      ev$score <- 0
+      ev$raw <- NA_real_
+      ev$error <- "the cell timed out"
+    }
+    memory_record_evaluation(memory, run, ev)
+  }
+  top <- dcf_top_iterations(memory, "cost")
+  # 15 measured evaluations, 35 % of them is 6: the best measured, no failure among them.
+  expect_identical(top$iteration, c(1L, 2L, 3L, 5L, 6L, 7L))
+  expect_false(anyNA(top$raw))
+  history <- bounds_history(memory, "cost")$evaluations
+  expect_identical(history$score[history$score %in% 0], numeric())
+  expect_identical(sum(is.na(history$score)), 5L)
+})
+
 test_memory("dcf_forget() forgets a task and nothing else", {
   runs <- fill_test_memory(memory)
   best <- test_evaluation(1)
