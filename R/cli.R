@@ -117,14 +117,54 @@ cli_usage <- function() {
 }
 
 cli_parse <- function(option_list, args, prog) {
+  # Whole-number options are read as text and checked here: optparse would truncate 2.5 to 2
+  # and keep 1e400 or "abc" as a string for a later, R-worded error.
+  whole <- vapply(option_list, function(o) identical(o@type, "integer"), logical(1))
+  for (i in which(whole)) option_list[[i]]@type <- "character"
   parser <- optparse::OptionParser(usage = paste("dcf", prog, "[options]"),
                                    option_list = option_list)
-  # Malformed numbers are reported by the commands' own checks, in one line.
   parsed <- tryCatch(
-    suppressWarnings(optparse::parse_args(parser, args = args, positional_arguments = FALSE)),
-    error = function(e) dcf_abort("Bad options: {conditionMessage(e)}", class = "argument", call = NULL)
+    suppressWarnings(optparse::parse_args(parser, args = cli_join_negative(args, option_list),
+                                          positional_arguments = FALSE)),
+    error = function(e) {
+      # getopt's own words, without its call: "long flag "bogus" is invalid".
+      reason <- sub("^Error in [^:]*: *", "", trimws(conditionMessage(e)))
+      dcf_abort("Bad options for {.code dcf {prog}}: {reason}. See {.code dcf {prog} --help}.",
+                class = "argument", call = NULL)
+    }
   )
+  for (o in option_list[whole]) parsed[[o@dest]] <- cli_whole_number(parsed[[o@dest]], o@long_flag)
   parsed
+}
+
+# getopt reads "--score -5" as two flags: a negative number after an option that takes a
+# value is joined to it ("--score=-5"), so negative scores and seeds can be given as words.
+cli_join_negative <- function(args, option_list) {
+  valued <- unlist(lapply(option_list, function(o) if (o@action == "store") o@long_flag))
+  out <- character()
+  i <- 1L
+  while (i <= length(args)) {
+    if (args[[i]] %in% valued && i < length(args) &&
+        grepl("^-([0-9]|\\.[0-9])", args[[i + 1L]])) {
+      out <- c(out, paste0(args[[i]], "=", args[[i + 1L]]))
+      i <- i + 2L
+    } else {
+      out <- c(out, args[[i]])
+      i <- i + 1L
+    }
+  }
+  out
+}
+
+# A whole-number option's text as an integer, or a one-line error naming the option.
+cli_whole_number <- function(value, flag) {
+  if (is.null(value) || is.integer(value)) return(value)
+  number <- if (grepl("^[+-]?[0-9]+$", value)) suppressWarnings(as.numeric(value)) else NA
+  if (is.na(number) || abs(number) > .Machine$integer.max) {
+    dcf_abort("{.arg {flag}} must be a whole number, not {.val {value}}.", class = "argument",
+              call = NULL)
+  }
+  as.integer(number)
 }
 
 cli_optimize_options <- function() {
@@ -160,7 +200,19 @@ cli_optimize <- function(args) {
   )
   print(summary(run))
   cli::cli_text("Recorded as run {run$run_id} of {.val {run$task}} in {format(memory)}.")
+  cli_check_scored(run)
   invisible(run)
+}
+
+# A batch job whose objective never returned a score did not optimise anything: it fails
+# (exit 2), with the first evaluation's error, so a script notices. The run stays recorded.
+cli_check_scored <- function(run) {
+  ev <- as.data.frame(run)
+  if (nrow(ev) == 0L || any(is.finite(ev$raw))) return(invisible())
+  first <- ev$error[!is.na(ev$error)][1]
+  dcf_abort(c("Every evaluation of run {run$run_id} failed; the first: {first %||% \"(no message)\"}",
+              i = "Fix the objective, then run again."),
+            class = "objective", call = NULL)
 }
 
 # An objective by name, or from an R file that defines `objective`; `id` is what the run
@@ -246,7 +298,7 @@ cli_resume <- function(args) {
                           help = "show progress")
   ), args, "resume")
   if (is.null(opts$run)) dcf_abort("{.arg --run} is required.", class = "argument", call = NULL)
-  memory <- cli_memory(opts$memory)
+  memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   recorded <- memory_run_info(memory, opts$run, call = NULL)$objective
   spec <- opts$objective %||% cli_recorded_objective(recorded)
@@ -290,6 +342,11 @@ cli_experiment <- function(args) {
     dcf_abort("{.arg --objective} must be {.val landscape} or {.val grasp}.",
               class = "objective", call = NULL))
   targets <- cli_targets(opts$targets)
+  cli_writable_file(opts$out, "--out")
+  if (opts$workers < 1L) {
+    dcf_abort("{.arg --workers} must be at least 1, not {opts$workers}.", class = "argument",
+              call = NULL)
+  }
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   if (opts$workers > 1L) {
@@ -310,6 +367,21 @@ cli_experiment <- function(args) {
   print(ex)
   cli::cli_text("Saved to {.file {opts$out}}.")
   invisible(ex)
+}
+
+# A file the command will write at its end, checked before any work: its folder must exist
+# and be writable (an experiment's runs would be spent before saveRDS() failed).
+cli_writable_file <- function(path, flag) {
+  folder <- dirname(path)
+  if (!dir.exists(folder)) {
+    dcf_abort("{.arg {flag}}: the folder {.file {folder}} does not exist.", class = "argument",
+              call = NULL)
+  }
+  if (dir.exists(path) || file.access(folder, 2L) != 0L ||
+      (file.exists(path) && file.access(path, 2L) != 0L)) {
+    dcf_abort("{.arg {flag}}: {.file {path}} can't be written.", class = "argument", call = NULL)
+  }
+  invisible(path)
 }
 
 # The library's targets, all or those named in a comma-separated list.
@@ -334,7 +406,7 @@ cli_reduce_bounds <- function(args) {
     cli_memory_option()
   ), args, "reduce-bounds")
   if (is.null(opts$task)) dcf_abort("{.arg --task} is required.", class = "argument", call = NULL)
-  memory <- cli_memory(opts$memory)
+  memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   bounds <- dcf_reduce_bounds(trimws(strsplit(opts$task, ",")[[1]]), memory, top = opts$top,
                               seed = opts$seed)
@@ -369,6 +441,7 @@ cli_report <- function(args) {
     optparse::make_option("--output", default = "report.html",
                           help = "report file, .html or .pdf [%default]")
   ), args, "report")
+  cli_writable_file(opts$output, "--output")
   file <- dcf_report(cli_read_experiment(opts$experiment), opts$output)
   cli::cli_text("Wrote {.file {file}}.")
   invisible(file)
@@ -406,7 +479,6 @@ cli_ask <- function(args) {
   opts <- cli_parse(cli_ask_options(), args, "ask")
   cli_require(opts, "task")
   format <- cli_format(opts$format, c("json", "env"))
-  for (name in c("seed", "init", "infill", "final", "transfer", "trials")) cli_integer(opts, name)
   ask <- list(task = opts$task, reference = opts$reference, object = opts$object,
               seed = opts$seed, objective_id = opts$objective, trials = opts$trials)
   if (!is.null(opts$trials) && opts$trials < 1) {
@@ -437,14 +509,6 @@ cli_format <- function(format, allowed) {
               class = "argument", call = NULL)
   }
   format
-}
-
-# optparse keeps a malformed integer as the string it got (and warns): refuse it.
-cli_integer <- function(opts, name) {
-  value <- opts[[name]]
-  if (!is.null(value) && !(is.numeric(value) && length(value) == 1L && !is.na(value))) {
-    dcf_abort("{.arg --{name}} must be a whole number.", class = "argument", call = NULL)
-  }
 }
 
 cli_space <- function(file) {
@@ -501,7 +565,6 @@ cli_tell <- function(args) {
   ), args, "tell")
   cli_require(opts, "run")
   cli_require(opts, "iteration")
-  for (name in c("run", "iteration")) cli_integer(opts, name)
   if (is.null(opts$score) == is.null(opts$abandon)) {
     dcf_abort("Give either {.arg --score} or {.arg --abandon}.", class = "argument", call = NULL)
   }
@@ -549,7 +612,6 @@ cli_status <- function(args) {
     cli_memory_option()
   ), args, "status")
   cli_require(opts, "run")
-  cli_integer(opts, "run")
   memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- dcf_status(opts$run, memory)
@@ -563,6 +625,9 @@ cli_dashboard <- function(args) {
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
     optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
   ), args, "dashboard")
-  cli_integer(opts, "port")
+  if (opts$port < 1L || opts$port > 65535L) {
+    dcf_abort("{.arg --port} must be a port number, 1 to 65535, not {opts$port}.",
+              class = "argument", call = NULL)
+  }
   dcf_dashboard(opts$memory, port = opts$port, host = opts$host, launch.browser = FALSE)
 }

@@ -199,7 +199,21 @@ test_that("bad ask and tell input exits 2 with one line, before the memory is to
       "--memory", url),
     c("tell", "--run", "1", "--iteration", "1", "--score", "1", "--details", "none.json",
       "--memory", url),
-    c("status", "--memory", url)
+    c("status", "--memory", url),
+    # Fractions and overflowing numbers are not whole numbers (optparse truncated 2.5 to 2).
+    c("ask", "--task", "t", "--seed", "2.5", "--memory", url),
+    c("tell", "--run", "1", "--iteration", "1.5", "--score", "1", "--memory", url),
+    c("status", "--run", "1e400", "--memory", url),
+    c("optimize", "--seed", "2.5", "--memory", url),
+    c("optimize", "--bogus", "--memory", url),
+    c("resume", "--run", "2.5", "--memory", url),
+    c("resume", "--run", "1", "--memory", url),
+    c("reduce-bounds", "--task", "t", "--memory", url),
+    c("experiment", "--workers", "abc", "--memory", url),
+    c("experiment", "--workers", "0", "--memory", url),
+    c("experiment", "--out", file.path(tempdir(), "no-such-folder", "x.rds"), "--memory", url),
+    c("report", "--experiment", "none.rds", "--output", "/no-such-folder/r.html"),
+    c("dashboard", "--port", "99999", "--memory", url)
   )
   for (args in bad) {
     lines <- character()
@@ -210,8 +224,47 @@ test_that("bad ask and tell input exits 2 with one line, before the memory is to
     expect_equal(status, 2L, label = paste(args, collapse = " "))
     expect_length(lines, 1L)
     expect_match(lines, "^dcf: error: ", label = paste(args, collapse = " "))
+    expect_no_match(lines, "Error in|getopt|is not TRUE", label = paste(args, collapse = " "))
     expect_false(file.exists(path), label = paste(args, collapse = " "))
   }
+})
+
+test_that("options read negative numbers as words and whole numbers exactly", {
+  options <- list(optparse::make_option("--score"),
+                  optparse::make_option("--seed", type = "integer"),
+                  optparse::make_option("--force", action = "store_true", default = FALSE))
+  parsed <- cli_parse(options, c("--score", "-5", "--seed", "-12", "--force"), "tell")
+  expect_identical(parsed$score, "-5")
+  expect_identical(parsed$seed, -12L)
+  expect_true(parsed$force)
+  expect_identical(cli_parse(options, c("--score", "-.5"), "tell")$score, "-.5")
+  expect_identical(cli_parse(options, c("--seed=+7"), "tell")$seed, 7L)
+  expect_error(cli_parse(options, c("--seed", "7.0"), "tell"), "whole number",
+               class = "dcf_error_argument")
+  expect_error(cli_parse(options, c("--seed", "99999999999"), "tell"), "whole number",
+               class = "dcf_error_argument")
+  # A flag still is one: "-x" after an option that takes a value is not a number.
+  expect_error(cli_parse(options, c("--score", "-x"), "tell"), class = "dcf_error_argument")
+})
+
+test_that("an optimisation whose every evaluation failed exits 2 with the first error", {
+  file <- withr::local_tempfile(fileext = ".R")
+  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(-1, 1))",
+               "objective <- function(x) stop(\"the gripper is offline\")"), file)
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  lines <- character()
+  utils::capture.output(status <- withCallingHandlers(dcf_cli(c(
+    "optimize", "--objective", file, "--init", "4", "--infill", "1", "--final", "1",
+    "--memory", paste0("sqlite:///", path)
+  )), message = function(m) {
+    lines <<- c(lines, conditionMessage(m))
+    invokeRestart("muffleMessage")
+  }))
+  expect_equal(status, 2L)
+  expect_match(paste(lines, collapse = " "), "Every evaluation of run 1 failed.*gripper is offline")
+  # The run is recorded all the same.
+  memory <- local_memory(paste0("sqlite:///", path))
+  expect_equal(dcf_runs(memory)$n_evaluations, 6L)
 })
 
 test_that("tell and status on a missing or empty SQLite memory exit 2 and create nothing", {
