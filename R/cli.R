@@ -51,8 +51,13 @@
 dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
   status <- tryCatch(
     {
-      cli_dispatch(args)
-      0L
+      # A warning is said when it happens, in the command's words: Rscript would hold it
+      # to the end, after the error it may explain, as "Warning message: In f(...)".
+      withCallingHandlers(cli_dispatch(args), warning = function(w) {
+        msg <- gsub("\\s+", " ", paste(cli::ansi_strip(conditionMessage(w)), collapse = " "))
+        message("dcf: warning: ", trimws(msg))
+        invokeRestart("muffleWarning")
+      })
     },
     dcf_error = function(e) cli_fail(e, 2L),
     error = function(e) cli_fail(e, 1L)
@@ -79,10 +84,16 @@ cli_commands <- c(
   dashboard = "serve the live dashboard of a memory"
 )
 
+# The command's exit status: 0, or 2 for no command at all (after the usage, on stderr, so
+# a batch job that lost its arguments fails).
 cli_dispatch <- function(args) {
-  if (length(args) == 0L || args[[1]] %in% c("-h", "--help", "help")) {
+  if (length(args) == 0L) {
+    message(paste(utils::capture.output(cli_usage()), collapse = "\n"))
+    dcf_abort("No command given.", class = "argument", call = NULL)
+  }
+  if (args[[1]] %in% c("-h", "--help", "help")) {
     cli_usage()
-    return(invisible())
+    return(0L)
   }
   command <- args[[1]]
   if (!command %in% names(cli_commands)) {
@@ -102,6 +113,7 @@ cli_dispatch <- function(args) {
     status = cli_status(rest),
     dashboard = cli_dashboard(rest)
   )
+  0L
 }
 
 cli_usage <- function() {
@@ -188,18 +200,23 @@ cli_optimize_options <- function() {
 
 cli_optimize <- function(args) {
   opts <- cli_parse(cli_optimize_options(), args, "optimize")
+  # What needs no objective is checked before the objective file runs or the memory opens.
+  check_strategy(opts$strategy, call = NULL)
+  budget <- dcf_budget(init = opts$init, infill = opts$infill, final = opts$final,
+                       transfer = opts$transfer)
   target <- cli_objective(opts$objective)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   run <- dcf_optimize(
     target$objective, space = target$space, task = opts$task %||% target$task,
     strategy = opts$strategy, reference = opts$reference, object = opts$object,
-    budget = dcf_budget(init = opts$init, infill = opts$infill, final = opts$final,
-                        transfer = opts$transfer),
-    seed = opts$seed, progress = opts$progress, memory = memory, objective_id = target$id
+    budget = budget, seed = opts$seed, progress = opts$progress, memory = memory,
+    objective_id = target$id
   )
   print(summary(run))
-  cli::cli_text("Recorded as run {run$run_id} of {.val {run$task}} in {format(memory)}.")
+  # On stdout with the summary: the run's id is what a batch job needs next.
+  cat(cli::format_inline("Recorded as run {run$run_id} of {.val {run$task}} in {memory_dialect(memory)$describe(memory)}."),
+      "\n", sep = "")
   cli_check_scored(run)
   invisible(run)
 }
@@ -222,7 +239,8 @@ cli_objective <- function(spec) {
     return(list(objective = toy_objective(), space = grasp_space(), task = "toy", id = "toy"))
   }
   if (!file.exists(spec) || dir.exists(spec)) {
-    dcf_abort("{.arg --objective} must be {.val toy} or an R file; {.file {spec}} does not exist.",
+    what <- if (dir.exists(spec)) "is a folder" else "does not exist"
+    dcf_abort("{.arg --objective} must be {.val toy} or an R file; {.file {spec}} {what}.",
               class = "objective", call = NULL)
   }
   env <- new.env(parent = globalenv())
@@ -305,6 +323,11 @@ cli_resume <- function(args) {
   if (is.null(spec)) {
     dcf_abort(c("Run {opts$run} recorded no objective the command line knows.",
                 i = "Give it with {.arg --objective}."), class = "objective", call = NULL)
+  }
+  if (is.null(opts$objective) && !identical(spec, "toy") && !file.exists(spec)) {
+    dcf_abort(c("Run {opts$run} recorded the objective file {.file {spec}}, which no longer exists.",
+                i = "Give the objective with {.arg --objective} (and {.arg --force} if it is another one)."),
+              class = "objective", call = NULL)
   }
   target <- cli_objective(spec)
   run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress,
@@ -453,7 +476,8 @@ cli_report <- function(args) {
 cli_ask_options <- function() {
   list(
     optparse::make_option("--task", default = NULL, help = "task name (required)"),
-    optparse::make_option("--strategy", default = NULL, help = "raw, tl, ml or ml+tl [raw]"),
+    optparse::make_option("--strategy", default = NULL,
+                          help = "raw, tl, ml, ml+tl or auto (guarded ML+TL) [raw]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--space", default = NULL,
@@ -517,7 +541,10 @@ cli_space <- function(file) {
               class = "space", call = NULL)
   }
   env <- new.env(parent = globalenv())
-  sys.source(file, envir = env)
+  tryCatch(sys.source(file, envir = env), error = function(e) {
+    dcf_abort("Can't read the space file {.file {file}}: {conditionMessage(e)}",
+              class = "space", call = NULL)
+  })
   if (!inherits(env$space, "dcf_space")) {
     dcf_abort("{.file {file}} must define {.code space} with {.fn dcf_space}.", class = "space",
               call = NULL)
@@ -567,6 +594,10 @@ cli_tell <- function(args) {
   cli_require(opts, "iteration")
   if (is.null(opts$score) == is.null(opts$abandon)) {
     dcf_abort("Give either {.arg --score} or {.arg --abandon}.", class = "argument", call = NULL)
+  }
+  if (!is.null(opts$abandon) && !is.null(opts$details)) {
+    dcf_abort("{.arg --details} go with a {.arg --score}; an abandoned point records its reason only.",
+              class = "argument", call = NULL)
   }
   score <- NULL
   if (!is.null(opts$score)) {

@@ -13,14 +13,15 @@
 #' @param final Number of evaluations of the final point; their mean is the
 #'   run's final performance. Zero skips them.
 #' @param transfer How many of the initial points are taken from the reference
-#'   task's optimised parameters under the `tl` and `ml+tl` strategies.
+#'   task's optimised parameters under the `tl`, `ml+tl` and `auto` strategies:
+#'   3, the paper's, or fewer than `init` when that is 3 or less.
 #' @returns A `dcf_budget` object.
 #' @family optimisation
 #' @export
 #' @examples
 #' dcf_budget()
 #' dcf_budget(init = 12, infill = 40)
-dcf_budget <- function(init = 10, infill = 20, final = 10, transfer = 3) {
+dcf_budget <- function(init = 10, infill = 20, final = 10, transfer = min(3, init - 1)) {
   check_count(init, min = 2)
   check_count(infill, min = 0)
   check_count(final, min = 0)

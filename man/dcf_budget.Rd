@@ -4,7 +4,7 @@
 \alias{dcf_budget}
 \title{Budget of an optimisation run}
 \usage{
-dcf_budget(init = 10, infill = 20, final = 10, transfer = 3)
+dcf_budget(init = 10, infill = 20, final = 10, transfer = min(3, init - 1))
 }
 \arguments{
 \item{init}{Number of initial design points, transferred ones included.
@@ -17,7 +17,8 @@ least the number of parameters plus one.}
 run's final performance. Zero skips them.}
 
 \item{transfer}{How many of the initial points are taken from the reference
-task's optimised parameters under the \code{tl} and \code{ml+tl} strategies.}
+task's optimised parameters under the \code{tl}, \code{ml+tl} and \code{auto} strategies:
+3, the paper's, or fewer than \code{init} when that is 3 or less.}
 }
 \value{
 A \code{dcf_budget} object.

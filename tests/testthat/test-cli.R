@@ -344,3 +344,77 @@ test_that("a shell loop of dcf ask and dcf tell, no R process between calls, is 
                    as.data.frame(run)[c("speed", "force", "depth", "score")], ignore_attr = TRUE)
   expect_identical(memory_run_info(memory, runs$run_id)$result$real, run$final$real)
 })
+
+test_that("the shell hears warnings when they happen, and bad input before any work", {
+  cli_lines <- function(args) {
+    lines <- character()
+    out <- utils::capture.output(status <- withCallingHandlers(dcf_cli(args), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    }))
+    list(status = status, lines = lines, out = out)
+  }
+  # No command: the usage, and a failure.
+  none <- cli_lines(character())
+  expect_equal(none$status, 2L)
+  expect_match(paste(none$lines, collapse = "\n"), "Usage: dcf <command>")
+  # A password in --memory: the warning comes first, in one line, then the error.
+  pw <- cli_lines(c("status", "--run", "1", "--memory", "postgresql://u:secret@127.0.0.1:1/db"))
+  expect_equal(pw$status, 2L)
+  expect_match(pw$lines[1], "^dcf: warning: .*password")
+  expect_match(pw$lines[length(pw$lines)], "^dcf: error: ")
+  expect_no_match(paste(pw$lines, collapse = " "), "secret")
+
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "m.sqlite"))
+  # A bad strategy or budget is refused before the objective file runs.
+  touched <- file.path(dir, "touched")
+  objective <- file.path(dir, "objective.R")
+  writeLines(c(sprintf("file.create(%s)", deparse(touched)), "objective <- function(x) 1"),
+             objective)
+  for (bad in list(c("--strategy", "magic"), c("--init", "3", "--transfer", "3"))) {
+    out <- cli_lines(c("optimize", "--objective", objective, bad, "--memory", url))
+    expect_equal(out$status, 2L)
+    expect_false(file.exists(touched))
+    expect_false(file.exists(file.path(dir, "m.sqlite")))
+  }
+  expect_match(cli_lines(c("optimize", "--objective", dir))$lines, "is a folder")
+  space <- file.path(dir, "space.R")
+  writeLines("space <- dcf_space(a = c(0, 1)", space)
+  bad_space <- cli_lines(c("ask", "--task", "t", "--space", space, "--memory", url))
+  expect_equal(bad_space$status, 2L)
+  expect_match(bad_space$lines, "Can't read the space file")
+  details <- file.path(dir, "details.json")
+  writeLines('{"camera": "ok"}', details)
+  abandon <- cli_lines(c("tell", "--run", "1", "--iteration", "1", "--abandon", "fell",
+                         "--details", details, "--memory", url))
+  expect_equal(abandon$status, 2L)
+  expect_match(abandon$lines, "--details")
+})
+
+test_that("resume says so when the objective file a run recorded is gone", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "m.sqlite"))
+  objective <- file.path(dir, "objective.R")
+  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(0, 1))",
+               "objective <- function(x) sum(x)"), objective)
+  run <- NULL
+  utils::capture.output(suppressMessages(status <- dcf_cli(c(
+    "optimize", "--objective", objective, "--init", "4", "--infill", "1", "--final", "1",
+    "--memory", url))))
+  expect_equal(status, 0L)
+  out <- utils::capture.output(suppressMessages(dcf_cli(c(
+    "optimize", "--objective", objective, "--init", "4", "--infill", "1", "--final", "1",
+    "--memory", url))))
+  # The run's id is on stdout, with the summary.
+  expect_match(paste(out, collapse = "\n"), "Recorded as run 2 of")
+  unlink(objective)
+  lines <- character()
+  status <- withCallingHandlers(dcf_cli(c("resume", "--run", "1", "--memory", url)),
+                                message = function(m) {
+                                  lines <<- c(lines, conditionMessage(m))
+                                  invokeRestart("muffleMessage")
+                                })
+  expect_equal(status, 2L)
+  expect_match(lines, "recorded the objective file .*no longer exists")
+})

@@ -4,6 +4,14 @@ test_that("the default budget is the paper's", {
   expect_equal(budget_total(b), 40L)
 })
 
+test_that("a small design transfers fewer points unless told otherwise", {
+  # A 2-parameter task with 3 initial points needs no transfer argument to be valid.
+  expect_identical(dcf_budget(init = 3)$transfer, 2L)
+  expect_identical(dcf_budget(init = 2)$transfer, 1L)
+  expect_identical(dcf_budget(init = 4)$transfer, 3L)
+  expect_identical(dcf_budget(init = 3, transfer = 0)$transfer, 0L)
+})
+
 test_that("bad budgets give classed errors", {
   expect_error(dcf_budget(init = 1.5), class = "dcf_error_argument")
   expect_error(dcf_budget(infill = -1), class = "dcf_error_argument")
