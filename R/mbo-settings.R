@@ -60,6 +60,15 @@
 #'   noisier objective loses more of a right reference's score to noise and
 #'   wants a lower share. `bench/guard-settings.R` measures other values on
 #'   the landscape protocol.
+#' @param guard_box The box a trusted reference gives the guarded strategy:
+#'   `"reduced"`, the reference's bounds reduced by Algorithm 1 (the paper's
+#'   meta-learning, [dcf_reduce_bounds()]), or `"incumbents"`, the smallest box
+#'   holding the best evaluation of each of the reference's finished runs, the
+#'   learned search space of Perrone et al. (NeurIPS 2019); it needs at least 2
+#'   such runs, and is tighter when the runs agree. On the landscape protocol
+#'   (`bench/guard-settings.R`) `"incumbents"` ends 1.3 points above
+#'   `"reduced"` with right references and level with Perrone's box searched
+#'   without a guard.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -69,11 +78,13 @@
 #' dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 #' # A cost to minimise, negated: the share is measured from a typical point's score.
 #' dcf_settings(guard_baseline = "reference")
+#' # A trusted reference's box: the box of its runs' best evaluations.
+#' dcf_settings(guard_box = "incumbents")
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
-                         guard_face_tolerance = 0.05) {
+                         guard_face_tolerance = 0.05, guard_box = "reduced") {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -86,13 +97,14 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)
+  guard_box <- arg_match_dcf(guard_box, c("reduced", "incumbents"))
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
          impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
          guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
-         guard_face_tolerance = guard_face_tolerance),
+         guard_face_tolerance = guard_face_tolerance, guard_box = guard_box),
     class = "dcf_settings"
   )
 }

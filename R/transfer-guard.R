@@ -39,7 +39,14 @@ guard_settings <- function(settings) {
   baseline <- settings$guard_baseline
   list(keep_share = settings$guard_keep_share, baseline = baseline,
        baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
-       checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance)
+       checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance,
+       box = settings$guard_box %||% "reduced")
+}
+
+# The trusted box in words, for the settings and the trust decision.
+guard_box_words <- function(box) {
+  if (identical(box, "incumbents")) "the box of the reference runs' best evaluations" else
+    "the reduced box"
 }
 
 # The baseline in words: NULL for the default 0, which the decisions have always left
@@ -66,15 +73,16 @@ guard_settings_text <- function(settings) {
     "no face checks"
   }
   share_of <- guard_share_of("score", g$baseline, g$baseline_source)
-  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s",
-          100 * g$keep_share, share_of, faces)
+  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s; trusted, searches %s",
+          100 * g$keep_share, share_of, faces, guard_box_words(g$box))
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
 # reference's best points (not clamped: the space is whole) with their scores
 # on the reference, the baseline of the trust check (a score), and the
-# reference's reduced box (`reduced`, on this task's normalised scale) for the
-# design and the infill if the target confirms it.
+# reference's box (`reduced`, on this task's normalised scale: Algorithm 1's, or the box
+# of its runs' best evaluations under guard_box = "incumbents") for the design and the
+# infill if the target confirms it.
 guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character(),
                        call = rlang::caller_env()) {
   g <- guard_settings(settings)
@@ -128,6 +136,8 @@ guard_resumed_plan <- function(plan, recorded) {
     baseline_source = as.character(unlist(g$baseline_source %||% "setting")),
     checkpoints = as.integer(unlist(g$checkpoints)),
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
+    # Runs recorded before the box was a setting searched the reduced box.
+    box = as.character(unlist(g$box %||% "reduced")),
     reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores))
   )
   guard_components(plan)
@@ -178,8 +188,8 @@ guard_trust_check <- function(ctx) {
   if (!is.na(kept) && kept >= g$keep_share) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     action <- "trust"
-    text <- sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in the reduced box%s",
-                    100 * kept, share_of, guard_scores_text(evidence),
+    text <- sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
+                    100 * kept, share_of, guard_scores_text(evidence), guard_box_words(g$box),
                     if (evidence$incumbent_in_box) "" else
                       sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent))
   } else {

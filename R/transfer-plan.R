@@ -56,6 +56,9 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
     box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
   }
   if ("guard" %in% components) {
+    if (identical(settings$guard_box, "incumbents")) {
+      box <- reference_incumbents_box(memory, ref, space, call = call)
+    }
     return(guard_plan(space, ref, box, budget, memory, settings, notes, call = call))
   }
   if ("transfer" %in% components) {

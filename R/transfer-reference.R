@@ -54,6 +54,39 @@ reference_best_params <- function(memory, ref, n) {
   utils::head(best[order, , drop = FALSE], n)
 }
 
+# The learned search space of Perrone et al. (NeurIPS 2019), as Syne Tune's BoundingBox
+# builds it from one configuration per previous job: the smallest box holding the best
+# evaluation of each of the reference's finished runs (what the objective measured, the
+# final re-evaluations left out), on this task's normalised scale. A box flat in a
+# parameter cannot be searched, so each keeps at least 1 % of the space's width. One run
+# gives a point, not a box: at least 2 are needed.
+reference_incumbents_box <- function(memory, ref, space, call = rlang::caller_env()) {
+  ids <- space_names(space)
+  best <- do.call(rbind, lapply(ref$tasks, function(t) {
+    runs <- dcf_runs(memory, task = t)
+    it <- dcf_iterations(memory, run_id = runs$run_id[runs$status == "finished"])
+    it <- it[it$phase != "final" & is.finite(it$raw), , drop = FALSE]
+    missing <- setdiff(ids, names(it))
+    if (length(missing)) {
+      dcf_abort("The reference task {.val {t}} has no parameter {.field {missing}}.",
+                class = "reference", call = call)
+    }
+    do.call(rbind, lapply(split(it, it$run_id), function(x) x[which.max(x$raw), ids]))
+  }))
+  if (NROW(best) < 2L) {
+    dcf_abort(c("{.code guard_box = \"incumbents\"} needs the best evaluations of at least 2 finished runs of the reference.",
+                x = "The reference {.val {ref$name}} has {NROW(best)}.",
+                i = "Use {.code dcf_settings(guard_box = \"reduced\")}, or run the reference again."),
+              class = "reference", call = call)
+  }
+  unit <- space_to_unit(space, best[ids])
+  lower <- pmin(pmax(vapply(unit, min, numeric(1)), 0), 1)
+  upper <- pmin(pmax(vapply(unit, max, numeric(1)), 0), 1)
+  pad <- pmax(0, 0.01 - (upper - lower)) / 2
+  list(lower = stats::setNames(pmax(0, lower - pad), ids),
+       upper = stats::setNames(pmin(1, upper + pad), ids))
+}
+
 # What a typical point of the space scores on the reference: the median of its runs'
 # scored initial-design evaluations (phase "init", the Latin hypercube; pooled over the
 # tasks of a group). The baseline of the guard's trust check under

@@ -16,7 +16,8 @@ dcf_settings(
   guard_keep_share = 0.8,
   guard_baseline = 0,
   guard_checkpoints = c(5, 10, 15),
-  guard_face_tolerance = 0.05
+  guard_face_tolerance = 0.05,
+  guard_box = "reduced"
 )
 }
 \arguments{
@@ -72,6 +73,16 @@ widened. The defaults suit a score whose noise is that of 15 grasps; a
 noisier objective loses more of a right reference's score to noise and
 wants a lower share. \code{bench/guard-settings.R} measures other values on
 the landscape protocol.}
+
+\item{guard_box}{The box a trusted reference gives the guarded strategy:
+\code{"reduced"}, the reference's bounds reduced by Algorithm 1 (the paper's
+meta-learning, \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}}), or \code{"incumbents"}, the smallest box
+holding the best evaluation of each of the reference's finished runs, the
+learned search space of Perrone et al. (NeurIPS 2019); it needs at least 2
+such runs, and is tighter when the runs agree. On the landscape protocol
+(\code{bench/guard-settings.R}) \code{"incumbents"} ends 1.3 points above
+\code{"reduced"} with right references and level with Perrone's box searched
+without a guard.}
 }
 \value{
 A \code{dcf_settings} object.
@@ -95,6 +106,8 @@ dcf_settings(eqi_beta = 0.8)
 dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 # A cost to minimise, negated: the share is measured from a typical point's score.
 dcf_settings(guard_baseline = "reference")
+# A trusted reference's box: the box of its runs' best evaluations.
+dcf_settings(guard_box = "incumbents")
 }
 \seealso{
 Other optimisation: 

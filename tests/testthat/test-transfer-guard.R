@@ -324,6 +324,54 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
                    c(2L, 4L))
 })
 
+test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best evaluations", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 4, final = 1)
+  ids <- space_names(grasp_space())
+  # The box of the best measured evaluation of each of the 2 reference runs, by hand.
+  it <- dcf_iterations(memory, task = "g:ref")
+  it <- it[it$phase != "final", ]
+  best <- do.call(rbind, lapply(split(it, it$run_id), function(x) x[which.max(x$raw), ]))
+  unit <- as.matrix(best[paste0(ids, "_unit")])
+  lower <- apply(unit, 2, min)
+  upper <- apply(unit, 2, max)
+  pad <- pmax(0, 0.01 - (upper - lower)) / 2
+  expected <- list(lower = stats::setNames(pmax(0, lower - pad), ids),
+                   upper = stats::setNames(pmin(1, upper + pad), ids))
+  ref <- resolve_reference(memory, "g:tgt", "g:ref", strategy = "auto")
+  expect_equal(reference_incumbents_box(memory, ref, grasp_space()), expected, tolerance = 1e-12)
+  settings <- dcf_settings(guard_box = "incumbents")
+  run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:tgt",
+                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
+                      memory = memory, progress = FALSE, settings = settings)
+  expect_identical(run$guard$action[1], "trust")
+  expect_match(run$guard$text[1], "box of the reference runs' best evaluations")
+  # The box the guard searched holds the incumbents' box (stretched to the best transferred
+  # point at most), and a resume rebuilds the guard on it.
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
+  expect_identical(plan$guard$box, "incumbents")
+  box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
+  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
+  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
+  expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
+  expect_match(paste(utils::capture.output(print(settings)), collapse = " "),
+               "box of the reference runs' best evaluations")
+
+  # One finished reference run gives a point, not a box: refused before any evaluation.
+  dcf_optimize(landscape_objective("hammer_claw", seed = 1), task = "g:one",
+               budget = dcf_budget(init = 10, infill = 2, final = 1), seed = 1,
+               memory = memory, progress = FALSE)
+  calls <- 0
+  counted <- dcf_objective(function(x) { calls <<- calls + 1; 50 }, space = grasp_space())
+  expect_error(dcf_optimize(counted, task = "g:refused", strategy = "auto", reference = "g:one",
+                            budget = budget, seed = 4, memory = memory, progress = FALSE,
+                            settings = settings),
+               class = "dcf_error_reference")
+  expect_identical(calls, 0)
+  expect_error(dcf_settings(guard_box = "perrone"), class = "dcf_error_argument")
+})
+
 # Two short raw runs of a reference task "<prefix>:ref" on `objective()`, noise-free.
 local_reference_runs <- function(objective, prefix, memory) {
   budget <- dcf_budget(init = 10, infill = 2, final = 1)

@@ -1,0 +1,90 @@
+# The guarded strategy's trusted box: dcf_settings(guard_box = "incumbents") (the box of the
+# best evaluation of each of the reference's runs, Perrone et al.'s learned search space)
+# against the default "reduced" (Algorithm 1's box), on the landscape protocol's guarded
+# runs: 10 targets x 6 runs, right and mismatched references, the shipped seeds. Each is
+# compared, paired over objects (Wilcoxon signed-rank on per-object means), with the
+# default guard (the shipped negative_transfer runs) and with ML+TL, Perrone's box and Raw
+# on the same seeds (bench/guard-paired.R's results).
+#
+#   Rscript bench/guard-box.R [memory-url] [workers]
+#
+# The memory must hold the protocol's reference knowledge (data-raw/negative-transfer.R,
+# stage "knowledge"); the script first runs the 18 reference runs it lacks (Perrone's box
+# needs all 6 runs of a reference), which must end as in paper_protocol. Resumable.
+# Results: bench/results/guard-box.{csv,md}.
+suppressPackageStartupMessages(library(dcf))
+args <- commandArgs(trailingOnly = TRUE)
+url <- if (length(args) >= 1) args[[1]] else "sqlite:///tmp/dcf-guard-box.sqlite"
+workers <- if (length(args) >= 2) as.integer(args[[2]]) else 2L
+future::plan(future::multisession, workers = workers)
+memory <- dcf_memory(url)
+right <- stats::setNames(paper_protocol$pairs$reference, paper_protocol$pairs$target)
+settings <- dcf_settings(guard_box = "incumbents")
+job <- dcf:::experiment_job(landscape_objective, paper_protocol$budget, settings, url,
+                            paper_protocol$name)
+started <- Sys.time()
+
+units_of <- function(references, condition, stage) {
+  pairs <- dcf:::experiment_pairs(names(right), references, memory, paper_protocol$seed)
+  u <- dcf:::experiment_units(pairs, condition, runs = 6, reference_runs = 6,
+                              name = paper_protocol$name, seed = paper_protocol$seed)
+  u[u$stage == stage, ]
+}
+
+# Every run of each reference, with the protocol's seeds, as in paper_protocol.
+done <- dcf:::experiment_run_units(units_of(right, "raw", "reference"), job, memory)
+runs <- dcf_runs(memory)
+shipped <- paper_protocol$runs[paper_protocol$runs$stage == "reference", ]
+stopifnot(isTRUE(all.equal(runs$final_mean[match(done$run_id, runs$run_id)],
+                           shipped$final_mean[match(done$seed, shipped$seed)])))
+
+guarded <- function(references, pairing) {
+  done <- dcf:::experiment_run_units(units_of(references, "auto", "target"), job, memory)
+  runs <- dcf_runs(memory)
+  decisions <- lapply(done$run_id, function(id) dcf_guard_decisions(memory, id))
+  cbind(method = paste0("auto incumbents, ", pairing), done[c("target", "rep", "seed")],
+        final_mean = runs$final_mean[match(done$run_id, runs$run_id)],
+        trusted = vapply(decisions, function(d) "trust" %in% d$action, logical(1)))
+}
+results <- rbind(guarded(right, "right"), guarded("mismatched", "mismatched"))
+stopifnot(!anyNA(results$final_mean))
+elapsed <- difftime(Sys.time(), started, units = "mins")
+
+# The other methods on the same seeds.
+paired <- utils::read.csv("bench/results/guard-paired.csv")
+paired$trusted <- NA
+all <- rbind(results, paired[names(results)])
+# The same seeds as the default guard's runs of the same target, replicate and pairing.
+key <- function(method, x) paste(method, x$target, x$rep)
+same <- match(key(sub("auto incumbents", "auto", results$method), results),
+              key(paired$method, paired))
+stopifnot(!anyNA(same), all(results$seed == paired$seed[same]))
+per_object <- tapply(all$final_mean, list(all$target, all$method), mean)
+test <- function(a, b, alternative) {
+  x <- per_object[, a]
+  y <- per_object[, b]
+  data.frame(comparison = paste(a, "vs", b), alternative = alternative, mean_a = mean(x),
+             mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
+             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
+                                                           alternative = alternative)$p.value))
+}
+tests <- rbind(
+  test("auto incumbents, right", "auto, right", "two.sided"),
+  test("auto incumbents, right", "ml+tl, right", "two.sided"),
+  test("auto incumbents, right", "perrone, right", "greater"),
+  test("auto incumbents, mismatched", "auto, mismatched", "two.sided"),
+  test("auto incumbents, mismatched", "raw", "less")
+)
+trusted <- tapply(results$trusted, results$method, sum)
+print(round(per_object, 1))
+print(tests, digits = 3, row.names = FALSE)
+dir.create("bench/results", showWarnings = FALSE)
+utils::write.csv(results, "bench/results/guard-box.csv", row.names = FALSE)
+md <- c("# The guard's trusted box: incumbents against reduced (bench/guard-box.R)", "",
+        sprintf("10 targets x 6 runs per pairing, the seeds of the shipped guarded runs; %.1f min on %d workers (runs the memory held already are read back). Trusted: %s.",
+                as.numeric(elapsed), workers,
+                paste(sprintf("%s %d/60", names(trusted), trusted), collapse = ", ")), "",
+        knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
+                     row.names = FALSE),
+        "", knitr::kable(tests, digits = 4, row.names = FALSE))
+writeLines(md, "bench/results/guard-box.md")
