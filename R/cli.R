@@ -43,7 +43,7 @@
 #' @param args Character vector of arguments, as from
 #'   `commandArgs(trailingOnly = TRUE)`.
 #' @returns The exit status, invisibly: 0 on success, 2 for bad input (a
-#'   `dcf_error`, reported in one line), 1 for any other failure.
+#'   `dcf_error`, reported in one line), 130 when interrupted, 1 for any other failure.
 #' @family batch
 #' @export
 #' @examples
@@ -60,7 +60,12 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
       })
     },
     dcf_error = function(e) cli_fail(e, 2L),
-    error = function(e) cli_fail(e, 1L)
+    error = function(e) cli_fail(e, 1L),
+    # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
+    interrupt = function(e) {
+      message("dcf: interrupted; an interrupted run continues with `dcf resume --run <id>`")
+      130L
+    }
   )
   invisible(status)
 }

@@ -11,8 +11,13 @@ what_was <- function(x) {
 check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(),
                          allow_null = FALSE) {
   if (allow_null && is.null(x)) return(invisible(x))
-  if (!(is.character(x) && length(x) == 1L && !is.na(x) && nzchar(x))) {
-    dcf_abort("{.arg {arg}} must be a single non-empty string, not {.obj_type_friendly {x}}.",
+  # A name of blanks only is one no listing shows: refused like an empty one.
+  if (!(is.character(x) && length(x) == 1L && !is.na(x) && nzchar(trimws(x)))) {
+    given <- if (is.character(x) && length(x) == 1L && !is.na(x)) {
+      if (nzchar(x)) "blanks" else "an empty string"
+    } else
+      cli::format_inline("{.obj_type_friendly {x}}")
+    dcf_abort("{.arg {arg}} must be a single string that is not blank, not {given}.",
               class = "argument", call = call)
   }
   invisible(x)

@@ -12,7 +12,7 @@ dcf_cli(args = commandArgs(trailingOnly = TRUE))
 }
 \value{
 The exit status, invisibly: 0 on success, 2 for bad input (a
-\code{dcf_error}, reported in one line), 1 for any other failure.
+\code{dcf_error}, reported in one line), 130 when interrupted, 1 for any other failure.
 }
 \description{
 \code{dcf_cli()} is what the \code{dcf} script shipped in \code{system.file("bin", "dcf", package = "dcf")} runs: \verb{Rscript path/to/dcf <command> [options]}.

@@ -418,3 +418,28 @@ test_that("resume says so when the objective file a run recorded is gone", {
   expect_equal(status, 2L)
   expect_match(lines, "recorded the objective file .*no longer exists")
 })
+
+test_that("an interrupted optimisation exits 130 and can be resumed", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "m.sqlite"))
+  objective <- file.path(dir, "objective.R")
+  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(0, 1))",
+               "calls <- 0",
+               "objective <- function(x) {",
+               "  calls <<- calls + 1",
+               "  if (calls == 3) rlang::interrupt()",
+               "  sum(x)",
+               "}"), objective)
+  lines <- character()
+  utils::capture.output(status <- withCallingHandlers(dcf_cli(c(
+    "optimize", "--objective", objective, "--init", "4", "--infill", "1", "--final", "1",
+    "--memory", url)), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    }))
+  expect_equal(status, 130L)
+  expect_match(lines[length(lines)], "^dcf: interrupted")
+  memory <- local_memory(url)
+  expect_identical(dcf_runs(memory)$status, "interrupted")
+  expect_identical(dcf_runs(memory)$n_evaluations, 2L)
+})
