@@ -80,9 +80,10 @@ meta-learning, \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}}), or \code{
 holding the best evaluation of each of the reference's finished runs, the
 learned search space of Perrone et al. (NeurIPS 2019); it needs at least 2
 such runs, and is tighter when the runs agree. On the landscape protocol
-(\code{bench/guard-settings.R}) \code{"incumbents"} ends 1.3 points above
-\code{"reduced"} with right references and level with Perrone's box searched
-without a guard.}
+(\code{bench/guard-box.R}, same seeds) \code{"incumbents"} ends 1.2 points above
+\code{"reduced"} with right references (better on 7 of 10 objects, p = 0.28)
+and 0.2 below with mismatched ones: level, as it is with Perrone's box
+searched without a guard (0.4 points below it).}
 }
 \value{
 A \code{dcf_settings} object.
