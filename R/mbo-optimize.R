@@ -66,7 +66,9 @@
 #'   reference every time and runs as TL: on the protocol's 6 seeds 50.6 %
 #'   against Raw's 62.4 %, on 20 seeds of their own (`bench/guard-poor-pair.R`)
 #'   61.0 against 62.5 %, level (p = 0.67), so most of that gap was the seeds'.
-#'   It does not beat Perrone et al.'s learned box. Pick it when nobody has checked the
+#'   It does not beat Perrone et al.'s learned box; with that box as its trusted
+#'   box (`dcf_settings(guard_box = "incumbents")`, for a reference of several
+#'   runs) it is level with it (`bench/guard-box.R`). Pick it when nobody has checked the
 #'   pairing; pick `"ml+tl"` when a person has. Its decisions are in the
 #'   memory with the first evaluation each one shaped, and read back from
 #'   there into `run$guard` (the rows of [dcf_guard_decisions()], a resumed

@@ -137,7 +137,9 @@ against 69.9 \%) and 6.9 points above Raw; with mismatched references
 reference every time and runs as TL: on the protocol's 6 seeds 50.6 \%
 against Raw's 62.4 \%, on 20 seeds of their own (\code{bench/guard-poor-pair.R})
 61.0 against 62.5 \%, level (p = 0.67), so most of that gap was the seeds'.
-It does not beat Perrone et al.'s learned box. Pick it when nobody has checked the
+It does not beat Perrone et al.'s learned box; with that box as its trusted
+box (\code{dcf_settings(guard_box = "incumbents")}, for a reference of several
+runs) it is level with it (\code{bench/guard-box.R}). Pick it when nobody has checked the
 pairing; pick \code{"ml+tl"} when a person has. Its decisions are in the
 memory with the first evaluation each one shaped, and read back from
 there into \code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed
