@@ -97,6 +97,10 @@ cli_dispatch <- function(args) {
     dcf_abort("No command given.", class = "argument", call = NULL)
   }
   if (args[[1]] %in% c("-h", "--help", "help")) {
+    # "dcf --help optimize" is the command's help.
+    if (length(args) >= 2L && args[[2]] %in% names(cli_commands)) {
+      return(cli_dispatch(c(args[[2]], "--help")))
+    }
     cli_usage()
     return(0L)
   }
@@ -198,7 +202,8 @@ cli_optimize_options <- function() {
     optparse::make_option("--init", type = "integer", default = 10L, help = "initial points [%default]"),
     optparse::make_option("--infill", type = "integer", default = 20L, help = "infill iterations [%default]"),
     optparse::make_option("--final", type = "integer", default = 10L, help = "final evaluations [%default]"),
-    optparse::make_option("--transfer", type = "integer", default = 3L, help = "transferred points [%default]"),
+    optparse::make_option("--transfer", type = "integer", default = NULL,
+                          help = "transferred points [3, or init - 1 when init is 3 or less]"),
     optparse::make_option("--progress", action = "store_true", default = FALSE, help = "show progress")
   )
 }
@@ -207,8 +212,9 @@ cli_optimize <- function(args) {
   opts <- cli_parse(cli_optimize_options(), args, "optimize")
   # What needs no objective is checked before the objective file runs or the memory opens.
   check_strategy(opts$strategy, call = NULL)
-  budget <- dcf_budget(init = opts$init, infill = opts$infill, final = opts$final,
-                       transfer = opts$transfer)
+  sizes <- list(init = opts$init, infill = opts$infill, final = opts$final,
+                transfer = opts$transfer)
+  budget <- do.call(dcf_budget, Filter(Negate(is.null), sizes))
   target <- cli_objective(opts$objective)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
@@ -296,13 +302,14 @@ cli_memory <- function(url) {
 # SQLite file that does not exist, or is empty, is refused before anything is created (opening
 # it would make an empty memory, and report the run unknown from it).
 cli_existing_memory <- function(url) {
+  given <- !is.null(url) || nzchar(Sys.getenv("DCF_MEMORY_URL"))
   url <- url %||% memory_default_url(create = FALSE)
   spec <- memory_parse_url(url, call = NULL)
   missing <- identical(spec$dialect, "sqlite") && !identical(spec$path, ":memory:") &&
     !isTRUE(file.size(spec$path) > 0)
   if (missing) {
-    dcf_abort(paste("There is no memory at {.file {spec$path}}:",
-                    "{.arg --memory} must name an existing one."),
+    where <- if (given) "{.file {spec$path}}" else "{.file {spec$path}}, the default memory"
+    dcf_abort(paste0("There is no memory at ", where, ": {.arg --memory} must name an existing one."),
               class = "memory_missing", call = NULL)
   }
   cli_memory(url)
@@ -443,8 +450,8 @@ cli_reduce_bounds <- function(args) {
 }
 
 cli_read_experiment <- function(file) {
-  if (is.null(file) || !file.exists(file)) {
-    dcf_abort("{.arg --experiment} must name a file saved by {.code dcf experiment}.",
+  if (is.null(file) || !file.exists(file) || dir.exists(file)) {
+    dcf_abort("{.arg --experiment} must name a file saved by {.code dcf experiment}; {.file {file}} is not one.",
               class = "argument", call = NULL)
   }
   ex <- tryCatch(readRDS(file), error = function(e) NULL)
@@ -606,7 +613,9 @@ cli_tell <- function(args) {
   }
   score <- NULL
   if (!is.null(opts$score)) {
-    score <- suppressWarnings(as.numeric(opts$score))
+    # A decimal number: as.numeric() would also read "0x10" as 16.
+    decimal <- "^[+-]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][+-]?[0-9]+)?$"
+    score <- if (grepl(decimal, opts$score)) as.numeric(opts$score) else NA_real_
     if (!is.finite(score)) {
       dcf_abort("{.arg --score} must be a finite number, not {.val {opts$score}}.",
                 class = "argument", call = NULL)

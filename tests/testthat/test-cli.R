@@ -443,3 +443,29 @@ test_that("an interrupted optimisation exits 130 and can be resumed", {
   expect_identical(dcf_runs(memory)$status, "interrupted")
   expect_identical(dcf_runs(memory)$n_evaluations, 2L)
 })
+
+test_that("help after --help, hexadecimal scores and the default memory are handled", {
+  # optparse ends the process after a command's help: in a process of its own.
+  out <- system2(local_dcf_executable(), c("--help", "optimize"), stdout = TRUE, stderr = TRUE)
+  expect_null(attr(out, "status"))
+  expect_match(paste(out, collapse = "\n"), "dcf optimize \\[options\\]")
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  url <- paste0("sqlite://", path)
+  expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "1", "--score", "0x10",
+                                     "--memory", url)), "finite number")
+  expect_equal(status, 2L)
+  # The default memory, when it is missing, is called that.
+  withr::local_envvar(R_USER_DATA_DIR = withr::local_tempdir(), DCF_MEMORY_URL = NA)
+  expect_message(status <- dcf_cli(c("status", "--run", "1")), "the default memory")
+  expect_equal(status, 2L)
+  expect_message(status <- dcf_cli(c("compare", "--experiment", tempdir())), "is not one")
+  expect_equal(status, 2L)
+  # A 3-point design on a 2-parameter objective needs no --transfer.
+  file <- withr::local_tempfile(fileext = ".R")
+  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(0, 1))",
+               "objective <- function(x) sum(x)"), file)
+  utils::capture.output(suppressMessages(status <- dcf_cli(c(
+    "optimize", "--objective", file, "--init", "3", "--infill", "1", "--final", "1",
+    "--memory", url))))
+  expect_equal(status, 0L)
+})
