@@ -363,8 +363,10 @@ experiment_run_claimed <- function(unit, job, memory, key, token, run_id) {
     dcf_resume(run_id, objective, memory = memory, progress = FALSE,
                stale_after = job$stale_after)
   } else {
+    # A raw unit keeps its target's pairing (for the tables), but learns from no reference.
+    learns <- unit$condition != "raw" && !is.na(unit$reference_task)
     dcf_optimize(objective, task = unit$task, object = unit$target,
-                 strategy = unit$condition, reference = if (is.na(unit$reference_task)) NULL else unit$reference_task,
+                 strategy = unit$condition, reference = if (learns) unit$reference_task,
                  budget = job$budget, seed = unit$seed, progress = FALSE, memory = memory,
                  settings = job$settings)
   }

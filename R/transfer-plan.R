@@ -32,6 +32,11 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
 plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
                          settings, call = rlang::caller_env()) {
   ref <- NULL
+  if (strategy == "raw" && !is.null(reference)) {
+    dcf_warn(c("Strategy {.val raw} learns from no reference: {.val {reference}} is ignored.",
+               i = "Give {.arg strategy} {.val tl}, {.val ml}, {.val ml+tl} or {.val auto} to learn from it."),
+             class = "reference_ignored")
+  }
   if (strategy != "raw") {
     ref <- resolve_reference(memory, task, reference, object, strategy = strategy, call = call)
     if ("box" %in% strategy_components[[strategy]] && is.null(ref$bounds)) {

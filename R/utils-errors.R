@@ -19,7 +19,8 @@ dcf_condition_table <- data.frame(
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
-    "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details"
+    "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
+    "dcf_warning_reference_ignored"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -27,7 +28,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
-    NA, "dcf_warning", "dcf_warning", "dcf_warning", "dcf_warning", "dcf_warning"
+    NA, rep("dcf_warning", 6)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -69,7 +70,8 @@ dcf_condition_table <- data.frame(
     paste("A guarded run's reference points all scored no better than the trust check's",
           "baseline there: the guard will distrust the reference (a negated cost from 0)."),
     paste("An objective's details hold values the memory can't store (an environment, a",
-          "function): they are recorded as their type, with the evaluation.")
+          "function): they are recorded as their type, with the evaluation."),
+    "A reference given to a `\"raw\"` run, which learns from none: the run ignores it."
   ),
   stringsAsFactors = FALSE
 )

@@ -219,3 +219,16 @@ test_that("an ml run whose reference has no bounds reduces them in a recorded st
   expect_match(run$notes, "bounds of corner twin reduced on the fly", all = FALSE)
   expect_identical(memory_run_info(memory, run$run_id)$notes, run$notes)
 })
+
+test_that("a reference given to a raw run is ignored, and the user hears so", {
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 3, infill = 0, final = 0)
+  withr::local_options(dcf.verbose = FALSE)
+  expect_warning(run <- dcf_optimize(function(x) sum(x), space = space, task = "plain",
+                                     reference = "elsewhere", budget = budget, seed = 1,
+                                     memory = memory, progress = FALSE),
+                 class = "dcf_warning_reference_ignored")
+  expect_null(run$reference)
+  expect_identical(dcf_runs(memory)$reference, NA_character_)
+})
