@@ -341,7 +341,7 @@ init_surrogate <- function(ctx) {
   units <- matrix(unlist(lapply(recs, function(r) r$unit[ctx$plan$ids])), ncol = length(ctx$plan$ids),
                   byrow = TRUE, dimnames = list(NULL, ctx$plan$ids))
   design <- as.data.frame(units)
-  design$y <- surrogate_scores(recs, ctx$settings)
+  design[[mbo_score_name]] <- surrogate_scores(recs, ctx$settings)
   # Models are read from the state when needed; storing one would fit it once more.
   control <- ctx$control
   control$store.model.at <- integer()

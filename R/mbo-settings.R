@@ -153,8 +153,14 @@ mbo_param_set <- function(space, box) {
   ParamHelpers::makeParamSet(params = params)
 }
 
+# The surrogate's target column (mlrMBO's default "y" is a common parameter name) and the
+# columns ParamHelpers' optimisation path adds to every point: no parameter may take them.
+mbo_score_name <- "dcf_score"
+mbo_reserved_names <- c(mbo_score_name, "dob", "eol", "error.message", "exec.time", "extra")
+
 mbo_control <- function(settings) {
   control <- mlrMBO::makeMBOControl(
+    y.name = mbo_score_name,
     final.method = "best.predicted",
     # mlrMBO's step-by-step mode refuses final evaluations (issue #498): the
     # loop runs them itself.

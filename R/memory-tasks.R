@@ -49,10 +49,22 @@ memory_task_ensure <- function(memory, task, space, object = NULL,
 
 memory_check_space_names <- function(space, call) {
   nms <- space_names(space)
-  bad <- nms[nms %in% memory_reserved_columns | paste0(nms, "_unit") %in% nms]
+  bad <- nms[nms %in% memory_reserved_columns]
   if (length(bad) > 0L) {
     dcf_abort(c("The memory can't store parameters named {.val {bad}}.",
                 i = "These names are taken by the columns of {.fn dcf_iterations}."),
+              class = "names", call = call)
+  }
+  clash <- nms[nms %in% paste0(nms, "_unit")]
+  if (length(clash) > 0L) {
+    dcf_abort(c("The memory can't store parameters named {.val {clash}}.",
+                i = "{.fn dcf_iterations} names a parameter's normalised column {.code <name>_unit}, and {.val {sub('_unit$', '', clash)}} is a parameter too."),
+              class = "names", call = call)
+  }
+  taken <- nms[nms %in% mbo_reserved_names]
+  if (length(taken) > 0L) {
+    dcf_abort(c("Parameters can't be named {.val {taken}}.",
+                i = "mlrMBO's optimisation path keeps its own columns under these names."),
               class = "names", call = call)
   }
 }

@@ -30,7 +30,7 @@ test_that("CMA-ES proposes a point with a better criterion than random search", 
   learner <- mbo_learner(control, ps, s)
   design <- as.data.frame(lhs::maximinLHS(8, 3))
   names(design) <- c("a", "b", "c")
-  design$y <- 100 * exp(-rowSums((design[1:3] - 0.6)^2) * 4) + stats::rnorm(8)
+  design[[mbo_score_name]] <- 100 * exp(-rowSums((design[1:3] - 0.6)^2) * 4) + stats::rnorm(8)
   state <- mlrMBO::initSMBO(ps, design, learner, control, minimize = FALSE, noisy = TRUE,
                             show.info = FALSE)
   prop <- propose_point(state)
@@ -40,7 +40,7 @@ test_that("CMA-ES proposes a point with a better criterion than random search", 
   # Compare with the same criterion at 500 random points of the box.
   random <- as.data.frame(matrix(stats::runif(1500), ncol = 3, dimnames = list(NULL, names(prop$x))))
   crit <- control$infill.crit$fun
-  model <- mlr::train(learner, mlr::makeRegrTask(data = design, target = "y"))
+  model <- mlr::train(learner, mlr::makeRegrTask(data = design, target = mbo_score_name))
   at <- function(points) {
     crit(points, list(model), control, ps, list(design), 1L, NULL)
   }

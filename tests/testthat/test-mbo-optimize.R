@@ -167,7 +167,27 @@ test_that("parameter names the run's table needs are refused, with or without a 
   clash <- dcf_space(a = c(0, 1), a_unit = c(0, 1))
   expect_error(dcf_optimize(function(x) sum(x), space = clash, memory = NULL,
                             budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)),
-               class = "dcf_error_names")
+               "a_unit", class = "dcf_error_names")
+  # The optimisation path's own columns, before any evaluation.
+  calls <- 0
+  counted <- function(x) { calls <<- calls + 1; sum(x) }
+  for (name in c("dob", "eol", "error.message", "dcf_score")) {
+    space <- do.call(dcf_space, stats::setNames(list(c(0, 1), c(0, 1)), c(name, "b")))
+    expect_error(dcf_optimize(counted, space = space, memory = NULL,
+                              budget = dcf_budget(init = 3, infill = 1, final = 1)),
+                 "mlrMBO", class = "dcf_error_names")
+  }
+  expect_identical(calls, 0)
+})
+
+test_that("a parameter named y is optimised like any other", {
+  space <- dcf_space(x = c(0, 1), y = c(0, 1))
+  run <- dcf_optimize(function(p) -sum((p - 0.3)^2), space = space, memory = local_memory(),
+                      budget = dcf_budget(init = 4, infill = 2, final = 1), seed = 1,
+                      progress = FALSE)
+  expect_identical(nrow(as.data.frame(run)), 7L)
+  expect_identical(names(run$final$real), c("x", "y"))
+  expect_true(is.finite(run$final$final_mean))
 })
 
 test_that("a one-parameter space is optimised and told like any other", {

@@ -296,7 +296,8 @@ test_that("a distrusted auto run is the TL run of the same seed", {
   for (phase in c("transfer", "init", "infill")) {
     expect_equal(design_units(run, phase), design_units(tl, phase), tolerance = 1e-12)
   }
-  expect_equal(run$final$mean, tl$final$mean)
+  expect_equal(run$final$final_mean, tl$final$final_mean)
+  expect_true(is.finite(run$final$final_mean))
 })
 
 test_that("the guard's checks come from the run's settings, and a resume keeps them", {
