@@ -31,6 +31,11 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
 # strategy's components.
 plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
                          settings, call = rlang::caller_env()) {
+  if ("transfer" %in% strategy_components[[strategy]] && budget$transfer == 0L) {
+    dcf_abort(c("Strategy {.val {strategy}} transfers the reference's best points, and {.arg budget} transfers none.",
+                i = "Give {.code dcf_budget(transfer = )} 1 or more, or use strategy {.val ml} (the box alone)."),
+              class = "budget", call = call)
+  }
   ref <- NULL
   if (strategy == "raw" && !is.null(reference)) {
     dcf_warn(c("Strategy {.val raw} learns from no reference: {.val {reference}} is ignored.",

@@ -232,3 +232,20 @@ test_that("a reference given to a raw run is ignored, and the user hears so", {
   expect_null(run$reference)
   expect_identical(dcf_runs(memory)$reference, NA_character_)
 })
+
+test_that("a strategy that transfers points needs a budget that transfers some", {
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  withr::local_options(dcf.verbose = FALSE)
+  dcf_optimize(function(x) sum(x), space = space, task = "ref", seed = 1, memory = memory,
+               budget = dcf_budget(init = 4, infill = 1, final = 1), progress = FALSE)
+  none <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  calls <- 0
+  counted <- function(x) { calls <<- calls + 1; sum(x) }
+  for (strategy in c("tl", "ml+tl", "auto")) {
+    expect_error(dcf_optimize(counted, space = space, task = "t", strategy = strategy,
+                              reference = "ref", budget = none, memory = memory),
+                 "transfers none", class = "dcf_error_budget")
+  }
+  expect_identical(calls, 0)
+})
