@@ -218,12 +218,13 @@ cli_optimize <- function(args) {
   target <- cli_objective(opts$objective)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
-  run <- dcf_optimize(
+  # cli_check_scored() says it as the command's error.
+  run <- suppressWarnings(classes = "dcf_warning_run_unscored", dcf_optimize(
     target$objective, space = target$space, task = opts$task %||% target$task,
     strategy = opts$strategy, reference = opts$reference, object = opts$object,
     budget = budget, seed = opts$seed, progress = opts$progress, memory = memory,
     objective_id = target$id
-  )
+  ))
   print(summary(run))
   # On stdout with the summary: the run's id is what a batch job needs next.
   cat(cli::format_inline("Recorded as run {run$run_id} of {.val {run$task}} in {memory_dialect(memory)$describe(memory)}."),

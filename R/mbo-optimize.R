@@ -233,7 +233,21 @@ run_optimization <- function(ctx, done = list()) {
   )
   record_run_finish(ctx, result)
   finish_progress(bar)
+  warn_if_unscored(ctx)
   new_dcf_run(ctx, result)
+}
+
+# A run whose every evaluation failed optimised nothing: it finishes (its evaluations are
+# recorded, and transfer leaves it out), but the caller hears why, once.
+warn_if_unscored <- function(ctx) {
+  raw <- vapply(ctx$records, function(r) as.numeric(r$raw), numeric(1))
+  if (length(raw) == 0L || any(is.finite(raw))) return(invisible())
+  errors <- unlist(lapply(ctx$records, function(r) r$error))
+  first <- errors[!is.na(errors)][1]
+  which <- if (is.na(ctx$run_id)) "the run" else paste("run", ctx$run_id)
+  dcf_warn(c("Every evaluation of {which} failed: it measured nothing, and transfer will not use it.",
+             i = if (!is.na(first %||% NA)) "The first error: {first}"),
+           class = "run_unscored")
 }
 
 # The protocol as a function of what has been evaluated: the next point to

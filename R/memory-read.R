@@ -176,7 +176,8 @@ memory_iterations_frame <- function(rows, details = FALSE, space = NULL) {
 #'
 #' The procedural memory's optimised parameter sets of the task's finished runs, one per
 #' run, best first: by the mean score of the final evaluations, then by the score the
-#' surrogate model predicted. Transfer learning starts a similar task from these.
+#' surrogate model predicted. Transfer learning starts a similar task from these. A run
+#' that has neither (every evaluation failed) is left out: its point was never measured.
 #'
 #' @inheritParams dcf_runs
 #' @param task A task name.
@@ -206,7 +207,10 @@ dcf_best_params <- function(memory, task, n = 3) {
     ), list(found$task_id))$run_id)
     db_get(memory, paste(
       "SELECT run_id, unit_params, real_params, predicted, final_mean FROM results",
+      # A run that measured nothing (every evaluation failed, so no model and no final
+      # mean) has a point that is only its first design point: nothing to transfer.
       "WHERE", sql_in("run_id", length(runs)),
+      "AND (final_mean IS NOT NULL OR predicted IS NOT NULL)",
       "ORDER BY final_mean DESC NULLS LAST, predicted DESC NULLS LAST, run_id",
       "LIMIT", paste0("$", length(runs) + 1L)
     ), c(as.list(runs), as.integer(n)))
@@ -229,7 +233,7 @@ dcf_best_params <- function(memory, task, n = 3) {
 #' the evaluations that the meta-learning analysis of the paper (its top 35 %,
 #' [dcf_reduce_bounds()] on this task with the same `top`) keeps and tests. The `final`
 #' re-evaluations of the chosen point are left out, since they would count one point many
-#' times; failed evaluations count with the score the optimiser imputed.
+#' times, and so are failed evaluations, whose imputed score says nothing of their point.
 #'
 #' @inheritParams dcf_best_params
 #' @param top The share of iterations to keep, in (0, 1]. The number kept is rounded up:

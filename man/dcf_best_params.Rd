@@ -21,7 +21,8 @@ on the real scale, on the normalised scale (\verb{<name>_unit}), \code{predicted
 \description{
 The procedural memory's optimised parameter sets of the task's finished runs, one per
 run, best first: by the mean score of the final evaluations, then by the score the
-surrogate model predicted. Transfer learning starts a similar task from these.
+surrogate model predicted. Transfer learning starts a similar task from these. A run
+that has neither (every evaluation failed) is left out: its point was never measured.
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

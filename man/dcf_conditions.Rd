@@ -56,6 +56,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_guard_foregone} < \code{dcf_warning} \tab A guarded run's reference points all scored no better than the trust check's baseline there: the guard will distrust the reference (a negated cost from 0). \cr
    \code{dcf_warning_details} < \code{dcf_warning} \tab An objective's details hold values the memory can't store (an environment, a function): they are recorded as their type, with the evaluation. \cr
    \code{dcf_warning_reference_ignored} < \code{dcf_warning} \tab A reference given to a \code{"raw"} run, which learns from none: the run ignores it. \cr
+   \code{dcf_warning_run_unscored} < \code{dcf_warning} \tab Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out. \cr
 }
 }
 \examples{

@@ -27,7 +27,7 @@ The top share of a task's optimisation iterations by score, over all its runs: e
 the evaluations that the meta-learning analysis of the paper (its top 35 \%,
 \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} on this task with the same \code{top}) keeps and tests. The \code{final}
 re-evaluations of the chosen point are left out, since they would count one point many
-times; failed evaluations count with the score the optimiser imputed.
+times, and so are failed evaluations, whose imputed score says nothing of their point.
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

@@ -219,9 +219,28 @@ test_that("runs without final evaluations, or without any score, print and summa
   out <- utils::capture.output(print(run), type = "output")
   expect_match(paste(out, collapse = " "), "final performance: NA (mean of 0 evaluations)",
                fixed = TRUE)
-  broken <- dcf_optimize(function(x) stop("sensor offline"), space = space,
-                         budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL)
+  expect_warning(broken <- dcf_optimize(function(x) stop("sensor offline"), space = space,
+                                        budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL),
+                 "Every evaluation of the run failed", class = "dcf_warning_run_unscored")
   expect_no_warning(out <- utils::capture.output(print(broken), print(summary(broken))))
   expect_match(paste(out, collapse = " "), "best observed score: NA", fixed = TRUE)
   expect_true(all(is.na(summary(broken)$by_phase$max)))
+})
+
+test_that("a run whose every evaluation failed says so, and transfer leaves it out", {
+  memory <- local_memory()
+  space <- dcf_space(p = c(0, 1), q = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  expect_warning(run <- dcf_optimize(function(x) stop("the gripper is offline"), space = space,
+                                     task = "broken", seed = 1, memory = memory,
+                                     budget = budget, progress = FALSE),
+                 "gripper is offline", class = "dcf_warning_run_unscored")
+  expect_identical(nrow(as.data.frame(run)), 6L)
+  expect_identical(nrow(dcf_best_params(memory, "broken")), 0L)
+  # A run that scored once is not warned about.
+  calls <- 0
+  once <- function(x) { calls <<- calls + 1; if (calls == 2) 1 else stop("offline") }
+  expect_no_warning(dcf_optimize(once, space = space, task = "once", seed = 1, memory = memory,
+                                 budget = budget, progress = FALSE),
+                    class = "dcf_warning_run_unscored")
 })

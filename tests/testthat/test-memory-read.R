@@ -51,6 +51,7 @@ test_memory("dcf_best_params() ranks finished runs by final mean, then predictio
   r3 <- finish(80, 75)
   r4 <- finish(NA, 99)
   r5 <- finish(75, 50)
+  measured_nothing <- finish(NA, NA)
   unfinished <- memory_run_start(memory, test_run_info())
   best <- dcf_best_params(memory, "grasp A")
   expect_identical(best$run_id, c(r3, r2, r5))
