@@ -448,13 +448,39 @@ final_point <- function(ctx) {
     model <- state_model(state)
     failed_model <- inherits(model, "FailureModel")
     x <- if (failed_model) best_observed_record(search)$unit else unlist(res$x)[ctx$plan$ids]
+    choice <- if (failed_model) "best_observed" else "best_predicted"
+    checked <- if (!failed_model) final_point_check(model, x, search, ctx$plan$ids)
+    if (!is.null(checked)) {
+      x <- checked$unit
+      choice <- checked$proposal
+    }
     pred <- predict_at(model, x)
     list(unit = x, model = model, opt_path = res$opt.path,
-         details = list(proposal = if (failed_model) "best_observed" else "best_predicted",
-                        predicted = pred$response, predicted_se = pred$se,
+         details = list(proposal = choice, predicted = pred$response, predicted_se = pred$se,
                         warnings = finalized$warnings))
   })
   ctx$final
+}
+
+# mlrMBO's best predicted point, checked against what was measured (NULL when it stands):
+# a point whose evaluation failed was never measured, so the best predicted among the
+# scored points replaces it; a model that predicts every scored point alike (it has
+# flattened to a constant) ranks nothing, so the best observed point replaces its choice,
+# which would be a tie's first point. The predictions leave the random state as it was
+# (the jittered km draws when it predicts).
+final_point_check <- function(model, x, search, ids) {
+  scored <- Filter(function(r) is.finite(r$raw), search)
+  if (length(scored) == 0L) return(NULL)
+  units <- do.call(rbind, lapply(scored, function(r) r$unit[ids]))
+  pred <- withr::with_preserve_seed(
+    stats::predict(model, newdata = as.data.frame(units))$data$response
+  )
+  flat <- diff(range(pred)) <= 1e-9 * max(1, abs(mean(pred)))
+  if (flat) return(list(unit = best_observed_record(scored)$unit[ids], proposal = "best_observed"))
+  same <- function(u) isTRUE(all.equal(unname(u[ids]), unname(x[ids]), tolerance = 1e-12))
+  failed <- Filter(function(r) !is.finite(r$raw), search)
+  if (!any(vapply(failed, function(r) same(r$unit), logical(1)))) return(NULL)
+  list(unit = units[which.max(pred), ], proposal = "best_predicted")
 }
 
 # The run's outcome once its budget is spent: the final point (the one the
@@ -464,7 +490,9 @@ run_result <- function(ctx) {
   final <- final_point(ctx)
   x <- if (length(finals)) finals[[1]]$unit else final$unit
   if (final$details$proposal == "best_observed") {
-    ctx$plan$notes <- c(ctx$plan$notes, "final model failed to fit: best observed point used")
+    why <- if (inherits(final$model, "FailureModel")) "final model failed to fit" else
+      "final model predicts every scored point alike"
+    ctx$plan$notes <- c(ctx$plan$notes, paste0(why, ": best observed point used"))
   }
   # The prediction made when the point was chosen: mlr's jittered km draws random
   # numbers when it predicts, so predicting again here would not give it back exactly.

@@ -244,3 +244,32 @@ test_that("a run whose every evaluation failed says so, and transfer leaves it o
                                  budget = budget, progress = FALSE),
                     class = "dcf_warning_run_unscored")
 })
+
+test_that("the final point is a measured one, and a flat model defers to the best observed", {
+  ids <- c("a", "b")
+  rec <- function(a, b, raw) {
+    list(unit = c(a = a, b = b), raw = raw, score = if (is.na(raw)) -10 else raw,
+         phase = "init")
+  }
+  search <- list(rec(0.1, 0.1, 1), rec(0.5, 0.5, 3), rec(0.9, 0.9, NA), rec(0.3, 0.7, 2))
+  data <- data.frame(a = c(0.1, 0.5, 0.3), b = c(0.1, 0.5, 0.7), y = c(1, 3, 2))
+  # A model that predicts every point alike: the best observed point, not a tie's first.
+  flat <- mlr::train(mlr::makeLearner("regr.featureless"),
+                     mlr::makeRegrTask(data = data, target = "y"))
+  checked <- final_point_check(flat, c(a = 0.1, b = 0.1), search, ids)
+  expect_identical(checked$proposal, "best_observed")
+  expect_equal(checked$unit, c(a = 0.5, b = 0.5))
+  # A model's choice that failed when evaluated: the best predicted scored point instead.
+  linear <- mlr::train(mlr::makeLearner("regr.lm"), mlr::makeRegrTask(data = data, target = "y"))
+  checked <- final_point_check(linear, c(a = 0.9, b = 0.9), search, ids)
+  expect_identical(checked$proposal, "best_predicted")
+  pred <- stats::predict(linear, newdata = data[ids])$data$response
+  expect_equal(checked$unit, unlist(data[which.max(pred), ids]))
+  # A measured choice of a model that ranks the points stands.
+  expect_null(final_point_check(linear, c(a = 0.5, b = 0.5), search, ids))
+  # The check leaves the random state as it was.
+  set.seed(1)
+  before <- .Random.seed
+  final_point_check(linear, c(a = 0.9, b = 0.9), search, ids)
+  expect_identical(.Random.seed, before)
+})
