@@ -531,7 +531,8 @@ evaluate_and_record <- function(ctx, step, bar = NULL) {
   update_progress(bar, ctx)
   if (!is.na(ev$error) && ctx$on_error == "stop") {
     dcf_abort(c("Evaluation {ev$iteration} ({ev$phase}) failed: {ev$error}",
-                i = "{ev$iteration - 1} earlier evaluation{?s} are kept{if (!is.null(ctx$memory)) ' in the memory' else ''}."),
+                i = if (is.null(ctx$memory)) "The run's {ev$iteration} evaluation{?s}, this failure included, {?is/are} in the error's {.field evaluations}." else
+                  "The run's {ev$iteration} evaluation{?s}, this failure included, {?is/are} kept in the memory; a resume scores the failure as {.arg impute} says and goes on."),
               class = "evaluation", run_id = ctx$run_id,
               evaluations = records_frame(ctx$records, ctx$space), call = NULL)
   }
