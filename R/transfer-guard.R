@@ -54,9 +54,9 @@ guard_box_words <- function(box) {
 guard_baseline_words <- function(baseline, source) {
   if (identical(source, "reference")) {
     return(paste0("the reference's median initial score",
-                  if (is.numeric(baseline)) sprintf(" (%.3g)", baseline)))
+                  if (is.numeric(baseline)) paste0(" (", format(signif(baseline, 4)), ")")))
   }
-  if (baseline != 0) sprintf("%.3g", baseline)
+  if (baseline != 0) format(signif(baseline, 4))
 }
 
 # What the kept share is a share of: "of their <score_words>", above the baseline.
@@ -97,6 +97,7 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = ch
     reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric()
   ))
   guard_warn_foregone(plan$guard)
+  if (g$baseline_source == "setting") guard_warn_blind(plan$guard, memory, ref)
   guard_components(plan)
 }
 
@@ -116,6 +117,24 @@ guard_warn_foregone <- function(g) {
              i = if (g$baseline_source != "reference")
                "For an objective without a natural zero (a negated cost), measure from a typical point: {.code dcf_settings(guard_baseline = \"reference\")}."),
            class = "guard_foregone")
+}
+
+# A baseline far below every score makes the check blind: when a typical point of the
+# reference (its median initial score), though worse than the transferred points there,
+# would itself keep the share asked of them, any reference is trusted (a score with an offset of 1000 keeps about 100 %). Said
+# before the evaluations; a reference without a scored initial design can't be judged.
+guard_warn_blind <- function(g, memory, ref) {
+  gain <- mean(g$reference_scores[is.finite(g$reference_scores)]) - g$baseline
+  if (!is.finite(gain) || gain <= 0) return(invisible())
+  typical <- tryCatch(reference_baseline(memory, ref), dcf_error_reference = function(e) NULL)
+  if (is.null(typical)) return(invisible())
+  kept <- (typical - g$baseline) / gain
+  # At 1 or more the best points are no better than a typical one (short reference runs):
+  # the check then distrusts a target that does not match them, and sees rightly.
+  if (kept < g$keep_share || kept >= 1) return(invisible())
+  dcf_warn(c("A typical point of the reference (its median initial score, {signif(typical, 4)}) would keep {round(100 * kept)} % of the transferred points' score, measured from {signif(g$baseline, 4)}: the guard's trust check can't tell a right reference from a wrong one.",
+             i = "For an objective without a natural zero (a score with an offset), measure from a typical point: {.code dcf_settings(guard_baseline = \"reference\")}."),
+           class = "guard_blind")
 }
 
 # The guard's parts of the loop (see run_optimization()): the initial design
@@ -250,7 +269,7 @@ guard_no_share_text <- function(evidence, baseline, source) {
   above <- paste("not above", guard_baseline_words(baseline, source) %||% "zero")
   hint <- if (source == "reference") "" else
     "; for an objective without a natural zero (a negated cost) see dcf_settings(guard_baseline = \"reference\")"
-  sprintf("reference distrusted: the transferred points scored %.3g on the reference, %s, so the share of it they kept (%.3g here) says nothing%s; design and infill in the whole space",
+  sprintf("reference distrusted: the transferred points scored %.3g on the reference (their mean), %s, so no share of it says whether they held (they scored %.3g here)%s; design and infill in the whole space",
           evidence$transfer_reference, above, evidence$transfer_target, hint)
 }
 

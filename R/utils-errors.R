@@ -20,7 +20,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
-    "dcf_warning_reference_ignored", "dcf_warning_run_unscored"
+    "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -28,7 +28,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
-    NA, rep("dcf_warning", 7)
+    NA, rep("dcf_warning", 8)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -72,7 +72,9 @@ dcf_condition_table <- data.frame(
     paste("An objective's details hold values the memory can't store (an environment, a",
           "function): they are recorded as their type, with the evaluation."),
     "A reference given to a `\"raw\"` run, which learns from none: the run ignores it.",
-    "Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out."
+    "Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out.",
+    paste("A guarded run's baseline is so far below the reference's scores that a typical point",
+          "would pass the trust check (a score with an offset, measured from 0).")
   ),
   stringsAsFactors = FALSE
 )

@@ -57,6 +57,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_details} < \code{dcf_warning} \tab An objective's details hold values the memory can't store (an environment, a function): they are recorded as their type, with the evaluation. \cr
    \code{dcf_warning_reference_ignored} < \code{dcf_warning} \tab A reference given to a \code{"raw"} run, which learns from none: the run ignores it. \cr
    \code{dcf_warning_run_unscored} < \code{dcf_warning} \tab Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out. \cr
+   \code{dcf_warning_guard_blind} < \code{dcf_warning} \tab A guarded run's baseline is so far below the reference's scores that a typical point would pass the trust check (a score with an offset, measured from 0). \cr
 }
 }
 \examples{

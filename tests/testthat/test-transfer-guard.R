@@ -81,7 +81,7 @@ test_that("the trust check searches the whole space when the transfer does not h
   decided <- guard_trust_check(ctx)
   expect_equal(decided$guard$action, "distrust")
   expect_true(is.na(decided$guard$evidence$kept_share))
-  expect_match(decided$guard$text, "scored -10 on the reference, not above zero")
+  expect_match(decided$guard$text, "scored -10 on the reference \\(their mean\\), not above zero")
   expect_match(decided$guard$text, 'guard_baseline = "reference"', fixed = TRUE)
   expect_equal(ctx$search$box, unit_box(ctx$space))
 })
@@ -116,7 +116,7 @@ test_that("the trust check measures the share from the baseline", {
     guard_context(c(20, 20, 20), reference_scores = c(25, 25, 25)), 30))$guard
   expect_equal(decided$action, "distrust")
   expect_true(is.na(decided$evidence$kept_share))
-  expect_match(decided$text, "scored 25 on the reference, not above 30, so")
+  expect_match(decided$text, "scored 25 on the reference \\(their mean\\), not above 30, so")
   # The reference's median initial score is named as such.
   decided <- guard_trust_check(with_baseline(guard_context(c(66, 68, 67)), 30,
                                              "reference"))$guard
@@ -428,8 +428,11 @@ test_that("an offset hides a wrong reference from a share of the score, not from
     dcf_optimize(wrong, task = task, strategy = "auto", reference = "o:ref", budget = budget,
                  seed = 3, memory = memory, progress = FALSE, settings = settings)
   }
-  # From 0, the points keep over 90 % of their score: trusted.
-  expect_identical(auto("o:zero")$guard$action[1], "trust")
+  # From 0, the points keep over 90 % of their score: trusted, and the user hears, before any
+  # evaluation, that a typical point would be trusted too.
+  expect_warning(zero <- auto("o:zero"), "typical point of the reference",
+                 class = "dcf_warning_guard_blind")
+  expect_identical(zero$guard$action[1], "trust")
   # From a typical point's score they keep none of their gain: distrusted.
   typical <- auto("o:typical", dcf_settings(guard_baseline = "reference"))
   expect_identical(typical$guard$action, "distrust")
