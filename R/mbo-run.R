@@ -92,14 +92,15 @@ print.dcf_run <- function(x, ...) {
   n_failed <- sum(!is.na(ev$error))
   phases <- table(factor(ev$phase, levels = c("init", "transfer", "infill", "final")))
   phases <- phases[phases > 0]
+  d <- score_digits(ev$raw) - 1L
   cat_text("{.cls dcf_run} task {.val {x$task}}, strategy {.val {x$strategy}}",
           "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed {x$seed}",
           "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
   cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
-    "*" = "best observed score: {fmt_num(max_scored(ev$raw))}",
-    "*" = "final point (best predicted: {fmt_num(x$final$predicted)} \u00b1 {fmt_num(x$final$predicted_se)}): {fmt_point(x$final$real)}",
-    "*" = "final performance: {fmt_num(x$final$final_mean)} (mean of {sum(ev$phase == 'final')} evaluation{?s})"
+    "*" = "best observed score: {fmt_num(max_scored(ev$raw), d)}",
+    "*" = "final point (best predicted: {fmt_num(x$final$predicted, d)} \u00b1 {fmt_num(x$final$predicted_se)}): {fmt_point(x$final$real)}",
+    "*" = "final performance: {fmt_num(x$final$final_mean, d)} (mean of {sum(ev$phase == 'final')} evaluation{?s})"
   ))
   invisible(x)
 }
@@ -108,6 +109,19 @@ print.dcf_run <- function(x, ...) {
 # failed), not max()'s -Inf and its warning.
 max_scored <- function(x) if (all(is.na(x))) NA_real_ else max(x, na.rm = TRUE)
 mean_scored <- function(x) if (all(is.na(x))) NA_real_ else mean(x, na.rm = TRUE)
+
+# Significant digits that show a run's scores to a hundredth of their spread: a score
+# offset by 1000 (1004.21 against 1003.74) or in the hundreds of thousands keeps the
+# differences that matter; never fewer than fmt_num()'s 4.
+score_digits <- function(scores) {
+  scores <- scores[is.finite(scores)]
+  if (length(scores) < 2L) return(4L)
+  spread <- diff(range(scores))
+  top <- max(abs(scores))
+  if (spread == 0 || top == 0) return(4L)
+  decimals <- max(0, -floor(log10(spread / 100)))
+  as.integer(min(12, max(4, floor(log10(top)) + 1 + decimals)))
+}
 
 fmt_num <- function(x, digits = 3) {
   if (length(x) == 0L || is.na(x)) return("NA")
@@ -134,6 +148,7 @@ summary.dcf_run <- function(object, ...) {
          reference = object$reference, seed = object$seed,
          by_phase = by_phase, final = object$final, guard = object$guard,
          best_observed = max_scored(ev$raw[ev$phase != "final"]),
+         digits = score_digits(ev$raw),
          settings = object$mbo_settings),
     class = "dcf_run_summary"
   )
@@ -145,11 +160,12 @@ print.dcf_run_summary <- function(x, ...) {
   cat_text("{run} on task {.val {x$task}} ",
            "({x$strategy}{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, ",
            "seed {x$seed}); duration: the phase's total seconds")
-  print(x$by_phase, row.names = FALSE, digits = 4)
+  d <- x$digits %||% 4L
+  print(x$by_phase, row.names = FALSE, digits = d)
   cat_bullets(c(
-    "*" = "best observed before the final phase: {fmt_num(x$best_observed)}",
+    "*" = "best observed before the final phase: {fmt_num(x$best_observed, d - 1L)}",
     "*" = "final point: {fmt_point(x$final$real)}",
-    "*" = "final point predicted {fmt_num(x$final$predicted)}, evaluated {fmt_num(x$final$final_mean)} on average",
+    "*" = "final point predicted {fmt_num(x$final$predicted, d - 1L)}, evaluated {fmt_num(x$final$final_mean, d - 1L)} on average",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}"
   ))
   if (NROW(x$guard)) {

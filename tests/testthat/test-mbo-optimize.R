@@ -202,9 +202,10 @@ test_that("a one-parameter space is optimised and told like any other", {
   expect_identical(as.data.frame(run)$proposal[4:6], rep("infill_eqi", 3))
   expect_lt(abs(run$final$real[["a"]] - 0.3), 0.2)
   for (strategy in c("tl", "auto")) {
-    other <- suppressMessages(
+    # Most of this space scores above 80: the guard rightly says its check is blind here.
+    other <- suppressMessages(suppressWarnings(classes = "dcf_warning_guard_blind",
       dcf_optimize(f, task = paste("one", strategy), strategy = strategy, reference = "one",
-                   budget = budget, seed = 2, memory = memory))
+                   budget = budget, seed = 2, memory = memory)))
     expect_identical(nrow(as.data.frame(other)), 7L)
   }
   told <- ask_tell_loop("one, told", memory, seed = 1, budget = budget, space = f$space,
@@ -272,4 +273,17 @@ test_that("the final point is a measured one, and a flat model defers to the bes
   before <- .Random.seed
   final_point_check(linear, c(a = 0.9, b = 0.9), search, ids)
   expect_identical(.Random.seed, before)
+})
+
+test_that("a run prints its scores with the digits their differences need", {
+  expect_identical(score_digits(c(30, 73.3, 80)), 4L)
+  expect_identical(score_digits(c(1003.74, 1004.21, 1001.2)), 6L)
+  expect_identical(score_digits(c(-368247, -412000, -300100)), 6L)
+  expect_identical(score_digits(c(NA, 5)), 4L)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  run <- dcf_optimize(function(x) 1000 + sum(x), space = space, memory = NULL, seed = 1,
+                      budget = dcf_budget(init = 3, infill = 1, final = 1))
+  out <- paste(utils::capture.output(print(run), print(summary(run))), collapse = "\n")
+  best <- max(as.data.frame(run)$raw)
+  expect_match(out, format(signif(best, score_digits(as.data.frame(run)$raw))), fixed = TRUE)
 })
