@@ -60,20 +60,13 @@ same <- match(key(sub("auto incumbents", "auto", results$method), results),
               key(paired$method, paired))
 stopifnot(!anyNA(same), all(results$seed == paired$seed[same]))
 per_object <- tapply(all$final_mean, list(all$target, all$method), mean)
-test <- function(a, b, alternative) {
-  x <- per_object[, a]
-  y <- per_object[, b]
-  data.frame(comparison = paste(a, "vs", b), alternative = alternative, mean_a = mean(x),
-             mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
-             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
-                                                           alternative = alternative)$p.value))
-}
+source("bench/paired.R")
 tests <- rbind(
-  test("auto incumbents, right", "auto, right", "two.sided"),
-  test("auto incumbents, right", "ml+tl, right", "two.sided"),
-  test("auto incumbents, right", "perrone, right", "greater"),
-  test("auto incumbents, mismatched", "auto, mismatched", "two.sided"),
-  test("auto incumbents, mismatched", "raw", "less")
+  paired_over_objects(per_object, "auto incumbents, right", "auto, right", "two.sided"),
+  paired_over_objects(per_object, "auto incumbents, right", "ml+tl, right", "two.sided"),
+  paired_over_objects(per_object, "auto incumbents, right", "perrone, right", "greater"),
+  paired_over_objects(per_object, "auto incumbents, mismatched", "auto, mismatched", "two.sided"),
+  paired_over_objects(per_object, "auto incumbents, mismatched", "raw", "less")
 )
 trusted <- tapply(results$trusted, results$method, sum)
 print(round(per_object, 1))

@@ -97,21 +97,14 @@ results <- rbind(
 )
 stopifnot(!anyNA(results$final_mean))
 per_object <- tapply(results$final_mean, list(results$target, results$method), mean)
-paired <- function(a, b, alternative) {
-  x <- per_object[, a]
-  y <- per_object[, b]
-  data.frame(comparison = paste(a, "vs", b), alternative = alternative,
-             mean_a = mean(x), mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
-             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
-                                                           alternative = alternative)$p.value))
-}
+source("bench/paired.R")
 tests <- rbind(
-  paired("auto, right", "ml+tl, right", "two.sided"),
-  paired("auto, right", "perrone, right", "greater"),
-  paired("ml+tl, right", "perrone, right", "two.sided"),
-  paired("auto, right", "raw", "greater"),
-  paired("auto, mismatched", "raw", "less"),
-  paired("auto, mismatched", "raw", "two.sided")
+  paired_over_objects(per_object, "auto, right", "ml+tl, right", "two.sided"),
+  paired_over_objects(per_object, "auto, right", "perrone, right", "greater"),
+  paired_over_objects(per_object, "ml+tl, right", "perrone, right", "two.sided"),
+  paired_over_objects(per_object, "auto, right", "raw", "greater"),
+  paired_over_objects(per_object, "auto, mismatched", "raw", "less"),
+  paired_over_objects(per_object, "auto, mismatched", "raw", "two.sided")
 )
 elapsed <- difftime(Sys.time(), started, units = "mins")
 print(round(per_object, 1))
