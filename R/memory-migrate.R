@@ -25,7 +25,6 @@ memory_migrate <- function(memory, call = rlang::caller_env()) {
   known <- max(migrations$version)
   current <- memory_do(memory, function() memory_schema_version(memory), call = call)
   memory_check_schema(current, known, call)
-  if (current == 0L) memory_check_foreign(memory, migrations, call)
   for (i in which(migrations$version > current)) {
     memory_do(memory, function() memory_apply_migration(memory, migrations[i, ], call),
               transaction = TRUE, call = call)
@@ -35,14 +34,14 @@ memory_migrate <- function(memory, call = rlang::caller_env()) {
 
 # A database without dcf's schema is taken for an empty one and given it; one that holds
 # tables of the names dcf would create belongs to another program (or is another program's
-# copy of them), and is left alone with a message that says so.
+# copy of them), and is left alone with a message that says so. Checked under the
+# migration lock (memory_apply_migration()): read before it, the tables another dcf process
+# was creating at that moment looked like another program's.
 memory_check_foreign <- function(memory, migrations, call) {
   sql <- unlist(lapply(migrations$path, readLines))
   names <- unique(sub("^CREATE TABLE (IF NOT EXISTS )?([A-Za-z_]+).*$", "\\2",
                       grep("^CREATE TABLE", sql, value = TRUE)))
-  taken <- names[vapply(names, function(n) {
-    memory_do(memory, function() DBI::dbExistsTable(memory$con, n), call = call)
-  }, logical(1))]
+  taken <- names[vapply(names, function(n) DBI::dbExistsTable(memory$con, n), logical(1))]
   if (length(taken)) {
     dcf_abort(c("{.val {memory_redact_url(memory$url)}} is not a dcf memory: it holds {cli::qty(length(taken))}table{?s} {.field {taken}} but no dcf schema.",
                 i = "Give dcf a database (or SQLite file) of its own."),
@@ -70,6 +69,7 @@ memory_apply_migration <- function(memory, migration, call) {
   current <- memory_schema_version(memory)
   memory_check_schema(current, memory_schema_known(), call)
   if (current >= migration$version) return(invisible(FALSE))
+  if (current == 0L) memory_check_foreign(memory, memory_migrations(), call)
   for (statement in memory_sql_statements(migration$path, memory$dialect)) {
     db_exec(memory, statement)
   }
