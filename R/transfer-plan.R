@@ -8,6 +8,16 @@
 strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
                             `ml+tl` = c("box", "transfer"), auto = c("box", "transfer", "guard"))
 
+# Where a strategy's box comes from: NULL without one; Algorithm 1's reduced bounds of the
+# reference ("reduced"), or, for the guard under dcf_settings(guard_box = "incumbents"),
+# the box of the reference runs' best evaluations, which needs no reduced bounds.
+strategy_box_source <- function(strategy, settings) {
+  components <- strategy_components[[strategy]]
+  if (!"box" %in% components) return(NULL)
+  if ("guard" %in% components && identical(settings$guard_box, "incumbents")) "incumbents" else
+    "reduced"
+}
+
 # The one constructor of a plan: the search box on the task's normalised scale (all of
 # [0, 1] by default), the forced points (normalised, one column per parameter), the
 # reference's name and what planning noted.
@@ -37,6 +47,7 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
               class = "budget", call = call)
   }
   ref <- NULL
+  box_source <- strategy_box_source(strategy, settings)
   if (strategy == "raw" && !is.null(reference)) {
     dcf_warn(c("Strategy {.val raw} learns from no reference: {.val {reference}} is ignored.",
                i = "Give {.arg strategy} {.val tl}, {.val ml}, {.val ml+tl} or {.val auto} to learn from it."),
@@ -44,7 +55,7 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
   }
   if (strategy != "raw") {
     ref <- resolve_reference(memory, task, reference, object, strategy = strategy, call = call)
-    if ("box" %in% strategy_components[[strategy]] && is.null(ref$bounds)) {
+    if (identical(box_source, "reduced") && is.null(ref$bounds)) {
       ref <- reference_reduce_bounds(memory, ref, seed)
     }
   }
@@ -59,16 +70,14 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
                           call = rlang::caller_env()) {
   components <- strategy_components[[strategy]]
   if (length(components) == 0L) return(new_plan(space))
-  box <- NULL
   transfer <- NULL
   notes <- ref$notes
-  if ("box" %in% components) {
-    box <- box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call)
-  }
+  box <- switch(strategy_box_source(strategy, settings) %||% "none",
+    reduced = box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call),
+    incumbents = reference_incumbents_box(memory, ref, space, call = call),
+    none = NULL
+  )
   if ("guard" %in% components) {
-    if (identical(settings$guard_box, "incumbents")) {
-      box <- reference_incumbents_box(memory, ref, space, call = call)
-    }
     return(guard_plan(space, ref, box, budget, memory, settings, notes, call = call))
   }
   if ("transfer" %in% components) {

@@ -352,6 +352,8 @@ test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
   expect_identical(plan$guard$box, "incumbents")
+  # Algorithm 1's bounds are not needed, so not reduced.
+  expect_null(memory_bounds_load(memory, "g:ref"))
   box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
   box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
   expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
