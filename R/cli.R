@@ -218,30 +218,26 @@ cli_optimize <- function(args) {
   target <- cli_objective(opts$objective)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
-  # cli_check_scored() says it as the command's error.
-  run <- suppressWarnings(classes = "dcf_warning_run_unscored", dcf_optimize(
+  # A run that measured nothing is the command's error (exit 2), said after its summary.
+  unscored <- NULL
+  run <- withCallingHandlers(dcf_optimize(
     target$objective, space = target$space, task = opts$task %||% target$task,
     strategy = opts$strategy, reference = opts$reference, object = opts$object,
     budget = budget, seed = opts$seed, progress = opts$progress, memory = memory,
     objective_id = target$id
-  ))
+  ), dcf_warning_run_unscored = function(w) {
+    unscored <<- w
+    invokeRestart("muffleWarning")
+  })
   print(summary(run))
   # On stdout with the summary: the run's id is what a batch job needs next.
   cat(cli::format_inline("Recorded as run {run$run_id} of {.val {run$task}} in {memory_dialect(memory)$describe(memory)}."),
       "\n", sep = "")
-  cli_check_scored(run)
+  if (!is.null(unscored)) {
+    dcf_abort(c(conditionMessage(unscored), i = "Fix the objective, then run again."),
+              class = "objective", call = NULL)
+  }
   invisible(run)
-}
-
-# A batch job whose objective never returned a score did not optimise anything: it fails
-# (exit 2), with the first evaluation's error, so a script notices. The run stays recorded.
-cli_check_scored <- function(run) {
-  ev <- as.data.frame(run)
-  if (nrow(ev) == 0L || any(is.finite(ev$raw))) return(invisible())
-  first <- ev$error[!is.na(ev$error)][1]
-  dcf_abort(c("Every evaluation of run {run$run_id} failed; the first: {first %||% \"(no message)\"}",
-              i = "Fix the objective, then run again."),
-            class = "objective", call = NULL)
 }
 
 # An objective by name, or from an R file that defines `objective`; `id` is what the run
@@ -671,9 +667,5 @@ cli_dashboard <- function(args) {
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
     optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
   ), args, "dashboard")
-  if (opts$port < 1L || opts$port > 65535L) {
-    dcf_abort("{.arg --port} must be a port number, 1 to 65535, not {opts$port}.",
-              class = "argument", call = NULL)
-  }
   dcf_dashboard(opts$memory, port = opts$port, host = opts$host, launch.browser = FALSE)
 }

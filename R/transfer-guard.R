@@ -121,8 +121,9 @@ guard_warn_foregone <- function(g) {
 
 # A baseline far below every score makes the check blind: when a typical point of the
 # reference (its median initial score), though worse than the transferred points there,
-# would itself keep the share asked of them, any reference is trusted (a score with an offset of 1000 keeps about 100 %). Said
-# before the evaluations; a reference without a scored initial design can't be judged.
+# would itself keep the share asked of them, any reference is trusted (a score with an
+# offset of 1000 keeps about 100 %). Said before the evaluations; a reference without a
+# scored initial design can't be judged.
 guard_warn_blind <- function(g, memory, ref) {
   gain <- mean(g$reference_scores[is.finite(g$reference_scores)]) - g$baseline
   if (!is.finite(gain) || gain <= 0) return(invisible())
