@@ -195,7 +195,7 @@ cli_optimize_options <- function() {
     optparse::make_option("--task", default = NULL, help = "task name (default: the objective's)"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--strategy", default = "raw",
-                          help = "raw, tl, ml, ml+tl or auto (guarded ML+TL) [%default]"),
+                          help = "raw, tl, ml, ml+tl or auto (guarded transfer) [%default]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
     cli_memory_option(),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
@@ -486,7 +486,7 @@ cli_ask_options <- function() {
   list(
     optparse::make_option("--task", default = NULL, help = "task name (required)"),
     optparse::make_option("--strategy", default = NULL,
-                          help = "raw, tl, ml, ml+tl or auto (guarded ML+TL) [raw]"),
+                          help = "raw, tl, ml, ml+tl or auto (guarded transfer) [raw]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--space", default = NULL,

@@ -40,7 +40,7 @@
 #'   ML+TL 2; [negative_transfer] is the control).
 #'   Pick them to reproduce the paper, or when a person has checked the
 #'   pairing.
-#' * `"auto"` is ML+TL with a guard, for references chosen automatically (by
+#' * `"auto"` is guarded transfer, for references chosen automatically (by
 #'   [dcf_similar()]). It evaluates the reference's best points first and
 #'   trusts the reference only if they keep at least 80 % of the score they
 #'   had on it (`guard_keep_share` of [dcf_settings()]), measured from 0 by
@@ -50,25 +50,26 @@
 #'   reference whose points scored 0 or less is always distrusted). A wrong
 #'   reference's points keep less: on the landscape family the right
 #'   references were trusted in 79 % of draws, mismatched ones in 29 %, the
-#'   poor pair never; `bench/guard-evidence.R`). Trusted, the rest of
-#'   the run is ML+TL's: the Latin hypercube and the infill in the reduced box
-#'   (stretched to hold the best transferred point if that lies outside it,
-#'   and widened on a face whenever the incumbent sits on one, checked after
-#'   5, 10 and 15 infill evaluations, `guard_checkpoints`). Distrusted, it is
-#'   TL's: the whole space, with the transferred points kept as data. So it
-#'   pays at most the cost of TL when the reference is wrong, which on the landscape protocol
+#'   poor pair never; `bench/guard-evidence.R`). Trusted, the Latin hypercube
+#'   and the infill search the reference's box: by default the spread of its
+#'   top 35 % evaluations, their mean plus or minus one standard deviation per
+#'   parameter (`guard_box` of [dcf_settings()]; Algorithm 1's reduced box,
+#'   ML+TL's, with `guard_box = "reduced"`), stretched to hold the best
+#'   transferred point if that lies outside it, and widened on a face
+#'   whenever the incumbent sits on one, checked after 5, 10 and 15 infill
+#'   evaluations (`guard_checkpoints`). Distrusted, it is TL's: the whole
+#'   space, with the transferred points kept as data. So it pays at most the
+#'   cost of TL when the reference is wrong, which on the landscape protocol
 #'   was a gain (TL with mismatched references 68.2 % against Raw's 66.0 %).
-#'   Measured there ([negative_transfer], `bench/guard-paired.R`): with the
-#'   right references it is level with ML+TL run on the same seeds (69.8
-#'   against 69.9 %) and 6.9 points above Raw; with mismatched references
-#'   0.9 points above Raw (4.0 on the same seeds), where ML and ML+TL lose
-#'   1.1 and 1.4. On the poor pair (the flange hub) it distrusts the
-#'   reference every time and runs as TL: on the protocol's 6 seeds 50.6 %
-#'   against Raw's 62.4 %, on 20 seeds of their own (`bench/guard-poor-pair.R`)
-#'   61.0 against 62.5 %, level (p = 0.67), so most of that gap was the seeds'.
-#'   It does not beat Perrone et al.'s learned box; with that box as its trusted
-#'   box (`dcf_settings(guard_box = "incumbents")`, for a reference of several
-#'   runs) it is level with it (`bench/guard-box.R`). Pick it when nobody has checked the
+#'   Measured there on the same seeds ([negative_transfer],
+#'   `bench/guard-paired.R`): with the right references 72.3 %, 2.4 points
+#'   above ML+TL (better on 8 of 10 objects, p = 0.014), 0.9 above Perrone et
+#'   al.'s learned box (not significant) and 9.5 above Raw; with mismatched
+#'   references 3.9 points above Raw, where ML and ML+TL lose to it. On the
+#'   poor pair (the flange hub) it distrusts the reference every time and runs
+#'   as TL: on the protocol's 6 seeds 50.6 % against Raw's 62.4 %, on 20 seeds
+#'   of their own (`bench/guard-poor-pair.R`) level with Raw, so most of that
+#'   gap is the seeds'. Pick it when nobody has checked the
 #'   pairing; pick `"ml+tl"` when a person has. Its decisions are in the
 #'   memory with the first evaluation each one shaped, and read back from
 #'   there into `run$guard` (the rows of [dcf_guard_decisions()], a resumed
@@ -91,7 +92,7 @@
 #'   Defaults to the objective's id, or else its expression.
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
 #'   `"ml"` (meta-learning: reduced bounds), `"ml+tl"`, or `"auto"`, the
-#'   guarded ML+TL beyond the paper; see "Choosing a strategy".
+#'   guarded transfer beyond the paper; see "Choosing a strategy".
 #' @param budget A [dcf_budget()].
 #' @param seed A whole number; the same seed gives the same run. `NULL` draws
 #'   one from the session's random stream; either way it is recorded.

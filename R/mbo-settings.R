@@ -61,15 +61,21 @@
 #'   wants a lower share. `bench/guard-settings.R` measures other values on
 #'   the landscape protocol.
 #' @param guard_box The box a trusted reference gives the guarded strategy:
-#'   `"reduced"`, the reference's bounds reduced by Algorithm 1 (the paper's
-#'   meta-learning, [dcf_reduce_bounds()]), or `"incumbents"`, the smallest box
-#'   holding the best evaluation of each of the reference's finished runs, the
-#'   learned search space of Perrone et al. (NeurIPS 2019); it needs at least 2
-#'   such runs, and is tighter when the runs agree. On the landscape protocol
-#'   (`bench/guard-box.R`, same seeds) `"incumbents"` ends 1.2 points above
-#'   `"reduced"` with right references (better on 7 of 10 objects, p = 0.28)
-#'   and 0.2 below with mismatched ones: level, as it is with Perrone's box
-#'   searched without a guard (0.4 points below it).
+#'   `"top"` (the default), per parameter the mean of the reference's top
+#'   evaluations (the best 35 %, as Algorithm 1 keeps them,
+#'   [dcf_top_iterations()], pooled over its runs) plus or minus one standard
+#'   deviation; `"reduced"`, the reference's bounds reduced by Algorithm 1 (the
+#'   paper's meta-learning, [dcf_reduce_bounds()]); or `"incumbents"`, the
+#'   smallest box holding the best evaluation of each of the reference's
+#'   finished runs, the learned search space of Perrone et al. (NeurIPS 2019),
+#'   which needs at least 2 such runs. One noisy evaluation says little, and
+#'   each run's best is its luckiest; the mean of many good evaluations locates
+#'   the reference's optimum better, and their spread says how far to trust it.
+#'   With fewer than 10 top evaluations `"top"`, like Algorithm 1, reduces
+#'   nothing: the trusted box is the whole space, and the run's notes say so.
+#'   On the landscape protocol (`bench/guard-box.R`, same seeds) the top box
+#'   is the best of the three with right references; see the README ("When
+#'   the reference is wrong") for the figures.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -79,13 +85,13 @@
 #' dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 #' # A cost to minimise, negated: the share is measured from a typical point's score.
 #' dcf_settings(guard_baseline = "reference")
-#' # A trusted reference's box: the box of its runs' best evaluations.
-#' dcf_settings(guard_box = "incumbents")
+#' # A trusted reference's box: Algorithm 1's reduced bounds, as ML+TL searches.
+#' dcf_settings(guard_box = "reduced")
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
-                         guard_face_tolerance = 0.05, guard_box = "reduced") {
+                         guard_face_tolerance = 0.05, guard_box = "top") {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -98,7 +104,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)
-  guard_box <- arg_match_dcf(guard_box, c("reduced", "incumbents"))
+  guard_box <- arg_match_dcf(guard_box, c("top", "reduced", "incumbents"))
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),

@@ -13,12 +13,16 @@
 #    scores on the reference, for an objective with no natural zero (a negated
 #    cost, a score with an offset), where a share of the raw score means nothing.
 # 2. The rest of the initial design follows the check, a Latin hypercube with
-#    the run's seed: in the reduced box (stretched to hold the best transferred
-#    point if that lies outside it) when the reference is trusted, in the
-#    whole space when it is not. Infill proposals come from the same box. So a
-#    trusted run is ML+TL's (its points in another order) and a distrusted one
-#    is TL's, which a wrong reference does not hurt.
-# 3. Face check, during the infill. While the reduced box is trusted, an
+#    the run's seed: in the reference's box (stretched to hold the best
+#    transferred point if that lies outside it) when the reference is trusted,
+#    in the whole space when it is not. Infill proposals come from the same
+#    box. The box is the spread of the reference's top evaluations by default
+#    (dcf_settings(guard_box = "top"), reference_top_box(): the mean of many
+#    good evaluations places the reference's optimum better than any run's
+#    luckiest one), or Algorithm 1's reduced box, when a trusted run is ML+TL's
+#    (its points in another order). A distrusted run is TL's, which a wrong
+#    reference does not hurt.
+# 3. Face check, during the infill. While the reference's box is trusted, an
 #    incumbent (best observed point) on a face of the box that is not a face of
 #    the space is evidence that the box cuts the optimum off: that face is
 #    widened by the box's width in that parameter.
@@ -45,8 +49,10 @@ guard_settings <- function(settings) {
 
 # The trusted box in words, for the settings and the trust decision.
 guard_box_words <- function(box) {
-  if (identical(box, "incumbents")) "the box of the reference runs' best evaluations" else
-    "the reduced box"
+  switch(box %||% "reduced",
+         incumbents = "the box of the reference runs' best evaluations",
+         top = "the box of the reference's top evaluations",
+         "the reduced box")
 }
 
 # The baseline in words: NULL for the default 0, which the decisions have always left

@@ -4,18 +4,18 @@
 # run starts (plan_strategy()) or resumes (plan_from_record()).
 
 # A strategy is a set of components, each learnt from the reference.
-# "auto" is ML+TL guarded (R/transfer-guard.R).
+# "auto" is guarded transfer (R/transfer-guard.R): a box and points, checked.
 strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
                             `ml+tl` = c("box", "transfer"), auto = c("box", "transfer", "guard"))
 
 # Where a strategy's box comes from: NULL without one; Algorithm 1's reduced bounds of the
-# reference ("reduced"), or, for the guard under dcf_settings(guard_box = "incumbents"),
-# the box of the reference runs' best evaluations, which needs no reduced bounds.
+# reference ("reduced"), or, for the guard, the box its dcf_settings(guard_box =) names:
+# "incumbents" (the box of the reference runs' best evaluations) and "top" (the spread of
+# its top evaluations) need no reduced bounds.
 strategy_box_source <- function(strategy, settings) {
   components <- strategy_components[[strategy]]
   if (!"box" %in% components) return(NULL)
-  if ("guard" %in% components && identical(settings$guard_box, "incumbents")) "incumbents" else
-    "reduced"
+  if ("guard" %in% components) settings$guard_box %||% "reduced" else "reduced"
 }
 
 # The one constructor of a plan: the search box on the task's normalised scale (all of
@@ -75,8 +75,10 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
   box <- switch(strategy_box_source(strategy, settings) %||% "none",
     reduced = box_between_spaces(bounds_to_box(ref$bounds), ref$bounds$space, space, call = call),
     incumbents = reference_incumbents_box(memory, ref, space, call = call),
+    top = reference_top_box(memory, ref, space, call = call),
     none = NULL
   )
+  notes <- c(notes, attr(box, "note"))
   if ("guard" %in% components) {
     return(guard_plan(space, ref, box, budget, memory, settings, notes, call = call))
   }

@@ -66,11 +66,7 @@ reference_incumbents_box <- function(memory, ref, space, call = rlang::caller_en
     runs <- dcf_runs(memory, task = t)
     it <- dcf_iterations(memory, run_id = runs$run_id[runs$status == "finished"])
     it <- it[it$phase != "final" & is.finite(it$raw), , drop = FALSE]
-    missing <- setdiff(ids, names(it))
-    if (length(missing)) {
-      dcf_abort("The reference task {.val {t}} has no parameter {.field {missing}}.",
-                class = "reference", call = call)
-    }
+    reference_require_params(it, ids, t, call = call)
     do.call(rbind, lapply(split(it, it$run_id), function(x) x[which.max(x$raw), ids]))
   }))
   if (NROW(best) < 2L) {
@@ -80,11 +76,61 @@ reference_incumbents_box <- function(memory, ref, space, call = rlang::caller_en
               class = "reference", call = call)
   }
   unit <- space_to_unit(space, best[ids])
-  lower <- pmin(pmax(vapply(unit, min, numeric(1)), 0), 1)
-  upper <- pmin(pmax(vapply(unit, max, numeric(1)), 0), 1)
+  box_with_min_width(pmin(pmax(vapply(unit, min, numeric(1)), 0), 1),
+                     pmin(pmax(vapply(unit, max, numeric(1)), 0), 1), ids)
+}
+
+# Where the reference's good evaluations lie, denoised: per parameter, the mean of its top
+# evaluations (the share Algorithm 1 keeps, dcf_top_iterations(), pooled over the tasks of
+# a group) plus or minus one standard deviation, on this task's normalised scale, clipped to
+# the space. One noisy evaluation says little, and the best of each run (the incumbents'
+# box) is the luckiest one; the mean of many good ones locates the reference's optimum
+# better, and their spread says how far it can be trusted. As Algorithm 1 does, it reduces
+# nothing from fewer than `min_kept` top evaluations: the box is then the whole space, and
+# the returned box's "note" says so (for the run's plan notes).
+reference_top_box <- function(memory, ref, space, top = 0.35, min_kept = bounds_min_kept,
+                              call = rlang::caller_env()) {
+  ids <- space_names(space)
+  kept <- do.call(rbind, lapply(ref$tasks, function(t) {
+    it <- dcf_top_iterations(memory, t, top = top)
+    reference_require_params(it, ids, t, call = call)
+    it[ids]
+  }))
+  if (NROW(kept) < min_kept) {
+    n <- sum(vapply(ref$tasks, function(t) {
+      it <- dcf_iterations(memory, task = t)
+      sum(it$phase != "final" & is.finite(it$raw))
+    }, integer(1)))
+    bounds_inform_too_few(NROW(kept), n, min_kept)
+    return(structure(unit_box(space), note = sprintf(
+      "the reference's top evaluations are too few for a box (%d, %d needed): a trusted reference's box is the whole space",
+      NROW(kept), min_kept)))
+  }
+  unit <- as.matrix(space_to_unit(space, kept[ids]))
+  centre <- colMeans(unit)
+  spread <- apply(unit, 2, stats::sd)
+  outside <- ids[centre + spread <= 0 | centre - spread >= 1]
+  if (length(outside)) {
+    dcf_abort("The reference's top evaluations leave no room for {.field {outside}} in this task's space.",
+              class = "reference", call = call)
+  }
+  box_with_min_width(pmax(centre - spread, 0), pmin(centre + spread, 1), ids)
+}
+
+# A box on the normalised scale that can be searched: one flat in a parameter keeps 1 % of
+# the space's width there.
+box_with_min_width <- function(lower, upper, ids) {
   pad <- pmax(0, 0.01 - (upper - lower)) / 2
   list(lower = stats::setNames(pmax(0, lower - pad), ids),
        upper = stats::setNames(pmin(1, upper + pad), ids))
+}
+
+reference_require_params <- function(it, ids, task, call = rlang::caller_env()) {
+  missing <- setdiff(ids, names(it))
+  if (length(missing)) {
+    dcf_abort("The reference task {.val {task}} has no parameter {.field {missing}}.",
+              class = "reference", call = call)
+  }
 }
 
 # What a typical point of the space scores on the reference: the median of its runs'

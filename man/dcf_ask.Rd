@@ -42,7 +42,7 @@ dcf_abandon(
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the
-guarded ML+TL beyond the paper; see "Choosing a strategy".}
+guarded transfer beyond the paper; see "Choosing a strategy".}
 
 \item{reference}{Under \code{tl}, \code{ml} and \code{ml+tl}: the name of the known task
 to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).}

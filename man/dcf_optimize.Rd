@@ -40,7 +40,7 @@ Defaults to the objective's id, or else its expression.}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the
-guarded ML+TL beyond the paper; see "Choosing a strategy".}
+guarded transfer beyond the paper; see "Choosing a strategy".}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}}.}
 
@@ -111,7 +111,7 @@ optimum out (on the landscape's poor pair ML ends 10 points below Raw and
 ML+TL 2; \link{negative_transfer} is the control).
 Pick them to reproduce the paper, or when a person has checked the
 pairing.
-\item \code{"auto"} is ML+TL with a guard, for references chosen automatically (by
+\item \code{"auto"} is guarded transfer, for references chosen automatically (by
 \code{\link[=dcf_similar]{dcf_similar()}}). It evaluates the reference's best points first and
 trusts the reference only if they keep at least 80 \% of the score they
 had on it (\code{guard_keep_share} of \code{\link[=dcf_settings]{dcf_settings()}}), measured from 0 by
@@ -121,25 +121,26 @@ or a score with an offset, measure it from a typical point's score with
 reference whose points scored 0 or less is always distrusted). A wrong
 reference's points keep less: on the landscape family the right
 references were trusted in 79 \% of draws, mismatched ones in 29 \%, the
-poor pair never; \code{bench/guard-evidence.R}). Trusted, the rest of
-the run is ML+TL's: the Latin hypercube and the infill in the reduced box
-(stretched to hold the best transferred point if that lies outside it,
-and widened on a face whenever the incumbent sits on one, checked after
-5, 10 and 15 infill evaluations, \code{guard_checkpoints}). Distrusted, it is
-TL's: the whole space, with the transferred points kept as data. So it
-pays at most the cost of TL when the reference is wrong, which on the landscape protocol
+poor pair never; \code{bench/guard-evidence.R}). Trusted, the Latin hypercube
+and the infill search the reference's box: by default the spread of its
+top 35 \% evaluations, their mean plus or minus one standard deviation per
+parameter (\code{guard_box} of \code{\link[=dcf_settings]{dcf_settings()}}; Algorithm 1's reduced box,
+ML+TL's, with \code{guard_box = "reduced"}), stretched to hold the best
+transferred point if that lies outside it, and widened on a face
+whenever the incumbent sits on one, checked after 5, 10 and 15 infill
+evaluations (\code{guard_checkpoints}). Distrusted, it is TL's: the whole
+space, with the transferred points kept as data. So it pays at most the
+cost of TL when the reference is wrong, which on the landscape protocol
 was a gain (TL with mismatched references 68.2 \% against Raw's 66.0 \%).
-Measured there (\link{negative_transfer}, \code{bench/guard-paired.R}): with the
-right references it is level with ML+TL run on the same seeds (69.8
-against 69.9 \%) and 6.9 points above Raw; with mismatched references
-0.9 points above Raw (4.0 on the same seeds), where ML and ML+TL lose
-1.1 and 1.4. On the poor pair (the flange hub) it distrusts the
-reference every time and runs as TL: on the protocol's 6 seeds 50.6 \%
-against Raw's 62.4 \%, on 20 seeds of their own (\code{bench/guard-poor-pair.R})
-61.0 against 62.5 \%, level (p = 0.67), so most of that gap was the seeds'.
-It does not beat Perrone et al.'s learned box; with that box as its trusted
-box (\code{dcf_settings(guard_box = "incumbents")}, for a reference of several
-runs) it is level with it (\code{bench/guard-box.R}). Pick it when nobody has checked the
+Measured there on the same seeds (\link{negative_transfer},
+\code{bench/guard-paired.R}): with the right references 72.3 \%, 2.4 points
+above ML+TL (better on 8 of 10 objects, p = 0.014), 0.9 above Perrone et
+al.'s learned box (not significant) and 9.5 above Raw; with mismatched
+references 3.9 points above Raw, where ML and ML+TL lose to it. On the
+poor pair (the flange hub) it distrusts the reference every time and runs
+as TL: on the protocol's 6 seeds 50.6 \% against Raw's 62.4 \%, on 20 seeds
+of their own (\code{bench/guard-poor-pair.R}) level with Raw, so most of that
+gap is the seeds'. Pick it when nobody has checked the
 pairing; pick \code{"ml+tl"} when a person has. Its decisions are in the
 memory with the first evaluation each one shaped, and read back from
 there into \code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed

@@ -17,7 +17,7 @@ dcf_settings(
   guard_baseline = 0,
   guard_checkpoints = c(5, 10, 15),
   guard_face_tolerance = 0.05,
-  guard_box = "reduced"
+  guard_box = "top"
 )
 }
 \arguments{
@@ -75,15 +75,21 @@ wants a lower share. \code{bench/guard-settings.R} measures other values on
 the landscape protocol.}
 
 \item{guard_box}{The box a trusted reference gives the guarded strategy:
-\code{"reduced"}, the reference's bounds reduced by Algorithm 1 (the paper's
-meta-learning, \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}}), or \code{"incumbents"}, the smallest box
-holding the best evaluation of each of the reference's finished runs, the
-learned search space of Perrone et al. (NeurIPS 2019); it needs at least 2
-such runs, and is tighter when the runs agree. On the landscape protocol
-(\code{bench/guard-box.R}, same seeds) \code{"incumbents"} ends 1.2 points above
-\code{"reduced"} with right references (better on 7 of 10 objects, p = 0.28)
-and 0.2 below with mismatched ones: level, as it is with Perrone's box
-searched without a guard (0.4 points below it).}
+\code{"top"} (the default), per parameter the mean of the reference's top
+evaluations (the best 35 \%, as Algorithm 1 keeps them,
+\code{\link[=dcf_top_iterations]{dcf_top_iterations()}}, pooled over its runs) plus or minus one standard
+deviation; \code{"reduced"}, the reference's bounds reduced by Algorithm 1 (the
+paper's meta-learning, \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}}); or \code{"incumbents"}, the
+smallest box holding the best evaluation of each of the reference's
+finished runs, the learned search space of Perrone et al. (NeurIPS 2019),
+which needs at least 2 such runs. One noisy evaluation says little, and
+each run's best is its luckiest; the mean of many good evaluations locates
+the reference's optimum better, and their spread says how far to trust it.
+With fewer than 10 top evaluations \code{"top"}, like Algorithm 1, reduces
+nothing: the trusted box is the whole space, and the run's notes say so.
+On the landscape protocol (\code{bench/guard-box.R}, same seeds) the top box
+is the best of the three with right references; see the README ("When
+the reference is wrong") for the figures.}
 }
 \value{
 A \code{dcf_settings} object.
@@ -107,8 +113,8 @@ dcf_settings(eqi_beta = 0.8)
 dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 # A cost to minimise, negated: the share is measured from a typical point's score.
 dcf_settings(guard_baseline = "reference")
-# A trusted reference's box: the box of its runs' best evaluations.
-dcf_settings(guard_box = "incumbents")
+# A trusted reference's box: Algorithm 1's reduced bounds, as ML+TL searches.
+dcf_settings(guard_box = "reduced")
 }
 \seealso{
 Other optimisation: 

@@ -233,10 +233,12 @@ design_units <- function(run, phase) {
 test_that("a trusted auto run evaluates the transferred points first, then ML+TL's design", {
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 6, final = 1)
-  # The reference's own task, another noise stream: its best points hold.
+  # The reference's own task, another noise stream: its best points hold. With Algorithm
+  # 1's box, a trusted run searches where ML+TL does.
   claw <- function() landscape_objective("hammer_claw", seed = 3)
   run <- dcf_optimize(claw(), task = "g:tgt", strategy = "auto", reference = "g:ref",
-                      budget = budget, seed = 4, memory = memory, progress = FALSE)
+                      budget = budget, seed = 4, memory = memory, progress = FALSE,
+                      settings = dcf_settings(guard_box = "reduced"))
   mltl <- dcf_optimize(claw(), task = "g:mltl", strategy = "ml+tl", reference = "g:ref",
                        budget = budget, seed = 4, memory = memory, progress = FALSE)
   ev <- as.data.frame(run)
@@ -373,6 +375,72 @@ test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best
                class = "dcf_error_reference")
   expect_identical(calls, 0)
   expect_error(dcf_settings(guard_box = "perrone"), class = "dcf_error_argument")
+})
+
+test_that("the default guard_box, \"top\", trusts the spread of the reference's top evaluations", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  for (s in 1:2) {
+    dcf_optimize(landscape_objective("hammer_claw", seed = s), task = "t:ref",
+                 budget = dcf_budget(init = 10, infill = 10, final = 1), seed = s,
+                 memory = memory, progress = FALSE)
+  }
+  ids <- space_names(grasp_space())
+  # The top 35 % of the 40 measured evaluations (14, and any tied with the 14th), their mean
+  # plus or minus one standard deviation per parameter, by hand.
+  it <- dcf_iterations(memory, task = "t:ref")
+  it <- it[it$phase != "final", ]
+  top <- as.matrix(it[it$raw >= sort(it$raw, decreasing = TRUE)[14], paste0(ids, "_unit")])
+  centre <- colMeans(top)
+  spread <- apply(top, 2, stats::sd)
+  expected <- list(lower = stats::setNames(pmax(centre - spread, 0), ids),
+                   upper = stats::setNames(pmin(centre + spread, 1), ids))
+  ref <- resolve_reference(memory, "t:tgt", "t:ref", strategy = "auto")
+  expect_equal(reference_top_box(memory, ref, grasp_space()), expected, tolerance = 1e-12)
+  expect_identical(dcf_settings()$guard_box, "top")
+  budget <- dcf_budget(init = 10, infill = 4, final = 1)
+  # (Short reference runs: their best points are little better than a typical one.)
+  expect_warning(
+    run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "t:tgt",
+                        strategy = "auto", reference = "t:ref", budget = budget, seed = 4,
+                        memory = memory, progress = FALSE),
+    class = "dcf_warning_guard_blind")
+  expect_identical(run$guard$action[1], "trust")
+  expect_match(run$guard$text[1], "box of the reference's top evaluations")
+  # The guard searched that box (stretched to the best transferred point at most); a resume
+  # rebuilds the guard on it, and Algorithm 1's bounds were not needed.
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
+  expect_identical(plan$guard$box, "top")
+  expect_null(memory_bounds_load(memory, "t:ref"))
+  box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
+  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
+  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
+  expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
+  expect_true(any(box$upper - box$lower < 1 - 1e-9))
+
+  # Fewer than 10 top evaluations make no box, as Algorithm 1 reduces nothing from them: a
+  # trusted reference's box is then the whole space, and the run's notes say why.
+  dcf_optimize(landscape_objective("hammer_claw", seed = 1), task = "t:short",
+               budget = dcf_budget(init = 10, infill = 2, final = 1), seed = 1,
+               memory = memory, progress = FALSE)
+  short <- resolve_reference(memory, "t:tgt", "t:short", strategy = "auto")
+  withr::local_options(dcf.verbose = TRUE)
+  expect_message(whole <- reference_top_box(memory, short, grasp_space()),
+                 class = "dcf_message_bounds_too_few")
+  expect_equal(whole[c("lower", "upper")], unit_box(grasp_space()))
+  short_it <- dcf_iterations(memory, task = "t:short")
+  short_it <- short_it$raw[short_it$phase != "final"]
+  kept <- sum(short_it >= sort(short_it, decreasing = TRUE)[5])  # the top 35 % of 12, ties too
+  expect_match(attr(whole, "note"), sprintf("too few for a box (%d, 10 needed)", kept),
+               fixed = TRUE)
+  withr::local_options(dcf.verbose = FALSE)
+  expect_warning(
+    run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "t:tgt2",
+                        strategy = "auto", reference = "t:short", budget = budget, seed = 4,
+                        memory = memory, progress = FALSE),
+    class = "dcf_warning_guard_blind")
+  expect_true(any(grepl("too few for a box", run$notes)))
 })
 
 # Two short raw runs of a reference task "<prefix>:ref" on `objective()`, noise-free.
