@@ -9,9 +9,12 @@
 #
 # Each variant runs in its own SQLite memory in `folder` (default /tmp/dcf-guard-settings),
 # a copy of one that holds the protocol's reference knowledge (data-raw/negative-transfer.R,
-# stage "knowledge": the shipped reduced bounds and the 3 best runs of each reference,
-# checked there against paper_protocol). Resumable: run it again. Before it reports, it
+# stage "knowledge": the shipped reduced bounds and the 36 reference runs, checked there
+# against paper_protocol). Resumable: run it again. Before it reports, it
 # checks that every run whose guard took the default's decisions ended as the shipped one.
+# The shipped results (bench/results/guard-settings.md) were measured when the guard's
+# trusted box was Algorithm 1's ("reduced", now a setting); rerun on today's default
+# ("top"), the variants are measured around it.
 # Results: bench/results/guard-settings.{csv,md}.
 suppressPackageStartupMessages(library(dcf))
 args <- commandArgs(trailingOnly = TRUE)

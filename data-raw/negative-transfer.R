@@ -14,13 +14,13 @@
 # Raw runs need no reference: they are paper_protocol's (same seeds), and so
 # are tl, ml and ml+tl with the right references.
 #
-# The reference knowledge is paper_protocol's, rebuilt at the cost of what the
-# strategies read of it: the reduced bounds of each reference (shipped in
-# paper_protocol$bounds) are stored as they are, and of the 36 reference runs
-# only the 3 best of each reference (by paper_protocol) are redone, with their
-# seeds; the script checks that they end as they did there. dcf_best_params()
-# reads those 3, so TL's points are the protocol's; Perrone's box, which needs
-# all 6 runs of a reference, is not used here.
+# The reference knowledge is paper_protocol's: the reduced bounds of each
+# reference (shipped in paper_protocol$bounds) are stored as they are, and the
+# 36 reference runs are redone with their seeds (2 minutes on 2 workers); the
+# script checks that they end as they did there. dcf_best_params() reads their
+# 3 best, so TL's points are the protocol's, and the guard's box of the
+# reference's top evaluations (dcf_settings(guard_box = "top"), the default)
+# pools the evaluations of all 6 runs of a reference, as Perrone's box does.
 #
 # Target runs go replicate by replicate, the guarded runs first, so a run
 # stopped early (the 2-core machine is shared) still covers every target:
@@ -63,19 +63,15 @@ if ("knowledge" %in% stages) {
   source("data-raw/protocol-bounds.R")
   store_protocol_bounds(memory, paper_protocol)
   shipped <- paper_protocol$runs[paper_protocol$runs$stage == "reference", ]
-  shipped <- shipped[order(shipped$target, -shipped$final_mean), ]
-  best3 <- do.call(rbind, lapply(split(shipped, shipped$target), utils::head, 3))
   ref_units <- units_of(right, "raw")
   ref_units <- ref_units[ref_units$stage == "reference", ]
-  ref_units <- ref_units[paste(ref_units$target, ref_units$rep) %in%
-                           paste(best3$target, best3$rep), ]
-  stopifnot(nrow(ref_units) == 18L, all(ref_units$seed %in% best3$seed))
+  stopifnot(nrow(ref_units) == 36L, all(ref_units$seed %in% shipped$seed))
   done <- dcf:::experiment_run_units(ref_units, job, memory)
   runs <- dcf_runs(memory)
   again <- runs$final_mean[match(done$run_id, runs$run_id)]
-  was <- best3$final_mean[match(done$seed, best3$seed)]
+  was <- shipped$final_mean[match(done$seed, shipped$seed)]
   stopifnot(isTRUE(all.equal(again, was)))
-  message("the 18 reference runs end as in paper_protocol")
+  message("the 36 reference runs end as in paper_protocol")
 }
 
 # Replicate by replicate: the guard with mismatched and with right references,
