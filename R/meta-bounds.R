@@ -123,7 +123,8 @@ dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w
   }
   unit <- reduce_bounds_unit(
     history$evaluations, top = top, alpha_dm = alpha_dm, alpha_w = alpha_w,
-    probs = probs, nrepl = nrepl, seed = seed, params = space_names(history$space)
+    probs = probs, nrepl = nrepl, seed = seed, params = space_names(history$space),
+    label = task
   )
   bounds <- new_dcf_bounds(unit, history$space, task)
   bounds_store(memory, scope %||% bounds_scope(task), task, bounds)
@@ -182,7 +183,8 @@ bounds_min_kept <- 10L
 # a `score` column, an optional `phase` column and one column per parameter
 # in `params` (by default every column not in bounds_meta_columns). `bounds`
 # is the old box on the task's normalised scale: NULL for [0, 1], a list
-# `lower`, `upper`, or a `dcf_bounds` (its new box), to refine a box.
+# `lower`, `upper`, or a `dcf_bounds` (its new box), to refine a box. `label`
+# names the task(s) in the message that says when too few evaluations are kept.
 #
 # With a sub-box the algorithm runs relative to it: evaluations outside it
 # (from runs in a wider box) are dropped before the top share is taken, the
@@ -192,7 +194,7 @@ bounds_min_kept <- 10L
 reduce_bounds_unit <- function(values, bounds = NULL, top = 0.35, alpha_dm = 0.15,
                                alpha_w = 0.15, probs = c(0.05, 0.95), nrepl = 2000,
                                seed = NULL, params = NULL, min_kept = bounds_min_kept,
-                               call = rlang::caller_env()) {
+                               label = NULL, call = rlang::caller_env()) {
   check_reduction_settings(top, alpha_dm, alpha_w, probs, nrepl, seed, call = call)
   if (is.null(params)) params <- setdiff(names(values), bounds_meta_columns)
   check_evaluations(values, params, call = call)
@@ -210,7 +212,7 @@ reduce_bounds_unit <- function(values, bounds = NULL, top = 0.35, alpha_dm = 0.1
                    median = "sample")
 
   if (k < min_kept) {
-    bounds_inform_too_few(k, nrow(used$values), min_kept)
+    bounds_inform_too_few(k, nrow(used$values), min_kept, label)
     tests <- lapply(params, function(p) untested_parameter(p, old, "too_few"))
     return(unit_result(tests, old, kept, counts, settings))
   }
@@ -341,10 +343,13 @@ top_rows <- function(score, k) {
   ranked[score[ranked] >= score[ranked[k]]]
 }
 
-bounds_inform_too_few <- function(k, n, min_kept) {
+# `label`: the task(s) or reference whose bounds these are, which a long job (an experiment
+# with several references) needs to say which one had too few.
+bounds_inform_too_few <- function(k, n, min_kept, label = NULL) {
   if (!dcf_verbose()) return(invisible())
+  of <- if (length(label)) " of {.val {label}}" else ""
   cli::cli_inform(
-    c("Too few evaluations to reduce the bounds: the bounds are kept.",
+    c(paste0("Too few evaluations to reduce the bounds", of, ": the bounds are kept."),
       i = "{k} evaluation{?s} kept out of {n}; at least {min_kept} are needed."),
     class = c("dcf_message_bounds_too_few", "dcf_message")
   )

@@ -101,7 +101,7 @@ reference_top_box <- function(memory, ref, space, top = 0.35, min_kept = bounds_
       it <- dcf_iterations(memory, task = t)
       sum(it$phase != "final" & is.finite(it$raw))
     }, integer(1)))
-    bounds_inform_too_few(NROW(kept), n, min_kept)
+    bounds_inform_too_few(NROW(kept), n, min_kept, ref$name)
     return(structure(unit_box(space), note = sprintf(
       "the reference's top evaluations are too few for a box (%d, %d needed): a trusted reference's box is the whole space",
       NROW(kept), min_kept)))

@@ -161,6 +161,10 @@ test_that("too few evaluations reduce nothing and say so", {
   expect_identical(res$counts[["kept"]], 9L)
   expect_null(res$settings$seed)
   expect_snapshot(invisible(reduce_bounds_unit(values[1:20, ], seed = 1)))
+  # A job with several references says whose bounds had too few.
+  expect_message(reduce_bounds_unit(values, seed = 1, label = "paper:ring_thick"),
+                 "reduce the bounds of .paper:ring_thick.: the bounds are kept",
+                 class = "dcf_message_bounds_too_few")
   withr::local_options(dcf.verbose = FALSE)
   expect_no_message(reduce_bounds_unit(values[1:20, ], seed = 1))
 })

@@ -426,7 +426,7 @@ test_that("the default guard_box, \"top\", trusts the spread of the reference's 
                memory = memory, progress = FALSE)
   short <- resolve_reference(memory, "t:tgt", "t:short", strategy = "auto")
   withr::local_options(dcf.verbose = TRUE)
-  expect_message(whole <- reference_top_box(memory, short, grasp_space()),
+  expect_message(whole <- reference_top_box(memory, short, grasp_space()), "t:short",
                  class = "dcf_message_bounds_too_few")
   expect_equal(whole[c("lower", "upper")], unit_box(grasp_space()))
   short_it <- dcf_iterations(memory, task = "t:short")
