@@ -3,7 +3,7 @@
 # best points are a cheap bet, its box an expensive one: on the landscape
 # protocol TL's points alone gained with a wrong reference (data-raw/
 # negative-transfer.R: TL 68.2 %, Raw 66.0 %), while every strategy that
-# searched the wrong reference's box lost (ML 64.9, ML+TL 64.6 %). So:
+# searched the wrong reference's box lost (ML 64.9, ML+TL 65.0 %). So:
 #
 # 1. The transferred points are evaluated first, and checked at once: the
 #    reference is trusted only when they keep most of the score they had on

@@ -57,7 +57,6 @@ units_of <- function(references, conditions) {
   dcf:::experiment_units(pairs, conditions, runs = 6, reference_runs = 6, name = name,
                          seed = seed)
 }
-started <- Sys.time()
 
 if ("knowledge" %in% stages) {
   source("data-raw/protocol-bounds.R")
@@ -144,15 +143,12 @@ if ("save" %in% stages) {
   x <- negative_transfer$runs
   negative_transfer$coverage <- stats::aggregate(list(targets = x$target),
                                                  x[c("condition", "pairing", "rep")], length)
-  # The wall time of what this script ran: with blocks "auto" rerun alone, the span of
-  # the guarded runs in the memory.
-  negative_transfer$elapsed <- if (only_auto) {
-    r <- dcf_runs(memory)
-    r <- r[r$run_id %in% auto$run_id, ]
-    difftime(max(r$ended_at), min(r$started_at), units = "mins")
-  } else {
-    difftime(Sys.time(), started, units = "mins")
-  }
+  # The wall time of the runs, from the memory (a resumed or a save-only call reads them
+  # back): the span of the guarded runs with blocks "auto" rerun alone, else of every
+  # target run.
+  r <- dcf_runs(memory)
+  r <- r[r$run_id %in% (if (only_auto) auto else negative_transfer$runs)$run_id, ]
+  negative_transfer$elapsed <- difftime(max(r$ended_at), min(r$started_at), units = "mins")
   print(dcf_compare(c(paper_protocol, negative_transfer)))
   save(negative_transfer, file = "data/negative_transfer.rda", compress = "xz")
 }
