@@ -77,13 +77,8 @@ perrone_boxes <- lapply(complete_references(), function(run_ids) {
 perrone_runs <- function(units) {
   rows <- future.apply::future_lapply(seq_len(nrow(units)), function(k) {
     u <- units[k, ]
-    f <- landscape_objective(u$target)
-    run <- dcf_optimize(f, space = perrone_boxes[[right[[u$target]]]],
-                        budget = dcf_budget(init = 10, infill = 20, final = 0), seed = u$seed,
-                        memory = NULL, progress = FALSE)
-    set.seed(u$seed + 1L)
-    final <- mean(vapply(seq_len(paper_protocol$budget$final),
-                         function(i) f(run$final$real[names(space$lower)]), numeric(1)))
+    final <- box_search_final(landscape_objective(u$target), perrone_boxes[[right[[u$target]]]],
+                              u$seed, paper_protocol$budget$final)
     data.frame(target = u$target, rep = u$rep, seed = u$seed, final_mean = final)
   }, future.seed = TRUE, future.packages = "dcf", future.chunk.size = 1L)
   do.call(rbind, rows)

@@ -18,3 +18,13 @@ perrone_box_of <- function(jobs, space) {
   hi <- pmin(space$upper, hi + pad)
   do.call(dcf_space, stats::setNames(Map(c, lo, hi), ids))
 }
+
+# One run of a box searched by dcf's raw BO, as bench/peers.R's Perrone peer: `box` (a
+# dcf_space) searched with 10 + 20 evaluations of `f` and the run's seed, then its chosen
+# point re-evaluated `final` times from seed + 1. Returns the mean of those.
+box_search_final <- function(f, box, seed, final) {
+  run <- dcf_optimize(f, space = box, budget = dcf_budget(init = 10, infill = 20, final = 0),
+                      seed = seed, memory = NULL, progress = FALSE)
+  set.seed(seed + 1L)
+  mean(vapply(seq_len(final), function(i) f(run$final$real[names(box$lower)]), numeric(1)))
+}

@@ -35,17 +35,13 @@ top_boxes <- lapply(stats::setNames(nm = unique(right)), function(ref) {
   do.call(dcf_space, stats::setNames(Map(c, lower, upper), ids))
 })
 
+source("bench/perrone.R")
 paired <- utils::read.csv("bench/results/guard-paired.csv")
 units <- paired[paired$method == "perrone, right", c("target", "rep", "seed")]
 rows <- future.apply::future_lapply(seq_len(nrow(units)), function(k) {
   u <- units[k, ]
-  f <- landscape_objective(u$target)
-  run <- dcf_optimize(f, space = top_boxes[[right[[u$target]]]],
-                      budget = dcf_budget(init = 10, infill = 20, final = 0), seed = u$seed,
-                      memory = NULL, progress = FALSE)
-  set.seed(u$seed + 1L)
-  final <- mean(vapply(seq_len(paper_protocol$budget$final),
-                       function(i) f(run$final$real[ids]), numeric(1)))
+  final <- box_search_final(landscape_objective(u$target), top_boxes[[right[[u$target]]]],
+                            u$seed, paper_protocol$budget$final)
   data.frame(method = "top box, right", target = u$target, rep = u$rep, seed = u$seed,
              final_mean = final)
 }, future.seed = TRUE, future.packages = "dcf", future.chunk.size = 1L)
