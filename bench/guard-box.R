@@ -74,16 +74,9 @@ tests <- rbind(
   paired_over_objects(per_object, this("mismatched"), "raw", "less")
 )
 trusted <- tapply(results$trusted, results$method, sum)
-print(round(per_object, 1))
-print(tests, digits = 3, row.names = FALSE)
-dir.create("bench/results", showWarnings = FALSE)
-out <- file.path("bench/results", paste0("guard-box-", box))
-utils::write.csv(results, paste0(out, ".csv"), row.names = FALSE)
-md <- c(sprintf("# The guard's trusted box: %s against the default, top (bench/guard-box.R)", box), "",
-        sprintf("10 targets x 6 runs per pairing, the seeds of the shipped guarded runs; %.1f min on %d workers (runs the memory held already are read back). Trusted: %s.",
-                as.numeric(elapsed), workers,
-                paste(sprintf("%s %d/60", names(trusted), trusted), collapse = ", ")), "",
-        knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
-                     row.names = FALSE),
-        "", knitr::kable(tests, digits = 4, row.names = FALSE))
-writeLines(md, paste0(out, ".md"))
+write_paired_results(
+  results, per_object, tests, file.path("bench/results", paste0("guard-box-", box)),
+  sprintf("The guard's trusted box: %s against the default, top (bench/guard-box.R)", box),
+  sprintf("10 targets x 6 runs per pairing, the seeds of the shipped guarded runs; %.1f min on %d workers (runs the memory held already are read back). Trusted: %s.",
+          as.numeric(elapsed), workers,
+          paste(sprintf("%s %d/60", names(trusted), trusted), collapse = ", ")))

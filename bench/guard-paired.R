@@ -102,14 +102,8 @@ tests <- rbind(
   paired_over_objects(per_object, "auto, mismatched", "raw", "two.sided")
 )
 elapsed <- difftime(Sys.time(), started, units = "mins")
-print(round(per_object, 1))
-print(tests, digits = 3, row.names = FALSE)
-dir.create("bench/results", showWarnings = FALSE)
-utils::write.csv(results, "bench/results/guard-paired.csv", row.names = FALSE)
-md <- c("# The guarded strategy against ML+TL, Raw and Perrone's box on the same seeds (bench/guard-paired.R)", "",
-        sprintf("10 targets x 6 runs per method, the seeds of the guarded runs; %.1f min on %d workers (the runs the memory held already are read back, not run again).",
-                as.numeric(elapsed), workers), "",
-        knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
-                     row.names = FALSE),
-        "", knitr::kable(tests, digits = 4, row.names = FALSE))
-writeLines(md, "bench/results/guard-paired.md")
+write_paired_results(
+  results, per_object, tests, "bench/results/guard-paired",
+  "The guarded strategy against ML+TL, Raw and Perrone's box on the same seeds (bench/guard-paired.R)",
+  sprintf("10 targets x 6 runs per method, the seeds of the guarded runs; %.1f min on %d workers (the runs the memory held already are read back, not run again).",
+          as.numeric(elapsed), workers))

@@ -10,3 +10,18 @@ paired_over_objects <- function(per_object, a, b, alternative) {
              p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
                                                            alternative = alternative)$p.value))
 }
+
+# The results of a paired benchmark, as bench/guard-paired.R, bench/guard-box.R and
+# bench/top-box.R write them: the runs to `<out>.csv`, and to `<out>.md` a title, a line
+# saying what ran, the per-object means (rounded to 0.1) and the tests.
+write_paired_results <- function(results, per_object, tests, out, title, summary) {
+  print(round(per_object, 1))
+  print(tests, digits = 3, row.names = FALSE)
+  dir.create(dirname(out), showWarnings = FALSE, recursive = TRUE)
+  utils::write.csv(results, paste0(out, ".csv"), row.names = FALSE)
+  md <- c(paste0("# ", title), "", summary, "",
+          knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
+                       row.names = FALSE),
+          "", knitr::kable(tests, digits = 4, row.names = FALSE))
+  writeLines(md, paste0(out, ".md"))
+}

@@ -58,13 +58,8 @@ tests <- rbind(
   paired_over_objects(per_object, "top box, right", "auto, right", "two.sided"),
   paired_over_objects(per_object, "top box, right", "ml+tl, right", "two.sided")
 )
-print(round(per_object, 1))
-print(tests, digits = 3, row.names = FALSE)
-utils::write.csv(results, "bench/results/top-box.csv", row.names = FALSE)
-md <- c("# The top box without the guard, against Perrone's box (bench/top-box.R)", "",
-        sprintf("10 targets x 6 runs, right references, the seeds of the shipped guarded runs; %.1f min on %d workers. Both boxes are searched by dcf's raw BO (10 + 20 evaluations), and the chosen point re-evaluated 10 times.",
-                as.numeric(elapsed), workers), "",
-        knitr::kable(cbind(target = rownames(per_object), as.data.frame(round(per_object, 1))),
-                     row.names = FALSE),
-        "", knitr::kable(tests, digits = 4, row.names = FALSE))
-writeLines(md, "bench/results/top-box.md")
+write_paired_results(
+  results, per_object, tests, "bench/results/top-box",
+  "The top box without the guard, against Perrone's box (bench/top-box.R)",
+  sprintf("10 targets x 6 runs, right references, the seeds of the shipped guarded runs; %.1f min on %d workers. Both boxes are searched by dcf's raw BO (10 + 20 evaluations), and the chosen point re-evaluated 10 times.",
+          as.numeric(elapsed), workers))

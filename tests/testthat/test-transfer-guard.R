@@ -327,6 +327,23 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
                    c(2L, 4L))
 })
 
+# A trusted run searched the box `expected` of guard_box `source` (stretched to the best
+# transferred point at most): the box recorded with the trust decision holds it and the
+# initial design, a resume rebuilds the guard on it, and Algorithm 1's bounds of `reference`
+# were not needed, so not reduced. Returns the recorded box.
+expect_guard_searched <- function(run, memory, reference, expected, source) {
+  ids <- names(expected$lower)
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
+  expect_identical(plan$guard$box, source)
+  expect_null(memory_bounds_load(memory, reference))
+  box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
+  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
+  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
+  expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
+  box
+}
+
 test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best evaluations", {
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 4, final = 1)
@@ -349,17 +366,7 @@ test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best
                       memory = memory, progress = FALSE, settings = settings)
   expect_identical(run$guard$action[1], "trust")
   expect_match(run$guard$text[1], "box of the reference runs' best evaluations")
-  # The box the guard searched holds the incumbents' box (stretched to the best transferred
-  # point at most), and a resume rebuilds the guard on it.
-  plan <- plan_from_record(memory_run_info(memory, run$run_id))
-  expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
-  expect_identical(plan$guard$box, "incumbents")
-  # Algorithm 1's bounds are not needed, so not reduced.
-  expect_null(memory_bounds_load(memory, "g:ref"))
-  box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
-  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
-  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
-  expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
+  expect_guard_searched(run, memory, "g:ref", expected, "incumbents")
   expect_match(paste(utils::capture.output(print(settings)), collapse = " "),
                "box of the reference runs' best evaluations")
 
@@ -407,16 +414,7 @@ test_that("the default guard_box, \"top\", trusts the spread of the reference's 
     class = "dcf_warning_guard_blind")
   expect_identical(run$guard$action[1], "trust")
   expect_match(run$guard$text[1], "box of the reference's top evaluations")
-  # The guard searched that box (stretched to the best transferred point at most); a resume
-  # rebuilds the guard on it, and Algorithm 1's bounds were not needed.
-  plan <- plan_from_record(memory_run_info(memory, run$run_id))
-  expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
-  expect_identical(plan$guard$box, "top")
-  expect_null(memory_bounds_load(memory, "t:ref"))
-  box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
-  box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
-  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
-  expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
+  box <- expect_guard_searched(run, memory, "t:ref", expected, "top")
   expect_true(any(box$upper - box$lower < 1 - 1e-9))
 
   # Fewer than 10 top evaluations make no box, as Algorithm 1 reduces nothing from them: a
