@@ -106,10 +106,18 @@ reference_top_box <- function(memory, ref, space, top = 0.35, min_kept = bounds_
       "the reference's top evaluations are too few for a box (%d, %d needed): a trusted reference's box is the whole space",
       NROW(kept), min_kept)))
   }
-  unit <- as.matrix(space_to_unit(space, kept[ids]))
+  spread_box(as.matrix(space_to_unit(space, kept[ids])), call = call)
+}
+
+# The box of points on this task's normalised scale (one column per parameter): their mean
+# plus or minus one standard deviation, clipped to the space. Points that all sit on a face
+# (no spread) still give a searchable box there; a box wholly outside the space (a reference
+# space wider than this one) is refused.
+spread_box <- function(unit, call = rlang::caller_env()) {
+  ids <- colnames(unit)
   centre <- colMeans(unit)
   spread <- apply(unit, 2, stats::sd)
-  outside <- ids[centre + spread <= 0 | centre - spread >= 1]
+  outside <- ids[centre + spread < 0 | centre - spread > 1]
   if (length(outside)) {
     dcf_abort("The reference's top evaluations leave no room for {.field {outside}} in this task's space.",
               class = "reference", call = call)

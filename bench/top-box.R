@@ -24,7 +24,7 @@ space <- grasp_space()
 ids <- names(space$lower)
 started <- Sys.time()
 
-# Each reference's top box, on the real scale, from all of its finished runs.
+# Each reference's top box, on the real scale, from its 6 runs (all finished).
 runs <- dcf_runs(memory)
 top_boxes <- lapply(stats::setNames(nm = unique(right)), function(ref) {
   task <- paste0(paper_protocol$name, ":", ref)

@@ -441,6 +441,17 @@ test_that("the default guard_box, \"top\", trusts the spread of the reference's 
   expect_true(any(grepl("too few for a box", run$notes)))
 })
 
+test_that("the spread of the top evaluations keeps a searchable box on a face, and none outside", {
+  # p1's top evaluations all sit on its lower face: 1 % of the width there, not a refusal.
+  unit <- cbind(p1 = rep(0, 4), p2 = c(0.2, 0.4, 0.6, 0.8))
+  box <- spread_box(unit)
+  expect_equal(box$lower, c(p1 = 0, p2 = 0.5 - stats::sd(unit[, "p2"])))
+  expect_equal(box$upper, c(p1 = 0.005, p2 = 0.5 + stats::sd(unit[, "p2"])))
+  # Evaluations of a wider reference space, all beyond this task's upper bound.
+  expect_error(spread_box(cbind(p1 = c(1.5, 1.6, 1.7), p2 = c(0.2, 0.5, 0.8))),
+               "no room for p1", class = "dcf_error_reference")
+})
+
 # Two short raw runs of a reference task "<prefix>:ref" on `objective()`, noise-free.
 local_reference_runs <- function(objective, prefix, memory) {
   budget <- dcf_budget(init = 10, infill = 2, final = 1)
