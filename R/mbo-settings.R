@@ -38,13 +38,25 @@
 #'   suits percentages. Under `"worst"`, once a point has scored, the surrogate
 #'   counts such failures as the worst score instead, so a value above the real
 #'   scores (0 for a negated cost) does not draw the search back to them.
-#' @param guard_keep_share,guard_baseline,guard_checkpoints,guard_face_tolerance
+#' @param guard_keep_share,guard_screen_share,guard_baseline,guard_checkpoints,guard_face_tolerance
 #'   The checks of the guarded strategy `"auto"` of [dcf_optimize()] (other
-#'   strategies ignore them). The reference is trusted when its transferred
-#'   points keep at least `guard_keep_share` of the score they had on it (in
-#'   \[0, 1\]), measured from `guard_baseline`, the score of a worthless point:
-#'   they keep \eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r}
-#'   on the reference and baseline \eqn{b}. The default 0 suits a success
+#'   strategies ignore them). Its transferred points are evaluated first: if
+#'   they keep less than `guard_screen_share` of the score they had on the
+#'   reference (in \[0, 1\]), the reference is distrusted at once. Otherwise
+#'   the rest of the initial design probes the reference's box, and the box is
+#'   trusted for the infill when the whole design keeps at least
+#'   `guard_keep_share` of what the reference gives its points: their scores
+#'   there for the transferred points, and for the others the predictions of a
+#'   kriging model of the reference's evaluations. Ten points spread over the
+#'   box say more than the three best ones: on the landscape protocol a right
+#'   reference whose best points keep 79 % of their score is trusted in 99 % of
+#'   draws rather than 44 %, and a wrong box shows in all of its points
+#'   (`bench/guard-evidence.R`). A reference with too few evaluations for that
+#'   model (fewer than 10) is judged on its transferred points alone, at
+#'   `guard_keep_share`. Shares are measured from `guard_baseline`, the score
+#'   of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
+#'   score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
+#'   default 0 suits a success
 #'   rate, where nothing working scores 0; a share of 0 then trusts a
 #'   reference whose points scored above zero there unless they score below
 #'   zero here. For an objective with no natural zero (a negated cost, a score
@@ -93,7 +105,7 @@
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
-                         guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
+                         guard_screen_share = 0.5, guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
                          guard_face_tolerance = 0.05, guard_box = "top") {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
@@ -104,6 +116,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_number_or_word(impute, "worst")
   check_number(impute_empty, finite = TRUE)
   check_number(guard_keep_share, min = 0, max = 1)
+  check_number(guard_screen_share, min = 0, max = 1)
   check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)
@@ -113,7 +126,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
          impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
-         guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
+         guard_screen_share = guard_screen_share, guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
          guard_face_tolerance = guard_face_tolerance, guard_box = guard_box),
     class = "dcf_settings"
   )

@@ -5,23 +5,35 @@
 # negative-transfer.R: TL 68.2 %, Raw 66.0 %), while every strategy that
 # searched the wrong reference's box lost (ML 64.9, ML+TL 65.0 %). So:
 #
-# 1. The transferred points are evaluated first, and checked at once: the
-#    reference is trusted only when they keep most of the score they had on
-#    it (`keep_share`; a wrong reference's points keep less, bench/
-#    guard-evidence.R). The share is measured from a baseline, the score of a
-#    worthless point: 0 by default (a success rate), or what a typical point
-#    scores on the reference, for an objective with no natural zero (a negated
-#    cost, a score with an offset), where a share of the raw score means nothing.
-# 2. The rest of the initial design follows the check, a Latin hypercube with
-#    the run's seed: in the reference's box (stretched to hold the best
-#    transferred point if that lies outside it) when the reference is trusted,
-#    in the whole space when it is not. Infill proposals come from the same
-#    box. The box is the spread of the reference's top evaluations by default
-#    (dcf_settings(guard_box = "top"), reference_top_box(): the mean of many
-#    good evaluations places the reference's optimum better than any run's
-#    luckiest one), or Algorithm 1's reduced box, when a trusted run is ML+TL's
-#    (its points in another order). A distrusted run is TL's, which a wrong
-#    reference does not hurt.
+# 1. The screen. The transferred points are evaluated first, and the reference
+#    is distrusted at once when they keep less than `screen_share` of the
+#    score they had on it (a clearly wrong reference's points keep less,
+#    bench/guard-evidence.R). The share is measured from a baseline, the score
+#    of a worthless point: 0 by default (a success rate), or what a typical
+#    point scores on the reference, for an objective with no natural zero (a
+#    negated cost, a score with an offset), where a share of the raw score
+#    means nothing. Distrusted, the rest of the design (a Latin hypercube with
+#    the run's seed) and the infill search the whole space: the run is TL's,
+#    which a wrong reference does not hurt.
+# 2. The box check. Otherwise the rest of the design probes the reference's
+#    box: a Latin hypercube there, drawn when the run starts, with what a
+#    kriging model of the reference's evaluations predicts for each point
+#    (reference_predictions()). Once the design is evaluated, the box is
+#    trusted for the infill when the whole design keeps `keep_share` of what
+#    the reference gives its points (its scores for the transferred ones, its
+#    predictions for the probe), and the infill searches the whole space when
+#    it does not. Three best points are thin evidence: a right reference's
+#    optimum can score poorly on a target whose optimum its box still holds
+#    (the landscape's mug: 79 % kept, trusted in 44 % of draws on them alone,
+#    in 99 % with the probe), while a box that misses the target's good region
+#    shows in all of its points. The box is the spread of the reference's top
+#    evaluations by default (dcf_settings(guard_box = "top"),
+#    reference_top_box(): the mean of many good evaluations places the
+#    reference's optimum better than any run's luckiest one), or Algorithm 1's
+#    reduced box, when a trusted run is ML+TL's (its points in another order);
+#    the infill's box is stretched to hold the best transferred point. Without
+#    a model of the reference (fewer than 10 evaluations), the transferred
+#    points alone decide, at `keep_share`.
 # 3. Face check, during the infill. While the reference's box is trusted, an
 #    incumbent (best observed point) on a face of the box that is not a face of
 #    the space is evidence that the box cuts the optimum off: that face is
@@ -41,7 +53,9 @@
 # how close to a face (as a share of the box's width) an incumbent is on it.
 guard_settings <- function(settings) {
   baseline <- settings$guard_baseline
-  list(keep_share = settings$guard_keep_share, baseline = baseline,
+  list(keep_share = settings$guard_keep_share,
+       screen_share = settings$guard_screen_share %||% settings$guard_keep_share,
+       baseline = baseline,
        baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
        checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance,
        box = settings$guard_box %||% "reduced")
@@ -79,8 +93,8 @@ guard_settings_text <- function(settings) {
     "no face checks"
   }
   share_of <- guard_share_of("score", g$baseline, g$baseline_source)
-  sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s; trusted, searches %s",
-          100 * g$keep_share, share_of, faces, guard_box_words(g$box))
+  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design, trusts it when the design keeps %.0f %%, %s; trusted, searches %s",
+          100 * g$screen_share, share_of, 100 * g$keep_share, faces, guard_box_words(g$box))
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
@@ -89,7 +103,7 @@ guard_settings_text <- function(settings) {
 # reference's box (`reduced`, on this task's normalised scale: Algorithm 1's, or the box
 # of its runs' best evaluations under guard_box = "incumbents") for the design and the
 # infill if the target confirms it.
-guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = character(),
+guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, notes = character(),
                        call = rlang::caller_env()) {
   g <- guard_settings(settings)
   if (g$baseline_source == "reference") g$baseline <- reference_baseline(memory, ref, call = call)
@@ -98,14 +112,37 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, notes = ch
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
+  probe <- guard_probe(space, ref, reduced, budget$init - n, memory, settings,
+                       seed %||% draw_seed(), call = call)
   plan$guard <- c(g, list(
     reduced = reduced,
-    reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric()
+    reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric(),
+    probe_unit = probe$unit, probe_reference = probe$reference
   ))
+  plan$notes <- c(plan$notes, probe$note)
   guard_warn_foregone(plan$guard)
   if (g$baseline_source == "setting") guard_warn_blind(plan$guard, memory, ref)
   guard_components(plan)
 }
+
+# The probe of the reference's box: the initial design's points after the transferred
+# ones, a Latin hypercube in the box drawn as the design draws it (the run's seed, step 0),
+# and what the reference's model predicts they score there (reference_predictions()). The
+# box check compares the target's scores with these. No probe (both NULL) without such
+# points or without a model of the reference: the transferred points alone then decide.
+guard_probe <- function(space, ref, box, n_points, memory, settings, seed,
+                        call = rlang::caller_env()) {
+  if (n_points <= 0L) return(list(unit = NULL, reference = NULL))
+  ids <- space_names(space)
+  unit <- with_step_seed(seed, 0L, latin_hypercube_in_box(n_points, box, ids))
+  predicted <- reference_predictions(memory, ref, space, unit, settings$kernel, seed, call = call)
+  if (is.null(predicted$values)) return(list(unit = NULL, reference = NULL, note = predicted$note))
+  list(unit = unit, reference = predicted$values)
+}
+
+# Whether the guard probes the reference's box before trusting it: a plan with a probe
+# (guard_probe()), and a check recorded with one (runs recorded before the probe had none).
+guard_probes <- function(g) length(g$probe_reference) > 0L
 
 # What each of the reference's best points scored there: its run's mean final evaluation,
 # or, for a run that made none (a budget with `final = 0`), the surrogate's prediction at it.
@@ -148,15 +185,23 @@ guard_warn_blind <- function(g, memory, ref) {
 # in two stages with the trust check between them, and the check before each
 # infill proposal.
 guard_components <- function(plan) {
-  plan$hooks <- list(design = guard_initial_design, before_infill = guard_face_check)
+  plan$hooks <- list(design = guard_initial_design, before_infill = guard_infill_checks)
   plan
+}
+
+# Before an infill proposal: the box check once the probe is evaluated, then the faces.
+guard_infill_checks <- function(ctx) {
+  c(guard_box_check(ctx), guard_face_check(ctx))
 }
 
 # Rebuilding the plan of a resumed "auto" run from what its start recorded.
 guard_resumed_plan <- function(plan, recorded) {
   g <- recorded
+  probe <- g$probe_unit
   plan$guard <- list(
     keep_share = as.numeric(unlist(g$keep_share)),
+    # Runs recorded before the screen was a setting screened at the trust share.
+    screen_share = as.numeric(unlist(g$screen_share %||% g$keep_share)),
     # Runs recorded before the baseline was a setting measured from 0.
     baseline = as.numeric(unlist(g$baseline %||% 0)),
     baseline_source = as.character(unlist(g$baseline_source %||% "setting")),
@@ -164,7 +209,11 @@ guard_resumed_plan <- function(plan, recorded) {
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
     # Runs recorded before the box was a setting searched the reduced box.
     box = as.character(unlist(g$box %||% "reduced")),
-    reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores))
+    reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores)),
+    # Runs recorded before the probe had none: their transferred points alone decided.
+    probe_unit = if (length(probe)) matrix(as.numeric(unlist(probe)), ncol = length(plan$ids),
+                                           dimnames = list(NULL, plan$ids)),
+    probe_reference = if (length(probe)) as.numeric(unlist(g$probe_reference))
   )
   guard_components(plan)
 }
@@ -188,7 +237,11 @@ guard_initial_design <- function(ctx) {
   }
   decided <- guard_trust_check(ctx)
   n_lhs <- ctx$budget$init - n_tr
-  lhs_points <- as.data.frame(latin_hypercube_in_box(n_lhs, ctx$search$box, ids))
+  lhs_points <- if (isTRUE(ctx$guard_probing)) {
+    as.data.frame(ctx$plan$guard$probe_unit)[ids]
+  } else {
+    as.data.frame(latin_hypercube_in_box(n_lhs, ctx$search$box, ids))
+  }
   lhs_points$phase <- rep("init", n_lhs)
   design <- rbind(transfer, lhs_points)
   rownames(design) <- NULL
@@ -196,10 +249,15 @@ guard_initial_design <- function(ctx) {
             details = stats::setNames(list(decided), as.character(n_tr + 1L)))
 }
 
-# On the evaluated transferred points: trust the reference's box (stretched to
-# hold the best of them), or search the whole space.
+# On the evaluated transferred points: the screen. With a probe (guard_probes()), points
+# that keep `screen_share` of their reference score send the rest of the design into the
+# reference's box (stretched to hold the best of them), where the box check judges it;
+# without one, points that keep `keep_share` trust the box at once. Otherwise the design
+# and the infill go to the whole space.
 guard_trust_check <- function(ctx) {
   g <- ctx$plan$guard
+  probes <- guard_probes(g)
+  threshold <- if (probes) g$screen_share else g$keep_share
   transferred <- Filter(function(r) r$phase == "transfer", ctx$records)
   # What the objective returned: a transferred point whose evaluation failed (scored as
   # the run's settings say, for the surrogate) says nothing of the transfer, nor does one
@@ -211,13 +269,20 @@ guard_trust_check <- function(ctx) {
                                    g$baseline)
   kept <- evidence$kept_share
   share_of <- guard_share_of("reference score", g$baseline, g$baseline_source)
-  if (!is.na(kept) && kept >= g$keep_share) {
+  if (!is.na(kept) && kept >= threshold) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
-    action <- "trust"
-    text <- sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
-                    100 * kept, share_of, guard_scores_text(evidence), guard_box_words(g$box),
-                    if (evidence$incumbent_in_box) "" else
-                      sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent))
+    ctx$guard_probing <- probes
+    stretched <- if (evidence$incumbent_in_box) "" else
+      sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent)
+    action <- if (probes) "probe" else "trust"
+    text <- if (probes) {
+      sprintf("reference screened: the transferred points kept %.0f %% %s (%s), at least %.0f %%; the rest of the design probes %s, for the box check%s",
+              100 * kept, share_of, guard_scores_text(evidence), 100 * threshold,
+              guard_box_words(g$box), if (nzchar(stretched)) paste0("; the infill's box is", stretched) else "")
+    } else {
+      sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
+              100 * kept, share_of, guard_scores_text(evidence), guard_box_words(g$box), stretched)
+    }
   } else {
     ctx$search$box <- unit_box(ctx$space)
     action <- "distrust"
@@ -227,12 +292,65 @@ guard_trust_check <- function(ctx) {
       guard_no_share_text(evidence, g$baseline, g$baseline_source)
     } else {
       sprintf("reference distrusted: the transferred points kept %.0f %% %s (%s), less than %.0f %%; design and infill in the whole space",
-              100 * kept, share_of, guard_scores_text(evidence),
-              100 * g$keep_share)
+              100 * kept, share_of, guard_scores_text(evidence), 100 * threshold)
     }
   }
   guard_entry(ctx, check = "trust", action = action, after = length(transferred),
               evidence = evidence, text = text)
+}
+
+# Once the design is evaluated, after a screen that probed the reference's box: the box is
+# trusted for the infill when the design's points (the transferred ones and the probe) keep
+# `keep_share` of what the reference gives them, their scores there for the transferred
+# points and its model's predictions for the probe, measured from the baseline. Ten points
+# spread over the box say more than the three best ones: a right reference's best points
+# can score poorly on a target whose optimum its box still holds, and a wrong box shows in
+# all of its points. Distrusted, the infill searches the whole space.
+guard_box_check <- function(ctx) {
+  g <- ctx$plan$guard
+  if (!isTRUE(ctx$guard_probing) || isTRUE(ctx$guard_box_checked)) return(NULL)
+  ctx$guard_box_checked <- TRUE
+  design <- Filter(function(r) r$phase %in% c("transfer", "init"), ctx$records)
+  phase <- vapply(design, function(r) r$phase, character(1))
+  target <- vapply(design, function(r) as.numeric(r$raw), numeric(1))
+  reference <- c(g$reference_scores[seq_len(sum(phase == "transfer"))],
+                 g$probe_reference[seq_len(sum(phase == "init"))])
+  reference <- reference[order(c(which(phase == "transfer"), which(phase == "init")))]
+  scored <- is.finite(target) & is.finite(reference)
+  evidence <- guard_box_evidence(target[scored], reference[scored], g$baseline)
+  kept <- evidence$kept_share
+  share_of <- guard_share_of("reference score, measured or predicted", g$baseline,
+                             g$baseline_source)
+  if (!is.na(kept) && kept >= g$keep_share) {
+    action <- "trust"
+    text <- sprintf("box trusted: its %d design points kept %.0f %% %s (%.1f vs %.1f); infill in %s",
+                    evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
+                    guard_box_words(g$box))
+  } else {
+    ctx$search$box <- unit_box(ctx$space)
+    action <- "distrust"
+    text <- if (is.na(kept)) {
+      sprintf("box distrusted: %s; infill in the whole space",
+              if (evidence$points == 0L) "none of its design points was scored" else
+                "the reference's scores for its design points are not above the baseline")
+    } else {
+      sprintf("box distrusted: its %d design points kept %.0f %% %s (%.1f vs %.1f), less than %.0f %%; infill in the whole space",
+              evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
+              100 * g$keep_share)
+    }
+  }
+  guard_entry(ctx, check = "box", action = action, after = length(design),
+              evidence = evidence, text = text)
+}
+
+# The share of the reference's scores (above `baseline`) that the target's scores of the
+# same points kept; NA without points, or when the reference's are not above the baseline.
+guard_box_evidence <- function(target, reference, baseline = 0) {
+  gain <- if (length(reference)) mean(reference) - baseline else NA_real_
+  kept <- if (isTRUE(gain > 0)) (mean(target) - baseline) / gain else NA_real_
+  list(points = length(target), target = if (length(target)) mean(target) else NA_real_,
+       reference = if (length(reference)) mean(reference) else NA_real_, baseline = baseline,
+       kept_share = kept)
 }
 
 # The smallest box holding `box` and the point `unit` with a margin of
@@ -359,9 +477,12 @@ guard_decisions <- function(iteration, details) {
 #' @param run_id A run's id, as in [dcf_runs()].
 #' @returns A data frame, one row per decision: `iteration` (the evaluation
 #'   that carries it), `after` (the evaluations it was taken on), `check`
-#'   (`"trust"`, after the initial design, or `"face"`, during the infill),
-#'   `action` (`"trust"`, `"distrust"` or `"widen"`), and `text`, what it
-#'   saw and did. No rows for a run of another strategy.
+#'   (`"trust"`, the screen after the transferred points; `"box"`, after the
+#'   initial design, when the screen sent it into the reference's box; or
+#'   `"face"`, during the infill), `action` (`"probe"`, the screen passed;
+#'   `"trust"` or `"distrust"`; `"widen"`), and `text`, what it saw and did.
+#'   The reference was trusted in the end when a row says `"trust"`. No rows
+#'   for a run of another strategy.
 #' @family optimisation
 #' @export
 #' @examples

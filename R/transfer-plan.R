@@ -59,14 +59,15 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
       ref <- reference_reduce_bounds(memory, ref, seed)
     }
   }
-  plan_strategy(strategy, ref, space, budget, memory, settings, call = call)
+  plan_strategy(strategy, ref, space, budget, memory, settings, seed = seed, call = call)
 }
 
 # The plan of a new run: the components of its strategy, learnt from the reference that
 # resolve_reference() found, and the guard's checks from the run's dcf_settings(). Planning
 # only reads the memory: the reference's reduced bounds must be there (dcf_optimize()
-# reduces them first, as a step of its own, when needed).
-plan_strategy <- function(strategy, ref, space, budget, memory, settings,
+# reduces them first, as a step of its own, when needed). The guard draws its probe of the
+# reference's box with the run's `seed`.
+plan_strategy <- function(strategy, ref, space, budget, memory, settings, seed = NULL,
                           call = rlang::caller_env()) {
   components <- strategy_components[[strategy]]
   if (length(components) == 0L) return(new_plan(space))
@@ -80,7 +81,7 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings,
   )
   notes <- c(notes, attr(box, "note"))
   if ("guard" %in% components) {
-    return(guard_plan(space, ref, box, budget, memory, settings, notes, call = call))
+    return(guard_plan(space, ref, box, budget, memory, settings, seed, notes, call = call))
   }
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)

@@ -161,3 +161,44 @@ reference_baseline <- function(memory, ref, call = rlang::caller_env()) {
   }
   stats::median(scores)
 }
+
+# What the reference's evaluations say a point of this task's normalised scale scores there:
+# the mean prediction of a kriging model (the run's kernel, a nugget for the noise, as the
+# BO module's surrogate) fitted to the reference's evaluations (the final re-evaluations
+# left out), pooled over its tasks, on this task's normalised scale. The guard's box check
+# compares the target's scores with these, point for point. At most `max_points`
+# evaluations (drawn with `seed`) keep the fit's cost bounded for a reference with many
+# runs. Returns a list: `values`, one per point, or NULL with a `note` saying why, when the
+# reference has too few evaluations for a model or the fit fails (the check then has no
+# prediction to compare with).
+reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
+                                  min_points = bounds_min_kept, max_points = 500L,
+                                  call = rlang::caller_env()) {
+  ids <- space_names(space)
+  it <- do.call(rbind, lapply(ref$tasks, function(t) {
+    x <- dcf_iterations(memory, task = t)
+    reference_require_params(x, ids, t, call = call)
+    x[x$phase != "final" & is.finite(x$raw), c(ids, "raw"), drop = FALSE]
+  }))
+  if (NROW(it) < min_points) {
+    return(list(values = NULL, note = sprintf(
+      "the reference has too few evaluations for a model of its scores (%d, %d needed): the transferred points alone decide the trust",
+      NROW(it), min_points)))
+  }
+  with_step_seed(seed, 0L, {
+    if (nrow(it) > max_points) it <- it[sort(sample.int(nrow(it), max_points)), , drop = FALSE]
+    design <- as.data.frame(space_to_unit(space, it[ids]))
+    model <- tryCatch(
+      DiceKriging::km(design = design, response = it$raw, covtype = kernel, nugget.estim = TRUE,
+                      control = list(trace = FALSE)),
+      error = function(e) e)
+  })
+  if (inherits(model, "error")) {
+    return(list(values = NULL, note = paste0(
+      "no model of the reference's scores could be fitted (", conditionMessage(model),
+      "): the transferred points alone decide the trust")))
+  }
+  newdata <- as.data.frame(unit_points)[ids]
+  list(values = as.numeric(DiceKriging::predict(model, newdata = newdata, type = "UK",
+                                                checkNames = FALSE)$mean))
+}

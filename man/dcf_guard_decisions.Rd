@@ -14,9 +14,12 @@ dcf_guard_decisions(memory, run_id)
 \value{
 A data frame, one row per decision: \code{iteration} (the evaluation
 that carries it), \code{after} (the evaluations it was taken on), \code{check}
-(\code{"trust"}, after the initial design, or \code{"face"}, during the infill),
-\code{action} (\code{"trust"}, \code{"distrust"} or \code{"widen"}), and \code{text}, what it
-saw and did. No rows for a run of another strategy.
+(\code{"trust"}, the screen after the transferred points; \code{"box"}, after the
+initial design, when the screen sent it into the reference's box; or
+\code{"face"}, during the infill), \code{action} (\code{"probe"}, the screen passed;
+\code{"trust"} or \code{"distrust"}; \code{"widen"}), and \code{text}, what it saw and did.
+The reference was trusted in the end when a row says \code{"trust"}. No rows
+for a run of another strategy.
 }
 \description{
 What an \code{"auto"} run of \code{\link[=dcf_optimize]{dcf_optimize()}} detected and changed, read back

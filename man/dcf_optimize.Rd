@@ -112,39 +112,42 @@ ML+TL 2; \link{negative_transfer} is the control).
 Pick them to reproduce the paper, or when a person has checked the
 pairing.
 \item \code{"auto"} is guarded transfer, for references chosen automatically (by
-\code{\link[=dcf_similar]{dcf_similar()}}). It evaluates the reference's best points first and
-trusts the reference only if they keep at least 80 \% of the score they
-had on it (\code{guard_keep_share} of \code{\link[=dcf_settings]{dcf_settings()}}), measured from 0 by
-default: for an objective without a natural zero, such as a negated cost
-or a score with an offset, measure it from a typical point's score with
+\code{\link[=dcf_similar]{dcf_similar()}}). It evaluates the reference's best points first. If
+they keep less than half the score they had on it (\code{guard_screen_share}
+of \code{\link[=dcf_settings]{dcf_settings()}}), the reference is distrusted at once. Otherwise the
+rest of the initial design probes the reference's box, and the box is
+trusted for the infill only if the whole design keeps at least 80 \% of
+what the reference gives its points (\code{guard_keep_share}): their scores
+there for the transferred points, a kriging model's predictions of the
+reference's scores for the others. Shares are measured from 0 by default:
+for an objective without a natural zero, such as a negated cost or a
+score with an offset, measure them from a typical point's score with
 \code{dcf_settings(guard_baseline = "reference")} (with the default, a
-reference whose points scored 0 or less is always distrusted). A wrong
-reference's points keep less: on the landscape family the right
-references were trusted in 79 \% of draws, mismatched ones in 29 \%, the
-poor pair never; \code{bench/guard-evidence.R}). Trusted, the Latin hypercube
-and the infill search the reference's box: by default the spread of its
-top 35 \% evaluations, their mean plus or minus one standard deviation per
+reference whose points scored 0 or less is always distrusted). On the
+landscape family the right references were trusted in 90 \% of draws,
+mismatched ones in 49 \%, the poor pair never (\code{bench/guard-evidence.R}).
+The box is by default the spread of the reference's top 35 \%
+evaluations, their mean plus or minus one standard deviation per
 parameter (\code{guard_box} of \code{\link[=dcf_settings]{dcf_settings()}}; Algorithm 1's reduced box,
-ML+TL's, with \code{guard_box = "reduced"}), stretched to hold the best
-transferred point if that lies outside it, and widened on a face
-whenever the incumbent sits on one, checked after 5, 10 and 15 infill
-evaluations (\code{guard_checkpoints}). Distrusted, it is TL's: the whole
-space, with the transferred points kept as data. So it pays at most the
-cost of TL when the reference is wrong, which on the landscape protocol
-was a gain (TL with mismatched references 68.2 \% against Raw's 66.0 \%).
-Measured there on the same seeds (\link{negative_transfer},
-\code{bench/guard-paired.R}): with the right references 72.3 \%, 2.4 points
-above ML+TL (better on 8 of 10 objects, p = 0.014), 0.9 above Perrone et
-al.'s learned box (not significant) and 9.5 above Raw; with mismatched
-references 3.9 points above Raw, where ML and ML+TL lose to it. On the
-poor pair (the flange hub) it distrusts the reference every time and runs
-as TL: on the protocol's 6 seeds 50.6 \% against Raw's 62.4 \%, on 20 seeds
-of their own (\code{bench/guard-poor-pair.R}) level with Raw, so most of that
-gap is the seeds'. Pick it when nobody has checked the
-pairing; pick \code{"ml+tl"} when a person has. Its decisions are in the
-memory with the first evaluation each one shaped, and read back from
-there into \code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed
-run's included), \code{summary(run)} and \code{\link[=dcf_status]{dcf_status()}}.
+ML+TL's, with \code{guard_box = "reduced"}). Trusted, the infill searches it,
+stretched to hold the best transferred point if that lies outside it,
+and widened on a face whenever the incumbent sits on one, checked after
+5, 10 and 15 infill evaluations (\code{guard_checkpoints}). Distrusted, the
+infill searches the whole space, with every evaluation kept as data; at
+the screen the run is TL's. Measured on the landscape protocol on the
+same seeds (\link{negative_transfer}, \code{bench/guard-paired.R}): with the right
+references 73.0 \%, 3.1 points above ML+TL (better on all 10 objects,
+p = 0.006), 1.6 above Perrone et al.'s learned box (better on 5 of 10,
+not significant) and 10.2 above Raw; with mismatched references 5.1
+points above Raw (better on 9 of 10), where ML and ML+TL lose to it. On
+the poor pair (the flange hub) it distrusts the reference every time and
+runs as TL: on the protocol's 6 seeds 50.8 \% against Raw's 62.4 \%, on 20
+seeds of their own (\code{bench/guard-poor-pair.R}) level with Raw, so most of
+that gap is the seeds'. Pick it when nobody has checked the pairing; pick
+\code{"ml+tl"} when a person has. Its decisions are in the memory with the
+first evaluation each one shaped, and read back from there into
+\code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed run's
+included), \code{summary(run)} and \code{\link[=dcf_status]{dcf_status()}}.
 }
 }
 

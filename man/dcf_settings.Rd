@@ -14,6 +14,7 @@ dcf_settings(
   impute = "worst",
   impute_empty = 0,
   guard_keep_share = 0.8,
+  guard_screen_share = 0.5,
   guard_baseline = 0,
   guard_checkpoints = c(5, 10, 15),
   guard_face_tolerance = 0.05,
@@ -52,12 +53,24 @@ suits percentages. Under \code{"worst"}, once a point has scored, the surrogate
 counts such failures as the worst score instead, so a value above the real
 scores (0 for a negated cost) does not draw the search back to them.}
 
-\item{guard_keep_share, guard_baseline, guard_checkpoints, guard_face_tolerance}{The checks of the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other
-strategies ignore them). The reference is trusted when its transferred
-points keep at least \code{guard_keep_share} of the score they had on it (in
-[0, 1]), measured from \code{guard_baseline}, the score of a worthless point:
-they keep \eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r}
-on the reference and baseline \eqn{b}. The default 0 suits a success
+\item{guard_keep_share, guard_screen_share, guard_baseline, guard_checkpoints, guard_face_tolerance}{The checks of the guarded strategy \code{"auto"} of \code{\link[=dcf_optimize]{dcf_optimize()}} (other
+strategies ignore them). Its transferred points are evaluated first: if
+they keep less than \code{guard_screen_share} of the score they had on the
+reference (in [0, 1]), the reference is distrusted at once. Otherwise
+the rest of the initial design probes the reference's box, and the box is
+trusted for the infill when the whole design keeps at least
+\code{guard_keep_share} of what the reference gives its points: their scores
+there for the transferred points, and for the others the predictions of a
+kriging model of the reference's evaluations. Ten points spread over the
+box say more than the three best ones: on the landscape protocol a right
+reference whose best points keep 79 \% of their score is trusted in 99 \% of
+draws rather than 44 \%, and a wrong box shows in all of its points
+(\code{bench/guard-evidence.R}). A reference with too few evaluations for that
+model (fewer than 10) is judged on its transferred points alone, at
+\code{guard_keep_share}. Shares are measured from \code{guard_baseline}, the score
+of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
+score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
+default 0 suits a success
 rate, where nothing working scores 0; a share of 0 then trusts a
 reference whose points scored above zero there unless they score below
 zero here. For an objective with no natural zero (a negated cost, a score

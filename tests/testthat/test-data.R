@@ -105,15 +105,23 @@ test_that("negative_transfer holds the whole control and the guard's decisions",
               paste(right$target, right$condition, right$rep))
   expect_equal(wrong$seed, right$seed[at])
   expect_true(all(wrong$reference != right$reference[at]))
-  # Every guarded run took its trust decision once, on its transferred points, before the
-  # rest of its design.
+  # Every guarded run screened its reference once, on its transferred points, before the
+  # rest of its design, and judged the box once after the design when the screen probed it.
   auto <- x[x$condition == "auto", ]
   g <- negative_transfer$guard
   trust <- g[g$check == "trust", ]
   expect_setequal(trust$run_id, auto$run_id)
   expect_equal(anyDuplicated(trust$run_id), 0L)
   expect_true(all(trust$after == 3L & trust$iteration == 4L))
-  expect_true(all(trust$action %in% c("trust", "distrust")))
+  expect_true(all(trust$action %in% c("probe", "distrust")))
+  box <- g[g$check == "box", ]
+  expect_setequal(box$run_id, trust$run_id[trust$action == "probe"])
+  expect_equal(anyDuplicated(box$run_id), 0L)
+  expect_true(all(box$after == 10L & box$iteration == 11L))
+  expect_true(all(box$action %in% c("trust", "distrust")))
+  # Faces are checked only in a box still trusted.
+  face <- g[g$check == "face", ]
+  expect_true(all(face$run_id %in% box$run_id[box$action == "trust"]))
 })
 
 test_that("the landscape peers tables hold the shipped runs of dcf", {

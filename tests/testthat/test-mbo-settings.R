@@ -53,6 +53,8 @@ test_that("settings are validated", {
 test_that("the guard's checks are validated and read back as a run records them", {
   expect_error(dcf_settings(guard_keep_share = 1.2), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_keep_share = NA), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_screen_share = -0.1), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_screen_share = "half"), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_checkpoints = 0), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_checkpoints = c(5, 5)), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_checkpoints = 2.5), class = "dcf_error_argument")
@@ -69,7 +71,10 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_snapshot(print(dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)))
   expect_snapshot(print(dcf_settings(guard_baseline = "reference")))
   expect_match(guard_settings_text(dcf_settings(guard_baseline = -40)),
-               "keep 80 % of their score above -40,")
+               "keep 50 % of their score above -40 with the rest of the design, trusts it when the design keeps 80 %,")
+  expect_match(guard_settings_text(dcf_settings(guard_screen_share = 0.6, guard_keep_share = 0.7)),
+               "keep 60 % .* keeps 70 %")
+  expect_identical(dcf_settings()$guard_screen_share, 0.5)
   # A run's settings go to the memory as JSON and are read back for a resume.
   for (baseline in list(0, -12.5, "reference")) {
     settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL,

@@ -38,6 +38,81 @@ guard_context <- function(transferred, others = numeric(), reference_scores = c(
   ctx
 }
 
+# guard_context() with a probe of the box: the design's points after the transferred ones,
+# and what the reference's model predicts for them.
+probe_context <- function(transferred, others = numeric(), predicted = rep(60, 7), ...) {
+  ctx <- guard_context(transferred, others, ...)
+  n <- length(predicted)
+  ctx$plan$guard$probe_unit <- matrix(0.4, n, 9, dimnames = list(NULL, ctx$plan$ids))
+  ctx$plan$guard$probe_reference <- predicted
+  ctx
+}
+
+test_that("with a probe, the screen sends the design into the box at a lower share", {
+  # 75 % of the reference score: below the 80 % that trusts at once, above the screen's 50 %.
+  ctx <- probe_context(c(70, 60, 50), reference_scores = c(80, 80, 80))
+  decided <- guard_trust_check(ctx)$guard
+  expect_identical(decided$check, "trust")
+  expect_identical(decided$action, "probe")
+  expect_true(ctx$guard_probing)
+  expect_equal(ctx$search$box, ctx$plan$guard$reduced)
+  expect_match(decided$text, "screened: .*kept 75 %.*at least 50 %; the rest of the design probes the box of the reference's top evaluations, for the box check$")
+  # Below the screen: the whole space at once, as without a probe.
+  ctx <- probe_context(c(30, 40, 35), reference_scores = c(80, 80, 80))
+  decided <- guard_trust_check(ctx)$guard
+  expect_identical(decided$action, "distrust")
+  expect_match(decided$text, "kept 44 %.*less than 50 %")
+  expect_false(isTRUE(ctx$guard_probing))
+  expect_equal(ctx$search$box, unit_box(ctx$space))
+  expect_null(guard_box_check(ctx))
+})
+
+test_that("the box check weighs every design point against what the reference gives it", {
+  # Transferred points at 75 % of their reference score, the probe at 100 % of the
+  # predictions: 10 points, 645 against 730, 88 %: the box is trusted.
+  probed <- function(others, predicted = rep(60, 7), ...) {
+    ctx <- probe_context(c(70, 60, 50), others, predicted, reference_scores = c(80, 80, 80), ...)
+    guard_trust_check(ctx)
+    ctx
+  }
+  ctx <- probed(rep(60, 7))
+  decided <- guard_box_check(ctx)$guard
+  expect_identical(c(decided$check, decided$action), c("box", "trust"))
+  expect_identical(decided$after, 10L)
+  expect_equal(decided$evidence$kept_share, (180 + 420) / (240 + 420))
+  expect_equal(decided$evidence$points, 10L)
+  expect_equal(ctx$search$box, ctx$plan$guard$reduced)
+  expect_match(decided$text, "box trusted: its 10 design points kept 91 %")
+  # Once only.
+  expect_null(guard_box_check(ctx))
+  # A probe that scores half its predictions loses the box: the infill searches everywhere.
+  ctx <- probed(rep(30, 7))
+  decided <- guard_box_check(ctx)$guard
+  expect_identical(decided$action, "distrust")
+  expect_equal(decided$evidence$kept_share, (180 + 210) / (240 + 420))
+  expect_equal(ctx$search$box, unit_box(ctx$space))
+  expect_match(decided$text, "kept 59 %.*less than 80 %; infill in the whole space")
+  # Failed evaluations say nothing of the box.
+  ctx <- probed(c(NA, NA, rep(60, 5)))
+  decided <- guard_box_check(ctx)$guard
+  expect_equal(decided$evidence$points, 8L)
+  expect_equal(decided$evidence$kept_share, (180 + 300) / (240 + 300))
+  # Measured from the baseline: from 40, the design's mean 53 keeps half of the 26 points
+  # that the reference gives it above 40 (the transferred points pass the screen at 50 %).
+  ctx <- probe_context(c(70, 60, 50), rep(50, 7), reference_scores = c(80, 80, 80))
+  ctx$plan$guard$baseline <- 40
+  guard_trust_check(ctx)
+  expect_true(ctx$guard_probing)
+  decided <- guard_box_check(ctx)$guard
+  expect_equal(decided$evidence$kept_share, (53 - 40) / (66 - 40))
+  expect_identical(decided$action, "distrust")
+  # A context that holds more evaluations replays the check: the box, no decision.
+  ctx <- probed(rep(30, 7))
+  ctx$records[[11]] <- list(phase = "infill", raw = 50, score = 50, unit = ctx$records[[1]]$unit)
+  expect_null(guard_box_check(ctx))
+  expect_equal(ctx$search$box, unit_box(ctx$space))
+})
+
 test_that("the trust check keeps the reduced box when the transferred points hold", {
   ctx <- guard_context(c(70, 60, 65))
   decided <- guard_trust_check(ctx)
@@ -249,25 +324,26 @@ test_that("a trusted auto run evaluates the transferred points first, then ML+TL
   expect_equal(ev$phase[1:10], c(rep("transfer", n_tr), rep("init", 10 - n_tr)))
   expect_equal(unname(design_units(run, "transfer")),
                unname(as.matrix(best[paste0(ids, "_unit")])), tolerance = 1e-9)
-  # Trusted, with the decision stored with the first evaluation it shaped.
-  expect_equal(run$guard$check[1], "trust")
-  expect_equal(run$guard$action[1], "trust")
-  expect_equal(run$guard$after[1], n_tr)
-  expect_equal(run$guard$iteration[1], n_tr + 1L)
+  # Screened, then trusted once the probe of the box held, each decision stored with the
+  # first evaluation it shaped.
+  expect_equal(run$guard$check[1:2], c("trust", "box"))
+  expect_equal(run$guard$action[1:2], c("probe", "trust"))
+  expect_equal(run$guard$after[1:2], c(n_tr, 10L))
+  expect_equal(run$guard$iteration[1:2], c(n_tr + 1L, 11L))
+  expect_match(run$guard$text[2], "box trusted: its 10 design points kept")
   stored <- memory_run_evaluations(memory, run$run_id)$details[[n_tr + 1L]]$guard
   expect_equal(stored$text, run$guard$text[1])
   expect_equal(dcf_guard_decisions(memory, run$run_id), run$guard)
   expect_equal(nrow(dcf_guard_decisions(memory, mltl$run_id)), 0L)
-  # The Latin hypercube is ML+TL's, drawn in the box the guard chose (the reduced box,
-  # stretched to hold the best transferred point if that lay outside it), and the
-  # infill proposals come from that box.
+  # The Latin hypercube is ML+TL's, the probe of the reduced box; the infill proposals
+  # come from the box the guard chose (the reduced box, stretched to hold the best
+  # transferred point if that lay outside it).
   stored <- memory_bounds_load(memory, "g:ref")
   reduced <- box_between_spaces(bounds_to_box(stored), stored$space, grasp_space())
   box <- memory_run_evaluations(memory, run$run_id)$details[[n_tr + 1L]]$guard$box
   box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
   expect_true(all(box$lower <= reduced$lower + 1e-12 & box$upper >= reduced$upper - 1e-12))
-  expect_equal(unit_lhs(design_units(run, "init"), box),
-               unit_lhs(design_units(mltl, "init"), reduced), tolerance = 1e-9)
+  expect_equal(design_units(run, "init"), design_units(mltl, "init"), tolerance = 1e-9)
   expect_true(all(apply(design_units(run, "infill"), 1, in_box, box = box)))
   out <- utils::capture.output(print(summary(run)))
   expect_true(any(grepl("Guard decisions", out)))
@@ -276,6 +352,8 @@ test_that("a trusted auto run evaluates the transferred points first, then ML+TL
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$reduced, reduced, tolerance = 1e-9)
   expect_equal(plan$guard$reference_scores, best$final_mean)
+  expect_equal(unname(plan$guard$probe_unit), design_units(run, "init"), tolerance = 1e-12)
+  expect_length(plan$guard$probe_reference, 10L - n_tr)
   expect_true(is.function(plan$hooks$design))
 })
 
@@ -292,8 +370,8 @@ test_that("a distrusted auto run is the TL run of the same seed", {
                       budget = budget, seed = 4, memory = memory, progress = FALSE)
   tl <- dcf_optimize(flipped(), task = "g:tl", strategy = "tl", reference = "g:ref",
                      budget = budget, seed = 4, memory = memory, progress = FALSE)
-  expect_equal(run$guard$action[1], "distrust")
-  expect_match(run$guard$text[1], "less than 80 %")
+  expect_equal(run$guard$action, "distrust")
+  expect_match(run$guard$text[1], "kept 31 %.*less than 50 %")
   # The same points and scores as TL's, the transferred ones first.
   for (phase in c("transfer", "init", "infill")) {
     expect_equal(design_units(run, phase), design_units(tl, phase), tolerance = 1e-12)
@@ -310,13 +388,22 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
   claw <- landscape_objective("hammer_claw")
   flipped <- dcf_objective(function(x) claw$expected(x) / 5, space = grasp_space(),
                            id = "claw / 5")
-  lenient <- dcf_settings(guard_keep_share = 0.15, guard_checkpoints = NULL)
+  lenient <- dcf_settings(guard_keep_share = 0.15, guard_screen_share = 0.15,
+                          guard_checkpoints = NULL)
   run <- dcf_optimize(flipped, task = "g:lenient", strategy = "auto", reference = "g:ref",
                       budget = budget, seed = 4, memory = memory, progress = FALSE,
                       settings = lenient)
-  expect_identical(run$guard$action, "trust")
+  expect_identical(run$guard$action, c("probe", "trust"))
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$keep_share, 0.15)
+  expect_equal(plan$guard$screen_share, 0.15)
+  # Screened at 15 % but judged on the box at 80 %: the probe loses the box.
+  screened <- dcf_optimize(flipped, task = "g:screened", strategy = "auto", reference = "g:ref",
+                           budget = budget, seed = 4, memory = memory, progress = FALSE,
+                           settings = dcf_settings(guard_screen_share = 0.15))
+  expect_identical(screened$guard$check, c("trust", "box"))
+  expect_identical(screened$guard$action, c("probe", "distrust"))
+  expect_match(screened$guard$text[2], "less than 80 %; infill in the whole space")
   expect_identical(plan$guard$checkpoints, integer())
   # A resume rebuilds the guard from what the run recorded, not from today's defaults.
   checked <- dcf_optimize(flipped, task = "g:checked", strategy = "auto", reference = "g:ref",
@@ -364,7 +451,7 @@ test_that("guard_box = \"incumbents\" trusts the box of the reference runs' best
   run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:tgt",
                       strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
                       memory = memory, progress = FALSE, settings = settings)
-  expect_identical(run$guard$action[1], "trust")
+  expect_identical(run$guard$action[1:2], c("probe", "trust"))
   expect_match(run$guard$text[1], "box of the reference runs' best evaluations")
   expect_guard_searched(run, memory, "g:ref", expected, "incumbents")
   expect_match(paste(utils::capture.output(print(settings)), collapse = " "),
@@ -412,7 +499,7 @@ test_that("the default guard_box, \"top\", trusts the spread of the reference's 
                         strategy = "auto", reference = "t:ref", budget = budget, seed = 4,
                         memory = memory, progress = FALSE),
     class = "dcf_warning_guard_blind")
-  expect_identical(run$guard$action[1], "trust")
+  expect_identical(run$guard$action[1:2], c("probe", "trust"))
   expect_match(run$guard$text[1], "box of the reference's top evaluations")
   box <- expect_guard_searched(run, memory, "t:ref", expected, "top")
   expect_true(any(box$upper - box$lower < 1 - 1e-9))
@@ -480,7 +567,7 @@ test_that("a negated cost's right reference is trusted when the share starts at 
   expect_identical(plain$guard$action, "distrust")
   expect_match(plain$guard$text, "not above zero.*guard_baseline")
   typical <- auto("c:typical", dcf_settings(guard_baseline = "reference"))
-  expect_identical(typical$guard$action[1], "trust")
+  expect_identical(typical$guard$action[1:2], c("probe", "trust"))
   expect_match(typical$guard$text[1],
                "kept 100 % of their reference score above the reference's median initial score")
   # The baseline is resolved once, at the start, and recorded for a resume.
@@ -511,7 +598,7 @@ test_that("an offset hides a wrong reference from a share of the score, not from
   # evaluation, that a typical point would be trusted too.
   expect_warning(zero <- auto("o:zero"), "typical point of the reference",
                  class = "dcf_warning_guard_blind")
-  expect_identical(zero$guard$action[1], "trust")
+  expect_identical(zero$guard$action[1:2], c("probe", "trust"))
   # From a typical point's score they keep none of their gain: distrusted.
   typical <- auto("o:typical", dcf_settings(guard_baseline = "reference"))
   expect_identical(typical$guard$action, "distrust")
@@ -585,18 +672,24 @@ test_that("a resumed auto run replays the decisions taken before it stopped", {
                               whole$guard$text[1]), out, fixed = TRUE)))
 })
 
-test_that("a resume at the trust decision records it once", {
+test_that("a resume at a decision records it once", {
   memory <- local_reference_memory()
-  # 2 transferred points: the decision goes with evaluation 3. The run stops when
-  # evaluation 3 fails, or evaluation 4; the resume rebuilds the design and the guard from
-  # the evaluations recorded, and replays the decision without storing it again.
-  for (stop_at in 3:4) {
+  # 2 transferred points: the screen goes with evaluation 3, the box check with evaluation
+  # 11, the first of the infill. The run stops when the evaluation that carries one fails,
+  # or the next one; the resume rebuilds the design and the guard from the evaluations
+  # recorded, and replays the decisions without storing them again.
+  for (stop_at in c(3, 4, 11, 12)) {
     runs <- whole_and_resumed_auto_runs(memory, dcf_budget(init = 10, infill = 6, final = 1),
                                         stop_at = stop_at)
     resumed <- runs$resumed
-    expect_equal(resumed$guard$iteration[resumed$guard$check == "trust"], 3L)
-    expect_equal(resumed$guard[1, ], runs$whole$guard[1, ])
+    check <- if (stop_at <= 4) "trust" else "box"
+    expect_equal(resumed$guard$iteration[resumed$guard$check == check],
+                 if (check == "trust") 3L else 11L)
+    decided <- seq_len(if (check == "trust") 1L else 2L)
+    expect_equal(resumed$guard[decided, ], runs$whole$guard[decided, ],
+                 ignore_attr = "row.names")
     expect_equal(resumed$guard, dcf_guard_decisions(memory, runs$cut_id))
+    expect_equal(anyDuplicated(resumed$guard[c("check", "after")]), 0L)
     units <- paste0(space_names(grasp_space()), "_unit")
     ok <- function(run) {
       ev <- as.data.frame(run)
