@@ -53,7 +53,9 @@
 #'   draws rather than 44 %, and a wrong box shows in all of its points
 #'   (`bench/guard-evidence.R`). A reference with too few evaluations for that
 #'   model (fewer than 10) is judged on its transferred points alone, at
-#'   `guard_keep_share`. Shares are measured from `guard_baseline`, the score
+#'   `guard_keep_share`, and so is every reference with `guard_screen_share =
+#'   NULL`, the guard before the probe (which `data-raw/binpick-guard.R`
+#'   names, to reproduce its shipped runs). Shares are measured from `guard_baseline`, the score
 #'   of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
 #'   score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
 #'   default 0 suits a success
@@ -116,7 +118,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_number_or_word(impute, "worst")
   check_number(impute_empty, finite = TRUE)
   check_number(guard_keep_share, min = 0, max = 1)
-  check_number(guard_screen_share, min = 0, max = 1)
+  check_number(guard_screen_share, min = 0, max = 1, allow_null = TRUE)
   check_number_or_word(guard_baseline, "reference")
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)

@@ -54,7 +54,7 @@
 guard_settings <- function(settings) {
   baseline <- settings$guard_baseline
   list(keep_share = settings$guard_keep_share,
-       screen_share = settings$guard_screen_share %||% settings$guard_keep_share,
+       screen_share = settings$guard_screen_share,
        baseline = baseline,
        baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
        checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance,
@@ -93,6 +93,10 @@ guard_settings_text <- function(settings) {
     "no face checks"
   }
   share_of <- guard_share_of("score", g$baseline, g$baseline_source)
+  if (is.null(g$screen_share)) {
+    return(sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s; trusted, searches %s",
+                   100 * g$keep_share, share_of, faces, guard_box_words(g$box)))
+  }
   sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design, trusts it when the design keeps %.0f %%, %s; trusted, searches %s",
           100 * g$screen_share, share_of, 100 * g$keep_share, faces, guard_box_words(g$box))
 }
@@ -112,8 +116,10 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
-  probe <- guard_probe(space, ref, reduced, budget$init - n, memory, settings,
-                       seed %||% draw_seed(), call = call)
+  # guard_screen_share = NULL: the transferred points alone decide, as before the probe.
+  n_probe <- if (is.null(g$screen_share)) 0L else budget$init - n
+  probe <- guard_probe(space, ref, reduced, n_probe, memory, settings, seed %||% draw_seed(),
+                       call = call)
   plan$guard <- c(g, list(
     reduced = reduced,
     reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric(),
@@ -200,8 +206,8 @@ guard_resumed_plan <- function(plan, recorded) {
   probe <- g$probe_unit
   plan$guard <- list(
     keep_share = as.numeric(unlist(g$keep_share)),
-    # Runs recorded before the screen was a setting screened at the trust share.
-    screen_share = as.numeric(unlist(g$screen_share %||% g$keep_share)),
+    # Runs recorded before the screen was a setting had none.
+    screen_share = if (length(g$screen_share)) as.numeric(unlist(g$screen_share)),
     # Runs recorded before the baseline was a setting measured from 0.
     baseline = as.numeric(unlist(g$baseline %||% 0)),
     baseline_source = as.character(unlist(g$baseline_source %||% "setting")),

@@ -37,7 +37,8 @@ variant <- progressr::with_progress(dcf_experiment(
   reference_runs = binpick_protocol$reference_runs,
   objective = function(object) grasp_objective(object, trials = 15),
   budget = binpick_protocol$budget, memory = memory, seed = binpick_protocol$seed,
-  name = binpick_protocol$name, settings = dcf_settings(guard_keep_share = share, guard_box = "reduced"),
+  name = binpick_protocol$name, settings = dcf_settings(guard_keep_share = share, guard_box = "reduced",
+                                                        guard_screen_share = NULL),
   reps = seq_len(binpick_protocol$runs_per_condition)
 ))
 runs <- variant$runs[variant$runs$stage == "target", ]

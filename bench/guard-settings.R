@@ -13,8 +13,9 @@
 # against paper_protocol). Resumable: run it again. Before it reports, it
 # checks that every run whose guard took the default's decisions ended as the shipped one.
 # The shipped results (bench/results/guard-settings.md) were measured when the guard's
-# trusted box was Algorithm 1's ("reduced", now a setting); rerun on today's default
-# ("top"), the variants are measured around it.
+# trusted box was Algorithm 1's ("reduced", now a setting) and before the box probe (the
+# variant "no probe" is that check); rerun on today's defaults, the variants are measured
+# around them.
 # Results: bench/results/guard-settings.{csv,md}.
 suppressPackageStartupMessages(library(dcf))
 args <- commandArgs(trailingOnly = TRUE)
@@ -26,6 +27,8 @@ variants <- list(
   `keep 70 %` = dcf_settings(guard_keep_share = 0.7),
   `keep 90 %` = dcf_settings(guard_keep_share = 0.9),
   `no face checks` = dcf_settings(guard_checkpoints = NULL),
+  # The guard before the box probe: the transferred points alone decide, at 80 %.
+  `no probe` = dcf_settings(guard_screen_share = NULL),
   # The share of the gain over a typical point of the reference, the baseline for an
   # objective without a natural zero: 65 % of it is the default's 80 % of the raw score on
   # this family for all but a few runs (the reference's random points score about 30).

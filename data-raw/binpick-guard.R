@@ -35,8 +35,9 @@ binpick_guard <- progressr::with_progress(dcf_experiment(
   objective = function(object) grasp_objective(object, trials = 15),
   budget = binpick_protocol$budget, memory = memory, seed = binpick_protocol$seed,
   name = binpick_protocol$name, reps = reps,
-  # Measured with Algorithm 1's box, the guard's trusted box before "top" was the default.
-  settings = dcf_settings(guard_box = "reduced")
+  # Measured with Algorithm 1's box, the guard's trusted box before "top" was the default,
+  # and with the trust decided on the transferred points alone, before the box probe.
+  settings = dcf_settings(guard_box = "reduced", guard_screen_share = NULL)
 ))
 # From the first run's start to the last one's end, in the memory: a resumed experiment
 # spans its sittings.

@@ -137,9 +137,10 @@ infill searches the whole space, with every evaluation kept as data; at
 the screen the run is TL's. Measured on the landscape protocol on the
 same seeds (\link{negative_transfer}, \code{bench/guard-paired.R}): with the right
 references 73.0 \%, 3.1 points above ML+TL (better on all 10 objects,
-p = 0.006), 1.6 above Perrone et al.'s learned box (better on 5 of 10,
+p = 0.002), 1.6 above Perrone et al.'s learned box (better on 5 of 10,
 not significant) and 10.2 above Raw; with mismatched references 5.1
-points above Raw (better on 9 of 10), where ML and ML+TL lose to it. On
+points above Raw (better on 9 of 10, p = 0.037), where ML and ML+TL lose
+to it. On
 the poor pair (the flange hub) it distrusts the reference every time and
 runs as TL: on the protocol's 6 seeds 50.8 \% against Raw's 62.4 \%, on 20
 seeds of their own (\code{bench/guard-poor-pair.R}) level with Raw, so most of

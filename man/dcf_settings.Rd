@@ -67,7 +67,8 @@ reference whose best points keep 79 \% of their score is trusted in 99 \% of
 draws rather than 44 \%, and a wrong box shows in all of its points
 (\code{bench/guard-evidence.R}). A reference with too few evaluations for that
 model (fewer than 10) is judged on its transferred points alone, at
-\code{guard_keep_share}. Shares are measured from \code{guard_baseline}, the score
+\code{guard_keep_share}, and so is every reference with \code{guard_screen_share = NULL}, the guard before the probe (which \code{data-raw/binpick-guard.R}
+names, to reproduce its shipped runs). Shares are measured from \code{guard_baseline}, the score
 of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
 score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
 default 0 suits a success

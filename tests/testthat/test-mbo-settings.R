@@ -75,10 +75,13 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = 0.6, guard_keep_share = 0.7)),
                "keep 60 % .* keeps 70 %")
   expect_identical(dcf_settings()$guard_screen_share, 0.5)
+  expect_match(guard_settings_text(dcf_settings(guard_screen_share = NULL)),
+               "trusts a reference whose points keep 80 % of their score, faces")
   # A run's settings go to the memory as JSON and are read back for a resume.
   for (baseline in list(0, -12.5, "reference")) {
     settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL,
-                             guard_baseline = baseline)
+                             guard_baseline = baseline,
+                             guard_screen_share = if (is.numeric(baseline)) 0.3)
     recorded <- json_unpack(json_pack(list(dcf_settings = unclass(settings))))
     expect_identical(resumed_settings(recorded), settings)
   }

@@ -357,6 +357,22 @@ test_that("a trusted auto run evaluates the transferred points first, then ML+TL
   expect_true(is.function(plan$hooks$design))
 })
 
+test_that("guard_screen_share = NULL judges the reference on its transferred points alone", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 6, final = 1)
+  run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:alone",
+                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
+                      memory = memory, progress = FALSE,
+                      settings = dcf_settings(guard_screen_share = NULL))
+  expect_identical(run$guard$check[1], "trust")
+  expect_identical(run$guard$action[1], "trust")
+  expect_false("box" %in% run$guard$check)
+  expect_match(run$guard$text[1], "^reference trusted: the transferred points kept")
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  expect_null(plan$guard$screen_share)
+  expect_false(guard_probes(plan$guard))
+})
+
 test_that("a distrusted auto run is the TL run of the same seed", {
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 6, final = 1)
