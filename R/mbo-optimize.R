@@ -70,10 +70,13 @@
 #'   not significant) and 10.2 above Raw; with mismatched references 5.1
 #'   points above Raw (better on 9 of 10, p = 0.037), where ML and ML+TL lose
 #'   to it. On
-#'   the poor pair (the flange hub) it distrusts the reference every time and
-#'   runs as TL: on the protocol's 6 seeds 50.8 % against Raw's 62.4 %, on 20
-#'   seeds of their own (`bench/guard-poor-pair.R`) level with Raw, so most of
-#'   that gap is the seeds'. Pick it when nobody has checked the pairing; pick
+#'   the poor pair (the flange hub) it distrusts the reference every time,
+#'   twice at the screen and four times after probing its box: on the
+#'   protocol's 6 seeds 50.8 % against Raw's 62.4 %, on 20 seeds of their own
+#'   (`bench/guard-poor-pair.R`) 58.3 % against 62.5 % (not significant; 61.0 %
+#'   before the probe, which distrusted it at once): a wrong box that passes
+#'   the screen costs the 7 points that probe it. Pick it when nobody has
+#'   checked the pairing; pick
 #'   `"ml+tl"` when a person has. Its decisions are in the memory with the
 #'   first evaluation each one shaped, and read back from there into
 #'   `run$guard` (the rows of [dcf_guard_decisions()], a resumed run's

@@ -88,8 +88,9 @@
 #'   With fewer than 10 top evaluations `"top"`, like Algorithm 1, reduces
 #'   nothing: the trusted box is the whole space, and the run's notes say so.
 #'   On the landscape protocol, with right references and the same seeds, the
-#'   guard ends at 72.3 % with the top box, 71.0 with the incumbents' and 69.8
-#'   with the reduced one (`bench/guard-box.R`, `bench/guard-paired.R`); the
+#'   guard before the box probe ended at 72.3 % with the top box, 71.0 with the
+#'   incumbents' and 69.8 with the reduced one (`bench/guard-box.R`,
+#'   `bench/guard-paired.R`; with the probe and the top box, 73.0 %); the
 #'   top box searched without the guard beats Perrone's box searched the same
 #'   way on 9 of 10 objects (`bench/top-box.R`). With mismatched references
 #'   the three are level. See the README, "When the reference is wrong".

@@ -59,12 +59,13 @@ run_unit <- function(k) {
                  memory = memory)$run_id
   }
   runs <- dcf_runs(memory)
-  decision <- if (u$strategy == "auto") {
-    d <- dcf_guard_decisions(memory, run_id)
-    d$action[d$check == "trust"][1]
-  } else NA_character_
+  # The guard's verdict: trusted when one of its decisions trusted the box (the screen may
+  # have passed it to the box check, "probe", which then decides); and the screen's action.
+  d <- if (u$strategy == "auto") dcf_guard_decisions(memory, run_id)
+  verdict <- if (is.null(d)) NA_character_ else if ("trust" %in% d$action) "trust" else "distrust"
+  screen <- if (is.null(d)) NA_character_ else d$action[d$check == "trust"][1]
   cbind(u, run_id = run_id, final_mean = runs$final_mean[runs$run_id == run_id],
-        trust = decision)
+        trust = verdict, screen = screen)
 }
 results <- do.call(rbind, future.apply::future_lapply(seq_len(nrow(units)), run_unit,
                                                       future.seed = TRUE,
@@ -89,7 +90,8 @@ summary_table <- do.call(rbind, lapply(unique(results$method), function(m) {
   r <- results[results$method == m, ]
   data.frame(method = m, runs = nrow(r), mean_final = mean(r$final_mean),
              sd_final = stats::sd(r$final_mean),
-             trusted = if (all(is.na(r$trust))) NA_real_ else mean(r$trust == "trust"))
+             trusted = if (all(is.na(r$trust))) NA_real_ else mean(r$trust == "trust"),
+             probed = if (all(is.na(r$screen))) NA_real_ else mean(r$screen == "probe"))
 }))
 print(summary_table, digits = 3, row.names = FALSE)
 print(tests, digits = 3, row.names = FALSE)
