@@ -94,6 +94,20 @@
 #'   top box searched without the guard beats Perrone's box searched the same
 #'   way on 9 of 10 objects (`bench/top-box.R`). With mismatched references
 #'   the three are level. See the README, "When the reference is wrong".
+#' @param guard_probe_outside How many of the guard's probe points (the
+#'   initial design's points after the transferred ones) are drawn in the whole
+#'   space rather than in the reference's box, at most all but one: exploration
+#'   insurance for a box that passes the screen and then fails the box check,
+#'   whose infill otherwise starts from a design spent in a wrong box. They
+#'   count in the box check with the reference model's predictions, like the
+#'   others. The default, 0, probes with all of them. A prototype of the same
+#'   draw with 3 of the 7 outside, on the landscape protocol's seeds, ended at
+#'   73.7 % with the right references (+0.7 against 0, better on 7 of 10
+#'   objects, p = 0.15; 2.3 points above Perrone's box, 8 of 10, one-sided
+#'   p = 0.053) and
+#'   68.8 % with the mismatched ones, and on the poor pair's 20 seeds at 61.3 %
+#'   against Raw's 62.5 % (58.3 % with 0): not yet rerun through the shipped
+#'   protocol, so not yet the default.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -109,7 +123,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_screen_share = 0.5, guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
-                         guard_face_tolerance = 0.05, guard_box = "top") {
+                         guard_face_tolerance = 0.05, guard_box = "top", guard_probe_outside = 0) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -124,13 +138,15 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   guard_checkpoints <- check_checkpoints(guard_checkpoints)
   check_number(guard_face_tolerance, min = 0, max = 0.5)
   guard_box <- arg_match_dcf(guard_box, c("top", "reduced", "incumbents"))
+  check_count(guard_probe_outside, min = 0)
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
          impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
          guard_screen_share = guard_screen_share, guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
-         guard_face_tolerance = guard_face_tolerance, guard_box = guard_box),
+         guard_face_tolerance = guard_face_tolerance, guard_box = guard_box,
+         guard_probe_outside = as.integer(guard_probe_outside)),
     class = "dcf_settings"
   )
 }

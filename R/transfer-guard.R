@@ -97,8 +97,11 @@ guard_settings_text <- function(settings) {
     return(sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s; trusted, searches %s",
                    100 * g$keep_share, share_of, faces, guard_box_words(g$box)))
   }
-  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design, trusts it when the design keeps %.0f %%, %s; trusted, searches %s",
-          100 * g$screen_share, share_of, 100 * g$keep_share, faces, guard_box_words(g$box))
+  outside <- settings$guard_probe_outside %||% 0L
+  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design%s, trusts it when the design keeps %.0f %%, %s; trusted, searches %s",
+          100 * g$screen_share, share_of,
+          if (outside > 0L) sprintf(" (%d of its points in the whole space)", outside) else "",
+          100 * g$keep_share, faces, guard_box_words(g$box))
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
@@ -133,14 +136,18 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
 
 # The probe of the reference's box: the initial design's points after the transferred
 # ones, a Latin hypercube in the box drawn as the design draws it (the run's seed, step 0),
-# and what the reference's model predicts they score there (reference_predictions()). The
-# box check compares the target's scores with these. No probe (both NULL) without such
-# points or without a model of the reference: the transferred points alone then decide.
+# then `guard_probe_outside` of them as a Latin hypercube of the whole space (at most all
+# but one), and what the reference's model predicts they score there
+# (reference_predictions()). The box check compares the target's scores with these. No
+# probe (both NULL) without such points or without a model of the reference: the
+# transferred points alone then decide.
 guard_probe <- function(space, ref, box, n_points, memory, settings, seed,
                         call = rlang::caller_env()) {
   if (n_points <= 0L) return(list(unit = NULL, reference = NULL))
   ids <- space_names(space)
-  unit <- with_step_seed(seed, 0L, latin_hypercube_in_box(n_points, box, ids))
+  n_out <- min(settings$guard_probe_outside %||% 0L, n_points - 1L)
+  unit <- with_step_seed(seed, 0L, rbind(latin_hypercube_in_box(n_points - n_out, box, ids),
+                                         latin_hypercube_in_box(n_out, unit_box(space), ids)))
   predicted <- reference_predictions(memory, ref, space, unit, settings$kernel, seed, call = call)
   if (is.null(predicted$values)) return(list(unit = NULL, reference = NULL, note = predicted$note))
   list(unit = unit, reference = predicted$values)

@@ -29,6 +29,8 @@ variants <- list(
   `no face checks` = dcf_settings(guard_checkpoints = NULL),
   # The guard before the box probe: the transferred points alone decide, at 80 %.
   `no probe` = dcf_settings(guard_screen_share = NULL),
+  # Exploration insurance: 3 of the probe's 7 points in the whole space.
+  `probe 3 outside` = dcf_settings(guard_probe_outside = 3),
   # The share of the gain over a typical point of the reference, the baseline for an
   # objective without a natural zero: 65 % of it is the default's 80 % of the raw score on
   # this family for all but a few runs (the reference's random points score about 30).

@@ -75,6 +75,11 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = 0.6, guard_keep_share = 0.7)),
                "keep 60 % .* keeps 70 %")
   expect_identical(dcf_settings()$guard_screen_share, 0.5)
+  expect_identical(dcf_settings()$guard_probe_outside, 0L)
+  expect_match(guard_settings_text(dcf_settings(guard_probe_outside = 3)),
+               "rest of the design \\(3 of its points in the whole space\\)")
+  expect_error(dcf_settings(guard_probe_outside = -1), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_probe_outside = 1.5), class = "dcf_error_argument")
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = NULL)),
                "trusts a reference whose points keep 80 % of their score, faces")
   # A run's settings go to the memory as JSON and are read back for a resume.

@@ -373,6 +373,35 @@ test_that("guard_screen_share = NULL judges the reference on its transferred poi
   expect_false(guard_probes(plan$guard))
 })
 
+test_that("guard_probe_outside draws the probe's last points in the whole space", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:outside",
+                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
+                      memory = memory, progress = FALSE,
+                      settings = dcf_settings(guard_probe_outside = 3))
+  plan <- plan_from_record(memory_run_info(memory, run$run_id))
+  ids <- plan$ids
+  # 2 transferred points, so 8 probe points: 5 in the box, then 3 in the whole space, drawn
+  # in that order with the run's seed, evaluated as the design, and all predicted.
+  expected <- with_step_seed(4, 0L, rbind(latin_hypercube_in_box(5, plan$guard$reduced, ids),
+                                          latin_hypercube_in_box(3, unit_box(grasp_space()), ids)))
+  expect_equal(unname(plan$guard$probe_unit), unname(expected), tolerance = 1e-12)
+  expect_equal(design_units(run, "init"), unname(expected), tolerance = 1e-12)
+  expect_length(plan$guard$probe_reference, 8L)
+  expect_true(all(apply(expected[1:5, ], 1, in_box, box = plan$guard$reduced)))
+  expect_identical(run$guard$check[1:2], c("trust", "box"))
+  expect_match(run$guard$text[2], "its 10 design points")
+  # At most all but one of them: one probe point stays in the box.
+  few <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:all-out",
+                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
+                      memory = memory, progress = FALSE,
+                      settings = dcf_settings(guard_probe_outside = 20))
+  probe <- plan_from_record(memory_run_info(memory, few$run_id))$guard$probe_unit
+  inside <- with_step_seed(4, 0L, latin_hypercube_in_box(1, plan$guard$reduced, ids))
+  expect_equal(unname(probe[1, , drop = FALSE]), unname(inside), tolerance = 1e-12)
+})
+
 test_that("a distrusted auto run is the TL run of the same seed", {
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 6, final = 1)
