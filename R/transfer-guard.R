@@ -326,9 +326,11 @@ guard_box_check <- function(ctx) {
   design <- Filter(function(r) r$phase %in% c("transfer", "init"), ctx$records)
   phase <- vapply(design, function(r) r$phase, character(1))
   target <- vapply(design, function(r) as.numeric(r$raw), numeric(1))
-  reference <- c(g$reference_scores[seq_len(sum(phase == "transfer"))],
-                 g$probe_reference[seq_len(sum(phase == "init"))])
-  reference <- reference[order(c(which(phase == "transfer"), which(phase == "init")))]
+  # Each point's score on the reference: measured for a transferred point, predicted for
+  # the probe's, in the order the design drew them.
+  reference <- numeric(length(design))
+  reference[phase == "transfer"] <- g$reference_scores[seq_len(sum(phase == "transfer"))]
+  reference[phase == "init"] <- g$probe_reference[seq_len(sum(phase == "init"))]
   scored <- is.finite(target) & is.finite(reference)
   evidence <- guard_box_evidence(target[scored], reference[scored], g$baseline)
   kept <- evidence$kept_share
@@ -356,14 +358,12 @@ guard_box_check <- function(ctx) {
               evidence = evidence, text = text)
 }
 
-# The share of the reference's scores (above `baseline`) that the target's scores of the
-# same points kept; NA without points, or when the reference's are not above the baseline.
+# What the design's scored points say of the box: how many, their mean scores here and on
+# the reference, and the share they kept (kept_share()).
 guard_box_evidence <- function(target, reference, baseline = 0) {
-  gain <- if (length(reference)) mean(reference) - baseline else NA_real_
-  kept <- if (isTRUE(gain > 0)) (mean(target) - baseline) / gain else NA_real_
   list(points = length(target), target = if (length(target)) mean(target) else NA_real_,
        reference = if (length(reference)) mean(reference) else NA_real_, baseline = baseline,
-       kept_share = kept)
+       kept_share = kept_share(target, reference, baseline))
 }
 
 # The smallest box holding `box` and the point `unit` with a margin of
@@ -386,16 +386,20 @@ guard_trust_evidence <- function(scored, reference, best, reduced, baseline = 0)
                 baseline = baseline, kept_share = NA_real_, incumbent = NA_real_,
                 incumbent_in_box = FALSE))
   }
-  target <- mean(vapply(scored, function(r) as.numeric(r$raw), numeric(1)))
-  # A share is a share of something only above the baseline: where the reference's points
-  # scored no better than a worthless point, no share says whether they held.
-  gain <- mean(reference) - baseline
-  kept <- if (gain > 0) (target - baseline) / gain else NA_real_
+  target <- vapply(scored, function(r) as.numeric(r$raw), numeric(1))
   list(
-    transfer_target = target, transfer_reference = mean(reference), baseline = baseline,
-    kept_share = kept, incumbent = unname(best$score),
+    transfer_target = mean(target), transfer_reference = mean(reference), baseline = baseline,
+    kept_share = kept_share(target, reference, baseline), incumbent = unname(best$score),
     incumbent_in_box = in_box(best$unit[names(reduced$lower)], reduced)
   )
+}
+
+# The share of their reference scores above `baseline` that points kept with their
+# `target` scores. A share is a share of something only above the baseline: where the
+# reference's points scored no better than a worthless point (or there are none), NA.
+kept_share <- function(target, reference, baseline = 0) {
+  gain <- if (length(reference)) mean(reference) - baseline else NA_real_
+  if (isTRUE(gain > 0)) (mean(target) - baseline) / gain else NA_real_
 }
 
 guard_scores_text <- function(evidence) {

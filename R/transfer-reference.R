@@ -97,11 +97,8 @@ reference_top_box <- function(memory, ref, space, top = 0.35, min_kept = bounds_
     it[ids]
   }))
   if (NROW(kept) < min_kept) {
-    n <- sum(vapply(ref$tasks, function(t) {
-      it <- dcf_iterations(memory, task = t)
-      sum(it$phase != "final" & is.finite(it$raw))
-    }, integer(1)))
-    bounds_inform_too_few(NROW(kept), n, min_kept, ref$name)
+    bounds_inform_too_few(NROW(kept), NROW(reference_evaluations(memory, ref)), min_kept,
+                          ref$name)
     return(structure(unit_box(space), note = sprintf(
       "the reference's top evaluations are too few for a box (%d, %d needed): a trusted reference's box is the whole space",
       NROW(kept), min_kept)))
@@ -133,6 +130,17 @@ box_with_min_width <- function(lower, upper, ids) {
        upper = stats::setNames(pmin(1, upper + pad), ids))
 }
 
+# The reference's measured evaluations, pooled over its tasks: their phase and score, and
+# the parameters `ids` (which each task must have) on the real scale; the final
+# re-evaluations and the failed evaluations left out.
+reference_evaluations <- function(memory, ref, ids = character(), call = rlang::caller_env()) {
+  do.call(rbind, lapply(ref$tasks, function(t) {
+    it <- dcf_iterations(memory, task = t)
+    reference_require_params(it, ids, t, call = call)
+    it[it$phase != "final" & is.finite(it$raw), c(ids, "phase", "raw"), drop = FALSE]
+  }))
+}
+
 reference_require_params <- function(it, ids, task, call = rlang::caller_env()) {
   missing <- setdiff(ids, names(it))
   if (length(missing)) {
@@ -148,11 +156,8 @@ reference_require_params <- function(it, ids, task, call = rlang::caller_env()) 
 # Runs that searched a reduced box drew their design there, so their median is higher and
 # the check stricter.
 reference_baseline <- function(memory, ref, call = rlang::caller_env()) {
-  scores <- unlist(lapply(ref$tasks, function(t) {
-    it <- dcf_iterations(memory, task = t)
-    it$raw[it$phase == "init"]
-  }))
-  scores <- scores[is.finite(scores)]
+  it <- reference_evaluations(memory, ref, call = call)
+  scores <- it$raw[it$phase == "init"]
   if (length(scores) == 0L) {
     dcf_abort(c("{.code guard_baseline = \"reference\"} measures the transfer from what a typical point scores on the reference.",
                 x = "The reference {.val {ref$name}} has no scored initial-design evaluation.",
@@ -175,11 +180,7 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
                                   min_points = bounds_min_kept, max_points = 500L,
                                   call = rlang::caller_env()) {
   ids <- space_names(space)
-  it <- do.call(rbind, lapply(ref$tasks, function(t) {
-    x <- dcf_iterations(memory, task = t)
-    reference_require_params(x, ids, t, call = call)
-    x[x$phase != "final" & is.finite(x$raw), c(ids, "raw"), drop = FALSE]
-  }))
+  it <- reference_evaluations(memory, ref, ids, call = call)
   if (NROW(it) < min_points) {
     return(list(values = NULL, note = sprintf(
       "the reference has too few evaluations for a model of its scores (%d, %d needed): the transferred points alone decide the trust",

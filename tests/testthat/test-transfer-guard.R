@@ -357,13 +357,16 @@ test_that("a trusted auto run evaluates the transferred points first, then ML+TL
   expect_true(is.function(plan$hooks$design))
 })
 
+# An auto run on the claw, the reference's own object (another noise stream), from g:ref.
+claw_auto_run <- function(memory, task, settings, infill) {
+  dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = task, strategy = "auto",
+               reference = "g:ref", budget = dcf_budget(init = 10, infill = infill, final = 1),
+               seed = 4, memory = memory, progress = FALSE, settings = settings)
+}
+
 test_that("guard_screen_share = NULL judges the reference on its transferred points alone", {
   memory <- local_reference_memory()
-  budget <- dcf_budget(init = 10, infill = 6, final = 1)
-  run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:alone",
-                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
-                      memory = memory, progress = FALSE,
-                      settings = dcf_settings(guard_screen_share = NULL))
+  run <- claw_auto_run(memory, "g:alone", dcf_settings(guard_screen_share = NULL), infill = 6)
   expect_identical(run$guard$check[1], "trust")
   expect_identical(run$guard$action[1], "trust")
   expect_false("box" %in% run$guard$check)
@@ -375,11 +378,7 @@ test_that("guard_screen_share = NULL judges the reference on its transferred poi
 
 test_that("guard_probe_outside draws the probe's last points in the whole space", {
   memory <- local_reference_memory()
-  budget <- dcf_budget(init = 10, infill = 2, final = 1)
-  run <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:outside",
-                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
-                      memory = memory, progress = FALSE,
-                      settings = dcf_settings(guard_probe_outside = 3))
+  run <- claw_auto_run(memory, "g:outside", dcf_settings(guard_probe_outside = 3), infill = 2)
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   ids <- plan$ids
   # 2 transferred points, so 8 probe points: 5 in the box, then 3 in the whole space, drawn
@@ -393,10 +392,7 @@ test_that("guard_probe_outside draws the probe's last points in the whole space"
   expect_identical(run$guard$check[1:2], c("trust", "box"))
   expect_match(run$guard$text[2], "its 10 design points")
   # At most all but one of them: one probe point stays in the box.
-  few <- dcf_optimize(landscape_objective("hammer_claw", seed = 3), task = "g:all-out",
-                      strategy = "auto", reference = "g:ref", budget = budget, seed = 4,
-                      memory = memory, progress = FALSE,
-                      settings = dcf_settings(guard_probe_outside = 20))
+  few <- claw_auto_run(memory, "g:all-out", dcf_settings(guard_probe_outside = 20), infill = 2)
   probe <- plan_from_record(memory_run_info(memory, few$run_id))$guard$probe_unit
   inside <- with_step_seed(4, 0L, latin_hypercube_in_box(1, plan$guard$reduced, ids))
   expect_equal(unname(probe[1, , drop = FALSE]), unname(inside), tolerance = 1e-12)
