@@ -90,7 +90,7 @@
 #'   On the landscape protocol, with right references and the same seeds, the
 #'   guard before the box probe ended at 72.3 % with the top box, 71.0 with the
 #'   incumbents' and 69.8 with the reduced one (`bench/guard-box.R`,
-#'   `bench/guard-paired.R`; with the probe and the top box, 73.0 %); the
+#'   `bench/guard-paired.R`; with the probe and the top box, 73.7 %); the
 #'   top box searched without the guard beats Perrone's box searched the same
 #'   way on 9 of 10 objects (`bench/top-box.R`). With mismatched references
 #'   the three are level. See the README, "When the reference is wrong".
@@ -100,14 +100,10 @@
 #'   insurance for a box that passes the screen and then fails the box check,
 #'   whose infill otherwise starts from a design spent in a wrong box. They
 #'   count in the box check with the reference model's predictions, like the
-#'   others. The default, 0, probes with all of them. A prototype of the same
-#'   draw with 3 of the 7 outside, on the landscape protocol's seeds, ended at
-#'   73.7 % with the right references (+0.7 against 0, better on 7 of 10
-#'   objects, p = 0.15; 2.3 points above Perrone's box, 8 of 10, one-sided
-#'   p = 0.053) and
-#'   68.8 % with the mismatched ones, and on the poor pair's 20 seeds at 61.3 %
-#'   against Raw's 62.5 % (58.3 % with 0): not yet rerun through the shipped
-#'   protocol, so not yet the default.
+#'   others. The default, 3 of the protocol's 7, was measured against 0 (all
+#'   of the probe in the box) on the landscape protocol's seeds: see the
+#'   README, "When the reference is wrong", for the figures. 0 probes with all
+#'   of them.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -123,7 +119,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_screen_share = 0.5, guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
-                         guard_face_tolerance = 0.05, guard_box = "top", guard_probe_outside = 0) {
+                         guard_face_tolerance = 0.05, guard_box = "top", guard_probe_outside = 3) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)

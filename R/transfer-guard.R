@@ -135,22 +135,28 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
 }
 
 # The probe of the reference's box: the initial design's points after the transferred
-# ones, a Latin hypercube in the box drawn as the design draws it (the run's seed, step 0),
-# then `guard_probe_outside` of them as a Latin hypercube of the whole space (at most all
-# but one), and what the reference's model predicts they score there
+# ones, drawn by guard_probe_draw() from the run's seed (step 0, as the design draws),
+# and what the reference's model predicts they score there
 # (reference_predictions()). The box check compares the target's scores with these. No
 # probe (both NULL) without such points or without a model of the reference: the
 # transferred points alone then decide.
 guard_probe <- function(space, ref, box, n_points, memory, settings, seed,
                         call = rlang::caller_env()) {
   if (n_points <= 0L) return(list(unit = NULL, reference = NULL))
-  ids <- space_names(space)
-  n_out <- min(settings$guard_probe_outside %||% 0L, n_points - 1L)
-  unit <- with_step_seed(seed, 0L, rbind(latin_hypercube_in_box(n_points - n_out, box, ids),
-                                         latin_hypercube_in_box(n_out, unit_box(space), ids)))
+  unit <- with_step_seed(seed, 0L, guard_probe_draw(space, box, n_points, settings))
   predicted <- reference_predictions(memory, ref, space, unit, settings$kernel, seed, call = call)
   if (is.null(predicted$values)) return(list(unit = NULL, reference = NULL, note = predicted$note))
   list(unit = unit, reference = predicted$values)
+}
+
+# The probe's points in unit coordinates, from the current random stream: a Latin
+# hypercube in the box, then `guard_probe_outside` of them (at most all but one) as a
+# Latin hypercube of the whole space, exploration insurance for a box that fails.
+guard_probe_draw <- function(space, box, n_points, settings) {
+  ids <- space_names(space)
+  n_out <- min(settings$guard_probe_outside %||% 0L, n_points - 1L)
+  rbind(latin_hypercube_in_box(n_points - n_out, box, ids),
+        latin_hypercube_in_box(n_out, unit_box(space), ids))
 }
 
 # Whether the guard probes the reference's box before trusting it: a plan with a probe

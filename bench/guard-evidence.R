@@ -10,10 +10,11 @@
 #     that a trusted reference gives (dcf_settings()$guard_box, the top box by
 #     default) leaves out;
 #   * probe_kept: how much of the reference's model's predictions the probe of
-#     that box (the 7 design points after the transferred ones) keeps on the
+#     that box (the 7 design points after the transferred ones, of which
+#     dcf_settings()$guard_probe_outside in the whole space) keeps on the
 #     target (noise-free);
 #   * and, drawn 100 times on the real noisy objective as a run draws them (one
-#     evaluation of each point, the probe a Latin hypercube in the box): how
+#     evaluation of each point, the probe drawn as a run draws it): how
 #     often the transferred points alone would trust the reference at shares
 #     `keep_share` (columns trust_<share>, measured from the default baseline
 #     0), and how often the guard's two checks with their defaults trust it
@@ -42,7 +43,8 @@ to_real <- function(u) dcf:::space_to_real(space, stats::setNames(u, ids))
 # whole design keeps, its probe a Latin hypercube in `box` predicted by the reference's
 # model (one model, as a run fits it; each draw has its own probe).
 check_draws <- function(f, ref, box, transfer_unit, reference_scores, n_draws = 100) {
-  probes <- lapply(seq_len(n_draws), function(i) dcf:::latin_hypercube_in_box(n_probe, box, ids))
+  probes <- lapply(seq_len(n_draws), function(i) dcf:::guard_probe_draw(space, box, n_probe,
+                                                                        settings))
   all_predicted <- dcf:::reference_predictions(memory, ref, space, do.call(rbind, probes),
                                                settings$kernel, seed = 1)$values
   draws <- lapply(seq_len(n_draws), function(i) {

@@ -71,13 +71,14 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_snapshot(print(dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)))
   expect_snapshot(print(dcf_settings(guard_baseline = "reference")))
   expect_match(guard_settings_text(dcf_settings(guard_baseline = -40)),
-               "keep 50 % of their score above -40 with the rest of the design, trusts it when the design keeps 80 %,")
+               "keep 50 % of their score above -40 with the rest of the design \\(3 of its points in the whole space\\), trusts it when the design keeps 80 %,")
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = 0.6, guard_keep_share = 0.7)),
                "keep 60 % .* keeps 70 %")
   expect_identical(dcf_settings()$guard_screen_share, 0.5)
-  expect_identical(dcf_settings()$guard_probe_outside, 0L)
-  expect_match(guard_settings_text(dcf_settings(guard_probe_outside = 3)),
+  expect_identical(dcf_settings()$guard_probe_outside, 3L)
+  expect_match(guard_settings_text(dcf_settings()),
                "rest of the design \\(3 of its points in the whole space\\)")
+  expect_no_match(guard_settings_text(dcf_settings(guard_probe_outside = 0)), "whole space\\)")
   expect_error(dcf_settings(guard_probe_outside = -1), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_probe_outside = 1.5), class = "dcf_error_argument")
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = NULL)),

@@ -309,11 +309,11 @@ test_that("a trusted auto run evaluates the transferred points first, then ML+TL
   memory <- local_reference_memory()
   budget <- dcf_budget(init = 10, infill = 6, final = 1)
   # The reference's own task, another noise stream: its best points hold. With Algorithm
-  # 1's box, a trusted run searches where ML+TL does.
+  # 1's box and all of the probe in it, a trusted run searches where ML+TL does.
   claw <- function() landscape_objective("hammer_claw", seed = 3)
   run <- dcf_optimize(claw(), task = "g:tgt", strategy = "auto", reference = "g:ref",
                       budget = budget, seed = 4, memory = memory, progress = FALSE,
-                      settings = dcf_settings(guard_box = "reduced"))
+                      settings = dcf_settings(guard_box = "reduced", guard_probe_outside = 0))
   mltl <- dcf_optimize(claw(), task = "g:mltl", strategy = "ml+tl", reference = "g:ref",
                        budget = budget, seed = 4, memory = memory, progress = FALSE)
   ev <- as.data.frame(run)
@@ -376,9 +376,9 @@ test_that("guard_screen_share = NULL judges the reference on its transferred poi
   expect_false(guard_probes(plan$guard))
 })
 
-test_that("guard_probe_outside draws the probe's last points in the whole space", {
+test_that("the probe draws its last guard_probe_outside points in the whole space", {
   memory <- local_reference_memory()
-  run <- claw_auto_run(memory, "g:outside", dcf_settings(guard_probe_outside = 3), infill = 2)
+  run <- claw_auto_run(memory, "g:outside", dcf_settings(), infill = 2)
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   ids <- plan$ids
   # 2 transferred points, so 8 probe points: 5 in the box, then 3 in the whole space, drawn
@@ -457,9 +457,11 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
 
 # A trusted run searched the box `expected` of guard_box `source` (stretched to the best
 # transferred point at most): the box recorded with the trust decision holds it and the
-# initial design, a resume rebuilds the guard on it, and Algorithm 1's bounds of `reference`
-# were not needed, so not reduced. Returns the recorded box.
-expect_guard_searched <- function(run, memory, reference, expected, source) {
+# initial design but its last `outside` points (the probe's exploration insurance), a resume
+# rebuilds the guard on it, and Algorithm 1's bounds of `reference` were not needed, so not
+# reduced. Returns the recorded box.
+expect_guard_searched <- function(run, memory, reference, expected, source,
+                                  outside = dcf_settings()$guard_probe_outside) {
   ids <- names(expected$lower)
   plan <- plan_from_record(memory_run_info(memory, run$run_id))
   expect_equal(plan$guard$reduced, expected, tolerance = 1e-9)
@@ -467,7 +469,9 @@ expect_guard_searched <- function(run, memory, reference, expected, source) {
   expect_null(memory_bounds_load(memory, reference))
   box <- memory_run_evaluations(memory, run$run_id)$details[[run$guard$iteration[1]]]$guard$box
   box <- list(lower = unlist(box$lower)[ids], upper = unlist(box$upper)[ids])
-  expect_true(all(apply(design_units(run, "init"), 1, in_box, box = box)))
+  init <- design_units(run, "init")
+  inside <- seq_len(nrow(init) - min(outside, nrow(init) - 1L))
+  expect_true(all(apply(init[inside, , drop = FALSE], 1, in_box, box = box)))
   expect_true(all(box$lower <= expected$lower + 1e-12 & box$upper >= expected$upper - 1e-12))
   box
 }
