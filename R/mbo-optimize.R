@@ -44,7 +44,8 @@
 #'   [dcf_similar()]). It evaluates the reference's best points first. If
 #'   they keep less than half the score they had on it (`guard_screen_share`
 #'   of [dcf_settings()]), the reference is distrusted at once. Otherwise the
-#'   rest of the initial design probes the reference's box, and the box is
+#'   rest of the initial design probes the reference's box (3 of its points,
+#'   `guard_probe_outside`, drawn in the whole space as insurance), and the box is
 #'   trusted for the infill only if the whole design keeps at least 80 % of
 #'   what the reference gives its points (`guard_keep_share`): their scores
 #'   there for the transferred points, a kriging model's predictions of the
@@ -53,8 +54,8 @@
 #'   score with an offset, measure them from a typical point's score with
 #'   `dcf_settings(guard_baseline = "reference")` (with the default, a
 #'   reference whose points scored 0 or less is always distrusted). On the
-#'   landscape family the right references were trusted in 90 % of draws,
-#'   mismatched ones in 49 %, the poor pair never (`bench/guard-evidence.R`).
+#'   landscape family the right references were trusted in 88 % of draws,
+#'   mismatched ones in 52 %, the poor pair in 1 % (`bench/guard-evidence.R`).
 #'   The box is by default the spread of the reference's top 35 %
 #'   evaluations, their mean plus or minus one standard deviation per
 #'   parameter (`guard_box` of [dcf_settings()]; Algorithm 1's reduced box,
@@ -65,17 +66,15 @@
 #'   infill searches the whole space, with every evaluation kept as data; at
 #'   the screen the run is TL's. Measured on the landscape protocol on the
 #'   same seeds ([negative_transfer], `bench/guard-paired.R`): with the right
-#'   references 73.0 %, 3.1 points above ML+TL (better on all 10 objects,
-#'   p = 0.002), 1.6 above Perrone et al.'s learned box (better on 5 of 10,
-#'   not significant) and 10.2 above Raw; with mismatched references 5.1
-#'   points above Raw (better on 9 of 10, p = 0.037), where ML and ML+TL lose
-#'   to it. On
-#'   the poor pair (the flange hub) it distrusts the reference every time,
-#'   twice at the screen and four times after probing its box: on the
-#'   protocol's 6 seeds 50.8 % against Raw's 62.4 %, on 20 seeds of their own
-#'   (`bench/guard-poor-pair.R`) 58.3 % against 62.5 % (not significant; 61.0 %
-#'   before the probe, which distrusted it at once): a wrong box that passes
-#'   the screen costs the 7 points that probe it. Pick it when nobody has
+#'   references 73.7 %, 3.8 points above ML+TL (better on 9 of 10 objects,
+#'   p = 0.006), 2.3 above Perrone et al.'s learned box (better on 8 of 10,
+#'   one-sided p = 0.053) and 10.9 above Raw; with mismatched references 6.0
+#'   points above Raw (better on 9 of 10, p = 0.011), where ML and ML+TL lose
+#'   to it. On the poor pair (the flange hub) it distrusts the reference
+#'   every time, twice at the screen and four times after probing its box: on
+#'   the protocol's 6 seeds 52.8 % against Raw's 62.4 %, on 20 seeds of their
+#'   own (`bench/guard-poor-pair.R`) 61.3 % against 62.5 % (p = 0.67), level
+#'   with TL's 61.5 %. Pick it when nobody has
 #'   checked the pairing; pick
 #'   `"ml+tl"` when a person has. Its decisions are in the memory with the
 #'   first evaluation each one shaped, and read back from there into
