@@ -12,10 +12,8 @@
 # stage "knowledge": the shipped reduced bounds and the 36 reference runs, checked there
 # against paper_protocol). Resumable: run it again. Before it reports, it
 # checks that every run whose guard took the default's decisions ended as the shipped one.
-# The shipped results (bench/results/guard-settings.md) were measured when the guard's
-# trusted box was Algorithm 1's ("reduced", now a setting) and before the box probe (the
-# variant "no probe" is that check); rerun on today's defaults, the variants are measured
-# around them.
+# The variants are measured around today's defaults (the top box, the box probe with 3 of
+# its points in the whole space); "no probe" is the guard before the box probe.
 # Results: bench/results/guard-settings.{csv,md}.
 suppressPackageStartupMessages(library(dcf))
 args <- commandArgs(trailingOnly = TRUE)
@@ -29,14 +27,21 @@ variants <- list(
   `no face checks` = dcf_settings(guard_checkpoints = NULL),
   # The guard before the box probe: the transferred points alone decide, at 80 %.
   `no probe` = dcf_settings(guard_screen_share = NULL),
-  # Exploration insurance: 3 of the probe's 7 points in the whole space.
-  `probe 3 outside` = dcf_settings(guard_probe_outside = 3),
+  # Without the exploration insurance: all of the probe's 7 points in the reference's box.
+  `whole probe in the box` = dcf_settings(guard_probe_outside = 0),
+  # How much insurance: 1 and 5 of the 7 in the whole space, around the default's 3.
+  `probe 1 outside` = dcf_settings(guard_probe_outside = 1),
+  `probe 5 outside` = dcf_settings(guard_probe_outside = 5),
   # The share of the gain over a typical point of the reference, the baseline for an
   # objective without a natural zero: 65 % of it is the default's 80 % of the raw score on
   # this family for all but a few runs (the reference's random points score about 30).
   `baseline reference, keep 65 %` = dcf_settings(guard_baseline = "reference",
                                                  guard_keep_share = 0.65)
 )
+
+# Variants that draw another initial design than the default's (another probe, or none):
+# their runs differ from the default's even where they decide alike.
+redraws <- c("no probe", "whole probe in the box", "probe 1 outside", "probe 5 outside")
 
 knowledge <- file.path(folder, "knowledge.sqlite")
 if (!file.exists(knowledge)) {
@@ -77,6 +82,7 @@ variant_runs <- function(label, settings) {
     decisions <- lapply(done$run_id, function(id) dcf_guard_decisions(memory, id))
     cbind(variant = label, pairing = pairing, done[c("target", "rep", "seed")],
           final_mean = runs$final_mean[match(done$run_id, runs$run_id)],
+          screened = vapply(decisions, function(d) "probe" %in% d$action, logical(1)),
           trusted = vapply(decisions, function(d) "trust" %in% d$action, logical(1)),
           widened = vapply(decisions, function(d) "widen" %in% d$action, logical(1)))
   }))
@@ -89,23 +95,25 @@ default_runs <- function() {
                             logical(1))
   data.frame(variant = "default", pairing = shipped$pairing, target = shipped$target,
              rep = shipped$rep, seed = shipped$seed, final_mean = shipped$final_mean,
-             trusted = act("trust"), widened = act("widen"))
+             screened = act("probe"), trusted = act("trust"), widened = act("widen"))
 }
 
 results <- rbind(default_runs(), do.call(rbind, Map(variant_runs, names(variants), variants)))
 stopifnot(!anyNA(results$final_mean))
 
-# A variant's run that took the default's decisions (the same trust decision, and widened
-# where the default widened: with the same checkpoints the same trust decision widens the
-# same faces) is the default's run: the same points, the same scores.
+# A variant's run that drew the default's design and took its decisions (the same screen,
+# which decides the rest of the design, the same trust decision, and widened where the
+# default widened: with the same checkpoints the same trust decision widens the same faces)
+# is the default's run: the same points, the same scores.
 key <- function(x) paste(x$pairing, x$target, x$rep)
 base <- results[results$variant == "default", ]
 others <- results[results$variant != "default", ]
 m <- match(key(others), key(base))
-same <- others$trusted == base$trusted[m] & others$widened == base$widened[m]
+same <- !others$variant %in% redraws & others$screened == base$screened[m] &
+  others$trusted == base$trusted[m] & others$widened == base$widened[m]
 stopifnot(all(others$seed == base$seed[m]),
           isTRUE(all.equal(others$final_mean[same], base$final_mean[m][same])))
-message(sprintf("%d of %d variant runs took the default's decisions and ended as shipped",
+message(sprintf("%d of %d variant runs drew the default's design, took its decisions and ended as shipped",
                 sum(same), nrow(others)))
 
 paired <- utils::read.csv("bench/results/guard-paired.csv")
@@ -142,8 +150,9 @@ print(table, row.names = FALSE)
 dir.create("bench/results", showWarnings = FALSE)
 utils::write.csv(results, "bench/results/guard-settings.csv", row.names = FALSE)
 md <- c("# The guarded strategy under other settings of its checks (bench/guard-settings.R)", "",
-        sprintf("10 targets x 6 runs per variant and pairing, the seeds and reference knowledge of `negative_transfer`'s guarded runs (the default row); %d variant runs in %.0f min on %d workers; %d of them took the default's decisions and ended as the shipped run.",
-                nrow(others), minutes, workers, sum(same)), "",
+        sprintf("10 targets x 6 runs per variant and pairing, the seeds and reference knowledge of `negative_transfer`'s guarded runs (the default row); %d variant runs in %.0f min on %d workers; %d of them drew the default's design, took its decisions and ended as the shipped run (the variants %s draw another design).",
+                nrow(others), minutes, workers, sum(same),
+                paste0("\"", redraws, "\"", collapse = ", ")), "",
         "Mean final % over the objects; each test is paired over the 10 objects (Wilcoxon signed-rank on per-object means): the difference, the objects where the variant is ahead, and p. `right_gt_perrone` is one-sided (the variant above Perrone's box), `mismatched_lt_raw` one-sided (the variant below Raw), both on the guarded runs' seeds (`bench/results/guard-paired.csv`).", "",
         knitr::kable(table, row.names = FALSE))
 writeLines(md, "bench/results/guard-settings.md")
