@@ -55,13 +55,13 @@
 #'   model (fewer than 10) is judged on its transferred points alone, at
 #'   `guard_keep_share`, and so is every reference with `guard_screen_share =
 #'   NULL`, the guard before the probe (which `data-raw/binpick-guard.R`
-#'   names, to reproduce its shipped runs). Shares are measured from `guard_baseline`, the score
-#'   of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
-#'   score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
-#'   default 0 suits a success
-#'   rate, where nothing working scores 0; a share of 0 then trusts a
-#'   reference whose points scored above zero there unless they score below
-#'   zero here. For an objective with no natural zero (a negated cost, a score
+#'   names, to reproduce its shipped runs). Shares are measured from
+#'   `guard_baseline`, the score of a worthless point: points keep
+#'   \eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r} on the
+#'   reference and baseline \eqn{b}. The default 0 suits a success rate,
+#'   where nothing working scores 0; a share of 0 then trusts a reference
+#'   whose points scored above zero there unless they score below zero here.
+#'   For an objective with no natural zero (a negated cost, a score
 #'   with an offset), give the worthless score, or `"reference"`: the median
 #'   score of the reference runs' initial designs, what a typical point of the
 #'   space scores there, which makes the check indifferent to the objective's
@@ -118,8 +118,9 @@
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
-                         guard_screen_share = 0.5, guard_baseline = 0, guard_checkpoints = c(5, 10, 15),
-                         guard_face_tolerance = 0.05, guard_box = "top", guard_probe_outside = 3) {
+                         guard_screen_share = 0.5, guard_baseline = 0,
+                         guard_checkpoints = c(5, 10, 15), guard_face_tolerance = 0.05,
+                         guard_box = "top", guard_probe_outside = 3) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -140,8 +141,9 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
          cmaes_lambda = as.integer(cmaes_lambda),
          cmaes_restarts = as.integer(cmaes_restarts), cmaes_sigma = cmaes_sigma,
          impute = impute, impute_empty = impute_empty, guard_keep_share = guard_keep_share,
-         guard_screen_share = guard_screen_share, guard_baseline = guard_baseline, guard_checkpoints = guard_checkpoints,
-         guard_face_tolerance = guard_face_tolerance, guard_box = guard_box,
+         guard_screen_share = guard_screen_share, guard_baseline = guard_baseline,
+         guard_checkpoints = guard_checkpoints, guard_face_tolerance = guard_face_tolerance,
+         guard_box = guard_box,
          guard_probe_outside = as.integer(guard_probe_outside)),
     class = "dcf_settings"
   )

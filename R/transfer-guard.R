@@ -228,7 +228,8 @@ guard_resumed_plan <- function(plan, recorded) {
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
     # Runs recorded before the box was a setting searched the reduced box.
     box = as.character(unlist(g$box %||% "reduced")),
-    reduced = named_box(g$reduced, plan$ids), reference_scores = as.numeric(unlist(g$reference_scores)),
+    reduced = named_box(g$reduced, plan$ids),
+    reference_scores = as.numeric(unlist(g$reference_scores)),
     # Runs recorded before the probe had none: their transferred points alone decided.
     probe_unit = if (length(probe)) matrix(as.numeric(unlist(probe)), ncol = length(plan$ids),
                                            dimnames = list(NULL, plan$ids)),

@@ -116,8 +116,8 @@ pairing.
 they keep less than half the score they had on it (\code{guard_screen_share}
 of \code{\link[=dcf_settings]{dcf_settings()}}), the reference is distrusted at once. Otherwise the
 rest of the initial design probes the reference's box (3 of its points,
-\code{guard_probe_outside}, drawn in the whole space as insurance), and the box is
-trusted for the infill only if the whole design keeps at least 80 \% of
+\code{guard_probe_outside}, drawn in the whole space as insurance), and the
+box is trusted for the infill only if the whole design keeps at least 80 \% of
 what the reference gives its points (\code{guard_keep_share}): their scores
 there for the transferred points, a kriging model's predictions of the
 reference's scores for the others. Shares are measured from 0 by default:
@@ -145,8 +145,7 @@ to it. On the poor pair (the flange hub) it distrusts the reference
 every time, twice at the screen and four times after probing its box: on
 the protocol's 6 seeds 52.8 \% against Raw's 62.4 \%, on 20 seeds of their
 own (\code{bench/guard-poor-pair.R}) 61.3 \% against 62.5 \% (p = 0.67), level
-with TL's 61.5 \%. Pick it when nobody has
-checked the pairing; pick
+with TL's 61.5 \%. Pick it when nobody has checked the pairing; pick
 \code{"ml+tl"} when a person has. Its decisions are in the memory with the
 first evaluation each one shaped, and read back from there into
 \code{run$guard} (the rows of \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}, a resumed run's

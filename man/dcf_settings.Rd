@@ -69,13 +69,13 @@ draws rather than 44 \%, and a wrong box shows in all of its points
 (\code{bench/guard-evidence.R}). A reference with too few evaluations for that
 model (fewer than 10) is judged on its transferred points alone, at
 \code{guard_keep_share}, and so is every reference with \code{guard_screen_share = NULL}, the guard before the probe (which \code{data-raw/binpick-guard.R}
-names, to reproduce its shipped runs). Shares are measured from \code{guard_baseline}, the score
-of a worthless point: points keep \eqn{(t - b) / (r - b)} for a mean
-score \eqn{t} here, \eqn{r} on the reference and baseline \eqn{b}. The
-default 0 suits a success
-rate, where nothing working scores 0; a share of 0 then trusts a
-reference whose points scored above zero there unless they score below
-zero here. For an objective with no natural zero (a negated cost, a score
+names, to reproduce its shipped runs). Shares are measured from
+\code{guard_baseline}, the score of a worthless point: points keep
+\eqn{(t - b) / (r - b)} for a mean score \eqn{t} here, \eqn{r} on the
+reference and baseline \eqn{b}. The default 0 suits a success rate,
+where nothing working scores 0; a share of 0 then trusts a reference
+whose points scored above zero there unless they score below zero here.
+For an objective with no natural zero (a negated cost, a score
 with an offset), give the worthless score, or \code{"reference"}: the median
 score of the reference runs' initial designs, what a typical point of the
 space scores there, which makes the check indifferent to the objective's
