@@ -187,11 +187,17 @@
 #'   (`runs`, `convergence`, and `evaluations`, every evaluation of them); one
 #'   more element, `guard`: the guarded runs' decisions, one row each (`target`,
 #'   `rep`, `run_id`, `iteration`, the evaluation that carries it, `after`, the
-#'   evaluations it was taken on, `check`, `action`, `text`).
-#' @source `data-raw/binpick-guard.R`, run with 2 workers with pybullet; it
-#'   redoes the protocol's 18 reference runs, checks that they end as in
-#'   [binpick_protocol], and stores that protocol's reduced bounds for the
-#'   target runs to learn from.
+#'   evaluations it was taken on, `check`, `action`, `text`), and
+#'   `reference_differs`, the rerun reference runs (`"<target> <rep> <seed>"`)
+#'   whose final point differs from [binpick_protocol]'s (see Source).
+#' @source `data-raw/binpick-guard.R`, run with 2 workers with pybullet and the
+#'   guard's default settings; it redoes the protocol's 18 reference runs,
+#'   checks that they evaluated [binpick_protocol]'s points and scored them
+#'   alike (all of them before the final phase), and stores that protocol's
+#'   reduced bounds. One rerun run's final point differs (the detergent
+#'   bottle's second, which scores 0 at 29 of its 30 points, so that the
+#'   surrogate's predictions all but tie there): TL transfers it to the soda
+#'   bottle in place of the shipped one.
 #' @seealso `vignette("binpicking", package = "dcf")`
 #' @examples
 #' table(binpick_guard$guard$check, binpick_guard$guard$action)

@@ -3,9 +3,13 @@
 # lower dcf_settings(guard_keep_share), the same seeds and the same reference knowledge.
 #
 # Why: 15 grasps make a score noisy (a success rate near 50 % has a standard deviation of
-# about 13 points), so the mean of the 3 transferred points' scores often keeps less than
-# the default 80 % of what they scored on a right reference: 14 of the 30 shipped runs
-# distrusted theirs. This measures whether trusting more of them pays there.
+# about 13 points), so the design's scores often keep less than the default 80 % of what the
+# reference gives them: the guard before the box probe, judged on the 3 transferred points
+# alone, distrusted 14 of its 30 runs, today's 14 too (2 at the screen, 12 at the box check).
+# This measures whether trusting more of them pays there. The results in bench/results/ were
+# measured with that earlier guard (dcf_settings(guard_box = "reduced", guard_screen_share =
+# NULL) at 60 %, against the binpick_guard of then); the script now varies today's guard,
+# and has not been rerun with it.
 #
 # It builds its memory as binpick-guard.R does (the library's objects, the protocol's
 # stored bounds, the 18 reference runs again, which the simulation replays exactly for
@@ -37,8 +41,7 @@ variant <- progressr::with_progress(dcf_experiment(
   reference_runs = binpick_protocol$reference_runs,
   objective = function(object) grasp_objective(object, trials = 15),
   budget = binpick_protocol$budget, memory = memory, seed = binpick_protocol$seed,
-  name = binpick_protocol$name, settings = dcf_settings(guard_keep_share = share, guard_box = "reduced",
-                                                        guard_screen_share = NULL),
+  name = binpick_protocol$name, settings = dcf_settings(guard_keep_share = share),
   reps = seq_len(binpick_protocol$runs_per_condition)
 ))
 runs <- variant$runs[variant$runs$stage == "target", ]
@@ -47,13 +50,10 @@ spans <- dcf_runs(memory)
 spans <- spans[spans$run_id %in% variant$runs$run_id, ]
 minutes <- as.numeric(difftime(max(spans$ended_at), min(spans$started_at), units = "mins"))
 
-# The target runs learned from the protocol's reference runs.
+# The target runs learned from the protocol's reference runs, and those of binpick_guard.
+stopifnot(identical(check_reference_runs(memory, variant, binpick_protocol),
+                    binpick_guard$reference_differs))
 key <- function(x) paste(x$target, x$rep, x$seed)
-reference <- binpick_protocol$runs[binpick_protocol$runs$stage == "reference", ]
-again <- variant$runs[variant$runs$stage == "reference", ]
-stopifnot(nrow(again) == nrow(reference),
-          isTRUE(all.equal(again$final_mean[match(key(reference), key(again))],
-                           reference$final_mean)))
 
 # Each run beside the shipped run of the same object and replicate, with both trust
 # decisions: a run that decided as the shipped one did is that run (the same seed, box and

@@ -34,10 +34,7 @@ binpick_guard <- progressr::with_progress(dcf_experiment(
   reference_runs = binpick_protocol$reference_runs,
   objective = function(object) grasp_objective(object, trials = 15),
   budget = binpick_protocol$budget, memory = memory, seed = binpick_protocol$seed,
-  name = binpick_protocol$name, reps = reps,
-  # Measured with Algorithm 1's box, the guard's trusted box before "top" was the default,
-  # and with the trust decided on the transferred points alone, before the box probe.
-  settings = dcf_settings(guard_box = "reduced", guard_screen_share = NULL)
+  name = binpick_protocol$name, reps = reps
 ))
 # From the first run's start to the last one's end, in the memory: a resumed experiment
 # spans its sittings.
@@ -48,13 +45,8 @@ pairing <- function(x) x$pairs[c("target", "reference")]
 stopifnot(all(binpick_guard$runs$status == "finished"),
           identical(pairing(binpick_guard), pairing(binpick_protocol)))
 
-# The target runs learned from the protocol's reference runs.
-key <- function(r) paste(r$target, r$rep, r$seed)
-shipped <- binpick_protocol$runs[binpick_protocol$runs$stage == "reference", ]
-again <- binpick_guard$runs[binpick_guard$runs$stage == "reference", ]
-stopifnot(nrow(again) == nrow(shipped),
-          isTRUE(all.equal(again$final_mean[match(key(shipped), key(again))], shipped$final_mean)))
-message("the ", nrow(shipped), " reference runs are binpick_protocol's")
+# The target runs learned from the protocol's reference runs (binpick-memory.R).
+binpick_guard$reference_differs <- check_reference_runs(memory, binpick_guard, binpick_protocol)
 
 # What ships: the guarded target runs, every evaluation of them (the layout of
 # binpick_protocol$evaluations) and the guard's decisions.

@@ -9,13 +9,19 @@ A \code{dcf_experiment}, as \link{binpick_protocol}, holding the target runs
 (\code{runs}, \code{convergence}, and \code{evaluations}, every evaluation of them); one
 more element, \code{guard}: the guarded runs' decisions, one row each (\code{target},
 \code{rep}, \code{run_id}, \code{iteration}, the evaluation that carries it, \code{after}, the
-evaluations it was taken on, \code{check}, \code{action}, \code{text}).
+evaluations it was taken on, \code{check}, \code{action}, \code{text}), and
+\code{reference_differs}, the rerun reference runs (\code{"<target> <rep> <seed>"})
+whose final point differs from \link{binpick_protocol}'s (see Source).
 }
 \source{
-\code{data-raw/binpick-guard.R}, run with 2 workers with pybullet; it
-redoes the protocol's 18 reference runs, checks that they end as in
-\link{binpick_protocol}, and stores that protocol's reduced bounds for the
-target runs to learn from.
+\code{data-raw/binpick-guard.R}, run with 2 workers with pybullet and the
+guard's default settings; it redoes the protocol's 18 reference runs,
+checks that they evaluated \link{binpick_protocol}'s points and scored them
+alike (all of them before the final phase), and stores that protocol's
+reduced bounds. One rerun run's final point differs (the detergent
+bottle's second, which scores 0 at 29 of its 30 points, so that the
+surrogate's predictions all but tie there): TL transfers it to the soda
+bottle in place of the shipped one.
 }
 \usage{
 binpick_guard

@@ -58,12 +58,11 @@ test_that("binpick_guard holds the guarded strategy on the simulated protocol's 
   final <- ev[ev$phase == "final", ]
   means <- tapply(final$score, paste(final$target, final$rep), mean)
   expect_equal(as.numeric(means[paste(runs$target, runs$rep)]), runs$final_mean)
-  # Every run took its trust decision once, on its 3 transferred points.
-  trust <- binpick_guard$guard[binpick_guard$guard$check == "trust", ]
-  expect_setequal(trust$run_id, runs$run_id)
-  expect_equal(anyDuplicated(trust$run_id), 0L)
-  expect_true(all(trust$after == binpick_protocol$budget$transfer))
-  expect_true(all(trust$action %in% c("trust", "distrust")))
+  # Every run screened its reference once and judged a probed box once, as the landscape's
+  # guarded runs do.
+  budget <- binpick_protocol$budget
+  expect_guard_decision_shape(binpick_guard$guard, runs$run_id, transfer = budget$transfer,
+                              init = budget$init)
 })
 
 test_that("peer_binpick compares every peer with dcf on the same simulated runs", {
@@ -105,23 +104,9 @@ test_that("negative_transfer holds the whole control and the guard's decisions",
               paste(right$target, right$condition, right$rep))
   expect_equal(wrong$seed, right$seed[at])
   expect_true(all(wrong$reference != right$reference[at]))
-  # Every guarded run screened its reference once, on its transferred points, before the
-  # rest of its design, and judged the box once after the design when the screen probed it.
+  # Every guarded run screened its reference once and judged a probed box once.
   auto <- x[x$condition == "auto", ]
-  g <- negative_transfer$guard
-  trust <- g[g$check == "trust", ]
-  expect_setequal(trust$run_id, auto$run_id)
-  expect_equal(anyDuplicated(trust$run_id), 0L)
-  expect_true(all(trust$after == 3L & trust$iteration == 4L))
-  expect_true(all(trust$action %in% c("probe", "distrust")))
-  box <- g[g$check == "box", ]
-  expect_setequal(box$run_id, trust$run_id[trust$action == "probe"])
-  expect_equal(anyDuplicated(box$run_id), 0L)
-  expect_true(all(box$after == 10L & box$iteration == 11L))
-  expect_true(all(box$action %in% c("trust", "distrust")))
-  # Faces are checked only in a box still trusted.
-  face <- g[g$check == "face", ]
-  expect_true(all(face$run_id %in% box$run_id[box$action == "trust"]))
+  expect_guard_decision_shape(negative_transfer$guard, auto$run_id, transfer = 3L, init = 10L)
 })
 
 test_that("the landscape peers tables hold the shipped runs of dcf", {
