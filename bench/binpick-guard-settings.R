@@ -6,10 +6,7 @@
 # about 13 points), so the design's scores often keep less than the default 80 % of what the
 # reference gives them: the guard before the box probe, judged on the 3 transferred points
 # alone, distrusted 14 of its 30 runs, today's 14 too (2 at the screen, 12 at the box check).
-# This measures whether trusting more of them pays there. The results in bench/results/ were
-# measured with that earlier guard (dcf_settings(guard_box = "reduced", guard_screen_share =
-# NULL) at 60 %, against the binpick_guard of then); the script now varies today's guard,
-# and has not been rerun with it.
+# This measures whether trusting more of them pays there.
 #
 # It builds its memory as binpick-guard.R does (the library's objects, the protocol's
 # stored bounds, the 18 reference runs again, which the simulation replays exactly for
@@ -47,7 +44,7 @@ variant <- progressr::with_progress(dcf_experiment(
 runs <- variant$runs[variant$runs$stage == "target", ]
 stopifnot(all(runs$status == "finished"))
 spans <- dcf_runs(memory)
-spans <- spans[spans$run_id %in% variant$runs$run_id, ]
+spans <- spans[spans$run_id %in% runs$run_id, ]
 minutes <- as.numeric(difftime(max(spans$ended_at), min(spans$started_at), units = "mins"))
 
 # The target runs learned from the protocol's reference runs, and those of binpick_guard.
@@ -112,7 +109,7 @@ dir.create("bench/results", showWarnings = FALSE)
 utils::write.csv(cbind(keep_share = share, results),
                  "bench/results/binpick-guard-settings.csv", row.names = FALSE)
 md <- c(sprintf("# The guarded strategy with guard_keep_share = %.2f on the simulated protocol (bench/binpick-guard-settings.R)", share), "",
-        sprintf("10 targets x %d runs of `auto` in pybullet, the seeds and reference knowledge of `binpick_guard`; %.0f min on %d workers, the 18 reference runs included. The variant trusted %d of %d references (the shipped guard, at 80 %%: %d); %d runs took the shipped decision and ended as shipped.",
+        sprintf("10 targets x %d runs of `auto` in pybullet, the seeds and reference knowledge of `binpick_guard`; the target runs took %.0f min on %d workers. The variant trusted %d of %d references (the shipped guard, at 80 %%: %d); %d runs took the shipped decision and ended as shipped.",
                 binpick_protocol$runs_per_condition, minutes, workers, sum(results$trusted),
                 nrow(results), sum(results$shipped_trusted), sum(same)), "",
         "Mean final % per object; Raw, TL and ML+TL are `binpick_protocol`'s runs of the same replicates (their own seeds). Tests are paired over the 10 objects (Wilcoxon signed-rank on per-object means).", "",
