@@ -6,9 +6,10 @@
 # with descriptors of its own: a reference object and a target near it), two of whose
 # targets carry a latent grip that shape does not show, as the library's poor pair does,
 # and runs on them what the issue measures: the guard with the right references and with
-# mismatched ones (each target with another family's reference), and Raw, ML+TL and
-# Perrone's box (bench/perrone.R) with the guarded runs' seeds. The guard runs
-# twice, with the default face checks and without (dcf_settings(guard_checkpoints = NULL)).
+# mismatched ones (each target with another family's reference), and Raw, ML+TL, Perrone's
+# box and the guard's top box searched without the guard (bench/perrone.R, bench/top-box.R)
+# with the guarded runs' seeds. The guard runs twice, with the default face checks and
+# without (dcf_settings(guard_checkpoints = NULL)).
 #
 # Decided before it ran (bench/guard-settings.R found "no face checks" +0.3 on both
 # pairings of the protocol, not significant, and above Perrone's box at p = 0.014 where the
@@ -180,17 +181,24 @@ perrone_boxes <- lapply(stats::setNames(nm = unique(families$right)), function(r
     it
   }), space)
 })
+# The guard's top box, searched without the guard in the same way (bench/top-box.R).
+top_boxes <- lapply(stats::setNames(nm = unique(families$right)), function(ref) {
+  top_box_of(memory, paste0(name, ":", ref), space)
+})
 auto_right <- guarded(right_units)
-perrone <- do.call(rbind, future.apply::future_lapply(seq_len(nrow(auto_right)), function(k) {
-  u <- auto_right[k, ]
-  box <- perrone_boxes[[families$right[[u$target]]]]
-  final <- box_search_final(heldout_objective(u$target), box, u$seed, budget$final)
-  data.frame(target = u$target, condition = "perrone", pairing = "right", rep = u$rep,
-             seed = u$seed, run_id = NA_integer_, final_mean = final, trusted = NA,
-             method = "perrone, right")
-}, future.seed = TRUE, future.packages = "dcf", future.chunk.size = 1L))
+box_runs <- function(boxes, method) {
+  do.call(rbind, future.apply::future_lapply(seq_len(nrow(auto_right)), function(k) {
+    u <- auto_right[k, ]
+    box <- boxes[[families$right[[u$target]]]]
+    final <- box_search_final(heldout_objective(u$target), box, u$seed, budget$final)
+    data.frame(target = u$target, condition = method, pairing = "right", rep = u$rep,
+               seed = u$seed, run_id = NA_integer_, final_mean = final, trusted = NA,
+               method = paste0(method, ", right"))
+  }, future.seed = TRUE, future.packages = "dcf", future.chunk.size = 1L))
+}
 
-results <- rbind(default, variant, perrone)
+results <- rbind(default, variant, box_runs(perrone_boxes, "perrone"),
+                 box_runs(top_boxes, "top box"))
 stopifnot(!anyNA(results$final_mean))
 per_object <- tapply(results$final_mean, list(results$target, results$method), mean)
 rownames(per_object) <- sub(paste0("^", name, "_"), "", rownames(per_object))
@@ -205,7 +213,9 @@ tests <- rbind(
   paired_over_objects(per_object, "auto no face checks, right", "auto, right", "two.sided"),
   paired_over_objects(per_object, "auto no face checks, mismatched", "auto, mismatched",
                       "two.sided"),
-  paired_over_objects(per_object, "auto no face checks, right", "perrone, right", "greater")
+  paired_over_objects(per_object, "auto no face checks, right", "perrone, right", "greater"),
+  paired_over_objects(per_object, "top box, right", "perrone, right", "greater"),
+  paired_over_objects(per_object, "top box, right", "auto, right", "two.sided")
 )
 elapsed <- difftime(Sys.time(), started, units = "mins")
 latent <- families$latent[families$latent > 0]

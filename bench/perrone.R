@@ -1,4 +1,5 @@
-# Perrone et al.'s learned search space (NeurIPS 2019) as Syne Tune's BoundingBox
+# The boxes the benchmarks search without the guard. Perrone et al.'s learned search space
+# (NeurIPS 2019) as Syne Tune's BoundingBox
 # implements it with num_hyperparameters_per_task = 1: the best configuration of each
 # previous tuning job, min/max per parameter. Shared by bench/peers.R and
 # bench/guard-paired.R; `jobs` has the evaluations of one previous job a data frame: its
@@ -27,4 +28,14 @@ box_search_final <- function(f, box, seed, final) {
                       seed = seed, memory = NULL, progress = FALSE)
   set.seed(seed + 1L)
   mean(vapply(seq_len(final), function(i) f(run$final$real[names(box$lower)]), numeric(1)))
+}
+
+# The guard's top box of a reference `task` (its runs' top 35 % evaluations, their mean
+# plus or minus one standard deviation per parameter, reference_top_box()) as a dcf_space
+# on the real scale, for bench/top-box.R and bench/guard-heldout.R to search by dcf's raw BO.
+top_box_of <- function(memory, task, space) {
+  box <- dcf:::reference_top_box(memory, list(name = task, tasks = task), space)
+  lower <- dcf:::space_to_real(space, box$lower)
+  upper <- dcf:::space_to_real(space, box$upper)
+  do.call(dcf_space, stats::setNames(Map(c, lower, upper), names(space$lower)))
 }

@@ -21,21 +21,17 @@ future::plan(future::multisession, workers = workers)
 memory <- dcf_memory(url)
 right <- stats::setNames(paper_protocol$pairs$reference, paper_protocol$pairs$target)
 space <- grasp_space()
-ids <- names(space$lower)
 started <- Sys.time()
 
 # Each reference's top box, on the real scale, from its 6 runs (all finished).
+source("bench/perrone.R")
 runs <- dcf_runs(memory)
 top_boxes <- lapply(stats::setNames(nm = unique(right)), function(ref) {
   task <- paste0(paper_protocol$name, ":", ref)
   stopifnot(sum(runs$task == task & runs$status == "finished") == 6L)
-  box <- dcf:::reference_top_box(memory, list(name = task, tasks = task), space)
-  lower <- dcf:::space_to_real(space, box$lower)
-  upper <- dcf:::space_to_real(space, box$upper)
-  do.call(dcf_space, stats::setNames(Map(c, lower, upper), ids))
+  top_box_of(memory, task, space)
 })
 
-source("bench/perrone.R")
 paired <- utils::read.csv("bench/results/guard-paired.csv")
 units <- paired[paired$method == "perrone, right", c("target", "rep", "seed")]
 rows <- future.apply::future_lapply(seq_len(nrow(units)), function(k) {
