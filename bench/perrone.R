@@ -1,8 +1,8 @@
-# The boxes the benchmarks search without the guard. Perrone et al.'s learned search space
-# (NeurIPS 2019) as Syne Tune's BoundingBox
-# implements it with num_hyperparameters_per_task = 1: the best configuration of each
-# previous tuning job, min/max per parameter. Shared by bench/peers.R and
-# bench/guard-paired.R; `jobs` has the evaluations of one previous job a data frame: its
+# The boxes the benchmarks search without the guard, shared by bench/peers.R,
+# bench/guard-paired.R, bench/top-box.R and bench/guard-heldout.R. Perrone et al.'s learned
+# search space (NeurIPS 2019) as Syne Tune's BoundingBox implements it with
+# num_hyperparameters_per_task = 1: the best configuration of each previous tuning job,
+# min/max per parameter; `jobs` has the evaluations of one previous job a data frame: its
 # `phase`, `score` (the objective's value, NA when it failed) and a column per parameter of
 # `space`, on the real scale.
 perrone_box_of <- function(jobs, space) {
