@@ -277,7 +277,9 @@ next_step <- function(ctx) {
   }
   if (sum(phases == "infill") < ctx$budget$infill) {
     decided <- strategy_decisions(ctx)
-    proposal <- with_step_seed(ctx$seed, iteration, propose_point(init_surrogate(ctx)))
+    # A strategy may propose the point itself (the guard's spread after a distrusted box).
+    proposal <- with_step_seed(ctx$seed, iteration,
+                               run_hook(ctx, "propose") %||% propose_point(init_surrogate(ctx)))
     return(step("infill", proposal$x, c(proposal$details, decided)))
   }
   if (sum(phases == "final") < ctx$budget$final) {

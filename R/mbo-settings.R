@@ -104,6 +104,13 @@
 #'   of the probe in the box) on the landscape protocol's seeds: see the
 #'   README, "When the reference is wrong", for the figures. 0 probes with all
 #'   of them.
+#' @param guard_spread After a box check that distrusts the reference's box,
+#'   how many of the infill's iterations spread points over the whole space
+#'   (each the point of a Latin hypercube of candidates farthest from every
+#'   evaluated point) before the surrogate proposes: the design spent most of
+#'   its points in the distrusted box, so the surrogate has seen little of the
+#'   rest. They count in the infill's budget. 0 (the default) leaves the whole
+#'   infill to the surrogate.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -120,7 +127,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_screen_share = 0.5, guard_baseline = 0,
                          guard_checkpoints = c(5, 10, 15), guard_face_tolerance = 0.05,
-                         guard_box = "top", guard_probe_outside = 3) {
+                         guard_box = "top", guard_probe_outside = 3, guard_spread = 0) {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -136,6 +143,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   check_number(guard_face_tolerance, min = 0, max = 0.5)
   guard_box <- arg_match_dcf(guard_box, c("top", "reduced", "incumbents"))
   check_count(guard_probe_outside, min = 0)
+  check_count(guard_spread, min = 0)
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),
@@ -144,7 +152,8 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
          guard_screen_share = guard_screen_share, guard_baseline = guard_baseline,
          guard_checkpoints = guard_checkpoints, guard_face_tolerance = guard_face_tolerance,
          guard_box = guard_box,
-         guard_probe_outside = as.integer(guard_probe_outside)),
+         guard_probe_outside = as.integer(guard_probe_outside),
+         guard_spread = as.integer(guard_spread)),
     class = "dcf_settings"
   )
 }

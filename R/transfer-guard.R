@@ -58,7 +58,7 @@ guard_settings <- function(settings) {
        baseline = baseline,
        baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
        checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance,
-       box = settings$guard_box %||% "reduced")
+       box = settings$guard_box %||% "reduced", spread = settings$guard_spread %||% 0L)
 }
 
 # The trusted box in words, for the settings and the trust decision.
@@ -98,10 +98,15 @@ guard_settings_text <- function(settings) {
                    100 * g$keep_share, share_of, faces, guard_box_words(g$box)))
   }
   outside <- settings$guard_probe_outside %||% 0L
-  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design%s, trusts it when the design keeps %.0f %%, %s; trusted, searches %s",
+  spread <- if (g$spread > 0L) {
+    sprintf(" (or spreads its first %d infill points over the space)", g$spread)
+  } else {
+    ""
+  }
+  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design%s, trusts it when the design keeps %.0f %%%s, %s; trusted, searches %s",
           100 * g$screen_share, share_of,
           if (outside > 0L) sprintf(" (%d of its points in the whole space)", outside) else "",
-          100 * g$keep_share, faces, guard_box_words(g$box))
+          100 * g$keep_share, spread, faces, guard_box_words(g$box))
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
@@ -204,7 +209,8 @@ guard_warn_blind <- function(g, memory, ref) {
 # in two stages with the trust check between them, and the check before each
 # infill proposal.
 guard_components <- function(plan) {
-  plan$hooks <- list(design = guard_initial_design, before_infill = guard_infill_checks)
+  plan$hooks <- list(design = guard_initial_design, before_infill = guard_infill_checks,
+                     propose = guard_spread_proposal)
   plan
 }
 
@@ -228,6 +234,8 @@ guard_resumed_plan <- function(plan, recorded) {
     face_tolerance = as.numeric(unlist(g$face_tolerance)),
     # Runs recorded before the box was a setting searched the reduced box.
     box = as.character(unlist(g$box %||% "reduced")),
+    # Runs recorded before the spread was a setting had none.
+    spread = as.integer(unlist(g$spread %||% 0L)),
     reduced = named_box(g$reduced, plan$ids),
     reference_scores = as.numeric(unlist(g$reference_scores)),
     # Runs recorded before the probe had none: their transferred points alone decided.
@@ -350,20 +358,52 @@ guard_box_check <- function(ctx) {
                     guard_box_words(g$box))
   } else {
     ctx$search$box <- unit_box(ctx$space)
+    ctx$guard_spread <- g$spread %||% 0L
     action <- "distrust"
-    text <- if (is.na(kept)) {
-      sprintf("box distrusted: %s; infill in the whole space",
-              if (evidence$points == 0L) "none of its design points was scored" else
-                "the reference's scores for its design points are not above the baseline")
+    infill <- if (ctx$guard_spread > 0L) {
+      sprintf("infill in the whole space, its first %d points spread over it", ctx$guard_spread)
     } else {
-      sprintf("box distrusted: its %d design points kept %.0f %% %s (%.1f vs %.1f), less than %.0f %%; infill in the whole space",
+      "infill in the whole space"
+    }
+    text <- if (is.na(kept)) {
+      sprintf("box distrusted: %s; %s",
+              if (evidence$points == 0L) "none of its design points was scored" else
+                "the reference's scores for its design points are not above the baseline",
+              infill)
+    } else {
+      sprintf("box distrusted: its %d design points kept %.0f %% %s (%.1f vs %.1f), less than %.0f %%; %s",
               evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
-              100 * g$keep_share)
+              100 * g$keep_share, infill)
     }
   }
   guard_entry(ctx, check = "box", action = action, after = length(design),
               evidence = evidence, text = text)
 }
+
+# After a box the check distrusted, the infill's first `guard_spread` points fill the
+# space instead of following the surrogate: the design spent most of its points in that
+# box (the transferred ones and the probe), so the surrogate has seen little of the rest,
+# and a box that is decent but wrong (a target whose optimum shape does not show) draws
+# the expected quantile improvement back to it. Each point is the candidate farthest from
+# every point evaluated so far, among a Latin hypercube of candidates drawn from the
+# step's seed; NULL hands the proposal to the surrogate.
+guard_spread_proposal <- function(ctx) {
+  n <- ctx$guard_spread %||% 0L
+  if (n == 0L) return(NULL)
+  ids <- ctx$plan$ids
+  records <- Filter(function(r) r$phase != "final", ctx$records)
+  infill <- sum(vapply(records, function(r) r$phase == "infill", logical(1)))
+  if (infill >= n) return(NULL)
+  seen <- do.call(rbind, lapply(records, function(r) r$unit[ids]))
+  candidates <- lhs::randomLHS(spread_candidates(length(ids)), length(ids))
+  nearest <- apply(candidates, 1, function(x) min(sqrt(colSums((t(seen) - x)^2))))
+  best <- which.max(nearest)
+  list(x = stats::setNames(candidates[best, ], ids),
+       details = list(proposal = "spread", nearest = nearest[[best]]))
+}
+
+# Enough candidates for the farthest of them to sit near the emptiest region of the space.
+spread_candidates <- function(d) 100L * d
 
 # What the design's scored points say of the box: how many, their mean scores here and on
 # the reference, and the share they kept (kept_share()).

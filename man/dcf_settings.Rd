@@ -19,7 +19,8 @@ dcf_settings(
   guard_checkpoints = c(5, 10, 15),
   guard_face_tolerance = 0.05,
   guard_box = "top",
-  guard_probe_outside = 3
+  guard_probe_outside = 3,
+  guard_spread = 0
 )
 }
 \arguments{
@@ -120,6 +121,14 @@ others. The default, 3 of the protocol's 7, was measured against 0 (all
 of the probe in the box) on the landscape protocol's seeds: see the
 README, "When the reference is wrong", for the figures. 0 probes with all
 of them.}
+
+\item{guard_spread}{After a box check that distrusts the reference's box,
+how many of the infill's iterations spread points over the whole space
+(each the point of a Latin hypercube of candidates farthest from every
+evaluated point) before the surrogate proposes: the design spent most of
+its points in the distrusted box, so the surrogate has seen little of the
+rest. They count in the infill's budget. 0 (the default) leaves the whole
+infill to the surrogate.}
 }
 \value{
 A \code{dcf_settings} object.

@@ -81,6 +81,10 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_no_match(guard_settings_text(dcf_settings(guard_probe_outside = 0)), "whole space\\)")
   expect_error(dcf_settings(guard_probe_outside = -1), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_probe_outside = 1.5), class = "dcf_error_argument")
+  expect_identical(dcf_settings()$guard_spread, 0L)
+  expect_no_match(guard_settings_text(dcf_settings()), "spreads")
+  expect_error(dcf_settings(guard_spread = -1), class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_spread = "3"), class = "dcf_error_argument")
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = NULL)),
                "trusts a reference whose points keep 80 % of their score, faces")
   # A run's settings go to the memory as JSON and are read back for a resume.

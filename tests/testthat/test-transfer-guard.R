@@ -455,6 +455,72 @@ test_that("the guard's checks come from the run's settings, and a resume keeps t
                    c(2L, 4L))
 })
 
+test_that("after a distrusted box, guard_spread fills the space before the surrogate proposes", {
+  memory <- local_reference_memory()
+  budget <- dcf_budget(init = 10, infill = 4, final = 1)
+  ids <- space_names(grasp_space())
+  # Screened at 15 %, judged on the box at 80 %: the box is probed and distrusted.
+  claw <- landscape_objective("hammer_claw")
+  flipped <- dcf_objective(function(x) claw$expected(x) / 5, space = grasp_space(),
+                           id = "claw / 5")
+  spread <- dcf_settings(guard_screen_share = 0.15, guard_spread = 2)
+  run <- dcf_optimize(flipped, task = "g:spread", strategy = "auto", reference = "g:ref",
+                      budget = budget, seed = 4, memory = memory, progress = FALSE,
+                      settings = spread)
+  expect_identical(run$guard$action, c("probe", "distrust"))
+  expect_match(run$guard$text[2], "infill in the whole space, its first 2 points spread over it")
+  ev <- memory_run_evaluations(memory, run$run_id)
+  infill <- which(ev$phase == "infill")
+  proposals <- vapply(ev$details[infill], function(d) as.character(d$proposal), character(1))
+  expect_identical(proposals[1:2], c("spread", "spread"))
+  expect_false(any(proposals[3:4] == "spread"))
+  # Each spread point lies as far from the points evaluated before it as recorded, farther
+  # than almost any point of the space does.
+  units <- as.matrix(as.data.frame(run)[paste0(ids, "_unit")])
+  nearest_to <- function(x, seen) min(sqrt(colSums((t(seen) - x)^2)))
+  typical <- withr::with_seed(1, stats::quantile(apply(matrix(stats::runif(9 * 500), 500), 1,
+                                                       nearest_to, seen = units[1:10, ]), 0.9))
+  for (i in infill[1:2]) {
+    nearest <- nearest_to(units[i, ], units[seq_len(i - 1L), , drop = FALSE])
+    expect_equal(ev$details[[i]]$nearest, nearest, tolerance = 1e-9)
+    expect_gt(nearest, typical)
+  }
+  # The same run without the spread differs from its first infill point on, not before.
+  plain <- dcf_optimize(flipped, task = "g:plain", strategy = "auto", reference = "g:ref",
+                        budget = budget, seed = 4, memory = memory, progress = FALSE,
+                        settings = dcf_settings(guard_screen_share = 0.15))
+  plain_units <- as.matrix(as.data.frame(plain)[paste0(ids, "_unit")])
+  expect_equal(plain_units[1:10, ], units[1:10, ], tolerance = 1e-12)
+  expect_false(isTRUE(all.equal(plain_units[11, ], units[11, ])))
+  expect_match(guard_settings_text(spread), "spreads its first 2 infill points")
+  expect_equal(plan_from_record(memory_run_info(memory, run$run_id))$guard$spread, 2L)
+
+  # Driven by ask/tell, the run proposes the same spread points.
+  scores <- as.data.frame(run)$raw
+  repeat {
+    p <- dcf_ask("g:spread-asked", strategy = "auto", reference = "g:ref", space = grasp_space(),
+                 budget = budget, seed = 4, memory = memory, settings = spread)
+    status <- dcf_tell(p, score = scores[p$iteration], memory = memory)
+    if (status$status == "finished") break
+  }
+  asked <- dcf_iterations(memory, run_id = status$run_id)
+  expect_equal(as.matrix(asked[paste0(ids, "_unit")]), units, tolerance = 1e-12,
+               ignore_attr = TRUE)
+
+  # A trusted box spreads nothing: the run is the one without the setting.
+  lenient <- function(spread) {
+    dcf_settings(guard_keep_share = 0.15, guard_screen_share = 0.15, guard_spread = spread)
+  }
+  trusted <- lapply(c(0, 2), function(k) {
+    dcf_optimize(flipped, task = paste0("g:trusted", k), strategy = "auto",
+                 reference = "g:ref", budget = budget, seed = 4, memory = memory,
+                 progress = FALSE, settings = lenient(k))
+  })
+  expect_identical(trusted[[2]]$guard$action, c("probe", "trust"))
+  expect_equal(as.data.frame(trusted[[2]])[paste0(ids, "_unit")],
+               as.data.frame(trusted[[1]])[paste0(ids, "_unit")], tolerance = 1e-12)
+})
+
 # A trusted run searched the box `expected` of guard_box `source` (stretched to the best
 # transferred point at most): the box recorded with the trust decision holds it and the
 # initial design but its last `outside` points (the probe's exploration insurance), a resume
