@@ -110,7 +110,11 @@
 #'   evaluated point) before the surrogate proposes: the design spent most of
 #'   its points in the distrusted box, so the surrogate has seen little of the
 #'   rest. They count in the infill's budget. 0 (the default) leaves the whole
-#'   infill to the surrogate.
+#'   infill to the surrogate: on held-out families of the landscape benchmark
+#'   (`bench/guard-heldout.R`, seed 20261225) 3 ended 0.6 points lower than 0
+#'   with right references and with mismatched ones, and 2.6 lower over the 28
+#'   runs whose box was distrusted. See the README, "When the reference is
+#'   wrong".
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
