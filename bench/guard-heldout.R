@@ -39,8 +39,13 @@ suppressPackageStartupMessages(library(dcf))
 source("bench/heldout.R")
 args <- commandArgs(trailingOnly = TRUE)
 seed <- if (length(args) >= 4) as.integer(args[[4]]) else 20261224L
-variants <- list("no face checks" = dcf_settings(guard_checkpoints = NULL),
-                 "spread 3" = dcf_settings(guard_spread = 3))
+# Each variant with the runs it can change (it decides as the default does until then):
+# face checks act in a box the guard trusted, the spread after a box it distrusted.
+variants <- list(
+  "no face checks" = list(settings = dcf_settings(guard_checkpoints = NULL),
+                          changes = "trusted", runs = "whose box the default guard trusted"),
+  "spread 3" = list(settings = dcf_settings(guard_spread = 3), changes = "box_distrusted",
+                    runs = "whose box the default guard probed and distrusted"))
 variant <- if (length(args) >= 5) args[[5]] else if (seed == 20261224L) "no face checks" else "spread 3"
 stopifnot(variant %in% names(variants))
 suffix <- if (seed == 20261224L) "" else paste0("-", seed)
@@ -80,8 +85,9 @@ default$method <- ifelse(default$condition == "auto",
 message(format(Sys.time()), ": default conditions done")
 guarded <- function(units) units[units$stage == "target" & units$condition == "auto", ]
 variant_url <- paste0("sqlite://", variant_path)
-variant_runs <- rbind(run_units(guarded(right_units), variant_url, variants[[variant]]),
-                      run_units(guarded(wrong_units), variant_url, variants[[variant]]))
+variant_settings <- variants[[variant]]$settings
+variant_runs <- rbind(run_units(guarded(right_units), variant_url, variant_settings),
+                      run_units(guarded(wrong_units), variant_url, variant_settings))
 variant_runs$method <- paste0("auto ", variant, ", ", variant_runs$pairing)
 message(format(Sys.time()), ": variant done")
 
@@ -157,32 +163,31 @@ write_paired_results(
 trusted <- c("", "Boxes the guard trusted for the infill:", "",
              paste0("- ", vapply(grep("^auto", unique(results$method), value = TRUE),
                                  trust_counts, character(1))))
-# The runs the variant can change: those whose box the default guard probed and distrusted
-# (the variant decides as the default does up to there), against the variant's runs and
-# Raw's on the same seeds.
+# The runs the variant can change, against the variant's runs and Raw's on the same seeds.
 key <- function(x) paste(x$target, x$pairing, x$rep)
 guarded_default <- results[grepl("^auto, ", results$method), ]
-distrusted <- guarded_default[guarded_default$box_distrusted, ]
+can_change <- guarded_default[guarded_default[[variants[[variant]]$changes]], ]
 raw_runs <- results[results$method == "raw", ]
 changed <- data.frame(
-  default = distrusted$final_mean,
-  variant = variant_runs$final_mean[match(key(distrusted), key(variant_runs))],
-  raw = raw_runs$final_mean[match(paste(distrusted$target, distrusted$rep),
+  default = can_change$final_mean,
+  variant = variant_runs$final_mean[match(key(can_change), key(variant_runs))],
+  raw = raw_runs$final_mean[match(paste(can_change$target, can_change$rep),
                                   paste(raw_runs$target, raw_runs$rep))],
-  latent = distrusted$target %in% names(latent))
+  latent = can_change$target %in% names(latent))
 changed_text <- function(rows, what) {
   x <- changed[rows, , drop = FALSE]
   if (nrow(x) == 0L) return(sprintf("- %s: none", what))
-  p <- if (nrow(x) >= 2L) {
-    suppressWarnings(stats::wilcox.test(x$variant, x$default, paired = TRUE)$p.value)
-  } else {
-    NA_real_
-  }
-  sprintf("- %s: %d runs, default %.1f, %s %.1f (%+.1f, better in %d, paired Wilcoxon over runs p = %.2f), Raw %.1f",
-          what, nrow(x), mean(x$default), variant, mean(x$variant),
-          mean(x$variant - x$default), sum(x$variant > x$default), p, mean(x$raw))
+  d <- x$variant - x$default
+  test <- if (all(d == 0)) "every run the same" else if (nrow(x) < 2L) "one run" else
+    sprintf("paired Wilcoxon over runs p = %.2f", suppressWarnings(
+      stats::wilcox.test(x$variant, x$default, paired = TRUE)$p.value))
+  sprintf("- %s: %d runs, default %.1f, %s %.1f (%+.1f, better in %d, %s), Raw %.1f",
+          what, nrow(x), mean(x$default), variant, mean(x$variant), mean(d), sum(d > 0), test,
+          mean(x$raw))
 }
-trusted <- c(trusted, "", sprintf("Runs whose box the default guard probed and distrusted (what \"%s\" can change), same seeds:", variant), "",
+trusted <- c(trusted, "",
+             sprintf("Runs %s (what \"%s\" can change), same seeds:", variants[[variant]]$runs,
+                     variant), "",
              changed_text(TRUE, "all"), changed_text(changed$latent, "latent-grip targets"),
              changed_text(!changed$latent, "the others"))
 message(paste(trusted, collapse = "\n"))
