@@ -358,7 +358,7 @@ guard_box_check <- function(ctx) {
                     guard_box_words(g$box))
   } else {
     ctx$search$box <- unit_box(ctx$space)
-    ctx$guard_spread <- g$spread %||% 0L
+    ctx$guard_spread <- g$spread
     action <- "distrust"
     infill <- if (ctx$guard_spread > 0L) {
       sprintf("infill in the whole space, its first %d points spread over it", ctx$guard_spread)
