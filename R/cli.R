@@ -155,8 +155,14 @@ cli_parse <- function(option_list, args, prog) {
     }
   )
   for (o in option_list[whole]) parsed[[o@dest]] <- cli_whole_number(parsed[[o@dest]], o@long_flag)
-  parsed
+  structure(parsed, class = "dcf_cli_options")
 }
+
+# A list's `$` matches partially: an option left out (`--object`, NULL, so absent) would be
+# read as a longer one that is given (`--objective`). The parsed options match exactly.
+#' @export
+#' @noRd
+`$.dcf_cli_options` <- function(x, name) x[[name, exact = TRUE]]
 
 # getopt reads "--score -5" as two flags: a negative number after an option that takes a
 # value is joined to it ("--score=-5"), so negative scores and seeds can be given as words.

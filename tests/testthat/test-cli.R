@@ -12,6 +12,8 @@ test_that("the command line optimises and records a run", {
   expect_equal(runs$task, "toy cli")
   expect_equal(runs$status, "finished")
   expect_equal(runs$seed, 3L)
+  # `--objective` names the objective, never the object the task is about (no --object).
+  expect_true(is.na(runs$object))
   expect_equal(nrow(dcf_iterations(memory)), 12L)
 })
 
@@ -313,6 +315,7 @@ test_that("ask records the objective's name and trials given on the command line
   memory <- local_memory(url)
   runs <- dcf_runs(memory)
   expect_identical(runs$objective, "cell v2")
+  expect_true(is.na(runs$object))
   expect_identical(runs$trials, 15L)
   # Continuing the open run with another objective is refused; without one, continued.
   expect_message(status <- dcf_cli(c(ask, "--objective", "cell v3")), "another")
