@@ -84,6 +84,12 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
   if (!is.character(targets) || length(targets) == 0L || anyNA(targets)) {
     dcf_abort("{.arg targets} must be object names.", class = "argument")
   }
+  if (anyDuplicated(targets)) {
+    # Each target's runs already are `runs` replicates; a repeated name would run them twice.
+    dcf_abort(c("{.arg targets} must be distinct.",
+                x = "{.val {unique(targets[duplicated(targets)])}} {?is/are} repeated."),
+              class = "argument")
+  }
   if (!is.character(references) || length(references) == 0L || anyNA(references)) {
     dcf_abort("{.arg references} must be object names.", class = "argument")
   }
@@ -109,6 +115,7 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
 
   pairs <- experiment_pairs(targets, references, memory, seed)
   check_budget(budget, experiment_space(objective, unique(c(pairs$reference, pairs$target))))
+  for (condition in conditions) check_strategy_budget(condition, budget)
   units <- experiment_units(pairs, conditions, runs, reference_runs, name, seed)
   units <- units[units$stage == "reference" | units$rep %in% reps, , drop = FALSE]
   url <- experiment_memory_url(memory)
@@ -158,7 +165,8 @@ experiment_pairs <- function(targets, references, memory, seed, call = rlang::ca
       dcf_abort("{.arg references} names no reference for {.val {missing}}.", class = "reference",
                 call = call)
     }
-    return(data.frame(target = targets, reference = unname(references[targets])))
+    return(check_pairs_distinct(data.frame(target = targets,
+                                           reference = unname(references[targets])), call))
   }
   ref <- vapply(targets, function(t) {
     ranked <- dcf_similar(t, memory, k = Inf)
@@ -170,6 +178,20 @@ experiment_pairs <- function(targets, references, memory, seed, call = rlang::ca
     ranked$name[[1]]
   }, character(1))
   data.frame(target = targets, reference = unname(ref))
+}
+
+# A named pairing's target learns from another object (similarity and the mismatched
+# pairing never pair one with itself): its own name as its reference would record the
+# reference runs under the target's task, and every transfer strategy would refuse it after
+# the reference runs had been spent.
+check_pairs_distinct <- function(pairs, call) {
+  own <- pairs$target[pairs$target == pairs$reference]
+  if (length(own)) {
+    dcf_abort(c("A target can't be its own reference.",
+                x = "{.arg references} pairs {.val {own}} with {cli::qty(length(own))}{?itself/themselves}."),
+              class = "reference", call = call)
+  }
+  pairs
 }
 
 # The units of work in a fixed order, each with its seed from its own

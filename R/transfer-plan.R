@@ -35,17 +35,25 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
        notes = as.character(unlist(notes)))
 }
 
+# A strategy that transfers points needs a budget that transfers some: checked by
+# dcf_optimize() and dcf_ask() for their run, and by dcf_experiment() for every condition
+# before its first run is spent.
+check_strategy_budget <- function(strategy, budget, call = rlang::caller_env()) {
+  if ("transfer" %in% strategy_components[[strategy]] && budget$transfer == 0L) {
+    dcf_abort(c("Strategy {.val {strategy}} transfers the reference's best points, and {.arg budget} transfers none.",
+                i = "Give {.code dcf_budget(transfer = )} 1 or more, or use strategy {.val ml} (the box alone)."),
+              class = "budget", call = call)
+  }
+  invisible(strategy)
+}
+
 # The plan of a new run, for dcf_optimize() and dcf_ask() alike: the reference
 # resolved, its bounds reduced when a strategy with a box needs them and the
 # memory has none yet (an explicit step, noted in the run), then the
 # strategy's components.
 plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
                          settings, call = rlang::caller_env()) {
-  if ("transfer" %in% strategy_components[[strategy]] && budget$transfer == 0L) {
-    dcf_abort(c("Strategy {.val {strategy}} transfers the reference's best points, and {.arg budget} transfers none.",
-                i = "Give {.code dcf_budget(transfer = )} 1 or more, or use strategy {.val ml} (the box alone)."),
-              class = "budget", call = call)
-  }
+  check_strategy_budget(strategy, budget, call = call)
   ref <- NULL
   box_source <- strategy_box_source(strategy, settings)
   if (strategy == "raw" && !is.null(reference)) {

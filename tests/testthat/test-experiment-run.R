@@ -87,6 +87,28 @@ test_that("an objective factory that fails for one object stops the experiment b
   expect_equal(nrow(dcf_runs(memory)), 0L)
 })
 
+test_that("repeated targets, a target paired with itself and a budget its strategies can't use stop before any run", {
+  memory <- local_memory()
+  evaluated <- 0
+  factory <- function(object) {
+    dcf_objective(function(x) { evaluated <<- evaluated + 1; sum(x) },
+                  dcf_space(a = c(0, 1), b = c(0, 1)))
+  }
+  run <- function(targets, references, budget = dcf_budget(init = 4, infill = 1, final = 1,
+                                                            transfer = 1)) {
+    dcf_experiment(targets = targets, references = references, conditions = c("raw", "tl"),
+                   runs = 1, reference_runs = 1, objective = factory, budget = budget,
+                   memory = memory, seed = 1)
+  }
+  expect_error(run(c("t1", "t1"), c(t1 = "r")), "distinct", class = "dcf_error_argument")
+  expect_error(run(c("t1", "t2"), c(t1 = "t1", t2 = "r")), "own reference",
+               class = "dcf_error_reference")
+  expect_error(run("t1", c(t1 = "r"), dcf_budget(init = 4, infill = 0, final = 0, transfer = 0)),
+               "transfers none", class = "dcf_error_budget")
+  expect_identical(evaluated, 0)
+  expect_equal(nrow(dcf_runs(memory)), 0L)
+})
+
 test_that("a memory that fails while looking for done units stops the experiment", {
   withr::local_options(dcf.verbose = FALSE, dcf.memory.retries = 1L)
   memory <- local_memory()
