@@ -527,7 +527,9 @@ cli_ask <- function(args) {
   if (!is.null(opts$space)) ask$space <- cli_space(opts$space)
   sizes <- opts[intersect(c("init", "infill", "final", "transfer"), names(opts))]
   if (length(sizes)) ask$budget <- do.call(dcf_budget, sizes)
-  if (!is.null(ask$budget)) check_budget(ask$budget, ask$space %||% grasp_space(), call = NULL)
+  # Without --space the budget can only be checked against the space once the memory says
+  # whether an open run (with its own space) is continued: dcf_ask() does that.
+  if (!is.null(ask$budget) && !is.null(ask$space)) check_budget(ask$budget, ask$space, call = NULL)
   memory <- dcf_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   proposal <- do.call(dcf_ask, c(Filter(Negate(is.null), ask), list(memory = memory)))

@@ -65,7 +65,9 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   strategy <- check_strategy(strategy)
   check_string(reference, allow_null = TRUE)
   check_space(space)
-  check_budget(budget, space)
+  # Checked against the space only when one is given: an open run is continued on its own
+  # space (the default is the grasp space), and a new run's budget is checked below.
+  check_budget(budget, if (!missing(space)) space)
   check_seed(seed)
   check_string(object, allow_null = TRUE)
   check_string(objective_id, allow_null = TRUE)
@@ -75,7 +77,8 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   given <- list(strategy = if (!missing(strategy)) strategy, reference = reference,
                 space = if (!missing(space)) space, budget = if (!missing(budget)) budget,
                 seed = seed, object = object, objective_id = objective_id,
-                trials = if (!is.na(trials)) as.integer(trials))
+                trials = if (!is.na(trials)) as.integer(trials),
+                settings = if (!missing(settings)) settings)
 
   local_infill_optimizer()
   local_quiet_mlr()
@@ -87,6 +90,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   on.exit(memory_claim_release(memory, start$key, start$token), add = TRUE)
   proposal <- ask_open_run(memory, task, given)
   if (!is.null(proposal)) return(proposal)
+  check_budget(budget, space)
   seed <- seed %||% draw_seed()
   plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
                        settings)
@@ -165,7 +169,9 @@ check_open_run_agrees <- function(ctx, given, call = rlang::caller_env()) {
     object = !is.null(given$object) && !identical(given$object, ctx$object),
     objective_id = !is.null(given$objective_id) &&
       !identical(given$objective_id, ctx$objective_id),
-    trials = !is.null(given$trials) && !identical(given$trials, as.integer(ctx$trials))
+    trials = !is.null(given$trials) && !identical(given$trials, as.integer(ctx$trials)),
+    settings = !is.null(given$settings) &&
+      !isTRUE(all.equal(unclass(given$settings), unclass(ctx$settings)))
   )
   if (any(differs)) {
     dcf_abort(c("Task {.val {ctx$task}} has an open run ({ctx$run_id}) with another {.arg {names(differs)[differs]}}.",

@@ -37,11 +37,14 @@ dcf_budget <- function(init = 10, infill = 20, final = 10, transfer = min(3, ini
   )
 }
 
+# A budget, and one the space's kriging model can start from (space NULL: not known yet,
+# the budget alone is checked).
 check_budget <- function(budget, space, call = rlang::caller_env()) {
   if (!inherits(budget, "dcf_budget")) {
     dcf_abort(c("{.arg budget} must be built by {.fn dcf_budget}, not {.obj_type_friendly {budget}}."),
               class = "budget", call = call)
   }
+  if (is.null(space)) return(invisible(budget))
   d <- space_dim(space)
   if (budget$init < d + 1L) {
     dcf_abort(c("{.arg budget} must have at least {d + 1} initial points for {d} parameter{?s}.",

@@ -192,7 +192,8 @@ test_that("bad ask and tell input exits 2 with one line, before the memory is to
     c("ask", "--task", "t", "--format", "xml", "--memory", url),
     c("ask", "--task", "t", "--seed", "one", "--memory", url),
     c("ask", "--task", "t", "--strategy", "magic", "--memory", url),
-    c("ask", "--task", "t", "--init", "3", "--memory", url),
+    c("ask", "--task", "t", "--init", "3", "--space", example_file("robot-cell-space.R"),
+      "--memory", url),
     c("ask", "--task", "t", "--space", "nowhere.R", "--memory", url),
     c("tell", "--run", "1", "--score", "3", "--memory", url),
     c("tell", "--run", "1", "--iteration", "1", "--memory", url),
@@ -229,6 +230,35 @@ test_that("bad ask and tell input exits 2 with one line, before the memory is to
     expect_no_match(lines, "Error in|getopt|is not TRUE", label = paste(args, collapse = " "))
     expect_false(file.exists(path), label = paste(args, collapse = " "))
   }
+})
+
+test_that("ask continues an open run with its budget without --space, and checks a new run's", {
+  withr::local_options(dcf.verbose = FALSE)
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  sizes <- c("--init", "4", "--infill", "1", "--final", "1", "--transfer", "0")
+  ask <- function(...) {
+    lines <- character()
+    out <- utils::capture.output(status <- withCallingHandlers(dcf_cli(c("ask", ...)),
+      message = function(m) {
+        lines <<- c(lines, conditionMessage(m))
+        invokeRestart("muffleMessage")
+      }))
+    list(status = status, out = out, lines = lines)
+  }
+  # A new run on the default space (9 parameters) can't start from 4 points: one line, no run.
+  new <- ask("--task", "cell", sizes, "--memory", url)
+  expect_equal(new$status, 2L)
+  expect_length(new$lines, 1L)
+  expect_match(new$lines, "at least 10 initial points")
+  first <- ask("--task", "cell", sizes, "--space", example_file("robot-cell-space.R"),
+               "--seed", "2", "--memory", url)
+  expect_equal(first$status, 0L)
+  # The same sizes without --space continue the open run on its own 3 parameters.
+  again <- ask("--task", "cell", sizes, "--memory", url)
+  expect_equal(again$status, 0L)
+  expect_identical(jsonlite::fromJSON(again$out)$run_id, jsonlite::fromJSON(first$out)$run_id)
+  memory <- local_memory(url)
+  expect_equal(nrow(dcf_runs(memory)), 1L)
 })
 
 test_that("options read negative numbers as words and whole numbers exactly", {

@@ -118,7 +118,33 @@ test_that("an open run is continued only with the arguments it was started with"
   expect_error(dcf_ask("cell", space = ask_space(), budget = dcf_budget(init = 5), memory = memory),
                class = "dcf_error_argument")
   expect_equal(dcf_ask("cell", space = ask_space(), seed = 5, memory = memory)$run_id, p$run_id)
+  # The run's own budget is its budget, without the space: it is checked against the run's
+  # 3 parameters, not the default grasp space's 9.
+  expect_equal(dcf_ask("cell", budget = ask_budget(), memory = memory)$run_id, p$run_id)
+  # The run's settings continue it, other settings do not.
+  expect_equal(dcf_ask("cell", settings = dcf_settings(), memory = memory)$run_id, p$run_id)
+  expect_error(dcf_ask("cell", settings = dcf_settings(eqi_beta = 0.9), memory = memory),
+               "another .*settings", class = "dcf_error_argument")
   expect_error(dcf_ask("cell", memory = NULL), class = "dcf_error_memory")
+})
+
+test_that("an open run started with settings is continued with them or without them", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  settings <- dcf_settings(eqi_beta = 0.8, guard_checkpoints = NULL)
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 5,
+               settings = settings, memory = memory)
+  expect_equal(dcf_ask("cell", settings = settings, memory = memory)$run_id, p$run_id)
+  expect_equal(dcf_ask("cell", memory = memory)$run_id, p$run_id)
+  expect_error(dcf_ask("cell", settings = dcf_settings(), memory = memory),
+               class = "dcf_error_argument")
+})
+
+test_that("a new run's budget is checked against the default grasp space before it starts", {
+  memory <- local_memory()
+  expect_error(dcf_ask("cell", budget = ask_budget(), memory = memory),
+               "at least 10 initial points", class = "dcf_error_budget")
+  expect_equal(nrow(dcf_runs(memory)), 0L)
 })
 
 test_that("a finished run takes no more tells and the next ask starts a new run", {
