@@ -59,6 +59,7 @@ is_objective <- function(x) inherits(x, "dcf_objective")
 
 check_objective_point <- function(x, space, arg = rlang::caller_arg(x),
                                   call = rlang::caller_env()) {
+  force(arg) # the argument's name, taken before `x` is reordered below
   if (is.null(x)) return(NULL)
   nms <- space_names(space)
   ok <- is.numeric(x) && !is.null(names(x)) && setequal(names(x), nms) &&
@@ -104,6 +105,16 @@ format.dcf_objective <- function(x, ...) {
 print.dcf_objective <- function(x, ...) {
   cli::cat_line(format(x, ...))
   invisible(x)
+}
+
+# The name of an objective given as an expression, for the task and the objective id when
+# nothing else names them: a variable's name, or an inline function's code on one line. Long
+# code keeps its start and a hash of the whole, so that two inline functions never share a
+# name (the first line of either, "function(x) {", would).
+expression_label <- function(expr, width = 60L) {
+  text <- paste(trimws(deparse(expr, width.cutoff = 500L)), collapse = " ")
+  if (nchar(text) <= width) return(text)
+  paste0(substr(text, 1L, width - 14L), "... [", substr(rlang::hash(text), 1L, 8L), "]")
 }
 
 # What the optimiser is handed: a dcf_objective, or a bare function with its space given

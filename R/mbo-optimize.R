@@ -99,7 +99,8 @@
 #'   default bounds that normalisation refers to. By default the objective's
 #'   space ([grasp_space()] for a bare function).
 #' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
-#'   Defaults to the objective's id, or else its expression.
+#'   Defaults to the objective's id, or else its expression (an inline function's
+#'   code on one line, shortened with a hash of the whole when it is long).
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
 #'   `"ml"` (meta-learning: reduced bounds), `"ml+tl"`, or `"auto"`, the
 #'   guarded transfer beyond the paper; see "Choosing a strategy".
@@ -133,7 +134,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
                          memory = dcf_memory(), reference = NULL, object = NULL,
                          on_error = c("impute", "stop"), settings = dcf_settings(),
                          objective_id = NULL) {
-  expression <- deparse(substitute(objective), width.cutoff = 60L)[[1]]
+  expression <- expression_label(substitute(objective))
   objective <- as_objective(objective, space)
   space <- space %||% objective$space
   memory_check_space_names(space, call = rlang::current_env())

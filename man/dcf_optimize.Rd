@@ -36,7 +36,8 @@ default bounds that normalisation refers to. By default the objective's
 space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
 \item{task}{Name of the task in the memory, e.g. \code{"grasp hammer_t"}.
-Defaults to the objective's id, or else its expression.}
+Defaults to the objective's id, or else its expression (an inline function's
+code on one line, shortened with a hash of the whole when it is long).}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the

@@ -13,7 +13,8 @@ test_that("an objective is a validated function with its space and what is known
   expect_error(dcf_objective("sum", space), class = "dcf_error_objective")
   expect_error(dcf_objective(sum, list(a = c(0, 1))), class = "dcf_error_space")
   expect_error(dcf_objective(sum, space, trials = 0), class = "dcf_error_argument")
-  expect_error(dcf_objective(sum, space, optimum = c(a = 2, b = 0)), class = "dcf_error_objective")
+  expect_error(dcf_objective(sum, space, optimum = c(a = 2, b = 0)), "`optimum` must be",
+               class = "dcf_error_objective")
   expect_error(dcf_objective(sum, space, optimum = c(a = 0)), class = "dcf_error_objective")
   expect_error(dcf_objective(sum, space, expected = 3), class = "dcf_error_objective")
 })
@@ -49,4 +50,37 @@ test_that("the toy objective's expected score peaks at its optimum", {
   expect_equal(best, 100 * (0.9 + 0.1 / 6))
   expect_lt(f$expected(space_to_real(f$space, stats::setNames(rep(0.1, 9), paste0("p", 1:9)))),
             best)
+})
+
+test_that("an inline objective is named by its whole code, so two never share a task", {
+  short <- quote(function(x) sum(x))
+  expect_identical(expression_label(short), "function(x) sum(x)")
+  expect_identical(expression_label(quote(my_cell)), "my_cell")
+  one <- quote(function(x) {
+    stop("unplugged")
+  })
+  other <- quote(function(x) {
+    100 * exp(-sum((x - 0.8)^2))
+  })
+  expect_identical(expression_label(one), "function(x) { stop(\"unplugged\") }")
+  long <- quote(function(x) {
+    100 * exp(-sum((x - 0.8)^2)) + 0.5 * sin(10 * x[[1]]) - 0.25 * cos(5 * x[[2]])
+  })
+  label <- expression_label(long)
+  expect_lte(nchar(label), 60L)
+  expect_match(label, "^function\\(x\\) \\{ 100 \\* exp.*\\.\\.\\. \\[[0-9a-f]{8}\\]$")
+  expect_false(identical(expression_label(one), expression_label(other)))
+  # Through dcf_optimize(): the default task and objective id.
+  memory <- local_memory()
+  budget <- dcf_budget(init = 3, infill = 0, final = 0, transfer = 0)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  dcf_optimize(function(x) {
+    sum(x)
+  }, space = space, budget = budget, seed = 1, memory = memory)
+  dcf_optimize(function(x) {
+    -sum(x)
+  }, space = space, budget = budget, seed = 1, memory = memory)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$task, c("function(x) { sum(x) }", "function(x) { -sum(x) }"))
+  expect_identical(runs$objective, runs$task)
 })
