@@ -177,6 +177,47 @@ def test_convex_decomposition_is_cached(pybullet, tmp_path):
     assert sum(line.startswith("o ") for line in open(first)) > 1
 
 
+def test_a_square_plate_is_rotated_for_the_decomposition_and_back(tmp_path):
+    # V-HACD sizes its voxel grid from z when x and y tie (see binpick._vhacd_needs_rotation).
+    plate = meshes.write_obj(tmp_path / "plate.obj", *meshes.box(0.1, 0.1, 0.001))
+    assert binpick._vhacd_needs_rotation(str(plate))
+    for dims in [(0.1, 0.09, 0.001), (0.001, 0.1, 0.1), (0.1, 0.001, 0.1), (0.05, 0.05, 0.05),
+                 (0.02, 0.02, 0.1)]:
+        other = meshes.write_obj(tmp_path / "other.obj", *meshes.box(*dims))
+        assert not binpick._vhacd_needs_rotation(str(other)), dims
+    turned = str(tmp_path / "turned.obj")
+    binpick._rotate_obj(str(plate), turned, 1)
+    assert binpick._obj_extent(turned) == pytest.approx([0.001, 0.1, 0.1])
+    assert not binpick._vhacd_needs_rotation(turned)
+    back = str(tmp_path / "back.obj")
+    binpick._rotate_obj(turned, back, -1)
+    assert open(back).read() == open(str(plate)).read()
+
+
+def test_a_square_thin_plate_decomposes_in_little_memory(pybullet, tmp_path):
+    # Without the rotation this plate's voxel grid needs many gigabytes (about 10 GB in a minute
+    # was measured): under a 2 GB address-space limit V-HACD then aborts, and the child with it.
+    import subprocess
+    import sys
+    plate = meshes.write_obj(tmp_path / "plate.obj", *meshes.box(0.1, 0.1, 0.0005))
+    script = (
+        "import resource, sys\n"
+        "resource.setrlimit(resource.RLIMIT_AS, (2 << 30, 2 << 30))\n"
+        "from dcf import binpick\n"
+        "print(binpick.vhacd(sys.argv[1], sys.argv[2]))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script, str(plate), str(tmp_path / "cache")],
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    hulls = done.stdout.strip().splitlines()[-1]
+    assert binpick.hull_count(hulls) >= 1
+    extent = binpick._obj_extent(hulls)
+    # The hulls are back on the plate's axes; V-HACD's voxels (about 0.5 mm here, as for any
+    # plate of this size) thicken the thin one, as they do a plate that is not square.
+    assert extent[:2] == pytest.approx([0.1, 0.1], rel=0.05)
+    assert 0.0005 <= extent[2] < 0.003
+
+
 def test_snapshot_pictures_the_plan(pybullet, box_obj, cache, tmp_path):
     png = str(tmp_path / "snap.png")
     img = binpick.snapshot(box_obj, GOOD, seed=2, file=png, cache_dir=cache, heap_size=3,

@@ -249,18 +249,56 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=
     fd, tmp = tempfile.mkstemp(suffix=".obj", dir=cache_dir)
     os.close(fd)
     log = tmp + ".log"
+    rotated = tmp + ".in.obj"
     try:
+        source = path
+        if _vhacd_needs_rotation(path):
+            _rotate_obj(path, rotated, 1)
+            source = rotated
         with silenced():
-            pybullet.vhacd(path, tmp, log, resolution=int(resolution),
+            pybullet.vhacd(source, tmp, log, resolution=int(resolution),
                            concavity=float(concavity), maxNumVerticesPerCH=int(max_vertices))
         if os.path.getsize(tmp) == 0:
             raise mesh.MeshError("V-HACD found no convex hull in it")
+        if source == rotated:
+            _rotate_obj(tmp, tmp, -1)
         os.replace(tmp, out)
     finally:
-        for f in (tmp, log):
+        for f in (tmp, log, rotated):
             if os.path.exists(f):
                 os.remove(f)
     return out
+
+
+def _obj_extent(path):
+    """Extent of an OBJ file's vertices along x, y and z."""
+    with open(path) as f:
+        v = np.array([line.split()[1:4] for line in f if line.startswith("v ")], dtype=float)
+    return np.ptp(v, axis=0)
+
+
+def _vhacd_needs_rotation(path, tolerance=1e-9):
+    """Whether V-HACD would size its voxel grid from the wrong axis. It scales the grid to its
+    longest axis, and when x and y tie for the longest (a square plate, a square tray) it takes
+    z, however short: the grid then grows by the square of the part's aspect ratio, and a
+    100 x 100 x 0.5 mm plate takes many gigabytes and minutes (Extras/VHACD's
+    Volume::Voxelize). A rotation of the axes (x, y, z) -> (z, x, y) puts a longest axis on z."""
+    d = _obj_extent(path)
+    return abs(d[0] - d[1]) <= tolerance * d.max() and d[2] < d[0]
+
+
+def _rotate_obj(path, out, direction):
+    """Rewrite an OBJ file with its vertices' axes rotated: direction 1 maps (x, y, z) to
+    (z, x, y), -1 back. A rotation keeps the faces' winding, and convex hulls stay convex."""
+    order = [2, 0, 1] if direction == 1 else [1, 2, 0]
+    with open(path) as f:
+        lines = f.readlines()
+    with open(out, "w") as f:
+        for line in lines:
+            if line.startswith("v "):
+                xyz = line.split()[1:4]
+                line = "v %s %s %s\n" % tuple(xyz[i] for i in order)
+            f.write(line)
 
 
 def hull_count(path):
