@@ -30,12 +30,24 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
     "owner_started) VALUES ($1, $2, $3, 'running', $4, $5, $6, $7, $8, $9, $10, $11, $12,",
     "$13, $14, $15, $16, $17, $18, $19, $20, $21, $22)"
   )
-  run_id <- memory_do(memory, transaction = TRUE, call = call, function() {
+  # A lost COMMIT may have started the run: the owner token, new for every start, finds it.
+  started <- NULL
+  done <- function() {
+    started <<- memory_run_owned_by(memory, owner$token)
+    !is.null(started)
+  }
+  run_id <- memory_do(memory, transaction = TRUE, done = done, call = call, function() {
     db_insert_id(memory, sql, params, "run_id")
-  })
+  }) %||% started
   memory$spaces[[as.character(run_id)]] <- info$space
   memory_hold_token(memory, run_id, owner$token)
   run_id
+}
+
+# The run an owner token holds, or NULL: each start and each claim draws a new token.
+memory_run_owned_by <- function(memory, token) {
+  row <- db_get(memory, "SELECT run_id FROM runs WHERE owner_token = $1", list(token))
+  if (nrow(row)) as.integer(row$run_id[[1]])
 }
 
 memory_check_run_info <- function(info, call) {
@@ -369,7 +381,9 @@ memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
   check_flag(force, call = call)
   run_id <- as.integer(run_id)
   owner <- memory_new_owner()
-  memory_do(memory, transaction = TRUE, call = call, function() {
+  # A lost COMMIT may have taken the run: it then holds this claim's token.
+  done <- function() identical(memory_run_owned_by(memory, owner$token), run_id)
+  memory_do(memory, transaction = TRUE, done = done, call = call, function() {
     row <- db_get(memory, paste("SELECT status, owner_token, host, pid, owner_started,",
                                 "heartbeat_at FROM runs WHERE run_id = $1"), list(run_id))
     if (nrow(row) == 0L) memory_abort_no_run(run_id, call)

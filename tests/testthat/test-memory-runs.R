@@ -324,3 +324,45 @@ test_that("an evaluation that ends while the memory is out of reach is held, and
                  "memory is back")
   expect_identical(memory_run_evaluations(admin, run)$iteration, 1L)
 })
+
+# A COMMIT that reaches the database and whose answer is lost, as when the connection drops
+# between the two: the memory's own dialect commits, then the call fails as a lost one does.
+local_lost_commit_ack <- function(memory, env = parent.frame()) {
+  dialects <- memory_dialects
+  commit <- dialects[[memory$dialect]]$commit
+  lose <- TRUE
+  dialects[[memory$dialect]]$commit <- function(con) {
+    commit(con)
+    if (lose) {
+      lose <<- FALSE
+      stop("server closed the connection unexpectedly")
+    }
+  }
+  ns <- environment(memory_run_start)
+  original <- ns$memory_dialects
+  rlang::env_binding_unlock(ns, "memory_dialects")
+  assign("memory_dialects", dialects, envir = ns)
+  withr::defer({
+    assign("memory_dialects", original, envir = ns)
+    rlang::env_binding_lock(ns, "memory_dialects")
+  }, envir = env)
+}
+
+test_memory("a run start or claim whose COMMIT answer is lost is done once", {
+  before <- memory_run_start(memory, test_run_info())
+  local({
+    local_lost_commit_ack(memory)
+    run <- memory_run_start(memory, test_run_info())
+    expect_identical(run, before + 1L)
+  })
+  expect_identical(dcf_runs(memory)$run_id, c(before, before + 1L))
+  memory_run_release(memory, before, "failed", error = "unplugged")
+  local({
+    local_lost_commit_ack(memory)
+    token <- memory_run_claim(memory, before)
+    expect_identical(memory_run_owned_by(memory, token), before)
+  })
+  # The claim holds: this process owns the run and may write to it.
+  memory_record_evaluation(memory, before, test_evaluation(1))
+  expect_identical(memory_run_evaluations(memory, before)$iteration, 1L)
+})
