@@ -80,6 +80,60 @@ def test_an_ngon_is_fanned_and_unwelded_triangles_are_welded(tmp_path):
     assert mesh.check_mesh(v, f) is None
 
 
+# An L-shaped prism whose caps are single 6-gons, starting at a corner from which a fan
+# covers the L's notch (the sweep's reproduction): area 0.0088 m2, volume 4e-5 m3.
+L_PROFILE = [(0.02, 0.06), (0, 0.06), (0, 0), (0.06, 0), (0.06, 0.02), (0.02, 0.02)]
+L_FACES = [(5, 4, 3, 2, 1, 0), (6, 7, 8, 9, 10, 11)] + \
+    [(i, (i + 1) % 6, (i + 1) % 6 + 6, i + 6) for i in range(6)]
+
+
+def l_prism(turn=np.eye(3)):
+    return np.array([[x, y, z] for z in (0, 0.02) for x, y in L_PROFILE]) @ turn.T
+
+
+def areas(v, f):
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+
+
+def write_obj_polygons(path, v, polygons):
+    path.write_text("".join("v %.17g %.17g %.17g\n" % tuple(p) for p in v)
+                    + "".join("f %s\n" % " ".join(str(i + 1) for i in q) for q in polygons))
+    return str(path)
+
+
+# Tilted: the caps' plane is no coordinate plane, and far from the origin.
+TILT = np.linalg.qr(np.array([[1.0, 0.3, 0.2], [0.1, 1.0, -0.4], [0.5, 0.2, 1.0]]))[0]
+
+
+@pytest.mark.parametrize("kind", ["obj", "obj tilted", "ascii ply", "binary ply"])
+def test_a_concave_ngon_is_triangulated_inside_its_outline(tmp_path, kind):
+    v = l_prism(TILT) + [3.0, -2.0, 1.0] if kind == "obj tilted" else l_prism()
+    if "ply" in kind:
+        path = write_ply(tmp_path / "l.ply", v, L_FACES, binary=kind == "binary ply")
+    else:
+        path = write_obj_polygons(tmp_path / "l.obj", v, L_FACES)
+    got_v, got_f = mesh.read_mesh(path)
+    # A fan from the first corner covers the notch twice (once each way): more area than the
+    # part has, though the same volume.
+    assert got_f.shape == (2 * 4 + 12, 3)
+    assert areas(got_v, got_f).sum() == pytest.approx(0.0088, rel=1e-6)
+    assert box_volume(got_v, got_f) == pytest.approx(4e-5, rel=1e-6)
+    assert mesh.check_mesh(got_v, got_f) is None
+
+
+def test_a_convex_ngon_is_fanned_as_before(tmp_path):
+    # Clean files and caches of parts read before stay as they were.
+    a = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    ring = np.column_stack([0.03 * np.cos(a), 0.03 * np.sin(a)])
+    v = np.array([[x, y, z] for z in (-0.01, 0.01) for x, y in ring])
+    caps = [tuple(range(7, -1, -1)), tuple(range(8, 16))]
+    sides = [(i, (i + 1) % 8, (i + 1) % 8 + 8, i + 8) for i in range(8)]
+    _, f = mesh.read_mesh(write_obj_polygons(tmp_path / "oct.obj", v, caps + sides))
+    expected = [t for q in caps + sides for t in mesh._fan(list(q))]
+    np.testing.assert_array_equal(f, expected)
+
+
 def write_stl_binary(path, v, f, header=b"solid but binary"):
     with open(path, "wb") as fh:
         fh.write(header.ljust(80, b" "))

@@ -3,14 +3,15 @@ the memory registers all come through ``read_mesh``.
 
 Formats, as CAD parts and public models arrive:
 
-* Wavefront OBJ: triangles, quads and n-gons (fanned), ``v``, ``v/vt``, ``v//vn`` and
-  ``v/vt/vn`` indices, negative (relative) indices, several objects and groups (one mesh),
-  vertex colours after x y z (ignored), line continuations; texture coordinates, normals,
-  materials, lines and points are ignored. Texture and normal counts need not match the
-  vertex count (a maintained reader, meshio, fails on such files).
+* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped),
+  ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn`` indices, negative (relative) indices, several
+  objects and groups (one mesh), vertex colours after x y z (ignored), line continuations;
+  texture coordinates, normals, materials, lines and points are ignored. Texture and normal
+  counts need not match the vertex count (a maintained reader, meshio, fails on such files).
 * STL, binary and ASCII (told apart by the binary header's triangle count, not by the word
   ``solid``, which many binary files also start with).
-* PLY, ASCII and binary (little- and big-endian), with any vertex and face properties.
+* PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
+  polygon faces as OBJ's.
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -297,6 +298,99 @@ def _fan(idx):
     return [(idx[0], idx[j], idx[j + 1]) for j in range(1, len(idx) - 1)]
 
 
+def _triangles(vertices, polygons):
+    """The triangles of faces given as lists of vertex indices, in the faces' order: a convex
+    polygon fanned from its first vertex (as always, so that files read before give the same
+    triangles, clean files and caches), a concave one by ear clipping (a fan would cover its
+    notches: an L-shaped cap would close the L)."""
+    if all(len(p) == 3 for p in polygons):
+        return polygons
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    concave = _concave_polygons(vertices, polygons)
+    out = []
+    for n, p in enumerate(polygons):
+        out.extend(_ear_clip(vertices, p) if n in concave else _fan(p))
+    return out
+
+
+def _concave_polygons(vertices, polygons):
+    """The positions of the polygons that turn right somewhere about their normal (Newell's:
+    that of a non-planar polygon's best-fit plane), all polygons of one size at once. Polygons
+    with missing vertices (``read_mesh`` says so) or no normal (collapsed) count as convex."""
+    concave = set()
+    by_size = {}
+    for n, p in enumerate(polygons):
+        if len(p) > 3:
+            by_size.setdefault(len(p), []).append(n)
+    for size, where in by_size.items():
+        idx = np.array([polygons[n] for n in where], dtype=np.int64)
+        ok = (idx >= 0).all(1) & (idx < len(vertices)).all(1)
+        where, idx = np.asarray(where)[ok], idx[ok]
+        if len(idx) == 0:
+            continue
+        points = vertices[idx]
+        points = points - points.mean(1, keepdims=True)  # far from the origin, no rounding
+        edges = np.roll(points, -1, axis=1) - points
+        normal = np.cross(points, np.roll(points, -1, axis=1)).sum(1)
+        turn = np.einsum("pkj,pj->pk", np.cross(np.roll(edges, 1, axis=1), edges), normal)
+        # Relative to the edges and normal: a straight corner (sine 0) is not a reflex one.
+        scale = (np.linalg.norm(np.roll(edges, 1, axis=1), axis=2)
+                 * np.linalg.norm(edges, axis=2) * np.linalg.norm(normal, axis=1)[:, None])
+        reflex = (turn < -1e-9 * scale).any(1) & (np.linalg.norm(normal, axis=1) > 0)
+        concave.update(where[reflex].tolist())
+    return concave
+
+
+def _ear_clip(vertices, idx):
+    """Triangles of a simple polygon (vertex indices ``idx``), concave or not, by ear clipping
+    on its projection onto the plane of its normal. A polygon that has no ear (one that crosses
+    itself) has its rest fanned: its faces are then whatever the file meant."""
+    points = _projected(vertices[np.asarray(idx)])
+    ring, tris, i, misses = list(range(len(idx))), [], 0, 0
+    while len(ring) > 3 and misses < len(ring):
+        k = len(ring)
+        a, b, c = ring[(i - 1) % k], ring[i % k], ring[(i + 1) % k]
+        if _is_ear(points, ring, a, b, c):
+            tris.append((a, b, c))
+            del ring[i % k]
+            misses = 0
+        else:
+            i, misses = i + 1, misses + 1
+    tris.extend(_fan(ring))
+    return [(idx[a], idx[b], idx[c]) for a, b, c in tris]
+
+
+def _projected(points):
+    """2-D coordinates of a polygon's corners in the plane of its (Newell) normal, turning
+    counter-clockwise as the polygon does about that normal."""
+    points = points - points.mean(0)
+    normal = np.cross(points, np.roll(points, -1, axis=0)).sum(0)
+    normal /= np.linalg.norm(normal)
+    u = np.cross(normal, np.eye(3)[np.argmin(np.abs(normal))])
+    u /= np.linalg.norm(u)
+    return np.column_stack([points @ u, points @ np.cross(normal, u)])
+
+
+def _is_ear(points, ring, a, b, c):
+    """Whether the corner b (between a and c) of the polygon ``ring`` turns left and no other
+    corner lies in or on its triangle: then the triangle can be cut off. Corners at the
+    triangle's own places (a polygon that runs to a hole and back) don't count."""
+    pa, pb, pc = points[a], points[b], points[c]
+
+    def side(p, q, r):  # > 0: r is left of p -> q
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - \
+            (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    size = max(float(np.ptp(points, axis=0).max()), 1e-300)
+    if not side(pa, pb, pc) > 1e-12 * size ** 2:
+        return False
+    others = points[[m for m in ring if m not in (a, b, c)]]
+    others = others[~((others == pa).all(1) | (others == pb).all(1) | (others == pc).all(1))]
+    inside = (side(pa, pb, others) >= 0) & (side(pb, pc, others) >= 0) & \
+        (side(pc, pa, others) >= 0)
+    return not inside.any()
+
+
 # -- OBJ ---------------------------------------------------------------------------------------
 
 def _obj_lines(fh):
@@ -335,8 +429,8 @@ def _read_obj(path):
                     idx.append(i - 1 if i > 0 else len(verts) + i)
                 if len(idx) < 3:
                     raise MeshError("%s line %d: a face needs three vertices" % (path, number))
-                faces.extend(_fan(idx))
-    return verts, faces
+                faces.append(idx)
+    return verts, _triangles(verts, faces)
 
 
 # -- STL ---------------------------------------------------------------------------------------
@@ -462,8 +556,8 @@ def _ply_ascii(tokens, elements):
             if name == "vertex":
                 verts.append([row[i] for i in _ply_vertex_columns(props)])
             elif name == "face":
-                faces.extend(_fan(_ply_face_list(row, props)))
-    return verts, faces
+                faces.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces)
 
 
 def _ply_face_list(row, props):
@@ -498,5 +592,5 @@ def _ply_binary(body, elements, endian):
                     row.append(float(np.frombuffer(body, t, 1, pos)[0]))
                     pos += t.itemsize
             if name == "face":
-                faces.extend(_fan(_ply_face_list(row, props)))
-    return verts, faces
+                faces.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces)
