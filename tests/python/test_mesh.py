@@ -406,3 +406,34 @@ def test_open_surfaces_keep_their_winding():
     got, repairs = mesh.orient(v, opened)
     assert repairs == [] and np.array_equal(got, opened)
     assert "not a closed surface" in mesh.check_mesh(v, got)
+
+
+@pytest.mark.parametrize("flaw", ["a triangle missing", "a triangle doubled"])
+def test_a_nearly_closed_inside_out_mesh_is_turned_outward(tmp_path, flaw):
+    # The triangle's edges belong to one triangle, or to three: no piece is closed.
+    v, f = meshes.cylinder(0.03, 0.06)
+    f = f[1:] if flaw == "a triangle missing" else np.vstack([f, f[:1]])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "bad.obj", v, f[:, ::-1]),
+                                  repairs)
+    np.testing.assert_array_equal(got_f, mesh.read_mesh(
+        meshes.write_obj(tmp_path / "good.obj", v, f))[1])
+    assert mesh._signed_volumes(got_v, got_f).sum() > 0
+    assert repairs == ["Its faces were wound inward (inside out): all %d were turned "
+                       "outward" % len(f)]
+    assert mesh.check_mesh(got_v, got_f) is None
+
+
+def test_an_open_cavity_stays_inward_and_an_inside_out_tangle_is_refused():
+    ov, of = box_at((0.06, 0.04, 0.04), (0, 0, 0))
+    iv, i_f = box_at((0.02, 0.02, 0.02), (0.01, 0, 0), offset=len(ov))
+    v, f = np.vstack([ov, iv]), np.vstack([of, i_f[1:, ::-1]])
+    got, repairs = mesh.orient(v, f)
+    assert repairs == [] and np.array_equal(got, f)
+    # Inside out, open and wound both ways: nothing to go by, so no part to simulate.
+    cv, cf = meshes.cylinder(0.03, 0.06)
+    cf = cf[1:, ::-1].copy()
+    cf[10] = cf[10, ::-1]
+    got, repairs = mesh.orient(cv, cf)
+    assert repairs == [] and np.array_equal(got, cf)
+    assert "wound inward (inside out) and can't be turned outward" in mesh.check_mesh(cv, got)

@@ -109,29 +109,55 @@ def orient(vertices, faces):
     the shared edges from each piece's first triangle, then a piece whose signed volume has
     the wrong sign is turned over: outward, or inward for a cavity (a piece inside an odd
     number of others). Open pieces and pieces that can't be oriented (a Moebius strip) keep
-    their winding: the orientation of such a surface is not defined."""
+    their winding: the orientation of such a surface is not defined. Except when the mesh as
+    a whole still encloses a negative volume and they are each wound alike: a nearly closed
+    surface (a triangle missing, or doubled) inside out, whose faces are all turned."""
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0:
         return faces, []
     directed, key = _edges(faces)
     label, against, conflict = _orientation_spread(directed, key)
+    # Wound alike from its first triangle on: an open piece may still be inside out.
+    consistent = ~conflict & (np.bincount(label, weights=against) == 0)
     repairable = _closed_pieces(key, label) & ~conflict
     against &= repairable[label]
     spread = np.where(against[:, None], faces[:, ::-1], faces)
     # About the mesh's centre: a closed piece's volume is the same about any point, and a
     # part far from its file's origin would lose it to rounding about that origin.
     centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
-    volume = np.bincount(label, weights=_signed_volumes(centred, spread),
-                         minlength=len(repairable))
+    tetra = _signed_volumes(centred, spread)
+    volume = np.bincount(label, weights=tetra, minlength=len(repairable))
     extent = float(np.ptp(vertices, axis=0).max())
     solid = repairable & (np.abs(volume) > 1e-9 * extent ** 3)  # not flat (as check_mesh)
     cavity = _nesting_depth(vertices, spread, label, solid) % 2 == 1
     turn = solid & ((volume > 0) == cavity)
     flipped = against ^ turn[label]
+    rest = _inside_out_rest(label, np.where(turn[label], -tetra, tetra), solid, consistent,
+                            1e-9 * extent ** 3)
+    flipped ^= rest
     if not flipped.any():
         return faces, []
+    if rest.any():  # the rest, turned as a whole, is told as one more closed piece
+        label, repairable = label.copy(), repairable.copy()
+        repairable[label[rest]] = False
+        label[rest] = label[rest][0]
+        repairable[label[rest][0]] = True
     return np.where(flipped[:, None], faces[:, ::-1], faces), \
         [_orientation_repair(label, flipped, repairable)]
+
+
+def _inside_out_rest(label, tetra, solid, consistent, flat):
+    """Which faces to turn over beside the solid pieces' (whose signed volumes, ``tetra``
+    per face, are already outward): all faces of the other pieces (open, or cut apart at
+    non-manifold edges: a triangle missing or doubled) when the whole mesh still encloses a
+    negative volume and those pieces are each wound alike. Such a nearly closed surface is
+    inside out as a whole; turned, the mesh's volume is positive (the solid pieces' is not
+    negative: a cavity lies inside its shell)."""
+    rest = ~solid[label]
+    total = tetra.sum()
+    if not (rest.any() and total < -flat and consistent[label[rest]].all()):
+        return np.zeros(len(label), dtype=bool)
+    return rest
 
 
 def _orientation_repair(label, flipped, repairable):
@@ -264,7 +290,8 @@ def open_edges(faces):
 
 def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     """The reason a triangle mesh can't be simulated, or None: it must have faces, enclose a
-    volume and be closed up to a few open edges (at most ``max_open`` of them)."""
+    volume with faces turned outward and be closed up to a few open edges (at most
+    ``max_open`` of them)."""
     if len(faces) == 0:
         return "it has no faces"
     extent = np.ptp(vertices, axis=0)
@@ -274,9 +301,15 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     if n_open > max_open * n_edges:
         return ("it is not a closed surface: %d of its %d edges belong to one triangle only "
                 "(holes or unconnected pieces)" % (n_open, n_edges))
-    a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
-    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
-    if not volume > 1e-9 * float(extent.max()) ** 3:
+    # About the centre, as orient: an open surface's volume depends on the point.
+    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
+    volume = float(_signed_volumes(centred, faces).sum())
+    flat = 1e-9 * float(extent.max()) ** 3
+    if volume < -flat:
+        # orient turns what it can; what is left inside out would be simulated inside out.
+        return ("its faces are wound inward (inside out) and can't be turned outward: it is "
+                "not closed and its faces are wound inconsistently")
+    if not abs(volume) > flat:
         return "it encloses no volume (a flat surface, or faces that can't be oriented)"
     return None
 
