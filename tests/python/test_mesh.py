@@ -437,3 +437,35 @@ def test_an_open_cavity_stays_inward_and_an_inside_out_tangle_is_refused():
     got, repairs = mesh.orient(cv, cf)
     assert repairs == [] and np.array_equal(got, cf)
     assert "wound inward (inside out) and can't be turned outward" in mesh.check_mesh(cv, got)
+
+
+def test_boxes_within_are_all_pairs_of_nested_boxes():
+    rng = np.random.default_rng(1)
+    lo = rng.integers(0, 6, size=(300, 3)).astype(float)
+    hi = lo + rng.integers(0, 4, size=(300, 3))
+    lo[:5], hi[:5] = lo[5:10], hi[5:10]  # equal boxes: each inside the other
+    brute = (lo[:, None] >= lo[None]).all(-1) & (hi[:, None] <= hi[None]).all(-1)
+    np.fill_diagonal(brute, False)
+    assert mesh._boxes_within(lo, hi) == np.argwhere(brute).tolist()
+    assert mesh._boxes_within(lo, hi, chunk=7) == np.argwhere(brute).tolist()
+
+
+def test_thousands_of_separate_bodies_are_oriented_each():
+    # 3,000 boxes side by side (no box within another: the nesting test compares no pair),
+    # every third inside out, and one hollow box whose cavity must stay inward.
+    parts, n = [], 0
+    for k in range(3000):
+        v, f = box_at((0.01, 0.01, 0.01), (0.02 * (k % 60), 0.02 * (k // 60), 0), offset=n)
+        parts.append((v, f[:, ::-1] if k % 3 == 0 else f))
+        n += len(v)
+    ov, of = box_at((0.06, 0.04, 0.04), (0, 0, 0.1), offset=n)
+    iv, i_f = box_at((0.02, 0.02, 0.02), (0.01, 0, 0.1), offset=n + 8)
+    parts += [(ov, of), (iv, i_f[:, ::-1])]
+    v = np.vstack([p[0] for p in parts])
+    f = np.vstack([p[1] for p in parts])
+    got, repairs = mesh.orient(v, f)
+    turned = np.repeat(np.arange(3002) % 3 == 0, 12) & (np.arange(12 * 3002) < 12 * 3000)
+    expected = np.where(turned[:, None], f[:, ::-1], f)
+    np.testing.assert_array_equal(got, expected)
+    assert repairs == ["Its faces were wound inward (inside out) in 1000 of its 3002 closed "
+                       "pieces: all 12000 were turned outward"]

@@ -247,18 +247,46 @@ def _nesting_depth(vertices, faces, label, solid, samples=32):
     pieces = np.flatnonzero(solid)
     if len(pieces) < 2:
         return depth
+    # Each piece's triangles, in the mesh's order, without a pass over all faces per piece.
+    order = np.argsort(label, kind="stable")
+    start = np.searchsorted(label[order], np.arange(len(solid) + 1))
+    own = [order[start[p]:start[p + 1]] for p in pieces]
     corners = vertices[faces]
-    lo = np.array([corners[label == p].reshape(-1, 3).min(0) for p in pieces])
-    hi = np.array([corners[label == p].reshape(-1, 3).max(0) for p in pieces])
-    boxed = (lo[:, None] >= lo[None]).all(-1) & (hi[:, None] <= hi[None]).all(-1)
-    np.fill_diagonal(boxed, False)
-    for i, j in zip(*np.nonzero(boxed)):
-        inner = np.unique(faces[label == pieces[i]])
+    lo = np.array([corners[t].reshape(-1, 3).min(0) for t in own])
+    hi = np.array([corners[t].reshape(-1, 3).max(0) for t in own])
+    for i, j in _boxes_within(lo, hi):
+        inner = np.unique(faces[own[i]])
         points = vertices[inner[np.linspace(0, len(inner) - 1, min(samples, len(inner)))
                                 .astype(np.int64)]]
-        winding = _winding_numbers(points, corners[label == pieces[j]])
+        winding = _winding_numbers(points, corners[own[j]])
         depth[pieces[i]] += bool(np.all(np.abs(winding) > 0.5))
     return depth
+
+
+def _boxes_within(lo, hi, chunk=1 << 20):
+    """The pairs (i, j), i != j, of boxes with box i inside box j, in the order of i then j.
+    Not all pairs of boxes are compared: i's lowest corner must lie in j, so along one axis
+    only the boxes whose lowest coordinate lies in j's span are candidates (a run of them,
+    sorted), and the axis that gives the fewest is taken: for many separate parts a small
+    multiple of their number, where all pairs would be their number squared."""
+    runs = []
+    for axis in range(3):
+        by = np.argsort(lo[:, axis], kind="stable")
+        first = np.searchsorted(lo[by, axis], lo[:, axis], side="left")
+        last = np.searchsorted(lo[by, axis], hi[:, axis], side="right")
+        runs.append((int((last - first).sum()), by, first, last))
+    _, by, first, last = min(runs, key=lambda r: r[0])
+    step = max(1, chunk // max(1, int((last - first).max())))  # candidates held at once
+    pairs = []
+    for j0 in range(0, len(lo), step):
+        j = np.arange(j0, min(j0 + step, len(lo)))
+        count = last[j] - first[j]
+        owner = np.repeat(j, count)
+        i = by[np.repeat(first[j] - np.cumsum(count) + count, count) + np.arange(count.sum())]
+        inside = (lo[i] >= lo[owner]).all(1) & (hi[i] <= hi[owner]).all(1) & (i != owner)
+        pairs.append(np.column_stack([i[inside], owner[inside]]))
+    pairs = np.concatenate(pairs)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].tolist()
 
 
 def _winding_numbers(points, triangles):
