@@ -189,12 +189,15 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
 }
 
 # What the worker did to the user's file that the user should know, once per session and
-# prepared file: faces it turned outward, and the units or the size that `scale = "auto"`
-# chose (a part in metres is simulated as written, which needs no word).
+# file: faces it turned outward, and the units or the size that `scale = "auto"` chose (a
+# part in metres is simulated as written, which needs no word). The file's path is in the
+# key, as the documentation promises: two files of the same geometry share their cleaned
+# mesh, and the second would go unmentioned. The cleaned mesh and the scale stay in it, so
+# a file edited in the session is told of anew.
 grasp_inform_part <- function(part, path) {
   if (is.null(part$scale_rule)) return(invisible())
   name <- basename(path)
-  key <- paste(part$clean, part$scale)
+  key <- paste(path, part$clean, part$scale)
   for (repair in unlist(part$repairs)) {
     dcf_inform(c("Repaired the faces of {.file {name}} for the simulation.", i = "{repair}."),
                .frequency = "once", .frequency_id = paste("dcf_grasp_repair", key))

@@ -130,6 +130,18 @@ test_that("a part in millimetres or rescaled by scale = \"auto\" is reported onc
   expect_no_message(grasp_objective(obj))
 })
 
+test_that("two files of the same geometry are each reported, once", {
+  # The stand-in gives both the same cleaned mesh, as the worker does for equal geometry.
+  local_checked_part(checked_part("millimetres", 1e-3, c(60, 35, 25),
+                                  repairs = "Its faces were wound inward (inside out)"))
+  for (obj in c(local_box_obj(), local_box_obj())) {
+    msgs <- testthat::capture_messages(grasp_objective(obj))
+    expect_length(grep("Repaired the faces", msgs), 1L)
+    expect_length(grep("in millimetres", msgs), 1L)
+    expect_no_message(grasp_objective(obj))
+  }
+})
+
 test_that("an extent of 10 to 40 read as millimetres may be centimetres: the message says", {
   local_checked_part(checked_part("millimetres", 1e-3, c(15, 7.5, 6)))
   expect_message(grasp_objective(local_box_obj()), class = "dcf_message",
