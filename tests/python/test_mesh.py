@@ -469,3 +469,14 @@ def test_thousands_of_separate_bodies_are_oriented_each():
     np.testing.assert_array_equal(got, expected)
     assert repairs == ["Its faces were wound inward (inside out) in 1000 of its 3002 closed "
                        "pieces: all 12000 were turned outward"]
+
+
+def test_a_short_ascii_stl_vertex_line_is_named(tmp_path):
+    v, f = BOX
+    path = write_stl_ascii(tmp_path / "ragged.stl", v, f)
+    lines = (tmp_path / "ragged.stl").read_text().split("\n")
+    lines[3] = "      vertex 0.01 0.02"
+    (tmp_path / "ragged.stl").write_text("\n".join(lines))
+    with pytest.raises(mesh.MeshError, match=r"ragged.stl line 4: a vertex needs three "
+                                             r"coordinates$"):
+        mesh.read_mesh(path)

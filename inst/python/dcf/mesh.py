@@ -507,7 +507,7 @@ def _read_stl(path):
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
     if text.lstrip()[:5].lower() == b"solid":
-        return _stl_ascii(text.decode("utf-8", errors="replace"))
+        return _stl_ascii(text.decode("utf-8", errors="replace"), path)
     raise MeshError("%s is neither a binary STL (size does not match its triangle count) nor "
                     "an ASCII STL" % path)
 
@@ -528,9 +528,15 @@ def _stl_binary(data, n):
     return tri.reshape(-1, 3), np.arange(3 * n).reshape(-1, 3)
 
 
-def _stl_ascii(text):
-    verts = [[float(x) for x in line.split()[1:4]] for line in text.splitlines()
-             if line.strip().lower().startswith("vertex")]
+def _stl_ascii(text, path="STL"):
+    verts = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        parts = line.split()
+        if parts and parts[0].lower() == "vertex":
+            # As the OBJ reader: a short line would otherwise be numpy's ragged-array error.
+            if len(parts) < 4:
+                raise MeshError("%s line %d: a vertex needs three coordinates" % (path, number))
+            verts.append([float(x) for x in parts[1:4]])
     if len(verts) % 3:
         raise MeshError("an ASCII STL with %d vertices, not three per facet" % len(verts))
     return verts, np.arange(len(verts)).reshape(-1, 3)
