@@ -480,3 +480,14 @@ def test_a_short_ascii_stl_vertex_line_is_named(tmp_path):
     with pytest.raises(mesh.MeshError, match=r"ragged.stl line 4: a vertex needs three "
                                              r"coordinates$"):
         mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("header", [b"solid part exported by a CAD tool", b"binary"])
+def test_a_truncated_binary_stl_is_a_size_mismatch_whatever_its_header(tmp_path, header):
+    v, f = BOX
+    path = write_stl_binary(tmp_path / "trunc.stl", v, f, header=header)
+    with open(path, "rb") as fh:
+        data = fh.read()
+    (tmp_path / "trunc.stl").write_bytes(data[:-30])
+    with pytest.raises(mesh.MeshError, match="neither a binary STL \\(size does not match"):
+        mesh.read_mesh(path)

@@ -8,8 +8,8 @@ Formats, as CAD parts and public models arrive:
   objects and groups (one mesh), vertex colours after x y z (ignored), line continuations;
   texture coordinates, normals, materials, lines and points are ignored. Texture and normal
   counts need not match the vertex count (a maintained reader, meshio, fails on such files).
-* STL, binary and ASCII (told apart by the binary header's triangle count, not by the word
-  ``solid``, which many binary files also start with).
+* STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
+  no text holds, not by the word ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
   polygon faces as OBJ's.
 
@@ -506,10 +506,22 @@ def _read_stl(path):
     if n is not None:
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
-    if text.lstrip()[:5].lower() == b"solid":
+    # A truncated binary file whose header starts with 'solid' is no ASCII STL either: its
+    # count and coordinates hold bytes that no text holds.
+    if text.lstrip()[:5].lower() == b"solid" and not _binary_content(data):
         return _stl_ascii(text.decode("utf-8", errors="replace"), path)
     raise MeshError("%s is neither a binary STL (size does not match its triangle count) nor "
                     "an ASCII STL" % path)
+
+
+# Bytes of text: control characters other than white space are not (UTF-8's bytes are).
+_TEXT_BYTES = bytes(range(32, 256)) + b"\t\n\r\f\v"
+
+
+def _binary_content(data):
+    """Whether the bytes after a binary STL's 80-byte header hold a byte that text doesn't
+    (NUL padding at the end aside, which some tools add to text files)."""
+    return len(data[80:].rstrip(b"\0").translate(None, _TEXT_BYTES)) > 0
 
 
 def _stl_binary_count(data):
