@@ -80,6 +80,60 @@ def test_an_ngon_is_fanned_and_unwelded_triangles_are_welded(tmp_path):
     assert mesh.check_mesh(v, f) is None
 
 
+# An L-shaped prism whose caps are single 6-gons, starting at a corner from which a fan
+# covers the L's notch (the sweep's reproduction): area 0.0088 m2, volume 4e-5 m3.
+L_PROFILE = [(0.02, 0.06), (0, 0.06), (0, 0), (0.06, 0), (0.06, 0.02), (0.02, 0.02)]
+L_FACES = [(5, 4, 3, 2, 1, 0), (6, 7, 8, 9, 10, 11)] + \
+    [(i, (i + 1) % 6, (i + 1) % 6 + 6, i + 6) for i in range(6)]
+
+
+def l_prism(turn=np.eye(3)):
+    return np.array([[x, y, z] for z in (0, 0.02) for x, y in L_PROFILE]) @ turn.T
+
+
+def areas(v, f):
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    return 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+
+
+def write_obj_polygons(path, v, polygons):
+    path.write_text("".join("v %.17g %.17g %.17g\n" % tuple(p) for p in v)
+                    + "".join("f %s\n" % " ".join(str(i + 1) for i in q) for q in polygons))
+    return str(path)
+
+
+# Tilted: the caps' plane is no coordinate plane, and far from the origin.
+TILT = np.linalg.qr(np.array([[1.0, 0.3, 0.2], [0.1, 1.0, -0.4], [0.5, 0.2, 1.0]]))[0]
+
+
+@pytest.mark.parametrize("kind", ["obj", "obj tilted", "ascii ply", "binary ply"])
+def test_a_concave_ngon_is_triangulated_inside_its_outline(tmp_path, kind):
+    v = l_prism(TILT) + [3.0, -2.0, 1.0] if kind == "obj tilted" else l_prism()
+    if "ply" in kind:
+        path = write_ply(tmp_path / "l.ply", v, L_FACES, binary=kind == "binary ply")
+    else:
+        path = write_obj_polygons(tmp_path / "l.obj", v, L_FACES)
+    got_v, got_f = mesh.read_mesh(path)
+    # A fan from the first corner covers the notch twice (once each way): more area than the
+    # part has, though the same volume.
+    assert got_f.shape == (2 * 4 + 12, 3)
+    assert areas(got_v, got_f).sum() == pytest.approx(0.0088, rel=1e-6)
+    assert box_volume(got_v, got_f) == pytest.approx(4e-5, rel=1e-6)
+    assert mesh.check_mesh(got_v, got_f) is None
+
+
+def test_a_convex_ngon_is_fanned_as_before(tmp_path):
+    # Clean files and caches of parts read before stay as they were.
+    a = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    ring = np.column_stack([0.03 * np.cos(a), 0.03 * np.sin(a)])
+    v = np.array([[x, y, z] for z in (-0.01, 0.01) for x, y in ring])
+    caps = [tuple(range(7, -1, -1)), tuple(range(8, 16))]
+    sides = [(i, (i + 1) % 8, (i + 1) % 8 + 8, i + 8) for i in range(8)]
+    _, f = mesh.read_mesh(write_obj_polygons(tmp_path / "oct.obj", v, caps + sides))
+    expected = [t for q in caps + sides for t in mesh._fan(list(q))]
+    np.testing.assert_array_equal(f, expected)
+
+
 def write_stl_binary(path, v, f, header=b"solid but binary"):
     with open(path, "wb") as fh:
         fh.write(header.ljust(80, b" "))
@@ -352,3 +406,88 @@ def test_open_surfaces_keep_their_winding():
     got, repairs = mesh.orient(v, opened)
     assert repairs == [] and np.array_equal(got, opened)
     assert "not a closed surface" in mesh.check_mesh(v, got)
+
+
+@pytest.mark.parametrize("flaw", ["a triangle missing", "a triangle doubled"])
+def test_a_nearly_closed_inside_out_mesh_is_turned_outward(tmp_path, flaw):
+    # The triangle's edges belong to one triangle, or to three: no piece is closed.
+    v, f = meshes.cylinder(0.03, 0.06)
+    f = f[1:] if flaw == "a triangle missing" else np.vstack([f, f[:1]])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "bad.obj", v, f[:, ::-1]),
+                                  repairs)
+    np.testing.assert_array_equal(got_f, mesh.read_mesh(
+        meshes.write_obj(tmp_path / "good.obj", v, f))[1])
+    assert mesh._signed_volumes(got_v, got_f).sum() > 0
+    assert repairs == ["Its faces were wound inward (inside out): all %d were turned "
+                       "outward" % len(f)]
+    assert mesh.check_mesh(got_v, got_f) is None
+
+
+def test_an_open_cavity_stays_inward_and_an_inside_out_tangle_is_refused():
+    ov, of = box_at((0.06, 0.04, 0.04), (0, 0, 0))
+    iv, i_f = box_at((0.02, 0.02, 0.02), (0.01, 0, 0), offset=len(ov))
+    v, f = np.vstack([ov, iv]), np.vstack([of, i_f[1:, ::-1]])
+    got, repairs = mesh.orient(v, f)
+    assert repairs == [] and np.array_equal(got, f)
+    # Inside out, open and wound both ways: nothing to go by, so no part to simulate.
+    cv, cf = meshes.cylinder(0.03, 0.06)
+    cf = cf[1:, ::-1].copy()
+    cf[10] = cf[10, ::-1]
+    got, repairs = mesh.orient(cv, cf)
+    assert repairs == [] and np.array_equal(got, cf)
+    assert "wound inward (inside out) and can't be turned outward" in mesh.check_mesh(cv, got)
+
+
+def test_boxes_within_are_all_pairs_of_nested_boxes():
+    rng = np.random.default_rng(1)
+    lo = rng.integers(0, 6, size=(300, 3)).astype(float)
+    hi = lo + rng.integers(0, 4, size=(300, 3))
+    lo[:5], hi[:5] = lo[5:10], hi[5:10]  # equal boxes: each inside the other
+    brute = (lo[:, None] >= lo[None]).all(-1) & (hi[:, None] <= hi[None]).all(-1)
+    np.fill_diagonal(brute, False)
+    assert mesh._boxes_within(lo, hi) == np.argwhere(brute).tolist()
+    assert mesh._boxes_within(lo, hi, chunk=7) == np.argwhere(brute).tolist()
+
+
+def test_thousands_of_separate_bodies_are_oriented_each():
+    # 3,000 boxes side by side (no box within another: the nesting test compares no pair),
+    # every third inside out, and one hollow box whose cavity must stay inward.
+    parts, n = [], 0
+    for k in range(3000):
+        v, f = box_at((0.01, 0.01, 0.01), (0.02 * (k % 60), 0.02 * (k // 60), 0), offset=n)
+        parts.append((v, f[:, ::-1] if k % 3 == 0 else f))
+        n += len(v)
+    ov, of = box_at((0.06, 0.04, 0.04), (0, 0, 0.1), offset=n)
+    iv, i_f = box_at((0.02, 0.02, 0.02), (0.01, 0, 0.1), offset=n + 8)
+    parts += [(ov, of), (iv, i_f[:, ::-1])]
+    v = np.vstack([p[0] for p in parts])
+    f = np.vstack([p[1] for p in parts])
+    got, repairs = mesh.orient(v, f)
+    turned = np.repeat(np.arange(3002) % 3 == 0, 12) & (np.arange(12 * 3002) < 12 * 3000)
+    expected = np.where(turned[:, None], f[:, ::-1], f)
+    np.testing.assert_array_equal(got, expected)
+    assert repairs == ["Its faces were wound inward (inside out) in 1000 of its 3002 closed "
+                       "pieces: all 12000 were turned outward"]
+
+
+def test_a_short_ascii_stl_vertex_line_is_named(tmp_path):
+    v, f = BOX
+    path = write_stl_ascii(tmp_path / "ragged.stl", v, f)
+    lines = (tmp_path / "ragged.stl").read_text().split("\n")
+    lines[3] = "      vertex 0.01 0.02"
+    (tmp_path / "ragged.stl").write_text("\n".join(lines))
+    with pytest.raises(mesh.MeshError, match=r"ragged.stl line 4: a vertex needs three "
+                                             r"coordinates$"):
+        mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("header", [b"solid part exported by a CAD tool", b"binary"])
+def test_a_truncated_binary_stl_is_a_size_mismatch_whatever_its_header(tmp_path, header):
+    v, f = BOX
+    path = write_stl_binary(tmp_path / "trunc.stl", v, f, header=header)
+    with open(path, "rb") as fh:
+        data = fh.read()
+    (tmp_path / "trunc.stl").write_bytes(data[:-30])
+    with pytest.raises(mesh.MeshError, match="neither a binary STL \\(size does not match"):
+        mesh.read_mesh(path)

@@ -3,14 +3,15 @@ the memory registers all come through ``read_mesh``.
 
 Formats, as CAD parts and public models arrive:
 
-* Wavefront OBJ: triangles, quads and n-gons (fanned), ``v``, ``v/vt``, ``v//vn`` and
-  ``v/vt/vn`` indices, negative (relative) indices, several objects and groups (one mesh),
-  vertex colours after x y z (ignored), line continuations; texture coordinates, normals,
-  materials, lines and points are ignored. Texture and normal counts need not match the
-  vertex count (a maintained reader, meshio, fails on such files).
-* STL, binary and ASCII (told apart by the binary header's triangle count, not by the word
-  ``solid``, which many binary files also start with).
-* PLY, ASCII and binary (little- and big-endian), with any vertex and face properties.
+* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped),
+  ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn`` indices, negative (relative) indices, several
+  objects and groups (one mesh), vertex colours after x y z (ignored), line continuations;
+  texture coordinates, normals, materials, lines and points are ignored. Texture and normal
+  counts need not match the vertex count (a maintained reader, meshio, fails on such files).
+* STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
+  no text holds, not by the word ``solid``, which many binary files also start with).
+* PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
+  polygon faces as OBJ's.
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -108,29 +109,55 @@ def orient(vertices, faces):
     the shared edges from each piece's first triangle, then a piece whose signed volume has
     the wrong sign is turned over: outward, or inward for a cavity (a piece inside an odd
     number of others). Open pieces and pieces that can't be oriented (a Moebius strip) keep
-    their winding: the orientation of such a surface is not defined."""
+    their winding: the orientation of such a surface is not defined. Except when the mesh as
+    a whole still encloses a negative volume and they are each wound alike: a nearly closed
+    surface (a triangle missing, or doubled) inside out, whose faces are all turned."""
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0:
         return faces, []
     directed, key = _edges(faces)
     label, against, conflict = _orientation_spread(directed, key)
+    # Wound alike from its first triangle on: an open piece may still be inside out.
+    consistent = ~conflict & (np.bincount(label, weights=against) == 0)
     repairable = _closed_pieces(key, label) & ~conflict
     against &= repairable[label]
     spread = np.where(against[:, None], faces[:, ::-1], faces)
     # About the mesh's centre: a closed piece's volume is the same about any point, and a
     # part far from its file's origin would lose it to rounding about that origin.
     centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
-    volume = np.bincount(label, weights=_signed_volumes(centred, spread),
-                         minlength=len(repairable))
+    tetra = _signed_volumes(centred, spread)
+    volume = np.bincount(label, weights=tetra, minlength=len(repairable))
     extent = float(np.ptp(vertices, axis=0).max())
     solid = repairable & (np.abs(volume) > 1e-9 * extent ** 3)  # not flat (as check_mesh)
     cavity = _nesting_depth(vertices, spread, label, solid) % 2 == 1
     turn = solid & ((volume > 0) == cavity)
     flipped = against ^ turn[label]
+    rest = _inside_out_rest(label, np.where(turn[label], -tetra, tetra), solid, consistent,
+                            1e-9 * extent ** 3)
+    flipped ^= rest
     if not flipped.any():
         return faces, []
+    if rest.any():  # the rest, turned as a whole, is told as one more closed piece
+        label, repairable = label.copy(), repairable.copy()
+        repairable[label[rest]] = False
+        label[rest] = label[rest][0]
+        repairable[label[rest][0]] = True
     return np.where(flipped[:, None], faces[:, ::-1], faces), \
         [_orientation_repair(label, flipped, repairable)]
+
+
+def _inside_out_rest(label, tetra, solid, consistent, flat):
+    """Which faces to turn over beside the solid pieces' (whose signed volumes, ``tetra``
+    per face, are already outward): all faces of the other pieces (open, or cut apart at
+    non-manifold edges: a triangle missing or doubled) when the whole mesh still encloses a
+    negative volume and those pieces are each wound alike. Such a nearly closed surface is
+    inside out as a whole; turned, the mesh's volume is positive (the solid pieces' is not
+    negative: a cavity lies inside its shell)."""
+    rest = ~solid[label]
+    total = tetra.sum()
+    if not (rest.any() and total < -flat and consistent[label[rest]].all()):
+        return np.zeros(len(label), dtype=bool)
+    return rest
 
 
 def _orientation_repair(label, flipped, repairable):
@@ -220,18 +247,46 @@ def _nesting_depth(vertices, faces, label, solid, samples=32):
     pieces = np.flatnonzero(solid)
     if len(pieces) < 2:
         return depth
+    # Each piece's triangles, in the mesh's order, without a pass over all faces per piece.
+    order = np.argsort(label, kind="stable")
+    start = np.searchsorted(label[order], np.arange(len(solid) + 1))
+    own = [order[start[p]:start[p + 1]] for p in pieces]
     corners = vertices[faces]
-    lo = np.array([corners[label == p].reshape(-1, 3).min(0) for p in pieces])
-    hi = np.array([corners[label == p].reshape(-1, 3).max(0) for p in pieces])
-    boxed = (lo[:, None] >= lo[None]).all(-1) & (hi[:, None] <= hi[None]).all(-1)
-    np.fill_diagonal(boxed, False)
-    for i, j in zip(*np.nonzero(boxed)):
-        inner = np.unique(faces[label == pieces[i]])
+    lo = np.array([corners[t].reshape(-1, 3).min(0) for t in own])
+    hi = np.array([corners[t].reshape(-1, 3).max(0) for t in own])
+    for i, j in _boxes_within(lo, hi):
+        inner = np.unique(faces[own[i]])
         points = vertices[inner[np.linspace(0, len(inner) - 1, min(samples, len(inner)))
                                 .astype(np.int64)]]
-        winding = _winding_numbers(points, corners[label == pieces[j]])
+        winding = _winding_numbers(points, corners[own[j]])
         depth[pieces[i]] += bool(np.all(np.abs(winding) > 0.5))
     return depth
+
+
+def _boxes_within(lo, hi, chunk=1 << 20):
+    """The pairs (i, j), i != j, of boxes with box i inside box j, in the order of i then j.
+    Not all pairs of boxes are compared: i's lowest corner must lie in j, so along one axis
+    only the boxes whose lowest coordinate lies in j's span are candidates (a run of them,
+    sorted), and the axis that gives the fewest is taken: for many separate parts a small
+    multiple of their number, where all pairs would be their number squared."""
+    runs = []
+    for axis in range(3):
+        by = np.argsort(lo[:, axis], kind="stable")
+        first = np.searchsorted(lo[by, axis], lo[:, axis], side="left")
+        last = np.searchsorted(lo[by, axis], hi[:, axis], side="right")
+        runs.append((int((last - first).sum()), by, first, last))
+    _, by, first, last = min(runs, key=lambda r: r[0])
+    step = max(1, chunk // max(1, int((last - first).max())))  # candidates held at once
+    pairs = []
+    for j0 in range(0, len(lo), step):
+        j = np.arange(j0, min(j0 + step, len(lo)))
+        count = last[j] - first[j]
+        owner = np.repeat(j, count)
+        i = by[np.repeat(first[j] - np.cumsum(count) + count, count) + np.arange(count.sum())]
+        inside = (lo[i] >= lo[owner]).all(1) & (hi[i] <= hi[owner]).all(1) & (i != owner)
+        pairs.append(np.column_stack([i[inside], owner[inside]]))
+    pairs = np.concatenate(pairs)
+    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))].tolist()
 
 
 def _winding_numbers(points, triangles):
@@ -263,7 +318,8 @@ def open_edges(faces):
 
 def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     """The reason a triangle mesh can't be simulated, or None: it must have faces, enclose a
-    volume and be closed up to a few open edges (at most ``max_open`` of them)."""
+    volume with faces turned outward and be closed up to a few open edges (at most
+    ``max_open`` of them)."""
     if len(faces) == 0:
         return "it has no faces"
     extent = np.ptp(vertices, axis=0)
@@ -273,9 +329,15 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     if n_open > max_open * n_edges:
         return ("it is not a closed surface: %d of its %d edges belong to one triangle only "
                 "(holes or unconnected pieces)" % (n_open, n_edges))
-    a, b, c = vertices[faces[:, 0]], vertices[faces[:, 1]], vertices[faces[:, 2]]
-    volume = abs(float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum()) / 6.0)
-    if not volume > 1e-9 * float(extent.max()) ** 3:
+    # About the centre, as orient: an open surface's volume depends on the point.
+    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
+    volume = float(_signed_volumes(centred, faces).sum())
+    flat = 1e-9 * float(extent.max()) ** 3
+    if volume < -flat:
+        # orient turns what it can; what is left inside out would be simulated inside out.
+        return ("its faces are wound inward (inside out) and can't be turned outward: it is "
+                "not closed and its faces are wound inconsistently")
+    if not abs(volume) > flat:
         return "it encloses no volume (a flat surface, or faces that can't be oriented)"
     return None
 
@@ -295,6 +357,99 @@ def write_obj(path, vertices, faces, comment=None):
 
 def _fan(idx):
     return [(idx[0], idx[j], idx[j + 1]) for j in range(1, len(idx) - 1)]
+
+
+def _triangles(vertices, polygons):
+    """The triangles of faces given as lists of vertex indices, in the faces' order: a convex
+    polygon fanned from its first vertex (as always, so that files read before give the same
+    triangles, clean files and caches), a concave one by ear clipping (a fan would cover its
+    notches: an L-shaped cap would close the L)."""
+    if all(len(p) == 3 for p in polygons):
+        return polygons
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    concave = _concave_polygons(vertices, polygons)
+    out = []
+    for n, p in enumerate(polygons):
+        out.extend(_ear_clip(vertices, p) if n in concave else _fan(p))
+    return out
+
+
+def _concave_polygons(vertices, polygons):
+    """The positions of the polygons that turn right somewhere about their normal (Newell's:
+    that of a non-planar polygon's best-fit plane), all polygons of one size at once. Polygons
+    with missing vertices (``read_mesh`` says so) or no normal (collapsed) count as convex."""
+    concave = set()
+    by_size = {}
+    for n, p in enumerate(polygons):
+        if len(p) > 3:
+            by_size.setdefault(len(p), []).append(n)
+    for size, where in by_size.items():
+        idx = np.array([polygons[n] for n in where], dtype=np.int64)
+        ok = (idx >= 0).all(1) & (idx < len(vertices)).all(1)
+        where, idx = np.asarray(where)[ok], idx[ok]
+        if len(idx) == 0:
+            continue
+        points = vertices[idx]
+        points = points - points.mean(1, keepdims=True)  # far from the origin, no rounding
+        edges = np.roll(points, -1, axis=1) - points
+        normal = np.cross(points, np.roll(points, -1, axis=1)).sum(1)
+        turn = np.einsum("pkj,pj->pk", np.cross(np.roll(edges, 1, axis=1), edges), normal)
+        # Relative to the edges and normal: a straight corner (sine 0) is not a reflex one.
+        scale = (np.linalg.norm(np.roll(edges, 1, axis=1), axis=2)
+                 * np.linalg.norm(edges, axis=2) * np.linalg.norm(normal, axis=1)[:, None])
+        reflex = (turn < -1e-9 * scale).any(1) & (np.linalg.norm(normal, axis=1) > 0)
+        concave.update(where[reflex].tolist())
+    return concave
+
+
+def _ear_clip(vertices, idx):
+    """Triangles of a simple polygon (vertex indices ``idx``), concave or not, by ear clipping
+    on its projection onto the plane of its normal. A polygon that has no ear (one that crosses
+    itself) has its rest fanned: its faces are then whatever the file meant."""
+    points = _projected(vertices[np.asarray(idx)])
+    ring, tris, i, misses = list(range(len(idx))), [], 0, 0
+    while len(ring) > 3 and misses < len(ring):
+        k = len(ring)
+        a, b, c = ring[(i - 1) % k], ring[i % k], ring[(i + 1) % k]
+        if _is_ear(points, ring, a, b, c):
+            tris.append((a, b, c))
+            del ring[i % k]
+            misses = 0
+        else:
+            i, misses = i + 1, misses + 1
+    tris.extend(_fan(ring))
+    return [(idx[a], idx[b], idx[c]) for a, b, c in tris]
+
+
+def _projected(points):
+    """2-D coordinates of a polygon's corners in the plane of its (Newell) normal, turning
+    counter-clockwise as the polygon does about that normal."""
+    points = points - points.mean(0)
+    normal = np.cross(points, np.roll(points, -1, axis=0)).sum(0)
+    normal /= np.linalg.norm(normal)
+    u = np.cross(normal, np.eye(3)[np.argmin(np.abs(normal))])
+    u /= np.linalg.norm(u)
+    return np.column_stack([points @ u, points @ np.cross(normal, u)])
+
+
+def _is_ear(points, ring, a, b, c):
+    """Whether the corner b (between a and c) of the polygon ``ring`` turns left and no other
+    corner lies in or on its triangle: then the triangle can be cut off. Corners at the
+    triangle's own places (a polygon that runs to a hole and back) don't count."""
+    pa, pb, pc = points[a], points[b], points[c]
+
+    def side(p, q, r):  # > 0: r is left of p -> q
+        return (q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - \
+            (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])
+
+    size = max(float(np.ptp(points, axis=0).max()), 1e-300)
+    if not side(pa, pb, pc) > 1e-12 * size ** 2:
+        return False
+    others = points[[m for m in ring if m not in (a, b, c)]]
+    others = others[~((others == pa).all(1) | (others == pb).all(1) | (others == pc).all(1))]
+    inside = (side(pa, pb, others) >= 0) & (side(pb, pc, others) >= 0) & \
+        (side(pc, pa, others) >= 0)
+    return not inside.any()
 
 
 # -- OBJ ---------------------------------------------------------------------------------------
@@ -335,8 +490,8 @@ def _read_obj(path):
                     idx.append(i - 1 if i > 0 else len(verts) + i)
                 if len(idx) < 3:
                     raise MeshError("%s line %d: a face needs three vertices" % (path, number))
-                faces.extend(_fan(idx))
-    return verts, faces
+                faces.append(idx)
+    return verts, _triangles(verts, faces)
 
 
 # -- STL ---------------------------------------------------------------------------------------
@@ -351,10 +506,22 @@ def _read_stl(path):
     if n is not None:
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
-    if text.lstrip()[:5].lower() == b"solid":
-        return _stl_ascii(text.decode("utf-8", errors="replace"))
+    # A truncated binary file whose header starts with 'solid' is no ASCII STL either: its
+    # count and coordinates hold bytes that no text holds.
+    if text.lstrip()[:5].lower() == b"solid" and not _binary_content(data):
+        return _stl_ascii(text.decode("utf-8", errors="replace"), path)
     raise MeshError("%s is neither a binary STL (size does not match its triangle count) nor "
                     "an ASCII STL" % path)
+
+
+# Bytes of text: control characters other than white space are not (UTF-8's bytes are).
+_TEXT_BYTES = bytes(range(32, 256)) + b"\t\n\r\f\v"
+
+
+def _binary_content(data):
+    """Whether the bytes after a binary STL's 80-byte header hold a byte that text doesn't
+    (NUL padding at the end aside, which some tools add to text files)."""
+    return len(data[80:].rstrip(b"\0").translate(None, _TEXT_BYTES)) > 0
 
 
 def _stl_binary_count(data):
@@ -373,9 +540,15 @@ def _stl_binary(data, n):
     return tri.reshape(-1, 3), np.arange(3 * n).reshape(-1, 3)
 
 
-def _stl_ascii(text):
-    verts = [[float(x) for x in line.split()[1:4]] for line in text.splitlines()
-             if line.strip().lower().startswith("vertex")]
+def _stl_ascii(text, path="STL"):
+    verts = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        parts = line.split()
+        if parts and parts[0].lower() == "vertex":
+            # As the OBJ reader: a short line would otherwise be numpy's ragged-array error.
+            if len(parts) < 4:
+                raise MeshError("%s line %d: a vertex needs three coordinates" % (path, number))
+            verts.append([float(x) for x in parts[1:4]])
     if len(verts) % 3:
         raise MeshError("an ASCII STL with %d vertices, not three per facet" % len(verts))
     return verts, np.arange(len(verts)).reshape(-1, 3)
@@ -462,8 +635,8 @@ def _ply_ascii(tokens, elements):
             if name == "vertex":
                 verts.append([row[i] for i in _ply_vertex_columns(props)])
             elif name == "face":
-                faces.extend(_fan(_ply_face_list(row, props)))
-    return verts, faces
+                faces.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces)
 
 
 def _ply_face_list(row, props):
@@ -498,5 +671,5 @@ def _ply_binary(body, elements, endian):
                     row.append(float(np.frombuffer(body, t, 1, pos)[0]))
                     pos += t.itemsize
             if name == "face":
-                faces.extend(_fan(_ply_face_list(row, props)))
-    return verts, faces
+                faces.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces)
