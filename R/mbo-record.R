@@ -115,6 +115,9 @@ record_run_status <- function(ctx, status, error = NA_character_) {
 #' every `getOption("dcf.heartbeat_every", 10)` seconds, and does nothing outside a run or
 #' for a run with no memory.
 #'
+#' A heartbeat that can't reach the memory (a server restarting) is skipped: the evaluation
+#' goes on, and the run holds its result until the memory is back (see [dcf_memory()]).
+#'
 #' @returns `TRUE` when a heartbeat was written, `FALSE` otherwise, invisibly. When another
 #'   process has taken the run over (with `force = TRUE`), an error of class
 #'   `dcf_error_run_busy`, which stops the run without changing its status.
@@ -134,9 +137,15 @@ dcf_heartbeat <- function() {
   every <- getOption("dcf.heartbeat_every", 10)
   if (is.null(active) || now_seconds() - active$last < every) return(invisible(FALSE))
   active$last <- now_seconds()
-  memory_run_heartbeat(active$memory, active$run_id)
-  run_beat_hooks(force = TRUE)
-  invisible(TRUE)
+  # Best effort: a memory out of reach must not fail the evaluation under way (the loop's
+  # next write holds it until the memory is back). Losing the run (dcf_error_run_busy)
+  # still stops the objective.
+  beat <- tryCatch({
+    memory_run_heartbeat(active$memory, active$run_id)
+    run_beat_hooks(force = TRUE)
+    TRUE
+  }, dcf_error_memory_connect = function(e) FALSE)
+  invisible(beat)
 }
 
 # The run this process is evaluating, for dcf_heartbeat(), until `frame` ends.

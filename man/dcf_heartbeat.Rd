@@ -20,6 +20,10 @@ calls \code{dcf_heartbeat()} every few seconds or minutes; the call is cheap, wr
 every \code{getOption("dcf.heartbeat_every", 10)} seconds, and does nothing outside a run or
 for a run with no memory.
 }
+\details{
+A heartbeat that can't reach the memory (a server restarting) is skipped: the evaluation
+goes on, and the run holds its result until the memory is back (see \code{\link[=dcf_memory]{dcf_memory()}}).
+}
 \examples{
 slow <- function(x) {
   for (step in 1:3) {

@@ -117,6 +117,27 @@ postgres_backend <- function() {
   list(name = "postgresql", kind = "postgres", shared = TRUE)
 }
 
+# A PostgreSQL server out of reach for `memory`, as seen from this process: its database
+# takes no new connection (`admin`'s existing one goes on) and `memory`'s connection is
+# cut. `cut()` starts the outage, `restore()` ends it (also when `env` ends).
+local_postgres_outage <- function(memory, admin, env = parent.frame()) {
+  database <- DBI::dbQuoteIdentifier(
+    admin$con, DBI::dbGetQuery(admin$con, "SELECT current_database() AS d")$d
+  )
+  limit <- function(n) {
+    DBI::dbExecute(admin$con, paste("ALTER DATABASE", database, "CONNECTION LIMIT", n))
+  }
+  withr::defer(limit(-1), envir = env)
+  list(
+    cut = function() {
+      limit(0)
+      pid <- DBI::dbGetQuery(memory$con, "SELECT pg_backend_pid() AS pid")$pid
+      DBI::dbGetQuery(admin$con, "SELECT pg_terminate_backend($1)", params = list(pid))
+    },
+    restore = function() limit(-1)
+  )
+}
+
 # Worker processes (callr::r_bg) get only their arguments: they load dcf the way the tests
 # did and open the memory from its URL.
 
