@@ -13,7 +13,8 @@
 #' 30000)` milliseconds for another process's write, so a few local processes can write at
 #' once; use PostgreSQL for more. A PostgreSQL URL may leave out the password, which libpq then
 #' takes from `PGPASSWORD` or `~/.pgpass`; extra `?key=value` pairs are passed to libpq
-#' (for instance `sslmode=require` or `options=-csearch_path%3Ddcf`).
+#' (for instance `sslmode=require` or `options=-csearch_path%3Ddcf`). Every part of a URL
+#' is percent-decoded: a `%` in a path or password is written `%25`.
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
@@ -85,7 +86,7 @@ memory_parse_url <- function(url, call = rlang::caller_env()) {
     return(list(dialect = "sqlite", path = ":memory:", url = url))
   }
   if (startsWith(url, "sqlite://")) {
-    path <- utils::URLdecode(substring(url, nchar("sqlite://") + 1L))
+    path <- memory_url_decode(substring(url, nchar("sqlite://") + 1L), url, "path", call)
     if (!grepl("^(/|~|[A-Za-z]:[/\\\\])", path)) {
       dcf_abort(c("A SQLite memory URL must hold an absolute path.",
                   x = "{.val {url}} does not.",
@@ -94,7 +95,7 @@ memory_parse_url <- function(url, call = rlang::caller_env()) {
                 class = "memory_url", call = call)
     }
     path <- normalizePath(path, mustWork = FALSE)
-    return(list(dialect = "sqlite", path = path, url = paste0("sqlite://", path)))
+    return(list(dialect = "sqlite", path = path, url = memory_sqlite_url(path)))
   }
   if (grepl("^postgres(ql)?://", url)) {
     return(memory_parse_postgres_url(url, call = call))
@@ -130,12 +131,13 @@ memory_parse_postgres_url <- function(url, call = rlang::caller_env()) {
     dcf_abort("The port of a PostgreSQL memory URL must be a number, not {.val {port}}.",
               class = "memory_url", call = call)
   }
+  decode <- function(x, part) memory_url_decode(x, url, part, call)
   args <- list(
-    dbname = utils::URLdecode(m[[6]]),
-    host = gsub("^\\[|\\]$", "", utils::URLdecode(m[[4]])),
+    dbname = decode(m[[6]], "database"),
+    host = gsub("^\\[|\\]$", "", decode(m[[4]], "host")),
     port = port,
-    user = utils::URLdecode(m[[2]]),
-    password = utils::URLdecode(m[[3]])
+    user = decode(m[[2]], "user"),
+    password = decode(m[[3]], "password")
   )
   args <- c(args[nzchar(args)], memory_parse_query(m[[7]], url, call))
   if (is.null(args$connect_timeout)) args$connect_timeout <- "10"
@@ -149,8 +151,54 @@ memory_parse_query <- function(query, url, call) {
     dcf_abort("The parameters of {.val {memory_redact_url(url)}} must be {.code key=value} pairs.",
               class = "memory_url", call = call)
   }
-  stats::setNames(lapply(pairs, function(p) utils::URLdecode(p[[2]])),
-                  vapply(pairs, function(p) utils::URLdecode(p[[1]]), character(1)))
+  decode <- function(x) memory_url_decode(x, url, "parameters", call)
+  stats::setNames(lapply(pairs, function(p) decode(p[[2]])),
+                  vapply(pairs, function(p) decode(p[[1]]), character(1)))
+}
+
+# Percent-decodes one part of a memory URL. A "%" not followed by two hex digits, or an
+# encoded NUL, is a malformed URL (utils::URLdecode() would fail unclassed, its message
+# showing the text, a password included): the error names the part, never its text.
+memory_url_decode <- function(x, url, part, call) {
+  if (grepl("%(?![0-9A-Fa-f]{2})|%00", x, perl = TRUE)) {
+    dcf_abort(c("The {part} of memory URL {.val {memory_redact_url(url)}} is malformed.",
+                i = paste("In a URL, {.code %} starts an escape of two hex digits",
+                          "(write {.code %25} for {.code %} itself), and can't encode a NUL.")),
+              class = "memory_url", call = call)
+  }
+  utils::URLdecode(x)
+}
+
+# Percent-encodes every byte but the unreserved ones (RFC 3986), so that memory_url_decode()
+# gives `x` back whatever it holds ("@", ":", "/", "%", spaces).
+memory_url_encode <- function(x) {
+  bytes <- charToRaw(enc2utf8(x))
+  code <- as.integer(bytes)
+  plain <- (code >= 48L & code <= 57L) | (code >= 65L & code <= 90L) |
+    (code >= 97L & code <= 122L) | code %in% c(45L, 46L, 95L, 126L)
+  out <- sprintf("%%%02X", code)
+  out[plain] <- vapply(bytes[plain], rawToChar, "")
+  paste(out, collapse = "")
+}
+
+# The URL of a SQLite file: only "%" needs an escape (the path runs to the URL's end).
+memory_sqlite_url <- function(path) paste0("sqlite://", gsub("%", "%25", path, fixed = TRUE))
+
+# The URL that opens the PostgreSQL database of connection arguments `args` again, each
+# part encoded, whatever its characters.
+memory_postgres_url <- function(args) {
+  enc <- function(x) if (is.null(x)) "" else memory_url_encode(x)
+  password <- if (!is.null(args$password)) paste0(":", enc(args$password))
+  user <- if (!is.null(args$user) || !is.null(password)) paste0(enc(args$user), password, "@")
+  host <- args$host %||% ""
+  host <- if (grepl(":", host, fixed = TRUE)) paste0("[", host, "]") else enc(host)
+  port <- if (!is.null(args$port)) paste0(":", args$port)
+  extra <- args[setdiff(names(args), c("dbname", "host", "port", "user", "password"))]
+  query <- if (length(extra)) {
+    paste0("?", paste0(vapply(names(extra), enc, ""), "=", vapply(extra, enc, ""),
+                       collapse = "&"))
+  }
+  paste0("postgresql://", user, host, port, "/", enc(args$dbname), query)
 }
 
 # A connection the caller opened: dcf uses it and leaves it open.
@@ -161,7 +209,7 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
   dialect <- memory_dialect_of_connection(con)
   if (identical(dialect, "sqlite")) {
     path <- con@dbname
-    url <- if (path %in% c("", ":memory:")) NULL else paste0("sqlite://", path)
+    url <- if (path %in% c("", ":memory:")) NULL else memory_sqlite_url(path)
     return(list(dialect = "sqlite", con = con, url = url, path = path))
   }
   if (identical(dialect, "postgres")) {
@@ -291,9 +339,13 @@ check_memory <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
 
 # The URL a parallel worker opens to reach the same memory, with its password; NULL when
 # it can't (an in-memory SQLite database, or a PostgreSQL connection the caller opened).
+# Rebuilt from what was opened, each part encoded, so dcf_memory(memory_url(m)) opens the
+# same database whatever characters its path, user or password hold.
 memory_url <- function(memory) {
   if (identical(memory$path, ":memory:") || identical(memory$path, "")) return(NULL)
-  memory$url
+  if (is.null(memory$url)) return(NULL)
+  if (identical(memory$dialect, "postgres")) return(memory_postgres_url(memory$args))
+  memory_sqlite_url(memory$path)
 }
 
 # Any "scheme://user:password@": the password runs to the last "@", whatever it holds.

@@ -33,7 +33,8 @@ robots or workers. Opening a memory creates or upgrades its schema.
 SQLite memories use write-ahead logging and wait up to \code{getOption("dcf.memory.busy_timeout", 30000)} milliseconds for another process's write, so a few local processes can write at
 once; use PostgreSQL for more. A PostgreSQL URL may leave out the password, which libpq then
 takes from \code{PGPASSWORD} or \verb{~/.pgpass}; extra \code{?key=value} pairs are passed to libpq
-(for instance \code{sslmode=require} or \verb{options=-csearch_path\%3Ddcf}).
+(for instance \code{sslmode=require} or \verb{options=-csearch_path\%3Ddcf}). Every part of a URL
+is percent-decoded: a \verb{\%} in a path or password is written \verb{\%25}.
 
 A lost connection (a server restarted, a network down) is reopened at once, with
 \code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends

@@ -81,7 +81,7 @@ test_that("the PostgreSQL memory of DCF_TEST_POSTGRES_URL opens, and hides its p
   url <- local_memory_url(backend)
   memory <- local_memory(url)
   expect_identical(memory$dialect, "postgres")
-  expect_identical(memory_url(memory), url)
+  expect_identical(memory_parse_url(memory_url(memory))$args, memory_parse_url(url)$args)
   password <- memory_parse_url(url)$args$password
   skip_if(is.null(password), "the test URL has no password")
   expect_no_match(format(memory), password, fixed = TRUE)
@@ -237,4 +237,43 @@ test_that("a SQLite memory opens while another process opens and closes it", {
   expect_equal(opened, 12L)
   expect_equal(nrow(dcf_runs(held)), 12L)
   expect_gt(worker$get_result(), 0L)
+})
+
+test_that("a malformed percent-encoding is a dcf_error_memory_url that hides the password", {
+  for (url in c("postgresql://dcf:pa%zzss@127.0.0.1:1/db", "postgresql://dcf:pa%00ss@h/db",
+                "postgresql://dcf@h/db?password=pa%zzss", "sqlite:///tmp/b%zz.sqlite")) {
+    err <- expect_error(dcf_memory(url), "malformed", class = "dcf_error_memory_url")
+    expect_no_match(conditionMessage(err), "pa%|zzss")
+    expect_message(status <- suppressWarnings(dcf_cli(c("reduce-bounds", "--task", "t",
+                                                        "--memory", url))),
+                   "^dcf: error: (?!.*zzss)", perl = TRUE)
+    expect_identical(status, 2L)
+  }
+})
+
+test_that("memory_url() reopens the same SQLite file, whatever its name holds", {
+  dir <- withr::local_tempdir()
+  memory <- local_memory(paste0("sqlite://", dir, "/a%2541 b.sqlite"))
+  expect_identical(basename(memory$path), "a%41 b.sqlite")
+  again <- local_memory(memory_url(memory))
+  expect_identical(again$path, memory$path)
+  expect_identical(local_memory(memory_url(again))$path, memory$path)
+})
+
+test_that("memory_url() encodes a PostgreSQL user, password and parameters to reopen them", {
+  for (password in c("t/op@:secret", "p%41ss", "a b&c=d?#", "\u043f\u0430\u0440")) {
+    args <- list(dbname = "lab db", host = "::1", port = "5432", user = "robot@cell",
+                 password = password, options = "-csearch_path=dcf", connect_timeout = "3")
+    memory <- structure(list2env(list(dialect = "postgres", url = "given", args = args)),
+                        class = "dcf_memory")
+    expect_identical(memory_parse_url(memory_url(memory))$args, args)
+  }
+})
+
+test_that("a PostgreSQL memory opened again from memory_url() is the same database", {
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  run <- memory_run_start(memory, test_run_info())
+  again <- local_memory(memory_url(memory))
+  expect_identical(dcf_runs(again)$run_id, run)
 })
