@@ -61,9 +61,11 @@ record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.mem
     }
     left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
     if (left <= 0) {
-      dcf_abort(c("Evaluation {ev$iteration} of run {run_id} could not be recorded: the memory was out of reach for {hold} s.",
+      locked <- inherits(lost, "dcf_error_memory_locked")
+      why <- if (locked) "locked" else "out of reach"
+      dcf_abort(c("Evaluation {ev$iteration} of run {run_id} could not be recorded: the memory was {why} for {hold} s.",
                   i = "Raise {.code options(dcf.memory.hold)} to wait longer; {.fn dcf_resume} evaluates it again."),
-                class = "memory_connect", parent = lost)
+                class = if (locked) "memory_locked" else "memory_connect", parent = lost)
     }
     if (!held) {
       dcf_inform("The memory can't be reached: evaluation {ev$iteration} of run {run_id} is held, and written once it can (for up to {hold} s).")

@@ -18,8 +18,9 @@
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
-#' while the memory stays out of reach is held by the run, which writes it once the memory
-#' is back, for up to `getOption("dcf.memory.hold", 300)` seconds, and only then stops (the
+#' while the memory stays out of reach (or a SQLite memory stays locked by another process's
+#' write past the busy timeout, `dcf_error_memory_locked`) is held by the run, which writes
+#' it once the memory is back, for up to `getOption("dcf.memory.hold", 300)` seconds, and only then stops (the
 #' run can be continued with [dcf_resume()]).
 #'
 #' @param url Where the memory is:

@@ -70,14 +70,19 @@ memory_alive <- function(memory) {
     tryCatch(is.data.frame(DBI::dbGetQuery(memory$con, "SELECT 1")), error = function(e) FALSE)
 }
 
+# A lock held past the busy timeout is no failed query but a memory out of reach for a
+# while: its own class, under dcf_error_memory_connect, so that a run holds its evaluation
+# until the lock is free, as it does through a server's outage.
 memory_abort_query <- function(e, call) {
-  msg <- conditionMessage(e)
-  hint <- if (grepl("locked|busy", msg, ignore.case = TRUE)) {
-    c(i = paste("Another process held the memory's write lock for longer than the busy",
-                "timeout; PostgreSQL suits many writers better than SQLite."))
+  if (grepl("database is locked|database table is locked|SQLITE_BUSY", conditionMessage(e),
+            ignore.case = TRUE)) {
+    dcf_abort(c("The memory is locked: another process held its write lock for longer than the busy timeout.",
+                i = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
+                          "many writers better than SQLite.")),
+              class = "memory_locked", parent = e, call = call)
   }
-  dcf_abort(c("The memory couldn't carry out a query.", hint), class = "memory_query",
-            parent = e, call = call)
+  dcf_abort("The memory couldn't carry out a query.", class = "memory_query", parent = e,
+            call = call)
 }
 
 # Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries.

@@ -18,6 +18,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_pybullet", "dcf_error_run_busy", "dcf_error_objective_mismatch",
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
+    "dcf_error_memory_locked",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind"
@@ -28,6 +29,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
+    "dcf_error_memory_connect",
     NA, rep("dcf_warning", 8)
   ),
   raised = c(
@@ -63,6 +65,8 @@ dcf_condition_table <- data.frame(
     "The dashboard can't start (shiny is missing).",
     paste("A command that reads an existing memory (`dcf tell`, `dcf status`) is given a SQLite",
           "file that does not exist or is empty."),
+    paste("Another process held the SQLite memory's write lock past the busy timeout: like a",
+          "memory out of reach, a run holds its evaluation until the lock is free."),
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",

@@ -38,8 +38,9 @@ is percent-decoded: a \verb{\%} in a path or password is written \verb{\%25}.
 
 A lost connection (a server restarted, a network down) is reopened at once, with
 \code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends
-while the memory stays out of reach is held by the run, which writes it once the memory
-is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds, and only then stops (the
+while the memory stays out of reach (or a SQLite memory stays locked by another process's
+write past the busy timeout, \code{dcf_error_memory_locked}) is held by the run, which writes
+it once the memory is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds, and only then stops (the
 run can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
 }
 \examples{

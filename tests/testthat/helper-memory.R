@@ -138,6 +138,25 @@ local_postgres_outage <- function(memory, admin, env = parent.frame()) {
   )
 }
 
+# Another process holds the write lock of the SQLite file at `path` for `seconds`: returns
+# once it holds it. The process is killed when `env` ends.
+local_sqlite_lock <- function(path, seconds, env = parent.frame()) {
+  ready <- withr::local_tempfile(.local_envir = env)
+  locker <- callr::r_bg(function(path, seconds, ready) {
+    con <- DBI::dbConnect(RSQLite::SQLite(), path)
+    DBI::dbExecute(con, "BEGIN IMMEDIATE")
+    writeLines("locked", ready)
+    Sys.sleep(seconds)
+    DBI::dbExecute(con, "ROLLBACK")
+    DBI::dbDisconnect(con)
+  }, list(path = path, seconds = seconds, ready = ready))
+  withr::defer(if (locker$is_alive()) locker$kill(), envir = env)
+  deadline <- Sys.time() + 30
+  while (!file.exists(ready) && locker$is_alive() && Sys.time() < deadline) Sys.sleep(0.05)
+  if (!file.exists(ready)) stop("The locking process did not start: ", locker$read_all_error())
+  locker
+}
+
 # Worker processes (callr::r_bg) get only their arguments: they load dcf the way the tests
 # did and open the memory from its URL.
 

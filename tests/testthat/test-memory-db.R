@@ -1,0 +1,46 @@
+test_that("a write lock held past the busy timeout is dcf_error_memory_locked, held by a run", {
+  withr::local_options(dcf.memory.busy_timeout = 200L)
+  path <- file.path(withr::local_tempdir(), "memory.sqlite")
+  memory <- local_memory(paste0("sqlite://", path))
+  run <- memory_run_start(memory, test_run_info())
+  locker <- local_sqlite_lock(path, 3)
+  err <- expect_error(memory_record_evaluation(memory, run, test_evaluation(1)),
+                      class = "dcf_error_memory_locked")
+  expect_s3_class(err, "dcf_error_memory_connect")
+  expect_match(conditionMessage(err), "busy timeout")
+  # The loop's write holds the evaluation until the lock is free, then writes it once.
+  expect_message(expect_message(record_held_evaluation(memory, run, test_evaluation(1)),
+                                "is held"), "memory is back")
+  expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
+})
+
+test_that("a lock that outlasts the hold stops the run clearly, and it can be resumed", {
+  withr::local_options(dcf.memory.busy_timeout = 100L, dcf.memory.hold = 1, dcf.verbose = FALSE)
+  path <- file.path(withr::local_tempdir(), "memory.sqlite")
+  url <- paste0("sqlite://", path)
+  memory <- local_memory(url)
+  other <- local_memory(url)
+  locker <- DBI::dbConnect(RSQLite::SQLite(), path)
+  withr::defer(DBI::dbDisconnect(locker))
+  n <- 0
+  f <- function(x) {
+    n <<- n + 1
+    if (n == 3) DBI::dbExecute(locker, "BEGIN IMMEDIATE")
+    sum(x)
+  }
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  err <- expect_warning(
+    expect_error(dcf_optimize(f, space = space, task = "locked", budget = budget, seed = 1,
+                              memory = memory),
+                 "memory was locked for 1 s", class = "dcf_error_memory_locked"),
+    class = "dcf_warning_memory"
+  )
+  DBI::dbExecute(locker, "ROLLBACK")
+  expect_identical(dcf_iterations(other)$iteration, 1:2)
+  run <- dcf_runs(other)$run_id
+  expect_true(run %in% memory_runs_resumable(other, stale_after = 0)$run_id)
+  resumed <- dcf_resume(run, function(x) sum(x), memory = other, stale_after = 0)
+  expect_identical(dcf_iterations(other)$iteration, 1:6)
+  expect_identical(dcf_runs(other)$status, "finished")
+})
