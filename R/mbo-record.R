@@ -41,34 +41,48 @@ record_evaluation <- function(ctx, ev) {
 }
 
 # An evaluation is what the robot's time bought: when the memory can't be reached (a server
-# restarting, a network down for longer than a reconnection's few seconds), it is held and
-# its write retried for `getOption("dcf.memory.hold", 300)` seconds before the run stops.
-# A write whose commit got through before the connection broke is not written twice.
+# restarting, a network down for longer than a reconnection's few seconds, a SQLite lock held
+# past the busy timeout), it is held and its write retried for
+# `getOption("dcf.memory.hold", 300)` seconds before the run stops. A write whose commit got
+# through before the connection broke is not written twice.
 record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.memory.hold", 300)) {
+  with_memory_hold(
+    function() memory_record_evaluation(memory, run_id, ev),
+    done = function() {
+      memory_do(memory, function() memory_evaluation_exists(memory, run_id, ev$iteration))
+    },
+    what = sprintf("evaluation %d of run %d", ev$iteration, run_id),
+    then = "{.fn dcf_resume} evaluates it again.", hold = hold
+  )
+  invisible(run_id)
+}
+
+# Runs `write()` until it gets through, holding it while the memory is out of reach or locked
+# (dcf_error_memory_connect), for `hold` seconds; then stops with that class. Before each
+# retry, `done()` tells whether a write whose commit got through is already in the memory.
+with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memory.hold", 300)) {
   deadline <- Sys.time() + hold
   wait <- 1
   held <- FALSE
   repeat {
     lost <- tryCatch({
-      if (!held || !memory_do(memory, function() memory_evaluation_exists(memory, run_id, ev$iteration))) {
-        memory_record_evaluation(memory, run_id, ev)
-      }
+      if (!held || !done()) write()
       NULL
     }, dcf_error_memory_connect = function(e) e)
     if (is.null(lost)) {
-      if (held) dcf_inform("The memory is back: evaluation {ev$iteration} of run {run_id} is recorded.")
-      return(invisible(run_id))
+      if (held) dcf_inform("The memory is back: {what} is recorded.")
+      return(invisible(TRUE))
     }
     left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
     if (left <= 0) {
       locked <- inherits(lost, "dcf_error_memory_locked")
       why <- if (locked) "locked" else "out of reach"
-      dcf_abort(c("Evaluation {ev$iteration} of run {run_id} could not be recorded: the memory was {why} for {hold} s.",
-                  i = "Raise {.code options(dcf.memory.hold)} to wait longer; {.fn dcf_resume} evaluates it again."),
+      dcf_abort(c("Couldn't record {what}: the memory was {why} for {hold} s.",
+                  i = paste("Raise {.code options(dcf.memory.hold)} to wait longer;", then)),
                 class = if (locked) "memory_locked" else "memory_connect", parent = lost)
     }
     if (!held) {
-      dcf_inform("The memory can't be reached: evaluation {ev$iteration} of run {run_id} is held, and written once it can (for up to {hold} s).")
+      dcf_inform("The memory can't be reached: {what} is held, and written once it can (for up to {hold} s).")
       held <- TRUE
     }
     Sys.sleep(min(wait, left))
@@ -76,12 +90,22 @@ record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.mem
   }
 }
 
+# The run's end is held through an outage as its evaluations are: the run is all done.
 record_run_finish <- function(ctx, result) {
-  if (!is.null(ctx$memory)) {
-    memory_run_finish(ctx$memory, ctx$run_id,
-                      c(result[c("unit", "real", "predicted", "final_mean")],
-                        list(notes = ctx$plan$notes)))
-  }
+  if (is.null(ctx$memory)) return(invisible(result))
+  memory <- ctx$memory
+  run_id <- ctx$run_id
+  with_memory_hold(
+    function() {
+      memory_run_finish(memory, run_id, c(result[c("unit", "real", "predicted", "final_mean")],
+                                          list(notes = ctx$plan$notes)))
+    },
+    done = function() {
+      memory_do(memory, function() identical(memory_run_status_of(memory, run_id), "finished"))
+    },
+    what = sprintf("the end of run %d", run_id),
+    then = "{.fn dcf_resume} finishes it."
+  )
   invisible(result)
 }
 

@@ -27,3 +27,22 @@ test_that("a heartbeat that can't reach the memory leaves the evaluation good", 
   expect_true(all(is.na(ev$error)))
   expect_identical(dcf_runs(admin)$status, "finished")
 })
+
+test_that("the end of a run is held while the memory is locked, and written once it is free", {
+  withr::local_options(dcf.memory.busy_timeout = 200L)
+  path <- file.path(withr::local_tempdir(), "memory.sqlite")
+  memory <- local_memory(paste0("sqlite://", path))
+  run <- memory_run_start(memory, test_run_info())
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  best <- test_evaluation(2)
+  ctx <- list(memory = memory, run_id = run, plan = list(notes = "noted"))
+  locker <- local_sqlite_lock(path, 3)
+  expect_message(expect_message(
+    record_run_finish(ctx, list(unit = best$unit, real = best$real, predicted = 1,
+                                final_mean = 2)),
+    "the end of run 1 is held"), "memory is back")
+  info <- memory_run_info(memory, run)
+  expect_identical(info$status, "finished")
+  expect_identical(info$result$final_mean, 2)
+  expect_identical(info$notes, "noted")
+})
