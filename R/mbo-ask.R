@@ -19,7 +19,8 @@
 #' random state derives from the run's seed and the iteration.
 #'
 #' Asking for a task whose ask/tell run is open continues that run; asking again before
-#' telling returns the same pending point. Arguments given explicitly must then agree with
+#' telling returns the same pending point; an ask that crosses another process's tell
+#' plans again from the evaluations as they are then. Arguments given explicitly must then agree with
 #' the open run (else an error of class `dcf_error_argument`). When the run's budget is
 #' spent, the last tell finishes it (status `finished`, the final point stored in the
 #' procedural memory) and the next ask starts a new run.
@@ -82,13 +83,13 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
 
   local_infill_optimizer()
   local_quiet_mlr()
-  proposal <- ask_open_run(memory, task, given)
+  proposal <- ask_open_run_fresh(memory, task, given)
   if (!is.null(proposal)) return(proposal)
   # Of several processes asking at once for a task without an open run, one starts it: the
   # others wait for that start and then continue the run it opened.
   start <- ask_claim_start(memory, task)
   on.exit(memory_claim_release(memory, start$key, start$token), add = TRUE)
-  proposal <- ask_open_run(memory, task, given)
+  proposal <- ask_open_run_fresh(memory, task, given)
   if (!is.null(proposal)) return(proposal)
   check_budget(budget, space)
   seed <- seed %||% draw_seed()
@@ -114,6 +115,18 @@ ask_open_run <- function(memory, task, given, call = rlang::caller_env()) {
   # finished the run: finish it, so that the next one starts.
   if (is.null(proposal)) asktell_finish(ctx)
   proposal
+}
+
+# Another process may tell the pending point after this one read the run's records: the point
+# planned from them is then told already (dcf_error_proposal_told). Planning again from fresh
+# records gives the next point; after `tries` such races, the error.
+ask_open_run_fresh <- function(memory, task, given, tries = 5L, call = rlang::caller_env()) {
+  for (k in seq_len(tries)) {
+    out <- tryCatch(list(value = ask_open_run(memory, task, given, call = call)),
+                    dcf_error_proposal_told = function(e) list(error = e))
+    if (is.null(out$error)) return(out$value)
+  }
+  stop(out$error)
 }
 
 # The claim (see memory-claims.R) on starting the task's next ask/tell run, waited for while

@@ -104,7 +104,8 @@ scores it proposes the same points, in one process or across restarts. Each step
 random state derives from the run's seed and the iteration.
 
 Asking for a task whose ask/tell run is open continues that run; asking again before
-telling returns the same pending point. Arguments given explicitly must then agree with
+telling returns the same pending point; an ask that crosses another process's tell
+plans again from the evaluations as they are then. Arguments given explicitly must then agree with
 the open run (else an error of class \code{dcf_error_argument}). When the run's budget is
 spent, the last tell finishes it (status \code{finished}, the final point stored in the
 procedural memory) and the next ask starts a new run.

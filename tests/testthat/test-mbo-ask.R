@@ -283,3 +283,23 @@ test_that("a tell or an abandon without its score or reason, or with bad details
   expect_identical(status$evaluations, 1L)
   expect_identical(memory_run_evaluations(memory, p$run_id)$details[[1]]$objective, list(f = "<closure>"))
 })
+
+test_that("an ask that planned from records read before another process's tell asks again", {
+  memory <- local_memory()
+  first <- dcf_ask("race", space = ask_space(), budget = ask_budget(), seed = 6, memory = memory)
+  # Another process tells the pending point just after this ask read the run's records.
+  raced <- FALSE
+  tell_once <- function() {
+    if (raced) return()
+    raced <<- TRUE
+    dcf_tell(first, score = ask_cell(first$parameters), memory = memory)
+  }
+  ns <- asNamespace("dcf")
+  suppressMessages(trace("asktell_context", exit = bquote(.(tell_once)()), where = ns,
+                         print = FALSE))
+  withr::defer(suppressMessages(untrace("asktell_context", where = ns)))
+  second <- dcf_ask("race", memory = memory)
+  expect_true(raced)
+  expect_identical(second$iteration, 2L)
+  expect_identical(dcf_status(second$run_id, memory)$pending$iteration, 2L)
+})
