@@ -78,9 +78,12 @@ dcf_runs <- function(memory, task = NULL) {
 dcf_iterations <- function(memory, run_id = NULL, task = NULL) {
   check_memory(memory)
   check_string(task, allow_null = TRUE)
+  # Run ids are integers: a larger number would become NA (with a warning) and match nothing.
   if (!is.null(run_id) && !(is.numeric(run_id) && length(run_id) > 0L &&
-                              all(!is.na(run_id) & run_id == round(run_id)))) {
-    dcf_abort("{.arg run_id} must be `NULL` or whole numbers, not {.obj_type_friendly {run_id}}.",
+                              all(!is.na(run_id) & run_id == round(run_id)) &&
+                              all(abs(run_id) <= .Machine$integer.max))) {
+    dcf_abort(paste("{.arg run_id} must be `NULL` or whole numbers of at most",
+                    "{(.Machine$integer.max)}, not {what_was(run_id)}."),
               class = "argument")
   }
   runs <- if (is.null(run_id)) NULL else unique(as.integer(run_id))
@@ -96,7 +99,7 @@ dcf_iterations <- function(memory, run_id = NULL, task = NULL) {
 # A task's run ids. Readers filter evaluations by this explicit list rather than by a join
 # on runs: PostgreSQL then uses the run_id index even before its statistics catch up with a
 # bulk import (the join was planned as a sequential scan, 100 times slower at 10^5 rows).
-# Inside memory_do(). (SQLite takes up to 32766 parameters: tasks have far fewer runs.)
+# Inside memory_do().
 memory_task_runs <- function(memory, task_id) {
   as.integer(db_get(memory, "SELECT run_id FROM runs WHERE task_id = $1 ORDER BY run_id",
                     list(task_id))$run_id)
@@ -113,10 +116,33 @@ sql_in <- function(column, n, offset = 0L) {
 # those of `runs`, take `where_params`). Evaluations are
 # read alone and their runs' tasks apart: joined in one query, PostgreSQL without fresh
 # statistics planned sequential scans of runs and tasks (90 ms instead of 1 at 10^6 rows).
+# Many runs in run order (dcf_iterations() of a long list) are read in chunks.
 memory_iterations_query <- function(memory, runs = NULL, where = character(),
                                     order = "run_id, iteration", limit = NULL,
                                     details = FALSE, space = NULL, where_params = list(),
                                     call = rlang::caller_env()) {
+  chunked <- is.null(limit) && length(where_params) == 0L && startsWith(order, "run_id")
+  if (chunked && !is.null(runs)) runs <- sort(runs)
+  fetch <- function(ids) {
+    memory_evaluation_rows(memory, ids, where, order, limit, details, where_params, call)
+  }
+  rows <- if (chunked) db_get_chunked(runs, fetch) else fetch(runs)
+  tasks <- db_get_chunked(runs, function(ids) {
+    task_sql <- paste(
+      "SELECT r.run_id, t.name AS task, t.space FROM runs r JOIN tasks t ON t.task_id = r.task_id",
+      if (!is.null(ids)) paste("WHERE", sql_in("r.run_id", length(ids))) else ""
+    )
+    memory_do(memory, call = call, function() db_get(memory, task_sql, as.list(ids)))
+  })
+  m <- match(rows$run_id, tasks$run_id)
+  rows$task <- tasks$task[m]
+  rows$space <- tasks$space[m]
+  memory_iterations_frame(rows, details = details, space = space)
+}
+
+# The evaluation rows of memory_iterations_query(), in one query.
+memory_evaluation_rows <- function(memory, runs, where, order, limit, details, where_params,
+                                   call) {
   # `where` numbers its own placeholders after those of `runs`.
   params <- c(as.list(runs), where_params)
   if (!is.null(runs)) where <- c(sql_in("run_id", length(runs)), where)
@@ -130,16 +156,18 @@ memory_iterations_query <- function(memory, runs = NULL, where = character(),
     sql <- paste0(sql, " LIMIT $", length(params) + 1L)
     params <- c(params, list(as.integer(limit)))
   }
-  task_sql <- paste(
-    "SELECT r.run_id, t.name AS task, t.space FROM runs r JOIN tasks t ON t.task_id = r.task_id",
-    if (!is.null(runs)) paste("WHERE", sql_in("r.run_id", length(runs))) else ""
-  )
-  rows <- memory_do(memory, call = call, function() db_get(memory, sql, params))
-  tasks <- memory_do(memory, call = call, function() db_get(memory, task_sql, as.list(runs)))
-  m <- match(rows$run_id, tasks$run_id)
-  rows$task <- tasks$task[m]
-  rows$space <- tasks$space[m]
-  memory_iterations_frame(rows, details = details, space = space)
+  memory_do(memory, call = call, function() db_get(memory, sql, params))
+}
+
+# Ids in one "IN (...)" list at most: SQLite takes up to 32766 parameters a statement, and
+# RPostgres loses its synchronisation with the server from 32767 on.
+memory_in_chunk <- 1000L
+
+# `fetch(ids)` for `ids` (NULL: all) a chunk at a time, the rows bound in order.
+db_get_chunked <- function(ids, fetch) {
+  if (length(ids) <= memory_in_chunk) return(fetch(ids))
+  chunks <- split(ids, ceiling(seq_along(ids) / memory_in_chunk))
+  do.call(rbind, unname(lapply(chunks, fetch)))
 }
 
 # Query rows to the readers' data frame. Parameters are parsed once per distinct space

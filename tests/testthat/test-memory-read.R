@@ -163,3 +163,19 @@ test_that("dcf_forget() leaves a task whose run a live process is carrying out, 
   worker$wait(60000)
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
+
+test_memory("dcf_iterations() reads any number of run ids, in chunks", {
+  runs <- fill_test_memory(memory)
+  many <- c(rev(seq_len(40000L)), runs)
+  ev <- dcf_iterations(memory, run_id = many)
+  expect_identical(ev, dcf_iterations(memory))
+  expect_identical(unique(ev$run_id), sort(runs))
+  expect_identical(nrow(dcf_iterations(memory, run_id = 5000:40000)), 0L)
+})
+
+test_that("a run id beyond the integers is an argument error, not a warning and no rows", {
+  memory <- local_memory()
+  expect_error(dcf_iterations(memory, run_id = 2^31), "at most 2147483647",
+               class = "dcf_error_argument")
+  expect_error(dcf_iterations(memory, run_id = c(1, -2^31)), class = "dcf_error_argument")
+})
