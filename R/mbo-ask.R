@@ -30,7 +30,7 @@
 #' (`dcf_error_proposal_phase`) is an error that changes nothing in the memory; all three
 #' also have class `dcf_error_proposal`.
 #'
-#' @param task Name of the task.
+#' @param task Name of the task, at most 500 characters.
 #' @param seed A whole number, or `NULL` to draw one (recorded with the run).
 #' @param objective_id A string naming the black box (the cell, its program and version),
 #'   recorded with the run as [dcf_optimize()] records its objective's id; `NULL`: unknown.
@@ -62,7 +62,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
                     budget = dcf_budget(), seed = NULL, object = NULL,
                     objective_id = NULL, trials = NA,
                     settings = dcf_settings(), memory = dcf_memory()) {
-  check_string(task)
+  check_task_name(task)
   strategy <- check_strategy(strategy)
   check_string(reference, allow_null = TRUE)
   check_space(space)

@@ -98,7 +98,8 @@
 #' @param space The task's parameter space, a [dcf_space()]: its bounds are the
 #'   default bounds that normalisation refers to. By default the objective's
 #'   space ([grasp_space()] for a bare function).
-#' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`.
+#' @param task Name of the task in the memory, e.g. `"grasp hammer_t"`, at most 500
+#'   characters.
 #'   Defaults to the objective's id, or else its expression (an inline function's
 #'   code on one line, shortened with a hash of the whole when it is long).
 #' @param strategy `"raw"` (an amnesic run), `"tl"` (transfer learning),
@@ -145,7 +146,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   on_error <- arg_match_dcf(on_error)
   check_settings(settings)
   task <- task %||% objective$id %||% expression
-  check_string(task)
+  check_task_name(task)
   objective_id <- objective_id %||% objective$id %||% expression
   check_string(objective_id)
   check_string(reference, allow_null = TRUE)

@@ -13,7 +13,7 @@ memory_reserved_columns <- c(
 memory_task_ensure <- function(memory, task, space, object = NULL,
                                call = rlang::caller_env()) {
   check_memory(memory, call = call)
-  check_string(task, call = call)
+  check_task_name(task, call = call)
   check_space(space, call = call)
   check_string(object, allow_null = TRUE, call = call)
   memory_check_space_names(space, call)

@@ -23,6 +23,21 @@ check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
   invisible(x)
 }
 
+# A task's name is a key of the memory, and PostgreSQL can't index a text of over about 2700
+# bytes: one limit for both backends, in characters (500 four-byte characters still fit).
+task_name_max <- 500L
+
+check_task_name <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  check_string(x, arg = arg, call = call)
+  n <- nchar(x, "chars", allowNA = TRUE)
+  if (is.na(n)) n <- nchar(x, "bytes")
+  if (n > task_name_max) {
+    dcf_abort("{.arg {arg}} must be a task name of at most {task_name_max} characters, not {n}.",
+              class = "argument", call = call)
+  }
+  invisible(x)
+}
+
 check_count <- function(x, min = 0, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   # Counts become integers (iterations, ids): one past R's integer range would be NA.
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && is.finite(x) &&

@@ -38,7 +38,7 @@ dcf_abandon(
 )
 }
 \arguments{
-\item{task}{Name of the task.}
+\item{task}{Name of the task, at most 500 characters.}
 
 \item{strategy}{\code{"raw"} (an amnesic run), \code{"tl"} (transfer learning),
 \code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the

@@ -35,7 +35,8 @@ and \code{id} are recorded with the run.}
 default bounds that normalisation refers to. By default the objective's
 space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
 
-\item{task}{Name of the task in the memory, e.g. \code{"grasp hammer_t"}.
+\item{task}{Name of the task in the memory, e.g. \code{"grasp hammer_t"}, at most 500
+characters.
 Defaults to the objective's id, or else its expression (an inline function's
 code on one line, shortened with a hash of the whole when it is long).}
 

@@ -287,3 +287,17 @@ test_that("a run prints its scores with the digits their differences need", {
   best <- max(as.data.frame(run)$raw)
   expect_match(out, format(signif(best, score_digits(as.data.frame(run)$raw))), fixed = TRUE)
 })
+
+test_that("an over-long task name is refused before any evaluation", {
+  n <- 0
+  f <- function(x) {
+    n <<- n + 1
+    sum(x)
+  }
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  expect_error(dcf_optimize(f, space = space, task = strrep("t", 501), memory = NULL),
+               class = "dcf_error_argument")
+  expect_error(dcf_ask(strrep("t", 501), space = space, memory = local_memory()),
+               "at most 500", class = "dcf_error_argument")
+  expect_identical(n, 0)
+})

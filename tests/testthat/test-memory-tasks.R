@@ -47,3 +47,12 @@ test_memory("malicious task and object names are stored as data", {
   expect_true(DBI::dbExistsTable(memory$con, "runs"))
   expect_setequal(memory_tasks(memory)$task, c(evil, evil2))
 })
+
+test_memory("task names of up to 500 characters are stored, longer ones refused before any write", {
+  longest <- strrep("\U0001F916", 500) # 2000 bytes: still under PostgreSQL's index limit
+  id <- memory_task_ensure(memory, longest, dcf_space(a = c(0, 1)))
+  expect_identical(memory_task_get(memory, longest)$task_id, id)
+  expect_error(memory_task_ensure(memory, paste0(longest, "x"), dcf_space(a = c(0, 1))),
+               "at most 500 characters, not 501", class = "dcf_error_argument")
+  expect_identical(nrow(memory_tasks(memory)), 1L)
+})
