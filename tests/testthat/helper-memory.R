@@ -117,6 +117,46 @@ postgres_backend <- function() {
   list(name = "postgresql", kind = "postgres", shared = TRUE)
 }
 
+# A PostgreSQL server out of reach for `memory`, as seen from this process: its database
+# takes no new connection (`admin`'s existing one goes on) and `memory`'s connection is
+# cut. `cut()` starts the outage, `restore()` ends it (also when `env` ends).
+local_postgres_outage <- function(memory, admin, env = parent.frame()) {
+  database <- DBI::dbQuoteIdentifier(
+    admin$con, DBI::dbGetQuery(admin$con, "SELECT current_database() AS d")$d
+  )
+  limit <- function(n) {
+    DBI::dbExecute(admin$con, paste("ALTER DATABASE", database, "CONNECTION LIMIT", n))
+  }
+  withr::defer(limit(-1), envir = env)
+  list(
+    cut = function() {
+      limit(0)
+      pid <- DBI::dbGetQuery(memory$con, "SELECT pg_backend_pid() AS pid")$pid
+      DBI::dbGetQuery(admin$con, "SELECT pg_terminate_backend($1)", params = list(pid))
+    },
+    restore = function() limit(-1)
+  )
+}
+
+# Another process holds the write lock of the SQLite file at `path` for `seconds`: returns
+# once it holds it. The process is killed when `env` ends.
+local_sqlite_lock <- function(path, seconds, env = parent.frame()) {
+  ready <- withr::local_tempfile(.local_envir = env)
+  locker <- callr::r_bg(function(path, seconds, ready) {
+    con <- DBI::dbConnect(RSQLite::SQLite(), path)
+    DBI::dbExecute(con, "BEGIN IMMEDIATE")
+    writeLines("locked", ready)
+    Sys.sleep(seconds)
+    DBI::dbExecute(con, "ROLLBACK")
+    DBI::dbDisconnect(con)
+  }, list(path = path, seconds = seconds, ready = ready))
+  withr::defer(if (locker$is_alive()) locker$kill(), envir = env)
+  deadline <- Sys.time() + 30
+  while (!file.exists(ready) && locker$is_alive() && Sys.time() < deadline) Sys.sleep(0.05)
+  if (!file.exists(ready)) stop("The locking process did not start: ", locker$read_all_error())
+  locker
+}
+
 # Worker processes (callr::r_bg) get only their arguments: they load dcf the way the tests
 # did and open the memory from its URL.
 

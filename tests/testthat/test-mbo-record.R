@@ -1,0 +1,48 @@
+test_that("a heartbeat that can't reach the memory leaves the evaluation good", {
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  admin <- local_memory(url)
+  outage <- local_postgres_outage(memory, admin)
+  withr::local_options(dcf.heartbeat_every = 0, dcf.memory.reconnect = 1L, dcf.verbose = FALSE)
+  n <- 0
+  beats <- logical()
+  slow <- function(x) {
+    n <<- n + 1
+    if (n == 3) {
+      # The server goes away during a long evaluation, and is back before it ends.
+      outage$cut()
+      beats <<- c(beats, dcf_heartbeat())
+      outage$restore()
+    }
+    beats <<- c(beats, dcf_heartbeat())
+    sum(x)
+  }
+  run <- dcf_optimize(slow, space = dcf_space(a = c(0, 1), b = c(0, 1)), task = "beat",
+                      budget = dcf_budget(init = 4, infill = 1, final = 1), seed = 1,
+                      memory = memory)
+  expect_false(beats[[3]])
+  expect_true(all(beats[-3]))
+  ev <- dcf_iterations(admin, run_id = run$run_id)
+  expect_identical(ev$iteration, 1:6)
+  expect_true(all(is.na(ev$error)))
+  expect_identical(dcf_runs(admin)$status, "finished")
+})
+
+test_that("the end of a run is held while the memory is locked, and written once it is free", {
+  withr::local_options(dcf.memory.busy_timeout = 200L)
+  path <- file.path(withr::local_tempdir(), "memory.sqlite")
+  memory <- local_memory(paste0("sqlite://", path))
+  run <- memory_run_start(memory, test_run_info())
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  best <- test_evaluation(2)
+  ctx <- list(memory = memory, run_id = run, plan = list(notes = "noted"))
+  locker <- local_sqlite_lock(path, 3)
+  expect_message(expect_message(
+    record_run_finish(ctx, list(unit = best$unit, real = best$real, predicted = 1,
+                                final_mean = 2)),
+    "the end of run 1 is held"), "memory is back")
+  info <- memory_run_info(memory, run)
+  expect_identical(info$status, "finished")
+  expect_identical(info$result$final_mean, 2)
+  expect_identical(info$notes, "noted")
+})
