@@ -22,7 +22,10 @@ memory_transaction <- function(memory, f) {
   dialect <- memory_dialect(memory)
   dialect$begin(memory$con)
   committed <- FALSE
-  on.exit(if (!committed) try(dialect$rollback(memory$con), silent = TRUE), add = TRUE)
+  # A statement that failed may leave its result set open (RPostgres, when binding fails):
+  # the rollback closes it, and that is no news worth a warning.
+  on.exit(if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE),
+          add = TRUE)
   out <- f()
   dialect$commit(memory$con)
   committed <- TRUE

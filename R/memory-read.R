@@ -348,6 +348,12 @@ dcf_forget <- function(memory, task, force = FALSE) {
   check_flag(force)
   task_id <- memory_task_require(memory, task)$task_id
   counts <- memory_do(memory, transaction = TRUE, function() {
+    # The task's row locked first: a run started after the check below would be deleted
+    # with the others (PostgreSQL's statements see what commits between them). Its start
+    # waits for this forget, then makes the task again (memory_run_start()). SQLite's write
+    # transaction already holds the whole memory.
+    db_get(memory, paste0("SELECT task_id FROM tasks WHERE task_id = $1",
+                          memory_dialect(memory)$lock_rows), list(task_id))
     if (!force) check_task_runs_unowned(memory, task, task_id)
     runs <- memory_task_runs(memory, task_id)
     in_runs <- sql_in("run_id", length(runs))

@@ -11,12 +11,11 @@ memory_phases <- c("init", "transfer", "infill", "final")
 memory_run_start <- function(memory, info, call = rlang::caller_env()) {
   check_memory(memory, call = call)
   info <- memory_check_run_info(info, call)
-  task_id <- memory_task_ensure(memory, info$task, info$space, info$object, call = call)
   now <- now_seconds()
   versions <- memory_versions()
   owner <- memory_new_owner()
   params <- list(
-    task_id, info$strategy, sql_value(info$reference), now, now,
+    NA_integer_, info$strategy, sql_value(info$reference), now, now,
     sql_value(as.integer(info$seed), "integer"), info$budget$init, info$budget$infill,
     info$budget$final, info$budget$transfer, sql_value(as.integer(info$trials), "integer"),
     sql_value(info$objective), json_pack(as.character(info$notes)), json_pack(info$bounds),
@@ -36,12 +35,25 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
     started <<- memory_run_owned_by(memory, owner$token)
     !is.null(started)
   }
-  run_id <- memory_do(memory, transaction = TRUE, done = done, call = call, function() {
-    db_insert_id(memory, sql, params, "run_id")
-  }) %||% started
+  insert <- function() {
+    params[[1]] <- memory_task_ensure(memory, info$task, info$space, info$object, call = call)
+    memory_do(memory, transaction = TRUE, done = done, call = call, function() {
+      db_insert_id(memory, sql, params, "run_id")
+    }) %||% started
+  }
+  # A dcf_forget() of the task between its ensure and the insert leaves the run no task (a
+  # foreign key violation): the forget came first, so the task is made again for this run.
+  run_id <- tryCatch(insert(), dcf_error_memory_query = function(e) {
+    if (!memory_task_vanished(e)) stop(e)
+    insert()
+  })
   memory$spaces[[as.character(run_id)]] <- info$space
   memory_hold_token(memory, run_id, owner$token)
   run_id
+}
+
+memory_task_vanished <- function(e) {
+  grepl("foreign key", conditionMessage(e$parent %||% e), ignore.case = TRUE)
 }
 
 # The run an owner token holds, or NULL: each start and each claim draws a new token.

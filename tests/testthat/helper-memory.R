@@ -223,3 +223,16 @@ slow_worker <- function(pkg, url, run) {
     Sys.sleep(0.05)
   }
 }
+
+# Replaces one of dcf's own functions or values until `env` ends, to put a fault or another
+# process's step at an exact place (testthat 3.1.6 has no local_mocked_bindings()).
+local_package_binding <- function(name, value, env = parent.frame()) {
+  ns <- environment(memory_run_start)
+  original <- get(name, envir = ns)
+  rlang::env_binding_unlock(ns, name)
+  assign(name, value, envir = ns)
+  withr::defer({
+    assign(name, original, envir = ns)
+    rlang::env_binding_lock(ns, name)
+  }, envir = env)
+}

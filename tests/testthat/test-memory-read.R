@@ -148,6 +148,50 @@ test_memory("malicious names are stored, read back and forgotten as data", {
   expect_true(DBI::dbExistsTable(memory$con, "runs"))
 })
 
+test_memory("a run started as its task is forgotten gets the task made again", {
+  other <- local_memory(url)
+  if (backend$kind == "sqlite-memory") other <- memory # (one in-memory database per connection)
+  ensure <- memory_task_ensure
+  forgotten <- FALSE
+  # Another process forgets the task between this start's ensure and its insert.
+  local_package_binding("memory_task_ensure", function(memory, task, ...) {
+    id <- ensure(memory, task, ...)
+    if (!forgotten) {
+      forgotten <<- TRUE
+      suppressMessages(dcf_forget(other, task))
+    }
+    id
+  })
+  run <- memory_run_start(memory, test_run_info(task = "raced"))
+  expect_true(forgotten)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$run_id, run)
+  expect_identical(runs$task, "raced")
+})
+
+test_that("a forget holds its task while it checks and deletes: a run started meanwhile waits", {
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  starter <- local_memory(url)
+  DBI::dbExecute(starter$con, "SET lock_timeout = '1s'")
+  memory_task_ensure(starter, "held", grasp_space())
+  check <- check_task_runs_unowned
+  started <- NULL
+  # Another process starts a run of the task after the forget's check, before its deletes.
+  local_package_binding("check_task_runs_unowned", function(...) {
+    out <- check(...)
+    started <<- tryCatch(memory_run_start(starter, test_run_info(task = "held")),
+                         error = function(e) e)
+    out
+  })
+  suppressMessages(dcf_forget(memory, "held"))
+  # The start waited for the forget's lock (here, up to its lock timeout) instead of adding a
+  # run that the forget then deleted.
+  expect_s3_class(started, "dcf_error_memory_query")
+  expect_match(conditionMessage(started$parent), "lock timeout")
+  expect_identical(nrow(dcf_runs(memory)), 0L)
+})
+
 test_that("dcf_forget() leaves a task whose run a live process is carrying out, unless forced", {
   skip_on_cran()
   path <- withr::local_tempfile(fileext = ".sqlite")

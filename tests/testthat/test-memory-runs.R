@@ -338,14 +338,7 @@ local_lost_commit_ack <- function(memory, env = parent.frame()) {
       stop("server closed the connection unexpectedly")
     }
   }
-  ns <- environment(memory_run_start)
-  original <- ns$memory_dialects
-  rlang::env_binding_unlock(ns, "memory_dialects")
-  assign("memory_dialects", dialects, envir = ns)
-  withr::defer({
-    assign("memory_dialects", original, envir = ns)
-    rlang::env_binding_lock(ns, "memory_dialects")
-  }, envir = env)
+  local_package_binding("memory_dialects", dialects, env = env)
 }
 
 test_memory("a run start or claim whose COMMIT answer is lost is done once", {
