@@ -12,8 +12,8 @@ memory_claim_unit <- function(memory, experiment, key, stale_after = 600,
                               call = rlang::caller_env()) {
   check_memory(memory, call = call)
   owner <- memory_new_owner()
-  now <- now_seconds()
   memory_do(memory, transaction = TRUE, call = call, function() {
+    now <- db_now(memory)
     inserted <- db_exec(memory, paste(
       "INSERT INTO claims (unit_key, experiment, status, owner_token, host, pid, owner_started,",
       "claimed_at, heartbeat_at) VALUES ($1, $2, 'claimed', $3, $4, $5, $6, $7, $8)",
@@ -21,9 +21,9 @@ memory_claim_unit <- function(memory, experiment, key, stale_after = 600,
     ), list(key, experiment, owner$token, owner$host, owner$pid, sql_value(owner$started),
             now, now))
     if (inserted == 1L) return(owner$token)
-    row <- db_get(memory, paste("SELECT status, owner_token, host, pid, owner_started,",
-                                "heartbeat_at FROM claims WHERE unit_key = $1"), list(key))
-    if (row$status == "claimed" && is.na(owner_gone_reason(row, stale_after, now))) {
+    row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
+                                "FROM claims WHERE unit_key = $1"), list(key))
+    if (row$status == "claimed" && is.na(owner_gone_reason(row, stale_after))) {
       return(NULL)
     }
     taken <- db_exec(memory, paste(
@@ -41,7 +41,7 @@ memory_claim_renew <- function(memory, key, token, call = rlang::caller_env()) {
   n <- memory_do(memory, call = call, function() {
     db_exec(memory, paste("UPDATE claims SET heartbeat_at = $1",
                           "WHERE unit_key = $2 AND status = 'claimed' AND owner_token = $3"),
-            list(now_seconds(), key, token))
+            list(db_now(memory), key, token))
   })
   n == 1L
 }
@@ -52,7 +52,7 @@ memory_claim_done <- function(memory, key, token, run_id = NA_integer_,
   n <- memory_do(memory, transaction = TRUE, call = call, function() {
     db_exec(memory, paste("UPDATE claims SET status = 'done', heartbeat_at = $1, run_id = $2",
                           "WHERE unit_key = $3 AND owner_token = $4"),
-            list(now_seconds(), sql_value(as.integer(run_id), "integer"), key, token))
+            list(db_now(memory), sql_value(as.integer(run_id), "integer"), key, token))
   })
   n == 1L
 }

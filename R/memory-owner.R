@@ -54,10 +54,11 @@ process_alive <- function(pid) {
   isTRUE(tools::pskill(pid, 0L))
 }
 
-# Why the owner recorded in `row` (host, pid, owner_started, heartbeat_at) is gone, or NA
+# Why the owner recorded in `row` (host, pid, owner_started, heartbeat_at, and the memory's
+# clock as `now`: see owner_columns()) is gone, or NA
 # while it may be alive: on this host its process no longer exists or is another process
 # (pid reused: another start time); on any host it has been silent for `stale_after` s.
-owner_gone_reason <- function(row, stale_after, now = now_seconds()) {
+owner_gone_reason <- function(row, stale_after, now = row$now) {
   if (identical(row$host, memory_host()) && !is.na(row$pid)) {
     if (!process_alive(row$pid)) return("its process is gone")
     started <- row$owner_started
@@ -74,9 +75,22 @@ owner_gone_reason <- function(row, stale_after, now = now_seconds()) {
   NA_character_
 }
 
-owner_describe <- function(row, now = now_seconds()) {
+owner_describe <- function(row, now = row$now) {
   sprintf("pid %s on host %s, last heartbeat %.0f s ago", row$pid %||% NA, row$host %||% NA,
           now - as.numeric(row$heartbeat_at))
+}
+
+# The memory's clock (seconds since 1970), by which every owner's heartbeat is written and
+# judged: the PostgreSQL server's, so that a host whose clock is off neither looks silent
+# nor takes a live owner's run; a SQLite file's host's. Ownership rows read with
+# `owner_columns()` carry it as `now`.
+db_now <- function(memory) {
+  as.numeric(db_get(memory, paste("SELECT", memory_dialect(memory)$now_sql, "AS now"))$now)
+}
+
+# The columns an owner is judged by, and the memory's clock as `now`.
+owner_columns <- function(memory) {
+  paste0("host, pid, owner_started, heartbeat_at, ", memory_dialect(memory)$now_sql, " AS now")
 }
 
 # The tokens this process holds, by memory and run: a memory object remembers the runs it

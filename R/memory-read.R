@@ -376,7 +376,7 @@ dcf_forget <- function(memory, task, force = FALSE) {
 # caller's to delete: dcf_error_run_busy, naming the owner. This process's own runs are its
 # own to forget: none of them is under way while it calls.
 check_task_runs_unowned <- function(memory, task, task_id, call = rlang::caller_env()) {
-  running <- db_get(memory, paste("SELECT run_id, host, pid, owner_started, heartbeat_at",
+  running <- db_get(memory, paste("SELECT run_id,", owner_columns(memory),
                                   "FROM runs WHERE task_id = $1 AND status = 'running'"),
                     list(task_id))
   for (i in seq_len(nrow(running))) {

@@ -11,7 +11,7 @@ memory_phases <- c("init", "transfer", "infill", "final")
 memory_run_start <- function(memory, info, call = rlang::caller_env()) {
   check_memory(memory, call = call)
   info <- memory_check_run_info(info, call)
-  now <- now_seconds()
+  now <- memory_do(memory, call = call, function() db_now(memory))
   versions <- memory_versions()
   owner <- memory_new_owner()
   params <- list(
@@ -258,7 +258,7 @@ memory_evaluation_exists <- function(memory, run_id, iteration) {
 memory_touch_running <- function(memory, run_id, token, call) {
   n <- db_exec(memory, paste("UPDATE runs SET heartbeat_at = $1",
                              "WHERE run_id = $2 AND status = 'running' AND owner_token = $3"),
-               list(now_seconds(), run_id, sql_token(token)))
+               list(db_now(memory), run_id, sql_token(token)))
   if (n == 0L) memory_abort_not_owner(memory, run_id, token, call)
 }
 
@@ -266,8 +266,8 @@ memory_touch_running <- function(memory, run_id, token, call) {
 sql_token <- function(token) if (length(token) == 0L || is.na(token)) "" else token
 
 memory_abort_not_owner <- function(memory, run_id, token, call) {
-  row <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
-                         WHERE run_id = $1", list(run_id))
+  row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
+                              "FROM runs WHERE run_id = $1"), list(run_id))
   if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
   if (!identical(row$owner_token, token)) memory_abort_busy(run_id, row, lost = TRUE, call)
   dcf_abort("Run {run_id} is {.val {row$status}}, not {.val running}.", class = "memory",
@@ -367,8 +367,8 @@ memory_run_release <- function(memory, run_id, status, error = NA,
       "WHERE run_id = $4 AND status = 'running' AND owner_token = $5"
     ), list(status, now_seconds(), error, run_id, sql_token(token)))
     if (n == 0L) {
-      row <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
-                             WHERE run_id = $1", list(run_id))
+      row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
+                                  "FROM runs WHERE run_id = $1"), list(run_id))
       if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
       if (identical(row$status, "finished")) {
         dcf_abort("Run {run_id} is finished; its status can't change.", class = "memory",
@@ -396,8 +396,8 @@ memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
   # A lost COMMIT may have taken the run: it then holds this claim's token.
   done <- function() identical(memory_run_owned_by(memory, owner$token), run_id)
   memory_do(memory, transaction = TRUE, done = done, call = call, function() {
-    row <- db_get(memory, paste("SELECT status, owner_token, host, pid, owner_started,",
-                                "heartbeat_at FROM runs WHERE run_id = $1"), list(run_id))
+    row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
+                                "FROM runs WHERE run_id = $1"), list(run_id))
     if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
     if (identical(row$status, "finished")) {
       dcf_abort("Run {run_id} is finished; it can't be taken over.", class = "memory",
@@ -410,11 +410,11 @@ memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
       "host = $2, pid = $3, owner_started = $4, owner_token = $5",
       "WHERE run_id = $6 AND status = $7 AND COALESCE(owner_token, '') = $8",
       "AND heartbeat_at = $9"
-    ), list(now_seconds(), owner$host, owner$pid, sql_value(owner$started), owner$token,
+    ), list(row$now, owner$host, owner$pid, sql_value(owner$started), owner$token,
             run_id, row$status, sql_token(row$owner_token), row$heartbeat_at))
     if (n == 0L) {
-      now <- db_get(memory, "SELECT status, owner_token, host, pid, heartbeat_at FROM runs
-                             WHERE run_id = $1", list(run_id))
+      now <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
+                                  "FROM runs WHERE run_id = $1"), list(run_id))
       memory_abort_busy(run_id, now, call = call)
     }
   })
@@ -493,12 +493,13 @@ memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
   runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
   runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id, call), , drop = FALSE]
   owners <- memory_do(memory, call = call, function() {
-    db_get(memory, "SELECT run_id, owner_started FROM runs WHERE status = 'running'")
+    db_get(memory, paste("SELECT run_id,", owner_columns(memory),
+                         "FROM runs WHERE status = 'running'"))
   })
   gone <- vapply(seq_len(nrow(runs)), function(i) {
-    row <- as.list(runs[i, c("host", "pid", "heartbeat_at")])
-    row$owner_started <- owners$owner_started[match(runs$run_id[i], owners$run_id)]
-    runs$status[i] == "interrupted" || !is.na(owner_gone_reason(row, stale_after))
+    if (runs$status[i] == "interrupted") return(TRUE)
+    row <- owners[match(runs$run_id[i], owners$run_id), , drop = FALSE]
+    nrow(row) == 1L && !is.na(row$run_id) && !is.na(owner_gone_reason(as.list(row), stale_after))
   }, logical(1))
   runs[gone, , drop = FALSE]
 }

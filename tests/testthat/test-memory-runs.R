@@ -359,3 +359,21 @@ test_memory("a run start or claim whose COMMIT answer is lost is done once", {
   memory_record_evaluation(memory, before, test_evaluation(1))
   expect_identical(memory_run_evaluations(memory, before)$iteration, 1L)
 })
+
+test_that("heartbeats are written and judged by the server's clock, whatever the hosts' clocks say", {
+  url <- local_memory_url(postgres_backend())
+  owner <- local_memory(url)
+  other <- local_memory(url)
+  # The owner's host clock runs 15 minutes behind: its heartbeats, by its own clock, would look
+  # 900 s old to every other host, past a resume's default 600 s.
+  local({
+    local_package_binding("now_seconds", function() as.numeric(Sys.time()) - 900)
+    run <- memory_run_start(owner, test_run_info())
+    memory_run_heartbeat(owner, run)
+  })
+  run <- dcf_runs(other)$run_id
+  expect_identical(nrow(memory_runs_resumable(other)), 0L)
+  err <- expect_error(memory_run_claim(other, run), "live process", class = "dcf_error_run_busy")
+  expect_match(conditionMessage(err), "last heartbeat [0-9] s ago")
+  expect_identical(memory_runs_resumable(other, stale_after = 0)$run_id, run)
+})
