@@ -1,7 +1,7 @@
 # Choosing the reference task of a new one: the task of the most similar
 # known object that has finished runs (the paper's visual similarity module).
 
-similar_reference <- function(memory, task, object = NULL, by = "shape",
+similar_reference <- function(memory, task, object = NULL, space = NULL, by = "shape",
                               call = rlang::caller_env()) {
   object <- object %||% memory_task_get(memory, task)$object
   if (is.null(object) || is.na(object)) {
@@ -13,17 +13,20 @@ similar_reference <- function(memory, task, object = NULL, by = "shape",
   tasks <- memory_tasks(memory)
   runs <- dcf_runs(memory)
   known <- setdiff(unique(runs$task[runs$status == "finished"]), task)
+  # A task that lacks one of this task's parameters can lend neither points nor a box: the
+  # next most similar object's task is taken instead.
+  if (!is.null(space)) known <- Filter(function(t) task_has_params(memory, t, space_names(space)), known)
   for (i in seq_along(candidates$name)) {
     other <- candidates$name[[i]]
     found <- tasks$task[!is.na(tasks$object) & tasks$object == other & tasks$task %in% known]
     if (length(found)) {
-      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, the most similar with finished runs).")
+      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, the most similar with finished runs on these parameters).")
       similar_reference_tie(candidates, i)
       return(found[[1]])
     }
   }
   dcf_abort(c("Can't find a reference task for {.val {task}}.",
-              x = "No object similar to {.val {object}} has a task with finished runs."),
+              x = "No object similar to {.val {object}} has a task with finished runs on its parameters."),
             class = "reference", call = call)
 }
 
@@ -35,4 +38,10 @@ similar_reference_tie <- function(candidates, i) {
     dcf_inform(c("!" = "{.val {candidates$name[[i]]}} ties with {.val {tied}} at the same distance; the first by name was taken.",
                  i = "Name the reference with {.arg reference} to choose another."))
   }
+}
+
+# Whether a known task's space has every one of the parameters `ids` (any extra ones are
+# left out by a transfer).
+task_has_params <- function(memory, task, ids) {
+  all(ids %in% space_names(memory_task_get(memory, task)$space))
 }

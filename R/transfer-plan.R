@@ -62,7 +62,8 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
              class = "reference_ignored")
   }
   if (strategy != "raw") {
-    ref <- resolve_reference(memory, task, reference, object, strategy = strategy, call = call)
+    ref <- resolve_reference(memory, task, reference, object, space, strategy = strategy,
+                             call = call)
     if (identical(box_source, "reduced") && is.null(ref$bounds)) {
       ref <- reference_reduce_bounds(memory, ref, seed)
     }

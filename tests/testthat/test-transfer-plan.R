@@ -164,6 +164,36 @@ test_that("the similar object's task is the reference when none is named", {
   expect_equal(unlist(run$transfer[1, c("a", "b")]), unlist(best[1, c("a", "b")]))
 })
 
+test_that("the similar object's task must have the target's parameters; else the next is taken", {
+  memory <- local_memory()
+  model <- pointnet_model_id()
+  memory_objects_save(memory, "hammer", embedding = c(1, 0, 0), model = model)
+  memory_objects_save(memory, "mallet", embedding = c(0.9, 0.1, 0), model = model)
+  memory_objects_save(memory, "mug", embedding = c(0, 1, 0), model = model)
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 1)
+  # The nearest object's task searched other parameters: it can lend nothing to (a, b).
+  dcf_optimize(function(x) sum(x), space = dcf_space(p = c(0, 1), q = c(0, 1)),
+               task = "grasp mallet", object = "mallet", budget = budget, seed = 1,
+               memory = memory)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  dcf_optimize(function(x) sum(x), space = space, task = "grasp mug", object = "mug",
+               budget = budget, seed = 1, memory = memory)
+  expect_message(ref <- resolve_reference(memory, "grasp hammer", object = "hammer",
+                                          space = space),
+                 "\"grasp mug\".*on these parameters")
+  expect_identical(ref$name, "grasp mug")
+  run <- dcf_optimize(function(x) sum(x), space = space, task = "grasp hammer",
+                      object = "hammer", strategy = "auto", budget = budget, seed = 2,
+                      memory = memory)
+  expect_identical(run$reference, "grasp mug")
+  # Without a task on these parameters, no reference, before any evaluation.
+  expect_error(dcf_optimize(function(x) sum(x), space = dcf_space(u = c(0, 1), v = c(0, 1)),
+                            task = "grasp hammer u", object = "hammer", strategy = "tl",
+                            budget = budget, seed = 2, memory = memory),
+               "on its parameters", class = "dcf_error_reference")
+  expect_false("grasp hammer u" %in% dcf_runs(memory)$task)
+})
+
 test_that("a reference chosen among objects at the same distance says it won a tie", {
   memory <- local_memory()
   model <- pointnet_model_id()
