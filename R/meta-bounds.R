@@ -138,8 +138,9 @@ dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w
 # Every evaluation of every run of the tasks, ordered by run then iteration,
 # with `run_id`, `phase`, `score` and one column per parameter on the tasks'
 # normalised scale; and the tasks' space, which they must share.
-# A group of tasks is stored under its sorted names joined by " + ".
-bounds_scope <- function(task) paste(sort(unique(task)), collapse = " + ")
+# A group of tasks is stored under its names joined by " + ", sorted in byte order so that
+# every locale names the group alike.
+bounds_scope <- function(task) paste(sort(unique(task), method = "radix"), collapse = " + ")
 
 bounds_history <- function(memory, task, call = rlang::caller_env()) {
   spaces <- lapply(task, function(t) memory_task_get(memory, t, call = call)$space)

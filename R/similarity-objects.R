@@ -124,8 +124,8 @@ dcf_objects <- function(memory) {
 #'   same label first, each group by distance.
 #' @returns A data frame of at most `k` rows, most similar first: `name`, `distance`
 #'   (Euclidean distance of global features) and `label`. Objects at the same distance
-#'   (the same shape, registered twice) are in the order of their names, so the ranking is
-#'   the same in every memory; a reference chosen by similarity says when it won such a
+#'   (the same shape, registered twice) are in the order of their names (in byte order,
+#'   whatever the session's locale), so the ranking is the same in every memory and session; a reference chosen by similarity says when it won such a
 #'   tie.
 #' @family similarity
 #' @export

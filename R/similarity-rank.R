@@ -20,7 +20,9 @@ rank_by_distance <- function(query, features, labels, by = c("shape", "label"), 
   names <- rownames(features)
   same <- if (by == "label") !is.na(labels) & !is.na(query_label) & labels == query_label
           else rep(FALSE, length(distance))
-  ord <- order(!same, distance, names)
+  # Ties by name in byte order: the session's collation (which differs between locales)
+  # would let two robots pick different references for one memory.
+  ord <- order(!same, distance, names, method = "radix")
   if (is.finite(k)) ord <- utils::head(ord, k)
   data.frame(name = names[ord], distance = unname(distance[ord]),
              label = as.character(labels[ord]), stringsAsFactors = FALSE)

@@ -20,8 +20,8 @@ same label first, each group by distance.}
 \value{
 A data frame of at most \code{k} rows, most similar first: \code{name}, \code{distance}
 (Euclidean distance of global features) and \code{label}. Objects at the same distance
-(the same shape, registered twice) are in the order of their names, so the ranking is
-the same in every memory; a reference chosen by similarity says when it won such a
+(the same shape, registered twice) are in the order of their names (in byte order,
+whatever the session's locale), so the ranking is the same in every memory and session; a reference chosen by similarity says when it won such a
 tie.
 }
 \description{

@@ -33,3 +33,19 @@ test_that("rank_by_distance() refuses a query of another dimension", {
   expect_error(rank_by_distance(1:3, rbind(a = 1:2), "l"), class = "dcf_error_argument")
   expect_error(rank_by_distance(1:2, rbind(a = 1:2), "l", by = "colour"))
 })
+
+test_that("ties are ranked by name in byte order, whatever the session's collation", {
+  features <- matrix(0, 3, 3, dimnames = list(c("sphere_twin", "sphere1", "Sphere"), NULL))
+  ranked <- function(collate) {
+    withr::local_locale(c(LC_COLLATE = collate))
+    rank_by_distance(c(0, 0, 0), features, rep(NA, 3), k = 3)$name
+  }
+  # (With ICU, C.UTF-8 collates "sphere_twin" before "sphere1" and "Sphere" after both.)
+  expect_identical(ranked("C"), c("Sphere", "sphere1", "sphere_twin"))
+  expect_identical(ranked("C.UTF-8"), ranked("C"))
+  scope <- function(collate) {
+    withr::with_locale(c(LC_COLLATE = collate), bounds_scope(c("b", "B", "a")))
+  }
+  expect_identical(scope("C.UTF-8"), "B + a + b")
+  expect_identical(scope("C"), "B + a + b")
+})
