@@ -320,6 +320,7 @@ grasp_object_path <- function(object, call = rlang::caller_env()) {
 }
 
 check_grasp_params <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  force(arg) # the argument's name, taken before a list `x` is unlisted below
   nms <- space_names(grasp_space())
   if (is.list(x) && !is.data.frame(x)) x <- unlist(x)
   if (is.data.frame(x) && nrow(x) == 1L) x <- unlist(x)

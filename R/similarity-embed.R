@@ -65,7 +65,8 @@ check_normalizable_count <- function(n, normalize, call = rlang::caller_env()) {
 #' Centres the points on their mean and scales them so that the farthest point lies on
 #' the unit sphere, as PointNet expects.
 #'
-#' @param points A numeric matrix with three columns (x, y, z).
+#' @param points A numeric matrix (or data frame) with three columns: x, y, z, taken by
+#'   name when they are named x, y and z (in any order), else by position.
 #' @returns The normalised matrix, columns `x`, `y`, `z`.
 #' @family similarity
 #' @export

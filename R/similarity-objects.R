@@ -12,7 +12,8 @@
 #' @param name The object's unique name, for instance `"hammer_claw"`.
 #' @param mesh Path to a mesh file (OBJ, STL or PLY, see [dcf_sample_mesh()]). Give either
 #'   `mesh` or `points`.
-#' @param points An N x 3 numeric matrix (x, y, z).
+#' @param points An N x 3 numeric matrix or data frame (x, y, z: by name when its columns
+#'   are named x, y and z in any order, else by position).
 #' @param label An optional class label, such as `"hammer"`; [dcf_similar()] can rank
 #'   objects of the same label first.
 #' @param memory A memory from [dcf_memory()].

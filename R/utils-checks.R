@@ -101,9 +101,12 @@ draw_seed <- function() {
 }
 
 # A point cloud: a numeric matrix (or data frame) of finite x, y, z, one row per point,
-# returned as a double matrix. Each failure names what is wrong with it.
+# returned as a double matrix. Columns named x, y and z (in any order and case) are taken by
+# name, others by position. Each failure names what is wrong with it.
 check_points <- function(points, arg = rlang::caller_arg(points), call = rlang::caller_env()) {
+  force(arg) # the argument's name, taken before `points` is converted below
   if (is.data.frame(points)) points <- as.matrix(points)
+  points <- points_by_axis_names(points)
   if (!(is.matrix(points) && is.numeric(points))) {
     dcf_abort("{.arg {arg}} must be a numeric matrix with 3 columns (x, y, z), not {.obj_type_friendly {points}}.",
               class = "argument", call = call)
@@ -120,4 +123,14 @@ check_points <- function(points, arg = rlang::caller_arg(points), call = rlang::
   }
   storage.mode(points) <- "double"
   points
+}
+
+# A cloud whose columns name the axes in another order (a scanner's z, y, x) read as
+# positions would be another shape: its columns are put in x, y, z order.
+points_by_axis_names <- function(points) {
+  axes <- tolower(colnames(points))
+  if (length(axes) != 3L || !setequal(axes, c("x", "y", "z")) || anyDuplicated(axes)) {
+    return(points)
+  }
+  points[, match(c("x", "y", "z"), axes), drop = FALSE]
 }

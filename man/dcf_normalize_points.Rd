@@ -7,7 +7,8 @@
 dcf_normalize_points(points)
 }
 \arguments{
-\item{points}{A numeric matrix with three columns (x, y, z).}
+\item{points}{A numeric matrix (or data frame) with three columns: x, y, z, taken by
+name when they are named x, y and z (in any order), else by position.}
 }
 \value{
 The normalised matrix, columns \code{x}, \code{y}, \code{z}.

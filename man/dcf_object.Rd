@@ -20,7 +20,8 @@ dcf_object(
 \item{mesh}{Path to a mesh file (OBJ, STL or PLY, see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}). Give either
 \code{mesh} or \code{points}.}
 
-\item{points}{An N x 3 numeric matrix (x, y, z).}
+\item{points}{An N x 3 numeric matrix or data frame (x, y, z: by name when its columns
+are named x, y and z in any order, else by position).}
 
 \item{label}{An optional class label, such as \code{"hammer"}; \code{\link[=dcf_similar]{dcf_similar()}} can rank
 objects of the same label first.}

@@ -12,3 +12,15 @@ test_that("a name must be a string with something to show", {
                             memory = NULL), class = "dcf_error_argument")
   expect_identical(calls, 0)
 })
+
+test_that("a point cloud's columns named x, y, z are taken by name, others by position", {
+  cloud <- cbind(x = 1:4, y = 11:14, z = 21:24)
+  expect_identical(check_points(cloud[, c("z", "y", "x")]), check_points(cloud))
+  upper <- as.data.frame(cloud[, c("y", "z", "x")])
+  names(upper) <- c("Y", "Z", "X")
+  expect_identical(unname(check_points(upper)), unname(check_points(cloud)))
+  other <- cloud
+  colnames(other) <- c("a", "b", "c")
+  expect_identical(unname(check_points(other)), unname(check_points(cloud)))
+  expect_identical(unname(check_points(unname(cloud))), unname(check_points(cloud)))
+})
