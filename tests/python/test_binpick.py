@@ -177,6 +177,46 @@ def test_convex_decomposition_is_cached(pybullet, tmp_path):
     assert sum(line.startswith("o ") for line in open(first)) > 1
 
 
+def _grid_sphere(n):
+    """A closed sphere of radius 0.04 m as a latitude-longitude grid: 2 n (n - 1) triangles."""
+    theta = np.linspace(0, math.pi, n + 1)[1:-1]
+    phi = np.linspace(0, 2 * math.pi, n, endpoint=False)
+    t, p = np.meshgrid(theta, phi, indexing="ij")
+    ring = np.column_stack([np.sin(t).ravel() * np.cos(p).ravel(),
+                            np.sin(t).ravel() * np.sin(p).ravel(), np.cos(t).ravel()])
+    verts = 0.04 * np.vstack([[0, 0, 1], ring, [0, 0, -1]])
+    idx = 1 + np.arange((n - 1) * n).reshape(n - 1, n)
+    nxt = np.roll(idx, -1, axis=1)
+    faces = [np.column_stack([np.zeros(n, int), idx[0], nxt[0]])]
+    faces.append(np.column_stack([idx[:-1].ravel(), idx[1:].ravel(), nxt[1:].ravel()]))
+    faces.append(np.column_stack([idx[:-1].ravel(), nxt[1:].ravel(), nxt[:-1].ravel()]))
+    faces.append(np.column_stack([np.full(n, len(verts) - 1), nxt[-1], idx[-1]]))
+    return verts, np.vstack(faces)
+
+
+def test_a_dense_part_is_seen_through_a_welded_copy(tmp_path):
+    # The camera's renderer leaves holes in meshes much finer than its pixels: a part of more
+    # than VISUAL_FACES triangles is rendered from a copy welded at VISUAL_CELL.
+    verts, faces = _grid_sphere(800)  # 0.3 mm between meridians at the equator
+    assert len(faces) > binpick.VISUAL_FACES
+    clean = str(meshes.write_obj(tmp_path / "dense.obj", verts, faces))
+    visual = binpick.visual_mesh(clean, verts, faces, 1.0)
+    assert visual != clean and os.path.exists(visual)
+    v = np.array([l.split()[1:4] for l in open(visual) if l.startswith("v ")], dtype=float)
+    f = sum(1 for l in open(visual) if l.startswith("f "))
+    assert f < len(faces) / 2
+    # The same shape within a cell: every kept vertex is one of the sphere's.
+    assert np.ptp(v, axis=0) == pytest.approx(np.ptp(verts, axis=0), abs=binpick.VISUAL_CELL)
+    assert np.abs(np.linalg.norm(v, axis=1) - 0.04).max() < 1e-9
+    # Written once; a part of ordinary density is seen as it is.
+    stamp = os.path.getmtime(visual)
+    assert binpick.visual_mesh(clean, verts, faces, 1.0) == visual
+    assert os.path.getmtime(visual) == stamp
+    small_v, small_f = _grid_sphere(40)
+    small = str(meshes.write_obj(tmp_path / "small.obj", small_v, small_f))
+    assert binpick.visual_mesh(small, small_v, small_f, 1.0) == small
+
+
 def test_a_square_plate_is_rotated_for_the_decomposition_and_back(tmp_path):
     # V-HACD sizes its voxel grid from z when x and y tie (see binpick._vhacd_needs_rotation).
     plate = meshes.write_obj(tmp_path / "plate.obj", *meshes.box(0.1, 0.1, 0.001))

@@ -80,6 +80,12 @@ FINGER_FORCE = 15.0
 GRIPPER_FORCE = 120.0
 FRICTION = 0.9
 DENSITY = 700.0
+# The camera's renderer leaves holes where triangles are much smaller than its pixels (about
+# 2 mm on the bin's floor at the default image size): a scan of 400,000 triangles is seen
+# speckled, one of 1.6 million as dots, and every frame renders slowly. A part of more
+# triangles than VISUAL_FACES is seen through a copy welded at VISUAL_CELL (metres).
+VISUAL_FACES = 150000
+VISUAL_CELL = 0.0005
 
 GRIPPER_URDF = os.path.join(os.path.dirname(__file__), "..", "..", "extdata", "gripper",
                             "gripper.urdf")
@@ -332,6 +338,7 @@ class Part:
     scale_rule: str = "given"
     file_extent: tuple = ()
     repairs: tuple = ()
+    visual: str = ""
 
 
 _PARTS = {}
@@ -370,6 +377,7 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
         mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
         os.replace(tmp, clean)
     hulls = vhacd(clean, cache_root, *decomposition)
+    visual = visual_mesh(clean, verts, faces, k)
     volume, centroid = mesh_mass_properties(verts * k, faces)
     part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
                 extent=tuple(float(e) for e in np.ptp(verts, axis=0) * k),
@@ -377,9 +385,26 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
                 com=tuple(float(c) for c in centroid), vertices=len(verts), faces=len(faces),
                 open_edges=mesh.open_edges(faces)[0], scale_rule=rule,
                 file_extent=tuple(float(e) for e in np.ptp(verts, axis=0)),
-                repairs=tuple(repairs))
+                repairs=tuple(repairs), visual=visual)
     _PARTS[key] = part
     return part
+
+
+def visual_mesh(clean, verts, faces, scale):
+    """The file the camera sees the part through: the clean file itself, or for a part of more
+    than VISUAL_FACES triangles a copy beside it with its vertices welded on a grid of
+    VISUAL_CELL (a quarter of a pixel), written once."""
+    if len(faces) <= VISUAL_FACES:
+        return clean
+    out = clean[:-len(".obj")] + ".visual.obj"
+    if not os.path.exists(out):
+        extent = float(np.ptp(verts, axis=0).max())
+        v, f = mesh.weld(verts, faces, tolerance=VISUAL_CELL / (scale * extent))
+        fd, tmp = tempfile.mkstemp(suffix=".obj", dir=os.path.dirname(clean))
+        os.close(fd)
+        mesh.write_obj(tmp, v, f, comment="dcf's visual copy of %s" % os.path.basename(clean))
+        os.replace(tmp, out)
+    return out
 
 
 def check_part(path, scale="auto", cache_dir=None, **settings):
@@ -513,7 +538,7 @@ class BinPicking:
         self.part_extent = np.array(part.extent)
         self.part_col = c.createCollisionShape(c.pb.GEOM_MESH, fileName=part.hulls,
                                                meshScale=[k] * 3)
-        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=part.clean,
+        self.part_vis = c.createVisualShape(c.pb.GEOM_MESH, fileName=part.visual or part.clean,
                                             meshScale=[k] * 3, rgbaColor=[0.8, 0.75, 0.2, 1])
         self.part_com = list(part.com)
         # Corners of the part's bounding box in its own frame (centred on it, see ``prepare``).
