@@ -82,8 +82,9 @@ also refine a sub-box: it then drops the evaluations outside it and tests
 the values rescaled to it, so "uniform" and "median 0.5" are relative to
 the sub-box.)
 \item \strong{Evaluations analysed.} Scores are maximised: the best evaluations have
-the highest \code{score} (imputed scores of failed evaluations included, as
-the optimiser saw them). Evaluations without a score are dropped, and so
+the highest measured score. Failed evaluations count as without a score
+(their imputed score, which the surrogate saw, says nothing of their
+point), as in \code{\link[=dcf_top_iterations]{dcf_top_iterations()}}. Evaluations without a score are dropped, and so
 are the \code{final} re-evaluations of a run's chosen point: they repeat one
 point up to ten times per run, and as many tied copies of the best point
 among the kept values would pass for a concentration of the best
