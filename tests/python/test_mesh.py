@@ -491,3 +491,31 @@ def test_a_truncated_binary_stl_is_a_size_mismatch_whatever_its_header(tmp_path,
     (tmp_path / "trunc.stl").write_bytes(data[:-30])
     with pytest.raises(mesh.MeshError, match="neither a binary STL \\(size does not match"):
         mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("reversed_first", [False, True])
+def test_a_double_sided_export_is_read_single_sided(tmp_path, reversed_first):
+    # Each face given twice, once each way (as double-sided exports write them): the surface
+    # encloses no volume however it is wound, until one of each pair is dropped.
+    v, f = BOX
+    both = np.vstack([f[:, ::-1], f] if reversed_first else [f, f[:, ::-1]])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "two.obj", v, both), repairs)
+    assert got_f.shape == (12, 3) and mesh.check_mesh(got_v, got_f) is None
+    assert mesh._signed_volumes(got_v, got_f).sum() == pytest.approx(0.06 * 0.04 * 0.02)
+    assert repairs[0] == ("Its faces were given twice, once each way (a double-sided "
+                          "surface): 12 of its 24 faces were dropped, one of each pair")
+    assert len(repairs) == (2 if reversed_first else 1)  # the first of each pair is kept
+    # Faces repeated the same way are not twins: read as before.
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "same.obj", v, np.vstack([f, f])),
+                                  repairs)
+    assert got_f.shape == (24, 3) and repairs == []
+
+
+def test_a_thin_sheet_given_both_ways_is_refused_as_open():
+    sheet = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    f = np.array([[0, 1, 2], [0, 2, 3]])
+    single, repairs = mesh.drop_reversed_twins(np.vstack([f, f[:, ::-1]]))
+    assert np.array_equal(single, f) and len(repairs) == 1
+    assert "not a closed surface" in mesh.check_mesh(sheet, single)

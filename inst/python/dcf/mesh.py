@@ -72,10 +72,51 @@ def read_mesh(path, repairs=None):
         raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
                         "that a part" % (path, largest, MAX_COORDINATE))
     vertices, faces = weld(vertices, faces)
+    faces, single = drop_reversed_twins(faces)
     faces, repaired = orient(vertices, faces)
     if repairs is not None:
-        repairs.extend(repaired)
+        repairs.extend(single + repaired)
     return vertices, faces
+
+
+def drop_reversed_twins(faces):
+    """Faces without the second of each pair of reversed twins (the same three vertices wound
+    the other way), and the repair made, as a sentence (none when there is no such pair).
+
+    Double-sided exports give each face twice, once each way: such a surface is closed twice
+    over and encloses no volume, however it is oriented. Kept once, the faces form the
+    single-sided surface, which ``orient`` then turns outward. Faces repeated the same way are
+    left alone; a face's first appearance in the file is the one kept."""
+    faces = np.asarray(faces, dtype=np.int64)
+    if len(faces) == 0:
+        return faces, []
+    ordered = np.sort(faces, axis=1)
+    # The winding relative to the sorted corners: an even rotation of them, or an odd one.
+    even = ((faces == ordered).all(1) | (faces == np.roll(ordered, 1, axis=1)).all(1)
+            | (faces == np.roll(ordered, -1, axis=1)).all(1))
+    _, group = np.unique(ordered, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    # Pair the k-th face of a triangle wound one way with its k-th face wound the other way.
+    order = np.lexsort((np.arange(len(faces)), even, group))
+    run = np.r_[True, (group[order][1:] != group[order][:-1])
+                | (even[order][1:] != even[order][:-1])]
+    start = np.flatnonzero(run)
+    rank = np.empty(len(faces), dtype=np.int64)
+    rank[order] = np.arange(len(faces)) - np.repeat(start, np.diff(np.r_[start, len(faces)]))
+    ways = np.zeros((group.max() + 1, 2), dtype=np.int64)
+    np.add.at(ways, (group, even.astype(np.int64)), 1)
+    paired = rank < ways[group].min(1)
+    if not paired.any():
+        return faces, []
+    # Of each pair, the face that comes later in the file is dropped.
+    twin = np.full((group.max() + 1, 2, int(ways.min(1).max())), -1, dtype=np.int64)
+    twin[group[paired], even[paired].astype(np.int64), rank[paired]] = np.flatnonzero(paired)
+    other = twin[group[paired], 1 - even[paired].astype(np.int64), rank[paired]]
+    drop = np.zeros(len(faces), dtype=bool)
+    drop[np.flatnonzero(paired)[np.flatnonzero(paired) > other]] = True
+    return faces[~drop], ["Its faces were given twice, once each way (a double-sided "
+                          "surface): %d of its %d faces were dropped, one of each pair"
+                          % (int(drop.sum()), len(faces))]
 
 
 def weld(vertices, faces, tolerance=1e-9):
