@@ -519,3 +519,29 @@ def test_a_thin_sheet_given_both_ways_is_refused_as_open():
     single, repairs = mesh.drop_reversed_twins(np.vstack([f, f[:, ::-1]]))
     assert np.array_equal(single, f) and len(repairs) == 1
     assert "not a closed surface" in mesh.check_mesh(sheet, single)
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_ply_triangle_strips_are_read(tmp_path, binary):
+    # The box's quads as strips (a, b, d, c), as scanners' PLY files give them: split by -1,
+    # or joined by degenerate triangles (which keep the alternation), winding alternating.
+    s = [[q[0], q[1], q[3], q[2]] for q in QUADS]
+    rows = [s[0] + [-1] + s[1] + [-1] + s[2],
+            s[3] + [s[3][-1], s[4][0]] + s[4] + [-1] + s[5]]
+    head = ["ply", "format %s 1.0" % ("binary_big_endian" if binary else "ascii"),
+            "element vertex 8", "property float x", "property float y", "property float z",
+            "element tristrips %d" % len(rows), "property list int int vertex_indices",
+            "end_header"]
+    with open(tmp_path / "strips.ply", "wb") as fh:
+        fh.write(("\n".join(head) + "\n").encode())
+        if binary:
+            fh.write(b"".join(struct.pack(">3f", *p) for p in corners()))
+            fh.write(b"".join(struct.pack(">%di" % (len(r) + 1), len(r), *r) for r in rows))
+        else:
+            fh.write("".join("%.6f %.6f %.6f\n" % tuple(p) for p in corners()).encode())
+            fh.write("".join("%d %s\n" % (len(r), " ".join(map(str, r))) for r in rows).encode())
+    repairs = []
+    v, f = mesh.read_mesh(str(tmp_path / "strips.ply"), repairs)
+    assert v.shape == (8, 3) and f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+    assert repairs == []  # wound as the quads: the alternation is undone
+    assert mesh._signed_volumes(v, f).sum() == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)

@@ -11,7 +11,7 @@ Formats, as CAD parts and public models arrive:
 * STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
   no text holds, not by the word ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
-  polygon faces as OBJ's.
+  polygon faces as OBJ's, and triangle strips (``element tristrips``, strips split by -1).
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -657,7 +657,7 @@ def _ply_vertex_columns(props, path="PLY"):
 
 
 def _ply_ascii(tokens, elements):
-    pos, verts, faces = 0, [], []
+    pos, verts, faces, strips = 0, [], [], []
     for name, count, props in elements:
         for _ in range(count):
             row = []
@@ -677,7 +677,29 @@ def _ply_ascii(tokens, elements):
                 verts.append([row[i] for i in _ply_vertex_columns(props)])
             elif name == "face":
                 faces.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces)
+            elif name == "tristrips":
+                strips.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+
+
+def _strip_triangles(strips):
+    """The triangles of PLY triangle strips (``element tristrips``): each list holds strips
+    separated by -1; a strip's k-th triangle is its corners k, k+1, k+2, every second one
+    turned so that all wind alike. Degenerate triangles (which strips use to turn corners) are
+    skipped, keeping the alternation."""
+    out = []
+    for row in strips:
+        strip = []
+        for i in list(row) + [-1]:
+            if i >= 0:
+                strip.append(i)
+                continue
+            for k in range(len(strip) - 2):
+                a, b, c = strip[k:k + 3]
+                if a != b and b != c and a != c:
+                    out.append((b, a, c) if k % 2 else (a, b, c))
+            strip = []
+    return out
 
 
 def _ply_face_list(row, props):
@@ -688,7 +710,7 @@ def _ply_face_list(row, props):
 
 
 def _ply_binary(body, elements, endian):
-    pos, verts, faces = 0, np.zeros((0, 3)), []
+    pos, verts, faces, strips = 0, np.zeros((0, 3)), [], []
     for name, count, props in elements:
         if all(kind != "list" for _, kind, _, _ in props):
             dt = np.dtype([(p[0], endian + p[1]) for p in props])
@@ -713,4 +735,6 @@ def _ply_binary(body, elements, endian):
                     pos += t.itemsize
             if name == "face":
                 faces.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces)
+            elif name == "tristrips":
+                strips.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces) + _strip_triangles(strips)
