@@ -545,3 +545,22 @@ def test_ply_triangle_strips_are_read(tmp_path, binary):
     assert v.shape == (8, 3) and f.shape == (12, 3) and mesh.check_mesh(v, f) is None
     assert repairs == []  # wound as the quads: the alternation is undone
     assert mesh._signed_volumes(v, f).sum() == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)
+
+
+def test_an_ascii_ply_row_is_read_from_its_own_line(tmp_path):
+    # MeshLab's VCG writes more values on a face row than its header declares; read as one
+    # stream of words, the extra ones shifted every later row (a float read as a count).
+    faces = [[4] + list(q) + [8] + [0.629012, 0.417026] * 4 + [9] + [1] * 9 for q in QUADS]
+    path = ply_ascii(tmp_path / "vcg.ply", ["float x", "float y", "float z"],
+                     ["list uchar int vertex_indices", "list uchar float texcoord",
+                      "uchar red", "uchar green", "uchar blue", "uchar alpha"],
+                     corners(), faces)
+    v, f = mesh.read_mesh(path)
+    assert v.shape == (8, 3) and f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+    # A row that doesn't hold what its header declares is named by element and line.
+    faces[2][1] = 0.5
+    path = ply_ascii(tmp_path / "bad.ply", ["float x", "float y", "float z"],
+                     ["list uchar int vertex_indices"], corners(), faces)
+    with pytest.raises(mesh.MeshError, match="line 20: a row of the face element can't be "
+                                             "read as its header declares it"):
+        mesh.read_mesh(path)

@@ -641,9 +641,13 @@ def _ply_header(fh, path):
 def _read_ply(path):
     with open(path, "rb") as fh:
         fmt, elements = _ply_header(fh, path)
+        header_lines = fh.tell()
         body = fh.read()
+        fh.seek(0)
+        header_lines = fh.read(header_lines).count(b"\n")
     if fmt == "ascii":
-        return _ply_ascii(body.decode("ascii", errors="replace").split(), elements)
+        return _ply_ascii(body.decode("ascii", errors="replace").splitlines(), elements,
+                          header_lines)
     if fmt not in ("binary_little_endian", "binary_big_endian"):
         raise MeshError("%s: unknown PLY format %r" % (path, fmt))
     return _ply_binary(body, elements, "<" if fmt == "binary_little_endian" else ">")
@@ -656,23 +660,25 @@ def _ply_vertex_columns(props, path="PLY"):
     return [names.index(a) for a in "xyz"]
 
 
-def _ply_ascii(tokens, elements):
-    pos, verts, faces, strips = 0, [], [], []
+def _ply_ascii(lines, elements, first_line=0):
+    """The vertices and triangles of an ASCII PLY body, one element row a line. Per line, so
+    that a row that holds more than its header declares (MeshLab's VCG writes face colours
+    so) can't shift the rows after it; the extra values are ignored."""
+    rows = ((n, line.split()) for n, line in enumerate(lines, start=first_line + 1)
+            if line.strip())
+    verts, faces, strips = [], [], []
     for name, count, props in elements:
         for _ in range(count):
-            row = []
-            for _, kind, _, item_type in props:
-                if kind == "list":
-                    # Items as declared: texture coordinates are float lists.
-                    k = int(tokens[pos])
-                    if pos + 1 + k > len(tokens):
-                        raise MeshError("the PLY data end inside the %s element" % name)
-                    item = int if item_type[0] in "iu" else float
-                    row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
-                    pos += 1 + k
-                else:
-                    row.append(float(tokens[pos]))
-                    pos += 1
+            number, tokens = next(rows, (None, None))
+            if tokens is None:
+                raise MeshError("the PLY data end inside the %s element" % name)
+            try:
+                row = _ply_ascii_row(tokens, props)
+            except (ValueError, IndexError) as e:
+                short = isinstance(e, IndexError)
+                raise MeshError("line %d: the PLY data end inside the %s element's row" % (
+                    number, name) if short else "line %d: a row of the %s element can't be "
+                    "read as its header declares it: %s" % (number, name, e)) from e
             if name == "vertex":
                 verts.append([row[i] for i in _ply_vertex_columns(props)])
             elif name == "face":
@@ -680,6 +686,24 @@ def _ply_ascii(tokens, elements):
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
     return verts, _triangles(verts, faces) + _strip_triangles(strips)
+
+
+def _ply_ascii_row(tokens, props):
+    """One element row's values from its line's words: scalars as floats, lists' items as
+    declared (texture coordinates are float lists)."""
+    row, pos = [], 0
+    for _, kind, _, item_type in props:
+        if kind == "list":
+            k = int(tokens[pos])
+            if pos + 1 + k > len(tokens):
+                raise IndexError("a list runs past its line")
+            item = int if item_type[0] in "iu" else float
+            row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
+            pos += 1 + k
+        else:
+            row.append(float(tokens[pos]))
+            pos += 1
+    return row
 
 
 def _strip_triangles(strips):
