@@ -564,3 +564,14 @@ def test_an_ascii_ply_row_is_read_from_its_own_line(tmp_path):
     with pytest.raises(mesh.MeshError, match="line 20: a row of the face element can't be "
                                              "read as its header declares it"):
         mesh.read_mesh(path)
+
+
+def test_twins_in_a_solid_are_kept(tmp_path):
+    # Two tetrahedra glued at a face (each with its own copy of it): the solid encloses a
+    # volume with the inner wall, so it is read as before, wall and all.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 1], [0.3, 0.3, -1]], float)
+    f = np.array([(0, 2, 1), (0, 1, 3), (1, 2, 3), (2, 0, 3),
+                  (0, 1, 2), (0, 4, 1), (1, 4, 2), (2, 4, 0)])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "glued.obj", v, f), repairs)
+    assert np.array_equal(got_f, f) and repairs == []

@@ -72,11 +72,24 @@ def read_mesh(path, repairs=None):
         raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
                         "that a part" % (path, largest, MAX_COORDINATE))
     vertices, faces = weld(vertices, faces)
-    faces, single = drop_reversed_twins(faces)
-    faces, repaired = orient(vertices, faces)
+    oriented, repaired = orient(vertices, faces)
+    if not _encloses_volume(vertices, oriented):
+        # Only then: a few twins in a solid (a wall between two bodies) are read as before.
+        single, dropped = drop_reversed_twins(faces)
+        if dropped:
+            oriented, repaired = orient(vertices, single)
+            repaired = dropped + repaired
     if repairs is not None:
-        repairs.extend(single + repaired)
-    return vertices, faces
+        repairs.extend(repaired)
+    return vertices, oriented
+
+
+def _encloses_volume(vertices, faces):
+    """Whether outward faces enclose a volume (positive, and not flat), as ``check_mesh``
+    wants."""
+    extent = float(np.ptp(vertices, axis=0).max())
+    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
+    return float(_signed_volumes(centred, faces).sum()) > 1e-9 * extent ** 3
 
 
 def drop_reversed_twins(faces):
@@ -86,7 +99,8 @@ def drop_reversed_twins(faces):
     Double-sided exports give each face twice, once each way: such a surface is closed twice
     over and encloses no volume, however it is oriented. Kept once, the faces form the
     single-sided surface, which ``orient`` then turns outward. Faces repeated the same way are
-    left alone; a face's first appearance in the file is the one kept."""
+    left alone; a face's first appearance in the file is the one kept. ``read_mesh`` drops
+    twins only from a mesh that encloses no volume with them."""
     faces = np.asarray(faces, dtype=np.int64)
     if len(faces) == 0:
         return faces, []
