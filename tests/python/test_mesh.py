@@ -491,3 +491,87 @@ def test_a_truncated_binary_stl_is_a_size_mismatch_whatever_its_header(tmp_path,
     (tmp_path / "trunc.stl").write_bytes(data[:-30])
     with pytest.raises(mesh.MeshError, match="neither a binary STL \\(size does not match"):
         mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("reversed_first", [False, True])
+def test_a_double_sided_export_is_read_single_sided(tmp_path, reversed_first):
+    # Each face given twice, once each way (as double-sided exports write them): the surface
+    # encloses no volume however it is wound, until one of each pair is dropped.
+    v, f = BOX
+    both = np.vstack([f[:, ::-1], f] if reversed_first else [f, f[:, ::-1]])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "two.obj", v, both), repairs)
+    assert got_f.shape == (12, 3) and mesh.check_mesh(got_v, got_f) is None
+    assert mesh._signed_volumes(got_v, got_f).sum() == pytest.approx(0.06 * 0.04 * 0.02)
+    assert repairs[0] == ("Its faces were given twice, once each way (a double-sided "
+                          "surface): 12 of its 24 faces were dropped, one of each pair")
+    assert len(repairs) == (2 if reversed_first else 1)  # the first of each pair is kept
+    # Faces repeated the same way are not twins: read as before.
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "same.obj", v, np.vstack([f, f])),
+                                  repairs)
+    assert got_f.shape == (24, 3) and repairs == []
+
+
+def test_a_thin_sheet_given_both_ways_is_refused_as_open():
+    sheet = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    f = np.array([[0, 1, 2], [0, 2, 3]])
+    single, repairs = mesh.drop_reversed_twins(np.vstack([f, f[:, ::-1]]))
+    assert np.array_equal(single, f) and len(repairs) == 1
+    assert "not a closed surface" in mesh.check_mesh(sheet, single)
+
+
+@pytest.mark.parametrize("binary", [False, True])
+def test_ply_triangle_strips_are_read(tmp_path, binary):
+    # The box's quads as strips (a, b, d, c), as scanners' PLY files give them: split by -1,
+    # or joined by degenerate triangles (which keep the alternation), winding alternating.
+    s = [[q[0], q[1], q[3], q[2]] for q in QUADS]
+    rows = [s[0] + [-1] + s[1] + [-1] + s[2],
+            s[3] + [s[3][-1], s[4][0]] + s[4] + [-1] + s[5]]
+    head = ["ply", "format %s 1.0" % ("binary_big_endian" if binary else "ascii"),
+            "element vertex 8", "property float x", "property float y", "property float z",
+            "element tristrips %d" % len(rows), "property list int int vertex_indices",
+            "end_header"]
+    with open(tmp_path / "strips.ply", "wb") as fh:
+        fh.write(("\n".join(head) + "\n").encode())
+        if binary:
+            fh.write(b"".join(struct.pack(">3f", *p) for p in corners()))
+            fh.write(b"".join(struct.pack(">%di" % (len(r) + 1), len(r), *r) for r in rows))
+        else:
+            fh.write("".join("%.6f %.6f %.6f\n" % tuple(p) for p in corners()).encode())
+            fh.write("".join("%d %s\n" % (len(r), " ".join(map(str, r))) for r in rows).encode())
+    repairs = []
+    v, f = mesh.read_mesh(str(tmp_path / "strips.ply"), repairs)
+    assert v.shape == (8, 3) and f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+    assert repairs == []  # wound as the quads: the alternation is undone
+    assert mesh._signed_volumes(v, f).sum() == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)
+
+
+def test_an_ascii_ply_row_is_read_from_its_own_line(tmp_path):
+    # MeshLab's VCG writes more values on a face row than its header declares; read as one
+    # stream of words, the extra ones shifted every later row (a float read as a count).
+    faces = [[4] + list(q) + [8] + [0.629012, 0.417026] * 4 + [9] + [1] * 9 for q in QUADS]
+    path = ply_ascii(tmp_path / "vcg.ply", ["float x", "float y", "float z"],
+                     ["list uchar int vertex_indices", "list uchar float texcoord",
+                      "uchar red", "uchar green", "uchar blue", "uchar alpha"],
+                     corners(), faces)
+    v, f = mesh.read_mesh(path)
+    assert v.shape == (8, 3) and f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+    # A row that doesn't hold what its header declares is named by element and line.
+    faces[2][1] = 0.5
+    path = ply_ascii(tmp_path / "bad.ply", ["float x", "float y", "float z"],
+                     ["list uchar int vertex_indices"], corners(), faces)
+    with pytest.raises(mesh.MeshError, match="line 20: a row of the face element can't be "
+                                             "read as its header declares it"):
+        mesh.read_mesh(path)
+
+
+def test_twins_in_a_solid_are_kept(tmp_path):
+    # Two tetrahedra glued at a face (each with its own copy of it): the solid encloses a
+    # volume with the inner wall, so it is read as before, wall and all.
+    v = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0.3, 0.3, 1], [0.3, 0.3, -1]], float)
+    f = np.array([(0, 2, 1), (0, 1, 3), (1, 2, 3), (2, 0, 3),
+                  (0, 1, 2), (0, 4, 1), (1, 4, 2), (2, 4, 0)])
+    repairs = []
+    got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "glued.obj", v, f), repairs)
+    assert np.array_equal(got_f, f) and repairs == []

@@ -11,7 +11,7 @@ Formats, as CAD parts and public models arrive:
 * STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
   no text holds, not by the word ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
-  polygon faces as OBJ's.
+  polygon faces as OBJ's, and triangle strips (``element tristrips``, strips split by -1).
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -72,10 +72,65 @@ def read_mesh(path, repairs=None):
         raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
                         "that a part" % (path, largest, MAX_COORDINATE))
     vertices, faces = weld(vertices, faces)
-    faces, repaired = orient(vertices, faces)
+    oriented, repaired = orient(vertices, faces)
+    if not _encloses_volume(vertices, oriented):
+        # Only then: a few twins in a solid (a wall between two bodies) are read as before.
+        single, dropped = drop_reversed_twins(faces)
+        if dropped:
+            oriented, repaired = orient(vertices, single)
+            repaired = dropped + repaired
     if repairs is not None:
         repairs.extend(repaired)
-    return vertices, faces
+    return vertices, oriented
+
+
+def _encloses_volume(vertices, faces):
+    """Whether outward faces enclose a volume (positive, and not flat), as ``check_mesh``
+    wants."""
+    extent = float(np.ptp(vertices, axis=0).max())
+    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
+    return float(_signed_volumes(centred, faces).sum()) > 1e-9 * extent ** 3
+
+
+def drop_reversed_twins(faces):
+    """Faces without the second of each pair of reversed twins (the same three vertices wound
+    the other way), and the repair made, as a sentence (none when there is no such pair).
+
+    Double-sided exports give each face twice, once each way: such a surface is closed twice
+    over and encloses no volume, however it is oriented. Kept once, the faces form the
+    single-sided surface, which ``orient`` then turns outward. Faces repeated the same way are
+    left alone; a face's first appearance in the file is the one kept. ``read_mesh`` drops
+    twins only from a mesh that encloses no volume with them."""
+    faces = np.asarray(faces, dtype=np.int64)
+    if len(faces) == 0:
+        return faces, []
+    ordered = np.sort(faces, axis=1)
+    # The winding relative to the sorted corners: an even rotation of them, or an odd one.
+    even = ((faces == ordered).all(1) | (faces == np.roll(ordered, 1, axis=1)).all(1)
+            | (faces == np.roll(ordered, -1, axis=1)).all(1))
+    _, group = np.unique(ordered, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    # Pair the k-th face of a triangle wound one way with its k-th face wound the other way.
+    order = np.lexsort((np.arange(len(faces)), even, group))
+    run = np.r_[True, (group[order][1:] != group[order][:-1])
+                | (even[order][1:] != even[order][:-1])]
+    start = np.flatnonzero(run)
+    rank = np.empty(len(faces), dtype=np.int64)
+    rank[order] = np.arange(len(faces)) - np.repeat(start, np.diff(np.r_[start, len(faces)]))
+    ways = np.zeros((group.max() + 1, 2), dtype=np.int64)
+    np.add.at(ways, (group, even.astype(np.int64)), 1)
+    paired = rank < ways[group].min(1)
+    if not paired.any():
+        return faces, []
+    # Of each pair, the face that comes later in the file is dropped.
+    twin = np.full((group.max() + 1, 2, int(ways.min(1).max())), -1, dtype=np.int64)
+    twin[group[paired], even[paired].astype(np.int64), rank[paired]] = np.flatnonzero(paired)
+    other = twin[group[paired], 1 - even[paired].astype(np.int64), rank[paired]]
+    drop = np.zeros(len(faces), dtype=bool)
+    drop[np.flatnonzero(paired)[np.flatnonzero(paired) > other]] = True
+    return faces[~drop], ["Its faces were given twice, once each way (a double-sided "
+                          "surface): %d of its %d faces were dropped, one of each pair"
+                          % (int(drop.sum()), len(faces))]
 
 
 def weld(vertices, faces, tolerance=1e-9):
@@ -600,9 +655,13 @@ def _ply_header(fh, path):
 def _read_ply(path):
     with open(path, "rb") as fh:
         fmt, elements = _ply_header(fh, path)
+        header_lines = fh.tell()
         body = fh.read()
+        fh.seek(0)
+        header_lines = fh.read(header_lines).count(b"\n")
     if fmt == "ascii":
-        return _ply_ascii(body.decode("ascii", errors="replace").split(), elements)
+        return _ply_ascii(body.decode("ascii", errors="replace").splitlines(), elements,
+                          header_lines)
     if fmt not in ("binary_little_endian", "binary_big_endian"):
         raise MeshError("%s: unknown PLY format %r" % (path, fmt))
     return _ply_binary(body, elements, "<" if fmt == "binary_little_endian" else ">")
@@ -615,28 +674,70 @@ def _ply_vertex_columns(props, path="PLY"):
     return [names.index(a) for a in "xyz"]
 
 
-def _ply_ascii(tokens, elements):
-    pos, verts, faces = 0, [], []
+def _ply_ascii(lines, elements, first_line=0):
+    """The vertices and triangles of an ASCII PLY body, one element row a line. Per line, so
+    that a row that holds more than its header declares (MeshLab's VCG writes face colours
+    so) can't shift the rows after it; the extra values are ignored."""
+    rows = ((n, line.split()) for n, line in enumerate(lines, start=first_line + 1)
+            if line.strip())
+    verts, faces, strips = [], [], []
     for name, count, props in elements:
         for _ in range(count):
-            row = []
-            for _, kind, _, item_type in props:
-                if kind == "list":
-                    # Items as declared: texture coordinates are float lists.
-                    k = int(tokens[pos])
-                    if pos + 1 + k > len(tokens):
-                        raise MeshError("the PLY data end inside the %s element" % name)
-                    item = int if item_type[0] in "iu" else float
-                    row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
-                    pos += 1 + k
-                else:
-                    row.append(float(tokens[pos]))
-                    pos += 1
+            number, tokens = next(rows, (None, None))
+            if tokens is None:
+                raise MeshError("the PLY data end inside the %s element" % name)
+            try:
+                row = _ply_ascii_row(tokens, props)
+            except (ValueError, IndexError) as e:
+                short = isinstance(e, IndexError)
+                raise MeshError("line %d: the PLY data end inside the %s element's row" % (
+                    number, name) if short else "line %d: a row of the %s element can't be "
+                    "read as its header declares it: %s" % (number, name, e)) from e
             if name == "vertex":
                 verts.append([row[i] for i in _ply_vertex_columns(props)])
             elif name == "face":
                 faces.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces)
+            elif name == "tristrips":
+                strips.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+
+
+def _ply_ascii_row(tokens, props):
+    """One element row's values from its line's words: scalars as floats, lists' items as
+    declared (texture coordinates are float lists)."""
+    row, pos = [], 0
+    for _, kind, _, item_type in props:
+        if kind == "list":
+            k = int(tokens[pos])
+            if pos + 1 + k > len(tokens):
+                raise IndexError("a list runs past its line")
+            item = int if item_type[0] in "iu" else float
+            row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
+            pos += 1 + k
+        else:
+            row.append(float(tokens[pos]))
+            pos += 1
+    return row
+
+
+def _strip_triangles(strips):
+    """The triangles of PLY triangle strips (``element tristrips``): each list holds strips
+    separated by -1; a strip's k-th triangle is its corners k, k+1, k+2, every second one
+    turned so that all wind alike. Degenerate triangles (which strips use to turn corners) are
+    skipped, keeping the alternation."""
+    out = []
+    for row in strips:
+        strip = []
+        for i in list(row) + [-1]:
+            if i >= 0:
+                strip.append(i)
+                continue
+            for k in range(len(strip) - 2):
+                a, b, c = strip[k:k + 3]
+                if a != b and b != c and a != c:
+                    out.append((b, a, c) if k % 2 else (a, b, c))
+            strip = []
+    return out
 
 
 def _ply_face_list(row, props):
@@ -647,7 +748,7 @@ def _ply_face_list(row, props):
 
 
 def _ply_binary(body, elements, endian):
-    pos, verts, faces = 0, np.zeros((0, 3)), []
+    pos, verts, faces, strips = 0, np.zeros((0, 3)), [], []
     for name, count, props in elements:
         if all(kind != "list" for _, kind, _, _ in props):
             dt = np.dtype([(p[0], endian + p[1]) for p in props])
@@ -672,4 +773,6 @@ def _ply_binary(body, elements, endian):
                     pos += t.itemsize
             if name == "face":
                 faces.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces)
+            elif name == "tristrips":
+                strips.append(_ply_face_list(row, props))
+    return verts, _triangles(verts, faces) + _strip_triangles(strips)
