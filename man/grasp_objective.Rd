@@ -113,7 +113,12 @@ for the camera's height map (under four of its cells, 8 mm by default), or makes
 convex decomposition crash is an error of class \code{dcf_error_mesh}, before anything is
 evaluated. Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 way, some the other) are turned outward over each closed piece of the mesh, a message
-(class \code{dcf_message}) says so, and the part is simulated as the correctly wound one.
+(class \code{dcf_message}) says so, and the part is simulated as the correctly wound one;
+so is a nearly closed mesh inside out as a whole (a triangle missing or doubled), and a
+double-sided export (each face given twice, once each way) is read single-sided. A part
+of more than 150,000 triangles (a dense scan) is seen by the camera through a copy
+welded at 0.5 mm (the renderer leaves holes in meshes much finer than its pixels);
+collisions and mass use the full mesh.
 When \code{scale = "auto"} reads the file in millimetres or rescales it, a message gives the
 file's extent, the scale and the simulated size. These messages come once per session
 and file.
