@@ -69,6 +69,13 @@ guard_box_words <- function(box) {
          "the reduced box")
 }
 
+# The box a decision sends the search to, in words: the setting's box, or the whole space
+# when the reference's evaluations were too few to draw it (the run's notes say why).
+guard_searched_box_words <- function(g) {
+  whole <- all(g$reduced$lower <= 0) && all(g$reduced$upper >= 1)
+  if (whole) "the whole space (the reference's box could not be drawn)" else guard_box_words(g$box)
+}
+
 # The baseline in words: NULL for the default 0, which the decisions have always left
 # unsaid; the reference's median initial score (with its value once resolved); a number.
 guard_baseline_words <- function(baseline, source) {
@@ -306,10 +313,10 @@ guard_trust_check <- function(ctx) {
     text <- if (probes) {
       sprintf("reference screened: the transferred points kept %.0f %% %s (%s), at least %.0f %%; the rest of the design probes %s, for the box check%s",
               100 * kept, share_of, guard_scores_text(evidence), 100 * threshold,
-              guard_box_words(g$box), if (nzchar(stretched)) paste0("; the infill's box is", stretched) else "")
+              guard_searched_box_words(g), if (nzchar(stretched)) paste0("; the infill's box is", stretched) else "")
     } else {
       sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
-              100 * kept, share_of, guard_scores_text(evidence), guard_box_words(g$box), stretched)
+              100 * kept, share_of, guard_scores_text(evidence), guard_searched_box_words(g), stretched)
     }
   } else {
     ctx$search$box <- unit_box(ctx$space)
@@ -355,7 +362,7 @@ guard_box_check <- function(ctx) {
     action <- "trust"
     text <- sprintf("box trusted: its %d design points kept %.0f %% %s (%.1f vs %.1f); infill in %s",
                     evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
-                    guard_box_words(g$box))
+                    guard_searched_box_words(g))
   } else {
     ctx$search$box <- unit_box(ctx$space)
     ctx$guard_spread <- g$spread

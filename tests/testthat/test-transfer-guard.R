@@ -835,3 +835,19 @@ test_that("an auto run driven by ask/tell records the decisions dcf_optimize() m
   expect_true(any(grepl(paste("guard, after evaluation", whole$guard$after[1]), format(status),
                         fixed = TRUE)))
 })
+
+test_that("a decision names the whole space when the reference's box could not be drawn", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  f <- function(x) 100 - 200 * sum((x - c(0.3, 0.6))^2)
+  # One short reference run: too few top evaluations for a box.
+  dcf_optimize(f, space = space, task = "thin ref", seed = 1, memory = memory,
+               budget = dcf_budget(init = 3, infill = 0, final = 1))
+  run <- suppressWarnings(dcf_optimize(f, space = space, task = "thin tgt", strategy = "auto",
+                                       reference = "thin ref", seed = 5, memory = memory,
+                                       budget = dcf_budget(init = 8, infill = 3, final = 2)))
+  text <- dcf_guard_decisions(memory, run$run_id)$text
+  expect_match(text[[1]], "in the whole space \\(the reference's box could not be drawn\\)")
+  expect_no_match(text[[1]], "box of the reference's top evaluations")
+})
