@@ -87,9 +87,17 @@ def read_mesh(path, repairs=None):
 def _encloses_volume(vertices, faces):
     """Whether outward faces enclose a volume (positive, and not flat), as ``check_mesh``
     wants."""
-    extent = float(np.ptp(vertices, axis=0).max())
+    volume, flat = _enclosed_volume(vertices, faces)
+    return volume > flat
+
+
+def _enclosed_volume(vertices, faces):
+    """The signed volume the faces enclose, about the mesh's centre (an open surface's volume
+    depends on the point, and a part far from its file's origin would lose it to rounding
+    about that origin), and the volume under which a mesh counts as flat."""
     centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
-    return float(_signed_volumes(centred, faces).sum()) > 1e-9 * extent ** 3
+    flat = 1e-9 * float(np.ptp(vertices, axis=0).max()) ** 3
+    return float(_signed_volumes(centred, faces).sum()), flat
 
 
 def drop_reversed_twins(faces):
@@ -384,10 +392,7 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     if n_open > max_open * n_edges:
         return ("it is not a closed surface: %d of its %d edges belong to one triangle only "
                 "(holes or unconnected pieces)" % (n_open, n_edges))
-    # About the centre, as orient: an open surface's volume depends on the point.
-    centred = vertices - 0.5 * (vertices.min(0) + vertices.max(0))
-    volume = float(_signed_volumes(centred, faces).sum())
-    flat = 1e-9 * float(extent.max()) ** 3
+    volume, flat = _enclosed_volume(vertices, faces)
     if volume < -flat:
         # orient turns what it can; what is left inside out would be simulated inside out.
         return ("its faces are wound inward (inside out) and can't be turned outward: it is "
@@ -655,10 +660,10 @@ def _ply_header(fh, path):
 def _read_ply(path):
     with open(path, "rb") as fh:
         fmt, elements = _ply_header(fh, path)
-        header_lines = fh.tell()
+        header_size = fh.tell()
         body = fh.read()
         fh.seek(0)
-        header_lines = fh.read(header_lines).count(b"\n")
+        header_lines = fh.read(header_size).count(b"\n")  # so errors name the file's lines
     if fmt == "ascii":
         return _ply_ascii(body.decode("ascii", errors="replace").splitlines(), elements,
                           header_lines)
