@@ -39,9 +39,9 @@ memory_claim_unit <- function(memory, experiment, key, stale_after = 600,
 # The owner renews its claim; FALSE when another process has taken the unit over.
 memory_claim_renew <- function(memory, key, token, call = rlang::caller_env()) {
   n <- memory_do(memory, call = call, function() {
-    db_exec(memory, paste("UPDATE claims SET heartbeat_at = $1",
-                          "WHERE unit_key = $2 AND status = 'claimed' AND owner_token = $3"),
-            list(db_now(memory), key, token))
+    db_exec(memory, paste("UPDATE claims SET heartbeat_at =", memory_dialect(memory)$now_sql,
+                          "WHERE unit_key = $1 AND status = 'claimed' AND owner_token = $2"),
+            list(key, token))
   })
   n == 1L
 }
@@ -50,9 +50,10 @@ memory_claim_renew <- function(memory, key, token, call = rlang::caller_env()) {
 memory_claim_done <- function(memory, key, token, run_id = NA_integer_,
                               call = rlang::caller_env()) {
   n <- memory_do(memory, transaction = TRUE, call = call, function() {
-    db_exec(memory, paste("UPDATE claims SET status = 'done', heartbeat_at = $1, run_id = $2",
-                          "WHERE unit_key = $3 AND owner_token = $4"),
-            list(db_now(memory), sql_value(as.integer(run_id), "integer"), key, token))
+    db_exec(memory, paste("UPDATE claims SET status = 'done', heartbeat_at =",
+                          memory_dialect(memory)$now_sql, ", run_id = $1",
+                          "WHERE unit_key = $2 AND owner_token = $3"),
+            list(sql_value(as.integer(run_id), "integer"), key, token))
   })
   n == 1L
 }

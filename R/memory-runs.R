@@ -256,9 +256,11 @@ memory_evaluation_exists <- function(memory, run_id, iteration) {
 # Updates the heartbeat of a running run, in one statement that checks the owner's token.
 # No row updated: the run is unknown, no longer running, or another process owns it now.
 memory_touch_running <- function(memory, run_id, token, call) {
-  n <- db_exec(memory, paste("UPDATE runs SET heartbeat_at = $1",
-                             "WHERE run_id = $2 AND status = 'running' AND owner_token = $3"),
-               list(db_now(memory), run_id, sql_token(token)))
+  # The memory's clock in the statement itself: this is the first statement of every
+  # evaluation's write, where a query more for the time would be a round trip more.
+  n <- db_exec(memory, paste("UPDATE runs SET heartbeat_at =", memory_dialect(memory)$now_sql,
+                             "WHERE run_id = $1 AND status = 'running' AND owner_token = $2"),
+               list(run_id, sql_token(token)))
   if (n == 0L) memory_abort_not_owner(memory, run_id, token, call)
 }
 
@@ -499,7 +501,7 @@ memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
   gone <- vapply(seq_len(nrow(runs)), function(i) {
     if (runs$status[i] == "interrupted") return(TRUE)
     row <- owners[match(runs$run_id[i], owners$run_id), , drop = FALSE]
-    nrow(row) == 1L && !is.na(row$run_id) && !is.na(owner_gone_reason(as.list(row), stale_after))
+    !is.na(row$run_id) && !is.na(owner_gone_reason(as.list(row), stale_after))
   }, logical(1))
   runs[gone, , drop = FALSE]
 }

@@ -13,12 +13,12 @@ similar_reference <- function(memory, task, object = NULL, space = NULL, by = "s
   tasks <- memory_tasks(memory)
   runs <- dcf_runs(memory)
   known <- setdiff(unique(runs$task[runs$status == "finished"]), task)
-  # A task that lacks one of this task's parameters can lend neither points nor a box: the
-  # next most similar object's task is taken instead.
-  if (!is.null(space)) known <- Filter(function(t) task_has_params(memory, t, space_names(space)), known)
   for (i in seq_along(candidates$name)) {
     other <- candidates$name[[i]]
     found <- tasks$task[!is.na(tasks$object) & tasks$object == other & tasks$task %in% known]
+    # A task that lacks one of this task's parameters can lend neither points nor a box: the
+    # next most similar object's task is taken instead. (Only the candidates met are read.)
+    if (!is.null(space)) found <- Filter(function(t) task_has_params(memory, t, space_names(space)), found)
     if (length(found)) {
       dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, the most similar with finished runs on these parameters).")
       similar_reference_tie(candidates, i)
