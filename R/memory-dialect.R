@@ -66,6 +66,11 @@ memory_dialects <- list(
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)
+    # A list of ids bound as one parameter (see sql_in()): a JSON array, read by json_each().
+    in_ids = function(column, placeholder) {
+      sprintf("%s IN (SELECT value FROM json_each(%s))", column, placeholder)
+    },
+    ids_value = function(ids) json_array(ids),
     # The memory's clock, in seconds since 1970 (see db_now()): the host's, which every
     # process that opens the file shares.
     now_sql = "(julianday('now') - 2440587.5) * 86400.0",
@@ -102,6 +107,11 @@ memory_dialects <- list(
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",
+    # A list of ids bound as one parameter (see sql_in()): an array literal.
+    in_ids = function(column, placeholder) {
+      sprintf("%s = ANY(CAST(%s AS INTEGER[]))", column, placeholder)
+    },
+    ids_value = function(ids) paste0("{", paste(ids, collapse = ","), "}"),
     # The server's clock: processes on several hosts judge each other's heartbeats by one
     # clock, whatever their own say.
     now_sql = "EXTRACT(EPOCH FROM clock_timestamp())::float8",

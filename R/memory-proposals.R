@@ -135,7 +135,7 @@ memory_proposal_runs <- function(memory, run_ids, call = rlang::caller_env()) {
   if (length(run_ids) == 0L) return(integer())
   rows <- memory_do(memory, call = call, function() {
     db_get(memory, paste("SELECT DISTINCT run_id FROM proposals WHERE",
-                         sql_in("run_id", length(run_ids))), as.list(as.integer(run_ids)))
+                         sql_in(memory, "run_id")), list(sql_ids(memory, run_ids)))
   })
   as.integer(rows$run_id)
 }

@@ -105,34 +105,34 @@ memory_task_runs <- function(memory, task_id) {
                     list(task_id))$run_id)
 }
 
-# "column IN ($1, ..., $k)" for `n` values after `offset` parameters; never empty.
-sql_in <- function(column, n, offset = 0L) {
-  if (n == 0L) return("1 = 0")
-  sprintf("%s IN (%s)", column, paste0("$", offset + seq_len(n), collapse = ", "))
+# "`column` is one of the ids bound at placeholder $`k`", the ids bound as one parameter,
+# sql_ids(): any number fits one statement (SQLite takes 32766 parameters at most, and
+# RPostgres loses its synchronisation with the server from 32767 on), and both dialects
+# still read the list through the column's index.
+sql_in <- function(memory, column, k = 1L) {
+  memory_dialect(memory)$in_ids(column, paste0("$", k))
 }
+
+# The parameter of sql_in() for `ids`.
+sql_ids <- function(memory, ids) memory_dialect(memory)$ids_value(as.integer(ids))
 
 # The shared query of the iteration readers: evaluations of the runs `runs` (NULL for all)
 # that meet the conditions `where` (SQL on evaluations, whose placeholders, numbered after
 # those of `runs`, take `where_params`). Evaluations are
 # read alone and their runs' tasks apart: joined in one query, PostgreSQL without fresh
 # statistics planned sequential scans of runs and tasks (90 ms instead of 1 at 10^6 rows).
-# Many runs in run order (dcf_iterations() of a long list) are read in chunks.
 memory_iterations_query <- function(memory, runs = NULL, where = character(),
                                     order = "run_id, iteration", limit = NULL,
                                     details = FALSE, space = NULL, where_params = list(),
                                     call = rlang::caller_env()) {
-  chunked <- is.null(limit) && length(where_params) == 0L && startsWith(order, "run_id")
-  if (chunked && !is.null(runs)) runs <- sort(runs)
-  fetch <- function(ids) {
-    memory_evaluation_rows(memory, ids, where, order, limit, details, where_params, call)
-  }
-  rows <- if (chunked) db_get_chunked(runs, fetch) else fetch(runs)
-  tasks <- db_get_chunked(runs, function(ids) {
-    task_sql <- paste(
-      "SELECT r.run_id, t.name AS task, t.space FROM runs r JOIN tasks t ON t.task_id = r.task_id",
-      if (!is.null(ids)) paste("WHERE", sql_in("r.run_id", length(ids))) else ""
-    )
-    memory_do(memory, call = call, function() db_get(memory, task_sql, as.list(ids)))
+  rows <- memory_evaluation_rows(memory, runs, where, order, limit, details, where_params,
+                                 call)
+  task_sql <- paste(
+    "SELECT r.run_id, t.name AS task, t.space FROM runs r JOIN tasks t ON t.task_id = r.task_id",
+    if (!is.null(runs)) paste("WHERE", sql_in(memory, "r.run_id")) else ""
+  )
+  tasks <- memory_do(memory, call = call, function() {
+    db_get(memory, task_sql, if (!is.null(runs)) list(sql_ids(memory, runs)))
   })
   m <- match(rows$run_id, tasks$run_id)
   rows$task <- tasks$task[m]
@@ -143,9 +143,9 @@ memory_iterations_query <- function(memory, runs = NULL, where = character(),
 # The evaluation rows of memory_iterations_query(), in one query.
 memory_evaluation_rows <- function(memory, runs, where, order, limit, details, where_params,
                                    call) {
-  # `where` numbers its own placeholders after those of `runs`.
-  params <- c(as.list(runs), where_params)
-  if (!is.null(runs)) where <- c(sql_in("run_id", length(runs)), where)
+  # `where` numbers its own placeholders after the one of `runs`.
+  params <- c(if (!is.null(runs)) list(sql_ids(memory, runs)), where_params)
+  if (!is.null(runs)) where <- c(sql_in(memory, "run_id"), where)
   sql <- paste(
     "SELECT run_id, iteration, phase, unit_params, real_params, score, raw, error, duration,",
     "evaluated_at", if (details) ", details" else "", "FROM evaluations",
@@ -157,17 +157,6 @@ memory_evaluation_rows <- function(memory, runs, where, order, limit, details, w
     params <- c(params, list(as.integer(limit)))
   }
   memory_do(memory, call = call, function() db_get(memory, sql, params))
-}
-
-# Ids in one "IN (...)" list at most: SQLite takes up to 32766 parameters a statement, and
-# RPostgres loses its synchronisation with the server from 32767 on.
-memory_in_chunk <- 1000L
-
-# `fetch(ids)` for `ids` (NULL: all) a chunk at a time, the rows bound in order.
-db_get_chunked <- function(ids, fetch) {
-  if (length(ids) <= memory_in_chunk) return(fetch(ids))
-  chunks <- split(ids, ceiling(seq_along(ids) / memory_in_chunk))
-  do.call(rbind, unname(lapply(chunks, fetch)))
 }
 
 # Query rows to the readers' data frame. Parameters are parsed once per distinct space
@@ -237,11 +226,11 @@ dcf_best_params <- function(memory, task, n = 3) {
       "SELECT run_id, unit_params, real_params, predicted, final_mean FROM results",
       # A run that measured nothing (every evaluation failed, so no model and no final
       # mean) has a point that is only its first design point: nothing to transfer.
-      "WHERE", sql_in("run_id", length(runs)),
+      "WHERE", sql_in(memory, "run_id"),
       "AND (final_mean IS NOT NULL OR predicted IS NOT NULL)",
       "ORDER BY final_mean DESC NULLS LAST, predicted DESC NULLS LAST, run_id",
-      "LIMIT", paste0("$", length(runs) + 1L)
-    ), c(as.list(runs), as.integer(n)))
+      "LIMIT $2"
+    ), list(sql_ids(memory, runs), as.integer(n)))
   })
   nms <- space_names(found$space)
   real <- json_parse_rows(rows$real_params, length(nms))
@@ -298,10 +287,11 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   # What the evaluations measured: a failed one's score is imputed (for the surrogate),
   # which says nothing of its point and may even rank it first (0 for a negated cost).
   where <- c("phase <> 'final'", "raw IS NOT NULL")
-  analysed <- paste(c(sql_in("run_id", length(runs)), where), collapse = " AND ")
+  analysed <- paste(c(sql_in(memory, "run_id"), where), collapse = " AND ")
+  ids <- sql_ids(memory, runs)
   n <- memory_do(memory, function() {
     db_get(memory, paste("SELECT COUNT(*) AS n FROM evaluations WHERE", analysed),
-           as.list(runs))$n
+           list(ids))$n
   })
   keep <- top_count(n, top)
   if (keep == 0L) {
@@ -311,10 +301,10 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
   # dcf_reduce_bounds() keeps it (top_rows()).
   cut <- memory_do(memory, function() {
     db_get(memory, paste("SELECT raw FROM evaluations WHERE", analysed,
-                         sprintf("ORDER BY raw DESC LIMIT 1 OFFSET $%d", length(runs) + 1L)),
-           c(as.list(runs), list(keep - 1L)))$raw
+                         "ORDER BY raw DESC LIMIT 1 OFFSET $2"),
+           list(ids, keep - 1L))$raw
   })
-  memory_iterations_query(memory, runs, c(where, sprintf("raw >= $%d", length(runs) + 1L)),
+  memory_iterations_query(memory, runs, c(where, "raw >= $2"),
                           order = "raw DESC, run_id, iteration", space = found$space,
                           where_params = list(cut))
 }
@@ -356,11 +346,11 @@ dcf_forget <- function(memory, task, force = FALSE) {
                           memory_dialect(memory)$lock_rows), list(task_id))
     if (!force) check_task_runs_unowned(memory, task, task_id)
     runs <- memory_task_runs(memory, task_id)
-    in_runs <- sql_in("run_id", length(runs))
-    n_evaluations <- db_exec(memory, paste("DELETE FROM evaluations WHERE", in_runs),
-                             as.list(runs))
-    db_exec(memory, paste("DELETE FROM results WHERE", in_runs), as.list(runs))
-    db_exec(memory, paste("DELETE FROM proposals WHERE", in_runs), as.list(runs))
+    in_runs <- sql_in(memory, "run_id")
+    ids <- list(sql_ids(memory, runs))
+    n_evaluations <- db_exec(memory, paste("DELETE FROM evaluations WHERE", in_runs), ids)
+    db_exec(memory, paste("DELETE FROM results WHERE", in_runs), ids)
+    db_exec(memory, paste("DELETE FROM proposals WHERE", in_runs), ids)
     n_runs <- db_exec(memory, "DELETE FROM runs WHERE task_id = $1", list(task_id))
     db_exec(memory, "DELETE FROM bounds WHERE scope = $1", list(task))
     db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(task_id))

@@ -208,13 +208,42 @@ test_that("dcf_forget() leaves a task whose run a live process is carrying out, 
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
 
-test_memory("dcf_iterations() reads any number of run ids, in chunks", {
+test_memory("dcf_iterations() reads any number of run ids", {
   runs <- fill_test_memory(memory)
   many <- c(rev(seq_len(40000L)), runs)
   ev <- dcf_iterations(memory, run_id = many)
   expect_identical(ev, dcf_iterations(memory))
   expect_identical(unique(ev$run_id), sort(runs))
   expect_identical(nrow(dcf_iterations(memory, run_id = 5000:40000)), 0L)
+})
+
+# `n` copies of run `run_id`, finished and without evaluations, made in one statement.
+# (SQLite numbers placeholders in the order they first appear: $1 comes first.)
+copy_test_runs <- function(memory, run_id, n) {
+  db_exec(memory, paste(
+    "WITH RECURSIVE n(i) AS (SELECT 1 UNION ALL SELECT i + 1 FROM n WHERE i < $1)",
+    "INSERT INTO runs (task_id, strategy, status, started_at, heartbeat_at, budget_init,",
+    "budget_infill, budget_final, budget_transfer, bounds, transfer, settings)",
+    "SELECT task_id, strategy, 'finished', started_at, heartbeat_at, budget_init,",
+    "budget_infill, budget_final, budget_transfer, bounds, transfer, settings",
+    "FROM runs, n WHERE run_id = $2"
+  ), list(n, run_id))
+}
+
+test_memory("a task's readers and dcf_forget() take any number of runs", {
+  # Beyond the 32766 parameters SQLite binds in a statement (and 32767 for RPostgres).
+  runs <- fill_test_memory(memory)
+  best <- test_evaluation(1)
+  memory_run_finish(memory, runs[2], list(unit = best$unit, real = best$real,
+                                          predicted = 90, final_mean = 80))
+  top <- dcf_top_iterations(memory, "grasp A")
+  best <- dcf_best_params(memory, "grasp A")
+  copy_test_runs(memory, runs[1], 33000L)
+  expect_identical(dcf_top_iterations(memory, "grasp A"), top)
+  expect_identical(dcf_best_params(memory, "grasp A"), best)
+  expect_message(forgot <- dcf_forget(memory, "grasp A"), "33003 runs")
+  expect_identical(forgot$runs, 33003L)
+  expect_identical(unique(dcf_runs(memory)$task), "push")
 })
 
 test_that("a run id beyond the integers is an argument error, not a warning and no rows", {
