@@ -462,14 +462,19 @@ final_point <- function(ctx) {
     res <- finalized$value
     model <- state_model(state)
     failed_model <- inherits(model, "FailureModel")
-    x <- if (failed_model) best_observed_record(search)$unit else unlist(res$x)[ctx$plan$ids]
-    choice <- if (failed_model) "best_observed" else "best_predicted"
-    checked <- if (!failed_model) final_point_check(model, x, search, ctx$plan$ids)
+    # Nothing measured (every evaluation failed): a model of the imputed scores alone
+    # predicts the imputed value everywhere, which is no prediction, and ranks nothing.
+    measured <- any(vapply(search, function(r) is.finite(r$raw), logical(1)))
+    x <- if (failed_model || !measured) best_observed_record(search)$unit else
+      unlist(res$x)[ctx$plan$ids]
+    choice <- if (!measured) "none_scored" else if (failed_model) "best_observed" else
+      "best_predicted"
+    checked <- if (!failed_model && measured) final_point_check(model, x, search, ctx$plan$ids)
     if (!is.null(checked)) {
       x <- checked$unit
       choice <- checked$proposal
     }
-    pred <- predict_at(model, x)
+    pred <- if (measured) predict_at(model, x) else list(response = NA_real_, se = NA_real_)
     list(unit = x, model = model, opt_path = res$opt.path,
          details = list(proposal = choice, predicted = pred$response, predicted_se = pred$se,
                         warnings = finalized$warnings))
@@ -509,6 +514,10 @@ run_result <- function(ctx) {
       "final model predicts every scored point alike"
     ctx$plan$notes <- c(ctx$plan$notes, paste0(why, ": best observed point used"))
   }
+  if (final$details$proposal == "none_scored") {
+    ctx$plan$notes <- c(ctx$plan$notes,
+                        "no evaluation scored: the first design point used, with no prediction")
+  }
   # The prediction made when the point was chosen: mlr's jittered km draws random
   # numbers when it predicts, so predicting again here would not give it back exactly.
   pred <- if (length(finals) && !is.null(finals[[1]]$details$predicted)) finals[[1]]$details
@@ -519,7 +528,7 @@ run_result <- function(ctx) {
     real = space_to_real(ctx$space, x),
     predicted = pred$predicted,
     predicted_se = pred$predicted_se,
-    final_mean = if (length(final_scores)) mean(final_scores, na.rm = TRUE) else NA_real_,
+    final_mean = mean_scored(final_scores),
     final_sd = if (length(final_scores) > 1L) stats::sd(final_scores, na.rm = TRUE) else NA_real_,
     model = final$model,
     opt_path = final$opt_path

@@ -61,7 +61,13 @@ records_frame <- function(records, space) {
 #' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,
 #' and `duration`, the phase's total seconds (the sum over its evaluations,
 #' not seconds per evaluation). `plot()` gives the score per iteration by
-#' phase with the best-so-far line. Both print methods write to standard output.
+#' phase with the best-so-far line; a failed evaluation, which measured nothing, is a red
+#' tick on the axis rather than a point at its imputed score. Both print methods write to
+#' standard output; the best observed score they give is the search's (the final
+#' evaluations repeat one point), and they end with the run's `notes`: why its result
+#' looks as it does (a final model that failed to fit, so the best observed point was
+#' taken; a run that scored nothing and has no prediction; fewer transfer points than
+#' asked for).
 #'
 #' @param x,object A `dcf_run` from [dcf_optimize()].
 #' @param ... Unused.
@@ -98,11 +104,31 @@ print.dcf_run <- function(x, ...) {
           "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
   cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
-    "*" = "best observed score: {fmt_num(max_scored(ev$raw), d)}",
-    "*" = "final point (best predicted: {fmt_num(x$final$predicted, d)} \u00b1 {fmt_num(x$final$predicted_se)}): {fmt_point(x$final$real)}",
-    "*" = "final performance: {fmt_num(x$final$final_mean, d)} (mean of {sum(ev$phase == 'final')} evaluation{?s})"
+    "*" = "best observed before the final phase: {fmt_num(best_searched(ev), d)}",
+    "*" = "final point ({final_prediction_words(x$final, d)}): {fmt_point(x$final$real)}",
+    "*" = "final performance: {fmt_num(x$final$final_mean, d)} (mean of {sum(ev$phase == 'final')} evaluation{?s})",
+    run_notes_bullets(x$notes)
   ))
   invisible(x)
+}
+
+# The best score the search measured: the final evaluations repeat one point, and a lucky
+# repetition is not a better point (summary(), dcf_status() and the dashboard say the same).
+best_searched <- function(ev) max_scored(ev$raw[ev$phase != "final"])
+
+# "best predicted: 71.2 ± 1.3", or why there is no prediction.
+final_prediction_words <- function(final, digits) {
+  if (is.na(final$predicted %||% NA)) return("no prediction: see the notes")
+  paste0("best predicted: ", fmt_num(final$predicted, digits), " \u00b1 ",
+         fmt_num(final$predicted_se))
+}
+
+# What the run noted as it went (a model that failed, a box it widened): why a result
+# looks as it does. Lines for cat_bullets(), whose inline markup the notes must not take.
+run_notes_bullets <- function(notes) {
+  if (length(notes) == 0L) return(character())
+  escaped <- gsub("}", "}}", gsub("{", "{{", notes, fixed = TRUE), fixed = TRUE)
+  stats::setNames(paste("note:", escaped), rep("*", length(notes)))
 }
 
 # The best and the mean of a run's scores, NA where none was scored (every evaluation
@@ -147,7 +173,7 @@ summary.dcf_run <- function(object, ...) {
     list(run_id = object$run_id, task = object$task, strategy = object$strategy,
          reference = object$reference, seed = object$seed,
          by_phase = by_phase, final = object$final, guard = object$guard,
-         best_observed = max_scored(ev$raw[ev$phase != "final"]),
+         best_observed = best_searched(ev), notes = object$notes,
          digits = score_digits(ev$raw),
          settings = object$mbo_settings),
     class = "dcf_run_summary"
@@ -166,7 +192,8 @@ print.dcf_run_summary <- function(x, ...) {
     "*" = "best observed before the final phase: {fmt_num(x$best_observed, d - 1L)}",
     "*" = "final point: {fmt_point(x$final$real)}",
     "*" = "final point predicted {fmt_num(x$final$predicted, d - 1L)}, evaluated {fmt_num(x$final$final_mean, d - 1L)} on average",
-    "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}"
+    "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}",
+    run_notes_bullets(x$notes)
   ))
   if (NROW(x$guard)) {
     cat_text("Guard decisions:")
@@ -184,24 +211,47 @@ plot.dcf_run <- function(x, ...) {
 
 # A run's score per evaluation by phase, its best-so-far line and the mean of
 # its final evaluations (NA: none yet); `ev` has iteration, phase, score, raw
-# and error, as from as.data.frame.dcf_run() or dcf_iterations().
+# and error, as from as.data.frame.dcf_run() or dcf_iterations(). A failed evaluation
+# measured nothing: it is a tick on the axis, not a point at its imputed score (which
+# would sit at 0 or at the worst score and stretch the scale).
 plot_evaluations <- function(ev, final_mean, title) {
   ev$phase <- factor(ev$phase, levels = c("init", "transfer", "infill", "final"))
-  search <- ev[ev$phase != "final", ]
-  search$best <- cummax(ifelse(is.na(search$raw), -Inf, search$raw))
-  search <- search[is.finite(search$best), ]
-  ggplot2::ggplot(ev, ggplot2::aes(.data$iteration, .data$score)) +
+  scored <- ev[!is.na(ev$raw), , drop = FALSE]
+  failed <- ev[is.na(ev$raw), , drop = FALSE]
+  search <- scored[scored$phase != "final", , drop = FALSE]
+  search$best <- cummax(search$raw)
+  final_mean <- final_mean[!is.na(final_mean)]
+  ggplot2::ggplot(scored, ggplot2::aes(.data$iteration, .data$raw, colour = .data$phase)) +
     ggplot2::geom_step(data = search, ggplot2::aes(y = .data$best), colour = "grey40") +
-    ggplot2::geom_point(ggplot2::aes(colour = .data$phase, shape = !is.na(.data$error)), size = 2) +
-    ggplot2::geom_hline(yintercept = final_mean[!is.na(final_mean)], linetype = "dashed",
-                        colour = "grey40") +
-    ggplot2::scale_shape_manual(values = c(`FALSE` = 16, `TRUE` = 4),
-                                labels = c(`FALSE` = "ok", `TRUE` = "failed"), name = NULL,
-                                guide = if (any(!is.na(ev$error))) "legend" else "none") +
-    ggplot2::labs(x = "Evaluation", y = "Score", colour = "Phase",
-                  title = title,
-                  subtitle = "Line: best score so far; dashed: mean of the final evaluations") +
+    ggplot2::geom_point(size = 2) +
+    ggplot2::geom_rug(data = failed, ggplot2::aes(x = .data$iteration), inherit.aes = FALSE,
+                      sides = "b", colour = "firebrick", linewidth = 0.8) +
+    ggplot2::geom_hline(yintercept = final_mean, linetype = "dashed", colour = "grey40") +
+    ggplot2::scale_x_continuous(limits = range(ev$iteration), breaks = whole_breaks) +
+    ggplot2::scale_colour_discrete(limits = levels(droplevels(ev$phase)),
+                                   guide = if (nrow(scored)) "legend" else "none") +
+    ggplot2::labs(x = "Evaluation", y = "Score", colour = "Phase", title = title,
+                  subtitle = evaluations_plot_legend(nrow(search) > 0L, length(final_mean) > 0L,
+                                                     nrow(failed), nrow(ev))) +
     ggplot2::theme_minimal()
+}
+
+# What the lines and ticks of plot_evaluations() are, naming only those drawn.
+evaluations_plot_legend <- function(searched, final, n_failed, n) {
+  if (n_failed == n) return("Every evaluation failed (red ticks): nothing was scored")
+  lines <- c(if (searched) "line: best score so far",
+             if (final) "dashed: mean of the final evaluations")
+  lines <- c(paste(lines, collapse = "; "),
+             if (n_failed) sprintf("red ticks: %d failed evaluation%s, not scored", n_failed,
+                                   if (n_failed == 1L) "" else "s"))
+  text <- paste(lines[nzchar(lines)], collapse = "\n")
+  paste0(toupper(substring(text, 1, 1)), substring(text, 2))
+}
+
+# Axis breaks at whole numbers only: evaluations are counted.
+whole_breaks <- function(limits) {
+  breaks <- pretty(limits)
+  breaks[breaks == round(breaks)]
 }
 
 #' @importFrom rlang .data

@@ -37,7 +37,13 @@ proposed them: \code{infill_eqi}, or \code{random_error} when the surrogate fail
 evaluations \code{n}, how many \code{failed}, the \code{mean} and \code{max} of their raw scores,
 and \code{duration}, the phase's total seconds (the sum over its evaluations,
 not seconds per evaluation). \code{plot()} gives the score per iteration by
-phase with the best-so-far line. Both print methods write to standard output.
+phase with the best-so-far line; a failed evaluation, which measured nothing, is a red
+tick on the axis rather than a point at its imputed score. Both print methods write to
+standard output; the best observed score they give is the search's (the final
+evaluations repeat one point), and they end with the run's \code{notes}: why its result
+looks as it does (a final model that failed to fit, so the best observed point was
+taken; a run that scored nothing and has no prediction; fewer transfer points than
+asked for).
 }
 \examples{
 \donttest{

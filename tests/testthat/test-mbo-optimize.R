@@ -224,8 +224,52 @@ test_that("runs without final evaluations, or without any score, print and summa
                                         budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL),
                  "Every evaluation of the run failed", class = "dcf_warning_run_unscored")
   expect_no_warning(out <- utils::capture.output(print(broken), print(summary(broken))))
-  expect_match(paste(out, collapse = " "), "best observed score: NA", fixed = TRUE)
+  expect_match(paste(out, collapse = " "), "best observed before the final phase: NA",
+               fixed = TRUE)
   expect_true(all(is.na(summary(broken)$by_phase$max)))
+})
+
+test_that("a run that scored nothing predicts nothing, whatever failures were imputed as", {
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  for (impute in list("worst", -5)) {
+    broken <- suppressWarnings(classes = "dcf_warning_run_unscored",
+      dcf_optimize(function(x) stop("sensor offline"), space = space, seed = 1, memory = NULL,
+                   budget = dcf_budget(4, 2, 1, 0), settings = dcf_settings(impute = impute)))
+    # A model of imputed scores alone predicts the imputed score everywhere.
+    expect_identical(broken$final$predicted, NA_real_)
+    expect_identical(broken$final$final_mean, NA_real_)
+    first <- as.data.frame(broken)[1, c("a", "b")]
+    expect_equal(broken$final$real, unlist(first))
+    expect_match(broken$notes, "no evaluation scored", all = FALSE)
+    out <- paste(utils::capture.output(print(broken), print(summary(broken))), collapse = " ")
+    expect_match(out, "no prediction: see the notes", fixed = TRUE)
+    expect_match(out, "note: no evaluation scored", fixed = TRUE)
+  }
+})
+
+test_that("a run's best observed score is the search's, not a lucky final repetition", {
+  calls <- 0
+  # The final evaluation repeats a searched point and scores far above it.
+  f <- function(x) { calls <<- calls + 1; if (calls == 4) 1000 else calls }
+  run <- dcf_optimize(f, space = dcf_space(a = c(0, 1), b = c(0, 1)), seed = 1, memory = NULL,
+                      budget = dcf_budget(3, 0, 1, 0))
+  out <- paste(utils::capture.output(print(run)), collapse = " ")
+  expect_match(out, "best observed before the final phase: 3", fixed = TRUE)
+  expect_identical(summary(run)$best_observed, 3)
+})
+
+test_that("a run's plot draws failed evaluations as ticks, not at their imputed score", {
+  calls <- 0
+  f <- function(x) { calls <<- calls + 1; if (calls %in% c(1, 3)) stop("fault") else 40 + calls }
+  run <- dcf_optimize(f, space = dcf_space(a = c(0, 1), b = c(0, 1)), seed = 1, memory = NULL,
+                      budget = dcf_budget(5, 0, 1, 0))
+  expect_identical(as.data.frame(run)$score[1], 0) # the imputed score of a first failure
+  built <- ggplot2::ggplot_build(plot(run))
+  points <- built$data[[2]]
+  expect_identical(sort(points$x), c(2, 4, 5, 6))
+  expect_identical(min(points$y), 42)
+  expect_identical(sort(built$data[[3]]$x), c(1, 3))
+  expect_match(built$plot$labels$subtitle, "2 failed evaluations, not scored")
 })
 
 test_that("a run whose every evaluation failed says so, and transfer leaves it out", {
