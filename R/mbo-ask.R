@@ -31,6 +31,9 @@
 #' also have class `dcf_error_proposal`.
 #'
 #' @param task Name of the task, at most 500 characters.
+#' @param space The task's parameter space, a [dcf_space()]. Left out, an open run goes on
+#'   on its own space and a new run of a task the memory knows takes the task's; a new
+#'   task's is [grasp_space()].
 #' @param seed A whole number, or `NULL` to draw one (recorded with the run).
 #' @param objective_id A string naming the black box (the cell, its program and version),
 #'   recorded with the run as [dcf_optimize()] records its objective's id; `NULL`: unknown.
@@ -63,6 +66,8 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
                     objective_id = NULL, trials = NA,
                     settings = dcf_settings(), memory = dcf_memory()) {
   check_task_name(task)
+  # Asked before check_strategy() assigns it: missing() is FALSE once it has been.
+  strategy_given <- !missing(strategy)
   strategy <- check_strategy(strategy)
   check_string(reference, allow_null = TRUE)
   check_space(space)
@@ -75,7 +80,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
   check_settings(settings)
   check_asktell_memory(memory)
-  given <- list(strategy = if (!missing(strategy)) strategy, reference = reference,
+  given <- list(strategy = if (strategy_given) strategy, reference = reference,
                 space = if (!missing(space)) space, budget = if (!missing(budget)) budget,
                 seed = seed, object = object, objective_id = objective_id,
                 trials = if (!is.na(trials)) as.integer(trials),
@@ -91,6 +96,9 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   on.exit(memory_claim_release(memory, start$key, start$token), add = TRUE)
   proposal <- ask_open_run_fresh(memory, task, given)
   if (!is.null(proposal)) return(proposal)
+  # The next run of a known task is on the task's space unless another one is given (which
+  # the run's start then checks against the task's).
+  if (missing(space)) space <- memory_task_get(memory, task)$space %||% space
   check_budget(budget, space)
   seed <- seed %||% draw_seed()
   plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
@@ -109,12 +117,14 @@ ask_open_run <- function(memory, task, given, call = rlang::caller_env()) {
   run_id <- memory_proposal_open_run(memory, task, call = call)
   if (is.null(run_id)) return(NULL)
   ctx <- asktell_context(memory, run_id, call = call)
-  check_open_run_agrees(ctx, given, call = call)
-  proposal <- ask_step(ctx)
   # Every evaluation is told but the process that told the last one stopped before it
-  # finished the run: finish it, so that the next one starts.
-  if (is.null(proposal)) asktell_finish(ctx)
-  proposal
+  # finished the run: finish it, and the ask starts the next run, with its own arguments.
+  if (length(ctx$records) >= run_length(ctx$budget)) {
+    asktell_finish(ctx)
+    return(NULL)
+  }
+  check_open_run_agrees(ctx, given, call = call)
+  ask_step(ctx)
 }
 
 # Another process may tell the pending point after this one read the run's records: the point
@@ -358,9 +368,9 @@ asktell_finish <- function(ctx) {
     predicted <- final$details$predicted
   }
   scores <- vapply(finals, function(r) r$raw, numeric(1))
-  memory_run_finish(ctx$memory, ctx$run_id, list(
+  memory_proposal_finish(ctx$memory, ctx$run_id, list(
     unit = unit, real = space_to_real(ctx$space, unit), predicted = predicted,
-    final_mean = if (length(scores)) mean(scores, na.rm = TRUE) else NA_real_
+    final_mean = mean_scored(scores)
   ))
 }
 

@@ -11,13 +11,32 @@
 # same owner check as every other write. A run taken over by dcf_resume() (forced) gets a
 # new token, and a process that adopted the old one is refused from then on.
 memory_proposal_claim <- function(memory, run_id, call) {
+  memory_touch_running(memory, run_id, memory_proposal_token(memory, run_id), call)
+}
+
+# The run's token as this process holds it, adopted from the run's row the first time.
+# Inside memory_do().
+memory_proposal_token <- function(memory, run_id) {
   token <- memory_held_token(memory, run_id)
-  if (is.na(token)) {
-    stored <- db_get(memory, "SELECT owner_token FROM runs WHERE run_id = $1", list(run_id))
-    token <- if (nrow(stored) == 1L) stored$owner_token else NA_character_
-    memory_hold_token(memory, run_id, token)
-  }
-  memory_touch_running(memory, run_id, token, call)
+  if (!is.na(token)) return(token)
+  stored <- db_get(memory, "SELECT owner_token FROM runs WHERE run_id = $1", list(run_id))
+  memory_hold_token(memory, run_id, if (nrow(stored) == 1L) stored$owner_token else NA_character_)
+}
+
+# Finishes an ask/tell run (memory_run_finish()) under its adopted token, as every ask/tell
+# write is made: the process that tells the last point finishes it, or, when that one
+# stopped first, the next process that asks. Two of them can meet there: the second finds
+# the run finished, which is what it came to do.
+memory_proposal_finish <- function(memory, run_id, result, call = rlang::caller_env()) {
+  token <- memory_do(memory, call = call, function() memory_proposal_token(memory, run_id))
+  tryCatch(memory_run_finish(memory, run_id, result, token = token, call = call),
+           dcf_error = function(e) {
+             status <- memory_do(memory, call = call, function() {
+               memory_run_status_of(memory, run_id)
+             })
+             if (!identical(status, "finished")) stop(e)
+           })
+  invisible(run_id)
 }
 
 # Records `proposal` (a list: iteration, phase, unit, real, predicted, predicted_se,

@@ -47,9 +47,9 @@ guarded transfer beyond the paper; see "Choosing a strategy".}
 \item{reference}{Under \code{tl}, \code{ml} and \code{ml+tl}: the name of the known task
 to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).}
 
-\item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
-default bounds that normalisation refers to. By default the objective's
-space (\code{\link[=grasp_space]{grasp_space()}} for a bare function).}
+\item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}. Left out, an open run goes on
+on its own space and a new run of a task the memory knows takes the task's; a new
+task's is \code{\link[=grasp_space]{grasp_space()}}.}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}}.}
 

@@ -303,3 +303,70 @@ test_that("an ask that planned from records read before another process's tell a
   expect_identical(second$iteration, 2L)
   expect_identical(dcf_status(second$run_id, memory)$pending$iteration, 2L)
 })
+
+test_that("an open transfer run is continued with its strategy left out", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 2)
+  ask_tell_loop("cell ref", memory, seed = 1, budget = budget)
+  p <- dcf_ask("cell tl", strategy = "tl", reference = "cell ref", space = ask_space(),
+               budget = budget, seed = 2, memory = memory)
+  expect_identical(dcf_ask("cell tl", memory = memory)$run_id, p$run_id)
+  expect_error(dcf_ask("cell tl", strategy = "raw", memory = memory),
+               "another .*strategy", class = "dcf_error_argument")
+})
+
+test_that("the next run of a known task takes the task's space when none is given", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  status <- ask_tell_loop("cell", memory, seed = 8, budget = budget)
+  p <- dcf_ask("cell", budget = budget, memory = memory)
+  expect_identical(p$run_id, status$run_id + 1L)
+  expect_identical(names(p$parameters), c("a", "b", "c"))
+})
+
+test_memory("a run whose last teller stopped before finishing it is finished by the next ask", {
+  withr::local_options(dcf.verbose = FALSE)
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  repeat {
+    p <- dcf_ask("cell", space = ask_space(), budget = budget, seed = 3, memory = memory)
+    if (p$iteration == 6L) break
+    dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+  }
+  # The teller of the last point records it, then stops before it finishes the run.
+  tell_and_stop <- function() {
+    local_package_binding("asktell_finish", function(ctx) invisible())
+    dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+  }
+  tell_and_stop()
+  expect_identical(dcf_runs(memory)$status, "running")
+  # Another process (a memory of its own, which never held the run's token) asks next.
+  other <- local_memory(url)
+  nxt <- dcf_ask("cell", space = ask_space(), budget = budget, seed = 4, memory = other)
+  expect_identical(nxt$run_id, p$run_id + 1L)
+  expect_identical(nxt$iteration, 1L)
+  runs <- dcf_runs(other)
+  expect_identical(runs$status[runs$run_id == p$run_id], "finished")
+  expect_identical(nrow(dcf_best_params(other, "cell")), 1L)
+}, shared = TRUE)
+
+test_that("a tell whose run another process finished meanwhile is a success", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  repeat {
+    p <- dcf_ask("cell", space = ask_space(), budget = budget, seed = 3, memory = memory)
+    if (p$iteration == 6L) break
+    dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+  }
+  # An ask crosses the last tell: it finishes the run between the tell's record and its
+  # own finish.
+  finish <- asktell_finish
+  local_package_binding("asktell_finish", function(ctx) {
+    finish(ctx)
+    finish(ctx)
+  })
+  status <- dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+  expect_identical(status$status, "finished")
+})
