@@ -23,6 +23,7 @@ other). ``check_mesh`` says what, if anything, makes a mesh unfit for simulation
 ``write_obj`` writes the plain triangulated OBJ that V-HACD is given.
 """
 
+import itertools
 import os
 import struct
 
@@ -419,34 +420,48 @@ def _fan(idx):
     return [(idx[0], idx[j], idx[j + 1]) for j in range(1, len(idx) - 1)]
 
 
-def _triangles(vertices, polygons):
-    """The triangles of faces given as lists of vertex indices, in the faces' order: a convex
-    polygon fanned from its first vertex (as always, so that files read before give the same
-    triangles, clean files and caches), a concave one by ear clipping (a fan would cover its
-    notches: an L-shaped cap would close the L)."""
-    if all(len(p) == 3 for p in polygons):
-        return polygons
+def _ragged(polygons):
+    """Faces given as lists of vertex indices as two arrays: each face's number of corners
+    and all corners, face after face."""
+    counts = np.fromiter(map(len, polygons), dtype=np.int64, count=len(polygons))
+    corners = np.fromiter(itertools.chain.from_iterable(polygons), dtype=np.int64,
+                          count=int(counts.sum()))
+    return counts, corners
+
+
+def _triangles(vertices, counts, corners):
+    """The triangles (t, 3) of faces given by their numbers of corners and their corners, face
+    after face (``_ragged``), in the faces' order: a convex polygon fanned from its first
+    vertex (as always, so that files read before give the same triangles, clean files and
+    caches), a concave one by ear clipping (a fan would cover its notches: an L-shaped cap
+    would close the L). A face of fewer than three corners gives no triangle."""
+    counts = np.asarray(counts, dtype=np.int64)
+    corners = np.asarray(corners, dtype=np.int64)
+    if (counts == 3).all():
+        return corners.reshape(-1, 3)
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    concave = _concave_polygons(vertices, polygons)
-    out = []
-    for n, p in enumerate(polygons):
-        out.extend(_ear_clip(vertices, p) if n in concave else _fan(p))
+    first = np.cumsum(counts) - counts  # each face's first corner in ``corners``
+    n_tri = np.maximum(counts - 2, 0)  # a polygon's fan, or its ear clipping: k - 2 triangles
+    face = np.repeat(np.arange(len(counts)), n_tri)
+    tri_first = np.cumsum(n_tri) - n_tri
+    at = first[face] + np.arange(len(face)) - tri_first[face] + 1  # the fan's j-th corner
+    out = np.column_stack([corners[first[face]], corners[at], corners[at + 1]])
+    for n in _concave_polygons(vertices, counts, corners, first):
+        idx = corners[first[n]:first[n] + counts[n]].tolist()
+        out[tri_first[n]:tri_first[n] + n_tri[n]] = _ear_clip(vertices, idx)
     return out
 
 
-def _concave_polygons(vertices, polygons):
+def _concave_polygons(vertices, counts, corners, first):
     """The positions of the polygons that turn right somewhere about their normal (Newell's:
     that of a non-planar polygon's best-fit plane), all polygons of one size at once. Polygons
     with missing vertices (``read_mesh`` says so) or no normal (collapsed) count as convex."""
-    concave = set()
-    by_size = {}
-    for n, p in enumerate(polygons):
-        if len(p) > 3:
-            by_size.setdefault(len(p), []).append(n)
-    for size, where in by_size.items():
-        idx = np.array([polygons[n] for n in where], dtype=np.int64)
+    concave = []
+    for size in np.unique(counts[counts > 3]).tolist():
+        where = np.flatnonzero(counts == size)
+        idx = corners[first[where][:, None] + np.arange(size)]
         ok = (idx >= 0).all(1) & (idx < len(vertices)).all(1)
-        where, idx = np.asarray(where)[ok], idx[ok]
+        where, idx = where[ok], idx[ok]
         if len(idx) == 0:
             continue
         points = vertices[idx]
@@ -458,8 +473,8 @@ def _concave_polygons(vertices, polygons):
         scale = (np.linalg.norm(np.roll(edges, 1, axis=1), axis=2)
                  * np.linalg.norm(edges, axis=2) * np.linalg.norm(normal, axis=1)[:, None])
         reflex = (turn < -1e-9 * scale).any(1) & (np.linalg.norm(normal, axis=1) > 0)
-        concave.update(where[reflex].tolist())
-    return concave
+        concave.extend(where[reflex].tolist())
+    return sorted(concave)
 
 
 def _ear_clip(vertices, idx):
@@ -551,7 +566,7 @@ def _read_obj(path):
                 if len(idx) < 3:
                     raise MeshError("%s line %d: a face needs three vertices" % (path, number))
                 faces.append(idx)
-    return verts, _triangles(verts, faces)
+    return verts, _triangles(verts, *_ragged(faces))
 
 
 # -- STL ---------------------------------------------------------------------------------------
@@ -704,7 +719,8 @@ def _ply_ascii(lines, elements, first_line=0):
                 faces.append(_ply_face_list(row, props))
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+    return verts, np.vstack([_triangles(verts, *_ragged(faces)),
+                             np.reshape(_strip_triangles(strips), (-1, 3))])
 
 
 def _ply_ascii_row(tokens, props):
@@ -780,4 +796,5 @@ def _ply_binary(body, elements, endian):
                 faces.append(_ply_face_list(row, props))
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+    return verts, np.vstack([_triangles(verts, *_ragged(faces)),
+                             np.reshape(_strip_triangles(strips), (-1, 3))])
