@@ -575,3 +575,48 @@ def test_twins_in_a_solid_are_kept(tmp_path):
     repairs = []
     got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "glued.obj", v, f), repairs)
     assert np.array_equal(got_f, f) and repairs == []
+
+
+# -- messages: one face, one edge, one vertex -------------------------------------------------
+
+def octahedron_with_a_fin():
+    """An octahedron (poles 0 and 1) with a fin from pole to pole through corner 2: the fin's
+    edge between the poles is the one open edge (its other two are the octahedron's)."""
+    v = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+    ring = [2, 3, 4, 5]
+    f = [(0, ring[i], ring[(i + 1) % 4]) for i in range(4)]
+    f += [(1, ring[(i + 1) % 4], ring[i]) for i in range(4)] + [(0, 1, 2)]
+    return v, np.array(f)
+
+
+@pytest.mark.parametrize("case", ["turned", "dropped", "inside out", "open edge", "stl vertex",
+                                  "stl byte"])
+def test_messages_count_one_in_the_singular(tmp_path, case):
+    if case == "turned":
+        v, f = meshes.l_bracket(0.08, 0.08, 0.01, 0.03)
+        repairs = []
+        mesh.read_mesh(meshes.write_obj(tmp_path / "one.obj", v, wound("one face", f)), repairs)
+        assert repairs == ["Its faces were wound inconsistently: 1 of its %d faces was turned "
+                           "to face outward like the others" % len(f)]
+    elif case == "dropped":  # a sheet of two triangles, the second given both ways
+        single, repairs = mesh.drop_reversed_twins(np.array([[0, 1, 2], [0, 2, 3], [0, 3, 2]]))
+        assert len(single) == 2 and repairs == ["Its faces were given twice, once each way (a "
+                                                "double-sided surface): 1 of its 3 faces was "
+                                                "dropped, one of each pair"]
+    elif case == "inside out":  # one triangle, inside out about the middle of its box
+        tri = np.array([[0, 0, 0], [1, 0, 0.2], [0, 1, 0.5]])
+        _, repairs = mesh.orient(tri, np.array([[0, 2, 1]]))
+        assert repairs == ["Its face was wound inward (inside out): it was turned outward"]
+    elif case == "open edge":
+        assert mesh.check_mesh(*octahedron_with_a_fin()) == (
+            "it is not a closed surface: 1 of its 13 edges belongs to one triangle only (holes "
+            "or unconnected pieces)")
+    elif case == "stl vertex":
+        (tmp_path / "one.stl").write_text("solid x\n vertex 0 0 0\nendsolid x\n")
+        with pytest.raises(mesh.MeshError, match="an ASCII STL with 1 vertex, not three per "
+                                                 "facet"):
+            mesh.read_mesh(str(tmp_path / "one.stl"))
+    else:
+        (tmp_path / "count0.stl").write_bytes(b"\0" * 80 + struct.pack("<I", 0) + b"\0")
+        with pytest.raises(mesh.MeshError, match="counts 0 triangles, yet 1 byte follows$"):
+            mesh.read_mesh(str(tmp_path / "count0.stl"))

@@ -41,6 +41,12 @@ MAX_COORDINATE = 1e30
 _BOM = b"\xef\xbb\xbf"
 
 
+def _plural(n, one, many):
+    """The word that goes with a count of ``n`` in a message: ``one`` for 1, ``many`` for any
+    other ("1 face was", "2 faces were")."""
+    return one if n == 1 else many
+
+
 def read_mesh(path, repairs=None):
     """Vertices (n, 3) and triangles (m, 3) of an OBJ, STL or PLY file, welded and turned
     outward (``orient``). Raises ``MeshError`` with the reason when the file cannot be read or
@@ -137,9 +143,10 @@ def drop_reversed_twins(faces):
     other = twin[group[paired], 1 - even[paired].astype(np.int64), rank[paired]]
     drop = np.zeros(len(faces), dtype=bool)
     drop[np.flatnonzero(paired)[np.flatnonzero(paired) > other]] = True
+    n = int(drop.sum())
     return faces[~drop], ["Its faces were given twice, once each way (a double-sided "
-                          "surface): %d of its %d faces were dropped, one of each pair"
-                          % (int(drop.sum()), len(faces))]
+                          "surface): %d of its %d faces %s dropped, one of each pair"
+                          % (n, len(faces), _plural(n, "was", "were"))]
 
 
 def weld(vertices, faces, tolerance=1e-9):
@@ -231,10 +238,13 @@ def _orientation_repair(label, flipped, repairable):
     if np.all((turned == 0) | (turned == pieces)):
         where = "" if repairable.sum() == 1 else " in %d of its %d closed pieces" % (
             int((turned > 0).sum()), int(repairable.sum()))
+        if turned.sum() == 1:  # a mesh of one triangle
+            return "Its face was wound inward (inside out)%s: it was turned outward" % where
         return "Its faces were wound inward (inside out)%s: all %d were turned outward" % (
             where, int(turned.sum()))
-    return ("Its faces were wound inconsistently: %d of its %d faces were turned to face "
-            "outward like the others" % (int(flipped.sum()), len(flipped)))
+    n = int(flipped.sum())
+    return ("Its faces were wound inconsistently: %d of its %d faces %s turned to face "
+            "outward like the others" % (n, len(flipped), _plural(n, "was", "were")))
 
 
 def _signed_volumes(vertices, faces):
@@ -391,8 +401,9 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
         return "its vertices all coincide"
     n_open, n_edges = open_edges(faces)
     if n_open > max_open * n_edges:
-        return ("it is not a closed surface: %d of its %d edges belong to one triangle only "
-                "(holes or unconnected pieces)" % (n_open, n_edges))
+        return ("it is not a closed surface: %d of its %d edges %s to one triangle only "
+                "(holes or unconnected pieces)"
+                % (n_open, n_edges, _plural(n_open, "belongs", "belong")))
     volume, flat = _enclosed_volume(vertices, faces)
     if volume < -flat:
         # orient turns what it can; what is left inside out would be simulated inside out.
@@ -576,8 +587,9 @@ def _read_stl(path):
         data = fh.read()
     n = _stl_binary_count(data)
     if n == 0 and len(data) > 84:
-        raise MeshError("%s: its binary header counts 0 triangles, yet %d bytes follow"
-                        % (path, len(data) - 84))
+        raise MeshError("%s: its binary header counts 0 triangles, yet %d %s"
+                        % (path, len(data) - 84, _plural(len(data) - 84, "byte follows",
+                                                         "bytes follow")))
     if n is not None:
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
@@ -625,7 +637,8 @@ def _stl_ascii(text, path="STL"):
                 raise MeshError("%s line %d: a vertex needs three coordinates" % (path, number))
             verts.append([float(x) for x in parts[1:4]])
     if len(verts) % 3:
-        raise MeshError("an ASCII STL with %d vertices, not three per facet" % len(verts))
+        raise MeshError("an ASCII STL with %d %s, not three per facet"
+                        % (len(verts), _plural(len(verts), "vertex", "vertices")))
     return verts, np.arange(len(verts)).reshape(-1, 3)
 
 
