@@ -620,3 +620,105 @@ def test_messages_count_one_in_the_singular(tmp_path, case):
         (tmp_path / "count0.stl").write_bytes(b"\0" * 80 + struct.pack("<I", 0) + b"\0")
         with pytest.raises(mesh.MeshError, match="counts 0 triangles, yet 1 byte follows$"):
             mesh.read_mesh(str(tmp_path / "count0.stl"))
+
+
+# -- ASCII PLY: a stream of words, rows wrapped over lines or joined on one -------------------
+
+def ply_ascii_body(path, n_vertices, n_faces, body, vertex_props=("float x", "float y",
+                                                                   "float z")):
+    head = ["ply", "format ascii 1.0", "element vertex %d" % n_vertices]
+    head += ["property %s" % p for p in vertex_props]
+    head += ["element face %d" % n_faces, "property list uchar int vertex_indices",
+             "end_header"]
+    path.write_text("\n".join(head) + "\n" + body)
+    return str(path)
+
+
+def box_words():
+    """The box's corners and quads as PLY rows of words."""
+    verts = [["%.6f" % x for x in p] for p in corners()]
+    faces = [[str(len(q))] + [str(i) for i in q] for q in QUADS]
+    return verts, faces
+
+
+@pytest.mark.parametrize("layout", ["wrapped", "joined", "one line", "mixed"])
+def test_ascii_ply_rows_wrapped_over_lines_or_joined_on_one_are_read(tmp_path, layout):
+    verts, faces = box_words()
+    if layout == "wrapped":  # each row over two lines, a list cut after two indices
+        body = "".join("%s %s\n%s\n" % tuple(r) for r in verts)
+        body += "".join(" ".join(r[:3]) + "\n" + " ".join(r[3:]) + "\n" for r in faces)
+    elif layout == "joined":  # two rows a line, vertices and faces
+        rows = [" ".join(r) for r in verts + faces]
+        body = "".join(" ".join(rows[i:i + 2]) + "\n" for i in range(0, len(rows), 2))
+    elif layout == "one line":
+        body = " ".join(" ".join(r) for r in verts + faces) + "\n"
+    else:  # eight words a line, whatever the rows; and faces of three and four corners
+        faces = faces[:1] + [["3"] + r[1:4] for r in faces[1:]] + \
+            [["3", r[1], r[3], r[4]] for r in faces[1:]]
+        words = [w for r in verts + faces for w in r]
+        body = "".join(" ".join(words[i:i + 8]) + "\n" for i in range(0, len(words), 8))
+    v, f = mesh.read_mesh(ply_ascii_body(tmp_path / "box.ply", 8, len(faces), body))
+    plain = ply_ascii_body(tmp_path / "plain.ply", 8, len(faces),
+                           "".join(" ".join(r) + "\n" for r in verts + faces))
+    want_v, want_f = mesh.read_mesh(plain)
+    np.testing.assert_array_equal(v, want_v)
+    np.testing.assert_array_equal(f, want_f)
+    assert f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+
+
+def test_a_short_ascii_ply_says_how_many_rows_it_holds(tmp_path):
+    verts, faces = box_words()
+    body = "".join(" ".join(r) + "\n" for r in verts[:5])
+    path = ply_ascii_body(tmp_path / "five.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"five.ply can't be read as PLY: the PLY data end "
+                                             r"inside the vertex element: the header declares "
+                                             r"8 vertices but the data end after 5$"):
+        mesh.read_mesh(path)
+    # Wrapped rows, cut inside the fourth face's list.
+    words = [w for r in verts + faces for w in r][:24 + 5 * 3 + 2]
+    body = "".join(" ".join(words[i:i + 7]) + "\n" for i in range(0, len(words), 7))
+    path = ply_ascii_body(tmp_path / "cut.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"the PLY data end inside the face element: the "
+                                             r"header declares 6 faces but the data end after "
+                                             r"3$"):
+        mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("extra", ["a row", "a word", "values"])
+def test_an_ascii_ply_holding_more_than_its_header_declares_is_refused(tmp_path, extra):
+    verts, faces = box_words()
+    rows = [" ".join(r) for r in verts + faces]
+    if extra == "a row":  # a seventh face
+        rows.append("3 0 1 2")
+    elif extra == "a word":  # text after the data
+        rows.append("end")
+    else:  # the last face's row joined with stray values on one line
+        rows[-1] += " 7 7 7 7 7 7 7"
+        rows[-2] += " 1 2\n3"
+    path = ply_ascii_body(tmp_path / "extra.ply", 8, 6, "\n".join(rows) + "\n")
+    if extra == "a word":
+        message = r"line 24: 'end' is not a number$"
+    elif extra == "a row":
+        message = (r"line 24: the PLY data go on after the rows that the header declares "
+                   r"\(8 vertices, 6 faces\): 4 more values$")
+    else:  # read as a stream (a line short of a row a line), "1 2" is the sixth face
+        message = (r"line 23: the PLY data go on after the rows that the header declares "
+                   r"\(8 vertices, 6 faces\): 13 more values$")
+    with pytest.raises(mesh.MeshError, match=message):
+        mesh.read_mesh(path)
+
+
+def test_a_word_that_is_no_number_is_named_with_its_line(tmp_path):
+    verts, faces = box_words()
+    verts[3][1] = "0.02x"
+    path = ply_ascii_body(tmp_path / "x.ply", 8, 6, "".join(" ".join(r) + "\n"
+                                                            for r in verts + faces))
+    with pytest.raises(mesh.MeshError, match=r"x.ply can't be read as PLY: line 13: '0.02x' is "
+                                             r"not a number$"):
+        mesh.read_mesh(path)
+    # Wrapped, the same word on its own line.
+    body = "".join("%s\n%s\n%s\n" % tuple(r) for r in verts) + \
+        "".join(" ".join(r) + "\n" for r in faces)
+    path = ply_ascii_body(tmp_path / "y.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"line 20: '0.02x' is not a number$"):
+        mesh.read_mesh(path)

@@ -12,6 +12,8 @@ Formats, as CAD parts and public models arrive:
   no text holds, not by the word ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
   polygon faces as OBJ's, and triangle strips (``element tristrips``, strips split by -1).
+  ASCII rows may be wrapped over lines, or several to a line (PLY's data are a stream of
+  words), or hold more values than declared, one row a line (as MeshLab writes them).
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -26,6 +28,7 @@ other). ``check_mesh`` says what, if anything, makes a mesh unfit for simulation
 import itertools
 import os
 import struct
+import warnings
 
 import numpy as np
 
@@ -693,8 +696,7 @@ def _read_ply(path):
         fh.seek(0)
         header_lines = fh.read(header_size).count(b"\n")  # so errors name the file's lines
     if fmt == "ascii":
-        return _ply_ascii(body.decode("ascii", errors="replace").splitlines(), elements,
-                          header_lines)
+        return _ply_ascii(body, elements, header_lines)
     if fmt not in ("binary_little_endian", "binary_big_endian"):
         raise MeshError("%s: unknown PLY format %r" % (path, fmt))
     return _ply_binary(body, elements, "<" if fmt == "binary_little_endian" else ">")
@@ -707,51 +709,246 @@ def _ply_vertex_columns(props, path="PLY"):
     return [names.index(a) for a in "xyz"]
 
 
-def _ply_ascii(lines, elements, first_line=0):
-    """The vertices and triangles of an ASCII PLY body, one element row a line. Per line, so
-    that a row that holds more than its header declares (MeshLab's VCG writes face colours
-    so) can't shift the rows after it; the extra values are ignored."""
-    rows = ((n, line.split()) for n, line in enumerate(lines, start=first_line + 1)
-            if line.strip())
-    verts, faces, strips = [], [], []
-    for name, count, props in elements:
-        for _ in range(count):
-            number, tokens = next(rows, (None, None))
-            if tokens is None:
-                raise MeshError("the PLY data end inside the %s element" % name)
-            try:
-                row = _ply_ascii_row(tokens, props)
-            except (ValueError, IndexError) as e:
-                short = isinstance(e, IndexError)
-                raise MeshError("line %d: the PLY data end inside the %s element's row" % (
-                    number, name) if short else "line %d: a row of the %s element can't be "
-                    "read as its header declares it: %s" % (number, name, e)) from e
-            if name == "vertex":
-                verts.append([row[i] for i in _ply_vertex_columns(props)])
-            elif name == "face":
-                faces.append(_ply_face_list(row, props))
-            elif name == "tristrips":
-                strips.append(_ply_face_list(row, props))
-    return verts, np.vstack([_triangles(verts, *_ragged(faces)),
+def _ply_ascii(body, elements, first_line=0):
+    """The vertices and triangles of an ASCII PLY body (bytes; ``first_line``, the header's
+    lines, so that errors name the file's lines).
+
+    PLY's data are a stream of words, and some writers wrap a long row over lines or put
+    several rows on one. Nearly all put one row a line, though, and MeshLab's VCG writes
+    more values on a face row than the header declares: read as one stream, those would
+    shift every later row. So a body that has a line for each row, each holding its row
+    whole, is read a row a line, extra values ignored; any other is read as one stream of
+    words, element after element, and must hold just the rows its header declares."""
+    values, per_line, bad = _ply_words(body)
+    before = np.cumsum(per_line)  # words up to the end of each line
+
+    def at_line(word):  # the file's line of a word
+        return first_line + 1 + int(np.searchsorted(before, word, side="right"))
+
+    layout = _ply_line_layout(values, per_line, elements)
+    if layout is None:
+        if bad is not None:  # read as a stream, each word is a value
+            word = int(np.argmax(bad))
+            raise MeshError(_not_a_number(body, word, at_line(word)))
+        layout = _ply_stream_layout(values, elements, at_line)
+    elif bad is not None:  # a row's declared values must be numbers; its extra ones needn't
+        seen = np.r_[0, np.cumsum(bad)]
+        for start, end, _ in layout:
+            spoilt = np.flatnonzero(seen[end] > seen[start])
+            if len(spoilt):
+                word = start[spoilt[0]] + np.argmax(bad[start[spoilt[0]]:end[spoilt[0]]])
+                raise MeshError(_not_a_number(body, word, at_line(word)))
+    verts, faces, strips = np.zeros((0, 3)), (np.zeros(0, np.int64),) * 2, []
+    for (name, count, props), (start, _, where) in zip(elements, layout):
+        if name == "vertex":
+            verts = np.column_stack([values[where[i][0]] for i in _ply_vertex_columns(props)])
+        elif name in ("face", "tristrips"):
+            pos, k = where[_ply_index_list(props)]
+            items = np.repeat(pos + 1 - (np.cumsum(k) - k), k) + np.arange(int(k.sum()))
+            idx = values[items]
+            whole = (idx == np.floor(idx)) & (np.abs(idx) < 2.0 ** 62)  # nor NaN, inf
+            if not whole.all():
+                word = items[np.argmin(whole)]
+                raise MeshError("line %d: a row of the %s element can't be read as its header "
+                                "declares it: %s is no vertex index"
+                                % (at_line(word), name, _number_text(values[word])))
+            idx = idx.astype(np.int64)
+            if name == "face":
+                faces = (k, idx)
+            else:
+                strips = [row.tolist() for row in np.split(idx, np.cumsum(k)[:-1])]
+    return verts, np.vstack([_triangles(verts, *faces),
                              np.reshape(_strip_triangles(strips), (-1, 3))])
 
 
-def _ply_ascii_row(tokens, props):
-    """One element row's values from its line's words: scalars as floats, lists' items as
-    declared (texture coordinates are float lists)."""
-    row, pos = [], 0
-    for _, kind, _, item_type in props:
+# Bytes that separate the words of an ASCII PLY body, as Python's bytes.split() splits.
+_ASCII_SPACE = np.zeros(256, dtype=bool)
+_ASCII_SPACE[list(b" \t\n\v\f\r")] = True
+
+
+def _ply_words(body):
+    """The words of an ASCII PLY body: their values (float64, NaN for a word that is no
+    number), how many words each line holds, and which words are no numbers (None when all
+    are). A body's words are parsed by numpy at once; word by word, as Python reads
+    numbers, only when numpy stops at one."""
+    b = np.frombuffer(body, dtype=np.uint8)
+    space = _ASCII_SPACE[b]
+    first = ~space  # a word's first byte
+    first[1:] &= space[:-1]
+    del space
+    start = np.flatnonzero(first)
+    del first
+    lines = np.r_[0, np.flatnonzero(b == 10) + 1]
+    lines = lines[lines < len(b)]  # where each line starts (none after a last line break)
+    per_line = np.diff(np.r_[np.searchsorted(start, lines), len(start)])
+    n_words = len(start)
+    del start
+    if n_words == 0:  # numpy reads a body of white space as [-1.0]
+        return np.zeros(0), per_line, None
+    with warnings.catch_warnings(record=True) as stopped:
+        warnings.simplefilter("always")
+        try:
+            values = np.fromstring(body, dtype=np.float64, sep=" ")
+        except ValueError:  # as numpy will, instead of its warning
+            values = None
+    if values is not None and not stopped and len(values) == n_words:
+        return values, per_line, None
+    values, bad = np.empty(n_words), np.zeros(n_words, dtype=bool)
+    for i, word in enumerate(body.split()):
+        try:
+            values[i] = float(word)
+        except ValueError:
+            values[i], bad[i] = np.nan, True
+    return values, per_line, (bad if bad.any() else None)
+
+
+def _word_starts(b):
+    """Where the words of a text's bytes ``b`` (a uint8 array) start."""
+    space = _ASCII_SPACE[b]
+    first = ~space
+    first[1:] &= space[:-1]
+    return np.flatnonzero(first)
+
+
+def _not_a_number(body, word, number):
+    """The error for the ``word``-th word of a PLY body, on line ``number``, that is no
+    number."""
+    text = body[int(_word_starts(np.frombuffer(body, dtype=np.uint8))[word]):].split(None, 1)[0]
+    return "line %d: %r is not a number" % (number, text.decode("ascii", errors="replace"))
+
+
+def _number_text(x):
+    return "%d" % x if np.isfinite(x) and x == np.floor(x) else "%r" % float(x)
+
+
+def _ply_rows(values, at, limit, props):
+    """Where the values of element rows that start at the words ``at`` lie, all rows at once:
+    per property, its word (a list's count) and a list's number of items (None for a
+    scalar); where each row ends; and whether it fits: its lists' counts whole numbers and
+    the row ending at or before ``limit`` (its own line's end, or the body's)."""
+    pos = np.asarray(at, dtype=np.int64)
+    fits = np.ones(len(pos), dtype=bool)
+    where = []
+    for _, kind, _, _ in props:
+        fits &= pos < limit
         if kind == "list":
-            k = int(tokens[pos])
-            if pos + 1 + k > len(tokens):
-                raise IndexError("a list runs past its line")
-            item = int if item_type[0] in "iu" else float
-            row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
-            pos += 1 + k
+            k = values[np.minimum(pos, len(values) - 1)] if len(values) else pos * 0.0
+            ok = fits & (k >= 0) & (k == np.floor(k)) & (k < limit - pos)
+            fits &= ok
+            k = np.where(ok, k, 0).astype(np.int64)
+            where.append((pos, k))
+            pos = pos + 1 + k
         else:
-            row.append(float(tokens[pos]))
+            where.append((pos, None))
+            pos = pos + 1
+    return where, pos, fits
+
+
+def _ply_line_layout(values, per_line, elements):
+    """Each element's rows read a row a line, as (first words, ends, ``_ply_rows``'s
+    places), or None when the body isn't laid out so: a line for each row (``per_line``,
+    the words on each line; lines without any don't count), holding it whole (values after
+    a row's on its line are ignored)."""
+    filled = per_line[per_line > 0]
+    if len(filled) != sum(count for _, count, _ in elements):
+        return None
+    limit = np.cumsum(filled)
+    first = limit - filled
+    layout, row = [], 0
+    for _, count, props in elements:
+        start = first[row:row + count]
+        where, end, fits = _ply_rows(values, start, limit[row:row + count], props)
+        if not fits.all():
+            return None
+        layout.append((start, end, where))
+        row += count
+    return layout
+
+
+def _ply_stream_layout(values, elements, at_line):
+    """Each element's rows read from one stream of words (all numbers), as
+    ``_ply_line_layout`` gives them; a ``MeshError`` when the words are not just the rows
+    that the header declares."""
+    n, pos, layout = len(values), 0, []
+    for name, count, props in elements:
+        start = _ply_stream_starts(values, pos, count, props)
+        where, end, _ = _ply_rows(values, start, n, props)
+        if len(start) < count:
+            failed = pos if len(start) == 0 else int(end[-1])
+            why = _ply_row_failure(values, failed, props)
+            if why is None:
+                raise MeshError("the PLY data end inside the %s element: the header declares "
+                                "%s but the data end after %d"
+                                % (name, _ply_count(name, count), len(start)))
+            raise MeshError("line %d: a row of the %s element can't be read as its header "
+                            "declares it: %s" % (at_line(failed), name, why))
+        layout.append((start, end, where))
+        if count:
+            pos = int(end[-1])
+    if pos < n:
+        raise MeshError("line %d: the PLY data go on after the rows that the header declares "
+                        "(%s): %d more %s" % (at_line(pos), ", ".join(
+                            _ply_count(name, count) for name, count, _ in elements),
+                            n - pos, _plural(n - pos, "value", "values")))
+    return layout
+
+
+def _ply_stream_starts(values, pos, count, props):
+    """The first words of up to ``count`` rows read one after the other from word ``pos``,
+    as many as the words hold whole (fewer when the data end, or a row can't be read)."""
+    n = len(values)
+    if count == 0:
+        return np.zeros(0, dtype=np.int64)
+    if not props:
+        return np.full(count, pos, dtype=np.int64)
+    # Mostly, all rows are as long as the first (vertices; faces of one size): all at once.
+    _, end, fits = _ply_rows(values, [pos], n, props)
+    if fits[0]:
+        size = int(end[0]) - pos
+        start = pos + size * np.arange(min(count, (n - pos) // size))
+        _, end, fits = _ply_rows(values, start, n, props)
+        if len(start) == count and fits.all() and (end - start == size).all():
+            return start
+    # Rows of different lengths: where a row that started at each word would end, then each
+    # row from the end of the one before.
+    first = pos
+    _, end, fits = _ply_rows(values, np.arange(first, n), n, props)
+    start = []
+    while len(start) < count and pos < n and fits[pos - first]:
+        start.append(pos)
+        pos = int(end[pos - first])
+    return np.array(start, dtype=np.int64)
+
+
+def _ply_row_failure(values, pos, props):
+    """Why the row at word ``pos`` can't be read: what is wrong with it, or None when the
+    data end inside it."""
+    for name, kind, _, _ in props:
+        if pos >= len(values):
+            return None
+        if kind == "list":
+            k = float(values[pos])
+            if not (k >= 0 and k == np.floor(k)):
+                return "its list %s counts %s items" % (name, _number_text(k))
+            pos += 1 + int(min(k, len(values)))
+        else:
             pos += 1
-    return row
+    return None
+
+
+def _ply_count(name, n):
+    """A count of an element's rows in words: "8 vertices", "1 face", "2 tristrips rows"."""
+    nouns = {"vertex": ("vertex", "vertices"), "face": ("face", "faces")}
+    one, many = nouns.get(name, (name + " row", name + " rows"))
+    return "%d %s" % (n, _plural(n, one, many))
+
+
+def _ply_index_list(props):
+    """Which of a face (or strip) element's properties is its list of vertex indices."""
+    for i, (pname, kind, _, _) in enumerate(props):
+        if kind == "list" and pname in ("vertex_indices", "vertex_index"):
+            return i
+    raise MeshError("PLY faces have no vertex_indices")
 
 
 def _strip_triangles(strips):
