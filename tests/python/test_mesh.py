@@ -722,3 +722,41 @@ def test_a_word_that_is_no_number_is_named_with_its_line(tmp_path):
     path = ply_ascii_body(tmp_path / "y.ply", 8, 6, body)
     with pytest.raises(mesh.MeshError, match=r"line 20: '0.02x' is not a number$"):
         mesh.read_mesh(path)
+
+
+# -- numbers written with a decimal comma (exporters in some locales) -------------------------
+
+COMMA = r"'-0,03' is written with a decimal comma: re-export the file with a point as the " \
+    r"decimal separator \(1\.5, not 1,5\)$"
+
+
+@pytest.mark.parametrize("fmt", ["stl", "obj", "ascii ply", "wrapped ply"])
+def test_a_decimal_comma_is_named_with_how_to_fix_it(tmp_path, fmt):
+    v, f = BOX
+    if fmt == "stl":
+        path = write_stl_ascii(tmp_path / "box.stl", v, f)
+        (tmp_path / "box.stl").write_text((tmp_path / "box.stl").read_text().replace(
+            "vertex -3.000000e-02", "vertex -0,03", 1))
+        line = 4
+    elif fmt == "obj":
+        (tmp_path / "box.obj").write_text(obj_text(v, f).replace("v -0.030000", "v -0,03", 1))
+        path, line = str(tmp_path / "box.obj"), 1
+    else:
+        verts, faces = box_words()
+        verts[0][0] = "-0,03"
+        end = "\n" if fmt == "ascii ply" else " "
+        body = "".join(" ".join(r) + end for r in verts + faces)
+        path, line = ply_ascii_body(tmp_path / "box.ply", 8, 6, body), 10
+    with pytest.raises(mesh.MeshError, match=r"box\.%s\b.* line %d: %s" % (fmt.split()[-1], line,
+                                                                          COMMA)):
+        mesh.read_mesh(path)
+
+
+def test_commas_between_numbers_are_not_guessed_at(tmp_path):
+    # "1,5,2" could be 1.5 and 2, or 1, 5 and 2: refused, as one decimal comma is.
+    (tmp_path / "commas.obj").write_text("v 0,5,1,0,2,5\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(mesh.MeshError, match=r"commas.obj line 1: '0,5,1,0,2,5' holds commas: "
+                                             r"decimal commas and commas between numbers can't "
+                                             r"be told apart; re-export the file with a point as "
+                                             r"the decimal separator and spaces between numbers$"):
+        mesh.read_mesh(str(tmp_path / "commas.obj"))

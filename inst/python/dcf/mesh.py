@@ -27,6 +27,7 @@ other). ``check_mesh`` says what, if anything, makes a mesh unfit for simulation
 
 import itertools
 import os
+import re
 import struct
 import warnings
 
@@ -42,6 +43,22 @@ class MeshError(ValueError):
 MAX_COORDINATE = 1e30
 
 _BOM = b"\xef\xbb\xbf"
+
+
+def _decimal_comma(words, where):
+    """Raise a ``MeshError`` (``where``: file and line) when one of the ``words`` that should
+    be numbers holds a comma: a decimal comma (an exporter in a locale that writes 1.5 as
+    1,5), or commas between numbers. Commas are not read as points: in "1,5,2" they can't be
+    told from separators."""
+    for word in words:
+        if "," not in word or not re.fullmatch(r"[0-9.,eE+-]*[0-9][0-9.,eE+-]*", word):
+            continue
+        if re.fullmatch(r"[+-]?[0-9]*,[0-9]+(?:[eE][+-]?[0-9]+)?", word):
+            raise MeshError("%s: %r is written with a decimal comma: re-export the file with a "
+                            "point as the decimal separator (1.5, not 1,5)" % (where, word))
+        raise MeshError("%s: %r holds commas: decimal commas and commas between numbers can't "
+                        "be told apart; re-export the file with a point as the decimal "
+                        "separator and spaces between numbers" % (where, word))
 
 
 def _plural(n, one, many):
@@ -567,9 +584,14 @@ def _read_obj(path):
                 continue
             if parts[0] == "v":
                 if len(parts) < 4:
+                    _decimal_comma(parts[1:], "%s line %d" % (path, number))
                     raise MeshError("%s line %d: a vertex needs three coordinates"
                                     % (path, number))
-                verts.append([float(x) for x in parts[1:4]])
+                try:
+                    verts.append([float(x) for x in parts[1:4]])
+                except ValueError:
+                    _decimal_comma(parts[1:4], "%s line %d" % (path, number))
+                    raise
             elif parts[0] == "f":
                 idx = []
                 for token in parts[1:]:
@@ -637,8 +659,13 @@ def _stl_ascii(text, path="STL"):
         if parts and parts[0].lower() == "vertex":
             # As the OBJ reader: a short line would otherwise be numpy's ragged-array error.
             if len(parts) < 4:
+                _decimal_comma(parts[1:], "%s line %d" % (path, number))
                 raise MeshError("%s line %d: a vertex needs three coordinates" % (path, number))
-            verts.append([float(x) for x in parts[1:4]])
+            try:
+                verts.append([float(x) for x in parts[1:4]])
+            except ValueError:
+                _decimal_comma(parts[1:4], "%s line %d" % (path, number))
+                raise
     if len(verts) % 3:
         raise MeshError("an ASCII STL with %d %s, not three per facet"
                         % (len(verts), _plural(len(verts), "vertex", "vertices")))
@@ -811,10 +838,12 @@ def _word_starts(b):
 
 
 def _not_a_number(body, word, number):
-    """The error for the ``word``-th word of a PLY body, on line ``number``, that is no
-    number."""
+    """The message for the ``word``-th word of a PLY body, on line ``number``, that is no
+    number (a ``MeshError`` of its own for a decimal comma)."""
     text = body[int(_word_starts(np.frombuffer(body, dtype=np.uint8))[word]):].split(None, 1)[0]
-    return "line %d: %r is not a number" % (number, text.decode("ascii", errors="replace"))
+    text = text.decode("ascii", errors="replace")
+    _decimal_comma([text], "line %d" % number)
+    return "line %d: %r is not a number" % (number, text)
 
 
 def _number_text(x):
