@@ -760,3 +760,10 @@ def test_commas_between_numbers_are_not_guessed_at(tmp_path):
                                              r"be told apart; re-export the file with a point as "
                                              r"the decimal separator and spaces between numbers$"):
         mesh.read_mesh(str(tmp_path / "commas.obj"))
+
+
+def test_obj_errors_name_the_file_line_after_continued_lines(tmp_path):
+    (tmp_path / "cont.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 \\\n0\nf 1 2 \\\n3\nv 1 1\n")
+    with pytest.raises(mesh.MeshError, match=r"cont.obj line 7: a vertex needs three "
+                                             r"coordinates$"):
+        mesh.read_mesh(str(tmp_path / "cont.obj"))

@@ -561,24 +561,26 @@ def _is_ear(points, ring, a, b, c):
 # -- OBJ ---------------------------------------------------------------------------------------
 
 def _obj_lines(fh):
-    """Lines of an OBJ file with backslash continuations joined."""
-    pending = ""
-    for line in fh:
+    """Lines of an OBJ file with backslash continuations joined, each with the number of the
+    file's line that it starts on."""
+    pending, first = "", None
+    for number, line in enumerate(fh, start=1):
         line = line.rstrip("\r\n")
         if line.endswith("\\"):
             pending += line[:-1] + " "
+            first = first or number
             continue
-        yield pending + line
-        pending = ""
+        yield first or number, pending + line
+        pending, first = "", None
     if pending:
-        yield pending
+        yield first, pending
 
 
 def _read_obj(path):
     verts, faces = [], []
     # utf-8-sig: a byte-order mark would make the first keyword unknown (and drop a vertex).
     with open(path, "r", encoding="utf-8-sig", errors="replace") as fh:
-        for number, line in enumerate(_obj_lines(fh), start=1):
+        for number, line in _obj_lines(fh):
             parts = line.split("#", 1)[0].split()
             if not parts:
                 continue
