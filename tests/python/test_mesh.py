@@ -767,3 +767,66 @@ def test_obj_errors_name_the_file_line_after_continued_lines(tmp_path):
     with pytest.raises(mesh.MeshError, match=r"cont.obj line 7: a vertex needs three "
                                              r"coordinates$"):
         mesh.read_mesh(str(tmp_path / "cont.obj"))
+
+
+# -- polygons whose outline crosses itself ----------------------------------------------------
+
+# The box with its top's corners out of order: 4 5 6 7 runs across the top and back, a
+# bow-tie whose two halves cancel (its Newell normal is zero).
+BOW_TIE_QUADS = QUADS[:1] + [(4, 5, 6, 7)] + QUADS[2:]
+
+
+def pentagon(order):
+    a = np.pi / 2 + 2 * np.pi * np.arange(5) / 5
+    ring = np.column_stack([np.cos(a), np.sin(a), np.zeros(5)])
+    return ring[list(order)]
+
+
+@pytest.mark.parametrize("kind", ["obj", "ascii ply", "binary ply", "lopsided", "pentagram",
+                                  "tilted"])
+def test_a_face_whose_outline_crosses_itself_is_refused_naming_it(tmp_path, kind):
+    if kind in ("obj", "ascii ply", "binary ply"):
+        v, faces = corners(), BOW_TIE_QUADS
+        where = {"obj": "line 10: a face", "ascii ply": "line 21: a face",
+                 "binary ply": "face 2"}[kind]
+        edges = "2 to 3 crosses the one from corner 4 to 1"
+    elif kind == "lopsided":  # a bow-tie of unequal halves: its normal is the larger's
+        v, faces = np.array([[0, 0, 0], [2, 1, 0], [2, 0, 0], [0, 2, 0]], float), [(0, 1, 2, 3)]
+        where, edges = "line 5: a face", "1 to 2 crosses the one from corner 3 to 4"
+    else:  # a five-pointed star: it turns the same way at each corner, twice around
+        v, faces = pentagon([0, 2, 4, 1, 3]), [(0, 1, 2, 3, 4)]
+        if kind == "tilted":
+            v = v @ TILT.T + [3.0, -2.0, 1.0]
+        where, edges = "line 6: a face", "1 to 2 crosses the one from corner 3 to 4"
+    if "ply" in kind:
+        path = write_ply(tmp_path / "part.ply", v, faces, binary=kind == "binary ply")
+    else:
+        path = write_obj_polygons(tmp_path / "part.obj", v, faces)
+    corners_n = len(faces[-1]) if kind in ("lopsided", "pentagram", "tilted") else 4
+    message = (r"part\.(obj|ply) can't be read as (OBJ|PLY): %s%s crosses itself: its edge from "
+               r"corner %s" % (where, " of %d corners" % corners_n if "line" in where
+                               else r" \(of %d corners\)" % corners_n, edges))
+    with pytest.raises(mesh.MeshError, match=message):
+        mesh.read_mesh(path)
+
+
+def test_self_crossing_faces_are_counted_and_the_first_named(tmp_path):
+    v = corners()
+    faces = [(0, 2, 1, 3)] + BOW_TIE_QUADS[1:]  # the bottom crosses itself too
+    with pytest.raises(mesh.MeshError, match=r"line 9: a face of 4 corners crosses itself: .*"
+                                             r"re-export the part \(1 more face crosses "
+                                             r"itself\)$"):
+        mesh.read_mesh(write_obj_polygons(tmp_path / "two.obj", v, faces))
+
+
+def test_outlines_that_touch_but_do_not_cross_are_triangulated(tmp_path):
+    # A square with a square hole, its outline running to the hole and back along one edge
+    # (a keyhole: corners 0 and 4 given twice); and a triangle given as a quad whose last two
+    # corners, 1e-9 of its size apart, came out of order (rounding's doing, not a bow-tie).
+    v = np.array([[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0],
+                  [1, 1, 0], [3, 1, 0], [3, 3, 0], [1, 3, 0],
+                  [10, 0, 0], [11, 0, 0], [10.5, 1, 0], [10.5 + 1e-9, 1 - 1e-9, 0]], float)
+    keyhole = (0, 1, 2, 3, 0, 4, 7, 6, 5, 4)
+    got_v, got_f = mesh.read_mesh(write_obj_polygons(tmp_path / "touch.obj", v,
+                                                     [keyhole, (8, 9, 10, 11)]))
+    assert areas(got_v, got_f).sum() == pytest.approx(16 - 4 + 0.5, rel=1e-6)

@@ -3,9 +3,10 @@ the memory registers all come through ``read_mesh``.
 
 Formats, as CAD parts and public models arrive:
 
-* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped),
-  ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn`` indices, negative (relative) indices, several
-  objects and groups (one mesh), vertex colours after x y z (ignored), line continuations;
+* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped,
+  ones whose outline crosses itself refused), ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn``
+  indices, negative (relative) indices, several objects and groups (one mesh), vertex
+  colours after x y z (ignored), line continuations;
   texture coordinates, normals, materials, lines and points are ignored. Texture and normal
   counts need not match the vertex count (a maintained reader, meshio, fails on such files).
 * STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
@@ -460,34 +461,66 @@ def _ragged(polygons):
     return counts, corners
 
 
-def _triangles(vertices, counts, corners):
+def _triangles(vertices, counts, corners, where=None):
     """The triangles (t, 3) of faces given by their numbers of corners and their corners, face
     after face (``_ragged``), in the faces' order: a convex polygon fanned from its first
     vertex (as always, so that files read before give the same triangles, clean files and
     caches), a concave one by ear clipping (a fan would cover its notches: an L-shaped cap
-    would close the L). A face of fewer than three corners gives no triangle."""
+    would close the L). A face of fewer than three corners gives no triangle.
+
+    A polygon whose outline crosses itself (a bow-tie: a quad given as 1 2 4 3) is refused
+    with a ``MeshError`` naming it, ``where(n)`` naming the n-th face (its line in the file),
+    else by its number. Such an outline has no inside that the file defines, so any
+    triangles made of it, a fan's, an ear clipping's or ones cut at the crossing, would be
+    a guess at the surface meant, and the part's volume, mass, centre of mass and collision
+    shape, which the simulation trusts, would follow that guess without a word. Its corners
+    are nearly always out of order: a CAD user would rather fix one face, or the export,
+    than have grasps planned on a part that isn't theirs."""
     counts = np.asarray(counts, dtype=np.int64)
     corners = np.asarray(corners, dtype=np.int64)
     if (counts == 3).all():
         return corners.reshape(-1, 3)
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     first = np.cumsum(counts) - counts  # each face's first corner in ``corners``
+    concave, crossing = _polygon_shapes(vertices, counts, corners, first)
+    if crossing:
+        raise _crossing_error(crossing, counts, where)
     n_tri = np.maximum(counts - 2, 0)  # a polygon's fan, or its ear clipping: k - 2 triangles
     face = np.repeat(np.arange(len(counts)), n_tri)
     tri_first = np.cumsum(n_tri) - n_tri
     at = first[face] + np.arange(len(face)) - tri_first[face] + 1  # the fan's j-th corner
     out = np.column_stack([corners[first[face]], corners[at], corners[at + 1]])
-    for n in _concave_polygons(vertices, counts, corners, first):
+    for n in concave:
         idx = corners[first[n]:first[n] + counts[n]].tolist()
         out[tri_first[n]:tri_first[n] + n_tri[n]] = _ear_clip(vertices, idx)
     return out
 
 
-def _concave_polygons(vertices, counts, corners, first):
-    """The positions of the polygons that turn right somewhere about their normal (Newell's:
-    that of a non-planar polygon's best-fit plane), all polygons of one size at once. Polygons
-    with missing vertices (``read_mesh`` says so) or no normal (collapsed) count as convex."""
-    concave = []
+def _crossing_error(crossing, counts, where):
+    """The ``MeshError`` for the faces that cross themselves (``_polygon_shapes``): the first
+    one named, the others counted."""
+    n = min(crossing)
+    k, (i, j) = int(counts[n]), crossing[n]
+    face = ("%s: a face of %d corners" % (where(n), k) if where
+            else "face %d (of %d corners)" % (n + 1, k))
+    more = len(crossing) - 1
+    return MeshError("%s crosses itself: its edge from corner %d to %d crosses the one from "
+                     "corner %d to %d, so it has no inside to fill: put its corners in order "
+                     "around its outline, or re-export the part%s"
+                     % (face, i + 1, (i + 1) % k + 1, j + 1, (j + 1) % k + 1,
+                        " (%d more %s)" % (more, _plural(more, "face crosses itself",
+                                                         "faces cross themselves"))
+                        if more else ""))
+
+
+def _polygon_shapes(vertices, counts, corners, first):
+    """Which polygons (faces of four corners or more) are concave, and which cross themselves,
+    all polygons of one size at once: the sorted positions of those that turn right somewhere
+    about their normal (Newell's: that of a non-planar polygon's best-fit plane), and a dict
+    from the position of each that crosses itself to the two edges that cross (their first
+    corners, 0-based). Polygons with missing vertices (``read_mesh`` says so) count as
+    convex, and so do collapsed ones (no normal) that don't cross."""
+    concave, crossing = [], {}
     for size in np.unique(counts[counts > 3]).tolist():
         where = np.flatnonzero(counts == size)
         idx = corners[first[where][:, None] + np.arange(size)]
@@ -501,17 +534,76 @@ def _concave_polygons(vertices, counts, corners, first):
         normal = np.cross(points, np.roll(points, -1, axis=1)).sum(1)
         turn = np.einsum("pkj,pj->pk", np.cross(np.roll(edges, 1, axis=1), edges), normal)
         # Relative to the edges and normal: a straight corner (sine 0) is not a reflex one.
-        scale = (np.linalg.norm(np.roll(edges, 1, axis=1), axis=2)
-                 * np.linalg.norm(edges, axis=2) * np.linalg.norm(normal, axis=1)[:, None])
-        reflex = (turn < -1e-9 * scale).any(1) & (np.linalg.norm(normal, axis=1) > 0)
-        concave.extend(where[reflex].tolist())
-    return sorted(concave)
+        length = np.linalg.norm(normal, axis=1)
+        edge_length = np.linalg.norm(edges, axis=2)
+        scale = np.roll(edge_length, 1, axis=1) * edge_length * length[:, None]
+        reflex = (turn < -1e-9 * scale).any(1)
+        # Only some need their edges compared: a polygon that turns left at every corner, once
+        # around, is convex and simple, and a quad that turns left at every corner can't go
+        # around twice (a five-pointed star does). The others: concave ones, and those whose
+        # normal is too short to tell left from right (a bow-tie's halves cancel).
+        weak = ~(length > 1e-9 * edge_length.max(1) ** 2)
+        check = reflex | weak
+        if size > 4:
+            angle = np.arctan2(turn / np.where(weak, 1.0, length)[:, None],
+                               np.einsum("pkj,pkj->pk", np.roll(edges, 1, axis=1), edges))
+            check |= np.abs(angle.sum(1) / (2 * np.pi) - 1) > 0.5
+        check = np.flatnonzero(check)
+        if len(check):
+            edge_pair = _crossing_edges(points[check], normal[check])
+            crosses = edge_pair[:, 0] >= 0
+            crossing.update(zip(where[check[crosses]].tolist(),
+                                map(tuple, edge_pair[crosses].tolist())))
+        concave.extend(where[reflex & (length > 0)].tolist())
+    return sorted(concave), crossing
+
+
+def _crossing_edges(points, normal, tolerance=1e-6):
+    """The first two edges (by their first corners) that cross each other in each polygon's
+    outline (``points``, (p, k, 3), about its centre), seen along its ``normal`` (or along
+    the normal of its corners' best-fit plane where that is too short to go by), or (-1, -1)
+    for an outline that doesn't cross itself. Crossing means properly, each edge's ends on
+    either side of the other's line by more than ``tolerance`` times the polygon's ``span``:
+    edges that touch or run along each other (a polygon that runs to a hole and back) don't
+    cross, nor do rounding's crossings."""
+    span = np.ptp(points, axis=1).max(1)
+    normal = normal.copy()
+    weak = ~(np.linalg.norm(normal, axis=1) > 1e-9 * span ** 2)
+    if weak.any():
+        spread = np.einsum("pki,pkj->pij", points[weak], points[weak])
+        normal[weak] = np.linalg.eigh(spread)[1][:, :, 0]  # the least spread direction
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    u = np.cross(normal, np.eye(3)[np.argmin(np.abs(normal), axis=1)])
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    v = np.cross(normal, u)
+    a = np.stack([np.einsum("pkj,pj->pk", points, u), np.einsum("pkj,pj->pk", points, v)], -1)
+    b = np.roll(a, -1, axis=1)
+    length = np.maximum(np.linalg.norm(b - a, axis=2), 1e-300)
+    tol = tolerance * span[:, None]
+
+    def side(p, q, r, pq):  # the signed distance of r from the line p -> q
+        return ((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])) / pq
+
+    def apart(s, t):
+        return ((s > tol) & (t < -tol)) | ((s < -tol) & (t > tol))
+
+    found = np.full((len(points), 2), -1, dtype=np.int64)
+    k = points.shape[1]
+    for d in range(2, k // 2 + 1):  # edge i against edge i + d: all pairs not adjacent
+        c, e, ce = np.roll(a, -d, axis=1), np.roll(b, -d, axis=1), np.roll(length, -d, axis=1)
+        cross = apart(side(a, b, c, length), side(a, b, e, length)) & \
+            apart(side(c, e, a, ce), side(c, e, b, ce))
+        new = cross.any(1) & (found[:, 0] < 0)
+        i = np.argmax(cross[new], axis=1)
+        found[new] = np.sort(np.column_stack([i, (i + d) % k]), axis=1)
+    return found
 
 
 def _ear_clip(vertices, idx):
     """Triangles of a simple polygon (vertex indices ``idx``), concave or not, by ear clipping
     on its projection onto the plane of its normal. A polygon that has no ear (one that crosses
-    itself) has its rest fanned: its faces are then whatever the file meant."""
+    itself too slightly for ``_triangles`` to refuse it) has its rest fanned."""
     points = _projected(vertices[np.asarray(idx)])
     ring, tris, i, misses = list(range(len(idx))), [], 0, 0
     while len(ring) > 3 and misses < len(ring):
@@ -577,7 +669,7 @@ def _obj_lines(fh):
 
 
 def _read_obj(path):
-    verts, faces = [], []
+    verts, faces, face_lines = [], [], []
     # utf-8-sig: a byte-order mark would make the first keyword unknown (and drop a vertex).
     with open(path, "r", encoding="utf-8-sig", errors="replace") as fh:
         for number, line in _obj_lines(fh):
@@ -604,7 +696,8 @@ def _read_obj(path):
                 if len(idx) < 3:
                     raise MeshError("%s line %d: a face needs three vertices" % (path, number))
                 faces.append(idx)
-    return verts, _triangles(verts, *_ragged(faces))
+                face_lines.append(number)
+    return verts, _triangles(verts, *_ragged(faces), where=lambda n: "line %d" % face_lines[n])
 
 
 # -- STL ---------------------------------------------------------------------------------------
@@ -768,6 +861,7 @@ def _ply_ascii(body, elements, first_line=0):
                 word = start[spoilt[0]] + np.argmax(bad[start[spoilt[0]]:end[spoilt[0]]])
                 raise MeshError(_not_a_number(body, word, at_line(word)))
     verts, faces, strips = np.zeros((0, 3)), (np.zeros(0, np.int64),) * 2, []
+    face_start = np.zeros(0, dtype=np.int64)
     for (name, count, props), (start, _, where) in zip(elements, layout):
         if name == "vertex":
             verts = np.column_stack([values[where[i][0]] for i in _ply_vertex_columns(props)])
@@ -784,9 +878,11 @@ def _ply_ascii(body, elements, first_line=0):
             idx = idx.astype(np.int64)
             if name == "face":
                 faces = (k, idx)
+                face_start = start
             else:
                 strips = [row.tolist() for row in np.split(idx, np.cumsum(k)[:-1])]
-    return verts, np.vstack([_triangles(verts, *faces),
+    return verts, np.vstack([_triangles(verts, *faces,
+                                        where=lambda n: "line %d" % at_line(face_start[n])),
                              np.reshape(_strip_triangles(strips), (-1, 3))])
 
 
