@@ -830,3 +830,10 @@ def test_outlines_that_touch_but_do_not_cross_are_triangulated(tmp_path):
     got_v, got_f = mesh.read_mesh(write_obj_polygons(tmp_path / "touch.obj", v,
                                                      [keyhole, (8, 9, 10, 11)]))
     assert areas(got_v, got_f).sum() == pytest.approx(16 - 4 + 0.5, rel=1e-6)
+
+
+def test_a_polygon_with_a_coordinate_that_is_no_number_is_said_so(tmp_path):
+    # Not compared edge by edge (the best-fit plane of such corners is no plane).
+    (tmp_path / "nan.obj").write_text("v nan 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 3 2 4\n")
+    with pytest.raises(mesh.MeshError, match="vertices that are not finite numbers"):
+        mesh.read_mesh(str(tmp_path / "nan.obj"))

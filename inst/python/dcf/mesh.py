@@ -518,17 +518,21 @@ def _polygon_shapes(vertices, counts, corners, first):
     all polygons of one size at once: the sorted positions of those that turn right somewhere
     about their normal (Newell's: that of a non-planar polygon's best-fit plane), and a dict
     from the position of each that crosses itself to the two edges that cross (their first
-    corners, 0-based). Polygons with missing vertices (``read_mesh`` says so) count as
-    convex, and so do collapsed ones (no normal) that don't cross."""
+    corners, 0-based). Polygons with missing vertices or coordinates that are no finite
+    numbers (``read_mesh`` says so) count as convex, and so do collapsed ones (no normal)
+    that don't cross."""
     concave, crossing = [], {}
     for size in np.unique(counts[counts > 3]).tolist():
         where = np.flatnonzero(counts == size)
         idx = corners[first[where][:, None] + np.arange(size)]
         ok = (idx >= 0).all(1) & (idx < len(vertices)).all(1)
         where, idx = where[ok], idx[ok]
-        if len(idx) == 0:
-            continue
         points = vertices[idx]
+        finite = np.isfinite(points).all((1, 2))
+        if not finite.all():
+            where, points = where[finite], points[finite]
+        if len(points) == 0:
+            continue
         points = points - points.mean(1, keepdims=True)  # far from the origin, no rounding
         edges = np.roll(points, -1, axis=1) - points
         normal = np.cross(points, np.roll(points, -1, axis=1)).sum(1)
