@@ -575,3 +575,265 @@ def test_twins_in_a_solid_are_kept(tmp_path):
     repairs = []
     got_v, got_f = mesh.read_mesh(meshes.write_obj(tmp_path / "glued.obj", v, f), repairs)
     assert np.array_equal(got_f, f) and repairs == []
+
+
+# -- messages: one face, one edge, one vertex -------------------------------------------------
+
+def octahedron_with_a_fin():
+    """An octahedron (poles 0 and 1) with a fin from pole to pole through corner 2: the fin's
+    edge between the poles is the one open edge (its other two are the octahedron's)."""
+    v = np.array([[0, 0, 1], [0, 0, -1], [1, 0, 0], [0, 1, 0], [-1, 0, 0], [0, -1, 0]], float)
+    ring = [2, 3, 4, 5]
+    f = [(0, ring[i], ring[(i + 1) % 4]) for i in range(4)]
+    f += [(1, ring[(i + 1) % 4], ring[i]) for i in range(4)] + [(0, 1, 2)]
+    return v, np.array(f)
+
+
+@pytest.mark.parametrize("case", ["turned", "dropped", "inside out", "open edge", "stl vertex",
+                                  "stl byte"])
+def test_messages_count_one_in_the_singular(tmp_path, case):
+    if case == "turned":
+        v, f = meshes.l_bracket(0.08, 0.08, 0.01, 0.03)
+        repairs = []
+        mesh.read_mesh(meshes.write_obj(tmp_path / "one.obj", v, wound("one face", f)), repairs)
+        assert repairs == ["Its faces were wound inconsistently: 1 of its %d faces was turned "
+                           "to face outward like the others" % len(f)]
+    elif case == "dropped":  # a sheet of two triangles, the second given both ways
+        single, repairs = mesh.drop_reversed_twins(np.array([[0, 1, 2], [0, 2, 3], [0, 3, 2]]))
+        assert len(single) == 2 and repairs == ["Its faces were given twice, once each way (a "
+                                                "double-sided surface): 1 of its 3 faces was "
+                                                "dropped, one of each pair"]
+    elif case == "inside out":  # one triangle, inside out about the middle of its box
+        tri = np.array([[0, 0, 0], [1, 0, 0.2], [0, 1, 0.5]])
+        _, repairs = mesh.orient(tri, np.array([[0, 2, 1]]))
+        assert repairs == ["Its face was wound inward (inside out): it was turned outward"]
+    elif case == "open edge":
+        assert mesh.check_mesh(*octahedron_with_a_fin()) == (
+            "it is not a closed surface: 1 of its 13 edges belongs to one triangle only (holes "
+            "or unconnected pieces)")
+    elif case == "stl vertex":
+        (tmp_path / "one.stl").write_text("solid x\n vertex 0 0 0\nendsolid x\n")
+        with pytest.raises(mesh.MeshError, match="an ASCII STL with 1 vertex, not three per "
+                                                 "facet"):
+            mesh.read_mesh(str(tmp_path / "one.stl"))
+    else:
+        (tmp_path / "count0.stl").write_bytes(b"\0" * 80 + struct.pack("<I", 0) + b"\0")
+        with pytest.raises(mesh.MeshError, match="counts 0 triangles, yet 1 byte follows$"):
+            mesh.read_mesh(str(tmp_path / "count0.stl"))
+
+
+# -- ASCII PLY: a stream of words, rows wrapped over lines or joined on one -------------------
+
+def ply_ascii_body(path, n_vertices, n_faces, body, vertex_props=("float x", "float y",
+                                                                   "float z")):
+    head = ["ply", "format ascii 1.0", "element vertex %d" % n_vertices]
+    head += ["property %s" % p for p in vertex_props]
+    head += ["element face %d" % n_faces, "property list uchar int vertex_indices",
+             "end_header"]
+    path.write_text("\n".join(head) + "\n" + body)
+    return str(path)
+
+
+def box_words():
+    """The box's corners and quads as PLY rows of words."""
+    verts = [["%.6f" % x for x in p] for p in corners()]
+    faces = [[str(len(q))] + [str(i) for i in q] for q in QUADS]
+    return verts, faces
+
+
+@pytest.mark.parametrize("layout", ["wrapped", "joined", "one line", "mixed"])
+def test_ascii_ply_rows_wrapped_over_lines_or_joined_on_one_are_read(tmp_path, layout):
+    verts, faces = box_words()
+    if layout == "wrapped":  # each row over two lines, a list cut after two indices
+        body = "".join("%s %s\n%s\n" % tuple(r) for r in verts)
+        body += "".join(" ".join(r[:3]) + "\n" + " ".join(r[3:]) + "\n" for r in faces)
+    elif layout == "joined":  # two rows a line, vertices and faces
+        rows = [" ".join(r) for r in verts + faces]
+        body = "".join(" ".join(rows[i:i + 2]) + "\n" for i in range(0, len(rows), 2))
+    elif layout == "one line":
+        body = " ".join(" ".join(r) for r in verts + faces) + "\n"
+    else:  # eight words a line, whatever the rows; and faces of three and four corners
+        faces = faces[:1] + [["3"] + r[1:4] for r in faces[1:]] + \
+            [["3", r[1], r[3], r[4]] for r in faces[1:]]
+        words = [w for r in verts + faces for w in r]
+        body = "".join(" ".join(words[i:i + 8]) + "\n" for i in range(0, len(words), 8))
+    v, f = mesh.read_mesh(ply_ascii_body(tmp_path / "box.ply", 8, len(faces), body))
+    plain = ply_ascii_body(tmp_path / "plain.ply", 8, len(faces),
+                           "".join(" ".join(r) + "\n" for r in verts + faces))
+    want_v, want_f = mesh.read_mesh(plain)
+    np.testing.assert_array_equal(v, want_v)
+    np.testing.assert_array_equal(f, want_f)
+    assert f.shape == (12, 3) and mesh.check_mesh(v, f) is None
+
+
+def test_a_short_ascii_ply_says_how_many_rows_it_holds(tmp_path):
+    verts, faces = box_words()
+    body = "".join(" ".join(r) + "\n" for r in verts[:5])
+    path = ply_ascii_body(tmp_path / "five.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"five.ply can't be read as PLY: the PLY data end "
+                                             r"inside the vertex element: the header declares "
+                                             r"8 vertices but the data end after 5$"):
+        mesh.read_mesh(path)
+    # Wrapped rows, cut inside the fourth face's list.
+    words = [w for r in verts + faces for w in r][:24 + 5 * 3 + 2]
+    body = "".join(" ".join(words[i:i + 7]) + "\n" for i in range(0, len(words), 7))
+    path = ply_ascii_body(tmp_path / "cut.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"the PLY data end inside the face element: the "
+                                             r"header declares 6 faces but the data end after "
+                                             r"3$"):
+        mesh.read_mesh(path)
+
+
+@pytest.mark.parametrize("extra", ["a row", "a word", "values"])
+def test_an_ascii_ply_holding_more_than_its_header_declares_is_refused(tmp_path, extra):
+    verts, faces = box_words()
+    rows = [" ".join(r) for r in verts + faces]
+    if extra == "a row":  # a seventh face
+        rows.append("3 0 1 2")
+    elif extra == "a word":  # text after the data
+        rows.append("end")
+    else:  # the last face's row joined with stray values on one line
+        rows[-1] += " 7 7 7 7 7 7 7"
+        rows[-2] += " 1 2\n3"
+    path = ply_ascii_body(tmp_path / "extra.ply", 8, 6, "\n".join(rows) + "\n")
+    if extra == "a word":
+        message = r"line 24: 'end' is not a number$"
+    elif extra == "a row":
+        message = (r"line 24: the PLY data go on after the rows that the header declares "
+                   r"\(8 vertices, 6 faces\): 4 more values$")
+    else:  # read as a stream (a line short of a row a line), "1 2" is the sixth face
+        message = (r"line 23: the PLY data go on after the rows that the header declares "
+                   r"\(8 vertices, 6 faces\): 13 more values$")
+    with pytest.raises(mesh.MeshError, match=message):
+        mesh.read_mesh(path)
+
+
+def test_a_word_that_is_no_number_is_named_with_its_line(tmp_path):
+    verts, faces = box_words()
+    verts[3][1] = "0.02x"
+    path = ply_ascii_body(tmp_path / "x.ply", 8, 6, "".join(" ".join(r) + "\n"
+                                                            for r in verts + faces))
+    with pytest.raises(mesh.MeshError, match=r"x.ply can't be read as PLY: line 13: '0.02x' is "
+                                             r"not a number$"):
+        mesh.read_mesh(path)
+    # Wrapped, the same word on its own line.
+    body = "".join("%s\n%s\n%s\n" % tuple(r) for r in verts) + \
+        "".join(" ".join(r) + "\n" for r in faces)
+    path = ply_ascii_body(tmp_path / "y.ply", 8, 6, body)
+    with pytest.raises(mesh.MeshError, match=r"line 20: '0.02x' is not a number$"):
+        mesh.read_mesh(path)
+
+
+# -- numbers written with a decimal comma (exporters in some locales) -------------------------
+
+COMMA = r"'-0,03' is written with a decimal comma: re-export the file with a point as the " \
+    r"decimal separator \(1\.5, not 1,5\)$"
+
+
+@pytest.mark.parametrize("fmt", ["stl", "obj", "ascii ply", "wrapped ply"])
+def test_a_decimal_comma_is_named_with_how_to_fix_it(tmp_path, fmt):
+    v, f = BOX
+    if fmt == "stl":
+        path = write_stl_ascii(tmp_path / "box.stl", v, f)
+        (tmp_path / "box.stl").write_text((tmp_path / "box.stl").read_text().replace(
+            "vertex -3.000000e-02", "vertex -0,03", 1))
+        line = 4
+    elif fmt == "obj":
+        (tmp_path / "box.obj").write_text(obj_text(v, f).replace("v -0.030000", "v -0,03", 1))
+        path, line = str(tmp_path / "box.obj"), 1
+    else:
+        verts, faces = box_words()
+        verts[0][0] = "-0,03"
+        end = "\n" if fmt == "ascii ply" else " "
+        body = "".join(" ".join(r) + end for r in verts + faces)
+        path, line = ply_ascii_body(tmp_path / "box.ply", 8, 6, body), 10
+    with pytest.raises(mesh.MeshError, match=r"box\.%s\b.* line %d: %s" % (fmt.split()[-1], line,
+                                                                          COMMA)):
+        mesh.read_mesh(path)
+
+
+def test_commas_between_numbers_are_not_guessed_at(tmp_path):
+    # "1,5,2" could be 1.5 and 2, or 1, 5 and 2: refused, as one decimal comma is.
+    (tmp_path / "commas.obj").write_text("v 0,5,1,0,2,5\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    with pytest.raises(mesh.MeshError, match=r"commas.obj line 1: '0,5,1,0,2,5' holds commas: "
+                                             r"decimal commas and commas between numbers can't "
+                                             r"be told apart; re-export the file with a point as "
+                                             r"the decimal separator and spaces between numbers$"):
+        mesh.read_mesh(str(tmp_path / "commas.obj"))
+
+
+def test_obj_errors_name_the_file_line_after_continued_lines(tmp_path):
+    (tmp_path / "cont.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 \\\n0\nf 1 2 \\\n3\nv 1 1\n")
+    with pytest.raises(mesh.MeshError, match=r"cont.obj line 7: a vertex needs three "
+                                             r"coordinates$"):
+        mesh.read_mesh(str(tmp_path / "cont.obj"))
+
+
+# -- polygons whose outline crosses itself ----------------------------------------------------
+
+# The box with its top's corners out of order: 4 5 6 7 runs across the top and back, a
+# bow-tie whose two halves cancel (its Newell normal is zero).
+BOW_TIE_QUADS = QUADS[:1] + [(4, 5, 6, 7)] + QUADS[2:]
+
+
+def pentagon(order):
+    a = np.pi / 2 + 2 * np.pi * np.arange(5) / 5
+    ring = np.column_stack([np.cos(a), np.sin(a), np.zeros(5)])
+    return ring[list(order)]
+
+
+@pytest.mark.parametrize("kind", ["obj", "ascii ply", "binary ply", "lopsided", "pentagram",
+                                  "tilted"])
+def test_a_face_whose_outline_crosses_itself_is_refused_naming_it(tmp_path, kind):
+    if kind in ("obj", "ascii ply", "binary ply"):
+        v, faces = corners(), BOW_TIE_QUADS
+        where = {"obj": "line 10: a face", "ascii ply": "line 21: a face",
+                 "binary ply": "face 2"}[kind]
+        edges = "2 to 3 crosses the one from corner 4 to 1"
+    elif kind == "lopsided":  # a bow-tie of unequal halves: its normal is the larger's
+        v, faces = np.array([[0, 0, 0], [2, 1, 0], [2, 0, 0], [0, 2, 0]], float), [(0, 1, 2, 3)]
+        where, edges = "line 5: a face", "1 to 2 crosses the one from corner 3 to 4"
+    else:  # a five-pointed star: it turns the same way at each corner, twice around
+        v, faces = pentagon([0, 2, 4, 1, 3]), [(0, 1, 2, 3, 4)]
+        if kind == "tilted":
+            v = v @ TILT.T + [3.0, -2.0, 1.0]
+        where, edges = "line 6: a face", "1 to 2 crosses the one from corner 3 to 4"
+    if "ply" in kind:
+        path = write_ply(tmp_path / "part.ply", v, faces, binary=kind == "binary ply")
+    else:
+        path = write_obj_polygons(tmp_path / "part.obj", v, faces)
+    corners_n = len(faces[-1]) if kind in ("lopsided", "pentagram", "tilted") else 4
+    message = (r"part\.(obj|ply) can't be read as (OBJ|PLY): %s%s crosses itself: its edge from "
+               r"corner %s" % (where, " of %d corners" % corners_n if "line" in where
+                               else r" \(of %d corners\)" % corners_n, edges))
+    with pytest.raises(mesh.MeshError, match=message):
+        mesh.read_mesh(path)
+
+
+def test_self_crossing_faces_are_counted_and_the_first_named(tmp_path):
+    v = corners()
+    faces = [(0, 2, 1, 3)] + BOW_TIE_QUADS[1:]  # the bottom crosses itself too
+    with pytest.raises(mesh.MeshError, match=r"line 9: a face of 4 corners crosses itself: .*"
+                                             r"re-export the part \(1 more face crosses "
+                                             r"itself\)$"):
+        mesh.read_mesh(write_obj_polygons(tmp_path / "two.obj", v, faces))
+
+
+def test_outlines_that_touch_but_do_not_cross_are_triangulated(tmp_path):
+    # A square with a square hole, its outline running to the hole and back along one edge
+    # (a keyhole: corners 0 and 4 given twice); and a triangle given as a quad whose last two
+    # corners, 1e-9 of its size apart, came out of order (rounding's doing, not a bow-tie).
+    v = np.array([[0, 0, 0], [4, 0, 0], [4, 4, 0], [0, 4, 0],
+                  [1, 1, 0], [3, 1, 0], [3, 3, 0], [1, 3, 0],
+                  [10, 0, 0], [11, 0, 0], [10.5, 1, 0], [10.5 + 1e-9, 1 - 1e-9, 0]], float)
+    keyhole = (0, 1, 2, 3, 0, 4, 7, 6, 5, 4)
+    got_v, got_f = mesh.read_mesh(write_obj_polygons(tmp_path / "touch.obj", v,
+                                                     [keyhole, (8, 9, 10, 11)]))
+    assert areas(got_v, got_f).sum() == pytest.approx(16 - 4 + 0.5, rel=1e-6)
+
+
+def test_a_polygon_with_a_coordinate_that_is_no_number_is_said_so(tmp_path):
+    # Not compared edge by edge (the best-fit plane of such corners is no plane).
+    (tmp_path / "nan.obj").write_text("v nan 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 3 2 4\n")
+    with pytest.raises(mesh.MeshError, match="vertices that are not finite numbers"):
+        mesh.read_mesh(str(tmp_path / "nan.obj"))

@@ -3,15 +3,18 @@ the memory registers all come through ``read_mesh``.
 
 Formats, as CAD parts and public models arrive:
 
-* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped),
-  ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn`` indices, negative (relative) indices, several
-  objects and groups (one mesh), vertex colours after x y z (ignored), line continuations;
+* Wavefront OBJ: triangles, quads and n-gons (convex ones fanned, concave ones ear-clipped,
+  ones whose outline crosses itself refused), ``v``, ``v/vt``, ``v//vn`` and ``v/vt/vn``
+  indices, negative (relative) indices, several objects and groups (one mesh), vertex
+  colours after x y z (ignored), line continuations;
   texture coordinates, normals, materials, lines and points are ignored. Texture and normal
   counts need not match the vertex count (a maintained reader, meshio, fails on such files).
 * STL, binary and ASCII (told apart by the binary header's triangle count and by bytes that
   no text holds, not by the word ``solid``, which many binary files also start with).
 * PLY, ASCII and binary (little- and big-endian), with any vertex and face properties;
   polygon faces as OBJ's, and triangle strips (``element tristrips``, strips split by -1).
+  ASCII rows may be wrapped over lines, or several to a line (PLY's data are a stream of
+  words), or hold more values than declared, one row a line (as MeshLab writes them).
 
 A UTF-8 byte-order mark before the first line of an OBJ, ASCII STL or PLY header is ignored.
 
@@ -23,8 +26,11 @@ other). ``check_mesh`` says what, if anything, makes a mesh unfit for simulation
 ``write_obj`` writes the plain triangulated OBJ that V-HACD is given.
 """
 
+import itertools
 import os
+import re
 import struct
+import warnings
 
 import numpy as np
 
@@ -38,6 +44,28 @@ class MeshError(ValueError):
 MAX_COORDINATE = 1e30
 
 _BOM = b"\xef\xbb\xbf"
+
+
+def _decimal_comma(words, where):
+    """Raise a ``MeshError`` (``where``: file and line) when one of the ``words`` that should
+    be numbers holds a comma: a decimal comma (an exporter in a locale that writes 1.5 as
+    1,5), or commas between numbers. Commas are not read as points: in "1,5,2" they can't be
+    told from separators."""
+    for word in words:
+        if "," not in word or not re.fullmatch(r"[0-9.,eE+-]*[0-9][0-9.,eE+-]*", word):
+            continue
+        if re.fullmatch(r"[+-]?[0-9]*,[0-9]+(?:[eE][+-]?[0-9]+)?", word):
+            raise MeshError("%s: %r is written with a decimal comma: re-export the file with a "
+                            "point as the decimal separator (1.5, not 1,5)" % (where, word))
+        raise MeshError("%s: %r holds commas: decimal commas and commas between numbers can't "
+                        "be told apart; re-export the file with a point as the decimal "
+                        "separator and spaces between numbers" % (where, word))
+
+
+def _plural(n, one, many):
+    """The word that goes with a count of ``n`` in a message: ``one`` for 1, ``many`` for any
+    other ("1 face was", "2 faces were")."""
+    return one if n == 1 else many
 
 
 def read_mesh(path, repairs=None):
@@ -136,9 +164,10 @@ def drop_reversed_twins(faces):
     other = twin[group[paired], 1 - even[paired].astype(np.int64), rank[paired]]
     drop = np.zeros(len(faces), dtype=bool)
     drop[np.flatnonzero(paired)[np.flatnonzero(paired) > other]] = True
+    n = int(drop.sum())
     return faces[~drop], ["Its faces were given twice, once each way (a double-sided "
-                          "surface): %d of its %d faces were dropped, one of each pair"
-                          % (int(drop.sum()), len(faces))]
+                          "surface): %d of its %d faces %s dropped, one of each pair"
+                          % (n, len(faces), _plural(n, "was", "were"))]
 
 
 def weld(vertices, faces, tolerance=1e-9):
@@ -230,10 +259,13 @@ def _orientation_repair(label, flipped, repairable):
     if np.all((turned == 0) | (turned == pieces)):
         where = "" if repairable.sum() == 1 else " in %d of its %d closed pieces" % (
             int((turned > 0).sum()), int(repairable.sum()))
+        if turned.sum() == 1:  # a mesh of one triangle
+            return "Its face was wound inward (inside out)%s: it was turned outward" % where
         return "Its faces were wound inward (inside out)%s: all %d were turned outward" % (
             where, int(turned.sum()))
-    return ("Its faces were wound inconsistently: %d of its %d faces were turned to face "
-            "outward like the others" % (int(flipped.sum()), len(flipped)))
+    n = int(flipped.sum())
+    return ("Its faces were wound inconsistently: %d of its %d faces %s turned to face "
+            "outward like the others" % (n, len(flipped), _plural(n, "was", "were")))
 
 
 def _signed_volumes(vertices, faces):
@@ -390,8 +422,9 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
         return "its vertices all coincide"
     n_open, n_edges = open_edges(faces)
     if n_open > max_open * n_edges:
-        return ("it is not a closed surface: %d of its %d edges belong to one triangle only "
-                "(holes or unconnected pieces)" % (n_open, n_edges))
+        return ("it is not a closed surface: %d of its %d edges %s to one triangle only "
+                "(holes or unconnected pieces)"
+                % (n_open, n_edges, _plural(n_open, "belongs", "belong")))
     volume, flat = _enclosed_volume(vertices, faces)
     if volume < -flat:
         # orient turns what it can; what is left inside out would be simulated inside out.
@@ -419,53 +452,162 @@ def _fan(idx):
     return [(idx[0], idx[j], idx[j + 1]) for j in range(1, len(idx) - 1)]
 
 
-def _triangles(vertices, polygons):
-    """The triangles of faces given as lists of vertex indices, in the faces' order: a convex
-    polygon fanned from its first vertex (as always, so that files read before give the same
-    triangles, clean files and caches), a concave one by ear clipping (a fan would cover its
-    notches: an L-shaped cap would close the L)."""
-    if all(len(p) == 3 for p in polygons):
-        return polygons
+def _ragged(polygons):
+    """Faces given as lists of vertex indices as two arrays: each face's number of corners
+    and all corners, face after face."""
+    counts = np.fromiter(map(len, polygons), dtype=np.int64, count=len(polygons))
+    corners = np.fromiter(itertools.chain.from_iterable(polygons), dtype=np.int64,
+                          count=int(counts.sum()))
+    return counts, corners
+
+
+def _triangles(vertices, counts, corners, where=None):
+    """The triangles (t, 3) of faces given by their numbers of corners and their corners, face
+    after face (``_ragged``), in the faces' order: a convex polygon fanned from its first
+    vertex (as always, so that files read before give the same triangles, clean files and
+    caches), a concave one by ear clipping (a fan would cover its notches: an L-shaped cap
+    would close the L). A face of fewer than three corners gives no triangle.
+
+    A polygon whose outline crosses itself (a bow-tie: a quad given as 1 2 4 3) is refused
+    with a ``MeshError`` naming it, ``where(n)`` naming the n-th face (its line in the file),
+    else by its number. Such an outline has no inside that the file defines, so any
+    triangles made of it, a fan's, an ear clipping's or ones cut at the crossing, would be
+    a guess at the surface meant, and the part's volume, mass, centre of mass and collision
+    shape, which the simulation trusts, would follow that guess without a word. Its corners
+    are nearly always out of order: a CAD user would rather fix one face, or the export,
+    than have grasps planned on a part that isn't theirs."""
+    counts = np.asarray(counts, dtype=np.int64)
+    corners = np.asarray(corners, dtype=np.int64)
+    if (counts == 3).all():
+        return corners.reshape(-1, 3)
     vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
-    concave = _concave_polygons(vertices, polygons)
-    out = []
-    for n, p in enumerate(polygons):
-        out.extend(_ear_clip(vertices, p) if n in concave else _fan(p))
+    first = np.cumsum(counts) - counts  # each face's first corner in ``corners``
+    concave, crossing = _polygon_shapes(vertices, counts, corners, first)
+    if crossing:
+        raise _crossing_error(crossing, counts, where)
+    n_tri = np.maximum(counts - 2, 0)  # a polygon's fan, or its ear clipping: k - 2 triangles
+    face = np.repeat(np.arange(len(counts)), n_tri)
+    tri_first = np.cumsum(n_tri) - n_tri
+    at = first[face] + np.arange(len(face)) - tri_first[face] + 1  # the fan's j-th corner
+    out = np.column_stack([corners[first[face]], corners[at], corners[at + 1]])
+    for n in concave:
+        idx = corners[first[n]:first[n] + counts[n]].tolist()
+        out[tri_first[n]:tri_first[n] + n_tri[n]] = _ear_clip(vertices, idx)
     return out
 
 
-def _concave_polygons(vertices, polygons):
-    """The positions of the polygons that turn right somewhere about their normal (Newell's:
-    that of a non-planar polygon's best-fit plane), all polygons of one size at once. Polygons
-    with missing vertices (``read_mesh`` says so) or no normal (collapsed) count as convex."""
-    concave = set()
-    by_size = {}
-    for n, p in enumerate(polygons):
-        if len(p) > 3:
-            by_size.setdefault(len(p), []).append(n)
-    for size, where in by_size.items():
-        idx = np.array([polygons[n] for n in where], dtype=np.int64)
+def _crossing_error(crossing, counts, where):
+    """The ``MeshError`` for the faces that cross themselves (``_polygon_shapes``): the first
+    one named, the others counted."""
+    n = min(crossing)
+    k, (i, j) = int(counts[n]), crossing[n]
+    face = ("%s: a face of %d corners" % (where(n), k) if where
+            else "face %d (of %d corners)" % (n + 1, k))
+    more = len(crossing) - 1
+    return MeshError("%s crosses itself: its edge from corner %d to %d crosses the one from "
+                     "corner %d to %d, so it has no inside to fill: put its corners in order "
+                     "around its outline, or re-export the part%s"
+                     % (face, i + 1, (i + 1) % k + 1, j + 1, (j + 1) % k + 1,
+                        " (%d more %s)" % (more, _plural(more, "face crosses itself",
+                                                         "faces cross themselves"))
+                        if more else ""))
+
+
+def _polygon_shapes(vertices, counts, corners, first):
+    """Which polygons (faces of four corners or more) are concave, and which cross themselves,
+    all polygons of one size at once: the sorted positions of those that turn right somewhere
+    about their normal (Newell's: that of a non-planar polygon's best-fit plane), and a dict
+    from the position of each that crosses itself to the two edges that cross (their first
+    corners, 0-based). Polygons with missing vertices or coordinates that are no finite
+    numbers (``read_mesh`` says so) count as convex, and so do collapsed ones (no normal)
+    that don't cross."""
+    concave, crossing = [], {}
+    for size in np.unique(counts[counts > 3]).tolist():
+        where = np.flatnonzero(counts == size)
+        idx = corners[first[where][:, None] + np.arange(size)]
         ok = (idx >= 0).all(1) & (idx < len(vertices)).all(1)
-        where, idx = np.asarray(where)[ok], idx[ok]
-        if len(idx) == 0:
-            continue
+        where, idx = where[ok], idx[ok]
         points = vertices[idx]
+        finite = np.isfinite(points).all((1, 2))
+        if not finite.all():
+            where, points = where[finite], points[finite]
+        if len(points) == 0:
+            continue
         points = points - points.mean(1, keepdims=True)  # far from the origin, no rounding
         edges = np.roll(points, -1, axis=1) - points
         normal = np.cross(points, np.roll(points, -1, axis=1)).sum(1)
         turn = np.einsum("pkj,pj->pk", np.cross(np.roll(edges, 1, axis=1), edges), normal)
         # Relative to the edges and normal: a straight corner (sine 0) is not a reflex one.
-        scale = (np.linalg.norm(np.roll(edges, 1, axis=1), axis=2)
-                 * np.linalg.norm(edges, axis=2) * np.linalg.norm(normal, axis=1)[:, None])
-        reflex = (turn < -1e-9 * scale).any(1) & (np.linalg.norm(normal, axis=1) > 0)
-        concave.update(where[reflex].tolist())
-    return concave
+        length = np.linalg.norm(normal, axis=1)
+        edge_length = np.linalg.norm(edges, axis=2)
+        scale = np.roll(edge_length, 1, axis=1) * edge_length * length[:, None]
+        reflex = (turn < -1e-9 * scale).any(1)
+        # Only some need their edges compared: a polygon that turns left at every corner, once
+        # around, is convex and simple, and a quad that turns left at every corner can't go
+        # around twice (a five-pointed star does). The others: concave ones, and those whose
+        # normal is too short to tell left from right (a bow-tie's halves cancel).
+        weak = ~(length > 1e-9 * edge_length.max(1) ** 2)
+        check = reflex | weak
+        if size > 4:
+            angle = np.arctan2(turn / np.where(weak, 1.0, length)[:, None],
+                               np.einsum("pkj,pkj->pk", np.roll(edges, 1, axis=1), edges))
+            check |= np.abs(angle.sum(1) / (2 * np.pi) - 1) > 0.5
+        check = np.flatnonzero(check)
+        if len(check):
+            edge_pair = _crossing_edges(points[check], normal[check])
+            crosses = edge_pair[:, 0] >= 0
+            crossing.update(zip(where[check[crosses]].tolist(),
+                                map(tuple, edge_pair[crosses].tolist())))
+        concave.extend(where[reflex & (length > 0)].tolist())
+    return sorted(concave), crossing
+
+
+def _crossing_edges(points, normal, tolerance=1e-6):
+    """The first two edges (by their first corners) that cross each other in each polygon's
+    outline (``points``, (p, k, 3), about its centre), seen along its ``normal`` (or along
+    the normal of its corners' best-fit plane where that is too short to go by), or (-1, -1)
+    for an outline that doesn't cross itself. Crossing means properly, each edge's ends on
+    either side of the other's line by more than ``tolerance`` times the polygon's ``span``:
+    edges that touch or run along each other (a polygon that runs to a hole and back) don't
+    cross, nor do rounding's crossings."""
+    span = np.ptp(points, axis=1).max(1)
+    normal = normal.copy()
+    weak = ~(np.linalg.norm(normal, axis=1) > 1e-9 * span ** 2)
+    if weak.any():
+        spread = np.einsum("pki,pkj->pij", points[weak], points[weak])
+        normal[weak] = np.linalg.eigh(spread)[1][:, :, 0]  # the least spread direction
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    u = np.cross(normal, np.eye(3)[np.argmin(np.abs(normal), axis=1)])
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    v = np.cross(normal, u)
+    a = np.stack([np.einsum("pkj,pj->pk", points, u), np.einsum("pkj,pj->pk", points, v)], -1)
+    b = np.roll(a, -1, axis=1)
+    length = np.maximum(np.linalg.norm(b - a, axis=2), 1e-300)
+    tol = tolerance * span[:, None]
+
+    def side(p, q, r, pq):  # the signed distance of r from the line p -> q
+        return ((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1])
+                - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0])) / pq
+
+    def apart(s, t):
+        return ((s > tol) & (t < -tol)) | ((s < -tol) & (t > tol))
+
+    found = np.full((len(points), 2), -1, dtype=np.int64)
+    k = points.shape[1]
+    for d in range(2, k // 2 + 1):  # edge i against edge i + d: all pairs not adjacent
+        c, e, ce = np.roll(a, -d, axis=1), np.roll(b, -d, axis=1), np.roll(length, -d, axis=1)
+        cross = apart(side(a, b, c, length), side(a, b, e, length)) & \
+            apart(side(c, e, a, ce), side(c, e, b, ce))
+        new = cross.any(1) & (found[:, 0] < 0)
+        i = np.argmax(cross[new], axis=1)
+        found[new] = np.sort(np.column_stack([i, (i + d) % k]), axis=1)
+    return found
 
 
 def _ear_clip(vertices, idx):
     """Triangles of a simple polygon (vertex indices ``idx``), concave or not, by ear clipping
     on its projection onto the plane of its normal. A polygon that has no ear (one that crosses
-    itself) has its rest fanned: its faces are then whatever the file meant."""
+    itself too slightly for ``_triangles`` to refuse it) has its rest fanned."""
     points = _projected(vertices[np.asarray(idx)])
     ring, tris, i, misses = list(range(len(idx))), [], 0, 0
     while len(ring) > 3 and misses < len(ring):
@@ -515,32 +657,39 @@ def _is_ear(points, ring, a, b, c):
 # -- OBJ ---------------------------------------------------------------------------------------
 
 def _obj_lines(fh):
-    """Lines of an OBJ file with backslash continuations joined."""
-    pending = ""
-    for line in fh:
+    """Lines of an OBJ file with backslash continuations joined, each with the number of the
+    file's line that it starts on."""
+    pending, first = "", None
+    for number, line in enumerate(fh, start=1):
         line = line.rstrip("\r\n")
         if line.endswith("\\"):
             pending += line[:-1] + " "
+            first = first or number
             continue
-        yield pending + line
-        pending = ""
+        yield first or number, pending + line
+        pending, first = "", None
     if pending:
-        yield pending
+        yield first, pending
 
 
 def _read_obj(path):
-    verts, faces = [], []
+    verts, faces, face_lines = [], [], []
     # utf-8-sig: a byte-order mark would make the first keyword unknown (and drop a vertex).
     with open(path, "r", encoding="utf-8-sig", errors="replace") as fh:
-        for number, line in enumerate(_obj_lines(fh), start=1):
+        for number, line in _obj_lines(fh):
             parts = line.split("#", 1)[0].split()
             if not parts:
                 continue
             if parts[0] == "v":
                 if len(parts) < 4:
+                    _decimal_comma(parts[1:], "%s line %d" % (path, number))
                     raise MeshError("%s line %d: a vertex needs three coordinates"
                                     % (path, number))
-                verts.append([float(x) for x in parts[1:4]])
+                try:
+                    verts.append([float(x) for x in parts[1:4]])
+                except ValueError:
+                    _decimal_comma(parts[1:4], "%s line %d" % (path, number))
+                    raise
             elif parts[0] == "f":
                 idx = []
                 for token in parts[1:]:
@@ -551,7 +700,8 @@ def _read_obj(path):
                 if len(idx) < 3:
                     raise MeshError("%s line %d: a face needs three vertices" % (path, number))
                 faces.append(idx)
-    return verts, _triangles(verts, faces)
+                face_lines.append(number)
+    return verts, _triangles(verts, *_ragged(faces), where=lambda n: "line %d" % face_lines[n])
 
 
 # -- STL ---------------------------------------------------------------------------------------
@@ -561,8 +711,9 @@ def _read_stl(path):
         data = fh.read()
     n = _stl_binary_count(data)
     if n == 0 and len(data) > 84:
-        raise MeshError("%s: its binary header counts 0 triangles, yet %d bytes follow"
-                        % (path, len(data) - 84))
+        raise MeshError("%s: its binary header counts 0 triangles, yet %d %s"
+                        % (path, len(data) - 84, _plural(len(data) - 84, "byte follows",
+                                                         "bytes follow")))
     if n is not None:
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
@@ -607,10 +758,16 @@ def _stl_ascii(text, path="STL"):
         if parts and parts[0].lower() == "vertex":
             # As the OBJ reader: a short line would otherwise be numpy's ragged-array error.
             if len(parts) < 4:
+                _decimal_comma(parts[1:], "%s line %d" % (path, number))
                 raise MeshError("%s line %d: a vertex needs three coordinates" % (path, number))
-            verts.append([float(x) for x in parts[1:4]])
+            try:
+                verts.append([float(x) for x in parts[1:4]])
+            except ValueError:
+                _decimal_comma(parts[1:4], "%s line %d" % (path, number))
+                raise
     if len(verts) % 3:
-        raise MeshError("an ASCII STL with %d vertices, not three per facet" % len(verts))
+        raise MeshError("an ASCII STL with %d %s, not three per facet"
+                        % (len(verts), _plural(len(verts), "vertex", "vertices")))
     return verts, np.arange(len(verts)).reshape(-1, 3)
 
 
@@ -665,8 +822,7 @@ def _read_ply(path):
         fh.seek(0)
         header_lines = fh.read(header_size).count(b"\n")  # so errors name the file's lines
     if fmt == "ascii":
-        return _ply_ascii(body.decode("ascii", errors="replace").splitlines(), elements,
-                          header_lines)
+        return _ply_ascii(body, elements, header_lines)
     if fmt not in ("binary_little_endian", "binary_big_endian"):
         raise MeshError("%s: unknown PLY format %r" % (path, fmt))
     return _ply_binary(body, elements, "<" if fmt == "binary_little_endian" else ">")
@@ -679,50 +835,251 @@ def _ply_vertex_columns(props, path="PLY"):
     return [names.index(a) for a in "xyz"]
 
 
-def _ply_ascii(lines, elements, first_line=0):
-    """The vertices and triangles of an ASCII PLY body, one element row a line. Per line, so
-    that a row that holds more than its header declares (MeshLab's VCG writes face colours
-    so) can't shift the rows after it; the extra values are ignored."""
-    rows = ((n, line.split()) for n, line in enumerate(lines, start=first_line + 1)
-            if line.strip())
-    verts, faces, strips = [], [], []
-    for name, count, props in elements:
-        for _ in range(count):
-            number, tokens = next(rows, (None, None))
-            if tokens is None:
-                raise MeshError("the PLY data end inside the %s element" % name)
-            try:
-                row = _ply_ascii_row(tokens, props)
-            except (ValueError, IndexError) as e:
-                short = isinstance(e, IndexError)
-                raise MeshError("line %d: the PLY data end inside the %s element's row" % (
-                    number, name) if short else "line %d: a row of the %s element can't be "
-                    "read as its header declares it: %s" % (number, name, e)) from e
-            if name == "vertex":
-                verts.append([row[i] for i in _ply_vertex_columns(props)])
-            elif name == "face":
-                faces.append(_ply_face_list(row, props))
-            elif name == "tristrips":
-                strips.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+def _ply_ascii(body, elements, first_line=0):
+    """The vertices and triangles of an ASCII PLY body (bytes; ``first_line``, the header's
+    lines, so that errors name the file's lines).
+
+    PLY's data are a stream of words, and some writers wrap a long row over lines or put
+    several rows on one. Nearly all put one row a line, though, and MeshLab's VCG writes
+    more values on a face row than the header declares: read as one stream, those would
+    shift every later row. So a body that has a line for each row, each holding its row
+    whole, is read a row a line, extra values ignored; any other is read as one stream of
+    words, element after element, and must hold just the rows its header declares."""
+    values, per_line, bad = _ply_words(body)
+    before = np.cumsum(per_line)  # words up to the end of each line
+
+    def at_line(word):  # the file's line of a word
+        return first_line + 1 + int(np.searchsorted(before, word, side="right"))
+
+    layout = _ply_line_layout(values, per_line, elements)
+    if layout is None:
+        if bad is not None:  # read as a stream, each word is a value
+            word = int(np.argmax(bad))
+            raise MeshError(_not_a_number(body, word, at_line(word)))
+        layout = _ply_stream_layout(values, elements, at_line)
+    elif bad is not None:  # a row's declared values must be numbers; its extra ones needn't
+        seen = np.r_[0, np.cumsum(bad)]
+        for start, end, _ in layout:
+            spoilt = np.flatnonzero(seen[end] > seen[start])
+            if len(spoilt):
+                word = start[spoilt[0]] + np.argmax(bad[start[spoilt[0]]:end[spoilt[0]]])
+                raise MeshError(_not_a_number(body, word, at_line(word)))
+    verts, faces, strips = np.zeros((0, 3)), (np.zeros(0, np.int64),) * 2, []
+    face_start = np.zeros(0, dtype=np.int64)
+    for (name, count, props), (start, _, where) in zip(elements, layout):
+        if name == "vertex":
+            verts = np.column_stack([values[where[i][0]] for i in _ply_vertex_columns(props)])
+        elif name in ("face", "tristrips"):
+            pos, k = where[_ply_index_list(props)]
+            items = np.repeat(pos + 1 - (np.cumsum(k) - k), k) + np.arange(int(k.sum()))
+            idx = values[items]
+            whole = (idx == np.floor(idx)) & (np.abs(idx) < 2.0 ** 62)  # nor NaN, inf
+            if not whole.all():
+                word = items[np.argmin(whole)]
+                raise MeshError("line %d: a row of the %s element can't be read as its header "
+                                "declares it: %s is no vertex index"
+                                % (at_line(word), name, _number_text(values[word])))
+            idx = idx.astype(np.int64)
+            if name == "face":
+                faces = (k, idx)
+                face_start = start
+            else:
+                strips = [row.tolist() for row in np.split(idx, np.cumsum(k)[:-1])]
+    return verts, np.vstack([_triangles(verts, *faces,
+                                        where=lambda n: "line %d" % at_line(face_start[n])),
+                             np.reshape(_strip_triangles(strips), (-1, 3))])
 
 
-def _ply_ascii_row(tokens, props):
-    """One element row's values from its line's words: scalars as floats, lists' items as
-    declared (texture coordinates are float lists)."""
-    row, pos = [], 0
-    for _, kind, _, item_type in props:
+# Bytes that separate the words of an ASCII PLY body, as Python's bytes.split() splits.
+_ASCII_SPACE = np.zeros(256, dtype=bool)
+_ASCII_SPACE[list(b" \t\n\v\f\r")] = True
+
+
+def _ply_words(body):
+    """The words of an ASCII PLY body: their values (float64, NaN for a word that is no
+    number), how many words each line holds, and which words are no numbers (None when all
+    are). A body's words are parsed by numpy at once; word by word, as Python reads
+    numbers, only when numpy stops at one."""
+    b = np.frombuffer(body, dtype=np.uint8)
+    space = _ASCII_SPACE[b]
+    first = ~space  # a word's first byte
+    first[1:] &= space[:-1]
+    del space
+    start = np.flatnonzero(first)
+    del first
+    lines = np.r_[0, np.flatnonzero(b == 10) + 1]
+    lines = lines[lines < len(b)]  # where each line starts (none after a last line break)
+    per_line = np.diff(np.r_[np.searchsorted(start, lines), len(start)])
+    n_words = len(start)
+    del start
+    if n_words == 0:  # numpy reads a body of white space as [-1.0]
+        return np.zeros(0), per_line, None
+    with warnings.catch_warnings(record=True) as stopped:
+        warnings.simplefilter("always")
+        try:
+            values = np.fromstring(body, dtype=np.float64, sep=" ")
+        except ValueError:  # as numpy will, instead of its warning
+            values = None
+    if values is not None and not stopped and len(values) == n_words:
+        return values, per_line, None
+    values, bad = np.empty(n_words), np.zeros(n_words, dtype=bool)
+    for i, word in enumerate(body.split()):
+        try:
+            values[i] = float(word)
+        except ValueError:
+            values[i], bad[i] = np.nan, True
+    return values, per_line, (bad if bad.any() else None)
+
+
+def _word_starts(b):
+    """Where the words of a text's bytes ``b`` (a uint8 array) start."""
+    space = _ASCII_SPACE[b]
+    first = ~space
+    first[1:] &= space[:-1]
+    return np.flatnonzero(first)
+
+
+def _not_a_number(body, word, number):
+    """The message for the ``word``-th word of a PLY body, on line ``number``, that is no
+    number (a ``MeshError`` of its own for a decimal comma)."""
+    text = body[int(_word_starts(np.frombuffer(body, dtype=np.uint8))[word]):].split(None, 1)[0]
+    text = text.decode("ascii", errors="replace")
+    _decimal_comma([text], "line %d" % number)
+    return "line %d: %r is not a number" % (number, text)
+
+
+def _number_text(x):
+    return "%d" % x if np.isfinite(x) and x == np.floor(x) else "%r" % float(x)
+
+
+def _ply_rows(values, at, limit, props):
+    """Where the values of element rows that start at the words ``at`` lie, all rows at once:
+    per property, its word (a list's count) and a list's number of items (None for a
+    scalar); where each row ends; and whether it fits: its lists' counts whole numbers and
+    the row ending at or before ``limit`` (its own line's end, or the body's)."""
+    pos = np.asarray(at, dtype=np.int64)
+    fits = np.ones(len(pos), dtype=bool)
+    where = []
+    for _, kind, _, _ in props:
+        fits &= pos < limit
         if kind == "list":
-            k = int(tokens[pos])
-            if pos + 1 + k > len(tokens):
-                raise IndexError("a list runs past its line")
-            item = int if item_type[0] in "iu" else float
-            row.append([item(t) for t in tokens[pos + 1:pos + 1 + k]])
-            pos += 1 + k
+            k = values[np.minimum(pos, len(values) - 1)] if len(values) else pos * 0.0
+            ok = fits & (k >= 0) & (k == np.floor(k)) & (k < limit - pos)
+            fits &= ok
+            k = np.where(ok, k, 0).astype(np.int64)
+            where.append((pos, k))
+            pos = pos + 1 + k
         else:
-            row.append(float(tokens[pos]))
+            where.append((pos, None))
+            pos = pos + 1
+    return where, pos, fits
+
+
+def _ply_line_layout(values, per_line, elements):
+    """Each element's rows read a row a line, as (first words, ends, ``_ply_rows``'s
+    places), or None when the body isn't laid out so: a line for each row (``per_line``,
+    the words on each line; lines without any don't count), holding it whole (values after
+    a row's on its line are ignored)."""
+    filled = per_line[per_line > 0]
+    if len(filled) != sum(count for _, count, _ in elements):
+        return None
+    limit = np.cumsum(filled)
+    first = limit - filled
+    layout, row = [], 0
+    for _, count, props in elements:
+        start = first[row:row + count]
+        where, end, fits = _ply_rows(values, start, limit[row:row + count], props)
+        if not fits.all():
+            return None
+        layout.append((start, end, where))
+        row += count
+    return layout
+
+
+def _ply_stream_layout(values, elements, at_line):
+    """Each element's rows read from one stream of words (all numbers), as
+    ``_ply_line_layout`` gives them; a ``MeshError`` when the words are not just the rows
+    that the header declares."""
+    n, pos, layout = len(values), 0, []
+    for name, count, props in elements:
+        start = _ply_stream_starts(values, pos, count, props)
+        where, end, _ = _ply_rows(values, start, n, props)
+        if len(start) < count:
+            failed = pos if len(start) == 0 else int(end[-1])
+            why = _ply_row_failure(values, failed, props)
+            if why is None:
+                raise MeshError("the PLY data end inside the %s element: the header declares "
+                                "%s but the data end after %d"
+                                % (name, _ply_count(name, count), len(start)))
+            raise MeshError("line %d: a row of the %s element can't be read as its header "
+                            "declares it: %s" % (at_line(failed), name, why))
+        layout.append((start, end, where))
+        if count:
+            pos = int(end[-1])
+    if pos < n:
+        raise MeshError("line %d: the PLY data go on after the rows that the header declares "
+                        "(%s): %d more %s" % (at_line(pos), ", ".join(
+                            _ply_count(name, count) for name, count, _ in elements),
+                            n - pos, _plural(n - pos, "value", "values")))
+    return layout
+
+
+def _ply_stream_starts(values, pos, count, props):
+    """The first words of up to ``count`` rows read one after the other from word ``pos``,
+    as many as the words hold whole (fewer when the data end, or a row can't be read)."""
+    n = len(values)
+    if count == 0:
+        return np.zeros(0, dtype=np.int64)
+    if not props:
+        return np.full(count, pos, dtype=np.int64)
+    # Mostly, all rows are as long as the first (vertices; faces of one size): all at once.
+    _, end, fits = _ply_rows(values, [pos], n, props)
+    if fits[0]:
+        size = int(end[0]) - pos
+        start = pos + size * np.arange(min(count, (n - pos) // size))
+        _, end, fits = _ply_rows(values, start, n, props)
+        if len(start) == count and fits.all() and (end - start == size).all():
+            return start
+    # Rows of different lengths: where a row that started at each word would end, then each
+    # row from the end of the one before.
+    first = pos
+    _, end, fits = _ply_rows(values, np.arange(first, n), n, props)
+    start = []
+    while len(start) < count and pos < n and fits[pos - first]:
+        start.append(pos)
+        pos = int(end[pos - first])
+    return np.array(start, dtype=np.int64)
+
+
+def _ply_row_failure(values, pos, props):
+    """Why the row at word ``pos`` can't be read: what is wrong with it, or None when the
+    data end inside it."""
+    for name, kind, _, _ in props:
+        if pos >= len(values):
+            return None
+        if kind == "list":
+            k = float(values[pos])
+            if not (k >= 0 and k == np.floor(k)):
+                return "its list %s counts %s items" % (name, _number_text(k))
+            pos += 1 + int(min(k, len(values)))
+        else:
             pos += 1
-    return row
+    return None
+
+
+def _ply_count(name, n):
+    """A count of an element's rows in words: "8 vertices", "1 face", "2 tristrips rows"."""
+    nouns = {"vertex": ("vertex", "vertices"), "face": ("face", "faces")}
+    one, many = nouns.get(name, (name + " row", name + " rows"))
+    return "%d %s" % (n, _plural(n, one, many))
+
+
+def _ply_index_list(props):
+    """Which of a face (or strip) element's properties is its list of vertex indices."""
+    for i, (pname, kind, _, _) in enumerate(props):
+        if kind == "list" and pname in ("vertex_indices", "vertex_index"):
+            return i
+    raise MeshError("PLY faces have no vertex_indices")
 
 
 def _strip_triangles(strips):
@@ -780,4 +1137,5 @@ def _ply_binary(body, elements, endian):
                 faces.append(_ply_face_list(row, props))
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
-    return verts, _triangles(verts, faces) + _strip_triangles(strips)
+    return verts, np.vstack([_triangles(verts, *_ragged(faces)),
+                             np.reshape(_strip_triangles(strips), (-1, 3))])
