@@ -289,7 +289,7 @@ dcf_abandon <- function(proposal, iteration = NULL, reason, phase = NULL,
 
 # Which iteration of which run a tell is about, from a proposal or a run id.
 tell_target <- function(proposal, iteration, phase, call = rlang::caller_env()) {
-  check_string(phase, allow_null = TRUE, call = call)
+  if (!is.null(phase)) phase <- arg_match_dcf(phase, memory_phases, error_call = call)
   if (inherits(proposal, "dcf_proposal")) {
     if (!is.null(iteration) && !identical(as.integer(iteration), proposal$iteration)) {
       dcf_abort("{.arg iteration} ({iteration}) is not the proposal's ({proposal$iteration}).",
@@ -332,7 +332,7 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
               class = "proposal_told", call = call)
   }
   if (!is.null(target$phase) && !identical(target$phase, pending$phase)) {
-    dcf_abort("Iteration {iteration} of run {run_id} is a {.val {pending$phase}} point, not {.val {target$phase}}.",
+    dcf_abort("Iteration {iteration} of run {run_id} is a point of phase {.val {pending$phase}}, not {.val {target$phase}}.",
               class = "proposal_phase", call = call)
   }
   if (!is.null(target$unit) && !identical(unname(target$unit), unname(pending$unit))) {
@@ -404,7 +404,7 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
          budget = info$budget, evaluations = nrow(ev), total = run_length(info$budget),
          phases = stats::setNames(as.integer(phases), names(phases)),
          failed = sum(!is.na(ev$error)),
-         best = if (any(!is.na(search))) max(search, na.rm = TRUE) else NA_real_,
+         best = max_scored(search),
          pending = if (!is.null(pending)) {
            new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
          },

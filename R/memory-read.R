@@ -317,10 +317,14 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
 #' of a group of tasks that includes it are kept too.
 #'
 #' A task with a run that a live process is still carrying out is not forgotten: that
-#' process would lose every evaluation it made, and stop at its next one.
+#' process would lose every evaluation it made, and stop at its next one. Nor is a task
+#' with an ask/tell point out for evaluation ([dcf_ask()] without its [dcf_tell()] or
+#' [dcf_abandon()] yet), whatever became of the process that asked: the cell's score
+#' would have no run to go to.
 #'
 #' @inheritParams dcf_best_params
-#' @param force Forget the task even while a live process runs one of its runs (that run
+#' @param force Forget the task even while a live process runs one of its runs, or a point
+#'   is out for evaluation (that run
 #'   then stops with `dcf_error_memory` at its next write).
 #' @returns A list with the numbers of `runs` and `evaluations` forgotten, invisibly.
 #' @family memory
@@ -379,6 +383,21 @@ check_task_runs_unowned <- function(memory, task, task_id, call = rlang::caller_
                 owner = list(host = row$host, pid = row$pid, heartbeat_at = row$heartbeat_at),
                 call = call)
     }
+  }
+  # An ask/tell run's point out on a cell is in progress whatever became of the process
+  # that asked for it (a command line's is gone at once): its score is still to be told.
+  out <- db_get(memory, paste(
+    "SELECT p.run_id, p.iteration, p.asked_host, p.asked_pid FROM proposals p",
+    "JOIN runs r ON r.run_id = p.run_id",
+    "WHERE r.task_id = $1 AND r.status = 'running' AND p.status = 'pending'",
+    "ORDER BY p.run_id LIMIT 1"
+  ), list(task_id))
+  if (nrow(out)) {
+    dcf_abort(c("Task {.val {task}} has a point out for evaluation: iteration {out$iteration} of run {out$run_id}, asked by {out$asked_host} (pid {out$asked_pid}).",
+                i = "Forget it once that point is told or abandoned ({.fn dcf_abandon}), or with {.code force = TRUE}."),
+              class = "run_busy", run_id = out$run_id,
+              owner = list(host = out$asked_host, pid = out$asked_pid, heartbeat_at = NA),
+              call = call)
   }
   invisible()
 }

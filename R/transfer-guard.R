@@ -313,7 +313,7 @@ guard_trust_check <- function(ctx) {
     text <- if (probes) {
       sprintf("reference screened: the transferred points kept %.0f %% %s (%s), at least %.0f %%; the rest of the design probes %s, for the box check%s",
               100 * kept, share_of, guard_scores_text(evidence), 100 * threshold,
-              guard_searched_box_words(g), if (nzchar(stretched)) paste0("; the infill's box is", stretched) else "")
+              guard_searched_box_words(g), if (nzchar(stretched)) paste0("; the infill's box is that box", stretched) else "")
     } else {
       sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
               100 * kept, share_of, guard_scores_text(evidence), guard_searched_box_words(g), stretched)

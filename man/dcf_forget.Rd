@@ -11,7 +11,8 @@ dcf_forget(memory, task, force = FALSE)
 
 \item{task}{A task name.}
 
-\item{force}{Forget the task even while a live process runs one of its runs (that run
+\item{force}{Forget the task even while a live process runs one of its runs, or a point
+is out for evaluation (that run
 then stops with \code{dcf_error_memory} at its next write).}
 }
 \value{
@@ -25,7 +26,10 @@ of a group of tasks that includes it are kept too.
 }
 \details{
 A task with a run that a live process is still carrying out is not forgotten: that
-process would lose every evaluation it made, and stop at its next one.
+process would lose every evaluation it made, and stop at its next one. Nor is a task
+with an ask/tell point out for evaluation (\code{\link[=dcf_ask]{dcf_ask()}} without its \code{\link[=dcf_tell]{dcf_tell()}} or
+\code{\link[=dcf_abandon]{dcf_abandon()}} yet), whatever became of the process that asked: the cell's score
+would have no run to go to.
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

@@ -70,7 +70,10 @@ test_that("telling an unknown, told or wrong-phase iteration is classed and chan
   expect_error(dcf_tell(p$run_id, iteration = 5, score = 1, memory = memory),
                class = "dcf_error_proposal_unknown")
   expect_error(dcf_tell(p$run_id, iteration = 1, score = 1, phase = "infill", memory = memory),
-               class = "dcf_error_proposal_phase")
+               "a point of phase \"init\", not \"infill\"", class = "dcf_error_proposal_phase")
+  # A phase that no point has is a typo, not a disagreement with the memory.
+  expect_error(dcf_tell(p$run_id, iteration = 1, score = 1, phase = "bogus", memory = memory),
+               "must be one of", class = "dcf_error_argument")
   expect_error(dcf_tell(99, iteration = 1, score = 1, memory = memory), class = "dcf_error_memory")
   expect_error(dcf_tell(p, score = NA, memory = memory), class = "dcf_error_argument")
   expect_error(dcf_tell(p, score = "73", memory = memory), class = "dcf_error_argument")

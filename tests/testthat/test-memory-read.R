@@ -252,3 +252,22 @@ test_that("a run id beyond the integers is an argument error, not a warning and 
                class = "dcf_error_argument")
   expect_error(dcf_iterations(memory, run_id = c(1, -2^31)), class = "dcf_error_argument")
 })
+
+test_that("dcf_forget() keeps a task whose ask/tell point is out for evaluation", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 3, infill = 0, final = 1, transfer = 0)
+  p <- dcf_ask("cell", space = space, budget = budget, seed = 1, memory = memory)
+  # Asked from the command line, whose process is gone at once: the point is still out.
+  gone <- "UPDATE runs SET pid = 999999, host = 'elsewhere', heartbeat_at = 0"
+  db_exec(memory, gone)
+  expect_error(dcf_forget(memory, "cell"), "point out for evaluation: iteration 1 of run 1",
+               class = "dcf_error_run_busy")
+  dcf_abandon(p, reason = "gripper jammed", memory = memory)
+  p <- dcf_ask("cell", memory = memory)
+  db_exec(memory, gone)
+  expect_error(dcf_forget(memory, "cell"), "iteration 2 of run 1", class = "dcf_error_run_busy")
+  expect_identical(dcf_forget(memory, "cell", force = TRUE)$runs, 1L)
+  expect_error(dcf_tell(p, score = 1, memory = memory), class = "dcf_error_memory")
+})
