@@ -212,7 +212,9 @@ comparison_block <- function(tgt, conditions, plan) {
   tgt$condition <- factor(tgt$condition, levels = conditions)
   groups <- split(tgt, list(tgt$target, tgt$condition), drop = TRUE)
   table <- do.call(rbind, lapply(groups, function(g) {
-    data.frame(object = g$target[1], reference = g$reference[1],
+    # Raw learns from no reference, though its units carry the pair's (so do the datasets).
+    data.frame(object = g$target[1],
+               reference = if (g$condition[1] == "raw") NA_character_ else g$reference[1],
                condition = as.character(g$condition[1]), runs = nrow(g),
                mean = mean(g$final_mean), sd = if (nrow(g) > 1) stats::sd(g$final_mean) else NA_real_,
                median = stats::median(g$final_mean), worst = min(g$final_mean),

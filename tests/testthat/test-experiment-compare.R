@@ -38,6 +38,8 @@ test_that("the table gives mean, sd, median, worst and best per object and condi
   expect_equal(row$median, stats::median(v))
   expect_equal(c(row$worst, row$best), range(v))
   expect_equal(row$reference, "obj2_ref")
+  # Raw learns from no reference: its rows name none.
+  expect_true(all(is.na(cmp$table$reference[cmp$table$condition == "raw"])))
   expect_equal(row$regret, mean(100 - v))
   expect_equal(cmp$table$condition[1:4], c("raw", "tl", "ml", "ml+tl"))
 })

@@ -101,6 +101,10 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
   ctl <- cmp$control
   expect_equal(ctl$overall$condition, c("raw", "ml+tl", "auto"))
   expect_equal(ctl$overall$mean, c(63.5, 53.5, 63.5 - 1 / 3))
+  # Raw's runs are shared and learn from no reference: its rows name none in either block.
+  expect_equal(ctl$table$reference[ctl$table$object == "o1"],
+               c(NA, "o1_mismatched", "o1_mismatched"))
+  expect_equal(cmp$table$reference[cmp$table$object == "o1"], c(NA, "o1_right"))
   hurt <- ctl$tests[ctl$tests$statistic == "mean", ]
   expect_equal(hurt$comparison, c("ML+TL < RAW", "AUTO < RAW"))
   expect_equal(hurt$p_value[1],
