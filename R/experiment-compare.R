@@ -61,10 +61,30 @@ print.dcf_experiment <- function(x, ...) {
   cat_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
           "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
           "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
-  means <- tapply(tgt$final_mean, factor(tgt$condition, levels = x$conditions), mean, na.rm = TRUE)
-  shown <- paste(names(means), vapply(means, fmt_num, character(1)), collapse = ", ")
-  cat_text("Mean final performance: {shown}")
+  # The means dcf_compare() gives: over objects, each block of references apart.
+  blocks <- comparison_runs(tgt)
+  if (is.null(blocks$control)) {
+    cat_text("Mean final performance: {experiment_means(blocks$right, x$conditions)}")
+  } else {
+    cat_text("Mean final performance, right references: ",
+             "{experiment_means(blocks$right, x$conditions)}")
+    cat_text("Mean final performance, mismatched references: ",
+             "{experiment_means(blocks$control, x$conditions)}")
+  }
   invisible(x)
+}
+
+# "raw 65.98, tl 72.80": each condition's overall mean as dcf_compare() computes and prints
+# it; NA for a condition none of whose runs has a final performance yet.
+experiment_means <- function(runs, conditions) {
+  conditions <- intersect(conditions, runs$condition)
+  if (length(conditions) == 0L) return("no target runs")
+  scored <- runs[!is.na(runs$final_mean), , drop = FALSE]
+  if (nrow(scored) == 0L) return(paste(conditions, "NA", collapse = ", "))
+  table <- comparison_table(scored, conditions)
+  overall <- comparison_overall(table, conditions)
+  means <- overall$mean[match(conditions, overall$condition)]
+  paste(conditions, table_formatter(table)(means, 1L), collapse = ", ")
 }
 
 #' @export
@@ -177,14 +197,10 @@ dcf_compare <- function(experiment) {
                 i = "Its {nrow(target)} target run{?s} failed or did not finish."),
               class = "argument")
   }
-  pairing <- tgt$pairing %||% rep("right", nrow(tgt))
-  is_raw <- tgt$condition == "raw"
-  right <- comparison_block(tgt[is_raw | pairing %in% c("right", NA), ], experiment$conditions,
-                            comparison_plan_right)
-  mismatched <- tgt[!is_raw & pairing %in% "mismatched", ]
-  control <- if (nrow(mismatched)) {
-    comparison_block(rbind(tgt[is_raw, ], mismatched), experiment$conditions,
-                     comparison_plan_control)
+  blocks <- comparison_runs(tgt)
+  right <- comparison_block(blocks$right, experiment$conditions, comparison_plan_right)
+  control <- if (!is.null(blocks$control)) {
+    comparison_block(blocks$control, experiment$conditions, comparison_plan_control)
   }
   # A run without a final performance can't count; the comparison says which are missing.
   left_out <- target[is.na(target$final_mean), intersect(c("target", "condition", "rep", "run_id",
@@ -207,8 +223,25 @@ comparison_plan_control <- data.frame(
   a = c("tl", "ml", "ml+tl", "auto"), b = "raw", alternative = "less"
 )
 
+# The target runs of each block: the right references with Raw, which needs none, and the
+# control's mismatched references with the same Raw runs (NULL where there are none).
+comparison_runs <- function(target) {
+  pairing <- target$pairing %||% rep("right", nrow(target))
+  is_raw <- target$condition == "raw"
+  mismatched <- !is_raw & pairing %in% "mismatched"
+  list(right = target[is_raw | pairing %in% c("right", NA), , drop = FALSE],
+       control = if (any(mismatched)) target[is_raw | mismatched, , drop = FALSE])
+}
+
 comparison_block <- function(tgt, conditions, plan) {
   conditions <- intersect(conditions, unique(tgt$condition))
+  table <- comparison_table(tgt, conditions)
+  list(table = table, overall = comparison_overall(table, conditions),
+       tests = comparison_tests(table, conditions, plan))
+}
+
+# Table II: one row per object and condition, over the runs with a final performance.
+comparison_table <- function(tgt, conditions) {
   tgt$condition <- factor(tgt$condition, levels = conditions)
   groups <- split(tgt, list(tgt$target, tgt$condition), drop = TRUE)
   table <- do.call(rbind, lapply(groups, function(g) {
@@ -223,13 +256,17 @@ comparison_block <- function(tgt, conditions, plan) {
   }))
   table <- table[order(table$object, match(table$condition, conditions)), ]
   rownames(table) <- NULL
-  overall <- do.call(rbind, lapply(conditions, function(cond) {
+  table
+}
+
+# Each condition's means over objects: every object counts once, whatever its runs.
+comparison_overall <- function(table, conditions) {
+  do.call(rbind, lapply(intersect(conditions, table$condition), function(cond) {
     t <- table[table$condition == cond, ]
     data.frame(condition = cond, objects = nrow(t), mean = mean(t$mean),
                mean_worst = mean(t$worst), mean_best = mean(t$best),
                mean_regret = if (all(is.na(t$regret))) NA_real_ else mean(t$regret, na.rm = TRUE))
   }))
-  list(table = table, overall = overall, tests = comparison_tests(table, conditions, plan))
 }
 
 # Paired Wilcoxon signed-rank tests over objects, where both conditions were run.
@@ -282,7 +319,7 @@ print.dcf_comparison <- function(x, ...) {
 
 comparison_print_block <- function(block) {
   t <- block$table
-  num <- score_formatter(c(t$mean, t$worst, t$best))
+  num <- table_formatter(t)
   shown <- data.frame(
     object = ifelse(t$condition == "raw", t$object,
                     sprintf("%s_%s_%s", t$object, toupper(t$condition), t$reference)),
@@ -329,6 +366,9 @@ score_formatter <- function(scores) {
   # `extra` decimals for a spread (the sd), as the paper's Table II prints it.
   function(x, extra = 0L) ifelse(is.na(x), "NA", formatC(x, format = "f", digits = decimals + extra))
 }
+
+# One formatter for a block, so that its table, overall means and tests share decimals.
+table_formatter <- function(table) score_formatter(c(table$mean, table$worst, table$best))
 
 condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL", auto = "Auto")
 condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` = "#756bb1",

@@ -83,6 +83,42 @@ test_that("tests are left out for conditions that were not run, and NA when tied
   expect_equal(cmp$tests$wins, c(0L, 0L))
 })
 
+test_that("an experiment prints dcf_compare()'s means, right and mismatched references apart", {
+  ex <- known_experiment(five_objects())
+  # obj1 keeps one TL run: a mean over runs would weigh the other objects more than
+  # dcf_compare()'s mean over per-object means does.
+  ex$runs <- ex$runs[!(ex$runs$target == "obj1" & ex$runs$condition == "tl" &
+                         ex$runs$rep > 1), ]
+  ex$runs$pairing <- "right"
+  wrong <- ex$runs[ex$runs$condition %in% c("tl", "ml+tl"), ]
+  wrong$pairing <- "mismatched"
+  wrong$final_mean <- wrong$final_mean - 20
+  ex$runs <- rbind(ex$runs, wrong)
+  cmp <- dcf_compare(ex)
+  printed <- utils::capture.output(print(ex))
+  shown <- function(overall, cond) {
+    sprintf("%s %.2f", cond, overall$mean[overall$condition == cond])
+  }
+  right_line <- grep("right references", printed, value = TRUE)
+  wrong_line <- grep("mismatched references", printed, value = TRUE)
+  expect_length(right_line, 1L)
+  expect_length(wrong_line, 1L)
+  for (cond in c("raw", "tl", "ml", "ml+tl")) {
+    expect_match(right_line, shown(cmp$overall, cond), fixed = TRUE)
+  }
+  for (cond in c("raw", "tl", "ml+tl")) {
+    expect_match(wrong_line, shown(cmp$control$overall, cond), fixed = TRUE)
+  }
+  expect_no_match(wrong_line, "ml [0-9]")
+  # Without a control, one line as before, over the runs that have a final performance.
+  ex$runs <- ex$runs[ex$runs$pairing == "right", ]
+  ex$runs$final_mean[ex$runs$target == "obj2" & ex$runs$condition == "ml"] <- NA
+  printed <- utils::capture.output(print(ex))
+  line <- grep("Mean final performance", printed, value = TRUE)
+  expect_length(line, 1L)
+  expect_match(line, shown(dcf_compare(ex)$overall, "ml"), fixed = TRUE)
+})
+
 test_that("printing and plotting a comparison of a real experiment work", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
