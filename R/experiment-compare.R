@@ -41,18 +41,25 @@ experiment_truth <- function(units, memory, objective) {
 }
 
 # Best score so far per evaluation of every target run (final evaluations
-# left out), for convergence curves.
+# left out), for convergence curves: NA until the run has a score, since a
+# -Inf would make the mean of its condition -Inf.
 experiment_convergence <- function(units, memory) {
   ids <- units$run_id[units$stage == "target" & !is.na(units$run_id)]
   if (length(ids) == 0L) return(data.frame())
   it <- dcf_iterations(memory, run_id = ids)
   it <- it[it$phase != "final", c("run_id", "iteration", "raw")]
   it <- it[order(it$run_id, it$iteration), ]
-  it$best <- stats::ave(ifelse(is.na(it$raw), -Inf, it$raw), it$run_id, FUN = cummax)
+  it$best <- stats::ave(it$raw, it$run_id, FUN = best_so_far)
   key <- match(it$run_id, units$run_id)
   data.frame(target = units$target[key], condition = units$condition[key],
              rep = units$rep[key], pairing = units$pairing[key] %||% "right",
              iteration = it$iteration, best = it$best)
+}
+
+best_so_far <- function(x) {
+  best <- cummax(ifelse(is.na(x), -Inf, x))
+  best[best == -Inf] <- NA
+  best
 }
 
 #' @export
@@ -432,7 +439,11 @@ comparison_plot_paired <- function(x, conditions) {
 comparison_plot_convergence <- function(x) {
   cv <- x$experiment$convergence
   if (nrow(cv) == 0L) dcf_abort("The experiment has no recorded target runs.", class = "argument")
-  agg <- stats::aggregate(best ~ condition + iteration, data = cv, FUN = mean)
+  # Experiments saved before best_so_far() marked a run without a score yet with -Inf.
+  cv$best[cv$best == -Inf] <- NA
+  # A run without a score yet (NA) is left out of its condition's mean until it has one.
+  agg <- stats::aggregate(best ~ condition + iteration, data = cv, FUN = mean,
+                          na.action = stats::na.omit)
   agg$condition <- factor(condition_labels[agg$condition], levels = condition_labels)
   ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
     ggplot2::geom_line(linewidth = 1) +

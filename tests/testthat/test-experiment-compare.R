@@ -150,6 +150,29 @@ test_that("printing and plotting a comparison of a real experiment work", {
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
 })
 
+test_that("convergence is NA until a run has a score, and curves average the runs that have one", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  # Half the space fails: with this seed the first run's first evaluation does.
+  slips <- function(target) {
+    dcf_objective(function(x) {
+      if (x[["a"]] > 0.5) stop("gripper slipped")
+      80 - 100 * sum((x - 0.3)^2)
+    }, space = space, id = "slips")
+  }
+  ex <- dcf_experiment(targets = "T1", references = c(T1 = "A"), conditions = "raw", runs = 2,
+                       reference_runs = 1, objective = slips, memory = memory, seed = 3,
+                       budget = dcf_budget(init = 4, infill = 1, final = 1), name = "cf")
+  cv <- ex$convergence
+  first <- cv[cv$iteration == 1, ]
+  expect_false(any(is.infinite(cv$best)))
+  expect_equal(sum(is.na(first$best)), 1L)
+  curve <- ggplot2::layer_data(plot(dcf_compare(ex), type = "convergence"))
+  expect_equal(curve$y[curve$x == 1], first$best[!is.na(first$best)])
+  expect_true(all(is.finite(curve$y)))
+})
+
 test_that("runs without a final performance are listed, and an experiment without any is refused", {
   final <- five_objects()
   ex <- known_experiment(final)
