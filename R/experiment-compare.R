@@ -436,19 +436,36 @@ comparison_plot_paired <- function(x, conditions) {
     ggplot2::theme_minimal()
 }
 
+# The right references' curves; with a control, its curves in a panel of their own, since
+# a mean over both pairings is neither (Raw, which needs no reference, is in both).
 comparison_plot_convergence <- function(x) {
   cv <- x$experiment$convergence
   if (nrow(cv) == 0L) dcf_abort("The experiment has no recorded target runs.", class = "argument")
   # Experiments saved before best_so_far() marked a run without a score yet with -Inf.
   cv$best[cv$best == -Inf] <- NA
+  if (all(is.na(cv$best))) {
+    dcf_abort("No target run of the experiment has a score yet.", class = "argument")
+  }
+  cv$pairing <- cv$pairing %||% rep("right", nrow(cv))
+  raw <- cv$condition == "raw"
+  cv$pairing[raw | is.na(cv$pairing)] <- "right"
+  control <- any(cv$pairing == "mismatched")
+  if (control) cv <- rbind(cv, transform(cv[raw, , drop = FALSE], pairing = "mismatched"))
   # A run without a score yet (NA) is left out of its condition's mean until it has one.
-  agg <- stats::aggregate(best ~ condition + iteration, data = cv, FUN = mean,
+  agg <- stats::aggregate(best ~ condition + pairing + iteration, data = cv, FUN = mean,
                           na.action = stats::na.omit)
   agg$condition <- factor(condition_labels[agg$condition], levels = condition_labels)
-  ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
+  panels <- c(right = "Right references", mismatched = "Mismatched references (control)")
+  agg$pairing <- factor(panels[agg$pairing], levels = panels)
+  p <- ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
     ggplot2::geom_line(linewidth = 1) +
     ggplot2::scale_colour_manual(values = condition_colours) +
     ggplot2::labs(x = "Evaluation", y = "Best score so far (mean over runs and objects)",
-                  colour = "Condition", title = "Convergence by condition") +
+                  colour = "Condition", title = "Convergence by condition",
+                  subtitle = if (anyNA(cv$best)) {
+                    "A run counts in the mean from its first score on"
+                  }) +
     ggplot2::theme_minimal()
+  if (control) p <- p + ggplot2::facet_wrap(~pairing)
+  p
 }

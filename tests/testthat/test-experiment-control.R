@@ -122,6 +122,39 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                class = "dcf_error_argument")
 })
 
+test_that("the convergence plot draws the right references, and the control apart", {
+  grid <- expand.grid(iteration = 1:3, rep = 1:2, target = c("o1", "o2"),
+                      stringsAsFactors = FALSE)
+  curve <- function(condition, pairing, level) {
+    cbind(grid, condition = condition, pairing = pairing, best = level + grid$iteration)
+  }
+  runs <- do.call(rbind, lapply(c("o1", "o2"), function(obj) {
+    data.frame(stage = "target", target = obj, reference = paste0(obj, "_ref"),
+               condition = c("raw", "tl", "tl"), rep = 1, pairing = c("right", "right", "mismatched"),
+               final_mean = c(53, 63, 43), regret = NA, status = "finished")
+  }))
+  ex <- structure(list(name = "k", conditions = c("raw", "tl"), runs_per_condition = 2,
+                       runs = runs, convergence = rbind(curve("raw", "right", 50),
+                                                        curve("tl", "right", 60),
+                                                        curve("tl", "mismatched", 40))),
+                  class = "dcf_experiment")
+  p <- plot(dcf_compare(ex), type = "convergence")
+  d <- p$data
+  end <- function(cond, facet) d$best[d$condition == cond & d$iteration == 3 & d$pairing == facet]
+  expect_equal(end("TL", "Right references"), 63)
+  expect_equal(end("TL", "Mismatched references (control)"), 43)
+  # Raw needs no reference: it is the baseline of both.
+  expect_equal(end("Raw", "Right references"), 53)
+  expect_equal(end("Raw", "Mismatched references (control)"), 53)
+  expect_no_warning(ggplot2::ggplot_build(p))
+  # Without a control, one panel as before.
+  ex$convergence <- ex$convergence[ex$convergence$pairing == "right", ]
+  ex$runs <- ex$runs[ex$runs$pairing == "right", ]
+  p <- plot(dcf_compare(ex), type = "convergence")
+  expect_equal(nlevels(droplevels(p$data$pairing)), 1L)
+  expect_s3_class(p$facet, "FacetNull")
+})
+
 test_that("replicates outside the protocol fail before any run", {
   memory <- local_memory()
   expect_error(dcf_experiment("hammer_slim", c(hammer_slim = "hammer_claw"), runs = 2, reps = 3,
