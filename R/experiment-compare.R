@@ -383,9 +383,15 @@ condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` 
 
 # Each strategy's per-object gain over Raw, with the right and with the
 # mismatched references: transfer that cannot hurt stays above zero on both.
-comparison_plot_control <- function(x) {
+comparison_plot_control <- function(x, call = rlang::caller_env()) {
   if (is.null(x$control)) {
-    dcf_abort("The experiment has no runs with mismatched references.", class = "argument")
+    dcf_abort("The experiment has no runs with mismatched references.", class = "argument",
+              call = call)
+  }
+  if (!"raw" %in% x$control$table$condition) {
+    dcf_abort(c("The control plot needs Raw runs: each strategy's gain is measured from Raw.",
+                i = "Compare the control with the protocol that ran Raw, for example {.code c(paper_protocol, negative_transfer)}."),
+              class = "argument", call = call)
   }
   gains <- function(table, pairing) {
     raw <- table[table$condition == "raw", c("object", "mean")]
@@ -395,6 +401,7 @@ comparison_plot_control <- function(x) {
     other
   }
   g <- rbind(gains(x$table, "right reference"), gains(x$control$table, "mismatched reference"))
+  g <- g[!is.na(g$gain), , drop = FALSE] # an object without Raw runs has no gain to show
   g$condition <- factor(condition_labels[g$condition],
                         levels = setdiff(condition_labels, "Raw"))
   g$pairing <- factor(g$pairing, levels = c("right reference", "mismatched reference"))

@@ -122,6 +122,15 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                class = "dcf_error_argument")
 })
 
+test_that("the control plot needs Raw runs, and says so before drawing", {
+  # negative_transfer holds no Raw run: it is read with paper_protocol's.
+  cmp <- dcf_compare(negative_transfer)
+  expect_error(plot(cmp, type = "control"), "needs Raw runs", class = "dcf_error_argument")
+  expect_snapshot(plot(cmp, type = "control"), error = TRUE)
+  p <- plot(dcf_compare(c(paper_protocol, negative_transfer)), type = "control")
+  expect_no_warning(ggplot2::ggplot_build(p))
+})
+
 test_that("the convergence plot draws the right references, and the control apart", {
   grid <- expand.grid(iteration = 1:3, rep = 1:2, target = c("o1", "o2"),
                       stringsAsFactors = FALSE)
