@@ -430,16 +430,30 @@ comparison_plot_box <- function(x) {
     ggplot2::theme_minimal()
 }
 
-comparison_plot_paired <- function(x, conditions) {
-  t <- x$table[x$table$condition %in% conditions, ]
-  t$condition <- factor(condition_labels[t$condition], levels = condition_labels[conditions])
+# The paper's Figs. 8 and 9 for the conditions that were run: a line per object needs two.
+comparison_plot_paired <- function(x, conditions, call = rlang::caller_env()) {
+  run <- intersect(conditions, x$table$condition)
+  missing <- condition_labels[setdiff(conditions, run)]
+  if (length(run) < 2L) {
+    dcf_abort(c("A paired plot needs at least two of {.val {condition_labels[conditions]}}.",
+                x = "The comparison has no {.or {.val {missing}}} runs with a final performance."),
+              class = "argument", call = call)
+  }
+  t <- x$table[x$table$condition %in% run, ]
+  t$condition <- factor(condition_labels[t$condition], levels = condition_labels[run])
+  subtitle <- if (length(missing)) {
+    sprintf("%s %s not run (the paper's Figs. 8 and 9 have %s)", paste(missing, collapse = " and "),
+            if (length(missing) > 1L) "were" else "was", if (length(missing) > 1L) "them" else "it")
+  } else {
+    "The paper's Figs. 8 and 9"
+  }
   ggplot2::ggplot(t, ggplot2::aes(.data$condition, .data$mean, group = .data$object)) +
     ggplot2::geom_line(ggplot2::aes(colour = .data$object)) +
     ggplot2::geom_point(ggplot2::aes(colour = .data$object), size = 2) +
     ggplot2::labs(x = NULL, y = "Mean final performance", colour = "Object",
                   title = sprintf("Paired per-object means: %s",
-                                  paste(condition_labels[conditions], collapse = " vs ")),
-                  subtitle = "The paper's Figs. 8 and 9") +
+                                  paste(condition_labels[run], collapse = " vs ")),
+                  subtitle = subtitle) +
     ggplot2::theme_minimal()
 }
 

@@ -150,6 +150,20 @@ test_that("printing and plotting a comparison of a real experiment work", {
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
 })
 
+test_that("paired plots draw the conditions that were run, and need two of them", {
+  final <- lapply(five_objects(), function(o) o[c("raw", "tl")])
+  p <- plot(dcf_compare(known_experiment(final, conditions = c("raw", "tl"))), "paired_tl")
+  expect_identical(p$labels$title, "Paired per-object means: Raw vs TL")
+  expect_match(p$labels$subtitle, "ML+TL was not run", fixed = TRUE)
+  expect_setequal(as.character(p$data$condition), c("Raw", "TL"))
+  expect_no_message(expect_no_warning(ggplot2::ggplot_build(p)))
+  full <- plot(dcf_compare(known_experiment(five_objects())), "paired_ml")
+  expect_identical(full$labels$title, "Paired per-object means: Raw vs ML vs ML+TL")
+  tl_only <- dcf_compare(known_experiment(lapply(final, `[`, "tl"), conditions = "tl"))
+  expect_error(plot(tl_only, "paired_tl"), class = "dcf_error_argument")
+  expect_snapshot(plot(tl_only, "paired_tl"), error = TRUE)
+})
+
 test_that("convergence is NA until a run has a score, and curves average the runs that have one", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
