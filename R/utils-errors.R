@@ -167,6 +167,12 @@ arg_match_dcf <- function(arg, values = NULL, error_arg = rlang::caller_arg(arg)
   }
   if (identical(arg, values)) return(values[[1]])
   if (is.character(arg) && length(arg) == 1L && !is.na(arg) && arg %in% values) return(arg)
+  # Several choices are a character vector too: "not a character vector" would read wrong.
+  if (is.character(arg) && length(arg) > 1L) {
+    dcf_abort(c("{.arg {error_arg}} takes one value, not {length(arg)}: {.val {arg}}.",
+                i = "It must be one of {.or {.val {values}}}."),
+              class = "argument", call = error_call)
+  }
   given <- if (is.character(arg) && length(arg) == 1L) {
     cli::format_inline("{.val {arg}}")
   } else {

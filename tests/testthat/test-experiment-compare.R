@@ -147,6 +147,8 @@ test_that("printing and plotting a comparison of a real experiment work", {
   expect_true(all(tapply(cv$best, cv$rep + 10 * (cv$condition == "tl"),
                          function(b) all(diff(b) >= 0))))
   expect_error(plot(cmp, type = "violin"), class = "dcf_error_argument")
+  expect_error(plot(cmp, type = c("box", "control")), "`type` takes one value",
+               class = "dcf_error_argument")
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
 })
 

@@ -33,6 +33,9 @@ test_that("choices checked like rlang::arg_match() raise dcf argument errors", {
   expect_identical(f("beta"), "beta")
   expect_error(f("gamma"), class = "dcf_error_argument")
   expect_error(f(1), class = "dcf_error_argument")
+  # Two of the choices are a character vector all the same: the error says one is expected.
+  expect_error(f(c("beta", "alpha", "beta")), "takes one value, not 3",
+               class = "dcf_error_argument")
   expect_error(dcf_optimize(toy_objective(), on_error = "ignore", memory = NULL),
                class = "dcf_error_argument")
   expect_error(dcf_settings(kernel = "linear"), class = "dcf_error_argument")
