@@ -338,17 +338,33 @@ comparison_print_block <- function(block) {
   print(shown, row.names = FALSE, right = FALSE)
   cat_text("")
   cat_text("Overall:")
-  print(block$overall, row.names = FALSE, digits = 4)
+  print(comparison_shown_overall(block$overall, num), row.names = FALSE)
   if (length(unique(block$overall$objects)) > 1L) {
     cat_text("The conditions cover different objects: their overall means are not comparable; the paired tests are.")
   }
   if (nrow(block$tests)) {
     cat_text("")
     cat_text("Paired Wilcoxon signed-rank tests over objects:")
-    print(block$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins",
-                        "p_value")],
-          row.names = FALSE, digits = 4)
+    print(comparison_shown_tests(block$tests, num), row.names = FALSE)
   }
+}
+
+# Means over objects take one decimal more than the table's scores (the paper's 72.80),
+# the same in every column: print(digits = ) gave each column its own.
+comparison_shown_overall <- function(overall, num) {
+  shown <- overall
+  for (col in c("mean", "mean_worst", "mean_best", "mean_regret")) {
+    shown[[col]] <- num(overall[[col]], 1L)
+  }
+  shown
+}
+
+comparison_shown_tests <- function(tests, num) {
+  shown <- tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins", "p_value")]
+  shown$mean_a <- num(tests$mean_a, 1L)
+  shown$mean_b <- num(tests$mean_b, 1L)
+  shown$p_value <- ifelse(is.na(tests$p_value), "NA", format_p(tests$p_value))
+  shown
 }
 
 #' @export

@@ -210,6 +210,27 @@ test_that("runs without a final performance are listed, and an experiment withou
                class = "dcf_error_argument")
 })
 
+test_that("the overall means and the tests print their scores with the same decimals", {
+  ex <- known_experiment(five_objects())
+  # Regrets under 10 beside means over 60: print(digits = 4) gave them another decimal.
+  ex$runs$regret <- ex$runs$regret / 4
+  printed <- utils::capture.output(print(dcf_compare(ex)))
+  block <- function(heading) {
+    from <- match(heading, printed) + 2L
+    to <- c(which(printed == "" & seq_along(printed) > from), length(printed) + 1L)[1] - 1L
+    printed[from:to]
+  }
+  decimals <- function(lines, columns) {
+    cells <- do.call(rbind, strsplit(trimws(lines), " +"))[, columns, drop = FALSE]
+    nchar(sub("^[^.]*\\.?", "", cells))
+  }
+  overall <- decimals(block("Overall:"), 3:6)
+  expect_true(all(overall == 2L))
+  # A comparison is three words ("TL > RAW"): mean_a and mean_b are the 6th and 7th.
+  tests <- decimals(block("Paired Wilcoxon signed-rank tests over objects:"), 6:7)
+  expect_true(all(tests == 2L))
+})
+
 test_that("scores on a small scale print with the digits they need", {
   num <- score_formatter(c(0.012, 0.005))
   # Three significant digits of the largest score, and one more for a spread.

@@ -139,7 +139,8 @@ test_that("the convergence plot draws the right references, and the control apar
   }
   runs <- do.call(rbind, lapply(c("o1", "o2"), function(obj) {
     data.frame(stage = "target", target = obj, reference = paste0(obj, "_ref"),
-               condition = c("raw", "tl", "tl"), rep = 1, pairing = c("right", "right", "mismatched"),
+               condition = c("raw", "tl", "tl"), rep = 1,
+               pairing = c("right", "right", "mismatched"),
                final_mean = c(53, 63, 43), regret = NA, status = "finished")
   }))
   ex <- structure(list(name = "k", conditions = c("raw", "tl"), runs_per_condition = 2,
