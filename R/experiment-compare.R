@@ -200,8 +200,9 @@ dcf_compare <- function(experiment) {
   target <- runs[runs$stage == "target", ]
   tgt <- target[!is.na(target$final_mean), ]
   if (nrow(tgt) == 0L) {
+    what <- left_out_summary(target$status)
     dcf_abort(c("The experiment has no target run with a final performance to compare.",
-                i = "Its {nrow(target)} target run{?s} failed or did not finish."),
+                i = "{what}"),
               class = "argument")
   }
   blocks <- comparison_runs(tgt)
@@ -215,6 +216,27 @@ dcf_compare <- function(experiment) {
   rownames(left_out) <- NULL
   structure(c(right, list(control = control, left_out = left_out, experiment = experiment)),
             class = "dcf_comparison")
+}
+
+# What became of target runs without a final performance, by status: a finished one
+# scored none of its final evaluations.
+left_out_summary <- function(status) {
+  status <- ifelse(is.na(status), "not run", status)
+  what <- c(finished = "finished without a final performance (no final evaluation was scored)",
+            failed = "failed", interrupted = "{?was/were} interrupted",
+            running = "{?is/are} still running", `not run` = "{?was/were} not run")
+  counts <- table(factor(status, levels = unique(c(names(what), status))))
+  counts <- counts[counts > 0]
+  told <- vapply(names(counts), function(s) {
+    n <- counts[[s]]
+    verb <- if (s %in% names(what)) what[[s]] else paste("{?has/have} status", s)
+    cli::pluralize("{n} ", verb)
+  }, character(1))
+  if (length(told) == 1L) {
+    return(paste0(cli::pluralize("Its {length(status)} target run{?s} "),
+                  sub("^[0-9]+ ", "", told), "."))
+  }
+  cli::format_inline("Of its {length(status)} target runs, {told}.")
 }
 
 # The paper's paired tests, then the guarded strategy's, where both conditions were run.

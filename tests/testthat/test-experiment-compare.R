@@ -206,6 +206,11 @@ test_that("runs without a final performance are listed, and an experiment withou
   ex$runs$final_mean <- NA
   expect_error(dcf_compare(ex), "no target run with a final performance",
                class = "dcf_error_argument")
+  # The error says what became of the runs: here most finished, but scored no final evaluation.
+  expect_snapshot(dcf_compare(ex), error = TRUE)
+  ex$runs <- ex$runs[ex$runs$status == "finished", ][1, ]
+  expect_error(dcf_compare(ex), "Its 1 target run finished without a final performance",
+               class = "dcf_error_argument")
   expect_error(dcf_report(ex, withr::local_tempfile(fileext = ".html")),
                class = "dcf_error_argument")
 })
