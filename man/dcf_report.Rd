@@ -7,7 +7,8 @@
 dcf_report(experiment, output = "report.html")
 }
 \arguments{
-\item{experiment}{A \code{\link[=dcf_experiment]{dcf_experiment()}} result.}
+\item{experiment}{A \code{\link[=dcf_experiment]{dcf_experiment()}} result, or several combined with
+\link[=c.dcf_experiment]{c()}.}
 
 \item{output}{The file to write: \code{.html}, or \code{.pdf} when a LaTeX
 installation is available.}
@@ -17,8 +18,12 @@ The path of the written file, invisibly.
 }
 \description{
 Renders the comparison of \code{\link[=dcf_compare]{dcf_compare()}} (the paper's Table II, its
-paired tests) and the figures (Figs. 4, 7, 8, 9 and convergence curves)
-into one self-contained file.
+paired tests), its negative-transfer control when the experiment has
+mismatched references, the target runs left out for want of a final
+performance, and the figures (Figs. 4, 7, 8, 9, convergence curves and the
+control's gains) into one self-contained file. Scores and p-values are
+formatted as \code{print()} formats them, so that a score on a small scale (a
+cost of a millionth) keeps its digits.
 }
 \examples{
 \dontshow{if (rmarkdown::pandoc_available()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}
