@@ -167,7 +167,7 @@ c.dcf_experiment <- function(...) {
 
 #' Compare the conditions of an experiment
 #'
-#' The paper's analysis: per object and condition, the mean ± sd and median of
+#' The paper's analysis: per object and condition, the mean, sd and median of
 #' the final performance over runs, the worst and the best run (Table II); the
 #' overall means and the mean of the worst runs; and paired Wilcoxon
 #' signed-rank tests over the per-object means and over the per-object worst
@@ -182,16 +182,47 @@ c.dcf_experiment <- function(...) {
 #'
 #' @param experiment A [dcf_experiment()] result, or several combined with
 #'   [c()][c.dcf_experiment] (for example `c(paper_protocol, negative_transfer)`).
-#' @returns A `dcf_comparison` object: `table` (one row per object and
-#'   condition), `overall` (one row per condition), `tests` (one row per test
-#'   and statistic), all for the right references; `control` (`NULL`, or a list
-#'   of `table`, `overall` and `tests` for the mismatched references); and
-#'   `experiment`. It has `print()` and `plot()` methods; `plot(x, type = )`
-#'   draws `"box"` (the paper's Fig. 7), `"paired_tl"` and `"paired_ml"` (Figs.
-#'   8 and 9), `"convergence"`, or `"control"` (each strategy's per-object gain
-#'   over Raw with right and with mismatched references).
+#' @returns A `dcf_comparison` object, a list of:
+#'   * `table`: one row per object and condition, for the right references:
+#'     `object`, `reference` (`NA` for Raw, which learns from none),
+#'     `condition`, `runs`, `mean`, `sd`, `median`, `worst`, `best` and `regret`
+#'     (`NA` unless the objective knows its optimum).
+#'   * `overall`: one row per condition: `condition`, `objects`, and the means
+#'     over objects of the per-object `mean`, `worst`, `best` and `regret`
+#'     (`mean`, `mean_worst`, `mean_best`, `mean_regret`).
+#'   * `tests`: one row per test and `statistic` (`"mean"` or `"worst"`):
+#'     `comparison` (such as `"TL > RAW"`: the first condition named is `a`, the
+#'     second `b`, the sign the test's alternative), `objects` (those with both
+#'     conditions), `mean_a` and `mean_b` (the statistic's mean over those
+#'     objects), `wins`, `p_value` (`NA` when fewer than two objects or every
+#'     pair tied) and `alternative`. `wins` counts the objects on which `a`
+#'     scored above `b`, whatever the test's direction: for the control's
+#'     `"TL < RAW"` it counts the objects on which TL beat Raw, those that speak
+#'     against a loss.
+#'   * `control`: `NULL`, or a list of `table`, `overall` and `tests` for the
+#'     mismatched references (with the same Raw runs).
+#'   * `left_out`: the target runs without a final performance (failed,
+#'     interrupted, still running, or finished with no final evaluation
+#'     scored), which no block counts: `target`, `condition`, `rep`, `run_id`
+#'     and `status`; no rows when every run counts.
+#'   * `experiment`: the experiment compared.
+#'
+#'   It has `print()` and `plot()` methods; `plot(x, type = )` draws `"box"`
+#'   (the paper's Fig. 7), `"paired_tl"` and `"paired_ml"` (Figs. 8 and 9, for
+#'   the conditions that were run, at least two), `"convergence"` (the right
+#'   references and, with a control, the mismatched ones in a panel of their
+#'   own), or `"control"` (each strategy's per-object gain over Raw with right
+#'   and with mismatched references; it needs Raw runs).
 #' @family experiment
 #' @export
+#' @examples
+#' # The shipped protocol with its negative-transfer control:
+#' cmp <- dcf_compare(c(paper_protocol, negative_transfer))
+#' cmp$overall
+#' cmp$tests[cmp$tests$statistic == "mean", c("comparison", "wins", "p_value")]
+#' # Does a wrong reference hurt? wins: objects where the strategy beat Raw.
+#' cmp$control$tests[cmp$control$tests$statistic == "mean", ]
+#' plot(cmp, type = "control")
 dcf_compare <- function(experiment) {
   if (!inherits(experiment, "dcf_experiment")) {
     dcf_abort("{.arg experiment} must be a {.fn dcf_experiment} result.", class = "argument")
@@ -368,6 +399,9 @@ comparison_print_block <- function(block) {
     cat_text("")
     cat_text("Paired Wilcoxon signed-rank tests over objects:")
     print(comparison_shown_tests(block$tests, num), row.names = FALSE)
+    # Read beside "TL < RAW", a count of wins could be taken for the objects where TL lost.
+    cat_text("wins: the objects on which the first condition named scored above the second, ",
+             "whatever the test's direction.")
   }
 }
 

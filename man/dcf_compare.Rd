@@ -11,17 +11,42 @@ dcf_compare(experiment)
 \link[=c.dcf_experiment]{c()} (for example \code{c(paper_protocol, negative_transfer)}).}
 }
 \value{
-A \code{dcf_comparison} object: \code{table} (one row per object and
-condition), \code{overall} (one row per condition), \code{tests} (one row per test
-and statistic), all for the right references; \code{control} (\code{NULL}, or a list
-of \code{table}, \code{overall} and \code{tests} for the mismatched references); and
-\code{experiment}. It has \code{print()} and \code{plot()} methods; \code{plot(x, type = )}
-draws \code{"box"} (the paper's Fig. 7), \code{"paired_tl"} and \code{"paired_ml"} (Figs.
-8 and 9), \code{"convergence"}, or \code{"control"} (each strategy's per-object gain
-over Raw with right and with mismatched references).
+A \code{dcf_comparison} object, a list of:
+\itemize{
+\item \code{table}: one row per object and condition, for the right references:
+\code{object}, \code{reference} (\code{NA} for Raw, which learns from none),
+\code{condition}, \code{runs}, \code{mean}, \code{sd}, \code{median}, \code{worst}, \code{best} and \code{regret}
+(\code{NA} unless the objective knows its optimum).
+\item \code{overall}: one row per condition: \code{condition}, \code{objects}, and the means
+over objects of the per-object \code{mean}, \code{worst}, \code{best} and \code{regret}
+(\code{mean}, \code{mean_worst}, \code{mean_best}, \code{mean_regret}).
+\item \code{tests}: one row per test and \code{statistic} (\code{"mean"} or \code{"worst"}):
+\code{comparison} (such as \code{"TL > RAW"}: the first condition named is \code{a}, the
+second \code{b}, the sign the test's alternative), \code{objects} (those with both
+conditions), \code{mean_a} and \code{mean_b} (the statistic's mean over those
+objects), \code{wins}, \code{p_value} (\code{NA} when fewer than two objects or every
+pair tied) and \code{alternative}. \code{wins} counts the objects on which \code{a}
+scored above \code{b}, whatever the test's direction: for the control's
+\code{"TL < RAW"} it counts the objects on which TL beat Raw, those that speak
+against a loss.
+\item \code{control}: \code{NULL}, or a list of \code{table}, \code{overall} and \code{tests} for the
+mismatched references (with the same Raw runs).
+\item \code{left_out}: the target runs without a final performance (failed,
+interrupted, still running, or finished with no final evaluation
+scored), which no block counts: \code{target}, \code{condition}, \code{rep}, \code{run_id}
+and \code{status}; no rows when every run counts.
+\item \code{experiment}: the experiment compared.
+}
+
+It has \code{print()} and \code{plot()} methods; \code{plot(x, type = )} draws \code{"box"}
+(the paper's Fig. 7), \code{"paired_tl"} and \code{"paired_ml"} (Figs. 8 and 9, for
+the conditions that were run, at least two), \code{"convergence"} (the right
+references and, with a control, the mismatched ones in a panel of their
+own), or \code{"control"} (each strategy's per-object gain over Raw with right
+and with mismatched references; it needs Raw runs).
 }
 \description{
-The paper's analysis: per object and condition, the mean ± sd and median of
+The paper's analysis: per object and condition, the mean, sd and median of
 the final performance over runs, the worst and the best run (Table II); the
 overall means and the mean of the worst runs; and paired Wilcoxon
 signed-rank tests over the per-object means and over the per-object worst
@@ -34,6 +59,15 @@ Runs of the negative-transfer control (\code{references = "mismatched"} in
 table and overall means, and the tests that say whether a wrong reference
 hurts: each strategy < Raw, one-sided, over objects. Raw runs need no
 reference, so both blocks share them.
+}
+\examples{
+# The shipped protocol with its negative-transfer control:
+cmp <- dcf_compare(c(paper_protocol, negative_transfer))
+cmp$overall
+cmp$tests[cmp$tests$statistic == "mean", c("comparison", "wins", "p_value")]
+# Does a wrong reference hurt? wins: objects where the strategy beat Raw.
+cmp$control$tests[cmp$control$tests$statistic == "mean", ]
+plot(cmp, type = "control")
 }
 \seealso{
 Other experiment: 

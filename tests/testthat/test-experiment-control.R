@@ -112,6 +112,10 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                                                    alternative = "less"))$p.value)
   printed <- utils::capture.output(print(cmp))
   expect_true(any(grepl("Negative-transfer control", printed)))
+  # wins counts where the strategy scored above Raw, which "ML+TL < RAW" could hide.
+  expect_equal(hurt$wins, c(0L, 0L))
+  expect_true(any(grepl("wins: the objects on which the first condition named scored above",
+                        printed, fixed = TRUE)))
   expect_true(any(grepl("o1_ML\\+TL_o1_mismatched", printed)))
   p <- plot(cmp, type = "control")
   expect_s3_class(p, "ggplot")
