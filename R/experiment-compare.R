@@ -513,9 +513,9 @@ comparison_plot_paired <- function(x, conditions, call = rlang::caller_env()) {
   }
   t <- x$table[x$table$condition %in% run, ]
   t$condition <- factor(condition_labels[t$condition], levels = condition_labels[run])
+  # Two of the three were run, or all of them.
   subtitle <- if (length(missing)) {
-    sprintf("%s %s not run (the paper's Figs. 8 and 9 have %s)", paste(missing, collapse = " and "),
-            if (length(missing) > 1L) "were" else "was", if (length(missing) > 1L) "them" else "it")
+    sprintf("%s was not run (the paper's Figs. 8 and 9 have it)", missing)
   } else {
     "The paper's Figs. 8 and 9"
   }
@@ -531,19 +531,25 @@ comparison_plot_paired <- function(x, conditions, call = rlang::caller_env()) {
 
 # The right references' curves; with a control, its curves in a panel of their own, since
 # a mean over both pairings is neither (Raw, which needs no reference, is in both).
-comparison_plot_convergence <- function(x) {
+comparison_plot_convergence <- function(x, call = rlang::caller_env()) {
   cv <- x$experiment$convergence
-  if (nrow(cv) == 0L) dcf_abort("The experiment has no recorded target runs.", class = "argument")
+  if (nrow(cv) == 0L) {
+    dcf_abort("The experiment has no recorded target runs.", class = "argument", call = call)
+  }
   # Experiments saved before best_so_far() marked a run without a score yet with -Inf.
   cv$best[cv$best == -Inf] <- NA
   if (all(is.na(cv$best))) {
-    dcf_abort("No target run of the experiment has a score yet.", class = "argument")
+    dcf_abort("No target run of the experiment has a score yet.", class = "argument", call = call)
   }
   cv$pairing <- cv$pairing %||% rep("right", nrow(cv))
   raw <- cv$condition == "raw"
   cv$pairing[raw | is.na(cv$pairing)] <- "right"
   control <- any(cv$pairing == "mismatched")
-  if (control) cv <- rbind(cv, transform(cv[raw, , drop = FALSE], pairing = "mismatched"))
+  if (control) {
+    baseline <- cv[raw, , drop = FALSE]
+    baseline$pairing <- rep("mismatched", nrow(baseline))
+    cv <- rbind(cv, baseline)
+  }
   # A run without a score yet (NA) is left out of its condition's mean until it has one.
   agg <- stats::aggregate(best ~ condition + pairing + iteration, data = cv, FUN = mean,
                           na.action = stats::na.omit)
