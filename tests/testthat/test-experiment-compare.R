@@ -222,7 +222,9 @@ test_that("the overall means and the tests print their scores with the same deci
   printed <- utils::capture.output(print(dcf_compare(ex)))
   block <- function(heading) {
     from <- match(heading, printed) + 2L
-    to <- c(which(printed == "" & seq_along(printed) > from), length(printed) + 1L)[1] - 1L
+    # A block ends at a blank line, or at the note under the tests.
+    ends <- (printed == "" | startsWith(printed, "wins:")) & seq_along(printed) > from
+    to <- c(which(ends), length(printed) + 1L)[1] - 1L
     printed[from:to]
   }
   decimals <- function(lines, columns) {
