@@ -65,7 +65,9 @@
 #' @returns A `dcf_experiment` object: the settings and a data frame `runs`
 #'   with one row per unit (`target`, `reference`, `condition`, `rep`,
 #'   `seed`, `task`, `run_id`, `status`, `final_mean`, and, when the objective
-#'   knows its optimum, `final_expected` and `regret`). See [dcf_compare()].
+#'   knows its optimum, `final_expected` and `regret`), and `convergence`, the
+#'   best score so far per evaluation of each target run (`NA` until the run
+#'   has a score). See [dcf_compare()].
 #' @family experiment
 #' @export
 #' @examples

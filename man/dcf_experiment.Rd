@@ -71,7 +71,9 @@ reported, replicate by replicate.}
 A \code{dcf_experiment} object: the settings and a data frame \code{runs}
 with one row per unit (\code{target}, \code{reference}, \code{condition}, \code{rep},
 \code{seed}, \code{task}, \code{run_id}, \code{status}, \code{final_mean}, and, when the objective
-knows its optimum, \code{final_expected} and \code{regret}). See \code{\link[=dcf_compare]{dcf_compare()}}.
+knows its optimum, \code{final_expected} and \code{regret}), and \code{convergence}, the
+best score so far per evaluation of each target run (\code{NA} until the run
+has a score). See \code{\link[=dcf_compare]{dcf_compare()}}.
 }
 \description{
 For each reference object, \code{reference_runs} raw runs build the knowledge
