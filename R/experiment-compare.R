@@ -41,18 +41,25 @@ experiment_truth <- function(units, memory, objective) {
 }
 
 # Best score so far per evaluation of every target run (final evaluations
-# left out), for convergence curves.
+# left out), for convergence curves: NA until the run has a score, since a
+# -Inf would make the mean of its condition -Inf.
 experiment_convergence <- function(units, memory) {
   ids <- units$run_id[units$stage == "target" & !is.na(units$run_id)]
   if (length(ids) == 0L) return(data.frame())
   it <- dcf_iterations(memory, run_id = ids)
   it <- it[it$phase != "final", c("run_id", "iteration", "raw")]
   it <- it[order(it$run_id, it$iteration), ]
-  it$best <- stats::ave(ifelse(is.na(it$raw), -Inf, it$raw), it$run_id, FUN = cummax)
+  it$best <- stats::ave(it$raw, it$run_id, FUN = best_so_far)
   key <- match(it$run_id, units$run_id)
   data.frame(target = units$target[key], condition = units$condition[key],
              rep = units$rep[key], pairing = units$pairing[key] %||% "right",
              iteration = it$iteration, best = it$best)
+}
+
+best_so_far <- function(x) {
+  best <- cummax(ifelse(is.na(x), -Inf, x))
+  best[best == -Inf] <- NA
+  best
 }
 
 #' @export
@@ -61,10 +68,30 @@ print.dcf_experiment <- function(x, ...) {
   cat_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
           "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
           "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
-  means <- tapply(tgt$final_mean, factor(tgt$condition, levels = x$conditions), mean, na.rm = TRUE)
-  shown <- paste(names(means), vapply(means, fmt_num, character(1)), collapse = ", ")
-  cat_text("Mean final performance: {shown}")
+  # The means dcf_compare() gives: over objects, each block of references apart.
+  blocks <- comparison_runs(tgt)
+  if (is.null(blocks$control)) {
+    cat_text("Mean final performance: {experiment_means(blocks$right, x$conditions)}")
+  } else {
+    cat_text("Mean final performance, right references: ",
+             "{experiment_means(blocks$right, x$conditions)}")
+    cat_text("Mean final performance, mismatched references: ",
+             "{experiment_means(blocks$control, x$conditions)}")
+  }
   invisible(x)
+}
+
+# "raw 65.98, tl 72.80": each condition's overall mean as dcf_compare() computes and prints
+# it; NA for a condition none of whose runs has a final performance yet.
+experiment_means <- function(runs, conditions) {
+  conditions <- intersect(conditions, runs$condition)
+  if (length(conditions) == 0L) return("no target runs")
+  scored <- runs[!is.na(runs$final_mean), , drop = FALSE]
+  if (nrow(scored) == 0L) return(paste(conditions, "NA", collapse = ", "))
+  table <- comparison_table(scored, conditions)
+  overall <- comparison_overall(table, conditions)
+  means <- overall$mean[match(conditions, overall$condition)]
+  paste(conditions, table_formatter(table)(means, 1L), collapse = ", ")
 }
 
 #' @export
@@ -140,7 +167,7 @@ c.dcf_experiment <- function(...) {
 
 #' Compare the conditions of an experiment
 #'
-#' The paper's analysis: per object and condition, the mean ± sd and median of
+#' The paper's analysis: per object and condition, the mean, sd and median of
 #' the final performance over runs, the worst and the best run (Table II); the
 #' overall means and the mean of the worst runs; and paired Wilcoxon
 #' signed-rank tests over the per-object means and over the per-object worst
@@ -155,16 +182,47 @@ c.dcf_experiment <- function(...) {
 #'
 #' @param experiment A [dcf_experiment()] result, or several combined with
 #'   [c()][c.dcf_experiment] (for example `c(paper_protocol, negative_transfer)`).
-#' @returns A `dcf_comparison` object: `table` (one row per object and
-#'   condition), `overall` (one row per condition), `tests` (one row per test
-#'   and statistic), all for the right references; `control` (`NULL`, or a list
-#'   of `table`, `overall` and `tests` for the mismatched references); and
-#'   `experiment`. It has `print()` and `plot()` methods; `plot(x, type = )`
-#'   draws `"box"` (the paper's Fig. 7), `"paired_tl"` and `"paired_ml"` (Figs.
-#'   8 and 9), `"convergence"`, or `"control"` (each strategy's per-object gain
-#'   over Raw with right and with mismatched references).
+#' @returns A `dcf_comparison` object, a list of:
+#'   * `table`: one row per object and condition, for the right references:
+#'     `object`, `reference` (`NA` for Raw, which learns from none),
+#'     `condition`, `runs`, `mean`, `sd`, `median`, `worst`, `best` and `regret`
+#'     (`NA` unless the objective knows its optimum).
+#'   * `overall`: one row per condition: `condition`, `objects`, and the means
+#'     over objects of the per-object `mean`, `worst`, `best` and `regret`
+#'     (`mean`, `mean_worst`, `mean_best`, `mean_regret`).
+#'   * `tests`: one row per test and `statistic` (`"mean"` or `"worst"`):
+#'     `comparison` (such as `"TL > RAW"`: the first condition named is `a`, the
+#'     second `b`, the sign the test's alternative), `objects` (those with both
+#'     conditions), `mean_a` and `mean_b` (the statistic's mean over those
+#'     objects), `wins`, `p_value` (`NA` when fewer than two objects or every
+#'     pair tied) and `alternative`. `wins` counts the objects on which `a`
+#'     scored above `b`, whatever the test's direction: for the control's
+#'     `"TL < RAW"` it counts the objects on which TL beat Raw, those that speak
+#'     against a loss.
+#'   * `control`: `NULL`, or a list of `table`, `overall` and `tests` for the
+#'     mismatched references (with the same Raw runs).
+#'   * `left_out`: the target runs without a final performance (failed,
+#'     interrupted, still running, or finished with no final evaluation
+#'     scored), which no block counts: `target`, `condition`, `rep`, `run_id`
+#'     and `status`; no rows when every run counts.
+#'   * `experiment`: the experiment compared.
+#'
+#'   It has `print()` and `plot()` methods; `plot(x, type = )` draws `"box"`
+#'   (the paper's Fig. 7), `"paired_tl"` and `"paired_ml"` (Figs. 8 and 9, for
+#'   the conditions that were run, at least two), `"convergence"` (the right
+#'   references and, with a control, the mismatched ones in a panel of their
+#'   own), or `"control"` (each strategy's per-object gain over Raw with right
+#'   and with mismatched references; it needs Raw runs).
 #' @family experiment
 #' @export
+#' @examples
+#' # The shipped protocol with its negative-transfer control:
+#' cmp <- dcf_compare(c(paper_protocol, negative_transfer))
+#' cmp$overall
+#' cmp$tests[cmp$tests$statistic == "mean", c("comparison", "wins", "p_value")]
+#' # Does a wrong reference hurt? wins: objects where the strategy beat Raw.
+#' cmp$control$tests[cmp$control$tests$statistic == "mean", ]
+#' plot(cmp, type = "control")
 dcf_compare <- function(experiment) {
   if (!inherits(experiment, "dcf_experiment")) {
     dcf_abort("{.arg experiment} must be a {.fn dcf_experiment} result.", class = "argument")
@@ -173,18 +231,15 @@ dcf_compare <- function(experiment) {
   target <- runs[runs$stage == "target", ]
   tgt <- target[!is.na(target$final_mean), ]
   if (nrow(tgt) == 0L) {
+    what <- left_out_summary(target$status)
     dcf_abort(c("The experiment has no target run with a final performance to compare.",
-                i = "Its {nrow(target)} target run{?s} failed or did not finish."),
+                i = "{what}"),
               class = "argument")
   }
-  pairing <- tgt$pairing %||% rep("right", nrow(tgt))
-  is_raw <- tgt$condition == "raw"
-  right <- comparison_block(tgt[is_raw | pairing %in% c("right", NA), ], experiment$conditions,
-                            comparison_plan_right)
-  mismatched <- tgt[!is_raw & pairing %in% "mismatched", ]
-  control <- if (nrow(mismatched)) {
-    comparison_block(rbind(tgt[is_raw, ], mismatched), experiment$conditions,
-                     comparison_plan_control)
+  blocks <- comparison_runs(tgt)
+  right <- comparison_block(blocks$right, experiment$conditions, comparison_plan_right)
+  control <- if (!is.null(blocks$control)) {
+    comparison_block(blocks$control, experiment$conditions, comparison_plan_control)
   }
   # A run without a final performance can't count; the comparison says which are missing.
   left_out <- target[is.na(target$final_mean), intersect(c("target", "condition", "rep", "run_id",
@@ -192,6 +247,27 @@ dcf_compare <- function(experiment) {
   rownames(left_out) <- NULL
   structure(c(right, list(control = control, left_out = left_out, experiment = experiment)),
             class = "dcf_comparison")
+}
+
+# What became of target runs without a final performance, by status: a finished one
+# scored none of its final evaluations.
+left_out_summary <- function(status) {
+  status <- ifelse(is.na(status), "not run", status)
+  what <- c(finished = "finished without a final performance (no final evaluation was scored)",
+            failed = "failed", interrupted = "{?was/were} interrupted",
+            running = "{?is/are} still running", `not run` = "{?was/were} not run")
+  counts <- table(factor(status, levels = unique(c(names(what), status))))
+  counts <- counts[counts > 0]
+  told <- vapply(names(counts), function(s) {
+    n <- counts[[s]]
+    verb <- if (s %in% names(what)) what[[s]] else paste("{?has/have} status", s)
+    cli::pluralize("{n} ", verb)
+  }, character(1))
+  if (length(told) == 1L) {
+    return(paste0(cli::pluralize("Its {length(status)} target run{?s} "),
+                  sub("^[0-9]+ ", "", told), "."))
+  }
+  cli::format_inline("Of its {length(status)} target runs, {told}.")
 }
 
 # The paper's paired tests, then the guarded strategy's, where both conditions were run.
@@ -207,12 +283,31 @@ comparison_plan_control <- data.frame(
   a = c("tl", "ml", "ml+tl", "auto"), b = "raw", alternative = "less"
 )
 
+# The target runs of each block: the right references with Raw, which needs none, and the
+# control's mismatched references with the same Raw runs (NULL where there are none).
+comparison_runs <- function(target) {
+  pairing <- target$pairing %||% rep("right", nrow(target))
+  is_raw <- target$condition == "raw"
+  mismatched <- !is_raw & pairing %in% "mismatched"
+  list(right = target[is_raw | pairing %in% c("right", NA), , drop = FALSE],
+       control = if (any(mismatched)) target[is_raw | mismatched, , drop = FALSE])
+}
+
 comparison_block <- function(tgt, conditions, plan) {
   conditions <- intersect(conditions, unique(tgt$condition))
+  table <- comparison_table(tgt, conditions)
+  list(table = table, overall = comparison_overall(table, conditions),
+       tests = comparison_tests(table, conditions, plan))
+}
+
+# Table II: one row per object and condition, over the runs with a final performance.
+comparison_table <- function(tgt, conditions) {
   tgt$condition <- factor(tgt$condition, levels = conditions)
   groups <- split(tgt, list(tgt$target, tgt$condition), drop = TRUE)
   table <- do.call(rbind, lapply(groups, function(g) {
-    data.frame(object = g$target[1], reference = g$reference[1],
+    # Raw learns from no reference, though its units carry the pair's (so do the datasets).
+    data.frame(object = g$target[1],
+               reference = if (g$condition[1] == "raw") NA_character_ else g$reference[1],
                condition = as.character(g$condition[1]), runs = nrow(g),
                mean = mean(g$final_mean), sd = if (nrow(g) > 1) stats::sd(g$final_mean) else NA_real_,
                median = stats::median(g$final_mean), worst = min(g$final_mean),
@@ -221,13 +316,17 @@ comparison_block <- function(tgt, conditions, plan) {
   }))
   table <- table[order(table$object, match(table$condition, conditions)), ]
   rownames(table) <- NULL
-  overall <- do.call(rbind, lapply(conditions, function(cond) {
+  table
+}
+
+# Each condition's means over objects: every object counts once, whatever its runs.
+comparison_overall <- function(table, conditions) {
+  do.call(rbind, lapply(intersect(conditions, table$condition), function(cond) {
     t <- table[table$condition == cond, ]
     data.frame(condition = cond, objects = nrow(t), mean = mean(t$mean),
                mean_worst = mean(t$worst), mean_best = mean(t$best),
                mean_regret = if (all(is.na(t$regret))) NA_real_ else mean(t$regret, na.rm = TRUE))
   }))
-  list(table = table, overall = overall, tests = comparison_tests(table, conditions, plan))
 }
 
 # Paired Wilcoxon signed-rank tests over objects, where both conditions were run.
@@ -280,7 +379,7 @@ print.dcf_comparison <- function(x, ...) {
 
 comparison_print_block <- function(block) {
   t <- block$table
-  num <- score_formatter(c(t$mean, t$worst, t$best))
+  num <- table_formatter(t)
   shown <- data.frame(
     object = ifelse(t$condition == "raw", t$object,
                     sprintf("%s_%s_%s", t$object, toupper(t$condition), t$reference)),
@@ -292,17 +391,36 @@ comparison_print_block <- function(block) {
   print(shown, row.names = FALSE, right = FALSE)
   cat_text("")
   cat_text("Overall:")
-  print(block$overall, row.names = FALSE, digits = 4)
+  print(comparison_shown_overall(block$overall, num), row.names = FALSE)
   if (length(unique(block$overall$objects)) > 1L) {
     cat_text("The conditions cover different objects: their overall means are not comparable; the paired tests are.")
   }
   if (nrow(block$tests)) {
     cat_text("")
     cat_text("Paired Wilcoxon signed-rank tests over objects:")
-    print(block$tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins",
-                        "p_value")],
-          row.names = FALSE, digits = 4)
+    print(comparison_shown_tests(block$tests, num), row.names = FALSE)
+    # Read beside "TL < RAW", a count of wins could be taken for the objects where TL lost.
+    cat_text("wins: the objects on which the first condition named scored above the second, ",
+             "whatever the test's direction.")
   }
+}
+
+# Means over objects take one decimal more than the table's scores (the paper's 72.80),
+# the same in every column: print(digits = ) gave each column its own.
+comparison_shown_overall <- function(overall, num) {
+  shown <- overall
+  for (col in c("mean", "mean_worst", "mean_best", "mean_regret")) {
+    shown[[col]] <- num(overall[[col]], 1L)
+  }
+  shown
+}
+
+comparison_shown_tests <- function(tests, num) {
+  shown <- tests[c("comparison", "statistic", "objects", "mean_a", "mean_b", "wins", "p_value")]
+  shown$mean_a <- num(tests$mean_a, 1L)
+  shown$mean_b <- num(tests$mean_b, 1L)
+  shown$p_value <- ifelse(is.na(tests$p_value), "NA", format_p(tests$p_value))
+  shown
 }
 
 #' @export
@@ -328,15 +446,24 @@ score_formatter <- function(scores) {
   function(x, extra = 0L) ifelse(is.na(x), "NA", formatC(x, format = "f", digits = decimals + extra))
 }
 
+# One formatter for a block, so that its table, overall means and tests share decimals.
+table_formatter <- function(table) score_formatter(c(table$mean, table$worst, table$best))
+
 condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL", auto = "Auto")
 condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` = "#756bb1",
                        Auto = "#e6550d")
 
 # Each strategy's per-object gain over Raw, with the right and with the
 # mismatched references: transfer that cannot hurt stays above zero on both.
-comparison_plot_control <- function(x) {
+comparison_plot_control <- function(x, call = rlang::caller_env()) {
   if (is.null(x$control)) {
-    dcf_abort("The experiment has no runs with mismatched references.", class = "argument")
+    dcf_abort("The experiment has no runs with mismatched references.", class = "argument",
+              call = call)
+  }
+  if (!"raw" %in% x$control$table$condition) {
+    dcf_abort(c("The control plot needs Raw runs: each strategy's gain is measured from Raw.",
+                i = "Compare the control with the protocol that ran Raw, for example {.code c(paper_protocol, negative_transfer)}."),
+              class = "argument", call = call)
   }
   gains <- function(table, pairing) {
     raw <- table[table$condition == "raw", c("object", "mean")]
@@ -346,6 +473,7 @@ comparison_plot_control <- function(x) {
     other
   }
   g <- rbind(gains(x$table, "right reference"), gains(x$control$table, "mismatched reference"))
+  g <- g[!is.na(g$gain), , drop = FALSE] # an object without Raw runs has no gain to show
   g$condition <- factor(condition_labels[g$condition],
                         levels = setdiff(condition_labels, "Raw"))
   g$pairing <- factor(g$pairing, levels = c("right reference", "mismatched reference"))
@@ -374,28 +502,69 @@ comparison_plot_box <- function(x) {
     ggplot2::theme_minimal()
 }
 
-comparison_plot_paired <- function(x, conditions) {
-  t <- x$table[x$table$condition %in% conditions, ]
-  t$condition <- factor(condition_labels[t$condition], levels = condition_labels[conditions])
+# The paper's Figs. 8 and 9 for the conditions that were run: a line per object needs two.
+comparison_plot_paired <- function(x, conditions, call = rlang::caller_env()) {
+  run <- intersect(conditions, x$table$condition)
+  missing <- condition_labels[setdiff(conditions, run)]
+  if (length(run) < 2L) {
+    dcf_abort(c("A paired plot needs at least two of {.val {condition_labels[conditions]}}.",
+                x = "The comparison has no {.or {.val {missing}}} runs with a final performance."),
+              class = "argument", call = call)
+  }
+  t <- x$table[x$table$condition %in% run, ]
+  t$condition <- factor(condition_labels[t$condition], levels = condition_labels[run])
+  # Two of the three were run, or all of them.
+  subtitle <- if (length(missing)) {
+    sprintf("%s was not run (the paper's Figs. 8 and 9 have it)", missing)
+  } else {
+    "The paper's Figs. 8 and 9"
+  }
   ggplot2::ggplot(t, ggplot2::aes(.data$condition, .data$mean, group = .data$object)) +
     ggplot2::geom_line(ggplot2::aes(colour = .data$object)) +
     ggplot2::geom_point(ggplot2::aes(colour = .data$object), size = 2) +
     ggplot2::labs(x = NULL, y = "Mean final performance", colour = "Object",
                   title = sprintf("Paired per-object means: %s",
-                                  paste(condition_labels[conditions], collapse = " vs ")),
-                  subtitle = "The paper's Figs. 8 and 9") +
+                                  paste(condition_labels[run], collapse = " vs ")),
+                  subtitle = subtitle) +
     ggplot2::theme_minimal()
 }
 
-comparison_plot_convergence <- function(x) {
+# The right references' curves; with a control, its curves in a panel of their own, since
+# a mean over both pairings is neither (Raw, which needs no reference, is in both).
+comparison_plot_convergence <- function(x, call = rlang::caller_env()) {
   cv <- x$experiment$convergence
-  if (nrow(cv) == 0L) dcf_abort("The experiment has no recorded target runs.", class = "argument")
-  agg <- stats::aggregate(best ~ condition + iteration, data = cv, FUN = mean)
+  if (nrow(cv) == 0L) {
+    dcf_abort("The experiment has no recorded target runs.", class = "argument", call = call)
+  }
+  # Experiments saved before best_so_far() marked a run without a score yet with -Inf.
+  cv$best[cv$best == -Inf] <- NA
+  if (all(is.na(cv$best))) {
+    dcf_abort("No target run of the experiment has a score yet.", class = "argument", call = call)
+  }
+  cv$pairing <- cv$pairing %||% rep("right", nrow(cv))
+  raw <- cv$condition == "raw"
+  cv$pairing[raw | is.na(cv$pairing)] <- "right"
+  control <- any(cv$pairing == "mismatched")
+  if (control) {
+    baseline <- cv[raw, , drop = FALSE]
+    baseline$pairing <- rep("mismatched", nrow(baseline))
+    cv <- rbind(cv, baseline)
+  }
+  # A run without a score yet (NA) is left out of its condition's mean until it has one.
+  agg <- stats::aggregate(best ~ condition + pairing + iteration, data = cv, FUN = mean,
+                          na.action = stats::na.omit)
   agg$condition <- factor(condition_labels[agg$condition], levels = condition_labels)
-  ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
+  panels <- c(right = "Right references", mismatched = "Mismatched references (control)")
+  agg$pairing <- factor(panels[agg$pairing], levels = panels)
+  p <- ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
     ggplot2::geom_line(linewidth = 1) +
     ggplot2::scale_colour_manual(values = condition_colours) +
     ggplot2::labs(x = "Evaluation", y = "Best score so far (mean over runs and objects)",
-                  colour = "Condition", title = "Convergence by condition") +
+                  colour = "Condition", title = "Convergence by condition",
+                  subtitle = if (anyNA(cv$best)) {
+                    "A run counts in the mean from its first score on"
+                  }) +
     ggplot2::theme_minimal()
+  if (control) p <- p + ggplot2::facet_wrap(~pairing)
+  p
 }

@@ -38,6 +38,8 @@ test_that("the table gives mean, sd, median, worst and best per object and condi
   expect_equal(row$median, stats::median(v))
   expect_equal(c(row$worst, row$best), range(v))
   expect_equal(row$reference, "obj2_ref")
+  # Raw learns from no reference: its rows name none.
+  expect_true(all(is.na(cmp$table$reference[cmp$table$condition == "raw"])))
   expect_equal(row$regret, mean(100 - v))
   expect_equal(cmp$table$condition[1:4], c("raw", "tl", "ml", "ml+tl"))
 })
@@ -81,6 +83,42 @@ test_that("tests are left out for conditions that were not run, and NA when tied
   expect_equal(cmp$tests$wins, c(0L, 0L))
 })
 
+test_that("an experiment prints dcf_compare()'s means, right and mismatched references apart", {
+  ex <- known_experiment(five_objects())
+  # obj1 keeps one TL run: a mean over runs would weigh the other objects more than
+  # dcf_compare()'s mean over per-object means does.
+  ex$runs <- ex$runs[!(ex$runs$target == "obj1" & ex$runs$condition == "tl" &
+                         ex$runs$rep > 1), ]
+  ex$runs$pairing <- "right"
+  wrong <- ex$runs[ex$runs$condition %in% c("tl", "ml+tl"), ]
+  wrong$pairing <- "mismatched"
+  wrong$final_mean <- wrong$final_mean - 20
+  ex$runs <- rbind(ex$runs, wrong)
+  cmp <- dcf_compare(ex)
+  printed <- utils::capture.output(print(ex))
+  shown <- function(overall, cond) {
+    sprintf("%s %.2f", cond, overall$mean[overall$condition == cond])
+  }
+  right_line <- grep("right references", printed, value = TRUE)
+  wrong_line <- grep("mismatched references", printed, value = TRUE)
+  expect_length(right_line, 1L)
+  expect_length(wrong_line, 1L)
+  for (cond in c("raw", "tl", "ml", "ml+tl")) {
+    expect_match(right_line, shown(cmp$overall, cond), fixed = TRUE)
+  }
+  for (cond in c("raw", "tl", "ml+tl")) {
+    expect_match(wrong_line, shown(cmp$control$overall, cond), fixed = TRUE)
+  }
+  expect_no_match(wrong_line, "ml [0-9]")
+  # Without a control, one line as before, over the runs that have a final performance.
+  ex$runs <- ex$runs[ex$runs$pairing == "right", ]
+  ex$runs$final_mean[ex$runs$target == "obj2" & ex$runs$condition == "ml"] <- NA
+  printed <- utils::capture.output(print(ex))
+  line <- grep("Mean final performance", printed, value = TRUE)
+  expect_length(line, 1L)
+  expect_match(line, shown(dcf_compare(ex)$overall, "ml"), fixed = TRUE)
+})
+
 test_that("printing and plotting a comparison of a real experiment work", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
@@ -109,7 +147,46 @@ test_that("printing and plotting a comparison of a real experiment work", {
   expect_true(all(tapply(cv$best, cv$rep + 10 * (cv$condition == "tl"),
                          function(b) all(diff(b) >= 0))))
   expect_error(plot(cmp, type = "violin"), class = "dcf_error_argument")
+  expect_error(plot(cmp, type = c("box", "control")), "`type` takes one value",
+               class = "dcf_error_argument")
   expect_error(dcf_compare(list()), class = "dcf_error_argument")
+})
+
+test_that("paired plots draw the conditions that were run, and need two of them", {
+  final <- lapply(five_objects(), function(o) o[c("raw", "tl")])
+  p <- plot(dcf_compare(known_experiment(final, conditions = c("raw", "tl"))), "paired_tl")
+  expect_identical(p$labels$title, "Paired per-object means: Raw vs TL")
+  expect_match(p$labels$subtitle, "ML+TL was not run", fixed = TRUE)
+  expect_setequal(as.character(p$data$condition), c("Raw", "TL"))
+  expect_no_message(expect_no_warning(ggplot2::ggplot_build(p)))
+  full <- plot(dcf_compare(known_experiment(five_objects())), "paired_ml")
+  expect_identical(full$labels$title, "Paired per-object means: Raw vs ML vs ML+TL")
+  tl_only <- dcf_compare(known_experiment(lapply(final, `[`, "tl"), conditions = "tl"))
+  expect_error(plot(tl_only, "paired_tl"), class = "dcf_error_argument")
+  expect_snapshot(plot(tl_only, "paired_tl"), error = TRUE)
+})
+
+test_that("convergence is NA until a run has a score, and curves average the runs that have one", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  # Half the space fails: with this seed the first run's first evaluation does.
+  slips <- function(target) {
+    dcf_objective(function(x) {
+      if (x[["a"]] > 0.5) stop("gripper slipped")
+      80 - 100 * sum((x - 0.3)^2)
+    }, space = space, id = "slips")
+  }
+  ex <- dcf_experiment(targets = "T1", references = c(T1 = "A"), conditions = "raw", runs = 2,
+                       reference_runs = 1, objective = slips, memory = memory, seed = 3,
+                       budget = dcf_budget(init = 4, infill = 1, final = 1), name = "cf")
+  cv <- ex$convergence
+  first <- cv[cv$iteration == 1, ]
+  expect_false(any(is.infinite(cv$best)))
+  expect_equal(sum(is.na(first$best)), 1L)
+  curve <- ggplot2::layer_data(plot(dcf_compare(ex), type = "convergence"))
+  expect_equal(curve$y[curve$x == 1], first$best[!is.na(first$best)])
+  expect_true(all(is.finite(curve$y)))
 })
 
 test_that("runs without a final performance are listed, and an experiment without any is refused", {
@@ -129,8 +206,36 @@ test_that("runs without a final performance are listed, and an experiment withou
   ex$runs$final_mean <- NA
   expect_error(dcf_compare(ex), "no target run with a final performance",
                class = "dcf_error_argument")
+  # The error says what became of the runs: here most finished, but scored no final evaluation.
+  expect_snapshot(dcf_compare(ex), error = TRUE)
+  ex$runs <- ex$runs[ex$runs$status == "finished", ][1, ]
+  expect_error(dcf_compare(ex), "Its 1 target run finished without a final performance",
+               class = "dcf_error_argument")
   expect_error(dcf_report(ex, withr::local_tempfile(fileext = ".html")),
                class = "dcf_error_argument")
+})
+
+test_that("the overall means and the tests print their scores with the same decimals", {
+  ex <- known_experiment(five_objects())
+  # Regrets under 10 beside means over 60: print(digits = 4) gave them another decimal.
+  ex$runs$regret <- ex$runs$regret / 4
+  printed <- utils::capture.output(print(dcf_compare(ex)))
+  block <- function(heading) {
+    from <- match(heading, printed) + 2L
+    # A block ends at a blank line, or at the note under the tests.
+    ends <- (printed == "" | startsWith(printed, "wins:")) & seq_along(printed) > from
+    to <- c(which(ends), length(printed) + 1L)[1] - 1L
+    printed[from:to]
+  }
+  decimals <- function(lines, columns) {
+    cells <- do.call(rbind, strsplit(trimws(lines), " +"))[, columns, drop = FALSE]
+    nchar(sub("^[^.]*\\.?", "", cells))
+  }
+  overall <- decimals(block("Overall:"), 3:6)
+  expect_true(all(overall == 2L))
+  # A comparison is three words ("TL > RAW"): mean_a and mean_b are the 6th and 7th.
+  tests <- decimals(block("Paired Wilcoxon signed-rank tests over objects:"), 6:7)
+  expect_true(all(tests == 2L))
 })
 
 test_that("scores on a small scale print with the digits they need", {

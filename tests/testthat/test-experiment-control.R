@@ -101,6 +101,10 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
   ctl <- cmp$control
   expect_equal(ctl$overall$condition, c("raw", "ml+tl", "auto"))
   expect_equal(ctl$overall$mean, c(63.5, 53.5, 63.5 - 1 / 3))
+  # Raw's runs are shared and learn from no reference: its rows name none in either block.
+  expect_equal(ctl$table$reference[ctl$table$object == "o1"],
+               c(NA, "o1_mismatched", "o1_mismatched"))
+  expect_equal(cmp$table$reference[cmp$table$object == "o1"], c(NA, "o1_right"))
   hurt <- ctl$tests[ctl$tests$statistic == "mean", ]
   expect_equal(hurt$comparison, c("ML+TL < RAW", "AUTO < RAW"))
   expect_equal(hurt$p_value[1],
@@ -108,6 +112,10 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                                                    alternative = "less"))$p.value)
   printed <- utils::capture.output(print(cmp))
   expect_true(any(grepl("Negative-transfer control", printed)))
+  # wins counts where the strategy scored above Raw, which "ML+TL < RAW" could hide.
+  expect_equal(hurt$wins, c(0L, 0L))
+  expect_true(any(grepl("wins: the objects on which the first condition named scored above",
+                        printed, fixed = TRUE)))
   expect_true(any(grepl("o1_ML\\+TL_o1_mismatched", printed)))
   p <- plot(cmp, type = "control")
   expect_s3_class(p, "ggplot")
@@ -116,6 +124,49 @@ test_that("the control has its own block in dcf_compare(): does transfer hurt?",
                                                 convergence = data.frame()),
                                            class = "dcf_experiment")), type = "control"),
                class = "dcf_error_argument")
+})
+
+test_that("the control plot needs Raw runs, and says so before drawing", {
+  # negative_transfer holds no Raw run: it is read with paper_protocol's.
+  cmp <- dcf_compare(negative_transfer)
+  expect_error(plot(cmp, type = "control"), "needs Raw runs", class = "dcf_error_argument")
+  expect_snapshot(plot(cmp, type = "control"), error = TRUE)
+  p <- plot(dcf_compare(c(paper_protocol, negative_transfer)), type = "control")
+  expect_no_warning(ggplot2::ggplot_build(p))
+})
+
+test_that("the convergence plot draws the right references, and the control apart", {
+  grid <- expand.grid(iteration = 1:3, rep = 1:2, target = c("o1", "o2"),
+                      stringsAsFactors = FALSE)
+  curve <- function(condition, pairing, level) {
+    cbind(grid, condition = condition, pairing = pairing, best = level + grid$iteration)
+  }
+  runs <- do.call(rbind, lapply(c("o1", "o2"), function(obj) {
+    data.frame(stage = "target", target = obj, reference = paste0(obj, "_ref"),
+               condition = c("raw", "tl", "tl"), rep = 1,
+               pairing = c("right", "right", "mismatched"),
+               final_mean = c(53, 63, 43), regret = NA, status = "finished")
+  }))
+  ex <- structure(list(name = "k", conditions = c("raw", "tl"), runs_per_condition = 2,
+                       runs = runs, convergence = rbind(curve("raw", "right", 50),
+                                                        curve("tl", "right", 60),
+                                                        curve("tl", "mismatched", 40))),
+                  class = "dcf_experiment")
+  p <- plot(dcf_compare(ex), type = "convergence")
+  d <- p$data
+  end <- function(cond, facet) d$best[d$condition == cond & d$iteration == 3 & d$pairing == facet]
+  expect_equal(end("TL", "Right references"), 63)
+  expect_equal(end("TL", "Mismatched references (control)"), 43)
+  # Raw needs no reference: it is the baseline of both.
+  expect_equal(end("Raw", "Right references"), 53)
+  expect_equal(end("Raw", "Mismatched references (control)"), 53)
+  expect_no_warning(ggplot2::ggplot_build(p))
+  # Without a control, one panel as before.
+  ex$convergence <- ex$convergence[ex$convergence$pairing == "right", ]
+  ex$runs <- ex$runs[ex$runs$pairing == "right", ]
+  p <- plot(dcf_compare(ex), type = "convergence")
+  expect_equal(nlevels(droplevels(p$data$pairing)), 1L)
+  expect_s3_class(p$facet, "FacetNull")
 })
 
 test_that("replicates outside the protocol fail before any run", {
