@@ -140,12 +140,15 @@ ask_open_run_fresh <- function(memory, task, given, tries = 5L, call = rlang::ca
 }
 
 # The claim (see memory-claims.R) on starting the task's next ask/tell run, waited for while
-# another live process holds it: that process is starting the run.
-ask_claim_start <- function(memory, task, wait = 120, call = rlang::caller_env()) {
+# another live process holds it: that process is starting the run. Planning a run takes
+# seconds, so a claim silent for `stale_after` was left by a process that died (on another
+# host, where its pid can't be checked): the wait outlasts it and takes the claim over.
+ask_claim_start <- function(memory, task, stale_after = 180, wait = stale_after + 30,
+                            call = rlang::caller_env()) {
   key <- paste0("ask-start:", task)
   deadline <- Sys.time() + wait
   repeat {
-    token <- memory_claim_unit(memory, "dcf_ask", key, call = call)
+    token <- memory_claim_unit(memory, "dcf_ask", key, stale_after = stale_after, call = call)
     if (!is.null(token)) return(list(key = key, token = token))
     if (Sys.time() > deadline) {
       dcf_abort(c("Another process has been starting an ask/tell run of {.val {task}} for over {wait} s.",
@@ -248,7 +251,8 @@ print.dcf_proposal <- function(x, ...) {
 #' @param iteration The iteration told, when `proposal` is a run id.
 #' @param score The score observed at the point, one finite number.
 #' @param details A list of what else to record with the evaluation (JSON-able: per-trial
-#'   outcomes, the operator's notes), or `NULL`.
+#'   outcomes, the operator's notes, a fault's codes), or `NULL`; read back with
+#'   `dcf_iterations(details = TRUE)`, under `objective`.
 #' @param phase Optionally, the phase the caller believes it is telling; another phase is
 #'   an error.
 #' @export
@@ -263,10 +267,7 @@ dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = 
     dcf_abort(c("{.arg score} must be one finite number, not {what_was(score)}.", i = abandon),
               class = "argument")
   }
-  if (!(is.null(details) || is.list(details))) {
-    dcf_abort("{.arg details} must be a list or {.code NULL}, not {.obj_type_friendly {details}}.",
-              class = "argument")
-  }
+  check_tell_details(details)
   check_asktell_memory(memory)
   tell_outcome(memory, target, list(raw = as.double(score), error = NA_character_,
                                     details = storable_details(details)), "told")
@@ -275,16 +276,24 @@ dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = 
 #' @rdname dcf_ask
 #' @param reason Why the point could not be evaluated (recorded as the evaluation's error).
 #' @export
-dcf_abandon <- function(proposal, iteration = NULL, reason, phase = NULL,
+dcf_abandon <- function(proposal, iteration = NULL, reason, details = NULL, phase = NULL,
                         memory = dcf_memory()) {
   target <- tell_target(proposal, iteration, phase)
   if (missing(reason)) {
     dcf_abort("{.arg reason} is needed: why the point could not be evaluated.", class = "argument")
   }
   check_string(reason)
+  check_tell_details(details)
   check_asktell_memory(memory)
-  tell_outcome(memory, target, list(raw = NA_real_, error = reason, details = NULL),
-               "abandoned")
+  tell_outcome(memory, target, list(raw = NA_real_, error = reason,
+                                    details = storable_details(details)), "abandoned")
+}
+
+check_tell_details <- function(details, call = rlang::caller_env()) {
+  if (!(is.null(details) || is.list(details))) {
+    dcf_abort("{.arg details} must be a list or {.code NULL}, not {.obj_type_friendly {details}}.",
+              class = "argument", call = call)
+  }
 }
 
 # Which iteration of which run a tell is about, from a proposal or a run id.
@@ -342,9 +351,11 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
   ctx <- asktell_context(memory, run_id, call = call)
   step <- list(iteration = iteration, phase = pending$phase, unit = pending$unit,
                details = pending$details)
-  # An evaluation's time is when it started (the ask), its duration the time to the tell.
+  # An evaluation's time is when it started (the ask), its duration the time to the tell,
+  # both by the memory's clock (memory_proposal_add()).
   out$time <- pending$asked_at
-  out$duration <- now_seconds() - as.numeric(pending$asked_at)
+  out$duration <- memory_do(memory, call = call, function() db_now(memory)) -
+    as.numeric(pending$asked_at)
   ev <- evaluation_record(ctx, step, out)
   memory_proposal_close(memory, run_id, ev, status, call = call)
   ctx$records <- c(ctx$records, list(ev))

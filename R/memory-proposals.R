@@ -53,7 +53,7 @@ memory_proposal_add <- function(memory, run_id, proposal, call = rlang::caller_e
     memory_check_scalar(proposal$predicted, "proposal$predicted", call),
     memory_check_scalar(proposal$predicted_se, "proposal$predicted_se", call),
     if (is.null(proposal$details)) NA_character_ else json_pack(proposal$details),
-    now_seconds(), memory_host(), Sys.getpid()
+    memory_host(), Sys.getpid()
   )
   memory_do(memory, transaction = TRUE, call = call, function() {
     memory_proposal_claim(memory, run_id, call)
@@ -62,10 +62,13 @@ memory_proposal_add <- function(memory, run_id, proposal, call = rlang::caller_e
                 class = "proposal_told", call = call)
     }
     if (is.null(memory_proposal_row(memory, run_id, proposal$iteration))) {
+      # The memory's clock, as for heartbeats: the cell's controller that tells may run
+      # on another host, with another clock, and the evaluation's duration spans both.
       db_exec(memory, paste(
         "INSERT INTO proposals (run_id, iteration, phase, unit_params, real_params, predicted,",
         "predicted_se, details, status, asked_at, asked_host, asked_pid)",
-        "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, 'pending', $9, $10, $11)"
+        "VALUES ($1, $2, $3, $4, $5, $6, $7, $8, 'pending',", memory_dialect(memory)$now_sql,
+        ", $9, $10)"
       ), params)
     }
   })
@@ -123,9 +126,9 @@ memory_proposal_close <- function(memory, run_id, ev, status = c("told", "abando
   memory_do(memory, transaction = TRUE, done = done, call = call, function() {
     memory_proposal_claim(memory, run_id, call)
     n <- db_exec(memory, paste(
-      "UPDATE proposals SET status = $1, closed_at = $2",
-      "WHERE run_id = $3 AND iteration = $4 AND status = 'pending'"
-    ), list(status, now_seconds(), run_id, row$iteration))
+      "UPDATE proposals SET status = $1, closed_at =", memory_dialect(memory)$now_sql,
+      "WHERE run_id = $2 AND iteration = $3 AND status = 'pending'"
+    ), list(status, run_id, row$iteration))
     if (n == 0L || done()) {
       dcf_abort("Iteration {row$iteration} of run {run_id} was told meanwhile.",
                 class = "proposal_told", call = call)

@@ -63,21 +63,26 @@ dcf_runs <- function(memory, task = NULL) {
 #' @inheritParams dcf_runs
 #' @param run_id Run ids, or `NULL` for all runs.
 #' @param task A task name, or `NULL` for all tasks.
+#' @param details Also return each evaluation's details: what the objective attached to its
+#'   score (a simulation's per-trial outcomes), what a cell told with [dcf_tell()] or
+#'   [dcf_abandon()], and how the point was proposed.
 #' @returns A data frame ordered by run and iteration, with columns `run_id`, `task`,
 #'   `iteration` (1-based over the run), `phase` (`"init"`, `"transfer"`, `"infill"` or
 #'   `"final"`), the parameters on the real scale, the parameters on the normalised scale
 #'   (`<name>_unit`), `score` (the score the optimiser used, imputed when the objective
 #'   failed), `raw` (what the objective returned, `NA` when it failed), `error`, `duration`
-#'   (seconds) and `time` (UTC).
+#'   (seconds) and `time` (UTC); with `details = TRUE`, a list column `details` too (`NULL`
+#'   where there are none).
 #' @family memory
 #' @export
 #' @examples
 #' memory <- dcf_memory("sqlite::memory:")
 #' dcf_iterations(memory)
 #' dcf_memory_close(memory)
-dcf_iterations <- function(memory, run_id = NULL, task = NULL) {
+dcf_iterations <- function(memory, run_id = NULL, task = NULL, details = FALSE) {
   check_memory(memory)
   check_string(task, allow_null = TRUE)
+  check_flag(details)
   # Run ids are integers: a larger number would become NA (with a warning) and match nothing.
   if (!is.null(run_id) && !(is.numeric(run_id) && length(run_id) > 0L &&
                               all(!is.na(run_id) & run_id == round(run_id)) &&
@@ -93,7 +98,7 @@ dcf_iterations <- function(memory, run_id = NULL, task = NULL) {
     task_runs <- memory_do(memory, function() memory_task_runs(memory, found$task_id))
     runs <- if (is.null(runs)) task_runs else intersect(runs, task_runs)
   }
-  memory_iterations_query(memory, runs, space = found$space)
+  memory_iterations_query(memory, runs, space = found$space, details = details)
 }
 
 # A task's run ids. Readers filter evaluations by this explicit list rather than by a join

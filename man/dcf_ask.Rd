@@ -33,6 +33,7 @@ dcf_abandon(
   proposal,
   iteration = NULL,
   reason,
+  details = NULL,
   phase = NULL,
   memory = dcf_memory()
 )
@@ -75,7 +76,8 @@ recorded with the run as \code{\link[=dcf_optimize]{dcf_optimize()}} records its
 \item{score}{The score observed at the point, one finite number.}
 
 \item{details}{A list of what else to record with the evaluation (JSON-able: per-trial
-outcomes, the operator's notes), or \code{NULL}.}
+outcomes, the operator's notes, a fault's codes), or \code{NULL}; read back with
+\code{dcf_iterations(details = TRUE)}, under \code{objective}.}
 
 \item{phase}{Optionally, the phase the caller believes it is telling; another phase is
 an error.}

@@ -4,7 +4,7 @@
 \alias{dcf_iterations}
 \title{Iterations in the memory}
 \usage{
-dcf_iterations(memory, run_id = NULL, task = NULL)
+dcf_iterations(memory, run_id = NULL, task = NULL, details = FALSE)
 }
 \arguments{
 \item{memory}{A memory opened by \code{\link[=dcf_memory]{dcf_memory()}}.}
@@ -12,6 +12,10 @@ dcf_iterations(memory, run_id = NULL, task = NULL)
 \item{run_id}{Run ids, or \code{NULL} for all runs.}
 
 \item{task}{A task name, or \code{NULL} for all tasks.}
+
+\item{details}{Also return each evaluation's details: what the objective attached to its
+score (a simulation's per-trial outcomes), what a cell told with \code{\link[=dcf_tell]{dcf_tell()}} or
+\code{\link[=dcf_abandon]{dcf_abandon()}}, and how the point was proposed.}
 }
 \value{
 A data frame ordered by run and iteration, with columns \code{run_id}, \code{task},
@@ -19,7 +23,8 @@ A data frame ordered by run and iteration, with columns \code{run_id}, \code{tas
 \code{"final"}), the parameters on the real scale, the parameters on the normalised scale
 (\verb{<name>_unit}), \code{score} (the score the optimiser used, imputed when the objective
 failed), \code{raw} (what the objective returned, \code{NA} when it failed), \code{error}, \code{duration}
-(seconds) and \code{time} (UTC).
+(seconds) and \code{time} (UTC); with \code{details = TRUE}, a list column \code{details} too (\code{NULL}
+where there are none).
 }
 \description{
 Every evaluation of the episodic memory, on both scales.

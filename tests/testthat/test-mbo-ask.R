@@ -373,3 +373,52 @@ test_that("a tell whose run another process finished meanwhile is a success", {
   status <- dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
   expect_identical(status$status, "finished")
 })
+
+test_that("what a cell tells or abandons with its point is read back with the evaluations", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  dcf_tell(p, score = 10, details = list(cycle_time = 12.5, operator = "ana"), memory = memory)
+  p <- dcf_ask("cell", memory = memory)
+  dcf_abandon(p, reason = "gripper jammed", details = list(fault = "E42"), memory = memory)
+  ev <- dcf_iterations(memory, details = TRUE)
+  expect_identical(ev$details[[1]]$objective, list(cycle_time = 12.5, operator = "ana"))
+  expect_identical(ev$details[[2]]$objective, list(fault = "E42"))
+  expect_identical(ev$error[[2]], "gripper jammed")
+  expect_false("details" %in% names(dcf_iterations(memory)))
+  expect_error(dcf_abandon(p$run_id, iteration = 3, reason = "x", details = "E42",
+                           memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_iterations(memory, details = NA), class = "dcf_error_argument")
+})
+
+test_that("an ask/tell evaluation's time and duration are by the memory's clock", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  # The controller that asks runs a day ahead of the memory's clock.
+  ask_ahead <- function() {
+    local_package_binding("now_seconds", function() as.numeric(Sys.time()) + 86400)
+    dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  }
+  p <- ask_ahead()
+  expect_lt(abs(as.numeric(p$asked_at) - as.numeric(Sys.time())), 60)
+  dcf_tell(p, score = 1, memory = memory)
+  ev <- dcf_iterations(memory)
+  expect_gte(ev$duration, 0)
+  expect_lt(ev$duration, 60)
+  expect_lt(abs(as.numeric(ev$time) - as.numeric(Sys.time())), 60)
+})
+
+test_that("a run's start left by a process that died on another host is taken over", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  # A controller elsewhere claimed the start 200 s ago and was never heard of again.
+  db_exec(memory, paste(
+    "INSERT INTO claims (unit_key, experiment, status, owner_token, host, pid, owner_started,",
+    "claimed_at, heartbeat_at) VALUES ('ask-start:cell', 'dcf_ask', 'claimed', 'gone',",
+    "'elsewhere', 1, NULL, $1, $1)"
+  ), list(as.numeric(Sys.time()) - 200))
+  started <- Sys.time()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  expect_identical(p$iteration, 1L)
+  expect_lt(as.numeric(difftime(Sys.time(), started, units = "secs")), 60)
+})
