@@ -160,6 +160,29 @@ def test_small_regions_are_rejected_by_the_area_threshold():
     assert result.grasp is None and kinds(result) == ["area"]
 
 
+def test_the_largest_region_is_what_the_area_threshold_is_held_against():
+    # What binpick's look at a part measures: the planner's own regions, outside plan().
+    scene = [box(-0.04, 0.0, 0.06, 0.03, 0.03), box(0.04, 0.0, 0.02, 0.02, 0.02)]
+    p = params(p6=15.0)
+    hmap = planner.HeightMap(depth_image(scene), CAMERA, BIN)
+    largest = planner.largest_region_mm2(hmap.h, hmap.cell * 1000.0, p)
+    assert largest == max(c["area_mm2"] for c in plan(scene, p6=15.0).candidates)
+    assert planner.largest_region_mm2(np.zeros((5, 5)), 2.0, p) == 0.0
+
+
+def test_the_most_permissive_parameters_leave_the_largest_regions():
+    p = planner.permissive_params()
+    bounds = {name: (lo, up) for name, lo, up, _, _ in planner.PARAMETERS}
+    assert (p["p4"], p["p6"], p["p7"]) == (bounds["p4"][1], bounds["p6"][1], bounds["p7"][0])
+    assert planner.least_area_mm2(p) == 120.0
+    # A lying cylinder: a lower edge threshold or a thinner top layer cuts its region down.
+    cylinder = [("cylinder", (0.0, 0.0, 0.015, 0.08, 0.0))]
+    hmap = planner.HeightMap(depth_image(cylinder), CAMERA, BIN)
+    largest = planner.largest_region_mm2(hmap.h, 2.0, p)
+    assert planner.largest_region_mm2(hmap.h, 2.0, dict(p, p4=5.0)) < largest
+    assert planner.largest_region_mm2(hmap.h, 2.0, dict(p, p6=5.0)) < largest
+
+
 def test_parts_wider_than_the_opening_are_rejected():
     part = [box(0.0, 0.0, 0.06, 0.03, 0.03)]
     assert plan(part, p3=50.0).grasp is not None

@@ -285,14 +285,11 @@ def plan(depth, camera, bin, params, gripper=Gripper(), segmentation=None, cell=
     hmap = HeightMap(depth, camera, bin, cell=cell, segmentation=segmentation)
     h = hmap.h
     cell_mm = hmap.cell * 1000.0
-    parts = h > FLOOR_TOLERANCE_MM
     result = Plan(heights=h)
-    if not parts.any():
+    top, labels = top_regions(h, cell_mm, p)
+    if top is None:
         result.reason = "the bin is empty"
         return result
-    top = float(h[parts].max())
-    layer = parts & (h >= top - p["p6"])
-    labels = label_regions(layer & ~edge_mask(h, cell_mm, p["p4"]))
     result.labels = labels
     n = int(labels.max()) + 1
     if n == 0:
@@ -312,6 +309,43 @@ def plan(depth, camera, bin, params, gripper=Gripper(), segmentation=None, cell=
     return result
 
 
+def top_regions(h, cell_mm, p):
+    """Steps 2 and 3: the highest point of a height map (mm) and the labels of its candidate
+    regions (``label_regions``), or (None, None) when no cell stands above the floor."""
+    parts = h > FLOOR_TOLERANCE_MM
+    if not parts.any():
+        return None, None
+    top = float(h[parts].max())
+    layer = parts & (h >= top - p["p6"])
+    return top, label_regions(layer & ~edge_mask(h, cell_mm, p["p4"]))
+
+
+def largest_region_mm2(h, cell_mm, params):
+    """Area (mm^2) of the largest candidate region of a height map ``h`` (mm, cells of
+    ``cell_mm``) under ``params``, 0 when there is none: what step 4's area threshold
+    (``p7``) is held against."""
+    _, labels = top_regions(h, cell_mm, as_params(params))
+    if labels is None or labels.max() < 0:
+        return 0.0
+    return float(np.bincount(labels[labels >= 0]).max() * cell_mm ** 2)
+
+
+def permissive_params():
+    """The parameters of the default ranges under which every region is largest and least
+    area is asked of it: the highest edge threshold (``p4``: fewer edges cut regions), the
+    thickest top layer (``p6``) and the smallest area (``p7``); the others, which do not shape
+    regions, at their centre. What no tuning of the default ranges can get past."""
+    p = default_params()
+    bounds = {name: (lo, up) for name, lo, up, _, _ in PARAMETERS}
+    p.update(p4=bounds["p4"][1], p6=bounds["p6"][1], p7=bounds["p7"][0])
+    return p
+
+
+def least_area_mm2(params):
+    """Smallest visible area (mm^2) of a candidate region under ``params`` (step 4)."""
+    return as_params(params)["p7"] * AREA_UNIT_MM2
+
+
 def candidate(hmap, labels, region, count, top, p, gripper):
     """Evaluate one region: a dict with status 'accepted' (and a score) or 'rejected' (reason)."""
     cell_mm = hmap.cell * 1000.0
@@ -321,7 +355,7 @@ def candidate(hmap, labels, region, count, top, p, gripper):
     xs, ys = hmap.xy(iy, ix)
     cx, cy = float(xs.mean()), float(ys.mean())
     cand.update(x=cx, y=cy)
-    least = p["p7"] * AREA_UNIT_MM2
+    least = least_area_mm2(p)
     if area < least:
         return reject(cand, "area", "area %.0f mm2 below %.0f mm2" % (area, least))
     # Snap the centroid onto the region: the centroid of an L or a ring is off the part.
