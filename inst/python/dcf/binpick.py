@@ -575,6 +575,13 @@ class BinPicking:
         y = float(np.clip(rs.normal(0.0, lay.drop_spread), -room, room))
         q = rs.normal(size=4)
         q /= np.linalg.norm(q)
+        return self.drop_at(x, y, q)
+
+    def drop_at(self, x, y, q):
+        """Drop one part with orientation ``q`` (a quaternion x, y, z, w) over (``x``, ``y``)
+        and let it settle; returns its body."""
+        c = self.c
+        q = np.asarray(q, dtype=float)
         # Released 1 cm above whatever lies under it: a long fall only adds steps in which the
         # whole heap is awake, which is most of the cost of a refill.
         rotation = np.reshape(self.c.getMatrixFromQuaternion(q.tolist()), (3, 3))
