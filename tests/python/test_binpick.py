@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import meshes
-from dcf import binpick, planner
+from dcf import binpick, mesh, planner
 
 GOOD = {"p1": 0.0, "p2": 12.0, "p3": 60.0, "p4": 18.0, "p5": 20.0, "p6": 30.0, "p7": 100.0,
         "p8": 14.0, "p9": 3.0}
@@ -307,3 +307,87 @@ def test_a_part_too_small_to_see_fails_its_check(pybullet, tmp_path):
 
 def test_has_pybullet(pybullet):
     assert binpick.has_pybullet()
+
+
+# -- what the planner can see of small parts (binpick.view_problem) ----------------------------
+
+LIBRARY = os.path.join(os.path.dirname(__file__), "..", "..", "inst", "extdata", "objects")
+
+
+def library_part(name):
+    return os.path.join(LIBRARY, name + ".obj")
+
+
+def at_size(path, largest):
+    """The scale that gives a library part (in metres) a largest extent of ``largest``."""
+    v, _ = mesh.read_mesh(path)
+    return largest / float(np.ptp(v, axis=0).max())
+
+
+def test_parts_that_show_no_region_the_planner_takes_are_refused(pybullet, tmp_path):
+    # An 11 mm tube and 10 and 11 mm hammers: regions of a few cells, after edge removal.
+    tube = meshes.write_obj(tmp_path / "tube.obj", *meshes.tube(0.03, 0.024, 0.03))
+    hammer = library_part("hammer_claw")
+    cache = str(tmp_path / "cache")
+    for path, scale in ((tube, 0.011 / 0.06), (hammer, at_size(hammer, 0.010)),
+                        (hammer, at_size(hammer, 0.011))):
+        checked = binpick.check_part(path, scale=scale, cache_dir=cache)
+        assert "(after scaling) no resting pose shows the planner" in checked["problem"]
+        assert "not even two parts touching" in checked["problem"]
+        assert checked["hint"].startswith("Give scale = ") and checked["warning"] is None
+        # The scale it suggests is one at which a part shows a large enough region.
+        view = binpick.view_problem(path, binpick.prepare(path, scale, cache), scale, cache)
+        suggested = float(view["hint"].split()[3])
+        seen = binpick.largest_view(path, suggested, cache)
+        assert suggested > scale and seen["largest_mm2"] >= seen["least_mm2"] == 120.0
+
+
+def test_parts_seen_only_where_they_touch_are_warned_of(pybullet, tmp_path):
+    # A 10 mm ring lies flat and loses no cell to edges, but shows under 120 mm^2: in a heap
+    # two rings touching make a region the planner takes.
+    ring = library_part("ring_thick")
+    checked = binpick.check_part(ring, scale=at_size(ring, 0.010), cache_dir=str(tmp_path))
+    assert checked["problem"] is None and checked["part"] is not None
+    assert checked["warning"].startswith("At 10 x 10 x 2.55 mm (after scaling)")
+    assert "only parts touching" in checked["warning"]
+    assert checked["hint"].startswith("Give scale = 0.1")
+
+
+@pytest.fixture(scope="module")
+def graspable_parts(tmp_path_factory):
+    """The test meshes, one random shape of each family of dcf.shapes and the library."""
+    from dcf import shapes
+    folder = tmp_path_factory.mktemp("graspable")
+    paths = [meshes.write_obj(folder / (name + ".obj"), v, f) for name, (v, f) in {
+        "box": meshes.box(0.06, 0.035, 0.025), "cube": meshes.box(0.03, 0.03, 0.03),
+        "plate": meshes.box(0.08, 0.05, 0.008), "cylinder": meshes.cylinder(0.015, 0.08),
+        "tube": meshes.tube(0.03, 0.024, 0.03),
+        "bracket": meshes.l_bracket(0.07, 0.03, 0.008, 0.03)}.items()]
+    rng = np.random.default_rng(1)
+    for family in sorted(shapes.FAMILIES):
+        v, f, _ = shapes.random_shape(family, rng)
+        paths.append(str(folder / (family + ".obj")))
+        shapes.write_obj(paths[-1], v, f)
+    return paths + sorted(library_part(n[:-4]) for n in os.listdir(LIBRARY) if n.endswith(".obj"))
+
+
+def test_graspable_parts_pass_the_look(pybullet, graspable_parts, tmp_path):
+    assert len(graspable_parts) == 6 + 12 + 16
+    for path in graspable_parts:
+        checked = binpick.check_part(path, cache_dir=str(tmp_path))
+        assert (checked["problem"], checked["warning"]) == (None, None), path
+
+
+def test_the_look_is_deterministic_and_cached_with_the_part(pybullet, tmp_path):
+    ring = library_part("ring_thick")
+    scale, cache = at_size(ring, 0.010), str(tmp_path)
+    first = binpick.largest_view(ring, scale, cache)
+    assert binpick.largest_view(ring, scale, cache) == first
+    files = os.listdir(os.path.join(cache, "views"))
+    assert len(files) == 1
+    binpick._VIEWS.clear()  # a new worker reads the look from the cache
+    assert binpick.largest_view(ring, scale, cache) == first
+    os.remove(os.path.join(cache, "views", files[0]))
+    binpick._VIEWS.clear()  # and looks again to the same result
+    assert binpick.largest_view(ring, scale, cache) == first
+    assert 0 < first["largest_mm2"] < first["least_mm2"] and first["views"] > 10

@@ -42,18 +42,23 @@ convex decomposition (pybullet's V-HACD), computed once per file and cached in `
 mesh is the visual shape. ``scale="auto"`` reads the mesh in metres when its largest extent is
 between 1 cm and 40 cm, in millimetres when it is between 10 and 400, and otherwise rescales it
 to a largest extent of 8 cm. ``check_part`` refuses a part that, scaled, is larger than the
-largest bin holds (0.36 m) or spans under a few cells of the planner's height map.
+largest bin holds (0.36 m), spans under a few cells of the planner's height map, or shows the
+planner no region it would take even where two parts touch (``view_problem``: the part is
+dropped in the bin and seen by the camera in a few resting poses); it warns of one that shows
+such a region only where parts touch.
 """
 
 import contextlib
 from dataclasses import dataclass
 import hashlib
+import json
 import math
 import os
 import tempfile
 import time
 
 import numpy as np
+from scipy import ndimage
 
 from dcf import mesh, picture, planner
 
@@ -185,13 +190,18 @@ def height_map_cell(layout, settings):
     return max(float(settings["cell"]), floor_pixel)
 
 
+def extent_mm(extent):
+    """'10 x 6 x 4': an extent in metres, written in millimetres."""
+    return " x ".join("%.3g" % (1000 * e) for e in extent)
+
+
 def size_problem(extent, settings):
     """Why a part of ``extent`` (metres, after scaling) can't be simulated, or None: the cell
     makes no heap of a part larger than its largest bin allows, and the planner can't see
     one that spans under ``PART_CELLS`` cells of its height map: either way every
     evaluation would score 0."""
     largest = float(max(extent))
-    size = " x ".join("%.3g" % (1000 * e) for e in extent)
+    size = extent_mm(extent)
     if largest > BIN_LARGEST / BIN_PER_EXTENT:
         return ("at %s mm (after scaling) it is too large for the simulated cell, whose "
                 "largest bin (%.2f m) holds a heap of parts up to %.0f mm" % (
@@ -407,23 +417,233 @@ def visual_mesh(clean, verts, faces, scale):
     return out
 
 
+# ---------------------------------------------------------------------------------------------
+# What the planner can see of a part
+
+# The planner turns down every region under p7 x 4 mm^2 (120 mm^2 at the bottom of p7's
+# range) once edges are cut away: a part of 8 to 15 mm spans enough cells for
+# ``size_problem`` and may still show no such region. Whether it does depends on its shape (a
+# flat ring loses no cell to edges, a small tube nearly all), which no bound on the extent
+# gets right, so the part is looked at as an evaluation sees it: copies dropped apart in the
+# bin, one in each orientation below (first each axis of its bounding box up, both ways, as
+# CAD parts rest on their faces; then VIEW_RANDOM_POSES drawn from VIEW_SEED, as parts fall),
+# each seen VIEW_ROUNDS times, moved to other spots and turned about the vertical in between:
+# the region a part shows grows by up to a third from the bin's centre to its side (the
+# camera sees its flanks) and changes with how its edges fall on the height map's cells.
+VIEW_RANDOM_POSES = 4
+VIEW_SEED = 0
+VIEW_ROUNDS = 4
+# In a heap, two parts touching or lying on one another can make one region, which the
+# planner takes and then sometimes grasps one of them from: library parts scaled so that one
+# part showed no more than 88 mm^2 still scored a few per cent in real evaluations
+# (bench/grasp-small.py, bench/results/grasp.md). So a part is refused only when its largest
+# region is under VIEW_TOUCHING of the least the planner takes (two of them could not make
+# one either), and between that and the least it is warned about.
+VIEW_TOUCHING = 0.5
+# Part of the key of cached looks: change it when the look or the planner's regions change.
+VIEW_VERSION = 1
+# Most looks at larger scales that a refusal or a warning makes to find the scale it
+# suggests.
+VIEW_SCALE_ROUNDS = 3
+_VIEWS = {}
+
+
+def view_orientations():
+    """The orientations (quaternions x, y, z, w) that ``largest_view`` drops a part in."""
+    h = math.sqrt(0.5)
+    axes = [(0, 0, 0, 1), (1, 0, 0, 0), (0, h, 0, h), (0, -h, 0, h), (h, 0, 0, h), (-h, 0, 0, h)]
+    drawn = np.random.RandomState(VIEW_SEED).normal(size=(VIEW_RANDOM_POSES, 4))
+    return [np.array(q, dtype=float) for q in axes] + [q / np.linalg.norm(q) for q in drawn]
+
+
+def largest_view(path, scale="auto", cache_dir=None, **settings):
+    """What the planner sees of one part in the bin, under the most permissive parameters of
+    its ranges (``planner.permissive_params``). A dict: ``largest_mm2`` (the largest
+    candidate region one part showed), ``footprint_mm2`` (that part's cells on the height
+    map), ``least_mm2`` (what a region needs), ``cell_mm`` (the height map's cell) and
+    ``views`` (how many parts were seen: the look ends at the first large enough region).
+    Deterministic; remembered by the process and cached in ``cache_dir`` (``views/``) beside
+    the part's decomposition."""
+    s = fidelity(**settings)
+    s["heap_size"] = 0  # the look drops its own copies
+    part = prepare(path, scale, cache_dir, **s)
+    key = hashlib.sha1(json.dumps([
+        VIEW_VERSION, os.path.basename(part.hulls), os.path.basename(part.visual or part.clean),
+        repr(part.scale), sorted(s.items())]).encode()).hexdigest()[:20]
+    views_dir = os.path.join(cache_dir or default_cache_dir(), "views")
+    file = os.path.join(views_dir, key + ".json")
+    if file not in _VIEWS:
+        os.makedirs(views_dir, exist_ok=True)
+        if os.path.exists(file):
+            with open(file) as f:
+                _VIEWS[file] = json.load(f)
+        else:
+            _VIEWS[file] = _look(path, scale, cache_dir, s)
+            fd, tmp = tempfile.mkstemp(suffix=".json", dir=views_dir)
+            with os.fdopen(fd, "w") as f:
+                json.dump(_VIEWS[file], f)
+            os.replace(tmp, file)
+    return dict(_VIEWS[file])
+
+
+def _look(path, scale, cache_dir, settings):
+    """``largest_view`` computed: the first orientation alone (a part of a usual size shows
+    a large enough region at once), then the others, as many copies at a time as the bin
+    holds apart; each batch seen, moved and seen again."""
+    params = planner.permissive_params()
+    least = planner.least_area_mm2(params)
+    best = {"largest_mm2": 0.0, "footprint_mm2": 0.0, "views": 0}
+    sim = BinPicking(path, scale=scale, cache_dir=cache_dir, **settings)
+    try:
+        spots = _view_spots(sim)
+        orientations = view_orientations()
+        batches = [orientations[:1]] + [orientations[i:i + len(spots)]
+                                        for i in range(1, len(orientations), len(spots))]
+        for batch in batches:
+            bodies = [sim.drop_at(x, y, q) for (x, y), q in zip(spots, batch)]
+            rests = [sim.c.getBasePositionAndOrientation(b) for b in bodies]
+            for r in range(VIEW_ROUNDS):
+                _move_copies(sim, bodies, rests, spots, r)
+                depth, _, _ = sim.image()
+                hmap = planner.HeightMap(depth, sim.camera, sim.bin, cell=sim.cell)
+                for area, footprint in _part_regions(hmap, params):
+                    best["views"] += 1
+                    if area > best["largest_mm2"]:
+                        best.update(largest_mm2=area, footprint_mm2=footprint)
+                if best["largest_mm2"] >= least:
+                    break
+            for b in bodies:
+                sim.remove(b)
+            if best["largest_mm2"] >= least:
+                break
+    finally:
+        sim.close()
+    best.update(least_mm2=least, cell_mm=sim.cell * 1000.0)
+    return best
+
+
+def _view_spots(sim):
+    """Where copies of the part lie apart in the bin: a square grid, the centre first, no two
+    closer than the part's bounding sphere and a few cells allow in any orientation."""
+    radius = 0.5 * float(np.linalg.norm(sim.part_extent))
+    spacing = 2.0 * radius + 3.0 * sim.cell
+    room = sim.layout.bin_inner / 2.0 - radius - sim.cell
+    n = int(room // spacing) if room > 0 else 0
+    grid = [(i * spacing, j * spacing) for i in range(-n, n + 1) for j in range(-n, n + 1)]
+    return sorted(grid, key=lambda p: (p[0] ** 2 + p[1] ** 2, p))
+
+
+def _move_copies(sim, bodies, rests, spots, r):
+    """Round ``r`` of a look: each copy as it came to rest, put at another spot (a stride
+    along the grid, so copies seen at the centre are seen at the side next), turned about the
+    vertical by a fraction of a quarter turn and shifted by a fraction of a cell."""
+    c = sim.c
+    stride = max(1, len(spots) // VIEW_ROUNDS)
+    yaw = c.getQuaternionFromEuler([0.0, 0.0, r * 0.5 * math.pi / VIEW_ROUNDS])
+    shift = (r * 0.37 % 1.0 * sim.cell, r * 0.71 % 1.0 * sim.cell)
+    for i, (body, (pos, orn)) in enumerate(zip(bodies, rests)):
+        x, y = spots[(i + r * stride) % len(spots)]
+        turned = c.multiplyTransforms([0, 0, 0], yaw, [0, 0, 0], orn)[1]
+        c.resetBasePositionAndOrientation(body, [x + shift[0], y + shift[1], pos[2]], turned)
+
+
+def _part_regions(hmap, params):
+    """(largest candidate region, footprint), in mm^2, of each part on a height map whose
+    parts lie apart, each part's regions found as if it were alone (its own top layer)."""
+    cell_mm = hmap.cell * 1000.0
+    parts, _ = ndimage.label(hmap.h > planner.FLOOR_TOLERANCE_MM)
+    out = []
+    for i, window in enumerate(ndimage.find_objects(parts), 1):
+        window = tuple(slice(max(w.start - 1, 0), w.stop + 1) for w in window)
+        h = np.where(parts[window] == i, hmap.h[window], 0.0)
+        out.append((planner.largest_region_mm2(h, cell_mm, params),
+                    np.count_nonzero(parts[window] == i) * cell_mm ** 2))
+    return out
+
+
+def view_problem(path, part, scale="auto", cache_dir=None, **settings):
+    """What the look at a prepared ``part`` (``largest_view``) found wrong, or None when one
+    part shows the planner a large enough region: a dict with ``refused`` (True when not even
+    two parts touching could make one: every trial would score 0), ``problem`` (a sentence:
+    what was found) and ``hint`` (what to do: the scale to give)."""
+    view = largest_view(path, scale, cache_dir, **settings)
+    least = view["least_mm2"]
+    if view["largest_mm2"] >= least:
+        return None
+    found = ("at %s mm (after scaling) no resting pose shows the planner a candidate region "
+             "of at least %.0f mm^2, the least its area threshold (p7) allows: the largest of "
+             "%d views of one part in the bin is %.0f mm^2 of the %.3g mm height map, once "
+             "edges are cut away" % (extent_mm(part.extent), least, view["views"],
+                                     view["largest_mm2"], view["cell_mm"]))
+    refused = view["largest_mm2"] < VIEW_TOUCHING * least
+    if refused:
+        found += (", under half of it: not even two parts touching would make one, so every "
+                  "trial would be turned down as too small")
+    else:
+        found += (": only parts touching or lying on one another make one, so most trials "
+                  "will be turned down as too small and score 0")
+    bigger, passed = suggested_scale(path, part, view, cache_dir, **settings)
+    grown = extent_mm(np.array(part.extent) * bigger / part.scale)
+    if passed:
+        hint = ("Give scale = %.2g or more: at %s mm one part shows a large enough region."
+                % (bigger, grown))
+    else:
+        hint = "Give a scale of at least %.2g (a part of at least %s mm)." % (bigger, grown)
+    return {"refused": refused, "problem": found, "hint": hint}
+
+
+def suggested_scale(path, part, view, cache_dir=None, **settings):
+    """The scale that ``view_problem`` suggests, and whether a look at it passed. Each round
+    guesses it from the best pose seen (a square footprint that loses a fixed border to
+    edges), rounded up to two significant digits, and looks at the part at that scale; at
+    most VIEW_SCALE_ROUNDS rounds."""
+    scale = part.scale
+    for _ in range(VIEW_SCALE_ROUNDS):
+        side = math.sqrt(max(view["footprint_mm2"], view["cell_mm"] ** 2))
+        border = side - math.sqrt(view["largest_mm2"])
+        factor = max((math.sqrt(view["least_mm2"]) + border) / side, 1.05)
+        scale = _round_up(scale * factor)
+        view = largest_view(path, scale, cache_dir, **settings)
+        if view["largest_mm2"] >= view["least_mm2"]:
+            return scale, True
+    return scale, False
+
+
+def _round_up(x, digits=2):
+    """``x`` rounded up to ``digits`` significant digits."""
+    unit = 10.0 ** (math.floor(math.log10(x)) - digits + 1)
+    return math.ceil(x / unit - 1e-9) * unit
+
+
 def check_part(path, scale="auto", cache_dir=None, **settings):
     """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
     can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
-    a dict, or None) and ``problem`` (why the mesh can't be used, or None). A part too large or
-    too small for the simulated cell (``size_problem``) is a problem too. A crash inside
-    V-HACD ends the worker instead: R reports it as a mesh problem."""
-    if not has_pybullet():
-        return {"pybullet": False, "part": None, "problem": None}
+    a dict, or None), ``problem`` (why the mesh can't be used, or None), ``warning`` (why most
+    trials will score 0, or None) and ``hint`` (what to do about either, or None). A part too
+    large or too small for the simulated cell (``size_problem``) is a problem too, and so is
+    one that shows the planner no region it takes even when two parts touch
+    (``view_problem``); one that shows it one only then is a warning. A crash inside V-HACD
+    ends the worker instead: R reports it as a mesh problem."""
+    out = {"pybullet": has_pybullet(), "part": None, "problem": None, "warning": None,
+           "hint": None}
+    if not out["pybullet"]:
+        return out
     try:
         part = prepare(path, scale, cache_dir, **settings)
     except mesh.MeshError as e:
-        return {"pybullet": True, "part": None, "problem": str(e)}
+        return dict(out, problem=str(e))
+    out["part"] = dict(part.__dict__)
     problem = size_problem(part.extent, settings)
+    if problem is None:
+        view = view_problem(path, part, scale, cache_dir, **settings)
+        if view is not None and not view["refused"]:
+            found = view["problem"]
+            return dict(out, warning=found[0].upper() + found[1:] + ".", hint=view["hint"])
+        if view is not None:
+            problem, out["hint"] = view["problem"], view["hint"]
     if problem:
-        return {"pybullet": True, "part": dict(part.__dict__),
-                "problem": "%s can't be simulated: %s" % (path, problem)}
-    return {"pybullet": True, "part": dict(part.__dict__), "problem": None}
+        out["problem"] = "%s can't be simulated: %s" % (path, problem)
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
