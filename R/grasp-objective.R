@@ -55,7 +55,19 @@
 #' open edges), is, once scaled, larger than the largest bin holds (0.36 m) or too small
 #' for the camera's height map (under four of its cells, 8 mm by default), or makes the
 #' convex decomposition crash is an error of class `dcf_error_mesh`, before anything is
-#' evaluated. Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
+#' evaluated. So is a part too small for the planner to grasp: the worker drops copies of
+#' it in the bin in ten orientations, sees them with the camera as an evaluation does, and
+#' finds the planner's candidate regions under the most permissive parameters of
+#' [grasp_space()] (`p4 = 30`, `p6 = 40`, `p7 = 30`); when no copy shows even half of the
+#' least area the planner takes (120 mm², `p7 = 30`), not even two parts touching could make
+#' one and every trial would score 0 (the library's compact parts under 6 to 12 mm, its
+#' hammers under 16 to 23 mm).
+#' When a copy shows more than half but less than the whole, only parts touching or lying
+#' on one another make a region the planner takes: most trials will score 0, and a warning
+#' of class `dcf_warning_part_small` says so. Either names the scale at which one part shows
+#' a large enough region. The look takes a fraction of a second (a part of a usual size:
+#' some 20 ms) and is cached with the part's decomposition.
+#' Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 #' way, some the other) are turned outward over each closed piece of the mesh, a message
 #' (class `dcf_message`) says so, and the part is simulated as the correctly wound one;
 #' so is a nearly closed mesh inside out as a whole (a triangle missing or doubled), and a
@@ -186,9 +198,20 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
               class = "mesh", failure = res$failure, call = call)
   }
   if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
-  if (!is.null(res$value$problem)) {
-    dcf_abort(c("{.file {path}} can't be simulated.", x = res$value$problem),
+  # The worker's sentences are interpolated, not used as templates: a path may hold braces.
+  # What the planner can see of the part comes with what to do (`hint`).
+  problem <- res$value$problem
+  warning <- res$value$warning
+  hint <- res$value$hint
+  if (!is.null(problem)) {
+    dcf_abort(c("{.file {path}} can't be simulated.", x = "{problem}",
+                i = if (!is.null(hint)) "{hint}"),
               class = "mesh", call = call)
+  }
+  if (!is.null(warning)) {
+    dcf_warn(c("Most trials on {.file {path}} will score 0.", "!" = "{warning}",
+               i = if (!is.null(hint)) "{hint}"),
+             class = "part_small")
   }
   res$value$part
 }

@@ -21,7 +21,8 @@ dcf_condition_table <- data.frame(
     "dcf_error_memory_locked",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
-    "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind"
+    "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
+    "dcf_warning_part_small"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -30,7 +31,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 8)
+    NA, rep("dcf_warning", 9)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -43,8 +44,10 @@ dcf_condition_table <- data.frame(
     "A strategy (or experimental condition) other than raw, tl, ml, ml+tl, auto.",
     "A seed that is not `NULL` or a whole number.",
     "A memory URL that is malformed (e.g. a bare file name).",
-    paste("A mesh file that can't be read, has no faces, is not a closed surface or crashes",
-          "the convex decomposition (checked by `grasp_objective()` before any evaluation)."),
+    paste("A mesh file that can't be read, has no faces, is not a closed surface, crashes",
+          "the convex decomposition, or, once scaled, is too large for the simulated cell or",
+          "too small for its planner to see (checked by `grasp_objective()` before any",
+          "evaluation)."),
     "The memory failed: an unknown run or task, a refused write, a value it can't store.",
     "The memory can't be opened or reached, or the connection was lost.",
     "The memory couldn't carry out a query.",
@@ -78,7 +81,9 @@ dcf_condition_table <- data.frame(
     "A reference given to a `\"raw\"` run, which learns from none: the run ignores it.",
     "Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out.",
     paste("A guarded run's baseline is so far below the reference's scores that a typical point",
-          "would pass the trust check (a score with an offset, measured from 0).")
+          "would pass the trust check (a score with an offset, measured from 0)."),
+    paste("A part that, once scaled, shows the grasp planner a surface it takes only where",
+          "parts touch or lie on one another: most trials will score 0 (`grasp_objective()`).")
   ),
   stringsAsFactors = FALSE
 )

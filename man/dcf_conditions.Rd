@@ -31,7 +31,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_strategy} < \code{dcf_error_argument} < \code{dcf_error} \tab A strategy (or experimental condition) other than raw, tl, ml, ml+tl, auto. \cr
    \code{dcf_error_seed} < \code{dcf_error_argument} < \code{dcf_error} \tab A seed that is not \code{NULL} or a whole number. \cr
    \code{dcf_error_memory_url} < \code{dcf_error_argument} < \code{dcf_error} \tab A memory URL that is malformed (e.g. a bare file name). \cr
-   \code{dcf_error_mesh} < \code{dcf_error_argument} < \code{dcf_error} \tab A mesh file that can't be read, has no faces, is not a closed surface or crashes the convex decomposition (checked by \code{grasp_objective()} before any evaluation). \cr
+   \code{dcf_error_mesh} < \code{dcf_error_argument} < \code{dcf_error} \tab A mesh file that can't be read, has no faces, is not a closed surface, crashes the convex decomposition, or, once scaled, is too large for the simulated cell or too small for its planner to see (checked by \code{grasp_objective()} before any evaluation). \cr
    \code{dcf_error_memory} < \code{dcf_error} \tab The memory failed: an unknown run or task, a refused write, a value it can't store. \cr
    \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory can't be opened or reached, or the connection was lost. \cr
    \code{dcf_error_memory_query} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory couldn't carry out a query. \cr
@@ -59,6 +59,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_reference_ignored} < \code{dcf_warning} \tab A reference given to a \code{"raw"} run, which learns from none: the run ignores it. \cr
    \code{dcf_warning_run_unscored} < \code{dcf_warning} \tab Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out. \cr
    \code{dcf_warning_guard_blind} < \code{dcf_warning} \tab A guarded run's baseline is so far below the reference's scores that a typical point would pass the trust check (a score with an offset, measured from 0). \cr
+   \code{dcf_warning_part_small} < \code{dcf_warning} \tab A part that, once scaled, shows the grasp planner a surface it takes only where parts touch or lie on one another: most trials will score 0 (\code{grasp_objective()}). \cr
 }
 }
 \examples{

@@ -178,6 +178,56 @@ test_that("a part the cell can't hold or see is a mesh error with its size", {
                class = "dcf_error_mesh", "500 x 300 x 200 mm.*too large")
 })
 
+test_that("a part that shows the planner no region it takes is refused, with a scale to try", {
+  # What binpick.check_part answers for an 11 mm tube (view_problem): the objective is never
+  # made, so no evaluation is spent on a part every trial of which would score 0.
+  problem <- paste(
+    "tube.obj can't be simulated: at 11 x 11 x 5.5 mm (after scaling) no resting pose shows",
+    "the planner a candidate region of at least 120 mm^2, the least its area threshold (p7)",
+    "allows: the largest of 118 views of one part in the bin is 44 mm^2 of the 2 mm height",
+    "map, once edges are cut away, under half of it: not even two parts touching would make",
+    "one, so every trial would be turned down as too small"
+  )
+  hint <- paste("Give scale = 0.31 or more: at 18.6 x 18.6 x 9.3 mm one part shows a large",
+                "enough region.")
+  local_checked_part(checked_part(file_extent = c(0.011, 0.011, 0.0055)), problem = problem,
+                     hint = hint)
+  err <- expect_error(grasp_objective(local_box_obj()), class = "dcf_error_mesh")
+  expect_match(conditionMessage(err), "not even two parts touching", fixed = TRUE)
+  expect_match(conditionMessage(err), "Give scale = 0.31 or more", fixed = TRUE)
+  expect_snapshot(grasp_objective(local_box_obj()), error = TRUE,
+                  transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
+})
+
+test_that("a part the planner sees only where parts touch is a warning, with a scale to try", {
+  # What binpick.check_part answers for a 10 mm ring: such parts scored a few per cent at
+  # most in real evaluations, so they are simulated, but the user is told.
+  warning <- paste(
+    "At 10 x 10 x 2.55 mm (after scaling) no resting pose shows the planner a candidate",
+    "region of at least 120 mm^2, the least its area threshold (p7) allows: the largest of 43",
+    "views of one part in the bin is 84 mm^2 of the 2 mm height map, once edges are cut away:",
+    "only parts touching or lying on one another make one, so most trials will be turned down",
+    "as too small and score 0."
+  )
+  hint <- paste("Give scale = 0.14 or more: at 13.2 x 13.2 x 3.36 mm one part shows a large",
+                "enough region.")
+  local_checked_part(checked_part(file_extent = c(0.01, 0.01, 0.00255)), warning = warning,
+                     hint = hint)
+  expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_small",
+                 "Give scale = 0.14 or more")
+  expect_s3_class(f, "dcf_objective")
+  expect_snapshot(invisible(grasp_objective(local_box_obj())),
+                  transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
+})
+
+test_that("a shipped part shrunk to 11 mm is refused by the real check", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  # hammer_claw scaled to 11 mm: a handle about 1 mm thick.
+  expect_error(grasp_objective("hammer_claw", scale = 0.011 / 0.308), class = "dcf_error_mesh",
+               "not even two parts touching")
+})
+
 test_that("an inside-out part is turned outward and simulated as the outward one", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())
