@@ -255,10 +255,17 @@ print.dcf_proposal <- function(x, ...) {
 #'   `dcf_iterations(details = TRUE)`, under `objective`.
 #' @param phase Optionally, the phase the caller believes it is telling; another phase is
 #'   an error.
+#' @param executed The point the cell actually ran, when it differs from the one asked (a
+#'   controller that rounds to its resolution, a person who adjusted a setting): named as
+#'   the space's parameters, on their real scale, within their bounds. It is recorded as
+#'   the evaluation's point, so the surrogate learns what was measured, with the asked
+#'   point in its details (`asked`). `NULL`: the point asked. A proposal whose
+#'   `parameters` were edited is refused: give what ran as `executed`.
 #' @export
 dcf_tell <- function(proposal, iteration = NULL, score, details = NULL, phase = NULL,
-                     memory = dcf_memory()) {
+                     executed = NULL, memory = dcf_memory()) {
   target <- tell_target(proposal, iteration, phase)
+  target$executed <- executed
   abandon <- "A point that could not be evaluated is given up with {.fn dcf_abandon}."
   if (missing(score)) {
     dcf_abort(c("{.arg score} is needed: the score the point got.", i = abandon), class = "argument")
@@ -305,7 +312,8 @@ tell_target <- function(proposal, iteration, phase, call = rlang::caller_env()) 
                 class = "argument", call = call)
     }
     return(list(run_id = proposal$run_id, iteration = proposal$iteration,
-                phase = phase %||% proposal$phase, unit = proposal$unit))
+                phase = phase %||% proposal$phase, unit = proposal$unit,
+                parameters = proposal$parameters))
   }
   check_count(proposal, min = 1, arg = "proposal", call = call)
   if (is.null(iteration)) {
@@ -349,8 +357,10 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
               class = "proposal_unknown", call = call)
   }
   ctx <- asktell_context(memory, run_id, call = call)
-  step <- list(iteration = iteration, phase = pending$phase, unit = pending$unit,
+  step <- list(iteration = iteration, phase = pending$phase,
+               unit = executed_unit(ctx$space, target, pending, call),
                details = pending$details)
+  if (!is.null(target$executed)) step$details$asked <- as.list(pending$real)
   # An evaluation's time is when it started (the ask), its duration the time to the tell,
   # both by the memory's clock (memory_proposal_add()).
   out$time <- pending$asked_at
@@ -364,6 +374,24 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
 }
 
 run_length <- function(budget) budget$init + budget$infill + budget$final
+
+# The normalised point a tell records: the one asked, or what the cell executed instead.
+# A proposal whose parameters were edited would have its edit dropped without a word (the
+# asked point is what the memory holds): that is refused, and `executed` says what ran.
+executed_unit <- function(space, target, pending, call) {
+  if (!is.null(target$parameters) &&
+      !isTRUE(all.equal(unname(target$parameters[names(pending$real)]), unname(pending$real),
+                        tolerance = 1e-12))) {
+    dcf_abort(c("The proposal's {.field parameters} are not the point asked at iteration {pending$iteration} of run {pending$run_id}.",
+                i = "Tell the point the cell ran as {.arg executed}, with the proposal as asked."),
+              class = "argument", call = call)
+  }
+  if (is.null(target$executed)) return(pending$unit)
+  executed <- check_objective_point(target$executed, space, arg = "executed",
+                                    class = "argument", call = call)
+  # Within the bounds' tolerance is within the space.
+  pmin(pmax(space_to_unit(space, executed), 0), 1)
+}
 
 # Finishes a run whose every evaluation is told: its final point is the one the final
 # evaluations used, predicted as recorded when it was chosen.

@@ -57,7 +57,7 @@ dcf_objective <- function(fun, space, trials = NA, object = NULL, id = NULL, opt
 
 is_objective <- function(x) inherits(x, "dcf_objective")
 
-check_objective_point <- function(x, space, arg = rlang::caller_arg(x),
+check_objective_point <- function(x, space, arg = rlang::caller_arg(x), class = "objective",
                                   call = rlang::caller_env()) {
   force(arg) # the argument's name, taken before `x` is reordered below
   if (is.null(x)) return(NULL)
@@ -72,7 +72,7 @@ check_objective_point <- function(x, space, arg = rlang::caller_arg(x),
   if (!ok) {
     dcf_abort(c("{.arg {arg}} must be `NULL` or a point of the space.",
                 i = "Finite values named {.field {nms}}, within its bounds."),
-              class = "objective", call = call)
+              class = class, call = call)
   }
   stats::setNames(as.numeric(x), nms)
 }

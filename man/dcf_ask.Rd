@@ -26,6 +26,7 @@ dcf_tell(
   score,
   details = NULL,
   phase = NULL,
+  executed = NULL,
   memory = dcf_memory()
 )
 
@@ -81,6 +82,13 @@ outcomes, the operator's notes, a fault's codes), or \code{NULL}; read back with
 
 \item{phase}{Optionally, the phase the caller believes it is telling; another phase is
 an error.}
+
+\item{executed}{The point the cell actually ran, when it differs from the one asked (a
+controller that rounds to its resolution, a person who adjusted a setting): named as
+the space's parameters, on their real scale, within their bounds. It is recorded as
+the evaluation's point, so the surrogate learns what was measured, with the asked
+point in its details (\code{asked}). \code{NULL}: the point asked. A proposal whose
+\code{parameters} were edited is refused: give what ran as \code{executed}.}
 
 \item{reason}{Why the point could not be evaluated (recorded as the evaluation's error).}
 }

@@ -422,3 +422,26 @@ test_that("a run's start left by a process that died on another host is taken ov
   expect_identical(p$iteration, 1L)
   expect_lt(as.numeric(difftime(Sys.time(), started, units = "secs")), 60)
 })
+
+test_that("a tell records the point the cell executed, and refuses an edited proposal", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  # The controller rounds b to its resolution; editing the proposal instead is refused.
+  edited <- p
+  edited$parameters[["b"]] <- round(p$parameters[["b"]])
+  expect_error(dcf_tell(edited, score = 1, memory = memory), "executed",
+               class = "dcf_error_argument")
+  outside <- replace(p$parameters, "b", 11)
+  expect_error(dcf_tell(p, score = 1, executed = outside, memory = memory), "executed",
+               class = "dcf_error_argument")
+  expect_identical(nrow(dcf_iterations(memory)), 0L)
+  ran <- replace(p$parameters, "b", round(p$parameters[["b"]]))
+  dcf_tell(p, score = 1, executed = ran[c("c", "a", "b")], memory = memory)
+  ev <- dcf_iterations(memory, details = TRUE)
+  expect_equal(unlist(ev[1, c("a", "b", "c")]), ran)
+  expect_equal(ev$b_unit, ran[["b"]] / 10)
+  expect_equal(unlist(ev$details[[1]]$asked), p$parameters)
+  # The next point is planned from what was measured.
+  expect_identical(dcf_ask("cell", memory = memory)$iteration, 2L)
+})
