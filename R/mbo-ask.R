@@ -423,8 +423,9 @@ asktell_finish <- function(ctx) {
 #' @returns A `dcf_status`: a list with `run_id`, `task`, `strategy`, `reference`, `seed`,
 #'   `status`, `budget`, `evaluations` (the number recorded), `total` (of the budget),
 #'   `phases` (evaluations per phase), `failed`, `best` (best score observed before the
-#'   final phase), `pending` (the pending `dcf_proposal` or `NULL`), `result` (the final
-#'   point, its prediction and the mean of its final evaluations, once finished) and `guard`
+#'   final phase), `pending` (the pending `dcf_proposal` or `NULL`), `result` (once finished,
+#'   as a run's `final`: `unit`, `real`, `predicted`, `predicted_se`, `final_mean` and
+#'   `final_sd`) and `guard`
 #'   (the guarded strategy's decisions so far, as from [dcf_guard_decisions()]; no rows for
 #'   another strategy).
 #' @family ask/tell
@@ -447,9 +448,24 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
          pending = if (!is.null(pending)) {
            new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
          },
-         result = info$result, guard = guard_decisions(ev$iteration, ev$details)),
+         result = status_result(info$result, ev),
+         guard = guard_decisions(ev$iteration, ev$details)),
     class = "dcf_status"
   )
+}
+
+# The stored result with what the run's result from dcf_optimize() also gives: the
+# prediction's standard error (recorded with the final evaluations when the point was
+# chosen) and the spread of the final evaluations.
+status_result <- function(result, ev) {
+  if (is.null(result)) return(NULL)
+  finals <- ev$phase == "final"
+  first <- which(finals)[1]
+  result$predicted_se <- if (is.na(first)) NA_real_ else
+    as.numeric(ev$details[[first]]$predicted_se %||% NA_real_)
+  scores <- ev$raw[finals & !is.na(ev$raw)]
+  result$final_sd <- if (length(scores) > 1L) stats::sd(scores) else NA_real_
+  result[c("unit", "real", "predicted", "predicted_se", "final_mean", "final_sd")]
 }
 
 #' @export

@@ -15,8 +15,9 @@ dcf_status(run_id, memory = dcf_memory())
 A \code{dcf_status}: a list with \code{run_id}, \code{task}, \code{strategy}, \code{reference}, \code{seed},
 \code{status}, \code{budget}, \code{evaluations} (the number recorded), \code{total} (of the budget),
 \code{phases} (evaluations per phase), \code{failed}, \code{best} (best score observed before the
-final phase), \code{pending} (the pending \code{dcf_proposal} or \code{NULL}), \code{result} (the final
-point, its prediction and the mean of its final evaluations, once finished) and \code{guard}
+final phase), \code{pending} (the pending \code{dcf_proposal} or \code{NULL}), \code{result} (once finished,
+as a run's \code{final}: \code{unit}, \code{real}, \code{predicted}, \code{predicted_se}, \code{final_mean} and
+\code{final_sd}) and \code{guard}
 (the guarded strategy's decisions so far, as from \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}; no rows for
 another strategy).
 }

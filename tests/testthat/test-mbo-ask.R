@@ -445,3 +445,13 @@ test_that("a tell records the point the cell executed, and refuses an edited pro
   # The next point is planned from what was measured.
   expect_identical(dcf_ask("cell", memory = memory)$iteration, 2L)
 })
+
+test_that("a finished run's status gives the result dcf_optimize() gives", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  run <- dcf_optimize(ask_cell, space = ask_space(), budget = ask_budget(), seed = 2,
+                      task = "cell", memory = memory, progress = FALSE)
+  status <- dcf_status(run$run_id, memory)
+  expect_identical(names(status$result), names(run$final))
+  expect_equal(status$result, run$final)
+})
