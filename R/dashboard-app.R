@@ -19,7 +19,11 @@
 #' @param memory A memory URL (opened read-only), `NULL` for the default memory (see
 #'   [dcf_memory()]), or an open [dcf_memory()] (read through as it is).
 #' @param experiment Optionally a [dcf_experiment()] result, or the RDS file it was saved
-#'   to, to compare.
+#'   to, to compare. Its runs' status and final scores are read from the memory as they
+#'   finish, for the runs the memory holds: the experiment must have been run on this
+#'   memory (when it recorded which), and a run must have the unit's task, id and seed
+#'   (run ids alone repeat from one memory to another). Other runs keep the experiment's
+#'   stored results; a note in the tab says which were shown.
 #' @param port,host Where to serve the app.
 #' @param refresh Seconds between checks of the memory for changes.
 #' @param launch.browser Open a browser on the app.
@@ -92,6 +96,7 @@ dashboard_ui <- function(has_experiment) {
     tabs <- c(tabs, list(shiny::tabPanel(
       "Experiment",
       shiny::h3("Final performance per object and condition (Table II)"),
+      shiny::textOutput("experiment_note"),
       shiny::tableOutput("comparison"),
       shiny::tableOutput("tests"),
       shiny::plotOutput("paired_tl", height = "360px"),
@@ -179,10 +184,12 @@ dashboard_server <- function(memory, experiment, refresh) {
     }, digits = 3)
 
     if (!is.null(experiment)) {
-      comparison <- shiny::reactive({
+      current <- shiny::reactive({
         changed()
-        dcf_compare(dashboard_experiment(experiment, memory))
+        dashboard_experiment(experiment, memory)
       })
+      comparison <- shiny::reactive(dcf_compare(current()$experiment))
+      output$experiment_note <- shiny::renderText(current()$note)
       output$comparison <- shiny::renderTable(comparison()$table, na = "", digits = 1)
       output$tests <- shiny::renderTable(comparison()$tests, na = "", digits = 3)
       output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))

@@ -100,14 +100,60 @@ dashboard_neighbours <- function(memory, name, k = 5L) {
 }
 
 # An experiment's runs brought up to date from the memory (status and final scores of the
-# runs that finished since it was saved), for its comparison.
+# runs that finished since it was saved), for its comparison, with a note on where the
+# scores come from. Run ids repeat from one memory to the next: a run is the experiment's
+# only where this memory is the one it recorded (when it recorded one) and holds a run with
+# the unit's task, id and seed. Any other unit keeps the experiment's stored results.
 dashboard_experiment <- function(experiment, memory) {
+  units <- experiment$runs
+  if (!dashboard_same_memory(experiment$memory, memory)) {
+    note <- sprintf(paste("This experiment was run on %s, not on the memory this dashboard",
+                          "reads: its stored results are shown."), experiment$memory)
+    return(list(experiment = experiment, note = note))
+  }
   runs <- dcf_runs(memory)
-  key <- match(experiment$runs$run_id, runs$run_id)
-  known <- !is.na(key)
-  experiment$runs$final_mean[known] <- runs$final_mean[key[known]]
-  experiment$runs$status[known] <- runs$status[key[known]]
-  experiment
+  key <- dashboard_run_key(units, runs)
+  ran <- !is.na(units$run_id)
+  found <- match(key$units, key$runs)
+  found[!ran] <- NA_integer_
+  known <- !is.na(found)
+  experiment$runs$final_mean[known] <- runs$final_mean[found[known]]
+  experiment$runs$status[known] <- runs$status[found[known]]
+  missing <- sum(ran & !known)
+  note <- if (missing == 0L) {
+    sprintf("Scores of the experiment's %d runs, read from this memory as they finish.",
+            sum(ran))
+  } else {
+    sprintf(paste("%d of the experiment's %d runs are not in this memory (no run with their",
+                  "task, id and seed): their stored results are shown."), missing, sum(ran))
+  }
+  list(experiment = experiment, note = note)
+}
+
+# What identifies a run across memories, for the units and the memory's runs alike: its
+# task, id and seed (an experiment saved without seeds is matched on task and id).
+dashboard_run_key <- function(units, runs) {
+  fields <- intersect(c("task", "run_id", "seed"), names(units))
+  if (!all(c("task", "run_id") %in% fields)) {
+    return(list(units = rep(NA_character_, nrow(units)), runs = character()))
+  }
+  paste_fields <- function(frame) do.call(paste, c(unname(as.list(frame[fields])), sep = "\r"))
+  list(units = paste_fields(units), runs = paste_fields(runs))
+}
+
+# Whether the memory an experiment recorded (see new_dcf_experiment()) is `memory`. Either
+# side unknown (a DBI connection, an in-memory database, an experiment saved without it)
+# counts as the same: the runs' tasks, ids and seeds still have to match. A SQLite file is
+# compared by its normalised path, so that another spelling of it is the same memory.
+dashboard_same_memory <- function(recorded, memory) {
+  here <- memory_url(memory)
+  if (is.null(recorded) || identical(recorded, "<connection>") || is.null(here)) return(TRUE)
+  if (identical(memory_redact_url(here), recorded)) return(TRUE)
+  if (!identical(memory$dialect, "sqlite")) return(FALSE)
+  spec <- tryCatch(memory_parse_url(recorded), error = function(e) NULL)
+  identical(spec$dialect, "sqlite") &&
+    identical(normalizePath(spec$path, mustWork = FALSE),
+              normalizePath(memory$path, mustWork = FALSE))
 }
 
 dashboard_read_experiment <- function(experiment, call = rlang::caller_env()) {

@@ -21,7 +21,11 @@ dcf_dashboard_app(memory = NULL, experiment = NULL, refresh = 2)
 \code{\link[=dcf_memory]{dcf_memory()}}), or an open \code{\link[=dcf_memory]{dcf_memory()}} (read through as it is).}
 
 \item{experiment}{Optionally a \code{\link[=dcf_experiment]{dcf_experiment()}} result, or the RDS file it was saved
-to, to compare.}
+to, to compare. Its runs' status and final scores are read from the memory as they
+finish, for the runs the memory holds: the experiment must have been run on this
+memory (when it recorded which), and a run must have the unit's task, id and seed
+(run ids alone repeat from one memory to another). Other runs keep the experiment's
+stored results; a note in the tab says which were shown.}
 
 \item{port, host}{Where to serve the app.}
 

@@ -33,7 +33,8 @@ test_that("an experiment's comparison is shown, brought up to date from the memo
   runs <- do.call(rbind, lapply(c("cell", "other"), function(obj) {
     do.call(rbind, lapply(conditions, function(cond) {
       data.frame(stage = "target", target = obj, reference = "ref", condition = cond,
-                 rep = 1:3, run_id = if (obj == "cell" && cond == "raw") 1:3 else NA_integer_,
+                 rep = 1:3, task = if (obj == "cell") "cell A" else obj, seed = 1:3,
+                 run_id = if (obj == "cell" && cond == "raw") 1:3 else NA_integer_,
                  final_mean = if (obj == "cell" && cond == "raw") NA_real_ else 50 + 1:3,
                  regret = NA_real_, status = "running")
     }))
@@ -52,4 +53,30 @@ test_that("an experiment's comparison is shown, brought up to date from the memo
   })
   expect_error(dcf_dashboard_app(fixture$url, experiment = "none.rds"),
                class = "dcf_error_argument")
+})
+
+test_that("an experiment of another memory keeps its own scores, and the tab says so", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  fixture <- local_dashboard_memory()
+  conditions <- c("raw", "tl")
+  # Run ids 1 to 3 of another memory: this memory's runs 1 to 3 are other tasks' runs.
+  runs <- do.call(rbind, lapply(c("bolt", "screw"), function(obj) {
+    do.call(rbind, lapply(conditions, function(cond) {
+      data.frame(stage = "target", target = obj, reference = "nut", condition = cond,
+                 rep = 1:3, task = paste0("paper:", obj), seed = 1:3,
+                 run_id = if (cond == "raw") 1:3 else 4:6, status = "finished",
+                 final_mean = if (cond == "raw") 60 + 1:3 else 70 + 1:3, regret = NA_real_)
+    }))
+  }))
+  ex <- structure(list(name = "paper", conditions = conditions, runs_per_condition = 3,
+                       runs = runs, memory = "sqlite:///elsewhere/paper.sqlite",
+                       convergence = data.frame()), class = "dcf_experiment")
+  app <- dcf_dashboard_app(fixture$url, experiment = ex)
+  shiny::testServer(app, {
+    session$flushReact()
+    table <- comparison()$table
+    expect_equal(table$mean[table$condition == "raw"], c(62, 62))
+    expect_match(output$experiment_note, "was run on sqlite:///elsewhere/paper.sqlite")
+  })
 })

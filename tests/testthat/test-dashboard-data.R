@@ -44,3 +44,29 @@ test_that("neighbours come from stored embeddings of the same network", {
   expect_equal(nrow(dashboard_neighbours(fixture$memory, "unknown")), 0L)
   expect_equal(dashboard_objects(fixture$memory)$embedded, c(TRUE, TRUE, TRUE))
 })
+
+test_that("an experiment's runs are read from the memory only where the memory holds them", {
+  fixture <- local_dashboard_memory()
+  runs <- dcf_runs(fixture$memory)
+  # Another memory's experiment whose run ids 1 to 3 are this memory's ids too.
+  other <- data.frame(stage = "target", target = "bolt", reference = "nut", condition = "raw",
+                      rep = 1:3, task = "paper:bolt", seed = 11:13, run_id = 1:3,
+                      status = "finished", final_mean = c(70, 71, 72))
+  ex <- structure(list(name = "elsewhere", runs = other), class = "dcf_experiment")
+  shown <- dashboard_experiment(ex, fixture$memory)
+  expect_identical(shown$experiment$runs$final_mean, c(70, 71, 72))
+  expect_match(shown$note, "3 of the experiment's 3 runs are not in this memory")
+  # Its own runs (task, id and seed) are brought up to date; a recorded memory must be this one.
+  own <- transform(other, task = "cell A", seed = 1:3, status = "running",
+                   final_mean = NA_real_)
+  ex <- structure(list(name = "here", runs = own, memory = fixture$url),
+                  class = "dcf_experiment")
+  shown <- dashboard_experiment(ex, fixture$memory)
+  expect_identical(shown$experiment$runs$final_mean, runs$final_mean[1:3])
+  expect_identical(shown$experiment$runs$status, rep("finished", 3))
+  expect_match(shown$note, "read from this memory")
+  ex$memory <- "sqlite:///elsewhere/landscape.sqlite"
+  shown <- dashboard_experiment(ex, fixture$memory)
+  expect_identical(shown$experiment$runs$final_mean, rep(NA_real_, 3))
+  expect_match(shown$note, "was run on sqlite:///elsewhere/landscape.sqlite")
+})
