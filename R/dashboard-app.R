@@ -114,6 +114,9 @@ dashboard_ui <- function(has_experiment) {
 dashboard_server <- function(memory, experiment, refresh) {
   force(memory)
   force(experiment)
+  # The columns that hold scores, shown as text on their own scale (dashboard_show_scores()).
+  scores <- c("best", "final", "score", "raw", "mean", "sd", "median", "worst", "regret",
+              "mean_a", "mean_b")
   function(input, output, session) {
     # Re-read only when the memory's fingerprint changes.
     changed <- shiny::reactivePoll(refresh * 1000, session,
@@ -124,7 +127,9 @@ dashboard_server <- function(memory, experiment, refresh) {
       dashboard_runs(memory)
     })
     output$memory <- shiny::renderText(format(memory))
-    output$runs <- shiny::renderTable(runs(), na = "", digits = 2)
+    runs_shown <- shiny::reactive(dashboard_show_scores(runs(), c("best", "final"), runs()$task))
+    output$runs <- shiny::renderTable(runs_shown(), na = "", digits = 2,
+                                      align = function() dashboard_align(runs_shown(), scores))
 
     keep_choice <- function(id, choices, last = TRUE) {
       current <- shiny::isolate(input[[id]])
@@ -144,11 +149,15 @@ dashboard_server <- function(memory, experiment, refresh) {
       shiny::req(run_id() %in% runs()$run)
       dashboard_run_plot(memory, run_id())
     })
-    output$evaluations <- shiny::renderTable({
+    evaluations <- shiny::reactive({
       changed()
       shiny::req(run_id() %in% runs()$run)
-      dashboard_evaluations(memory, run_id())
-    }, digits = 3)
+      dashboard_show_scores(dashboard_evaluations(memory, run_id()), c("score", "raw"))
+    })
+    output$evaluations <- shiny::renderTable(
+      evaluations(), na = "", digits = 3,
+      align = function() dashboard_align(evaluations(), scores)
+    )
 
     bounds <- shiny::reactive({
       changed()
@@ -189,9 +198,15 @@ dashboard_server <- function(memory, experiment, refresh) {
         dashboard_experiment(experiment, memory)
       })
       comparison <- shiny::reactive(dcf_compare(current()$experiment))
+      shown <- shiny::reactive(dashboard_show_comparison(comparison()))
       output$experiment_note <- shiny::renderText(current()$note)
-      output$comparison <- shiny::renderTable(comparison()$table, na = "", digits = 1)
-      output$tests <- shiny::renderTable(comparison()$tests, na = "", digits = 3)
+      output$comparison <- shiny::renderTable(
+        shown()$table, na = "", align = function() dashboard_align(shown()$table, scores)
+      )
+      output$tests <- shiny::renderTable(
+        shown()$tests, na = "", digits = 3,
+        align = function() dashboard_align(shown()$tests, scores)
+      )
       output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
       output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))
     }

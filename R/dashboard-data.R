@@ -28,6 +28,55 @@ dashboard_runs <- function(memory) {
   )
 }
 
+# Scores as text on their own scale, as the comparison prints them (score_formatter()): a
+# fixed number of decimals would show every score of a 1e-9-scale task as 0.00, like a task
+# that scores zero. `scale` is the scores that set the decimals (a task's, a run's); scores
+# that are all zero get the formatter's decimals for 1 (0.00, not 14 zeros). A missing score
+# is blank, as the tables show missing values.
+dashboard_score_text <- function(x, scale = x, extra = 0L) {
+  scale <- scale[is.finite(scale) & scale != 0]
+  text <- score_formatter(if (length(scale)) scale else 1)(x, extra)
+  text[is.na(x)] <- ""
+  text
+}
+
+# `frame` with its score `columns` as text, each group of rows (a task's runs) on the scale
+# of its own scores.
+dashboard_show_scores <- function(frame, columns, group = rep(1L, nrow(frame))) {
+  shown <- frame
+  for (column in columns) shown[[column]] <- character(nrow(frame))
+  for (g in unique(group)) {
+    rows <- group == g
+    scale <- unlist(frame[rows, columns], use.names = FALSE)
+    for (column in columns) {
+      shown[[column]][rows] <- dashboard_score_text(frame[[column]][rows], scale)
+    }
+  }
+  shown
+}
+
+# An experiment's comparison as its tab shows it: every score on the scale of the table
+# (one objective), the spread with one more decimal, as print() of a comparison does.
+dashboard_show_comparison <- function(comparison) {
+  table <- comparison$table
+  tests <- comparison$tests
+  scale <- c(table$mean, table$worst, table$best)
+  for (column in intersect(c("mean", "median", "worst", "best", "regret"), names(table))) {
+    table[[column]] <- dashboard_score_text(table[[column]], scale)
+  }
+  table$sd <- dashboard_score_text(table$sd, scale, extra = 1L)
+  for (column in intersect(c("mean_a", "mean_b"), names(tests))) {
+    tests[[column]] <- dashboard_score_text(tests[[column]], scale)
+  }
+  list(table = table, tests = tests)
+}
+
+# Columns of text that hold numbers are aligned right, as numbers are.
+dashboard_align <- function(frame, right) {
+  paste(ifelse(names(frame) %in% right | vapply(frame, is.numeric, logical(1)), "r", "l"),
+        collapse = "")
+}
+
 # Pending ask/tell points; a memory older than the proposals table has none.
 dashboard_pending <- function(memory) {
   if (!DBI::dbExistsTable(memory$con, "proposals")) {

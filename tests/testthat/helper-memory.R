@@ -86,6 +86,20 @@ test_evaluation <- function(i, space = grasp_space(), score = stats::runif(1, 0,
        details = list(trials = c(1L, 0L, 1L)))
 }
 
+# A finished run of `task` whose evaluations score `scores`, the last one in the final phase.
+record_scored_run <- function(memory, task, scores, space = grasp_space()) {
+  run <- memory_run_start(memory, test_run_info(task = task, space = space))
+  n <- length(scores)
+  for (i in seq_len(n)) {
+    phase <- if (i == n) "final" else "init"
+    memory_record_evaluation(memory, run, test_evaluation(i, space, scores[[i]], phase))
+  }
+  last <- test_evaluation(n, space)
+  memory_run_finish(memory, run, list(unit = last$unit, real = last$real,
+                                      predicted = scores[[n]], final_mean = scores[[n]]))
+  run
+}
+
 # A memory with two tasks: "grasp A" (three runs, two finished) and "push" (its own space).
 fill_test_memory <- function(memory) {
   runs <- integer()

@@ -59,14 +59,14 @@ test_that("an experiment of another memory keeps its own scores, and the tab say
   skip_on_cran()
   skip_if_not_installed("shiny")
   fixture <- local_dashboard_memory()
-  conditions <- c("raw", "tl")
+  conditions <- c("raw", "tl", "ml", "ml+tl")
   # Run ids 1 to 3 of another memory: this memory's runs 1 to 3 are other tasks' runs.
   runs <- do.call(rbind, lapply(c("bolt", "screw"), function(obj) {
-    do.call(rbind, lapply(conditions, function(cond) {
-      data.frame(stage = "target", target = obj, reference = "nut", condition = cond,
+    do.call(rbind, lapply(seq_along(conditions), function(k) {
+      data.frame(stage = "target", target = obj, reference = "nut", condition = conditions[k],
                  rep = 1:3, task = paste0("paper:", obj), seed = 1:3,
-                 run_id = if (cond == "raw") 1:3 else 4:6, status = "finished",
-                 final_mean = if (cond == "raw") 60 + 1:3 else 70 + 1:3, regret = NA_real_)
+                 run_id = 3L * (k - 1L) + 1:3, status = "finished",
+                 final_mean = 50 + 10 * k + 1:3, regret = NA_real_)
     }))
   }))
   ex <- structure(list(name = "paper", conditions = conditions, runs_per_condition = 3,
@@ -77,6 +77,32 @@ test_that("an experiment of another memory keeps its own scores, and the tab say
     session$flushReact()
     table <- comparison()$table
     expect_equal(table$mean[table$condition == "raw"], c(62, 62))
+    expect_match(output$comparison, "62.0")
     expect_match(output$experiment_note, "was run on sqlite:///elsewhere/paper.sqlite")
+  })
+})
+
+test_that("scores show on their task's scale: a 1e-9 task is not a task that scores zero", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  memory <- local_memory()
+  tiny <- record_scored_run(memory, "tiny", c(1.2e-9, 7.4e-8, 3.1e-9, 7.38e-8))
+  zero <- record_scored_run(memory, "zero", c(0, 0, 0, 0))
+  large <- record_scored_run(memory, "large", c(1004.21, 1003.74, 1004.5, 1004.49))
+  app <- dcf_dashboard_app(memory)
+  shiny::testServer(app, {
+    session$flushReact()
+    cells <- function(html) {
+      cells <- regmatches(html, gregexpr("<td[^>]*>[^<]*</td>", html))[[1]]
+      trimws(gsub("<[^>]+>", "", cells))
+    }
+    runs_cells <- cells(output$runs)
+    expect_true(all(c("0.0000000740", "0.0000000738") %in% runs_cells))
+    expect_true("0.00" %in% runs_cells)
+    expect_true("1004.5" %in% runs_cells)
+    session$setInputs(run = as.character(tiny))
+    expect_true(all(c("0.0000000012", "0.0000000740") %in% cells(output$evaluations)))
+    session$setInputs(run = as.character(zero))
+    expect_false(any(grepl("^0\\.0{3,}$", cells(output$evaluations))))
   })
 })
