@@ -666,7 +666,21 @@ cli_status <- function(args) {
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- dcf_status(opts$run, memory)
   print(status)
+  cli_owner_gone(memory, status)
   invisible(status)
+}
+
+# A run killed mid-run keeps its status "running" (dcf_resume() takes it over): the shell
+# is told when its owner is gone, and the command that continues it.
+cli_owner_gone <- function(memory, status) {
+  run <- dcf_runs(memory, task = status$task)
+  run <- run[run$run_id == status$run_id & !is.na(run$owner_gone), , drop = FALSE]
+  if (nrow(run) == 0L) return(invisible())
+  # An objective the run did not record (an R function's) is given again.
+  known <- !is.null(cli_recorded_objective(run$objective))
+  resume <- sprintf("`dcf resume --run %d%s`", run$run_id, if (known) "" else " --objective FILE")
+  cat("* ", owner_gone_text(run$run_id, run$owner_gone, run$pid, run$host, resume = resume),
+      "\n", sep = "")
 }
 
 cli_dashboard <- function(args) {

@@ -73,6 +73,7 @@ dashboard_ui <- function(has_experiment) {
       "Runs",
       shiny::h3("Runs"),
       shiny::tableOutput("runs"),
+      shiny::uiOutput("runs_note"),
       shiny::selectInput("run", "Run", choices = character()),
       shiny::plotOutput("run_plot", height = "360px"),
       shiny::tableOutput("evaluations")
@@ -122,10 +123,12 @@ dashboard_server <- function(memory, experiment, refresh) {
     changed <- shiny::reactivePoll(refresh * 1000, session,
                                    checkFunc = function() dashboard_signature(memory),
                                    valueFunc = function() dashboard_signature(memory))
-    runs <- shiny::reactive({
+    read <- shiny::reactive({
       changed()
-      dashboard_runs(memory)
+      dcf_runs(memory)
     })
+    runs <- shiny::reactive(dashboard_runs(memory, read()))
+    output$runs_note <- shiny::renderUI(lapply(dashboard_owner_notes(read()), shiny::p))
     output$memory <- shiny::renderText(format(memory))
     runs_shown <- shiny::reactive(dashboard_show_scores(runs(), c("best", "final"), runs()$task))
     output$runs <- shiny::renderTable(runs_shown(), na = "", digits = 2,

@@ -2,9 +2,9 @@
 # app (dashboard-app.R) only lays them out, and each piece can be tested without a browser.
 # Every read is one short query outside any transaction: a reader never holds a lock.
 
-# One row per run, as an operator reads it: where each run stands and how well it does.
-dashboard_runs <- function(memory) {
-  runs <- dcf_runs(memory)
+# One row per run, as an operator reads it: where each run stands and how well it does. A
+# run whose owner is gone keeps its stored status "running", said with it.
+dashboard_runs <- function(memory, runs = dcf_runs(memory)) {
   extra <- memory_do(memory, function() {
     list(
       best = db_get(memory, paste("SELECT run_id, MAX(raw) AS best FROM evaluations",
@@ -18,7 +18,7 @@ dashboard_runs <- function(memory) {
     task = runs$task,
     strategy = runs$strategy,
     reference = ifelse(is.na(runs$reference), "", runs$reference),
-    status = runs$status,
+    status = ifelse(is.na(runs$owner_gone), runs$status, paste0(runs$status, ", owner gone")),
     progress = sprintf("%d/%d", runs$n_evaluations, total),
     pending = extra$pending$iteration[match(runs$run_id, extra$pending$run_id)],
     best = extra$best$best[match(runs$run_id, extra$best$run_id)],
@@ -75,6 +75,14 @@ dashboard_show_comparison <- function(comparison) {
 dashboard_align <- function(frame, right) {
   paste(ifelse(names(frame) %in% right | vapply(frame, is.numeric, logical(1)), "r", "l"),
         collapse = "")
+}
+
+# For each run whose owner is gone (see dcf_runs()), why, and what continues it.
+dashboard_owner_notes <- function(runs) {
+  gone <- which(!is.na(runs$owner_gone))
+  vapply(gone, function(i) {
+    owner_gone_text(runs$run_id[i], runs$owner_gone[i], runs$pid[i], runs$host[i])
+  }, character(1))
 }
 
 # Pending ask/tell points; a memory older than the proposals table has none.

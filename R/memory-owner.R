@@ -80,6 +80,16 @@ owner_describe <- function(row, now = row$now) {
           now - as.numeric(row$heartbeat_at))
 }
 
+# What a reader is told of a run still marked running whose owner is gone (the `reason`
+# from owner_gone_reason()): the stored status stays "running" until a resume takes the run
+# over, so the reader learns why it looks alive and what continues it. `resume`: the call
+# that does, in the reader's words (R or the shell).
+owner_gone_text <- function(run_id, reason, pid, host,
+                            resume = sprintf("dcf_resume(%d, objective)", run_id)) {
+  sprintf("Run %d is marked running, but its owner (pid %s on host %s) is gone: %s. Resume it with %s.",
+          run_id, pid, host, reason, resume)
+}
+
 # The memory's clock (seconds since 1970), by which every owner's heartbeat is written and
 # judged: the PostgreSQL server's, so that a host whose clock is off neither looks silent
 # nor takes a live owner's run; a SQLite file's host's. Ownership rows read with

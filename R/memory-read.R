@@ -16,7 +16,11 @@
 #'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `objective` (the
 #'   id of the [dcf_objective()] optimised, `NA` when it had none), `n_evaluations`,
 #'   `predicted` and `final_mean` (of the optimised point, for finished runs), `host`,
-#'   `pid`, `dcf_version` and `mlrmbo_version`.
+#'   `pid`, `dcf_version`, `mlrmbo_version` and `owner_gone`: for a run still marked
+#'   `"running"` whose process is gone, why (`"its process is gone"` on this host, or
+#'   `"it has been silent for N s"`, after the 600 s [dcf_resume()] waits by default), else
+#'   `NA`. Such a run keeps its status until [dcf_resume()] continues it; a run driven by
+#'   [dcf_ask()] and [dcf_tell()] has no process to lose and is never `owner_gone`.
 #' @family memory
 #' @export
 #' @examples
@@ -33,16 +37,19 @@ dcf_runs <- function(memory, task = NULL) {
     params <- list(memory_task_require(memory, task)$task_id)
   }
   rows <- memory_do(memory, function() {
-    db_get(memory, paste(
+    rows <- db_get(memory, paste(
       "SELECT r.run_id, t.name AS task, o.name AS object, r.strategy,",
       "r.reference_task AS reference, r.status, r.error, r.seed, r.started_at, r.ended_at,",
       "r.heartbeat_at, r.budget_init, r.budget_infill, r.budget_final, r.budget_transfer,",
       "r.trials, r.objective, (SELECT COUNT(*) FROM evaluations e WHERE e.run_id = r.run_id)",
       "AS n_evaluations, res.predicted, res.final_mean, r.host, r.pid, r.dcf_version,",
-      "r.mlrmbo_version FROM runs r JOIN tasks t ON t.task_id = r.task_id",
+      "r.mlrmbo_version, r.owner_started, ", memory_dialect(memory)$now_sql, "AS now",
+      "FROM runs r JOIN tasks t ON t.task_id = r.task_id",
       "LEFT JOIN objects o ON o.object_id = t.object_id",
       "LEFT JOIN results res ON res.run_id = r.run_id", where, "ORDER BY r.run_id"
     ), params)
+    rows$owner_gone <- memory_runs_owner_gone(memory, rows)
+    rows[setdiff(names(rows), c("owner_started", "now"))]
   })
   for (col in c("started_at", "ended_at", "heartbeat_at")) rows[[col]] <- as_time(rows[[col]])
   for (col in c("run_id", "seed", "trials", "n_evaluations", "pid")) {

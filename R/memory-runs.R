@@ -486,8 +486,8 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
 }
 
 # Runs a resume can pick up: interrupted ones, and running ones whose owner is provably gone
-# (see owner_gone_reason()). A run driven by ask/tell has no process to lose: it waits for
-# its next tell, and is never resumable.
+# (see memory_runs_owner_gone()). A run driven by ask/tell has no process to lose: it waits
+# for its next tell, and is never resumable.
 memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
                                   call = rlang::caller_env()) {
   check_number(stale_after, min = 0, call = call)
@@ -495,13 +495,30 @@ memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
   runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
   runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id, call), , drop = FALSE]
   owners <- memory_do(memory, call = call, function() {
-    db_get(memory, paste("SELECT run_id,", owner_columns(memory),
-                         "FROM runs WHERE status = 'running'"))
+    owners <- db_get(memory, paste("SELECT run_id, status,", owner_columns(memory),
+                                   "FROM runs WHERE status = 'running'"))
+    owners$owner_gone <- memory_runs_owner_gone(memory, owners, stale_after)
+    owners
   })
-  gone <- vapply(seq_len(nrow(runs)), function(i) {
-    if (runs$status[i] == "interrupted") return(TRUE)
-    row <- owners[match(runs$run_id[i], owners$run_id), , drop = FALSE]
-    !is.na(row$run_id) && !is.na(owner_gone_reason(as.list(row), stale_after))
-  }, logical(1))
+  gone <- runs$status == "interrupted" |
+    !is.na(owners$owner_gone[match(runs$run_id, owners$run_id)])
   runs[gone, , drop = FALSE]
+}
+
+# Why the owner of each of `rows` (runs with run_id, status and owner_columns()) is gone
+# (owner_gone_reason()), NA where the run isn't running or its owner may be alive. A run
+# driven by ask/tell has no process to lose: it waits for its next tell, never resumed.
+# Inside memory_do().
+memory_runs_owner_gone <- function(memory, rows, stale_after = 600) {
+  gone <- rep(NA_character_, nrow(rows))
+  running <- which(rows$status == "running")
+  if (length(running) == 0L) return(gone)
+  # A memory older than the proposals table (opened read-only, never migrated) has none.
+  asked <- if (DBI::dbExistsTable(memory$con, "proposals")) {
+    db_get(memory, "SELECT DISTINCT run_id FROM proposals")$run_id
+  }
+  for (i in running[!rows$run_id[running] %in% asked]) {
+    gone[[i]] <- owner_gone_reason(as.list(rows[i, , drop = FALSE]), stale_after)
+  }
+  gone
 }

@@ -20,7 +20,11 @@ A data frame, one row per run in start order, with columns \code{run_id}, \code{
 \code{budget_final}, \code{budget_transfer}, \code{trials} (trials per evaluation), \code{objective} (the
 id of the \code{\link[=dcf_objective]{dcf_objective()}} optimised, \code{NA} when it had none), \code{n_evaluations},
 \code{predicted} and \code{final_mean} (of the optimised point, for finished runs), \code{host},
-\code{pid}, \code{dcf_version} and \code{mlrmbo_version}.
+\code{pid}, \code{dcf_version}, \code{mlrmbo_version} and \code{owner_gone}: for a run still marked
+\code{"running"} whose process is gone, why (\code{"its process is gone"} on this host, or
+\code{"it has been silent for N s"}, after the 600 s \code{\link[=dcf_resume]{dcf_resume()}} waits by default), else
+\code{NA}. Such a run keeps its status until \code{\link[=dcf_resume]{dcf_resume()}} continues it; a run driven by
+\code{\link[=dcf_ask]{dcf_ask()}} and \code{\link[=dcf_tell]{dcf_tell()}} has no process to lose and is never \code{owner_gone}.
 }
 \description{
 One row per optimisation run of the episodic memory, with its outcome from the

@@ -184,6 +184,27 @@ test_that("ask prints the next point as JSON or shell lines, tell and status rec
   expect_equal(dcf_iterations(memory)$error[2], "cell door open")
 })
 
+test_that("status says when a running run's owner is gone, and how to resume it", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  memory <- local_memory(url)
+  run <- memory_run_start(memory, test_run_info(task = "killed"))
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  status_lines <- function() {
+    utils::capture.output(status <- dcf_cli(c("status", "--run", run, "--memory", url)))
+  }
+  expect_no_match(paste(status_lines(), collapse = "\n"), "owner")
+  p <- processx::process$new("true")
+  p$wait()
+  DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
+                 params = list(p$get_pid(), run))
+  out <- paste(status_lines(), collapse = "\n")
+  expect_match(out, ": running\n")
+  expect_match(out, sprintf("owner \\(pid %d on host %s\\) is gone: its process is gone",
+                            p$get_pid(), memory_host()))
+  # The run recorded no objective the shell knows: it is given again.
+  expect_match(out, sprintf("`dcf resume --run %d --objective FILE`", run), fixed = TRUE)
+})
+
 test_that("bad ask and tell input exits 2 with one line, before the memory is touched", {
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)

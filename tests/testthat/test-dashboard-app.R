@@ -106,3 +106,27 @@ test_that("scores show on their task's scale: a 1e-9 task is not a task that sco
     expect_false(any(grepl("^0\\.0{3,}$", cells(output$evaluations))))
   })
 })
+
+test_that("a run whose process died shows that its owner is gone and how to resume it", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  fixture <- local_dashboard_memory()
+  killed <- memory_run_start(fixture$memory, test_run_info(task = "cell A", space = ask_space()))
+  memory_record_evaluation(fixture$memory, killed, test_evaluation(1, ask_space(), 40))
+  p <- processx::process$new("true")
+  p$wait()
+  DBI::dbExecute(fixture$memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
+                 params = list(p$get_pid(), killed))
+  app <- dcf_dashboard_app(fixture$url)
+  shiny::testServer(app, {
+    session$flushReact()
+    # The stored status stays "running" (dcf_resume() continues the run); the table says more.
+    expect_identical(runs()$status[runs()$run == killed], "running, owner gone")
+    expect_identical(runs()$status[runs()$run == 4L], "running") # waits for a tell
+    note <- as.character(output$runs_note$html)
+    expect_match(note, sprintf("Run %d is marked running, but its owner \\(pid %d on host %s\\)",
+                               killed, p$get_pid(), memory_host()))
+    expect_match(note, "its process is gone")
+    expect_match(note, sprintf("dcf_resume(%d, objective)", killed), fixed = TRUE)
+  })
+})

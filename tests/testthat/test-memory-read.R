@@ -11,6 +11,39 @@ test_memory("dcf_runs() lists runs with their outcome, for one task or all", {
   expect_error(dcf_runs(memory, task = "grasp Z"), class = "dcf_error_memory")
 })
 
+test_memory("dcf_runs() says which running runs' owners are gone, and keeps its columns", {
+  withr::local_options(dcf.verbose = FALSE)
+  alive <- memory_run_start(memory, test_run_info())
+  dead <- memory_run_start(memory, test_run_info())
+  silent <- memory_run_start(memory, test_run_info())
+  interrupted <- memory_run_start(memory, test_run_info())
+  memory_run_release(memory, interrupted, "interrupted")
+  asked <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1,
+                   memory = memory)$run_id
+  # A process of this host that no longer exists, and another host that stopped beating.
+  p <- processx::process$new("true")
+  p$wait()
+  DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id IN ($2, $3)",
+                 params = list(p$get_pid(), dead, asked))
+  DBI::dbExecute(memory$con, "UPDATE runs SET host = $1, heartbeat_at = $2 WHERE run_id = $3",
+                 params = list("other-robot", now_seconds() - 3600, silent))
+  runs <- dcf_runs(memory)
+  expect_identical(names(runs), c(
+    "run_id", "task", "object", "strategy", "reference", "status", "error", "seed",
+    "started_at", "ended_at", "heartbeat_at", "budget_init", "budget_infill", "budget_final",
+    "budget_transfer", "trials", "objective", "n_evaluations", "predicted", "final_mean",
+    "host", "pid", "dcf_version", "mlrmbo_version", "owner_gone"
+  ))
+  expect_identical(runs$status, c("running", "running", "running", "interrupted", "running"))
+  gone <- runs$owner_gone[match(c(alive, dead, silent, interrupted, asked), runs$run_id)]
+  expect_identical(gone[c(1, 4, 5)], rep(NA_character_, 3))
+  expect_identical(gone[[2]], "its process is gone")
+  expect_match(gone[[3]], "^it has been silent for 36[0-9]{2} s$")
+  # The runs a resume picks up are those, and interrupted ones.
+  expect_setequal(memory_runs_resumable(memory)$run_id, c(dead, silent, interrupted))
+  expect_identical(dcf_runs(memory, task = "cell")$owner_gone, NA_character_)
+})
+
 test_memory("dcf_iterations() gives both scales, by run or task", {
   runs <- fill_test_memory(memory)
   its <- dcf_iterations(memory, task = "grasp A")
