@@ -54,13 +54,12 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
       # A warning is said when it happens, in the command's words: Rscript would hold it
       # to the end, after the error it may explain, as "Warning message: In f(...)".
       withCallingHandlers(cli_dispatch(args), warning = function(w) {
-        msg <- gsub("\\s+", " ", paste(cli::ansi_strip(conditionMessage(w)), collapse = " "))
-        message("dcf: warning: ", trimws(msg))
+        message("dcf: warning: ", cli_condition_line(w, args))
         invokeRestart("muffleWarning")
       })
     },
-    dcf_error = function(e) cli_fail(e, 2L),
-    error = function(e) cli_fail(e, 1L),
+    dcf_error = function(e) cli_fail(e, 2L, args),
+    error = function(e) cli_fail(e, 1L, args),
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
     interrupt = function(e) {
       message("dcf: interrupted; an interrupted run continues with `dcf resume --run <id>`")
@@ -70,10 +69,50 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
   invisible(status)
 }
 
-cli_fail <- function(e, status) {
-  msg <- gsub("\\s+", " ", paste(cli::ansi_strip(conditionMessage(e)), collapse = " "))
-  message("dcf: error: ", trimws(msg))
+cli_fail <- function(e, status, args) {
+  message("dcf: error: ", cli_condition_line(e, args))
   status
+}
+
+# A condition's message in one line, in the command's words: the functions a command calls
+# name their arguments (`port`, `run_id`), the shell user gave options (`--port`, `--run`).
+cli_condition_line <- function(condition, args) {
+  msg <- gsub("\\s+", " ", paste(cli::ansi_strip(conditionMessage(condition)), collapse = " "))
+  command <- if (length(args)) args[[1]] else ""
+  if (command %in% names(cli_commands)) msg <- cli_name_options(msg, cli_command_options(command))
+  trimws(msg)
+}
+
+# Arguments that an option feeds under another name than its own.
+cli_option_aliases <- c(url = "--memory", run_id = "--run", proposal = "--run",
+                        objective_id = "--objective", reason = "--abandon")
+
+# `msg` with each argument a command's option gives, as cli marks it up (`port`), named as
+# the option (`--port`).
+cli_name_options <- function(msg, option_list) {
+  flags <- unlist(lapply(option_list, function(o) stats::setNames(o@long_flag, o@dest)))
+  aliases <- cli_option_aliases[cli_option_aliases %in% flags]
+  flags <- c(flags, aliases[setdiff(names(aliases), names(flags))])
+  for (arg in names(flags)) {
+    msg <- gsub(paste0("`", arg, "`"), paste0("`", flags[[arg]], "`"), msg, fixed = TRUE)
+  }
+  msg
+}
+
+# Each command's options, for its parser and for naming them in its errors.
+cli_command_options <- function(command) {
+  switch(command,
+    optimize = cli_optimize_options(),
+    resume = cli_resume_options(),
+    experiment = cli_experiment_options(),
+    `reduce-bounds` = cli_reduce_bounds_options(),
+    compare = cli_compare_options(),
+    report = cli_report_options(),
+    ask = cli_ask_options(),
+    tell = cli_tell_options(),
+    status = cli_status_options(),
+    dashboard = cli_dashboard_options()
+  )
 }
 
 cli_commands <- c(
@@ -318,8 +357,8 @@ cli_existing_memory <- function(url) {
   cli_memory(url)
 }
 
-cli_resume <- function(args) {
-  opts <- cli_parse(list(
+cli_resume_options <- function() {
+  list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id"),
     optparse::make_option("--objective", default = NULL,
                           help = "as for optimize (default: the objective the run recorded)"),
@@ -329,7 +368,11 @@ cli_resume <- function(args) {
                                        "or take the run from a live process")),
     optparse::make_option("--progress", action = "store_true", default = FALSE,
                           help = "show progress")
-  ), args, "resume")
+  )
+}
+
+cli_resume <- function(args) {
+  opts <- cli_parse(cli_resume_options(), args, "resume")
   if (is.null(opts$run)) dcf_abort("{.arg --run} is required.", class = "argument", call = NULL)
   memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
@@ -435,14 +478,18 @@ cli_targets <- function(spec) {
   targets[match(wanted, targets$name), ]
 }
 
-cli_reduce_bounds <- function(args) {
-  opts <- cli_parse(list(
+cli_reduce_bounds_options <- function() {
+  list(
     optparse::make_option("--task", default = NULL,
                           help = "task name (a group: comma-separated)"),
     optparse::make_option("--top", type = "double", default = 0.35, help = "[%default]"),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
     cli_memory_option()
-  ), args, "reduce-bounds")
+  )
+}
+
+cli_reduce_bounds <- function(args) {
+  opts <- cli_parse(cli_reduce_bounds_options(), args, "reduce-bounds")
   if (is.null(opts$task)) dcf_abort("{.arg --task} is required.", class = "argument", call = NULL)
   memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
@@ -464,21 +511,27 @@ cli_read_experiment <- function(file) {
   ex
 }
 
+cli_compare_options <- function() {
+  list(optparse::make_option("--experiment", default = "experiment.rds", help = "[%default]"))
+}
+
 cli_compare <- function(args) {
-  opts <- cli_parse(list(
-    optparse::make_option("--experiment", default = "experiment.rds", help = "[%default]")
-  ), args, "compare")
+  opts <- cli_parse(cli_compare_options(), args, "compare")
   cmp <- dcf_compare(cli_read_experiment(opts$experiment))
   print(cmp)
   invisible(cmp)
 }
 
-cli_report <- function(args) {
-  opts <- cli_parse(list(
+cli_report_options <- function() {
+  list(
     optparse::make_option("--experiment", default = "experiment.rds", help = "[%default]"),
     optparse::make_option("--output", default = "report.html",
                           help = "report file, .html or .pdf [%default]")
-  ), args, "report")
+  )
+}
+
+cli_report <- function(args) {
+  opts <- cli_parse(cli_report_options(), args, "report")
   cli_writable_file(opts$output, "--output")
   file <- dcf_report(cli_read_experiment(opts$experiment), opts$output)
   cli::cli_text("Wrote {.file {file}}.")
@@ -594,8 +647,8 @@ cli_proposal_env <- function(p) {
     paste0(names, "=", vapply(p$parameters, cli_number_json, character(1))))
 }
 
-cli_tell <- function(args) {
-  opts <- cli_parse(list(
+cli_tell_options <- function() {
+  list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id (required)"),
     optparse::make_option("--iteration", type = "integer", default = NULL,
                           help = "iteration told (required)"),
@@ -606,7 +659,11 @@ cli_tell <- function(args) {
     optparse::make_option("--details", default = NULL,
                           help = "JSON file of details to record with the evaluation"),
     cli_memory_option()
-  ), args, "tell")
+  )
+}
+
+cli_tell <- function(args) {
+  opts <- cli_parse(cli_tell_options(), args, "tell")
   cli_require(opts, "run")
   cli_require(opts, "iteration")
   if (is.null(opts$score) == is.null(opts$abandon)) {
@@ -656,11 +713,15 @@ cli_details <- function(file) {
   details
 }
 
-cli_status <- function(args) {
-  opts <- cli_parse(list(
+cli_status_options <- function() {
+  list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id (required)"),
     cli_memory_option()
-  ), args, "status")
+  )
+}
+
+cli_status <- function(args) {
+  opts <- cli_parse(cli_status_options(), args, "status")
   cli_require(opts, "run")
   memory <- cli_existing_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
@@ -683,11 +744,15 @@ cli_owner_gone <- function(memory, status) {
       "\n", sep = "")
 }
 
-cli_dashboard <- function(args) {
-  opts <- cli_parse(list(
+cli_dashboard_options <- function() {
+  list(
     cli_memory_option(),
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
     optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
-  ), args, "dashboard")
+  )
+}
+
+cli_dashboard <- function(args) {
+  opts <- cli_parse(cli_dashboard_options(), args, "dashboard")
   dcf_dashboard(opts$memory, port = opts$port, host = opts$host, launch.browser = FALSE)
 }

@@ -35,10 +35,7 @@
 #' dcf_dashboard()
 dcf_dashboard <- function(memory = NULL, experiment = NULL, port = NULL, host = "127.0.0.1",
                           refresh = 2, launch.browser = interactive()) {
-  if (!is.null(port)) {
-    check_count(port, min = 1)
-    check_number(port, max = 65535)
-  }
+  if (!is.null(port)) check_count(port, min = 1, max = 65535)
   check_string(host)
   check_flag(launch.browser)
   app <- dcf_dashboard_app(memory, experiment = experiment, refresh = refresh)

@@ -38,12 +38,14 @@ check_task_name <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_
   invisible(x)
 }
 
-check_count <- function(x, min = 0, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+check_count <- function(x, min = 0, max = .Machine$integer.max, arg = rlang::caller_arg(x),
+                        call = rlang::caller_env()) {
   # Counts become integers (iterations, ids): one past R's integer range would be NA.
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && is.finite(x) &&
-    x == round(x) && x >= min && x <= .Machine$integer.max
+    x == round(x) && x >= min && x <= min(max, .Machine$integer.max)
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be a whole number of at least {min}, not {what_was(x)}.",
+    range <- if (max < .Machine$integer.max) "in [{min}, {max}]" else "of at least {min}"
+    dcf_abort(paste0("{.arg {arg}} must be a whole number ", range, ", not {what_was(x)}."),
               class = "argument", call = call)
   }
   invisible(x)

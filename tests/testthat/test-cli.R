@@ -205,6 +205,33 @@ test_that("status says when a running run's owner is gone, and how to resume it"
   expect_match(out, sprintf("`dcf resume --run %d --objective FILE`", run), fixed = TRUE)
 })
 
+test_that("errors name the option that was given, not the argument it was passed as", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  local_memory(url)
+  cli_error <- function(...) {
+    lines <- character()
+    withCallingHandlers(status <- dcf_cli(c(...)), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    })
+    expect_identical(status, 2L)
+    paste(lines, collapse = "")
+  }
+  expect_match(cli_error("dashboard", "--port", "99999", "--memory", url),
+               "^dcf: error: `--port` must be a whole number in \\[1, 65535\\], not 99999")
+  expect_match(cli_error("dashboard", "--port", "0", "--memory", url), "`--port` .* not 0")
+  rds <- withr::local_tempfile(fileext = ".rds")
+  saveRDS(paper_protocol, rds)
+  expect_match(cli_error("report", "--experiment", rds, "--output", "x.txt"),
+               "^dcf: error: `--output` must end in")
+  expect_match(cli_error("optimize", "--init", "0", "--memory", url), "^dcf: error: `--init` ")
+  # Options that feed an argument of another name: --memory (`url`), --run (`run_id`).
+  expect_match(cli_error("optimize", "--memory", "memory.sqlite"),
+               "^dcf: error: `--memory` must start with")
+  expect_match(cli_error("status", "--run", "0", "--memory", url),
+               "^dcf: error: `--run` must be a whole number of at least 1, not 0")
+})
+
 test_that("bad ask and tell input exits 2 with one line, before the memory is touched", {
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)

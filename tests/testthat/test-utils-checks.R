@@ -24,3 +24,12 @@ test_that("a point cloud's columns named x, y, z are taken by name, others by po
   expect_identical(unname(check_points(other)), unname(check_points(cloud)))
   expect_identical(unname(check_points(unname(cloud))), unname(check_points(cloud)))
 })
+
+test_that("check_count() says the range a count must be in", {
+  port <- 99999
+  expect_error(check_count(port, min = 1, max = 65535),
+               "`port` must be a whole number in \\[1, 65535\\], not 99999",
+               class = "dcf_error_argument")
+  expect_error(check_count(port, min = 1e6), "of at least 1e\\+06")
+  expect_identical(check_count(65535, min = 1, max = 65535), 65535)
+})
