@@ -26,7 +26,8 @@
 #' * `tell`: record the score of an asked point ([dcf_tell()]), or give it up with
 #'   `--abandon REASON` ([dcf_abandon()]).
 #' * `status`: where a run stands ([dcf_status()]).
-#' * `dashboard`: serve the live dashboard of a memory ([dcf_dashboard()]).
+#' * `dashboard`: serve the live dashboard of a memory ([dcf_dashboard()]); with
+#'   `--experiment FILE` (saved by `experiment`), its comparison too.
 #'
 #' Run `dcf <command> --help` for a command's options. The memory is
 #' `--memory URL`, else the environment variable `DCF_MEMORY_URL`, else the
@@ -747,6 +748,9 @@ cli_owner_gone <- function(memory, status) {
 cli_dashboard_options <- function() {
   list(
     cli_memory_option(),
+    optparse::make_option("--experiment", default = NULL,
+                          help = paste("an experiment saved by `dcf experiment`, to compare",
+                                       "as its runs finish")),
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
     optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
   )
@@ -754,5 +758,8 @@ cli_dashboard_options <- function() {
 
 cli_dashboard <- function(args) {
   opts <- cli_parse(cli_dashboard_options(), args, "dashboard")
-  dcf_dashboard(opts$memory, port = opts$port, host = opts$host, launch.browser = FALSE)
+  # Read (as compare and report read it) before the server starts, so a wrong file exits 2.
+  experiment <- if (!is.null(opts$experiment)) cli_read_experiment(opts$experiment)
+  dcf_dashboard(opts$memory, experiment = experiment, port = opts$port, host = opts$host,
+                launch.browser = FALSE)
 }

@@ -38,7 +38,8 @@ with 17 significant digits, so they read back exactly.
 \item \code{tell}: record the score of an asked point (\code{\link[=dcf_tell]{dcf_tell()}}), or give it up with
 \verb{--abandon REASON} (\code{\link[=dcf_abandon]{dcf_abandon()}}).
 \item \code{status}: where a run stands (\code{\link[=dcf_status]{dcf_status()}}).
-\item \code{dashboard}: serve the live dashboard of a memory (\code{\link[=dcf_dashboard]{dcf_dashboard()}}).
+\item \code{dashboard}: serve the live dashboard of a memory (\code{\link[=dcf_dashboard]{dcf_dashboard()}}); with
+\verb{--experiment FILE} (saved by \code{experiment}), its comparison too.
 }
 }
 \details{

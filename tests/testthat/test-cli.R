@@ -232,6 +232,30 @@ test_that("errors name the option that was given, not the argument it was passed
                "^dcf: error: `--run` must be a whole number of at least 1, not 0")
 })
 
+test_that("dashboard serves an experiment's comparison given with --experiment", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  local_memory(url)
+  rds <- withr::local_tempfile(fileext = ".rds")
+  saveRDS(paper_protocol, rds)
+  served <- NULL
+  local_package_binding("dcf_dashboard", function(memory = NULL, experiment = NULL, ...) {
+    served <<- list(memory = memory, experiment = experiment, ...)
+  })
+  expect_identical(dcf_cli(c("dashboard", "--experiment", rds, "--memory", url,
+                             "--port", "8081")), 0L)
+  expect_identical(served$experiment, paper_protocol)
+  expect_identical(served$memory, url)
+  expect_identical(served$port, 8081L)
+  expect_identical(dcf_cli(c("dashboard", "--memory", url)), 0L)
+  expect_null(served$experiment)
+  # As for compare and report: a file saved by `dcf experiment`, checked before serving.
+  served <- NULL
+  expect_message(status <- dcf_cli(c("dashboard", "--experiment", "none.rds", "--memory", url)),
+                 "^dcf: error: `--experiment` must name a file saved by `dcf experiment`")
+  expect_identical(status, 2L)
+  expect_null(served)
+})
+
 test_that("bad ask and tell input exits 2 with one line, before the memory is touched", {
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)
