@@ -178,19 +178,19 @@ dashboard_server <- function(memory, experiment, refresh) {
     output$bounds_table <- shiny::renderTable({
       shiny::req(bounds())
       as.data.frame(bounds())
-    }, digits = 3)
+    }, na = "", digits = 3)
 
     objects <- shiny::reactive({
       changed()
       dashboard_objects(memory)
     })
-    output$objects <- shiny::renderTable(objects())
+    output$objects <- shiny::renderTable(objects(), na = "")
     shiny::observe(keep_choice("object", objects()$object[objects()$embedded], last = FALSE))
     output$neighbours <- shiny::renderTable({
       changed()
       shiny::req(input$object)
       dashboard_neighbours(memory, input$object)
-    }, digits = 3)
+    }, na = "", digits = 3)
 
     if (!is.null(experiment)) {
       current <- shiny::reactive({

@@ -110,13 +110,20 @@ dashboard_signature <- function(memory) {
   paste(unlist(row), collapse = "/")
 }
 
-# One run's evaluations by phase with its best-so-far line (as plot() of a dcf_run).
+# One run's evaluations by phase with its best-so-far line (as plot() of a dcf_run). A run
+# that has scored one point so far (the first tell, a run just started) has no line: drawn
+# through one point, ggplot says on every refresh that the group has one observation.
 dashboard_run_plot <- function(memory, run_id) {
   ev <- dcf_iterations(memory, run_id = run_id)
   run <- dcf_runs(memory)
   run <- run[run$run_id == run_id, , drop = FALSE]
-  plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
-                                                run$strategy))
+  plot <- plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
+                                                        run$strategy))
+  if (sum(!is.na(ev$raw) & ev$phase != "final") < 2L) {
+    step <- vapply(plot$layers, function(layer) inherits(layer$geom, "GeomStep"), logical(1))
+    plot$layers <- plot$layers[!step]
+  }
+  plot
 }
 
 # One run's evaluations, the columns an operator checks.

@@ -130,3 +130,24 @@ test_that("a run whose process died shows that its owner is gone and how to resu
     expect_match(note, sprintf("dcf_resume(%d, objective)", killed), fixed = TRUE)
   })
 })
+
+test_that("every table shows a missing value as a blank", {
+  skip_on_cran()
+  skip_if_not_installed("shiny")
+  fixture <- local_dashboard_memory()
+  app <- dcf_dashboard_app(fixture$url)
+  shiny::testServer(app, {
+    session$flushReact()
+    session$setInputs(run = "2", task = "cell A", object = "bracket")
+    cells <- function(html) {
+      cells <- regmatches(html, gregexpr("<td[^>]*>[^<]*</td>", html))[[1]]
+      trimws(gsub("<[^>]+>", "", cells))
+    }
+    # The objects have no stored points; the bounds have tests that did not apply.
+    expect_true("" %in% cells(output$objects))
+    for (table in list(output$runs, output$evaluations, output$objects, output$bounds_table,
+                       output$neighbours)) {
+      expect_false("NA" %in% cells(table))
+    }
+  })
+})

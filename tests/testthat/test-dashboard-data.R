@@ -70,3 +70,13 @@ test_that("an experiment's runs are read from the memory only where the memory h
   expect_identical(shown$experiment$runs$final_mean, rep(NA_real_, 3))
   expect_match(shown$note, "was run on sqlite:///elsewhere/landscape.sqlite")
 })
+
+test_that("a run with one evaluation is plotted without a line through one point", {
+  memory <- local_memory()
+  run <- memory_run_start(memory, test_run_info(task = "one"))
+  memory_record_evaluation(memory, run, test_evaluation(1, score = 50))
+  plot <- dashboard_run_plot(memory, run)
+  expect_s3_class(plot, "ggplot")
+  withr::local_pdf(NULL)
+  expect_silent(print(plot))
+})
