@@ -735,14 +735,14 @@ cli_status <- function(args) {
 # A run killed mid-run keeps its status "running" (dcf_resume() takes it over): the shell
 # is told when its owner is gone, and the command that continues it.
 cli_owner_gone <- function(memory, status) {
-  run <- dcf_runs(memory, task = status$task)
-  run <- run[run$run_id == status$run_id & !is.na(run$owner_gone), , drop = FALSE]
-  if (nrow(run) == 0L) return(invisible())
+  owner <- memory_run_owner(memory, status$run_id, call = NULL)
+  if (is.na(owner$owner_gone)) return(invisible())
   # An objective the run did not record (an R function's) is given again.
-  known <- !is.null(cli_recorded_objective(run$objective))
-  resume <- sprintf("`dcf resume --run %d%s`", run$run_id, if (known) "" else " --objective FILE")
-  cat("* ", owner_gone_text(run$run_id, run$owner_gone, run$pid, run$host, resume = resume),
-      "\n", sep = "")
+  objective <- memory_run_info(memory, status$run_id, call = NULL)$objective
+  known <- !is.null(cli_recorded_objective(objective))
+  resume <- sprintf("`dcf resume --run %d%s`", owner$run_id, if (known) "" else " --objective FILE")
+  cat("* ", owner_gone_text(owner$run_id, owner$owner_gone, owner$pid, owner$host,
+                            resume = resume), "\n", sep = "")
 }
 
 cli_dashboard_options <- function() {

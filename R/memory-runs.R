@@ -505,6 +505,18 @@ memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
   runs[gone, , drop = FALSE]
 }
 
+# Run `run_id`'s owner (run_id, status and owner_columns()) with `owner_gone`, why it is
+# gone (see memory_runs_owner_gone()) or NA: what dcf status tells of one run.
+memory_run_owner <- function(memory, run_id, stale_after = 600, call = rlang::caller_env()) {
+  memory_do(memory, call = call, function() {
+    row <- db_get(memory, paste("SELECT run_id, status,", owner_columns(memory),
+                                "FROM runs WHERE run_id = $1"), list(as.integer(run_id)))
+    if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
+    row$owner_gone <- memory_runs_owner_gone(memory, row, stale_after)
+    as.list(row)
+  })
+}
+
 # Why the owner of each of `rows` (runs with run_id, status and owner_columns()) is gone
 # (owner_gone_reason()), NA where the run isn't running or its owner may be alive. A run
 # driven by ask/tell has no process to lose: it waits for its next tell, never resumed.
