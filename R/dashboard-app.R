@@ -19,7 +19,11 @@
 #' @param memory A memory URL (opened read-only), `NULL` for the default memory (see
 #'   [dcf_memory()]), or an open [dcf_memory()] (read through as it is).
 #' @param experiment Optionally a [dcf_experiment()] result, or the RDS file it was saved
-#'   to, to compare.
+#'   to, to compare. Its runs' status and final scores are read from the memory as they
+#'   finish, for the runs the memory holds: the experiment must have been run on this
+#'   memory (when it recorded which), and a run must have the unit's task, id and seed
+#'   (run ids alone repeat from one memory to another). Other runs keep the experiment's
+#'   stored results; a note in the tab says which were shown.
 #' @param port,host Where to serve the app.
 #' @param refresh Seconds between checks of the memory for changes.
 #' @param launch.browser Open a browser on the app.
@@ -31,10 +35,7 @@
 #' dcf_dashboard()
 dcf_dashboard <- function(memory = NULL, experiment = NULL, port = NULL, host = "127.0.0.1",
                           refresh = 2, launch.browser = interactive()) {
-  if (!is.null(port)) {
-    check_count(port, min = 1)
-    check_number(port, max = 65535)
-  }
+  if (!is.null(port)) check_count(port, min = 1, max = 65535)
   check_string(host)
   check_flag(launch.browser)
   app <- dcf_dashboard_app(memory, experiment = experiment, refresh = refresh)
@@ -69,6 +70,7 @@ dashboard_ui <- function(has_experiment) {
       "Runs",
       shiny::h3("Runs"),
       shiny::tableOutput("runs"),
+      shiny::uiOutput("runs_note"),
       shiny::selectInput("run", "Run", choices = character()),
       shiny::plotOutput("run_plot", height = "360px"),
       shiny::tableOutput("evaluations")
@@ -92,6 +94,7 @@ dashboard_ui <- function(has_experiment) {
     tabs <- c(tabs, list(shiny::tabPanel(
       "Experiment",
       shiny::h3("Final performance per object and condition (Table II)"),
+      shiny::textOutput("experiment_note"),
       shiny::tableOutput("comparison"),
       shiny::tableOutput("tests"),
       shiny::plotOutput("paired_tl", height = "360px"),
@@ -109,17 +112,24 @@ dashboard_ui <- function(has_experiment) {
 dashboard_server <- function(memory, experiment, refresh) {
   force(memory)
   force(experiment)
+  # The columns that hold scores, shown as text on their own scale (dashboard_show_scores()).
+  scores <- c("best", "final", "score", "raw", "mean", "sd", "median", "worst", "regret",
+              "mean_a", "mean_b")
   function(input, output, session) {
     # Re-read only when the memory's fingerprint changes.
     changed <- shiny::reactivePoll(refresh * 1000, session,
                                    checkFunc = function() dashboard_signature(memory),
                                    valueFunc = function() dashboard_signature(memory))
-    runs <- shiny::reactive({
+    read <- shiny::reactive({
       changed()
-      dashboard_runs(memory)
+      dcf_runs(memory)
     })
+    runs <- shiny::reactive(dashboard_runs(memory, read()))
+    output$runs_note <- shiny::renderUI(lapply(dashboard_owner_notes(read()), shiny::p))
     output$memory <- shiny::renderText(format(memory))
-    output$runs <- shiny::renderTable(runs(), na = "", digits = 2)
+    runs_shown <- shiny::reactive(dashboard_show_scores(runs(), c("best", "final"), runs()$task))
+    output$runs <- shiny::renderTable(runs_shown(), na = "", digits = 2,
+                                      align = function() dashboard_align(runs_shown(), scores))
 
     keep_choice <- function(id, choices, last = TRUE) {
       current <- shiny::isolate(input[[id]])
@@ -139,11 +149,15 @@ dashboard_server <- function(memory, experiment, refresh) {
       shiny::req(run_id() %in% runs()$run)
       dashboard_run_plot(memory, run_id())
     })
-    output$evaluations <- shiny::renderTable({
+    evaluations <- shiny::reactive({
       changed()
       shiny::req(run_id() %in% runs()$run)
-      dashboard_evaluations(memory, run_id())
-    }, digits = 3)
+      dashboard_show_scores(dashboard_evaluations(memory, run_id()), c("score", "raw"))
+    })
+    output$evaluations <- shiny::renderTable(
+      evaluations(), na = "", digits = 3,
+      align = function() dashboard_align(evaluations(), scores)
+    )
 
     bounds <- shiny::reactive({
       changed()
@@ -164,27 +178,35 @@ dashboard_server <- function(memory, experiment, refresh) {
     output$bounds_table <- shiny::renderTable({
       shiny::req(bounds())
       as.data.frame(bounds())
-    }, digits = 3)
+    }, na = "", digits = 3)
 
     objects <- shiny::reactive({
       changed()
       dashboard_objects(memory)
     })
-    output$objects <- shiny::renderTable(objects())
+    output$objects <- shiny::renderTable(objects(), na = "")
     shiny::observe(keep_choice("object", objects()$object[objects()$embedded], last = FALSE))
     output$neighbours <- shiny::renderTable({
       changed()
       shiny::req(input$object)
       dashboard_neighbours(memory, input$object)
-    }, digits = 3)
+    }, na = "", digits = 3)
 
     if (!is.null(experiment)) {
-      comparison <- shiny::reactive({
+      current <- shiny::reactive({
         changed()
-        dcf_compare(dashboard_experiment(experiment, memory))
+        dashboard_experiment(experiment, memory)
       })
-      output$comparison <- shiny::renderTable(comparison()$table, na = "", digits = 1)
-      output$tests <- shiny::renderTable(comparison()$tests, na = "", digits = 3)
+      comparison <- shiny::reactive(dcf_compare(current()$experiment))
+      shown <- shiny::reactive(dashboard_show_comparison(comparison()))
+      output$experiment_note <- shiny::renderText(current()$note)
+      output$comparison <- shiny::renderTable(
+        shown()$table, na = "", align = function() dashboard_align(shown()$table, scores)
+      )
+      output$tests <- shiny::renderTable(
+        shown()$tests, na = "", digits = 3,
+        align = function() dashboard_align(shown()$tests, scores)
+      )
       output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
       output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))
     }

@@ -184,6 +184,78 @@ test_that("ask prints the next point as JSON or shell lines, tell and status rec
   expect_equal(dcf_iterations(memory)$error[2], "cell door open")
 })
 
+test_that("status says when a running run's owner is gone, and how to resume it", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  memory <- local_memory(url)
+  run <- memory_run_start(memory, test_run_info(task = "killed"))
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  status_lines <- function() {
+    utils::capture.output(status <- dcf_cli(c("status", "--run", run, "--memory", url)))
+  }
+  expect_no_match(paste(status_lines(), collapse = "\n"), "owner")
+  p <- processx::process$new("true")
+  p$wait()
+  DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
+                 params = list(p$get_pid(), run))
+  out <- paste(status_lines(), collapse = "\n")
+  expect_match(out, ": running\n")
+  expect_match(out, sprintf("owner \\(pid %d on host %s\\) is gone: its process is gone",
+                            p$get_pid(), memory_host()))
+  # The run recorded no objective the shell knows: it is given again.
+  expect_match(out, sprintf("`dcf resume --run %d --objective FILE`", run), fixed = TRUE)
+})
+
+test_that("errors name the option that was given, not the argument it was passed as", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  local_memory(url)
+  cli_error <- function(...) {
+    lines <- character()
+    withCallingHandlers(status <- dcf_cli(c(...)), message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    })
+    expect_identical(status, 2L)
+    paste(lines, collapse = "")
+  }
+  expect_match(cli_error("dashboard", "--port", "99999", "--memory", url),
+               "^dcf: error: `--port` must be a whole number in \\[1, 65535\\], not 99999")
+  expect_match(cli_error("dashboard", "--port", "0", "--memory", url), "`--port` .* not 0")
+  rds <- withr::local_tempfile(fileext = ".rds")
+  saveRDS(paper_protocol, rds)
+  expect_match(cli_error("report", "--experiment", rds, "--output", "x.txt"),
+               "^dcf: error: `--output` must end in")
+  expect_match(cli_error("optimize", "--init", "0", "--memory", url), "^dcf: error: `--init` ")
+  # Options that feed an argument of another name: --memory (`url`), --run (`run_id`).
+  expect_match(cli_error("optimize", "--memory", "memory.sqlite"),
+               "^dcf: error: `--memory` must start with")
+  expect_match(cli_error("status", "--run", "0", "--memory", url),
+               "^dcf: error: `--run` must be a whole number of at least 1, not 0")
+})
+
+test_that("dashboard serves an experiment's comparison given with --experiment", {
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  local_memory(url)
+  rds <- withr::local_tempfile(fileext = ".rds")
+  saveRDS(paper_protocol, rds)
+  served <- NULL
+  local_package_binding("dcf_dashboard", function(memory = NULL, experiment = NULL, ...) {
+    served <<- list(memory = memory, experiment = experiment, ...)
+  })
+  expect_identical(dcf_cli(c("dashboard", "--experiment", rds, "--memory", url,
+                             "--port", "8081")), 0L)
+  expect_identical(served$experiment, paper_protocol)
+  expect_identical(served$memory, url)
+  expect_identical(served$port, 8081L)
+  expect_identical(dcf_cli(c("dashboard", "--memory", url)), 0L)
+  expect_null(served$experiment)
+  # As for compare and report: a file saved by `dcf experiment`, checked before serving.
+  served <- NULL
+  expect_message(status <- dcf_cli(c("dashboard", "--experiment", "none.rds", "--memory", url)),
+                 "^dcf: error: `--experiment` must name a file saved by `dcf experiment`")
+  expect_identical(status, 2L)
+  expect_null(served)
+})
+
 test_that("bad ask and tell input exits 2 with one line, before the memory is touched", {
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)
