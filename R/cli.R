@@ -728,21 +728,7 @@ cli_status <- function(args) {
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- dcf_status(opts$run, memory)
   print(status)
-  cli_owner_gone(memory, status)
   invisible(status)
-}
-
-# A run killed mid-run keeps its status "running" (dcf_resume() takes it over): the shell
-# is told when its owner is gone, and the command that continues it.
-cli_owner_gone <- function(memory, status) {
-  owner <- memory_run_owner(memory, status$run_id, call = NULL)
-  if (is.na(owner$owner_gone)) return(invisible())
-  # An objective the run did not record (an R function's) is given again.
-  objective <- memory_run_info(memory, status$run_id, call = NULL)$objective
-  known <- !is.null(cli_recorded_objective(objective))
-  resume <- sprintf("`dcf resume --run %d%s`", owner$run_id, if (known) "" else " --objective FILE")
-  cat("* ", owner_gone_text(owner$run_id, owner$owner_gone, owner$pid, owner$host,
-                            resume = resume), "\n", sep = "")
 }
 
 cli_dashboard_options <- function() {

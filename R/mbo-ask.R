@@ -425,15 +425,18 @@ asktell_finish <- function(ctx) {
 #'   `phases` (evaluations per phase), `failed`, `best` (best score observed before the
 #'   final phase), `pending` (the pending `dcf_proposal` or `NULL`), `result` (once finished,
 #'   as a run's `final`: `unit`, `real`, `predicted`, `predicted_se`, `final_mean` and
-#'   `final_sd`) and `guard`
+#'   `final_sd`), `guard`
 #'   (the guarded strategy's decisions so far, as from [dcf_guard_decisions()]; no rows for
-#'   another strategy).
+#'   another strategy), `owner_gone` (for a run still marked `"running"` whose process is
+#'   gone, why, as in [dcf_runs()]; else `NA`: [dcf_resume()] continues such a run) and
+#'   `digits` (the significant digits that show its scores, as `print()` of a run does).
 #' @family ask/tell
 #' @export
 dcf_status <- function(run_id, memory = dcf_memory()) {
   check_count(run_id, min = 1)
   check_asktell_memory(memory)
   info <- memory_run_info(memory, run_id)
+  owner <- memory_run_owner(memory, run_id)
   ev <- memory_run_evaluations(memory, run_id)
   pending <- memory_proposal_pending(memory, run_id)
   phases <- table(factor(ev$phase, levels = memory_phases))
@@ -449,7 +452,9 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
            new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
          },
          result = status_result(info$result, ev),
-         guard = guard_decisions(ev$iteration, ev$details)),
+         guard = guard_decisions(ev$iteration, ev$details),
+         owner_gone = owner$owner_gone, host = owner$host, pid = owner$pid,
+         digits = score_digits(ev$raw)),
     class = "dcf_status"
   )
 }
@@ -471,14 +476,24 @@ status_result <- function(result, ev) {
 #' @export
 format.dcf_status <- function(x, ...) {
   phases <- x$phases[x$phases > 0]
+  # As print() of a run shows its scores: to a hundredth of their spread (score_digits()).
+  d <- (x$digits %||% 4L) - 1L
+  gone <- !is.null(x$owner_gone) && !is.na(x$owner_gone)
   lines <- c(
-    sprintf("<dcf_status> run %d of \"%s\" (%s%s, seed %s): %s", x$run_id, x$task, x$strategy,
-            if (!is.null(x$reference)) paste0(" from ", x$reference) else "", x$seed, x$status),
+    sprintf("<dcf_status> run %d of \"%s\" (%s%s, seed %s): %s%s", x$run_id, x$task, x$strategy,
+            if (!is.null(x$reference)) paste0(" from ", x$reference) else "", x$seed, x$status,
+            if (gone) ", owner gone" else ""),
     sprintf("* %d of %d evaluations%s; %d failed", x$evaluations, x$total,
             if (length(phases)) paste0(": ", paste(phases, names(phases), collapse = ", ")) else "",
             x$failed),
-    paste0("* best score before the final phase: ", fmt_num(x$best))
+    paste0("* best score before the final phase: ", fmt_num(x$best, d))
   )
+  if (gone) {
+    resume <- sprintf("dcf_resume(%d, objective) (from the shell: `dcf resume --run %d`)",
+                      x$run_id, x$run_id)
+    lines <- c(lines, paste("*", owner_gone_text(x$run_id, x$owner_gone, x$pid, x$host,
+                                                 resume = resume)))
+  }
   if (!is.null(x$pending)) {
     lines <- c(lines, sprintf("* pending: iteration %d (%s), %s", x$pending$iteration,
                               x$pending$phase, fmt_point(x$pending$parameters)))
@@ -488,8 +503,8 @@ format.dcf_status <- function(x, ...) {
   }
   if (!is.null(x$result)) {
     lines <- c(lines, sprintf("* final point %s, predicted %s, scored %s on average",
-                              fmt_point(x$result$real), fmt_num(x$result$predicted),
-                              fmt_num(x$result$final_mean)))
+                              fmt_point(x$result$real), fmt_num(x$result$predicted, d),
+                              fmt_num(x$result$final_mean, d)))
   }
   lines
 }

@@ -17,9 +17,11 @@ A \code{dcf_status}: a list with \code{run_id}, \code{task}, \code{strategy}, \c
 \code{phases} (evaluations per phase), \code{failed}, \code{best} (best score observed before the
 final phase), \code{pending} (the pending \code{dcf_proposal} or \code{NULL}), \code{result} (once finished,
 as a run's \code{final}: \code{unit}, \code{real}, \code{predicted}, \code{predicted_se}, \code{final_mean} and
-\code{final_sd}) and \code{guard}
+\code{final_sd}), \code{guard}
 (the guarded strategy's decisions so far, as from \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}; no rows for
-another strategy).
+another strategy), \code{owner_gone} (for a run still marked \code{"running"} whose process is
+gone, why, as in \code{\link[=dcf_runs]{dcf_runs()}}; else \code{NA}: \code{\link[=dcf_resume]{dcf_resume()}} continues such a run) and
+\code{digits} (the significant digits that show its scores, as \code{print()} of a run does).
 }
 \description{
 What a run has done and what it waits for: for a run driven by \code{\link[=dcf_ask]{dcf_ask()}} and

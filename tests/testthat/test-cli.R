@@ -198,11 +198,10 @@ test_that("status says when a running run's owner is gone, and how to resume it"
   DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
                  params = list(p$get_pid(), run))
   out <- paste(status_lines(), collapse = "\n")
-  expect_match(out, ": running\n")
+  expect_match(out, ": running, owner gone\n")
   expect_match(out, sprintf("owner \\(pid %d on host %s\\) is gone: its process is gone",
                             p$get_pid(), memory_host()))
-  # The run recorded no objective the shell knows: it is given again.
-  expect_match(out, sprintf("`dcf resume --run %d --objective FILE`", run), fixed = TRUE)
+  expect_match(out, sprintf("`dcf resume --run %d`", run), fixed = TRUE)
 })
 
 test_that("errors name the option that was given, not the argument it was passed as", {

@@ -455,3 +455,32 @@ test_that("a finished run's status gives the result dcf_optimize() gives", {
   expect_identical(names(status$result), names(run$final))
   expect_equal(status$result, run$final)
 })
+
+test_that("dcf_status() shows scores as print() of the run does, and a gone owner", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  scales <- list(offset = function(x) -1004 - x[[1]], huge = function(x) 7.8e10 + 1.23456e9 * x[[1]])
+  for (task in names(scales)) {
+    run <- dcf_optimize(scales[[task]], space = space, task = task, budget = budget, seed = 1,
+                        memory = memory)
+    shown <- format(dcf_status(run$run_id, memory))
+    printed <- utils::capture.output(print(run))
+    best <- sub(".*best observed before the final phase: ", "",
+                grep("best observed", printed, value = TRUE))
+    expect_true(paste("* best score before the final phase:", best) %in% shown, label = task)
+  }
+  run <- memory_run_start(memory, test_run_info(task = "killed"))
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  p <- processx::process$new("true")
+  p$wait()
+  DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
+                 params = list(p$get_pid(), run))
+  status <- dcf_status(run, memory)
+  expect_identical(status$status, "running")
+  expect_identical(status$owner_gone, "its process is gone")
+  shown <- format(status)
+  expect_match(shown[[1]], ": running, owner gone$")
+  expect_match(shown, sprintf("dcf_resume(%d, objective)", run), fixed = TRUE, all = FALSE)
+})
