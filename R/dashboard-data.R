@@ -117,13 +117,8 @@ dashboard_run_plot <- function(memory, run_id) {
   ev <- dcf_iterations(memory, run_id = run_id)
   run <- dcf_runs(memory)
   run <- run[run$run_id == run_id, , drop = FALSE]
-  plot <- plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
-                                                        run$strategy))
-  if (sum(!is.na(ev$raw) & ev$phase != "final") < 2L) {
-    step <- vapply(plot$layers, function(layer) inherits(layer$geom, "GeomStep"), logical(1))
-    plot$layers <- plot$layers[!step]
-  }
-  plot
+  plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
+                                                run$strategy))
 }
 
 # One run's evaluations, the columns an operator checks.

@@ -220,6 +220,8 @@ plot_evaluations <- function(ev, final_mean, title) {
   failed <- ev[is.na(ev$raw), , drop = FALSE]
   search <- scored[scored$phase != "final", , drop = FALSE]
   search$best <- cummax(search$raw)
+  # A line needs two points (one draws nothing, with a message from ggplot).
+  if (nrow(search) < 2L) search <- search[0L, , drop = FALSE]
   final_mean <- final_mean[!is.na(final_mean)]
   ggplot2::ggplot(scored, ggplot2::aes(.data$iteration, .data$raw, colour = .data$phase)) +
     ggplot2::geom_step(data = search, ggplot2::aes(y = .data$best), colour = "grey40") +
@@ -231,7 +233,7 @@ plot_evaluations <- function(ev, final_mean, title) {
     ggplot2::scale_colour_discrete(limits = levels(droplevels(ev$phase)),
                                    guide = if (nrow(scored)) "legend" else "none") +
     ggplot2::labs(x = "Evaluation", y = "Score", colour = "Phase", title = title,
-                  subtitle = evaluations_plot_legend(nrow(search) > 0L, length(final_mean) > 0L,
+                  subtitle = evaluations_plot_legend(nrow(search) > 1L, length(final_mean) > 0L,
                                                      nrow(failed), nrow(ev))) +
     ggplot2::theme_minimal()
 }

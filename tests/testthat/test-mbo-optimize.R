@@ -270,6 +270,13 @@ test_that("a run's plot draws failed evaluations as ticks, not at their imputed 
   expect_identical(min(points$y), 42)
   expect_identical(sort(built$data[[3]]$x), c(1, 3))
   expect_match(built$plot$labels$subtitle, "2 failed evaluations, not scored")
+  # One scored point has no best-so-far line to draw, and ggplot says nothing of it.
+  calls <- 0
+  once <- function(x) { calls <<- calls + 1; if (calls == 2) 40 else stop("fault") }
+  run <- dcf_optimize(once, space = dcf_space(a = c(0, 1), b = c(0, 1)), seed = 1,
+                      memory = NULL, budget = dcf_budget(4, 0, 1, 0))
+  expect_silent(built <- ggplot2::ggplot_build(plot(run)))
+  expect_identical(nrow(built$data[[1]]), 0L)
 })
 
 test_that("a run whose every evaluation failed says so, and transfer leaves it out", {
