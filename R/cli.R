@@ -43,8 +43,12 @@
 #'
 #' @param args Character vector of arguments, as from
 #'   `commandArgs(trailingOnly = TRUE)`.
-#' @returns The exit status, invisibly: 0 on success, 2 for bad input (a
-#'   `dcf_error`, reported in one line), 130 when interrupted, 1 for any other failure.
+#' @returns The exit status, invisibly: 0 on success; 2 for bad input (a `dcf_error`,
+#'   reported in one line); 3 when the memory can't be reached or stays locked
+#'   (`dcf_error_memory_connect`: try again later); 4 for a tell of a point already told
+#'   or abandoned (`dcf_error_proposal_told`: its outcome is recorded); 5 when another
+#'   live process holds the run (`dcf_error_run_busy`); 130 when interrupted; 1 for any
+#'   other failure.
 #' @family batch
 #' @export
 #' @examples
@@ -59,7 +63,7 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
         invokeRestart("muffleWarning")
       })
     },
-    dcf_error = function(e) cli_fail(e, 2L, args),
+    dcf_error = function(e) cli_fail(e, cli_exit_status(e), args),
     error = function(e) cli_fail(e, 1L, args),
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
     interrupt = function(e) {
@@ -68,6 +72,16 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
     }
   )
   invisible(status)
+}
+
+# A cell's controller loop acts on the status: 3, the memory is out of reach or locked (try
+# again later); 4, the point was told already (its score is in: go on); 5, another live
+# process holds the run (wait for it); 2, the command itself is wrong (stop).
+cli_exit_status <- function(e) {
+  if (inherits(e, "dcf_error_memory_connect")) return(3L)
+  if (inherits(e, "dcf_error_proposal_told")) return(4L)
+  if (inherits(e, "dcf_error_run_busy")) return(5L)
+  2L
 }
 
 cli_fail <- function(e, status, args) {
@@ -195,7 +209,20 @@ cli_parse <- function(option_list, args, prog) {
     }
   )
   for (o in option_list[whole]) parsed[[o@dest]] <- cli_whole_number(parsed[[o@dest]], o@long_flag)
+  cli_check_once(args, option_list, prog)
   structure(parsed, class = "dcf_cli_options")
+}
+
+# An option given twice is a mistake to say, not one to settle: getopt keeps the last
+# (`--score 5 --score 6` recorded 6).
+cli_check_once <- function(args, option_list, prog) {
+  flags <- vapply(option_list, function(o) o@long_flag, character(1))
+  given <- sub("=.*$", "", args[startsWith(args, "--")])
+  twice <- unique(given[duplicated(given) & given %in% flags])
+  if (length(twice)) {
+    dcf_abort("Bad options for {.code dcf {prog}}: {.arg {twice}} given more than once.",
+              class = "argument", call = NULL)
+  }
 }
 
 # A list's `$` matches partially: an option left out (`--object`, NULL, so absent) would be
@@ -586,10 +613,26 @@ cli_ask <- function(args) {
   if (!is.null(ask$budget) && !is.null(ask$space)) check_budget(ask$budget, ask$space, call = NULL)
   memory <- dcf_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
+  # Checked before the ask records its point, which the shell could not then read.
+  if (format == "env") {
+    space <- ask$space %||% memory_task_get(memory, opts$task)$space %||% grasp_space()
+    cli_check_env_names(space_names(space))
+  }
   proposal <- do.call(dcf_ask, c(Filter(Negate(is.null), ask), list(memory = memory)))
   cat(switch(format, json = cli_proposal_json(proposal), env = cli_proposal_env(proposal)),
       sep = "\n")
   invisible(proposal)
+}
+
+# `--format env` writes name=value lines: the names must be shell names, and not the
+# proposal's own fields.
+cli_check_env_names <- function(names) {
+  bad <- names[!grepl("^[A-Za-z_][A-Za-z0-9_]*$", names) |
+                 names %in% c("run_id", "iteration", "phase")]
+  if (length(bad)) {
+    dcf_abort("{.arg --format env} needs parameter names that are shell names; {.val {bad}} {?is/are} not.",
+              class = "argument", call = NULL)
+  }
 }
 
 cli_require <- function(opts, name) {
@@ -638,12 +681,7 @@ cli_proposal_json <- function(p) {
 
 cli_proposal_env <- function(p) {
   names <- names(p$parameters)
-  bad <- names[!grepl("^[A-Za-z_][A-Za-z0-9_]*$", names) |
-                 names %in% c("run_id", "iteration", "phase")]
-  if (length(bad)) {
-    dcf_abort("{.arg --format env} needs parameter names that are shell names; {.val {bad}} {?is/are} not.",
-              class = "argument", call = NULL)
-  }
+  cli_check_env_names(names)
   c(paste0("run_id=", p$run_id), paste0("iteration=", p$iteration), paste0("phase=", p$phase),
     paste0(names, "=", vapply(p$parameters, cli_number_json, character(1))))
 }

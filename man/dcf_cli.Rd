@@ -11,8 +11,12 @@ dcf_cli(args = commandArgs(trailingOnly = TRUE))
 \code{commandArgs(trailingOnly = TRUE)}.}
 }
 \value{
-The exit status, invisibly: 0 on success, 2 for bad input (a
-\code{dcf_error}, reported in one line), 130 when interrupted, 1 for any other failure.
+The exit status, invisibly: 0 on success; 2 for bad input (a \code{dcf_error},
+reported in one line); 3 when the memory can't be reached or stays locked
+(\code{dcf_error_memory_connect}: try again later); 4 for a tell of a point already told
+or abandoned (\code{dcf_error_proposal_told}: its outcome is recorded); 5 when another
+live process holds the run (\code{dcf_error_run_busy}); 130 when interrupted; 1 for any
+other failure.
 }
 \description{
 \code{dcf_cli()} is what the \code{dcf} script shipped in \code{system.file("bin", "dcf", package = "dcf")} runs: \verb{Rscript path/to/dcf <command> [options]}.

@@ -178,7 +178,12 @@ test_that("ask prints the next point as JSON or shell lines, tell and status rec
   expect_match(paste(out, collapse = "\n"), "1 of 6 evaluations.*pending: iteration 2")
   expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "1", "--score", "1",
                                      "--memory", url)), "already told")
+  # Told already: the score is in, a controller that retried goes on.
+  expect_equal(status, 4L)
+  expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--score", "5",
+                                     "--score", "6", "--memory", url)), "more than once")
   expect_equal(status, 2L)
+  expect_identical(nrow(dcf_iterations(memory)), 1L)
   utils::capture.output(dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--abandon",
                                   "cell door open", "--memory", url)))
   expect_equal(dcf_iterations(memory)$error[2], "cell door open")
@@ -464,7 +469,7 @@ test_that("the shell hears warnings when they happen, and bad input before any w
   expect_match(paste(none$lines, collapse = "\n"), "Usage: dcf <command>")
   # A password in --memory: the warning comes first, in one line, then the error.
   pw <- cli_lines(c("status", "--run", "1", "--memory", "postgresql://u:secret@127.0.0.1:1/db"))
-  expect_equal(pw$status, 2L)
+  expect_equal(pw$status, 3L) # no server there: the memory is out of reach
   expect_match(pw$lines[1], "^dcf: warning: .*password")
   expect_match(pw$lines[length(pw$lines)], "^dcf: error: ")
   expect_no_match(paste(pw$lines, collapse = " "), "secret")
@@ -572,4 +577,28 @@ test_that("help after --help, hexadecimal scores and the default memory are hand
     "optimize", "--objective", file, "--init", "3", "--infill", "1", "--final", "1",
     "--memory", url))))
   expect_equal(status, 0L)
+})
+
+test_that("exit statuses tell a cell's loop an outage and a busy run from bad input", {
+  # A memory out of reach: try again later.
+  expect_message(status <- dcf_cli(c("status", "--run", "1", "--memory",
+                                     "postgresql://dcf@127.0.0.1:1/none?connect_timeout=2")),
+                 "dcf: error")
+  expect_identical(status, 3L)
+  busy <- rlang::error_cnd(class = dcf_condition_class("run_busy"), message = "busy")
+  expect_identical(cli_exit_status(busy), 5L)
+  expect_identical(cli_exit_status(rlang::error_cnd(class = dcf_condition_class("argument"))), 2L)
+})
+
+test_that("ask --format env refuses parameter names the shell can't read before it asks", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  space <- file.path(dir, "space.R")
+  writeLines('space <- dcf::dcf_space(grip.force = c(0, 1), speed = c(0, 1))', space)
+  expect_message(status <- dcf_cli(c("ask", "--task", "cell", "--space", space, "--init", "3",
+                                     "--infill", "1", "--final", "1", "--transfer", "0",
+                                     "--format", "env", "--memory", url)), "shell names")
+  expect_identical(status, 2L)
+  memory <- local_memory(url)
+  expect_identical(nrow(dcf_runs(memory)), 0L)
 })
