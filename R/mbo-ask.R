@@ -432,6 +432,13 @@ asktell_finish <- function(ctx) {
 #'   `digits` (the significant digits that show its scores, as `print()` of a run does).
 #' @family ask/tell
 #' @export
+#' @examples
+#' memory <- dcf_memory("sqlite::memory:")
+#' space <- dcf_space(speed = c(0.1, 1), force = c(5, 40))
+#' p <- dcf_ask("demo cell", space = space, seed = 1, memory = memory,
+#'              budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0))
+#' dcf_status(p$run_id, memory)
+#' dcf_memory_close(memory)
 dcf_status <- function(run_id, memory = dcf_memory()) {
   check_count(run_id, min = 1)
   check_asktell_memory(memory)

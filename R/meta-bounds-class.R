@@ -160,8 +160,11 @@ plot.dcf_bounds <- function(x, bins = 10, ...) {
     ggplot2::facet_wrap(ggplot2::vars(.data$parameter),
                         labeller = ggplot2::as_labeller(label)) +
     ggplot2::scale_x_continuous(limits = c(0, 1), breaks = c(0, 0.5, 1)) +
+    # Evaluations are counted: no tick at half of one.
+    ggplot2::scale_y_continuous(breaks = whole_breaks) +
     ggplot2::labs(x = "normalised value", y = "evaluations",
                   title = paste0("Reduced bounds of ", paste(x$task, collapse = ", ")),
                   subtitle = paste0("best ", x$counts[["kept"]], " of ",
-                                    x$counts[["analysed"]], " evaluations"))
+                                    x$counts[["analysed"]], " evaluations")) +
+    ggplot2::theme_minimal()
 }

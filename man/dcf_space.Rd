@@ -8,7 +8,13 @@ dcf_space(...)
 }
 \arguments{
 \item{...}{Named \code{c(lower, upper)} pairs, one per parameter, in the order
-the objective expects them.}
+the objective expects them. Names start with an ASCII letter and hold only ASCII
+letters, digits, \verb{_} and \code{.} (they become columns of mlrMBO's design and of the
+memory's readers, and a cell's shell variables with \verb{dcf ask --format env}, which
+takes no \code{.}); they must not be the readers' own columns (\code{score}, \code{phase},
+\code{iteration}, ...) nor another parameter's name followed by \verb{_unit}. Parameters are continuous: a whole-number
+setting is proposed as a real number, for the cell to round (and tell what it ran,
+\code{\link[=dcf_tell]{dcf_tell()}}'s \code{executed}).}
 }
 \value{
 A \code{dcf_space} object: a list with named numeric vectors \code{lower}

@@ -27,6 +27,14 @@ gone, why, as in \code{\link[=dcf_runs]{dcf_runs()}}; else \code{NA}: \code{\lin
 What a run has done and what it waits for: for a run driven by \code{\link[=dcf_ask]{dcf_ask()}} and
 \code{\link[=dcf_tell]{dcf_tell()}}, its pending point.
 }
+\examples{
+memory <- dcf_memory("sqlite::memory:")
+space <- dcf_space(speed = c(0.1, 1), force = c(5, 40))
+p <- dcf_ask("demo cell", space = space, seed = 1, memory = memory,
+             budget = dcf_budget(init = 3, infill = 0, final = 1, transfer = 0))
+dcf_status(p$run_id, memory)
+dcf_memory_close(memory)
+}
 \seealso{
 Other ask/tell: 
 \code{\link{dcf_ask}()}

@@ -55,6 +55,18 @@ test_that("plot() draws the paper's Fig. 4: kept values and the new bounds", {
   expect_error(plot(b, bins = 0), class = "dcf_error_argument")
 })
 
+test_that("plot() counts evaluations in whole numbers, however few", {
+  withr::local_seed(7)
+  values <- synthetic_evaluations(list(p1 = function(k) stats::runif(k, 0.4, 0.6)), n = 6)
+  b <- new_dcf_bounds(reduce_bounds_unit(values, seed = 1, nrepl = 200),
+                      dcf_space(p1 = c(0, 1)), "t")
+  built <- ggplot2::ggplot_build(plot(b))
+  expect_lte(max(built$data[[1]]$count), 2)
+  ticks <- stats::na.omit(built$layout$panel_params[[1]]$y$breaks)
+  expect_gt(length(ticks), 1L)
+  expect_true(all(ticks == round(ticks)))
+})
+
 test_that("plot() marks the old bounds when they are a sub-box", {
   withr::local_seed(43)
   box <- list(lower = c(p1 = 0.2), upper = c(p1 = 0.9))
