@@ -450,8 +450,9 @@ score_formatter <- function(scores) {
 table_formatter <- function(table) score_formatter(c(table$mean, table$worst, table$best))
 
 condition_labels <- c(raw = "Raw", tl = "TL", ml = "ML", `ml+tl` = "ML+TL", auto = "Auto")
+# Auto, beyond the paper, in near-black: an orange beside Raw's red was hard to tell apart.
 condition_colours <- c(Raw = "#d7301f", TL = "#31a354", ML = "#3182bd", `ML+TL` = "#756bb1",
-                       Auto = "#e6550d")
+                       Auto = "#252525")
 
 # Each strategy's per-object gain over Raw, with the right and with the
 # mismatched references: transfer that cannot hurt stays above zero on both.
