@@ -63,6 +63,7 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
         invokeRestart("muffleWarning")
       })
     },
+    dcf_cli_help = function(e) 0L,
     dcf_error = function(e) cli_fail(e, cli_exit_status(e), args),
     error = function(e) cli_fail(e, 1L, args),
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
@@ -78,7 +79,9 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
 # again later); 4, the point was told already (its score is in: go on); 5, another live
 # process holds the run (wait for it); 2, the command itself is wrong (stop).
 cli_exit_status <- function(e) {
-  if (inherits(e, "dcf_error_memory_connect")) return(3L)
+  if (inherits(e, "dcf_error_memory_connect") && !inherits(e, "dcf_error_memory_foreign")) {
+    return(3L)
+  }
   if (inherits(e, "dcf_error_proposal_told")) return(4L)
   if (inherits(e, "dcf_error_run_busy")) return(5L)
   2L
@@ -200,7 +203,8 @@ cli_parse <- function(option_list, args, prog) {
                                    option_list = option_list)
   parsed <- tryCatch(
     suppressWarnings(optparse::parse_args(parser, args = cli_join_negative(args, option_list),
-                                          positional_arguments = FALSE)),
+                                          positional_arguments = FALSE,
+                                          print_help_and_exit = FALSE)),
     error = function(e) {
       # getopt's own words, without its call: "long flag "bogus" is invalid".
       reason <- sub("^Error in [^:]*: *", "", trimws(conditionMessage(e)))
@@ -208,6 +212,12 @@ cli_parse <- function(option_list, args, prog) {
                 class = "argument", call = NULL)
     }
   )
+  # A command's --help is its whole output: optparse would quit R after printing it, which
+  # would end the session of whoever called dcf_cli() from R.
+  if (isTRUE(parsed$help)) {
+    optparse::print_help(parser)
+    rlang::abort(class = "dcf_cli_help")
+  }
   for (o in option_list[whole]) parsed[[o@dest]] <- cli_whole_number(parsed[[o@dest]], o@long_flag)
   cli_check_once(args, option_list, prog)
   structure(parsed, class = "dcf_cli_options")
@@ -431,8 +441,9 @@ cli_experiment_options <- function() {
     optparse::make_option("--conditions", default = "raw,tl,ml,ml+tl", help = "[%default]"),
     optparse::make_option("--runs", type = "integer", default = 6L,
                           help = "runs per target and condition [%default]"),
-    optparse::make_option("--reference-runs", type = "integer", default = 6L,
-                          dest = "reference_runs", help = "raw runs per reference [%default]"),
+    optparse::make_option("--reference-runs", type = "integer", default = NULL,
+                          dest = "reference_runs",
+                          help = "raw runs per reference [as many as --runs]"),
     optparse::make_option("--init", type = "integer", default = 10L, help = "[%default]"),
     optparse::make_option("--infill", type = "integer", default = 20L, help = "[%default]"),
     optparse::make_option("--final", type = "integer", default = 10L, help = "[%default]"),
@@ -468,7 +479,7 @@ cli_experiment <- function(args) {
   ex <- dcf_experiment(
     targets = targets$name, references = stats::setNames(targets$reference, targets$name),
     conditions = trimws(strsplit(opts$conditions, ",")[[1]]), runs = opts$runs,
-    reference_runs = opts$reference_runs, objective = objective,
+    reference_runs = opts$reference_runs %||% opts$runs, objective = objective,
     budget = dcf_budget(init = opts$init, infill = opts$infill, final = opts$final),
     memory = memory, seed = opts$seed, name = opts$name
   )
@@ -585,7 +596,7 @@ cli_ask_options <- function() {
     optparse::make_option("--final", type = "integer", default = NULL,
                           help = "final evaluations [10]"),
     optparse::make_option("--transfer", type = "integer", default = NULL,
-                          help = "transferred points [3]"),
+                          help = "transferred points [3, or init - 1 when init is 3 or less]"),
     optparse::make_option("--objective", default = NULL,
                           help = "name of the black box, recorded with the run"),
     optparse::make_option("--trials", type = "integer", default = NULL,

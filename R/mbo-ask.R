@@ -428,7 +428,8 @@ asktell_finish <- function(ctx) {
 #'   `final_sd`), `guard`
 #'   (the guarded strategy's decisions so far, as from [dcf_guard_decisions()]; no rows for
 #'   another strategy), `owner_gone` (for a run still marked `"running"` whose process is
-#'   gone, why, as in [dcf_runs()]; else `NA`: [dcf_resume()] continues such a run) and
+#'   gone, why, as in [dcf_runs()]; else `NA`: [dcf_resume()] continues such a run), `host`
+#'   and `pid` (of the run's process) and
 #'   `digits` (the significant digits that show its scores, as `print()` of a run does).
 #' @family ask/tell
 #' @export

@@ -59,7 +59,7 @@ budget_total <- function(budget) budget$init + budget$infill + budget$final
 
 #' @export
 print.dcf_budget <- function(x, ...) {
-  cat_text("{.cls dcf_budget}: {x$init} initial ({x$transfer} transferred under TL), ",
+  cat_text("{.cls dcf_budget}: {x$init} initial ({x$transfer} transferred under TL, ML+TL and Auto), ",
           "{x$infill} infill, {x$final} final evaluation{?s}.")
   invisible(x)
 }

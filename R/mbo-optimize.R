@@ -6,7 +6,7 @@
 #' Runs the paper's Bayesian optimisation: `budget$init` initial points from a
 #' maximin Latin hypercube on the normalised space (the last
 #' `budget$transfer` of them transferred from a similar task under `tl` and
-#' `ml+tl`), `budget$infill` iterations of the expected quantile improvement
+#' `ml+tl`; under `auto` they are evaluated first), `budget$infill` iterations of the expected quantile improvement
 #' criterion on a Matern 3/2 kriging model, maximised by CMA-ES, then the
 #' point with the best *predicted* score over all visited points, evaluated
 #' `budget$final` times. The mean of those final evaluations is the run's
@@ -112,8 +112,11 @@
 #' @param memory A [dcf_memory()] to record the run in (by default the
 #'   user's embedded SQLite memory, or the one `DCF_MEMORY_URL` names), or
 #'   `NULL` for an amnesic run that records nothing.
-#' @param reference Under `tl`, `ml` and `ml+tl`: the name of the known task
-#'   to learn from. `NULL` picks the most similar one (see [dcf_similar()]).
+#' @param reference Under `tl`, `ml`, `ml+tl` and `auto`: the name of the known
+#'   task to learn from. `NULL` picks the most similar one (see [dcf_similar()]).
+#'   Under `ml` and `ml+tl`, a reference whose bounds were never reduced has them
+#'   reduced first, by [dcf_reduce_bounds()] with its defaults and the run's seed,
+#'   and stored, which the run notes; reduce them yourself to choose its settings.
 #' @param object Name of the object this task is about (a registered
 #'   [dcf_object()]), used to find similar tasks; optional.
 #' @param on_error `"impute"` or `"stop"`, see Details.

@@ -11,8 +11,9 @@
 #'   the objective expects them. Names start with an ASCII letter and hold only ASCII
 #'   letters, digits, `_` and `.` (they become columns of mlrMBO's design and of the
 #'   memory's readers, and a cell's shell variables with `dcf ask --format env`, which
-#'   takes no `.`); they must not be the readers' own columns (`score`, `phase`,
-#'   `iteration`, ...) nor another parameter's name followed by `_unit`. Parameters are continuous: a whole-number
+#'   takes no `.`). A run refuses, before any evaluation, the names of the readers' own
+#'   columns (`score`, `phase`, `iteration`, ...) and another parameter's name followed
+#'   by `_unit`. Parameters are continuous: a whole-number
 #'   setting is proposed as a real number, for the cell to round (and tell what it ran,
 #'   [dcf_tell()]'s `executed`).
 #' @returns A `dcf_space` object: a list with named numeric vectors `lower`

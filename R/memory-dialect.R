@@ -30,7 +30,9 @@ check_sqlite_file <- function(con, path) {
   tryCatch(DBI::dbGetQuery(con, "PRAGMA schema_version"), error = function(e) {
     DBI::dbDisconnect(con)
     if (grepl("not a database", conditionMessage(e), fixed = TRUE)) {
-      stop("The file ", path, " is not a SQLite database.", call. = FALSE)
+      dcf_abort(c("Can't open the memory at {.val {path}}.",
+                  x = "The file is not a SQLite database."),
+                class = "memory_foreign", call = NULL)
     }
     stop(e)
   })

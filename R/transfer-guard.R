@@ -24,8 +24,8 @@
 #    predictions for the probe), and the infill searches the whole space when
 #    it does not. Three best points are thin evidence: a right reference's
 #    optimum can score poorly on a target whose optimum its box still holds
-#    (the landscape's mug: 79 % kept, trusted in 44 % of draws on them alone,
-#    in 99 % with the probe), while a box that misses the target's good region
+#    (the landscape's mug: 79 % kept, trusted in 42 % of draws on them alone,
+#    in 93 % with the probe), while a box that misses the target's good region
 #    shows in all of its points. The box is the spread of the reference's top
 #    evaluations by default (dcf_settings(guard_box = "top"),
 #    reference_top_box(): the mean of many good evaluations places the

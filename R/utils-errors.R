@@ -18,7 +18,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_pybullet", "dcf_error_run_busy", "dcf_error_objective_mismatch",
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
-    "dcf_error_memory_locked",
+    "dcf_error_memory_locked", "dcf_error_memory_foreign",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
@@ -30,7 +30,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error", "dcf_error_python",
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
-    "dcf_error_memory_connect",
+    "dcf_error_memory_connect", "dcf_error_memory_connect",
     NA, rep("dcf_warning", 9)
   ),
   raised = c(
@@ -70,6 +70,8 @@ dcf_condition_table <- data.frame(
           "file that does not exist or is empty."),
     paste("Another process held the SQLite memory's write lock past the busy timeout: like a",
           "memory out of reach, a run holds its evaluation until the lock is free."),
+    paste("The memory's SQLite file is not a database: no wait opens it (the command line",
+          "exits 2, not 3)."),
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",
@@ -120,7 +122,10 @@ dcf_condition_class <- function(class, kind = "dcf_error") {
 #' @name dcf_conditions
 #' @returns Not a function: a help page.
 #' @examples
-#' tryCatch(dcf_memory("sqlite:///not-a-db.txt"),
+#' # A file that is not a database (in the session's temporary directory).
+#' notes <- tempfile(fileext = ".txt")
+#' writeLines("notes, not a database", notes)
+#' tryCatch(dcf_memory(paste0("sqlite://", notes)),
 #'   dcf_error_memory = function(e) class(e))
 #' tryCatch(dcf_optimize(toy_objective(), memory = "x"),
 #'   dcf_error_argument = function(e) class(e))

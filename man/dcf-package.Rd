@@ -10,6 +10,27 @@ dcf gives a robot, or anything with expensive, noisy parameters to tune, a
 long-term memory for its Bayesian optimization. Start with \code{\link[=dcf_optimize]{dcf_optimize()}};
 the memory is opened with \code{\link[=dcf_memory]{dcf_memory()}}.
 }
+\section{Options}{
+
+\itemize{
+\item \code{dcf.verbose} (or the environment variable \code{DCF_VERBOSE}): \code{FALSE} silences dcf's
+informational messages.
+\item \code{dcf.cache_dir}: where the simulator keeps prepared parts (convex decompositions,
+looks), by default the user's cache directory for dcf.
+\item \code{dcf.python}: the Python that reticulate uses, \verb{/usr/bin/python3} by default.
+\item \code{dcf.torch_threads}: the threads torch may use for PointNet (\code{\link[=dcf_embed]{dcf_embed()}}).
+\item \code{dcf.heartbeat_every} (10 s): how often \code{\link[=dcf_heartbeat]{dcf_heartbeat()}} writes at most.
+\item \code{dcf.memory.busy_timeout} (30000 ms), \code{dcf.memory.reconnect} (3 tries) and
+\code{dcf.memory.hold} (300 s): how long a SQLite write waits for the lock, how often a
+lost connection is reopened, and how long a run holds an evaluation while the memory
+is out of reach (see \code{\link[=dcf_memory]{dcf_memory()}}).
+\item \code{dcf.memory.retries} (4): more tries, with back-off, of an idempotent read or write
+that failed in a way that may pass.
+\item \code{dcf.experiment.poll} (2 s): how often \code{\link[=dcf_experiment]{dcf_experiment()}} looks again at units that
+other processes hold.
+}
+}
+
 \author{
 \strong{Maintainer}: dcf authors \email{dcf@example.org}
 

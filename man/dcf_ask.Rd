@@ -46,8 +46,11 @@ dcf_abandon(
 \code{"ml"} (meta-learning: reduced bounds), \code{"ml+tl"}, or \code{"auto"}, the
 guarded transfer beyond the paper; see "Choosing a strategy".}
 
-\item{reference}{Under \code{tl}, \code{ml} and \code{ml+tl}: the name of the known task
-to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).}
+\item{reference}{Under \code{tl}, \code{ml}, \code{ml+tl} and \code{auto}: the name of the known
+task to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).
+Under \code{ml} and \code{ml+tl}, a reference whose bounds were never reduced has them
+reduced first, by \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} with its defaults and the run's seed,
+and stored, which the run notes; reduce them yourself to choose its settings.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}. Left out, an open run goes on
 on its own space and a new run of a task the memory knows takes the task's; a new

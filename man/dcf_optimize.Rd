@@ -55,8 +55,11 @@ one from the session's random stream; either way it is recorded.}
 user's embedded SQLite memory, or the one \code{DCF_MEMORY_URL} names), or
 \code{NULL} for an amnesic run that records nothing.}
 
-\item{reference}{Under \code{tl}, \code{ml} and \code{ml+tl}: the name of the known task
-to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).}
+\item{reference}{Under \code{tl}, \code{ml}, \code{ml+tl} and \code{auto}: the name of the known
+task to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).
+Under \code{ml} and \code{ml+tl}, a reference whose bounds were never reduced has them
+reduced first, by \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} with its defaults and the run's seed,
+and stored, which the run notes; reduce them yourself to choose its settings.}
 
 \item{object}{Name of the object this task is about (a registered
 \code{\link[=dcf_object]{dcf_object()}}), used to find similar tasks; optional.}
@@ -76,7 +79,7 @@ A \code{dcf_run} object, see \code{\link[=as.data.frame.dcf_run]{as.data.frame.d
 Runs the paper's Bayesian optimisation: \code{budget$init} initial points from a
 maximin Latin hypercube on the normalised space (the last
 \code{budget$transfer} of them transferred from a similar task under \code{tl} and
-\code{ml+tl}), \code{budget$infill} iterations of the expected quantile improvement
+\code{ml+tl}; under \code{auto} they are evaluated first), \code{budget$infill} iterations of the expected quantile improvement
 criterion on a Matern 3/2 kriging model, maximised by CMA-ES, then the
 point with the best \emph{predicted} score over all visited points, evaluated
 \code{budget$final} times. The mean of those final evaluations is the run's

@@ -65,8 +65,8 @@ trusted for the infill when the whole design keeps at least
 there for the transferred points, and for the others the predictions of a
 kriging model of the reference's evaluations. Ten points spread over the
 box say more than the three best ones: on the landscape protocol a right
-reference whose best points keep 79 \% of their score is trusted in 99 \% of
-draws rather than 44 \%, and a wrong box shows in all of its points
+reference whose best points keep 79 \% of their score is trusted in 93 \% of
+draws rather than 42 \%, and a wrong box shows in all of its points
 (\code{bench/guard-evidence.R}). A reference with too few evaluations for that
 model (fewer than 10) is judged on its transferred points alone, at
 \code{guard_keep_share}, and so is every reference with \code{guard_screen_share = NULL}, the guard before the probe (which \code{data-raw/binpick-guard.R}

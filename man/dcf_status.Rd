@@ -20,7 +20,8 @@ as a run's \code{final}: \code{unit}, \code{real}, \code{predicted}, \code{predi
 \code{final_sd}), \code{guard}
 (the guarded strategy's decisions so far, as from \code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}; no rows for
 another strategy), \code{owner_gone} (for a run still marked \code{"running"} whose process is
-gone, why, as in \code{\link[=dcf_runs]{dcf_runs()}}; else \code{NA}: \code{\link[=dcf_resume]{dcf_resume()}} continues such a run) and
+gone, why, as in \code{\link[=dcf_runs]{dcf_runs()}}; else \code{NA}: \code{\link[=dcf_resume]{dcf_resume()}} continues such a run), \code{host}
+and \code{pid} (of the run's process) and
 \code{digits} (the significant digits that show its scores, as \code{print()} of a run does).
 }
 \description{

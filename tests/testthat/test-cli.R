@@ -554,10 +554,13 @@ test_that("an interrupted optimisation exits 130 and can be resumed", {
 })
 
 test_that("help after --help, hexadecimal scores and the default memory are handled", {
-  # optparse ends the process after a command's help: in a process of its own.
   out <- system2(local_dcf_executable(), c("--help", "optimize"), stdout = TRUE, stderr = TRUE)
   expect_null(attr(out, "status"))
   expect_match(paste(out, collapse = "\n"), "dcf optimize \\[options\\]")
+  # A command's help returns to the R session that asked for it (optparse quit R).
+  out <- utils::capture.output(status <- dcf_cli(c("experiment", "--help")))
+  expect_identical(status, 0L)
+  expect_match(paste(out, collapse = " "), "raw runs per reference \\[as many as --runs\\]")
   path <- withr::local_tempfile(fileext = ".sqlite")
   url <- paste0("sqlite://", path)
   expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "1", "--score", "0x10",

@@ -96,7 +96,9 @@ test_that("a file that is not a database fails classed, and the command line exi
   path <- withr::local_tempfile(fileext = ".sqlite")
   writeLines(strrep("not a database ", 100), path)
   url <- paste0("sqlite://", path)
-  expect_error(dcf_memory(url), class = "dcf_error_memory_connect")
+  err <- expect_error(dcf_memory(url), class = "dcf_error_memory_connect")
+  # No wait opens it: bad input to the command line, not a memory out of reach (3).
+  expect_s3_class(err, "dcf_error_memory_foreign")
   expect_message(status <- dcf_cli(c("optimize", "--memory", url)), "^dcf: error: .*database")
   expect_identical(status, 2L)
 })

@@ -19,7 +19,8 @@ test_that("a handler of dcf_error_memory catches a connect error but not a typo"
   writeLines("not a database", not_a_db)
   caught <- tryCatch(dcf_memory(paste0("sqlite://", not_a_db)),
                      dcf_error_memory = function(e) class(e))
-  expect_identical(caught[1:3], c("dcf_error_memory_connect", "dcf_error_memory", "dcf_error"))
+  expect_identical(caught[1:4], c("dcf_error_memory_foreign", "dcf_error_memory_connect",
+                                  "dcf_error_memory", "dcf_error"))
   typo <- tryCatch(
     tryCatch(dcf_optimize(toy_objective(), memory = "x"), dcf_error_memory = function(e) "swallowed"),
     dcf_error_argument = function(e) "argument error"
