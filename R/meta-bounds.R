@@ -113,7 +113,11 @@ dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w
   # A task named twice would count its evaluations twice.
   task <- unique(task)
   check_reduction_settings(top, alpha_dm, alpha_w, probs, nrepl, seed)
-  check_string(scope, allow_null = TRUE)
+  if (is.null(scope)) {
+    check_group_scope(bounds_scope(task))
+  } else {
+    check_task_name(scope)
+  }
   check_memory(memory)
   history <- bounds_history(memory, task)
   if (NROW(history$evaluations) == 0L) {
@@ -142,6 +146,16 @@ dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w
 # A group of tasks is stored under its names joined by " + ", sorted in byte order so that
 # every locale names the group alike.
 bounds_scope <- function(task) paste(sort(unique(task), method = "radix"), collapse = " + ")
+
+# A group's scope is a key of the memory as a task's name is: as long at most, checked
+# before the reduction rather than refused by the store after it.
+check_group_scope <- function(scope, call = rlang::caller_env()) {
+  n <- nchar(scope, "chars", allowNA = TRUE)
+  if (!is.na(n) && n <= task_name_max) return(invisible(scope))
+  dcf_abort(c("The group's scope, its task names joined by {.val {' + '}}, would be {n} characters: at most {task_name_max}.",
+              i = "Name the group with {.arg scope}."),
+            class = "argument", call = call)
+}
 
 bounds_history <- function(memory, task, call = rlang::caller_env()) {
   spaces <- lapply(task, function(t) memory_task_get(memory, t, call = call)$space)

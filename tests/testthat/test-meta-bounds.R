@@ -312,3 +312,14 @@ test_that("a task named twice is analysed once", {
   expect_identical(bounds_to_box(twice), bounds_to_box(once))
   expect_identical(memory_bounds_list(memory)$tasks[[2]], memory_bounds_list(memory)$tasks[[1]])
 })
+
+test_that("a group whose scope would be too long to store asks for a scope first", {
+  memory <- local_memory()
+  fill_test_memory(memory)
+  many <- c("grasp A", strrep("x", 300), strrep("y", 300))
+  expect_error(dcf_reduce_bounds(many, memory, seed = 1, nrepl = 200),
+               "Name the group with", class = "dcf_error_argument")
+  expect_error(dcf_reduce_bounds("grasp A", memory, scope = strrep("z", 501)),
+               "at most 500", class = "dcf_error_argument")
+  expect_identical(nrow(memory_bounds_list(memory)), 0L)
+})
