@@ -448,14 +448,13 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
   ev <- memory_run_evaluations(memory, run_id)
   pending <- memory_proposal_pending(memory, run_id)
   phases <- table(factor(ev$phase, levels = memory_phases))
-  search <- ev$raw[ev$phase != "final"]
   structure(
     list(run_id = info$run_id, task = info$task, strategy = info$strategy,
          reference = info$reference, seed = info$seed, status = info$status,
          budget = info$budget, evaluations = nrow(ev), total = run_length(info$budget),
          phases = stats::setNames(as.integer(phases), names(phases)),
          failed = sum(!is.na(ev$error)),
-         best = max_scored(search),
+         best = best_searched(ev),
          pending = if (!is.null(pending)) {
            new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
          },
