@@ -520,14 +520,40 @@ comparison_plot_paired <- function(x, conditions, call = rlang::caller_env()) {
   } else {
     "The paper's Figs. 8 and 9"
   }
-  ggplot2::ggplot(t, ggplot2::aes(.data$condition, .data$mean, group = .data$object)) +
-    ggplot2::geom_line(ggplot2::aes(colour = .data$object)) +
-    ggplot2::geom_point(ggplot2::aes(colour = .data$object), size = 2) +
-    ggplot2::labs(x = NULL, y = "Mean final performance", colour = "Object",
+  # Each line is named at its right end: ten colours in a legend can't be told apart, nor
+  # read without colour vision.
+  ends <- t[t$condition == utils::tail(levels(t$condition), 1L), , drop = FALSE]
+  ends$label_y <- spread_apart(ends$mean, gap = 0.04 * diff(range(t$mean, na.rm = TRUE)))
+  ggplot2::ggplot(t, ggplot2::aes(.data$condition, .data$mean, group = .data$object,
+                                  colour = .data$object)) +
+    ggplot2::geom_line() +
+    ggplot2::geom_point(size = 2) +
+    ggplot2::geom_segment(data = ends, ggplot2::aes(xend = as.numeric(.data$condition) + 0.1,
+                                                    yend = .data$label_y),
+                          linewidth = 0.3, show.legend = FALSE) +
+    ggplot2::geom_text(data = ends, ggplot2::aes(x = as.numeric(.data$condition) + 0.13,
+                                                 y = .data$label_y, label = .data$object),
+                       hjust = 0, size = 3, show.legend = FALSE) +
+    ggplot2::scale_x_discrete(expand = ggplot2::expansion(add = c(0.3, 1.4))) +
+    ggplot2::guides(colour = "none") +
+    ggplot2::labs(x = NULL, y = "Mean final performance",
                   title = sprintf("Paired per-object means: %s",
                                   paste(condition_labels[run], collapse = " vs ")),
                   subtitle = subtitle) +
     ggplot2::theme_minimal()
+}
+
+# Positions for labels at `y` that keep them at least `gap` apart, moved as little as a
+# shift of the whole stack allows (their mean stays): labels of lines that end close together.
+spread_apart <- function(y, gap) {
+  out <- y
+  ok <- which(!is.na(y))
+  if (length(ok) < 2L || !(gap > 0)) return(out)
+  o <- ok[order(y[ok])]
+  s <- y[o]
+  for (i in seq_along(s)[-1L]) s[i] <- max(s[i], s[i - 1L] + gap)
+  out[o] <- s - mean(s - y[o])
+  out
 }
 
 # The right references' curves; with a control, its curves in a panel of their own, since

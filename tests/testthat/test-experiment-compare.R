@@ -158,12 +158,29 @@ test_that("paired plots draw the conditions that were run, and need two of them"
   expect_identical(p$labels$title, "Paired per-object means: Raw vs TL")
   expect_match(p$labels$subtitle, "ML+TL was not run", fixed = TRUE)
   expect_setequal(as.character(p$data$condition), c("Raw", "TL"))
+  # Every object's line is named once, at its TL end.
+  labels <- ggplot2::layer_data(p, 4L)
+  expect_setequal(labels$label, unique(p$data$object))
+  expect_equal(nrow(labels), length(unique(p$data$object)))
+  expect_true(all(labels$x > 2))
   expect_no_message(expect_no_warning(ggplot2::ggplot_build(p)))
   full <- plot(dcf_compare(known_experiment(five_objects())), "paired_ml")
   expect_identical(full$labels$title, "Paired per-object means: Raw vs ML vs ML+TL")
   tl_only <- dcf_compare(known_experiment(lapply(final, `[`, "tl"), conditions = "tl"))
   expect_error(plot(tl_only, "paired_tl"), class = "dcf_error_argument")
   expect_snapshot(plot(tl_only, "paired_tl"), error = TRUE)
+})
+
+test_that("labels of lines that end close together are spread apart, in their order", {
+  y <- c(5, 1, 5.1, NA, 9)
+  out <- spread_apart(y, gap = 1)
+  expect_true(is.na(out[4]))
+  expect_equal(order(out[-4]), order(y[-4], c(1, 2, 3, 5)))
+  expect_true(all(diff(sort(out)) >= 1 - 1e-9))
+  expect_equal(mean(out, na.rm = TRUE), mean(y, na.rm = TRUE))
+  expect_equal(out[5], 9 + (mean(y, na.rm = TRUE) - mean(c(1, 5, 6, 9))), tolerance = 1e-9)
+  expect_identical(spread_apart(c(1, 4, 8), gap = 1), c(1, 4, 8))
+  expect_identical(spread_apart(3, gap = 1), 3)
 })
 
 test_that("convergence is NA until a run has a score, and curves average the runs that have one", {
