@@ -137,16 +137,16 @@ max_scored <- function(x) if (all(is.na(x))) NA_real_ else max(x, na.rm = TRUE)
 mean_scored <- function(x) if (all(is.na(x))) NA_real_ else mean(x, na.rm = TRUE)
 
 # Significant digits that show a run's scores to a hundredth of their spread: a score
-# offset by 1000 (1004.21 against 1003.74) or in the hundreds of thousands keeps the
-# differences that matter; never fewer than fmt_num()'s 4.
+# offset by 1000 (1004.21 against 1003.74) keeps the differences that matter, and one of
+# 1e10 shows as 1.235e+10, not with its eleven digits; never fewer than fmt_num()'s 4.
 score_digits <- function(scores) {
   scores <- scores[is.finite(scores)]
   if (length(scores) < 2L) return(4L)
   spread <- diff(range(scores))
   top <- max(abs(scores))
   if (spread == 0 || top == 0) return(4L)
-  decimals <- max(0, -floor(log10(spread / 100)))
-  as.integer(min(12, max(4, floor(log10(top)) + 1 + decimals)))
+  digits <- floor(log10(top)) - floor(log10(spread / 100)) + 1
+  as.integer(min(12, max(4, digits)))
 }
 
 fmt_num <- function(x, digits = 3) {

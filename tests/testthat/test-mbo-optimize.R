@@ -329,7 +329,11 @@ test_that("the final point is a measured one, and a flat model defers to the bes
 test_that("a run prints its scores with the digits their differences need", {
   expect_identical(score_digits(c(30, 73.3, 80)), 4L)
   expect_identical(score_digits(c(1003.74, 1004.21, 1001.2)), 6L)
-  expect_identical(score_digits(c(-368247, -412000, -300100)), 6L)
+  # A hundredth of a spread of 111,900 is about 1,000: the hundreds need no digits.
+  expect_identical(score_digits(c(-368247, -412000, -300100)), 4L)
+  expect_identical(score_digits(c(-368247, -368900, -368100)), 6L)
+  expect_identical(score_digits(c(1.2e10, 1.99999e10, 1.5e10)), 4L)
+  expect_identical(score_digits(1e10 + c(1.5, 2.7)), 12L)
   expect_identical(score_digits(c(NA, 5)), 4L)
   space <- dcf_space(a = c(0, 1), b = c(0, 1))
   run <- dcf_optimize(function(x) 1000 + sum(x), space = space, memory = NULL, seed = 1,
