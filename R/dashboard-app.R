@@ -204,8 +204,8 @@ dashboard_server <- function(memory, experiment, refresh) {
         shown()$table, na = "", align = function() dashboard_align(shown()$table, scores)
       )
       output$tests <- shiny::renderTable(
-        shown()$tests, na = "", digits = 3,
-        align = function() dashboard_align(shown()$tests, scores)
+        shown()$tests, na = "",
+        align = function() dashboard_align(shown()$tests, c(scores, "p_value"))
       )
       output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
       output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))

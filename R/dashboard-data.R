@@ -68,6 +68,8 @@ dashboard_show_comparison <- function(comparison) {
   for (column in intersect(c("mean_a", "mean_b"), names(tests))) {
     tests[[column]] <- dashboard_score_text(tests[[column]], scale)
   }
+  # Two significant digits, as print() gives them: three decimals made a p of 0.0002 "0.000".
+  if (!is.null(tests$p_value)) tests$p_value <- format_p(tests$p_value)
   list(table = table, tests = tests)
 }
 

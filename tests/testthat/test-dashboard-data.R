@@ -80,3 +80,12 @@ test_that("a run with one evaluation is plotted without a line through one point
   withr::local_pdf(NULL)
   expect_silent(print(plot))
 })
+
+test_that("the comparison's p-values keep two significant digits, as print() gives them", {
+  cmp <- dcf_compare(paper_protocol)
+  cmp$tests$p_value[1:2] <- c(0.0002, NA)
+  shown <- dashboard_show_comparison(cmp)
+  expect_identical(shown$tests$p_value[1:2], c("0.0002", ""))
+  expect_identical(shown$tests$p_value[-(1:2)], format_p(cmp$tests$p_value[-(1:2)]))
+  expect_match(shown$table$mean, "^[0-9]+\\.[0-9]$")
+})
