@@ -44,6 +44,8 @@ check_budget <- function(budget, space, call = rlang::caller_env()) {
     dcf_abort(c("{.arg budget} must be built by {.fn dcf_budget}, not {.obj_type_friendly {budget}}."),
               class = "budget", call = call)
   }
+  check_rebuilds(budget, function(b) do.call(dcf_budget, unclass(b)[budget_fields]),
+                 "dcf_budget", "budget", call)
   if (is.null(space)) return(invisible(budget))
   d <- space_dim(space)
   if (budget$init < d + 1L) {
@@ -54,6 +56,8 @@ check_budget <- function(budget, space, call = rlang::caller_env()) {
   }
   invisible(budget)
 }
+
+budget_fields <- c("init", "infill", "final", "transfer")
 
 budget_total <- function(budget) budget$init + budget$infill + budget$final
 

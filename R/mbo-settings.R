@@ -194,7 +194,9 @@ check_settings <- function(settings, call = rlang::caller_env()) {
     dcf_abort("{.arg settings} must be built by {.fn dcf_settings}, not {.obj_type_friendly {settings}}.",
               class = "argument", call = call)
   }
-  invisible(settings)
+  fields <- intersect(names(settings), names(formals(dcf_settings)))
+  check_rebuilds(settings, function(s) do.call(dcf_settings, unclass(s)[fields]),
+                 "dcf_settings", "settings", call)
 }
 
 # The unit box the optimiser searches (normalised scale; a sub-box under `ml`).

@@ -101,7 +101,14 @@ check_space <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
                 i = "Build one with {.fn dcf_space} or {.fn grasp_space}."),
               class = "space", call = call)
   }
-  invisible(x)
+  if (!is.numeric(x$lower) || !is.numeric(x$upper) ||
+      !identical(names(x$lower), names(x$upper))) {
+    dcf_abort(c("{.arg {arg}} was changed after {.fn dcf_space} built it: its {.field lower} and {.field upper} are not numbers for the same parameters.",
+                i = "Build it again with {.fn dcf_space}."),
+              class = "space", call = call)
+  }
+  rebuild <- function(s) new_space(Map(c, s$lower, s$upper), call = NULL)
+  check_rebuilds(x, rebuild, "dcf_space", arg, call)
 }
 
 space_names <- function(space) names(space$lower)

@@ -85,6 +85,20 @@ check_flag <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()
   invisible(x)
 }
 
+# A space, budget or settings is a list its constructor checked, which a user can still
+# edit (`space$upper["b"] <- NA` would reach the objective, a `cmaes_lambda` of 1 fail
+# after the design was spent). Built again from its fields, it is checked as the
+# constructor checks it, before any evaluation; the error keeps the constructor's class.
+check_rebuilds <- function(x, rebuild, builder, arg, call) {
+  tryCatch(rebuild(x), dcf_error = function(e) {
+    class <- sub("^dcf_error_?", "", class(e)[[1L]])
+    dcf_abort(c("{.arg {arg}} was changed after {.fn {builder}} built it, and is no longer valid.",
+                i = "Build it again with {.fn {builder}}."),
+              class = class, call = call, parent = e)
+  })
+  invisible(x)
+}
+
 check_seed <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   if (is.null(x)) return(invisible(x))
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x == round(x) &&

@@ -25,3 +25,13 @@ test_that("a budget past R's integer range is refused before any evaluation", {
   expect_error(dcf_budget(init = 1e12), class = "dcf_error_argument")
   expect_error(dcf_budget(infill = 2^31), class = "dcf_error_argument")
 })
+
+test_that("a budget edited after dcf_budget() built it is checked again", {
+  budget <- dcf_budget(init = 3, infill = 1, final = 1)
+  budget$infill <- -3L
+  expect_error(check_budget(budget, NULL), "changed after", class = "dcf_error_argument")
+  budget <- dcf_budget(init = 3, infill = 1, final = 1)
+  budget$transfer <- 5L
+  expect_error(check_budget(budget, NULL), class = "dcf_error_budget")
+  expect_no_error(check_budget(dcf_budget(), NULL))
+})

@@ -96,3 +96,21 @@ test_that("the guard's checks are validated and read back as a run records them"
     expect_identical(resumed_settings(recorded), settings)
   }
 })
+
+test_that("settings edited after dcf_settings() built them are checked before any evaluation", {
+  calls <- 0
+  f <- function(x) {
+    calls <<- calls + 1
+    sum(x)
+  }
+  settings <- dcf_settings()
+  settings$cmaes_lambda <- 1
+  expect_error(dcf_optimize(f, space = dcf_space(a = c(0, 1), b = c(0, 1)), memory = NULL,
+                            budget = dcf_budget(init = 3, infill = 1, final = 1),
+                            settings = settings, seed = 1),
+               "changed after", class = "dcf_error_argument")
+  expect_identical(calls, 0)
+  settings <- dcf_settings(guard_screen_share = NULL, guard_checkpoints = NULL,
+                           guard_baseline = "reference")
+  expect_no_error(check_settings(settings))
+})

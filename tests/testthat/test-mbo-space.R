@@ -32,3 +32,30 @@ test_that("bad spaces give classed errors that name the problem", {
 test_that("a space prints its bounds", {
   expect_snapshot(print(dcf_space(speed = c(0.1, 2), force = c(5, 40))))
 })
+
+test_that("a space edited after dcf_space() built it is checked again before any evaluation", {
+  calls <- 0
+  f <- function(x) {
+    calls <<- calls + 1
+    -sum((x - 0.3)^2)
+  }
+  budget <- dcf_budget(init = 3, infill = 1, final = 1)
+  lost <- dcf_space(a = c(0, 1), b = c(0, 1))
+  lost$upper["b"] <- NA
+  expect_error(dcf_optimize(f, space = lost, budget = budget, seed = 1, memory = NULL),
+               "changed after", class = "dcf_error_bounds")
+  inverted <- dcf_space(a = c(0, 1), b = c(0, 1))
+  inverted$lower["a"] <- 2
+  expect_error(dcf_optimize(f, space = inverted, budget = budget, seed = 1, memory = NULL),
+               class = "dcf_error_bounds")
+  renamed <- dcf_space(a = c(0, 1), b = c(0, 1))
+  names(renamed$upper) <- c("a", "c")
+  expect_error(dcf_optimize(f, space = renamed, budget = budget, seed = 1, memory = NULL),
+               "same parameters", class = "dcf_error_space")
+  memory <- local_memory()
+  expect_error(dcf_ask("cell", space = lost, budget = budget, seed = 1, memory = memory),
+               class = "dcf_error_bounds")
+  expect_identical(calls, 0)
+  expect_identical(nrow(dcf_runs(memory)), 0L)
+  expect_no_error(check_space(dcf_space(a = c(0, 1), b = c(-5, 5))))
+})
