@@ -334,16 +334,26 @@ cli_objective <- function(spec) {
     dcf_abort("{.arg --objective} must be {.val toy} or an R file; {.file {spec}} {what}.",
               class = "objective", call = NULL)
   }
-  env <- new.env(parent = globalenv())
-  tryCatch(sys.source(spec, envir = env), error = function(e) {
-    dcf_abort("Can't read the objective file {.file {spec}}: {conditionMessage(e)}",
-              class = "objective", call = NULL)
-  })
+  env <- cli_source(spec, "objective")
   if (!is.function(env$objective)) {
     dcf_abort("{.file {spec}} must define a function {.code objective}.", class = "objective", call = NULL)
   }
   list(objective = env$objective, space = env$space %||% grasp_space(),
        task = tools::file_path_sans_ext(basename(spec)), id = cli_file_id(spec))
+}
+
+# The definitions of an objective or space file (`what`), evaluated where dcf's functions
+# are found as in a session that attached it: the command line does not attach dcf, and a
+# file written as the help shows it (`dcf_space(...)`, not `dcf::dcf_space(...)`) must work.
+cli_source <- function(file, what) {
+  ns <- asNamespace("dcf")
+  exports <- mget(getNamespaceExports(ns), envir = ns, inherits = FALSE)
+  env <- new.env(parent = list2env(exports, parent = globalenv()))
+  tryCatch(sys.source(file, envir = env), error = function(e) {
+    dcf_abort("Can't read the {what} file {.file {file}}: {conditionMessage(e)}",
+              class = what, call = NULL)
+  })
+  env
 }
 
 cli_file_id <- function(path) {
@@ -665,11 +675,7 @@ cli_space <- function(file) {
     dcf_abort("{.arg --space} must be an R file; {.file {file}} does not exist.",
               class = "space", call = NULL)
   }
-  env <- new.env(parent = globalenv())
-  tryCatch(sys.source(file, envir = env), error = function(e) {
-    dcf_abort("Can't read the space file {.file {file}}: {conditionMessage(e)}",
-              class = "space", call = NULL)
-  })
+  env <- cli_source(file, "space")
   if (!inherits(env$space, "dcf_space")) {
     dcf_abort("{.file {file}} must define {.code space} with {.fn dcf_space}.", class = "space",
               call = NULL)

@@ -605,3 +605,26 @@ test_that("ask --format env refuses parameter names the shell can't read before 
   memory <- local_memory(url)
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
+
+test_that("objective and space files call dcf's functions without dcf::, as the help writes them", {
+  dir <- withr::local_tempdir()
+  space <- file.path(dir, "space.R")
+  writeLines("space <- dcf_space(speed = c(0.1, 1), force = c(5, 40))", space)
+  objective <- file.path(dir, "cell.R")
+  writeLines(c("space <- dcf_space(a = c(0, 1), b = c(0, 1))",
+               "objective <- function(x) -sum((x - 0.3)^2)"), objective)
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  dcf <- local_dcf_executable()
+  out <- system2(dcf, c("ask", "--task", "files", "--space", space, "--seed", "1", "--init", "3",
+                        "--infill", "1", "--final", "1", "--memory", url),
+                 stdout = TRUE, stderr = TRUE)
+  expect_null(attr(out, "status"))
+  expect_match(paste(out, collapse = "\n"), "speed")
+  out <- system2(dcf, c("optimize", "--objective", objective, "--seed", "1", "--init", "3",
+                        "--infill", "1", "--final", "1", "--memory", url),
+                 stdout = TRUE, stderr = TRUE)
+  expect_null(attr(out, "status"))
+  memory <- local_memory(url)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$status[runs$task == "cell"], "finished")
+})
