@@ -105,7 +105,8 @@
 #'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
 #'   objective's evaluations so far (at least 60 s), 600 s before the first one.
 #' @returns A [dcf_objective()] (space [grasp_space()], `object` the mesh file, `trials`,
-#'   id `"grasp:<object>"`): a function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
+#'   id `"grasp:<name>@<digest>"`: the file's name, and 8 hex digits of a digest of its
+#'   content and the scale, so that two parts' files of one name are two tasks): a function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
 #'   to `p9`, real scale) that returns the score in \[0, 100\] with an attribute `"details"`:
 #'   a list with `seed` (the heap's), `stream` (its stream seed and number), `crn`, `trials`
 #'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
@@ -141,16 +142,21 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
   check_string(cache_dir)
   if (!is.null(timeout)) check_number(timeout, min = 0)
   fidelity <- check_fidelity(list(...))
+  # Taken before the worker reads the file: a change while it checks is caught by the first
+  # evaluation.
+  file <- grasp_file_state(path)
   part <- grasp_check_part(path, scale, cache_dir, fidelity, timeout = timeout %||% 600)
   grasp_inform_part(part, path)
   own_seed <- if (is.null(seed)) draw_seed() else as.integer(seed)
   state <- new.env(parent = emptyenv())
+  state$file <- file
   state$calls <- 0L
   state$repeats <- list()
   state$seconds <- numeric()
   objective <- function(x, seed = NULL, stream = NULL) {
     check_seed(seed)
     params <- check_grasp_params(x)
+    grasp_check_unchanged(path, state)
     state$calls <- state$calls + 1L
     key <- paste(format(params, digits = 12), collapse = ",")
     state$repeats[[key]] <- (state$repeats[[key]] %||% 0L) + 1L
@@ -166,8 +172,43 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
     structure(value, details = details)
   }
   f <- dcf_objective(objective, grasp_space(), trials = trials, object = path,
-                     id = paste0("grasp:", tools::file_path_sans_ext(basename(path))))
+                     id = grasp_objective_id(path, state$file$sha256, part$scale %||% scale))
   structure(f, part = part, seed = own_seed, crn = crn)
+}
+
+# "grasp:<name>@<8 hex digits>": the part's file name for people, and a digest of its
+# content and scale, so that two files called part.stl (two labs', or one edited since)
+# are two tasks, and a run resumes only on the part it started with.
+grasp_objective_id <- function(path, sha256, scale) {
+  digest <- substr(digest::digest(paste(sha256, format(scale, digits = 15)), algo = "sha256",
+                                  serialize = FALSE), 1L, 8L)
+  paste0("grasp:", tools::file_path_sans_ext(basename(path)), "@", digest)
+}
+
+# What the objective checked of its mesh file: its content's digest, and the size and time
+# that tell cheaply whether it may have changed.
+grasp_file_state <- function(path) {
+  info <- file.info(path, extra_cols = FALSE)
+  list(size = info$size, mtime = info$mtime, sha256 = digest::digest(file = path, algo = "sha256"))
+}
+
+# A mesh file re-exported under a live objective would be scored without the checks it
+# passed (its size, what the planner sees of it) and mix two parts in one run: the run
+# stops instead (dcf_error_objective_changed, its evaluations kept). A file touched but
+# not changed (the same content) is fine.
+grasp_check_unchanged <- function(path, state, call = rlang::caller_env()) {
+  info <- file.info(path, extra_cols = FALSE)
+  if (identical(info$size, state$file$size) && identical(info$mtime, state$file$mtime)) {
+    return(invisible())
+  }
+  now <- if (is.na(info$size)) NA_character_ else digest::digest(file = path, algo = "sha256")
+  if (identical(now, state$file$sha256)) {
+    state$file <- list(size = info$size, mtime = info$mtime, sha256 = now)
+    return(invisible())
+  }
+  dcf_abort(c("The mesh file {.file {path}} {if (is.na(now)) 'is gone' else 'changed'} since its objective was created.",
+              i = "A run continues on the part it started with: create the objective again with {.fn grasp_objective} (a changed part is a new task, its id another), and start a run on it."),
+            class = "objective_changed", call = call)
 }
 
 # The seed of heap `index` of the stream `seed`: that number of R's Mersenne-Twister stream

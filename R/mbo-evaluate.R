@@ -15,12 +15,15 @@ call_objective <- function(objective, real, stream = NULL) {
   fun <- if (is_objective(objective)) objective$fun else objective
   takes_stream <- !is.null(stream) && "stream" %in% names(formals(fun))
   # Losing the run to another process (seen by dcf_heartbeat()) stops the run: it is no
-  # failure of the objective.
+  # failure of the objective. Nor is an objective that no longer evaluates what the run
+  # started on (a mesh file changed under it): scoring on would mix two tasks in one run.
+  # (Re-raised after the catch: a handler listed before `error` in one tryCatch() would
+  # re-raise inside the `error` handler's reach, and be caught as a failure.)
   value <- tryCatch(
     if (takes_stream) objective(real, stream = stream) else objective(real),
-    dcf_error_run_busy = function(e) stop(e),
     error = function(e) e
   )
+  if (inherits(value, c("dcf_error_run_busy", "dcf_error_objective_changed"))) stop(value)
   duration <- proc.time()[["elapsed"]] - clock
   error <- NA_character_
   details <- NULL

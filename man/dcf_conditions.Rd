@@ -43,6 +43,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_pybullet} < \code{dcf_error_python} < \code{dcf_error} \tab The bin-picking simulation needs pybullet, which can't be imported. \cr
    \code{dcf_error_run_busy} < \code{dcf_error} \tab A run belongs to a live process (a resume refused), or this process lost it to another one (it stops and leaves the run's status alone); names the owner. \cr
    \code{dcf_error_objective_mismatch} < \code{dcf_error_objective} < \code{dcf_error_argument} < \code{dcf_error} \tab A run is resumed with another objective than the one it recorded. \cr
+   \code{dcf_error_objective_changed} < \code{dcf_error} \tab An objective can no longer evaluate what it was built for (its mesh file changed since): the run stops, its evaluations kept, rather than mix two parts. \cr
    \code{dcf_error_proposal} < \code{dcf_error} \tab An ask/tell run can't take this tell or ask (e.g. the run is no longer running). \cr
    \code{dcf_error_proposal_unknown} < \code{dcf_error_proposal} < \code{dcf_error} \tab A tell of an iteration the run was never asked for, or of another point. \cr
    \code{dcf_error_proposal_told} < \code{dcf_error_proposal} < \code{dcf_error} \tab A tell of an iteration that is already told or abandoned. \cr

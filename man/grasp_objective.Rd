@@ -46,7 +46,8 @@ objective's evaluations so far (at least 60 s), 600 s before the first one.}
 }
 \value{
 A \code{\link[=dcf_objective]{dcf_objective()}} (space \code{\link[=grasp_space]{grasp_space()}}, \code{object} the mesh file, \code{trials},
-id \code{"grasp:<object>"}): a function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
+id \code{"grasp:<name>@<digest>"}: the file's name, and 8 hex digits of a digest of its
+content and the scale, so that two parts' files of one name are two tasks): a function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
 to \code{p9}, real scale) that returns the score in [0, 100] with an attribute \code{"details"}:
 a list with \code{seed} (the heap's), \code{stream} (its stream seed and number), \code{crn}, \code{trials}
 (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),

@@ -177,3 +177,53 @@ test_that("the worker does not outlive the R process that started it", {
   Sys.sleep(1)
   expect_false(pid %in% ps::ps_pids())
 })
+
+test_that("an objective's id names its part's content and scale, not only its file name", {
+  local_standin_worker()
+  dir <- withr::local_tempdir()
+  a <- file.path(dir, "lab-a", "part.obj")
+  b <- file.path(dir, "lab-b", "part.obj")
+  dir.create(dirname(a))
+  dir.create(dirname(b))
+  file.copy(local_box_obj(), a)
+  file.copy(local_box_obj(sx = 0.05), b)
+  id_a <- grasp_objective(a, trials = 3, seed = 1)$id
+  expect_match(id_a, "^grasp:part@[0-9a-f]{8}$")
+  expect_false(identical(grasp_objective(b, trials = 3, seed = 1)$id, id_a))
+  expect_false(identical(grasp_objective(a, trials = 3, seed = 1, scale = 0.9)$id, id_a))
+  # The same content under another folder is the same part.
+  c <- file.path(dir, "part.obj")
+  file.copy(a, c)
+  expect_identical(grasp_objective(c, trials = 3, seed = 1)$id, id_a)
+})
+
+test_that("a mesh file changed under its objective stops the run, its evaluations kept", {
+  script <- local_standin_worker()
+  path <- file.path(withr::local_tempdir(), "part.obj")
+  file.copy(local_box_obj(), path)
+  f <- grasp_objective(path, trials = 3, seed = 2)
+  x <- good_grasp_params()
+  expect_no_error(f(x))
+  # Touched, not changed: the same part.
+  Sys.setFileTime(path, Sys.time() + 60)
+  expect_no_error(f(x))
+  memory <- local_memory()
+  budget <- dcf_budget(init = 10, infill = 0, final = 0)
+  calls <- 0L
+  replace_part <- function(x) {
+    calls <<- calls + 1L
+    if (calls == 4L) file.copy(local_box_obj(sx = 0.3), path, overwrite = TRUE)
+    f(x)
+  }
+  objective <- dcf_objective(replace_part, grasp_space(), id = f$id)
+  expect_error(dcf_optimize(objective, task = "changed part", seed = 5, budget = budget,
+                            memory = memory),
+               "changed since", class = "dcf_error_objective_changed")
+  expect_identical(dcf_runs(memory)$n_evaluations, 3L)
+  expect_identical(dcf_runs(memory)$status, "failed")
+  expect_identical(standin_evaluations(script), 5L)
+  # A new objective on the new part is another task's.
+  expect_false(identical(grasp_objective(path, trials = 3, seed = 2)$id, f$id))
+  unlink(path)
+  expect_error(f(x), "is gone", class = "dcf_error_objective_changed")
+})

@@ -95,3 +95,23 @@ test_that("a failure before the first success counts as the worst score once a p
   infill <- unlist(ev[ev$phase == "infill", c("a", "b")][1, ])
   expect_gt(sqrt(sum((infill - unlist(ev[1, c("a", "b")]))^2)), 0.01)
 })
+
+test_that("an objective that lost its run or its part stops the run instead of failing", {
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  for (class in c("run_busy", "objective_changed")) {
+    calls <- 0L
+    f <- function(x) {
+      calls <<- calls + 1L
+      if (calls == 3L) dcf_abort("stop here", class = class)
+      sum(x)
+    }
+    memory <- local_memory()
+    expect_error(dcf_optimize(f, space = space, task = class, seed = 1, memory = memory,
+                              budget = dcf_budget(init = 4, infill = 1, final = 1)),
+                 "stop here", class = paste0("dcf_error_", class))
+    runs <- dcf_runs(memory)
+    expect_identical(runs$n_evaluations, 2L)
+    # A run another process took over is its to mark; a changed part's run stops as failed.
+    expect_identical(runs$status, if (class == "run_busy") "running" else "failed")
+  }
+})
