@@ -175,7 +175,9 @@ reference_baseline <- function(memory, ref, call = rlang::caller_env()) {
 # evaluations (drawn with `seed`) keep the fit's cost bounded for a reference with many
 # runs. Returns a list: `values`, one per point, or NULL with a `note` saying why, when the
 # reference has too few evaluations for a model or the fit fails (the check then has no
-# prediction to compare with).
+# prediction to compare with). A point outside the reference's spaces (a target's space
+# wider than its reference's) has no prediction (NA): the model only extrapolates there, back
+# to its mean, and a right reference would be judged by guesses.
 reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
                                   min_points = bounds_min_kept, max_points = 500L,
                                   call = rlang::caller_env()) {
@@ -200,6 +202,20 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
       "): the transferred points alone decide the trust")))
   }
   newdata <- as.data.frame(unit_points)[ids]
-  list(values = as.numeric(DiceKriging::predict(model, newdata = newdata, type = "UK",
-                                                checkNames = FALSE)$mean))
+  values <- as.numeric(DiceKriging::predict(model, newdata = newdata, type = "UK",
+                                            checkNames = FALSE)$mean)
+  box <- reference_space_box(memory, ref, space, call = call)
+  inside <- apply(as.matrix(newdata), 1, function(u) in_box(u[ids], box))
+  values[!inside] <- NA
+  list(values = values)
+}
+
+# The box on this task's normalised scale that the reference's tasks' spaces cover (their
+# union's bounding box): where the reference could have evaluated.
+reference_space_box <- function(memory, ref, space, call = rlang::caller_env()) {
+  ids <- space_names(space)
+  spaces <- lapply(ref$tasks, function(t) memory_task_get(memory, t, call = call)$space)
+  lower <- do.call(pmin, lapply(spaces, function(s) s$lower[ids]))
+  upper <- do.call(pmax, lapply(spaces, function(s) s$upper[ids]))
+  list(lower = space_to_unit(space, lower), upper = space_to_unit(space, upper))
 }

@@ -851,3 +851,31 @@ test_that("a decision names the whole space when the reference's box could not b
   expect_match(text[[1]], "in the whole space \\(the reference's box could not be drawn\\)")
   expect_no_match(text[[1]], "box of the reference's top evaluations")
 })
+
+test_that("probe points outside the reference's space are not judged by its model's guesses", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  same <- function(x) 100 - 10 * (x[["a"]] - 2)^2 - (x[["b"]] + 3)^2
+  narrow <- dcf_space(a = c(0, 4), b = c(-5, 5))
+  for (s in 1:2) {
+    dcf_optimize(same, space = narrow, task = "ref", seed = s, memory = memory,
+                 budget = dcf_budget(init = 5, infill = 8, final = 1))
+  }
+  # The target's space holds the reference's whole space and more.
+  wide <- dcf_space(a = c(-4, 8), b = c(-10, 10))
+  ref <- resolve_reference(memory, "target", "ref")
+  unit <- rbind(c(a = 0.5, b = 0.4), c(a = 0.05, b = 0.95))
+  predicted <- reference_predictions(memory, ref, wide, unit, "matern3_2", seed = 1)$values
+  expect_true(is.finite(predicted[[1]]))
+  expect_true(is.na(predicted[[2]]))
+  box <- reference_space_box(memory, ref, wide)
+  expect_equal(unname(box$lower), c(1 / 3, 0.25))
+  expect_equal(unname(box$upper), c(2 / 3, 0.75))
+  for (s in 11:12) {
+    run <- dcf_optimize(same, space = wide, task = "target", strategy = "auto", reference = "ref",
+                        seed = s, memory = memory,
+                        budget = dcf_budget(init = 6, infill = 1, final = 1))
+    box_check <- run$guard[run$guard$check == "box", ]
+    expect_identical(box_check$action, "trust")
+  }
+})
