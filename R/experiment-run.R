@@ -179,7 +179,7 @@ experiment_pairs <- function(targets, references, memory, seed, call = rlang::ca
     }
     ranked$name[[1]]
   }, character(1))
-  data.frame(target = targets, reference = unname(ref))
+  check_pairs_distinct(data.frame(target = targets, reference = unname(ref)), call)
 }
 
 # A named pairing's target learns from another object (similarity and the mismatched
@@ -191,6 +191,16 @@ check_pairs_distinct <- function(pairs, call) {
   if (length(own)) {
     dcf_abort(c("A target can't be its own reference.",
                 x = "{.arg references} pairs {.val {own}} with {cli::qty(length(own))}{?itself/themselves}."),
+              class = "reference", call = call)
+  }
+  # A target that is another's reference (q -> r -> t) would record its target runs, of
+  # every condition, under the task its reference runs are in: t would learn from whichever
+  # of them had finished, not from r's reference runs alone.
+  both <- intersect(pairs$target, pairs$reference)
+  if (length(both)) {
+    dcf_abort(c("An object can't be both a target and a reference of the experiment.",
+                x = "{.val {both}} {cli::qty(length(both))}{?is a target and a reference/are targets and references}: its target runs would be learnt from as reference knowledge.",
+                i = "Run the chain as two experiments, or give the reference object another name."),
               class = "reference", call = call)
   }
   pairs

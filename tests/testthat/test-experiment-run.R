@@ -87,7 +87,7 @@ test_that("an objective factory that fails for one object stops the experiment b
   expect_equal(nrow(dcf_runs(memory)), 0L)
 })
 
-test_that("repeated targets, a target paired with itself and a budget its strategies can't use stop before any run", {
+test_that("repeated targets, a target paired with itself or chained and a budget its strategies can't use stop before any run", {
   memory <- local_memory()
   evaluated <- 0
   factory <- function(object) {
@@ -102,6 +102,9 @@ test_that("repeated targets, a target paired with itself and a budget its strate
   }
   expect_error(run(c("t1", "t1"), c(t1 = "r")), "distinct", class = "dcf_error_argument")
   expect_error(run(c("t1", "t2"), c(t1 = "t1", t2 = "r")), "own reference",
+               class = "dcf_error_reference")
+  # A chain: t1's target runs would be t2's reference knowledge.
+  expect_error(run(c("t1", "t2"), c(t1 = "q", t2 = "t1")), "both a target and a reference",
                class = "dcf_error_reference")
   expect_error(run("t1", c(t1 = "r"), dcf_budget(init = 4, infill = 0, final = 0, transfer = 0)),
                "transfers none", class = "dcf_error_budget")
