@@ -232,7 +232,7 @@ mbo_control <- function(settings) {
   # stored here with match.fun(); see local_infill_optimizer(). No later call
   # to setMBOControlInfill() may follow, since it would reset this name.
   control$infill.opt <- infill_optimizer_name
-  control$infill.crit$fun <- failure_tolerant_criterion(control$infill.crit$fun)
+  control$infill.crit$fun <- failure_tolerant_criterion(scaled_eqi(settings$eqi_beta))
   control$dcf.cmaes <- settings[c("cmaes_maxit", "cmaes_lambda", "cmaes_restarts", "cmaes_sigma")]
   control
 }
@@ -241,6 +241,25 @@ mbo_control <- function(settings) {
 # even when that model failed to fit (e.g. all scores equal), and mlrMBO's EQI
 # then crashes on mlr's FailureModel. proposePoints() has already fallen back
 # to a random point in that case; the criterion value is simply unknown.
+# EQI with mlrMBO's cut-off on the predictive spread (below it the criterion is 0) taken
+# relative to the scores: mlrMBO's is an absolute 1e-6, under which every point of a task
+# scored in micro-units falls, and the search went blind. Scores that spread over 1 or more
+# keep mlrMBO's 1e-6 (so every run on such scores is as before); smaller ones scale it down.
+scaled_eqi <- function(eqi_beta) {
+  function(points, models, control, par.set, designs, iter, progress, attributes = FALSE) {
+    y <- designs[[1L]][[control$y.name]]
+    crit <- mlrMBO::makeMBOInfillCritEQI(eqi.beta = eqi_beta,
+                                         se.threshold = eqi_se_threshold(y))$fun
+    crit(points, models, control, par.set, designs, iter, progress, attributes)
+  }
+}
+
+eqi_se_threshold <- function(y) {
+  y <- y[is.finite(y)]
+  spread <- if (length(y) > 1L) diff(range(y)) else 0
+  if (spread > 0 && spread < 1) max(1e-6 * spread, 1e-20) else 1e-6
+}
+
 failure_tolerant_criterion <- function(crit) {
   force(crit)
   function(points, models, control, par.set, designs, iter, progress, attributes = FALSE) {

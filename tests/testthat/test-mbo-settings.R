@@ -114,3 +114,19 @@ test_that("settings edited after dcf_settings() built them are checked before an
                            guard_baseline = "reference")
   expect_no_error(check_settings(settings))
 })
+
+test_that("EQI's cut-off on the predictive spread follows scores smaller than 1", {
+  expect_identical(eqi_se_threshold(c(0, 73.3, 100)), 1e-6)
+  expect_identical(eqi_se_threshold(c(5, 5, 5)), 1e-6)
+  expect_identical(eqi_se_threshold(c(3, NA)), 1e-6)
+  expect_equal(eqi_se_threshold(c(1e-6, 3e-6, NA)), 2e-12)
+  # A landscape scored in micro-units is searched as in units: mlrMBO's absolute 1e-6 made
+  # EQI 0 everywhere, and the infill wandered (final points at 0.76-0.95 of the optimum).
+  space <- dcf_space(x = c(-1, 1), y = c(-1, 1))
+  base <- function(x) 1 - (x[["x"]] - 0.3)^2 - 2 * (x[["y"]] + 0.4)^2
+  for (seed in c(1, 4)) {
+    run <- dcf_optimize(function(x) 1e-6 * base(x), space = space, seed = seed, memory = NULL,
+                        budget = dcf_budget(init = 5, infill = 6, final = 1))
+    expect_gt(base(run$final$real), 0.98)
+  }
+})
