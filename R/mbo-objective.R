@@ -40,6 +40,7 @@ dcf_objective <- function(fun, space, trials = NA, object = NULL, id = NULL, opt
     dcf_abort("{.arg fun} must be a function, not {.obj_type_friendly {fun}}.",
               class = "objective")
   }
+  check_objective_signature(fun)
   check_space(space)
   if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
   check_string(object, allow_null = TRUE)
@@ -56,6 +57,27 @@ dcf_objective <- function(fun, space, trials = NA, object = NULL, id = NULL, opt
 }
 
 is_objective <- function(x) inherits(x, "dcf_objective")
+
+# The loop calls `fun(x)` with the point as one named vector (and `stream =` when `fun`
+# names it): a function of no argument, or of one argument per parameter
+# (`function(speed, force)`, a common slip), would fail every evaluation of the budget.
+check_objective_signature <- function(fun, arg = "fun", call = rlang::caller_env()) {
+  formals <- formals(if (is.primitive(fun)) args(fun) else fun)
+  if (length(formals) == 0L) {
+    dcf_abort(c("{.arg {arg}} must take the point to evaluate, a named vector; it takes no argument.",
+                i = "Write {.code function(x) ...} and read {.code x[[\"speed\"]]}."),
+              class = "objective", call = call)
+  }
+  empty <- vapply(formals, function(a) identical(a, quote(expr = )), logical(1))
+  needed <- setdiff(names(formals)[-1L][empty[-1L]], c("...", "stream"))
+  if (length(needed) && names(formals)[[1L]] != "...") {
+    dcf_abort(c("{.arg {arg}} must take the point as one argument, a named vector of the parameters.",
+                x = "It also needs {.arg {needed}}, which dcf does not pass.",
+                i = "Write {.code function(x) ...} and read {.code x[[\"{needed[[1L]]}\"]]}."),
+              class = "objective", call = call)
+  }
+  invisible(fun)
+}
 
 check_objective_point <- function(x, space, arg = rlang::caller_arg(x), class = "objective",
                                   call = rlang::caller_env()) {
@@ -130,6 +152,7 @@ as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(object
                     "not {.obj_type_friendly {objective}}."),
               class = "objective", call = call)
   }
+  check_objective_signature(objective, arg, call = call)
   space <- space %||% grasp_space()
   check_space(space, call = call)
   dcf_objective(objective, space)

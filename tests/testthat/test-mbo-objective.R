@@ -84,3 +84,24 @@ test_that("an inline objective is named by its whole code, so two never share a 
   expect_identical(runs$task, c("function(x) { sum(x) }", "function(x) { -sum(x) }"))
   expect_identical(runs$objective, runs$task)
 })
+
+test_that("a function that can't take the point is refused before any evaluation", {
+  space <- dcf_space(speed = c(0, 1), force = c(0, 1))
+  calls <- 0
+  per_parameter <- function(speed, force) {
+    calls <<- calls + 1
+    speed + force
+  }
+  expect_error(dcf_optimize(per_parameter, space = space, memory = NULL, seed = 1,
+                            budget = dcf_budget(init = 3, infill = 1, final = 1)),
+               "`objective` must take the point as one argument", class = "dcf_error_objective")
+  expect_error(dcf_objective(function() 42, space), "takes no argument",
+               class = "dcf_error_objective")
+  expect_error(dcf_objective(function(x, y) 1, space), "needs `y`", class = "dcf_error_objective")
+  expect_identical(calls, 0)
+  # The point alone, or with arguments dcf names or that have defaults, or a primitive.
+  for (ok in list(function(x) 1, function(...) 1, function(x, stream) 1,
+                  function(x, seed = NULL) 1, sum)) {
+    expect_no_error(dcf_objective(ok, space))
+  }
+})
