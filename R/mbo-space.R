@@ -12,7 +12,7 @@
 #'   letters, digits, `_` and `.` (they become columns of mlrMBO's design and of the
 #'   memory's readers, and a cell's shell variables with `dcf ask --format env`, which
 #'   takes no `.`). A run refuses, before any evaluation, the names of the readers' own
-#'   columns (`score`, `phase`, `iteration`, ...) and another parameter's name followed
+#'   columns and a run's (`score`, `phase`, `iteration`, `proposal`, ...) and another parameter's name followed
 #'   by `_unit`. Parameters are continuous: a whole-number
 #'   setting is proposed as a real number, for the cell to round (and tell what it ran,
 #'   [dcf_tell()]'s `executed`).

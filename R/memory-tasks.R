@@ -1,10 +1,11 @@
 # The semantic memory's tasks: a named task ("grasp object O", or anything else) with the
 # parameter space that fixes the normalised scale of all its evaluations.
 
-# Columns the readers put beside the parameters; a parameter can't take one of these names.
+# Columns the readers (and a run's as.data.frame()) put beside the parameters; a parameter
+# can't take one of these names.
 memory_reserved_columns <- c(
   "run_id", "task", "iteration", "phase", "score", "raw", "error", "duration", "time",
-  "details", "predicted", "final_mean", "evaluation_id"
+  "details", "predicted", "final_mean", "evaluation_id", "proposal"
 )
 
 # Creates the task when it is new and returns its id. An existing task keeps its space: a

@@ -12,7 +12,7 @@ the objective expects them. Names start with an ASCII letter and hold only ASCII
 letters, digits, \verb{_} and \code{.} (they become columns of mlrMBO's design and of the
 memory's readers, and a cell's shell variables with \verb{dcf ask --format env}, which
 takes no \code{.}). A run refuses, before any evaluation, the names of the readers' own
-columns (\code{score}, \code{phase}, \code{iteration}, ...) and another parameter's name followed
+columns and a run's (\code{score}, \code{phase}, \code{iteration}, \code{proposal}, ...) and another parameter's name followed
 by \verb{_unit}. Parameters are continuous: a whole-number
 setting is proposed as a real number, for the cell to round (and tell what it ran,
 \code{\link[=dcf_tell]{dcf_tell()}}'s \code{executed}).}

@@ -33,6 +33,9 @@ test_memory("parameter names that clash with the readers' columns are refused", 
                class = "dcf_error_names")
   expect_error(memory_task_ensure(memory, "t", dcf_space(a = c(0, 1), a_unit = c(0, 1))),
                class = "dcf_error_names")
+  # A column of a run's as.data.frame().
+  expect_error(memory_task_ensure(memory, "t", dcf_space(proposal = c(0, 1), b = c(0, 1))),
+               class = "dcf_error_names")
   expect_null(memory_task_get(memory, "t"))
 })
 
