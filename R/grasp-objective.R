@@ -75,6 +75,14 @@
 #' of more than 150,000 triangles (a dense scan) is seen by the camera through a copy
 #' welded at 0.5 mm (the renderer leaves holes in meshes much finer than its pixels);
 #' collisions and mass use the full mesh.
+#' The part's collision shape is its convex decomposition (V-HACD, at `vhacd_resolution`).
+#' When that is a single convex hull holding more than 1.2 times the part's volume (a torus,
+#' a plate with holes: the hole would be solid), the part is decomposed again at 4 and then
+#' 16 times the resolution, up to the first that holds no more (an 80 mm torus: 4 s instead of
+#' 0.6 s); when none does, the one holding least is kept and a warning of class
+#' `dcf_warning_part_hulls` gives the ratio and the setting to raise. The decompositions are
+#' cached with the part. A part's mass is its volume at 700 kg/m³, clipped to 0.02 to 0.5 kg:
+#' a 20 mm cube weighs 20 g, not 5.6 g, and a 0.62 kg part 0.5 kg.
 #' When `scale = "auto"` reads the file in millimetres or rescales it, a message gives the
 #' file's extent, the scale and the simulated size. These messages come once per session
 #' and file.
@@ -111,9 +119,11 @@
 #'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
 #'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
 #'   signals an error whose field `details` holds `seed`, `stream`, `failure` and `message`.
-#'   [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker found in the mesh: scale, extent,
-#'   mass, number of convex hulls, `scale_rule`, `file_extent` and `repairs`, the faces it
-#'   turned), `seed` and `crn`.
+#'   [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker
+#'   found in the mesh: scale, extent, mass in kg, clipped to \[0.02, 0.5\] (see Details),
+#'   number of convex hulls `n_hulls`, `hull_fill` (how many times the part's volume they
+#'   hold, when measured), `vhacd_resolution` (the one they were made at), `scale_rule`,
+#'   `file_extent` and `repairs`, the faces it turned), `seed` and `crn`.
 #' @family grasp
 #' @export
 #' @examplesIf dcf_has_pybullet()
@@ -213,7 +223,20 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
                i = if (!is.null(hint)) "{hint}"),
              class = "part_small")
   }
+  grasp_warn_hulls(res$value, path)
   res$value$part
+}
+
+# The collision shape fills the part's holes even at the finest resolution the worker tried:
+# the setting that makes it finer still is the user's to pay for (V-HACD's time grows with it).
+grasp_warn_hulls <- function(checked, path) {
+  found <- checked$hulls_warning
+  if (is.null(found)) return(invisible())
+  resolution <- format(4 * checked$part$vhacd_resolution, scientific = TRUE)
+  dcf_warn(c("The simulation fills the holes of {.file {path}}.", "!" = "{found}.",
+             i = paste("Give a finer decomposition, e.g. {.code vhacd_resolution = {resolution}}",
+                       "(V-HACD's time grows with it).")),
+           class = "part_hulls")
 }
 
 # What the worker did to the user's file that the user should know, once per session and

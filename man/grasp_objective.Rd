@@ -52,9 +52,11 @@ a list with \code{seed} (the heap's), \code{stream} (its stream seed and number)
 (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),
 \code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
 signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{failure} and \code{message}.
-\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker found in the mesh: scale, extent,
-mass, number of convex hulls, \code{scale_rule}, \code{file_extent} and \code{repairs}, the faces it
-turned), \code{seed} and \code{crn}.
+\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker
+found in the mesh: scale, extent, mass in kg, clipped to [0.02, 0.5] (see Details),
+number of convex hulls \code{n_hulls}, \code{hull_fill} (how many times the part's volume they
+hold, when measured), \code{vhacd_resolution} (the one they were made at), \code{scale_rule},
+\code{file_extent} and \code{repairs}, the faces it turned), \code{seed} and \code{crn}.
 }
 \description{
 Returns the function that the optimiser tunes the grasp planner with: it takes the nine
@@ -131,6 +133,14 @@ double-sided export (each face given twice, once each way) is read single-sided.
 of more than 150,000 triangles (a dense scan) is seen by the camera through a copy
 welded at 0.5 mm (the renderer leaves holes in meshes much finer than its pixels);
 collisions and mass use the full mesh.
+The part's collision shape is its convex decomposition (V-HACD, at \code{vhacd_resolution}).
+When that is a single convex hull holding more than 1.2 times the part's volume (a torus,
+a plate with holes: the hole would be solid), the part is decomposed again at 4 and then
+16 times the resolution, up to the first that holds no more (an 80 mm torus: 4 s instead of
+0.6 s); when none does, the one holding least is kept and a warning of class
+\code{dcf_warning_part_hulls} gives the ratio and the setting to raise. The decompositions are
+cached with the part. A part's mass is its volume at 700 kg/m³, clipped to 0.02 to 0.5 kg:
+a 20 mm cube weighs 20 g, not 5.6 g, and a 0.62 kg part 0.5 kg.
 When \code{scale = "auto"} reads the file in millimetres or rescales it, a message gives the
 file's extent, the scale and the simulated size. These messages come once per session
 and file.

@@ -66,3 +66,20 @@ def tube(r_out, r_in, length, segments=24):
         faces += [(ot + i, ot + j, it + j), (ot + i, it + j, it + i)]
         faces += [(ob + i, ib + j, ob + j), (ob + i, ib + i, ib + j)]
     return verts, np.asarray(faces)
+
+
+def torus(radius, tube_radius, segments=48, sides=24):
+    """A torus about z (a ring of round section: V-HACD at its default resolution makes it
+    one convex hull, its hole solid)."""
+    u = np.linspace(0, 2 * math.pi, segments, endpoint=False)
+    w = np.linspace(0, 2 * math.pi, sides, endpoint=False)
+    uu, ww = np.meshgrid(u, w, indexing="ij")
+    r = radius + tube_radius * np.cos(ww)
+    verts = np.column_stack([(r * np.cos(uu)).ravel(), (r * np.sin(uu)).ravel(),
+                             (tube_radius * np.sin(ww)).ravel()])
+    idx = np.arange(segments * sides).reshape(segments, sides)
+    a, b = idx, np.roll(idx, -1, axis=0)
+    c, d = np.roll(b, -1, axis=1), np.roll(a, -1, axis=1)
+    faces = np.vstack([np.column_stack([a.ravel(), b.ravel(), c.ravel()]),
+                       np.column_stack([a.ravel(), c.ravel(), d.ravel()])])
+    return verts, faces

@@ -177,6 +177,65 @@ def test_convex_decomposition_is_cached(pybullet, tmp_path):
     assert sum(line.startswith("o ") for line in open(first)) > 1
 
 
+def _ray_hits(pybullet, hulls, z=0.2):
+    """Whether a vertical ray down through the origin hits a part of ``hulls`` (metres)."""
+    c = pybullet.connect(pybullet.DIRECT)
+    try:
+        col = pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=hulls,
+                                            physicsClientId=c)
+        body = pybullet.createMultiBody(0, col, -1, [0, 0, 0], physicsClientId=c)
+        return pybullet.rayTest([0, 0, z], [0, 0, -z], physicsClientId=c)[0][0] == body
+    finally:
+        pybullet.disconnect(physicsClientId=c)
+
+
+def test_a_hole_filled_by_one_hull_is_decomposed_again_finer(pybullet, tmp_path):
+    # At the default resolution V-HACD makes this torus one convex hull: its hole is solid.
+    path = meshes.write_obj(tmp_path / "torus.obj", *meshes.torus(0.027, 0.0133, 64, 32))
+    cache = str(tmp_path / "cache")
+    first = binpick.vhacd(path, cache)
+    assert binpick.hull_count(first) == 1 and _ray_hits(pybullet, first)
+    v, f = mesh.read_mesh(path)
+    assert binpick.hull_fill(v, f, first) > binpick.HULL_FILL_LIMIT
+    part = binpick.prepare(path, cache_dir=cache)
+    assert part.vhacd_resolution == 4 * binpick.FIDELITY["vhacd_resolution"]
+    assert part.n_hulls > 1 and part.hull_fill <= binpick.HULL_FILL_LIMIT
+    assert not _ray_hits(pybullet, part.hulls)
+    assert binpick.hulls_warning(part) is None
+    # Cached as the given resolution's: a new process decomposes nothing again.
+    files = sorted(os.listdir(os.path.join(cache, "vhacd")))
+    binpick._PARTS.clear()
+    assert binpick.prepare(path, cache_dir=cache).hulls == part.hulls
+    assert sorted(os.listdir(os.path.join(cache, "vhacd"))) == files
+
+
+def test_hulls_that_still_fill_the_hole_are_kept_at_their_best_and_told(pybullet, tmp_path,
+                                                                        monkeypatch):
+    path = meshes.write_obj(tmp_path / "torus.obj", *meshes.torus(0.027, 0.0133, 64, 32))
+    monkeypatch.setattr(binpick, "HULL_FILL_LIMIT", 1.01)
+    monkeypatch.setattr(binpick, "VHACD_RETRIES", (4,))
+    part = binpick.prepare(path, cache_dir=str(tmp_path / "cache"))
+    assert part.vhacd_resolution == 400000 and 1.01 < part.hull_fill < 1.2
+    checked = binpick.check_part(path, cache_dir=str(tmp_path / "cache"))
+    assert checked["problem"] is None
+    assert ("holds %.2f times its volume" % part.hull_fill) in checked["hulls_warning"]
+    assert "vhacd_resolution = 4e+05" in checked["hulls_warning"]
+
+
+def test_parts_whose_hulls_hold_little_more_are_decomposed_once(pybullet, tmp_path):
+    # A convex box and the library's bottles (one hull each) and its ring (several): their
+    # hulls stay those of the given resolution, on which the shipped results stand.
+    box = meshes.write_obj(tmp_path / "box.obj", *meshes.box(0.06, 0.035, 0.025))
+    cache = str(tmp_path / "cache")
+    for path in (box, library_part("bottle_soda"), library_part("bottle_detergent"),
+                 library_part("ring_thick")):
+        part = binpick.prepare(path, cache_dir=cache)
+        assert part.vhacd_resolution == binpick.FIDELITY["vhacd_resolution"], path
+        assert part.hulls == binpick.vhacd(part.clean, cache), path
+        assert part.hull_fill is None or part.hull_fill <= binpick.HULL_FILL_LIMIT
+    assert binpick.prepare(box, cache_dir=cache).hull_fill == pytest.approx(1.0, abs=0.01)
+
+
 def _grid_sphere(n):
     """A closed sphere of radius 0.04 m as a latitude-longitude grid: 2 n (n - 1) triangles."""
     theta = np.linspace(0, math.pi, n + 1)[1:-1]

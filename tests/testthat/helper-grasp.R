@@ -18,15 +18,16 @@ local_box_obj <- function(sx = 0.06, sy = 0.035, sz = 0.025, inside_out = FALSE,
 }
 
 # A worker whose check_part answers `part` (what binpick.check_part returns for a prepared
-# part), with a `problem` or a `warning` and its `hint` when given: a module written for the
-# test, so the R side of grasp_objective() (messages, errors) is tested without pybullet.
-local_checked_part <- function(part, problem = NULL, warning = NULL, hint = NULL,
+# part), with a `problem` or a `warning` and its `hint` when given, and any other field of
+# its answer in `...` (`hulls_warning`): a module written for the test, so the R side of
+# grasp_objective() (messages, errors) is tested without pybullet.
+local_checked_part <- function(part, problem = NULL, warning = NULL, hint = NULL, ...,
                                env = parent.frame()) {
   skip_if_no_python_numpy()
   dir <- withr::local_tempdir(.local_envir = env)
   part$clean <- file.path(dir, "clean.obj")  # the key of "once per session" messages
   answer <- list(pybullet = TRUE, part = part, problem = problem, warning = warning,
-                 hint = hint)
+                 hint = hint, ...)
   json <- jsonlite::toJSON(answer, auto_unbox = TRUE, null = "null", digits = NA)
   writeLines(c("import json", "", "def has_pybullet():", "    return True", "",
                "def check_part(path, scale='auto', cache_dir=None, **settings):",

@@ -220,6 +220,29 @@ test_that("a part the planner sees only where parts touch is a warning, with a s
                   transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
 })
 
+test_that("a part whose collision shape fills its holes is a warning with the setting to raise", {
+  # What binpick.check_part answers for a torus whose hulls fill its hole at every resolution
+  # tried (binpick.decompose).
+  found <- paste("Its collision shape (one convex hull at vhacd_resolution = 1.6e+06) holds",
+                 "1.24 times its volume, over the 1.2 that a decomposition may: holes and",
+                 "pockets are solid in the simulation, though the camera sees them")
+  part <- utils::modifyList(checked_part(), list(hull_fill = 1.24, vhacd_resolution = 1600000L))
+  local_checked_part(part, hulls_warning = found)
+  w <- expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_hulls")
+  expect_match(conditionMessage(w), "1.24 times its volume", fixed = TRUE)
+  expect_match(conditionMessage(w), "vhacd_resolution = 6.4e+06", fixed = TRUE)
+  expect_s3_class(f, "dcf_objective")
+  expect_equal(attr(f, "part")$hull_fill, 1.24)
+  expect_snapshot(invisible(grasp_objective(local_box_obj())),
+                  transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
+})
+
+test_that("a part whose hulls hold little more than it is simulated without a word", {
+  part <- utils::modifyList(checked_part(), list(hull_fill = 1.05, vhacd_resolution = 100000L))
+  local_checked_part(part, hulls_warning = NULL)
+  expect_no_warning(grasp_objective(local_box_obj()))
+})
+
 test_that("a shipped part shrunk to 11 mm is refused by the real check", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())

@@ -323,6 +323,86 @@ def hull_count(path):
         return sum(1 for line in f if line.startswith("o "))
 
 
+# V-HACD may return a part with a hole or a pocket (a torus, a plate with holes) as one convex
+# hull: the collision shape is then solid where the camera sees the hole. It merges hulls
+# whose concavity is within its voxels' error, so a finer grid splits them. A decomposition
+# whose hulls hold more than HULL_FILL_LIMIT times the part's volume (``hull_fill``) is tried
+# again at these multiples of the resolution, up to the first within the limit. Only a
+# single hull is: the library's tubes and mugs have their bores and cavities filled by each
+# of their hulls (up to 1.7 times their volume), which no resolution changes, and their
+# shipped results stand on those hulls. Their single-hull parts, the bottles, hold 1.09 and
+# 1.12; a torus 1.24, a pocketed plate 1.5.
+HULL_FILL_LIMIT = 1.2
+VHACD_RETRIES = (4, 16)
+# Points sampled on the surface to measure ``hull_fill`` (beside the vertices), from a fixed
+# seed: the measure decides which decomposition is cached, so it must not vary.
+HULL_FILL_SAMPLES = 20000
+
+
+def hull_vertices(path):
+    """The vertices of each convex hull of a V-HACD output file, as arrays (k, 3)."""
+    hulls, current = [], []
+    with open(path) as f:
+        for line in f:
+            if line.startswith("o ") and current:
+                hulls.append(np.array(current, dtype=float))
+                current = []
+            elif line.startswith("v "):
+                current.append([float(x) for x in line.split()[1:4]])
+    if current:
+        hulls.append(np.array(current, dtype=float))
+    return hulls
+
+
+def hull_fill(vertices, faces, hulls_path):
+    """How many times the part's volume its convex decomposition holds, without V-HACD's
+    voxels: each hull is measured as the convex hull of the part's surface inside it (its
+    vertices and points sampled on its faces). V-HACD's hulls wrap voxels, which thicken thin
+    walls (a 0.5 mm plate's hull holds twice its volume), so their own volume would say as
+    much about the voxels as about holes. One hull holds the part's convex hull: a convex part
+    gives 1, a torus 1.24."""
+    from scipy.spatial import ConvexHull, QhullError
+    volume, _ = mesh_mass_properties(vertices, faces)
+    a, b, c = (vertices[faces[:, i]] for i in range(3))
+    area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    rs = np.random.RandomState(0)
+    tri = rs.choice(len(faces), HULL_FILL_SAMPLES, p=area / area.sum())
+    r1, r2 = np.sqrt(rs.rand(HULL_FILL_SAMPLES)), rs.rand(HULL_FILL_SAMPLES)
+    points = np.vstack([vertices, (1 - r1)[:, None] * a[tri] + (r1 * (1 - r2))[:, None] * b[tri]
+                        + (r1 * r2)[:, None] * c[tri]])
+    held = 0.0
+    for hull in hull_vertices(hulls_path):
+        try:
+            planes = ConvexHull(hull).equations
+            inside = points[(points @ planes[:, :3].T + planes[:, 3]
+                             <= 1e-6 * np.ptp(hull, axis=0).max()).all(1)]
+            held += ConvexHull(inside).volume if len(inside) >= 4 else 0.0
+        except QhullError:  # a flat hull, or flat points in it: no volume
+            continue
+    return held / volume
+
+
+def decompose(clean, vertices, faces, cache_dir=None, resolution=100000, concavity=0.02,
+              max_vertices=64):
+    """The convex decomposition of a clean part file (``vhacd``), its ``hull_fill`` (None for
+    several hulls at the given resolution: not measured) and the resolution it was made at:
+    the given one, or when that gives one hull holding more than HULL_FILL_LIMIT times the
+    part, the first of VHACD_RETRIES' multiples that holds no more, else the one holding
+    least. Each is cached as ``vhacd`` caches it, so a part is decomposed once per
+    resolution."""
+    hulls = vhacd(clean, cache_dir, resolution, concavity, max_vertices)
+    if hull_count(hulls) > 1:
+        return hulls, None, int(resolution)
+    best = (hull_fill(vertices, faces, hulls), hulls, int(resolution))
+    for factor in VHACD_RETRIES:
+        if best[0] <= HULL_FILL_LIMIT:
+            break
+        finer = int(resolution) * factor
+        tried = vhacd(clean, cache_dir, finer, concavity, max_vertices)
+        best = min(best, (hull_fill(vertices, faces, tried), tried, finer))
+    return best[1], best[0], best[2]
+
+
 @dataclass(frozen=True)
 class Part:
     """A part ready for the simulation: ``clean`` is the plain triangulated OBJ that dcf wrote
@@ -331,8 +411,10 @@ class Part:
     ``extent`` (metres), ``mass`` (kg) and ``com`` (centre of mass, metres, in the clean file's
     frame, whose origin is the centre of the part's bounding box) follow. What the user may
     want to know: ``scale_rule`` (how ``scale`` was chosen, see ``scale_rule``),
-    ``file_extent`` (in the file's units) and ``repairs`` (sentences: how the file's faces
-    were turned outward, see ``dcf.mesh.orient``)."""
+    ``file_extent`` (in the file's units), ``repairs`` (sentences: how the file's faces
+    were turned outward, see ``dcf.mesh.orient``), ``hull_fill`` (how many times the part's
+    volume its hulls hold, see ``decompose``: None when not measured) and
+    ``vhacd_resolution`` (the resolution the hulls were made at)."""
 
     source: str
     clean: str
@@ -349,6 +431,8 @@ class Part:
     file_extent: tuple = ()
     repairs: tuple = ()
     visual: str = ""
+    hull_fill: float = None
+    vhacd_resolution: int = 0
 
 
 _PARTS = {}
@@ -386,7 +470,7 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
         os.close(fd)
         mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
         os.replace(tmp, clean)
-    hulls = vhacd(clean, cache_root, *decomposition)
+    hulls, fill, resolution = decompose(clean, verts, faces, cache_root, *decomposition)
     visual = visual_mesh(clean, verts, faces, k)
     volume, centroid = mesh_mass_properties(verts * k, faces)
     part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
@@ -395,7 +479,8 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
                 com=tuple(float(c) for c in centroid), vertices=len(verts), faces=len(faces),
                 open_edges=mesh.open_edges(faces)[0], scale_rule=rule,
                 file_extent=tuple(float(e) for e in np.ptp(verts, axis=0)),
-                repairs=tuple(repairs), visual=visual)
+                repairs=tuple(repairs), visual=visual, hull_fill=fill,
+                vhacd_resolution=resolution)
     _PARTS[key] = part
     return part
 
@@ -615,17 +700,31 @@ def _round_up(x, digits=2):
     return math.ceil(x / unit - 1e-9) * unit
 
 
+def hulls_warning(part):
+    """The sentence that tells the user a part's collision shape fills its holes, or None:
+    even at the finest resolution ``decompose`` tried, its hulls hold more than
+    HULL_FILL_LIMIT times its volume."""
+    if part.hull_fill is None or part.hull_fill <= HULL_FILL_LIMIT:
+        return None
+    return ("Its collision shape (%s at vhacd_resolution = %.3g) holds %.2f times its volume, "
+            "over the %.2g that a decomposition may: holes and pockets are solid in the "
+            "simulation, though the camera sees them" % (
+                "one convex hull" if part.n_hulls == 1 else "%d convex hulls" % part.n_hulls,
+                part.vhacd_resolution, part.hull_fill, HULL_FILL_LIMIT))
+
+
 def check_part(path, scale="auto", cache_dir=None, **settings):
     """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
     can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
     a dict, or None), ``problem`` (why the mesh can't be used, or None), ``warning`` (why most
-    trials will score 0, or None) and ``hint`` (what to do about either, or None). A part too
+    trials will score 0, or None), ``hint`` (what to do about either, or None) and
+    ``hulls_warning`` (``hulls_warning``: its collision shape fills its holes). A part too
     large or too small for the simulated cell (``size_problem``) is a problem too, and so is
     one that shows the planner no region it takes even when two parts touch
     (``view_problem``); one that shows it one only then is a warning. A crash inside V-HACD
     ends the worker instead: R reports it as a mesh problem."""
     out = {"pybullet": has_pybullet(), "part": None, "problem": None, "warning": None,
-           "hint": None}
+           "hint": None, "hulls_warning": None}
     if not out["pybullet"]:
         return out
     try:
@@ -633,6 +732,7 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     except mesh.MeshError as e:
         return dict(out, problem=str(e))
     out["part"] = dict(part.__dict__)
+    out["hulls_warning"] = hulls_warning(part)
     problem = size_problem(part.extent, settings)
     if problem is None:
         view = view_problem(path, part, scale, cache_dir, **settings)
