@@ -271,6 +271,12 @@ def test_a_dense_part_is_seen_through_a_welded_copy(tmp_path):
     stamp = os.path.getmtime(visual)
     assert binpick.visual_mesh(clean, verts, faces, 1.0) == visual
     assert os.path.getmtime(visual) == stamp
+    # Another scale, another weld: a copy is keyed on its cell in the file's units, never
+    # taken from another scale's (the clean file is the same at every scale).
+    coarse = binpick.visual_mesh(clean, verts, faces, 0.25)
+    assert coarse != visual and os.path.exists(visual)
+    assert sum(1 for l in open(coarse) if l.startswith("v ")) < len(v) / 4
+    assert binpick.visual_mesh(clean, verts, faces, 1.0) == visual
     small_v, small_f = _grid_sphere(40)
     small = str(meshes.write_obj(tmp_path / "small.obj", small_v, small_f))
     assert binpick.visual_mesh(small, small_v, small_f, 1.0) == small

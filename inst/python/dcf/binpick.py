@@ -488,13 +488,17 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
 def visual_mesh(clean, verts, faces, scale):
     """The file the camera sees the part through: the clean file itself, or for a part of more
     than VISUAL_FACES triangles a copy beside it with its vertices welded on a grid of
-    VISUAL_CELL (a quarter of a pixel), written once."""
+    VISUAL_CELL (a quarter of a pixel), written once per cell in the file's units: the clean
+    file doesn't depend on the scale, and a copy welded for another scale would be seen 4
+    times too coarse, or too fine."""
     if len(faces) <= VISUAL_FACES:
         return clean
-    out = clean[:-len(".obj")] + ".visual.obj"
+    cell = VISUAL_CELL / scale  # in the file's units
+    out = "%s.visual-%s.obj" % (clean[:-len(".obj")],
+                                hashlib.sha1(repr(float(cell)).encode()).hexdigest()[:8])
     if not os.path.exists(out):
         extent = float(np.ptp(verts, axis=0).max())
-        v, f = mesh.weld(verts, faces, tolerance=VISUAL_CELL / (scale * extent))
+        v, f = mesh.weld(verts, faces, tolerance=cell / extent)
         fd, tmp = tempfile.mkstemp(suffix=".obj", dir=os.path.dirname(clean))
         os.close(fd)
         mesh.write_obj(tmp, v, f, comment="dcf's visual copy of %s" % os.path.basename(clean))
