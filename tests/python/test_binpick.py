@@ -418,6 +418,32 @@ def test_parts_seen_only_where_they_touch_are_warned_of(pybullet, tmp_path):
     assert checked["hint"].startswith("Give scale = 0.1")
 
 
+def test_a_thin_plate_is_never_told_a_scale_the_size_check_refuses(pybullet, tmp_path,
+                                                                    monkeypatch):
+    # 100 x 100 x 0.5 mm lying flat stands under the height map's floor tolerance: the scale
+    # that makes it show a region would make it too large, but for the largest the cell holds.
+    cache = str(tmp_path / "cache")
+    plate = meshes.write_obj(tmp_path / "plate.obj", *meshes.box(0.1, 0.1, 0.0005))
+    checked = binpick.check_part(plate, scale=1, cache_dir=cache)
+    assert "no resting pose shows the planner" in checked["problem"]
+    assert checked["hint"].startswith("Give scale = 3.5, the largest the cell holds: at 350")
+    part = binpick.prepare(plate, 1, cache)
+    assert binpick.size_problem(np.array(part.extent) * 3.5, {}) is None
+    assert binpick.size_problem(np.array(part.extent) * 3.6, {}) is not None
+    # Where no scale the cell holds works (a look that never sees a region), the hint says
+    # so, and why, naming no scale at all.
+    def blind(path, scale="auto", cache_dir=None, **settings):
+        return {"largest_mm2": 0.0, "footprint_mm2": 0.0, "least_mm2": 120.0,
+                "cell_mm": 2.0 if scale == 1 else 5.0, "views": 10}
+
+    monkeypatch.setattr(binpick, "largest_view", blind)
+    foil = meshes.write_obj(tmp_path / "foil.obj", *meshes.box(0.1, 0.1, 0.0001))
+    hint = binpick.check_part(foil, scale=1, cache_dir=cache)["hint"]
+    assert hint.startswith("No scale within the cell's limit works: even at 350 x 350 x 0.35 "
+                           "mm (scale = 3.5), the largest part the cell holds (360 mm)")
+    assert "too thin for the planner's height map, 0.35 mm thick" in hint
+
+
 @pytest.fixture(scope="module")
 def graspable_parts(tmp_path_factory):
     """The test meshes, one random shape of each family of dcf.shapes and the library."""

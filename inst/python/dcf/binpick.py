@@ -672,8 +672,14 @@ def view_problem(path, part, scale="auto", cache_dir=None, **settings):
         found += (": only parts touching or lying on one another make one, so most trials "
                   "will be turned down as too small and score 0")
     bigger, passed = suggested_scale(path, part, view, cache_dir, **settings)
+    if bigger is None:
+        return {"refused": refused, "problem": found, "hint": _no_scale_hint(path, part,
+                                                                             cache_dir, settings)}
     grown = extent_mm(np.array(part.extent) * bigger / part.scale)
-    if passed:
+    if passed and bigger >= largest_scale(part):  # "or more" would be too large
+        hint = ("Give scale = %.2g, the largest the cell holds: at %s mm one part shows a "
+                "large enough region." % (bigger, grown))
+    elif passed:
         hint = ("Give scale = %.2g or more: at %s mm one part shows a large enough region."
                 % (bigger, grown))
     else:
@@ -685,17 +691,50 @@ def suggested_scale(path, part, view, cache_dir=None, **settings):
     """The scale that ``view_problem`` suggests, and whether a look at it passed. Each round
     guesses it from the best pose seen (a square footprint that loses a fixed border to
     edges), rounded up to two significant digits, and looks at the part at that scale; at
-    most VIEW_SCALE_ROUNDS rounds."""
-    scale = part.scale
+    most VIEW_SCALE_ROUNDS rounds. Never a scale that ``size_problem`` refuses as too large:
+    a guess beyond the largest it holds (``largest_scale``) is looked at there, and when
+    even that shows no region, the scale is None (no scale works)."""
+    scale, largest = part.scale, largest_scale(part)
     for _ in range(VIEW_SCALE_ROUNDS):
         side = math.sqrt(max(view["footprint_mm2"], view["cell_mm"] ** 2))
         border = side - math.sqrt(view["largest_mm2"])
         factor = max((math.sqrt(view["least_mm2"]) + border) / side, 1.05)
-        scale = _round_up(scale * factor)
+        scale = min(_round_up(scale * factor), largest)
         view = largest_view(path, scale, cache_dir, **settings)
         if view["largest_mm2"] >= view["least_mm2"]:
             return scale, True
+        if scale >= largest:
+            return None, False
     return scale, False
+
+
+def largest_scale(part):
+    """The largest scale (two significant digits) at which ``size_problem`` holds the part."""
+    x = part.scale * (BIN_LARGEST / BIN_PER_EXTENT) / float(max(part.extent))
+    unit = 10.0 ** (math.floor(math.log10(x)) - 1)
+    x = math.floor(x / unit + 1e-9) * unit
+    largest = float(max(part.extent)) / part.scale
+    if largest * x > BIN_LARGEST / BIN_PER_EXTENT:  # rounding: 0.1 * 3.6 is over 0.36
+        x -= unit
+    return x
+
+
+def _no_scale_hint(path, part, cache_dir, settings):
+    """What ``view_problem`` says when no scale the cell holds makes the part show a region:
+    the largest it holds, and why, for a part too thin to stand out of the height map's
+    floor (a plate lying flat)."""
+    scale = largest_scale(part)
+    extent = np.array(part.extent) * scale / part.scale
+    view = largest_view(path, scale, cache_dir, **settings)
+    hint = ("No scale within the cell's limit works: even at %s mm (scale = %.2g), the "
+            "largest part the cell holds (%.0f mm), one part shows no large enough region"
+            % (extent_mm(extent), scale, 1000 * BIN_LARGEST / BIN_PER_EXTENT))
+    thinnest = 1000 * float(extent.min())
+    if thinnest < planner.FLOOR_TOLERANCE_MM + view["cell_mm"]:
+        hint += (": it is too thin for the planner's height map, %.2g mm thick where the "
+                 "map's cells are %.3g mm and a part must stand %.3g mm above the floor to "
+                 "count" % (thinnest, view["cell_mm"], planner.FLOOR_TOLERANCE_MM))
+    return hint + "."
 
 
 def _round_up(x, digits=2):
