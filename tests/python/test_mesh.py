@@ -301,6 +301,38 @@ def test_ascii_ply_lists_and_64_bit_types_are_read_as_declared(tmp_path):
     assert box_volume(v, f) == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)
 
 
+def test_a_binary_ply_with_a_list_on_its_vertices_is_read_as_its_ascii_twin(tmp_path):
+    # Texture coordinates as a list per vertex: rows of varying length, read one by one.
+    head = ["ply", "format %s 1.0", "element vertex 8", "property float x", "property float y",
+            "property float z", "property list uchar float texcoord", "property uchar red",
+            "element face %d" % len(QUADS), "property list uchar int vertex_indices",
+            "end_header", ""]
+    binary = tmp_path / "bin.ply"
+    with open(binary, "wb") as fh:
+        fh.write("\n".join(head).replace("%s", "binary_little_endian").encode())
+        for i, p in enumerate(corners()):
+            fh.write(struct.pack("<3fB%dfB" % (i % 3), *p, i % 3, *[0.5] * (i % 3), 7))
+        for q in QUADS:
+            fh.write(struct.pack("<B4i", 4, *q))
+    ascii_ = tmp_path / "ascii.ply"
+    ascii_.write_text("\n".join(head).replace("%s", "ascii")
+                      + "".join("%.6f %.6f %.6f %d%s 7\n" % (*p, i % 3, " 0.5" * (i % 3))
+                                for i, p in enumerate(corners()))
+                      + "".join("4 %d %d %d %d\n" % tuple(q) for q in QUADS))
+    v, f = mesh.read_mesh(str(binary))
+    twin_v, twin_f = mesh.read_mesh(str(ascii_))
+    assert v.shape == (8, 3) and f.shape == (12, 3)
+    assert np.allclose(v, twin_v) and (f == twin_f).all()
+
+
+def test_a_mesh_of_degenerate_triangles_only_holds_no_faces(tmp_path):
+    # Every triangle with two equal corners (a broken export): nothing is left once welded.
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 2 3 3\n")
+    with pytest.raises(mesh.MeshError, match=r"flat.obj holds no faces: all its 2 triangles "
+                                             r"are degenerate \(two equal corners\)"):
+        mesh.read_mesh(str(tmp_path / "flat.obj"))
+
+
 def test_ply_reading_failures_are_mesh_errors(tmp_path):
     path = ply_ascii(tmp_path / "odd.ply", ["float x", "float y", "float z", "quad w"],
                      ["list uchar int vertex_indices"], [[0, 0, 0, 1]], [[3, 0, 0, 0]])

@@ -99,7 +99,12 @@ def read_mesh(path, repairs=None):
     if largest > MAX_COORDINATE:
         raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
                         "that a part" % (path, largest, MAX_COORDINATE))
+    n_triangles = len(faces)
     vertices, faces = weld(vertices, faces)
+    if len(faces) == 0:  # nothing is left to measure or orient
+        raise MeshError("%s holds no faces: all its %d %s degenerate (two equal corners)"
+                        % (path, n_triangles, _plural(n_triangles, "triangle is",
+                                                      "triangles are")))
     oriented, repaired = orient(vertices, faces)
     if not _encloses_volume(vertices, oriented):
         # Only then: a few twins in a solid (a wall between two bodies) are read as before.
@@ -1120,6 +1125,10 @@ def _ply_binary(body, elements, endian):
                 _ply_vertex_columns(props)
                 verts = np.column_stack([table[a].astype(np.float64) for a in "xyz"])
             continue
+        # Rows with lists are read one by one, a vertex's x, y, z as the other rows' values
+        # (a vertex may carry a list: texture coordinates per corner, as the ASCII reader reads).
+        xyz = _ply_vertex_columns(props) if name == "vertex" else None
+        rows = []
         for _ in range(count):
             row = []
             for _, kind, count_type, item_type in props:
@@ -1137,5 +1146,9 @@ def _ply_binary(body, elements, endian):
                 faces.append(_ply_face_list(row, props))
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
+            elif xyz is not None:
+                rows.append([row[i] for i in xyz])
+        if xyz is not None:
+            verts = np.array(rows, dtype=np.float64).reshape(-1, 3)
     return verts, np.vstack([_triangles(verts, *_ragged(faces)),
                              np.reshape(_strip_triangles(strips), (-1, 3))])
