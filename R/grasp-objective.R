@@ -80,7 +80,10 @@
 #' a plate with holes: the hole would be solid), the part is decomposed again at 4 and then
 #' 16 times the resolution, up to the first that holds no more (an 80 mm torus: 4 s instead of
 #' 0.6 s); when none does, the one holding least is kept and a warning of class
-#' `dcf_warning_part_hulls` gives the ratio and the setting to raise. The decompositions are
+#' `dcf_warning_part_hulls` gives the ratio and the setting to raise. A file of several
+#' bodies apart (pieces that neither touch nor nest: an assembly, a print plate) is simulated
+#' as one rigid part, and a warning of class `dcf_warning_part_bodies` says how many. The
+#' decompositions are
 #' cached with the part. A part's mass is its volume at 700 kg/m³, clipped to 0.02 to 0.5 kg:
 #' a 20 mm cube weighs 20 g, not 5.6 g, and a 0.62 kg part 0.5 kg.
 #' When `scale = "auto"` reads the file in millimetres or rescales it, a message gives the
@@ -223,20 +226,28 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
                i = if (!is.null(hint)) "{hint}"),
              class = "part_small")
   }
-  grasp_warn_hulls(res$value, path)
+  grasp_warn_part(res$value, path)
   res$value$part
 }
 
-# The collision shape fills the part's holes even at the finest resolution the worker tried:
-# the setting that makes it finer still is the user's to pay for (V-HACD's time grows with it).
-grasp_warn_hulls <- function(checked, path) {
-  found <- checked$hulls_warning
-  if (is.null(found)) return(invisible())
-  resolution <- format(4 * checked$part$vhacd_resolution, scientific = TRUE)
-  dcf_warn(c("The simulation fills the holes of {.file {path}}.", "!" = "{found}.",
-             i = paste("Give a finer decomposition, e.g. {.code vhacd_resolution = {resolution}}",
-                       "(V-HACD's time grows with it).")),
-           class = "part_hulls")
+# What the simulation does to a part it accepts that the user would not expect: the collision
+# shape fills its holes even at the finest resolution the worker tried (the setting that
+# makes it finer still is the user's to pay for: V-HACD's time grows with it), or the file
+# holds several bodies apart, which move as one.
+grasp_warn_part <- function(checked, path) {
+  if (!is.null(found <- checked$hulls_warning)) {
+    resolution <- format(4 * checked$part$vhacd_resolution, scientific = TRUE)
+    dcf_warn(c("The simulation fills the holes of {.file {path}}.", "!" = "{found}.",
+               i = paste("Give a finer decomposition, e.g.",
+                         "{.code vhacd_resolution = {resolution}} (V-HACD's time grows with it).")),
+             class = "part_hulls")
+  }
+  if (!is.null(found <- checked$bodies_warning)) {
+    dcf_warn(c("{.file {path}} is simulated as one rigid part.", "!" = "{found}.",
+               i = "Give each body its own file to simulate them apart."),
+             class = "part_bodies")
+  }
+  invisible()
 }
 
 # What the worker did to the user's file that the user should know, once per session and

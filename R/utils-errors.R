@@ -22,7 +22,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
-    "dcf_warning_part_small", "dcf_warning_part_hulls"
+    "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -31,7 +31,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error_objective",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 10)
+    NA, rep("dcf_warning", 11)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -88,7 +88,10 @@ dcf_condition_table <- data.frame(
           "parts touch or lie on one another: most trials will score 0 (`grasp_objective()`)."),
     paste("A part whose convex decomposition, its collision shape, holds more than 1.2 times",
           "its volume even at 16 times the given `vhacd_resolution`: its holes and pockets",
-          "are solid in the simulation (`grasp_objective()`).")
+          "are solid in the simulation (`grasp_objective()`)."),
+    paste("A part file that holds several bodies apart (pieces that neither touch nor nest:",
+          "their bounding boxes are apart), which the simulation moves as one rigid part",
+          "(`grasp_objective()`).")
   ),
   stringsAsFactors = FALSE
 )

@@ -62,6 +62,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_guard_blind} < \code{dcf_warning} \tab A guarded run's baseline is so far below the reference's scores that a typical point would pass the trust check (a score with an offset, measured from 0). \cr
    \code{dcf_warning_part_small} < \code{dcf_warning} \tab A part that, once scaled, shows the grasp planner a surface it takes only where parts touch or lie on one another: most trials will score 0 (\code{grasp_objective()}). \cr
    \code{dcf_warning_part_hulls} < \code{dcf_warning} \tab A part whose convex decomposition, its collision shape, holds more than 1.2 times its volume even at 16 times the given \code{vhacd_resolution}: its holes and pockets are solid in the simulation (\code{grasp_objective()}). \cr
+   \code{dcf_warning_part_bodies} < \code{dcf_warning} \tab A part file that holds several bodies apart (pieces that neither touch nor nest: their bounding boxes are apart), which the simulation moves as one rigid part (\code{grasp_objective()}). \cr
 }
 }
 \examples{

@@ -138,7 +138,10 @@ When that is a single convex hull holding more than 1.2 times the part's volume 
 a plate with holes: the hole would be solid), the part is decomposed again at 4 and then
 16 times the resolution, up to the first that holds no more (an 80 mm torus: 4 s instead of
 0.6 s); when none does, the one holding least is kept and a warning of class
-\code{dcf_warning_part_hulls} gives the ratio and the setting to raise. The decompositions are
+\code{dcf_warning_part_hulls} gives the ratio and the setting to raise. A file of several
+bodies apart (pieces that neither touch nor nest: an assembly, a print plate) is simulated
+as one rigid part, and a warning of class \code{dcf_warning_part_bodies} says how many. The
+decompositions are
 cached with the part. A part's mass is its volume at 700 kg/m³, clipped to 0.02 to 0.5 kg:
 a 20 mm cube weighs 20 g, not 5.6 g, and a 0.62 kg part 0.5 kg.
 When \code{scale = "auto"} reads the file in millimetres or rescales it, a message gives the

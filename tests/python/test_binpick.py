@@ -65,6 +65,26 @@ def test_parts_the_cell_cannot_hold_or_see_are_problems():
         is None
 
 
+def test_bodies_apart_are_counted_touching_or_nested_ones_are_one():
+    def cubes(*offsets, size=0.03):
+        v, f = meshes.box(size, size, size)
+        return (np.vstack([v + o for o in offsets]),
+                np.vstack([f + len(v) * i for i in range(len(offsets))]))
+
+    assert binpick.separate_bodies(*meshes.box(0.06, 0.035, 0.025)) == 1
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.1, 0, 0))) == 2
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.1, 0, 0), (0, 0.2, 0))) == 3
+    # Side by side (unwelded faces in one plane), crossing (a hammer's head and handle),
+    # nested (a cavity, or a part inside another): one body.
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.03, 0, 0))) == 1
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.02, 0.01, 0))) == 1
+    outer, inner = meshes.box(0.06, 0.06, 0.06), meshes.box(0.02, 0.02, 0.02)
+    nested = (np.vstack([outer[0], inner[0]]), np.vstack([outer[1], inner[1] + len(outer[0])]))
+    assert binpick.separate_bodies(*nested) == 1
+    # A chain of boxes that meet, one after the other, is one body too.
+    assert binpick.separate_bodies(*cubes(*[(0.025 * i, 0, 0) for i in range(5)])) == 1
+
+
 def test_mass_properties_of_a_closed_mesh():
     v, f = meshes.box(0.02, 0.03, 0.04)
     volume, centroid = binpick.mesh_mass_properties(v + [0.1, 0, 0], f)
@@ -362,6 +382,18 @@ def test_an_inside_out_part_is_simulated_as_the_outward_one(pybullet, tmp_path):
     scores = [binpick.evaluate(p, GOOD, trials=2, seed=4, cache_dir=cache, heap_size=3)["score"]
               for p in (good, bad)]
     assert scores[0] == scores[1]
+
+
+def test_a_file_of_bodies_apart_is_checked_with_a_warning(pybullet, tmp_path):
+    v, f = meshes.box(0.03, 0.03, 0.03)
+    two = meshes.write_obj(tmp_path / "two.obj", np.vstack([v, v + [0.1, 0, 0]]),
+                           np.vstack([f, f + len(v)]))
+    checked = binpick.check_part(two, cache_dir=str(tmp_path / "cache"))
+    assert checked["problem"] is None and checked["part"]["bodies"] == 2
+    assert checked["bodies_warning"].startswith("It holds 2 separate bodies")
+    one = meshes.write_obj(tmp_path / "one.obj", v, f)
+    checked = binpick.check_part(one, cache_dir=str(tmp_path / "cache"))
+    assert checked["part"]["bodies"] == 1 and checked["bodies_warning"] is None
 
 
 def test_a_part_too_small_to_see_fails_its_check(pybullet, tmp_path):

@@ -243,6 +243,36 @@ test_that("a part whose hulls hold little more than it is simulated without a wo
   expect_no_warning(grasp_objective(local_box_obj()))
 })
 
+test_that("a file of several bodies apart is a warning naming how many", {
+  found <- paste("It holds 2 separate bodies, pieces that neither touch nor nest (their",
+                 "bounding boxes are apart): the simulation moves them together, as one rigid",
+                 "part, and a grasp on one carries the others")
+  local_checked_part(utils::modifyList(checked_part(), list(bodies = 2L)),
+                     bodies_warning = found)
+  w <- expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_bodies")
+  expect_match(conditionMessage(w), "2 separate bodies", fixed = TRUE)
+  expect_s3_class(f, "dcf_objective")
+})
+
+test_that("a real file of two cubes apart is warned of; one of two touching is not", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  cube <- readLines(local_box_obj(0.03, 0.03, 0.03))
+  shifted <- function(dx) {
+    c(vapply(strsplit(grep("^v ", cube, value = TRUE), " "), function(w) {
+      sprintf("v %.4f %s %s", as.numeric(w[[2]]) + dx, w[[3]], w[[4]])
+    }, ""), vapply(strsplit(grep("^f ", cube, value = TRUE), " "), function(w) {
+      paste("f", paste(as.integer(w[-1]) + 8L, collapse = " "))
+    }, ""))
+  }
+  apart <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(cube, shifted(0.1)), apart)
+  expect_warning(grasp_objective(apart), class = "dcf_warning_part_bodies", "2 separate")
+  touching <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(cube, shifted(0.03)), touching)
+  expect_no_warning(grasp_objective(touching))
+})
+
 test_that("a shipped part shrunk to 11 mm is refused by the real check", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())

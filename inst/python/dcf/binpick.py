@@ -339,6 +339,34 @@ VHACD_RETRIES = (4, 16)
 HULL_FILL_SAMPLES = 20000
 
 
+def separate_bodies(vertices, faces, chunk=512):
+    """How many bodies a mesh holds that neither touch nor nest: its pieces (triangles
+    connected through shared vertices), grouped while their bounding boxes meet. A hammer's
+    head and handle, a cavity inside its shell, pieces side by side make one body; an
+    assembly or a print plate exported as one file, several."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    n = len(vertices)
+    edges = np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]]])
+    graph = coo_matrix((np.ones(len(edges)), (edges[:, 0], edges[:, 1])), shape=(n, n))
+    k, label = connected_components(graph, directed=False)
+    if k == 1:
+        return 1
+    lo, hi = np.full((k, 3), np.inf), np.full((k, 3), -np.inf)
+    np.minimum.at(lo, label, vertices)
+    np.maximum.at(hi, label, vertices)
+    gap = 1e-6 * float(np.ptp(vertices, axis=0).max())  # faces side by side, unwelded
+    pairs = []
+    for start in range(0, k, chunk):
+        i = np.arange(start, min(start + chunk, k))
+        meet = ((lo[i, None] <= hi[None] + gap) & (hi[i, None] >= lo[None] - gap)).all(2)
+        a, b = np.nonzero(meet)
+        pairs.append(np.column_stack([i[a], b]))
+    pairs = np.concatenate(pairs)
+    boxes = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(k, k))
+    return int(connected_components(boxes, directed=False)[0])
+
+
 def hull_vertices(path):
     """The vertices of each convex hull of a V-HACD output file, as arrays (k, 3)."""
     hulls, current = [], []
@@ -414,7 +442,8 @@ class Part:
     ``file_extent`` (in the file's units), ``repairs`` (sentences: how the file's faces
     were turned outward, see ``dcf.mesh.orient``), ``hull_fill`` (how many times the part's
     volume its hulls hold, see ``decompose``: None when not measured) and
-    ``vhacd_resolution`` (the resolution the hulls were made at)."""
+    ``vhacd_resolution`` (the resolution the hulls were made at) and ``bodies`` (how many
+    bodies apart it holds, see ``separate_bodies``: all move as one)."""
 
     source: str
     clean: str
@@ -433,6 +462,7 @@ class Part:
     visual: str = ""
     hull_fill: float = None
     vhacd_resolution: int = 0
+    bodies: int = 1
 
 
 _PARTS = {}
@@ -480,7 +510,7 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
                 open_edges=mesh.open_edges(faces)[0], scale_rule=rule,
                 file_extent=tuple(float(e) for e in np.ptp(verts, axis=0)),
                 repairs=tuple(repairs), visual=visual, hull_fill=fill,
-                vhacd_resolution=resolution)
+                vhacd_resolution=resolution, bodies=separate_bodies(verts, faces))
     _PARTS[key] = part
     return part
 
@@ -761,13 +791,14 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
     a dict, or None), ``problem`` (why the mesh can't be used, or None), ``warning`` (why most
     trials will score 0, or None), ``hint`` (what to do about either, or None) and
-    ``hulls_warning`` (``hulls_warning``: its collision shape fills its holes). A part too
+    ``hulls_warning`` (``hulls_warning``: its collision shape fills its holes) and
+    ``bodies_warning`` (it holds several bodies apart, see ``separate_bodies``). A part too
     large or too small for the simulated cell (``size_problem``) is a problem too, and so is
     one that shows the planner no region it takes even when two parts touch
     (``view_problem``); one that shows it one only then is a warning. A crash inside V-HACD
     ends the worker instead: R reports it as a mesh problem."""
     out = {"pybullet": has_pybullet(), "part": None, "problem": None, "warning": None,
-           "hint": None, "hulls_warning": None}
+           "hint": None, "hulls_warning": None, "bodies_warning": None}
     if not out["pybullet"]:
         return out
     try:
@@ -776,6 +807,11 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
         return dict(out, problem=str(e))
     out["part"] = dict(part.__dict__)
     out["hulls_warning"] = hulls_warning(part)
+    if part.bodies > 1:
+        out["bodies_warning"] = (
+            "It holds %d separate bodies, pieces that neither touch nor nest (their bounding "
+            "boxes are apart): the simulation moves them together, as one rigid part, and a "
+            "grasp on one carries the others" % part.bodies)
     problem = size_problem(part.extent, settings)
     if problem is None:
         view = view_problem(path, part, scale, cache_dir, **settings)
