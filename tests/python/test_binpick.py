@@ -368,7 +368,9 @@ def test_a_part_is_prepared_from_a_clean_copy(pybullet, tmp_path):
     open_box = tmp_path / "open.obj"
     bv, bf = meshes.box(0.06, 0.04, 0.02)
     meshes.write_obj(open_box, bv, bf[2:])
-    assert "not a closed surface" in binpick.check_part(str(open_box))["problem"]
+    problem = binpick.check_part(str(open_box))["problem"]
+    # R's message names the file: the problem doesn't, or the file would be named twice.
+    assert problem.startswith("It is not a closed surface") and str(open_box) not in problem
 
 
 def test_an_inside_out_part_is_simulated_as_the_outward_one(pybullet, tmp_path):

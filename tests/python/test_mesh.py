@@ -211,6 +211,20 @@ def test_unusable_files_say_why(tmp_path):
         mesh.read_mesh(str(tmp_path / "trunc.stl"))
 
 
+def test_a_mesh_error_is_told_without_its_path_where_the_caller_names_the_file():
+    path = "/x/part one.stl"
+    assert mesh.reason(path + " can't be simulated: it is not a closed surface", path) == \
+        "It is not a closed surface."
+    assert mesh.reason(path + " holds no faces", path) == "It holds no faces."
+    assert mesh.reason(path + " line 3: a vertex needs three coordinates", path) == \
+        "Line 3: a vertex needs three coordinates."
+    assert mesh.reason(path + ": unknown mesh format '.step'", path) == \
+        "Unknown mesh format '.step'."
+    assert mesh.reason("V-HACD found no convex hull in it", path) == \
+        "V-HACD found no convex hull in it."
+    assert mesh.reason("/x/other.stl holds no faces", path) == "/x/other.stl holds no faces."
+
+
 def test_open_and_flat_surfaces_are_not_parts():
     v, f = BOX
     assert "not a closed surface" in mesh.check_mesh(v, f[2:])

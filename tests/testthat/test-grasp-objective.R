@@ -182,11 +182,11 @@ test_that("a part that shows the planner no region it takes is refused, with a s
   # What binpick.check_part answers for an 11 mm tube (view_problem): the objective is never
   # made, so no evaluation is spent on a part every trial of which would score 0.
   problem <- paste(
-    "tube.obj can't be simulated: at 11 x 11 x 5.5 mm (after scaling) no resting pose shows",
+    "At 11 x 11 x 5.5 mm (after scaling) no resting pose shows",
     "the planner a candidate region of at least 120 mm^2, the least its area threshold (p7)",
     "allows: the largest of 118 views of one part in the bin is 44 mm^2 of the 2 mm height",
     "map, once edges are cut away, under half of it: not even two parts touching would make",
-    "one, so every trial would be turned down as too small"
+    "one, so every trial would be turned down as too small."
   )
   hint <- paste("Give scale = 0.31 or more: at 18.6 x 18.6 x 9.3 mm one part shows a large",
                 "enough region.")

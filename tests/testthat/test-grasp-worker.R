@@ -139,8 +139,19 @@ test_that("meshes are checked in the worker before any evaluation", {
   expect_error(grasp_objective(open), class = "dcf_error_mesh", regexp = "not a closed")
   odd <- withr::local_tempfile(fileext = ".step")
   writeLines("ISO-10303-21;", odd)
-  expect_error(grasp_objective(odd), class = "dcf_error_mesh", regexp = "unknown mesh format")
+  expect_error(grasp_objective(odd), class = "dcf_error_mesh", regexp = "Unknown mesh format")
   expect_equal(standin_evaluations(script), 0L)
+})
+
+test_that("a mesh error names the file once, in its header", {
+  local_standin_worker()
+  open <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(readLines(local_box_obj())[1:8], "f 1 2 3", "f 1 3 4"), open)
+  err <- expect_error(grasp_objective(open), class = "dcf_error_mesh")
+  message <- cli::ansi_strip(conditionMessage(err))
+  expect_equal(lengths(regmatches(message, gregexpr(basename(open), message, fixed = TRUE))),
+               1L)
+  expect_match(message, "It is not a closed surface: 4 of its 5 edges", fixed = TRUE)
 })
 
 test_that("a mesh that crashes the decomposition is a mesh error, and the session lives", {

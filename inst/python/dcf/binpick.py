@@ -789,7 +789,8 @@ def hulls_warning(part):
 def check_part(path, scale="auto", cache_dir=None, **settings):
     """What R's grasp_objective() asks the worker before any evaluation: is pybullet there, and
     can the part be simulated? A dict: ``pybullet`` (bool), ``part`` (the prepared ``Part`` as
-    a dict, or None), ``problem`` (why the mesh can't be used, or None), ``warning`` (why most
+    a dict, or None), ``problem`` (why the mesh can't be used, a sentence that doesn't name
+    the file, as R's message does: ``dcf.mesh.reason``; or None), ``warning`` (why most
     trials will score 0, or None), ``hint`` (what to do about either, or None) and
     ``hulls_warning`` (``hulls_warning``: its collision shape fills its holes) and
     ``bodies_warning`` (it holds several bodies apart, see ``separate_bodies``). A part too
@@ -804,7 +805,7 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     try:
         part = prepare(path, scale, cache_dir, **settings)
     except mesh.MeshError as e:
-        return dict(out, problem=str(e))
+        return dict(out, problem=mesh.reason(str(e), path))
     out["part"] = dict(part.__dict__)
     out["hulls_warning"] = hulls_warning(part)
     if part.bodies > 1:
@@ -821,7 +822,7 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
         if view is not None:
             problem, out["hint"] = view["problem"], view["hint"]
     if problem:
-        out["problem"] = "%s can't be simulated: %s" % (path, problem)
+        out["problem"] = mesh.reason(problem, path)
     return out
 
 

@@ -62,6 +62,23 @@ def _decimal_comma(words, where):
                         "separator and spaces between numbers" % (where, word))
 
 
+def reason(message, path):
+    """A mesh error's ``message`` as a sentence without the file's ``path`` that starts it,
+    for a caller whose own message names the file (R's grasp_objective(): "'part.stl' can't
+    be simulated."), which would otherwise name it twice: "/x/part.stl can't be simulated:
+    it is not a closed surface" gives "It is not a closed surface.", "/x/part.stl holds no
+    faces" "It holds no faces.", "/x/part.obj line 3: ..." "Line 3: ...". Other messages
+    are kept, as sentences."""
+    for prefix in (path + " can't be simulated: ", path + ": ", path + " "):
+        if path and message.startswith(prefix):
+            message = message[len(prefix):]
+            if prefix == path + " " and not message.startswith("line "):
+                message = "it " + message
+            break
+    message = message[:1].upper() + message[1:]
+    return message if message.endswith(".") else message + "."
+
+
 def _plural(n, one, many):
     """The word that goes with a count of ``n`` in a message: ``one`` for 1, ``many`` for any
     other ("1 face was", "2 faces were")."""
