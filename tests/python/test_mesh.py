@@ -412,6 +412,17 @@ def test_faces_are_turned_outward_over_each_closed_piece(tmp_path, kind):
         assert "inconsistently" in repairs[0]
 
 
+def test_a_mostly_inside_out_mesh_is_not_said_to_be_turned_like_the_others(tmp_path):
+    # Three faces outward, the rest inward: the turned faces are the majority.
+    v, f = meshes.l_bracket(0.08, 0.08, 0.01, 0.03)
+    bad = f[:, ::-1].copy()
+    bad[[1, 4, 9]] = f[[1, 4, 9]]
+    repairs = []
+    mesh.read_mesh(meshes.write_obj(tmp_path / "bad.obj", v, bad), repairs)
+    assert repairs == ["Its faces were wound inconsistently, most of them inward: %d of its "
+                       "%d faces were turned to face outward" % (len(f) - 3, len(f))]
+
+
 def test_a_well_wound_mesh_comes_back_as_it_was():
     for v, f in (BOX, meshes.tube(0.03, 0.024, 0.03), meshes.cylinder(0.02, 0.05)):
         got, repairs = mesh.orient(v, f)

@@ -286,6 +286,10 @@ def _orientation_repair(label, flipped, repairable):
         return "Its faces were wound inward (inside out)%s: all %d were turned outward" % (
             where, int(turned.sum()))
     n = int(flipped.sum())
+    if 2 * n > len(flipped):  # "like the others" would name the few that were right
+        return ("Its faces were wound inconsistently, most of them inward: %d of its %d "
+                "faces %s turned to face outward" % (n, len(flipped),
+                                                     _plural(n, "was", "were")))
     return ("Its faces were wound inconsistently: %d of its %d faces %s turned to face "
             "outward like the others" % (n, len(flipped), _plural(n, "was", "were")))
 
