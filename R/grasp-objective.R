@@ -239,7 +239,8 @@ grasp_warn_part <- function(checked, path) {
     resolution <- format(4 * checked$part$vhacd_resolution, scientific = TRUE)
     dcf_warn(c("The simulation fills the holes of {.file {path}}.", "!" = "{found}.",
                i = paste("Give a finer decomposition, e.g.",
-                         "{.code vhacd_resolution = {resolution}} (V-HACD's time grows with it).")),
+                         "{.code vhacd_resolution = {resolution}}",
+                         "(V-HACD's time grows with it).")),
              class = "part_hulls")
   }
   if (!is.null(found <- checked$bodies_warning)) {
