@@ -65,6 +65,26 @@ def test_parts_the_cell_cannot_hold_or_see_are_problems():
         is None
 
 
+def test_bodies_apart_are_counted_touching_or_nested_ones_are_one():
+    def cubes(*offsets, size=0.03):
+        v, f = meshes.box(size, size, size)
+        return (np.vstack([v + o for o in offsets]),
+                np.vstack([f + len(v) * i for i in range(len(offsets))]))
+
+    assert binpick.separate_bodies(*meshes.box(0.06, 0.035, 0.025)) == 1
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.1, 0, 0))) == 2
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.1, 0, 0), (0, 0.2, 0))) == 3
+    # Side by side (unwelded faces in one plane), crossing (a hammer's head and handle),
+    # nested (a cavity, or a part inside another): one body.
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.03, 0, 0))) == 1
+    assert binpick.separate_bodies(*cubes((0, 0, 0), (0.02, 0.01, 0))) == 1
+    outer, inner = meshes.box(0.06, 0.06, 0.06), meshes.box(0.02, 0.02, 0.02)
+    nested = (np.vstack([outer[0], inner[0]]), np.vstack([outer[1], inner[1] + len(outer[0])]))
+    assert binpick.separate_bodies(*nested) == 1
+    # A chain of boxes that meet, one after the other, is one body too.
+    assert binpick.separate_bodies(*cubes(*[(0.025 * i, 0, 0) for i in range(5)])) == 1
+
+
 def test_mass_properties_of_a_closed_mesh():
     v, f = meshes.box(0.02, 0.03, 0.04)
     volume, centroid = binpick.mesh_mass_properties(v + [0.1, 0, 0], f)
@@ -177,6 +197,65 @@ def test_convex_decomposition_is_cached(pybullet, tmp_path):
     assert sum(line.startswith("o ") for line in open(first)) > 1
 
 
+def _ray_hits(pybullet, hulls, z=0.2):
+    """Whether a vertical ray down through the origin hits a part of ``hulls`` (metres)."""
+    c = pybullet.connect(pybullet.DIRECT)
+    try:
+        col = pybullet.createCollisionShape(pybullet.GEOM_MESH, fileName=hulls,
+                                            physicsClientId=c)
+        body = pybullet.createMultiBody(0, col, -1, [0, 0, 0], physicsClientId=c)
+        return pybullet.rayTest([0, 0, z], [0, 0, -z], physicsClientId=c)[0][0] == body
+    finally:
+        pybullet.disconnect(physicsClientId=c)
+
+
+def test_a_hole_filled_by_one_hull_is_decomposed_again_finer(pybullet, tmp_path):
+    # At the default resolution V-HACD makes this torus one convex hull: its hole is solid.
+    path = meshes.write_obj(tmp_path / "torus.obj", *meshes.torus(0.027, 0.0133, 64, 32))
+    cache = str(tmp_path / "cache")
+    first = binpick.vhacd(path, cache)
+    assert binpick.hull_count(first) == 1 and _ray_hits(pybullet, first)
+    v, f = mesh.read_mesh(path)
+    assert binpick.hull_fill(v, f, first) > binpick.HULL_FILL_LIMIT
+    part = binpick.prepare(path, cache_dir=cache)
+    assert part.vhacd_resolution == 4 * binpick.FIDELITY["vhacd_resolution"]
+    assert part.n_hulls > 1 and part.hull_fill <= binpick.HULL_FILL_LIMIT
+    assert not _ray_hits(pybullet, part.hulls)
+    assert binpick.hulls_warning(part) is None
+    # Cached as the given resolution's: a new process decomposes nothing again.
+    files = sorted(os.listdir(os.path.join(cache, "vhacd")))
+    binpick._PARTS.clear()
+    assert binpick.prepare(path, cache_dir=cache).hulls == part.hulls
+    assert sorted(os.listdir(os.path.join(cache, "vhacd"))) == files
+
+
+def test_hulls_that_still_fill_the_hole_are_kept_at_their_best_and_told(pybullet, tmp_path,
+                                                                        monkeypatch):
+    path = meshes.write_obj(tmp_path / "torus.obj", *meshes.torus(0.027, 0.0133, 64, 32))
+    monkeypatch.setattr(binpick, "HULL_FILL_LIMIT", 1.01)
+    monkeypatch.setattr(binpick, "VHACD_RETRIES", (4,))
+    part = binpick.prepare(path, cache_dir=str(tmp_path / "cache"))
+    assert part.vhacd_resolution == 400000 and 1.01 < part.hull_fill < 1.2
+    checked = binpick.check_part(path, cache_dir=str(tmp_path / "cache"))
+    assert checked["problem"] is None
+    assert ("holds %.2f times its volume" % part.hull_fill) in checked["hulls_warning"]
+    assert "vhacd_resolution = 4e+05" in checked["hulls_warning"]
+
+
+def test_parts_whose_hulls_hold_little_more_are_decomposed_once(pybullet, tmp_path):
+    # A convex box and the library's bottles (one hull each) and its ring (several): their
+    # hulls stay those of the given resolution, on which the shipped results stand.
+    box = meshes.write_obj(tmp_path / "box.obj", *meshes.box(0.06, 0.035, 0.025))
+    cache = str(tmp_path / "cache")
+    for path in (box, library_part("bottle_soda"), library_part("bottle_detergent"),
+                 library_part("ring_thick")):
+        part = binpick.prepare(path, cache_dir=cache)
+        assert part.vhacd_resolution == binpick.FIDELITY["vhacd_resolution"], path
+        assert part.hulls == binpick.vhacd(part.clean, cache), path
+        assert part.hull_fill is None or part.hull_fill <= binpick.HULL_FILL_LIMIT
+    assert binpick.prepare(box, cache_dir=cache).hull_fill == pytest.approx(1.0, abs=0.01)
+
+
 def _grid_sphere(n):
     """A closed sphere of radius 0.04 m as a latitude-longitude grid: 2 n (n - 1) triangles."""
     theta = np.linspace(0, math.pi, n + 1)[1:-1]
@@ -212,6 +291,12 @@ def test_a_dense_part_is_seen_through_a_welded_copy(tmp_path):
     stamp = os.path.getmtime(visual)
     assert binpick.visual_mesh(clean, verts, faces, 1.0) == visual
     assert os.path.getmtime(visual) == stamp
+    # Another scale, another weld: a copy is keyed on its cell in the file's units, never
+    # taken from another scale's (the clean file is the same at every scale).
+    coarse = binpick.visual_mesh(clean, verts, faces, 0.25)
+    assert coarse != visual and os.path.exists(visual)
+    assert sum(1 for l in open(coarse) if l.startswith("v ")) < len(v) / 4
+    assert binpick.visual_mesh(clean, verts, faces, 1.0) == visual
     small_v, small_f = _grid_sphere(40)
     small = str(meshes.write_obj(tmp_path / "small.obj", small_v, small_f))
     assert binpick.visual_mesh(small, small_v, small_f, 1.0) == small
@@ -283,7 +368,9 @@ def test_a_part_is_prepared_from_a_clean_copy(pybullet, tmp_path):
     open_box = tmp_path / "open.obj"
     bv, bf = meshes.box(0.06, 0.04, 0.02)
     meshes.write_obj(open_box, bv, bf[2:])
-    assert "not a closed surface" in binpick.check_part(str(open_box))["problem"]
+    problem = binpick.check_part(str(open_box))["problem"]
+    # R's message names the file: the problem doesn't, or the file would be named twice.
+    assert problem.startswith("It is not a closed surface") and str(open_box) not in problem
 
 
 def test_an_inside_out_part_is_simulated_as_the_outward_one(pybullet, tmp_path):
@@ -297,6 +384,18 @@ def test_an_inside_out_part_is_simulated_as_the_outward_one(pybullet, tmp_path):
     scores = [binpick.evaluate(p, GOOD, trials=2, seed=4, cache_dir=cache, heap_size=3)["score"]
               for p in (good, bad)]
     assert scores[0] == scores[1]
+
+
+def test_a_file_of_bodies_apart_is_checked_with_a_warning(pybullet, tmp_path):
+    v, f = meshes.box(0.03, 0.03, 0.03)
+    two = meshes.write_obj(tmp_path / "two.obj", np.vstack([v, v + [0.1, 0, 0]]),
+                           np.vstack([f, f + len(v)]))
+    checked = binpick.check_part(two, cache_dir=str(tmp_path / "cache"))
+    assert checked["problem"] is None and checked["part"]["bodies"] == 2
+    assert checked["bodies_warning"].startswith("It holds 2 separate bodies")
+    one = meshes.write_obj(tmp_path / "one.obj", v, f)
+    checked = binpick.check_part(one, cache_dir=str(tmp_path / "cache"))
+    assert checked["part"]["bodies"] == 1 and checked["bodies_warning"] is None
 
 
 def test_a_part_too_small_to_see_fails_its_check(pybullet, tmp_path):
@@ -351,6 +450,32 @@ def test_parts_seen_only_where_they_touch_are_warned_of(pybullet, tmp_path):
     assert checked["warning"].startswith("At 10 x 10 x 2.55 mm (after scaling)")
     assert "only parts touching" in checked["warning"]
     assert checked["hint"].startswith("Give scale = 0.1")
+
+
+def test_a_thin_plate_is_never_told_a_scale_the_size_check_refuses(pybullet, tmp_path,
+                                                                    monkeypatch):
+    # 100 x 100 x 0.5 mm lying flat stands under the height map's floor tolerance: the scale
+    # that makes it show a region would make it too large, but for the largest the cell holds.
+    cache = str(tmp_path / "cache")
+    plate = meshes.write_obj(tmp_path / "plate.obj", *meshes.box(0.1, 0.1, 0.0005))
+    checked = binpick.check_part(plate, scale=1, cache_dir=cache)
+    assert "no resting pose shows the planner" in checked["problem"]
+    assert checked["hint"].startswith("Give scale = 3.5, the largest the cell holds: at 350")
+    part = binpick.prepare(plate, 1, cache)
+    assert binpick.size_problem(np.array(part.extent) * 3.5, {}) is None
+    assert binpick.size_problem(np.array(part.extent) * 3.6, {}) is not None
+    # Where no scale the cell holds works (a look that never sees a region), the hint says
+    # so, and why, naming no scale at all.
+    def blind(path, scale="auto", cache_dir=None, **settings):
+        return {"largest_mm2": 0.0, "footprint_mm2": 0.0, "least_mm2": 120.0,
+                "cell_mm": 2.0 if scale == 1 else 5.0, "views": 10}
+
+    monkeypatch.setattr(binpick, "largest_view", blind)
+    foil = meshes.write_obj(tmp_path / "foil.obj", *meshes.box(0.1, 0.1, 0.0001))
+    hint = binpick.check_part(foil, scale=1, cache_dir=cache)["hint"]
+    assert hint.startswith("No scale within the cell's limit works: even at 350 x 350 x 0.35 "
+                           "mm (scale = 3.5), the largest part the cell holds (360 mm)")
+    assert "too thin for the planner's height map, 0.35 mm thick" in hint
 
 
 @pytest.fixture(scope="module")

@@ -211,6 +211,20 @@ def test_unusable_files_say_why(tmp_path):
         mesh.read_mesh(str(tmp_path / "trunc.stl"))
 
 
+def test_a_mesh_error_is_told_without_its_path_where_the_caller_names_the_file():
+    path = "/x/part one.stl"
+    assert mesh.reason(path + " can't be simulated: it is not a closed surface", path) == \
+        "It is not a closed surface."
+    assert mesh.reason(path + " holds no faces", path) == "It holds no faces."
+    assert mesh.reason(path + " line 3: a vertex needs three coordinates", path) == \
+        "Line 3: a vertex needs three coordinates."
+    assert mesh.reason(path + ": unknown mesh format '.step'", path) == \
+        "Unknown mesh format '.step'."
+    assert mesh.reason("V-HACD found no convex hull in it", path) == \
+        "V-HACD found no convex hull in it."
+    assert mesh.reason("/x/other.stl holds no faces", path) == "/x/other.stl holds no faces."
+
+
 def test_open_and_flat_surfaces_are_not_parts():
     v, f = BOX
     assert "not a closed surface" in mesh.check_mesh(v, f[2:])
@@ -301,6 +315,38 @@ def test_ascii_ply_lists_and_64_bit_types_are_read_as_declared(tmp_path):
     assert box_volume(v, f) == pytest.approx(0.06 * 0.04 * 0.02, rel=1e-5)
 
 
+def test_a_binary_ply_with_a_list_on_its_vertices_is_read_as_its_ascii_twin(tmp_path):
+    # Texture coordinates as a list per vertex: rows of varying length, read one by one.
+    head = ["ply", "format %s 1.0", "element vertex 8", "property float x", "property float y",
+            "property float z", "property list uchar float texcoord", "property uchar red",
+            "element face %d" % len(QUADS), "property list uchar int vertex_indices",
+            "end_header", ""]
+    binary = tmp_path / "bin.ply"
+    with open(binary, "wb") as fh:
+        fh.write("\n".join(head).replace("%s", "binary_little_endian").encode())
+        for i, p in enumerate(corners()):
+            fh.write(struct.pack("<3fB%dfB" % (i % 3), *p, i % 3, *[0.5] * (i % 3), 7))
+        for q in QUADS:
+            fh.write(struct.pack("<B4i", 4, *q))
+    ascii_ = tmp_path / "ascii.ply"
+    ascii_.write_text("\n".join(head).replace("%s", "ascii")
+                      + "".join("%.6f %.6f %.6f %d%s 7\n" % (*p, i % 3, " 0.5" * (i % 3))
+                                for i, p in enumerate(corners()))
+                      + "".join("4 %d %d %d %d\n" % tuple(q) for q in QUADS))
+    v, f = mesh.read_mesh(str(binary))
+    twin_v, twin_f = mesh.read_mesh(str(ascii_))
+    assert v.shape == (8, 3) and f.shape == (12, 3)
+    assert np.allclose(v, twin_v) and (f == twin_f).all()
+
+
+def test_a_mesh_of_degenerate_triangles_only_holds_no_faces(tmp_path):
+    # Every triangle with two equal corners (a broken export): nothing is left once welded.
+    (tmp_path / "flat.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 1 2\nf 2 3 3\n")
+    with pytest.raises(mesh.MeshError, match=r"flat.obj holds no faces: all its 2 triangles "
+                                             r"are degenerate \(two equal corners\)"):
+        mesh.read_mesh(str(tmp_path / "flat.obj"))
+
+
 def test_ply_reading_failures_are_mesh_errors(tmp_path):
     path = ply_ascii(tmp_path / "odd.ply", ["float x", "float y", "float z", "quad w"],
                      ["list uchar int vertex_indices"], [[0, 0, 0, 1]], [[3, 0, 0, 0]])
@@ -364,6 +410,17 @@ def test_faces_are_turned_outward_over_each_closed_piece(tmp_path, kind):
         assert "inside out" in repairs[0]
     else:
         assert "inconsistently" in repairs[0]
+
+
+def test_a_mostly_inside_out_mesh_is_not_said_to_be_turned_like_the_others(tmp_path):
+    # Three faces outward, the rest inward: the turned faces are the majority.
+    v, f = meshes.l_bracket(0.08, 0.08, 0.01, 0.03)
+    bad = f[:, ::-1].copy()
+    bad[[1, 4, 9]] = f[[1, 4, 9]]
+    repairs = []
+    mesh.read_mesh(meshes.write_obj(tmp_path / "bad.obj", v, bad), repairs)
+    assert repairs == ["Its faces were wound inconsistently, most of them inward: %d of its "
+                       "%d faces were turned to face outward" % (len(f) - 3, len(f))]
 
 
 def test_a_well_wound_mesh_comes_back_as_it_was():

@@ -182,11 +182,11 @@ test_that("a part that shows the planner no region it takes is refused, with a s
   # What binpick.check_part answers for an 11 mm tube (view_problem): the objective is never
   # made, so no evaluation is spent on a part every trial of which would score 0.
   problem <- paste(
-    "tube.obj can't be simulated: at 11 x 11 x 5.5 mm (after scaling) no resting pose shows",
+    "At 11 x 11 x 5.5 mm (after scaling) no resting pose shows",
     "the planner a candidate region of at least 120 mm^2, the least its area threshold (p7)",
     "allows: the largest of 118 views of one part in the bin is 44 mm^2 of the 2 mm height",
     "map, once edges are cut away, under half of it: not even two parts touching would make",
-    "one, so every trial would be turned down as too small"
+    "one, so every trial would be turned down as too small."
   )
   hint <- paste("Give scale = 0.31 or more: at 18.6 x 18.6 x 9.3 mm one part shows a large",
                 "enough region.")
@@ -218,6 +218,59 @@ test_that("a part the planner sees only where parts touch is a warning, with a s
   expect_s3_class(f, "dcf_objective")
   expect_snapshot(invisible(grasp_objective(local_box_obj())),
                   transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
+})
+
+test_that("a part whose collision shape fills its holes is a warning with the setting to raise", {
+  # What binpick.check_part answers for a torus whose hulls fill its hole at every resolution
+  # tried (binpick.decompose).
+  found <- paste("Its collision shape (one convex hull at vhacd_resolution = 1.6e+06) holds",
+                 "1.24 times its volume, over the 1.2 that a decomposition may: holes and",
+                 "pockets are solid in the simulation, though the camera sees them")
+  part <- utils::modifyList(checked_part(), list(hull_fill = 1.24, vhacd_resolution = 1600000L))
+  local_checked_part(part, hulls_warning = found)
+  w <- expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_hulls")
+  expect_match(conditionMessage(w), "1.24 times its volume", fixed = TRUE)
+  expect_match(conditionMessage(w), "vhacd_resolution = 6.4e+06", fixed = TRUE)
+  expect_s3_class(f, "dcf_objective")
+  expect_equal(attr(f, "part")$hull_fill, 1.24)
+  expect_snapshot(invisible(grasp_objective(local_box_obj())),
+                  transform = function(x) gsub("'[^']*\\.obj'|`[^`]*\\.obj`", "<obj>", x))
+})
+
+test_that("a part whose hulls hold little more than it is simulated without a word", {
+  part <- utils::modifyList(checked_part(), list(hull_fill = 1.05, vhacd_resolution = 100000L))
+  local_checked_part(part, hulls_warning = NULL)
+  expect_no_warning(grasp_objective(local_box_obj()))
+})
+
+test_that("a file of several bodies apart is a warning naming how many", {
+  found <- paste("It holds 2 separate bodies, pieces that neither touch nor nest (their",
+                 "bounding boxes are apart): the simulation moves them together, as one rigid",
+                 "part, and a grasp on one carries the others")
+  local_checked_part(utils::modifyList(checked_part(), list(bodies = 2L)),
+                     bodies_warning = found)
+  w <- expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_bodies")
+  expect_match(conditionMessage(w), "2 separate bodies", fixed = TRUE)
+  expect_s3_class(f, "dcf_objective")
+})
+
+test_that("a real file of two cubes apart is warned of; one of two touching is not", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  cube <- readLines(local_box_obj(0.03, 0.03, 0.03))
+  shifted <- function(dx) {
+    c(vapply(strsplit(grep("^v ", cube, value = TRUE), " "), function(w) {
+      sprintf("v %.4f %s %s", as.numeric(w[[2]]) + dx, w[[3]], w[[4]])
+    }, ""), vapply(strsplit(grep("^f ", cube, value = TRUE), " "), function(w) {
+      paste("f", paste(as.integer(w[-1]) + 8L, collapse = " "))
+    }, ""))
+  }
+  apart <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(cube, shifted(0.1)), apart)
+  expect_warning(grasp_objective(apart), class = "dcf_warning_part_bodies", "2 separate")
+  touching <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c(cube, shifted(0.03)), touching)
+  expect_no_warning(grasp_objective(touching))
 })
 
 test_that("a shipped part shrunk to 11 mm is refused by the real check", {

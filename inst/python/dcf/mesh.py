@@ -62,6 +62,23 @@ def _decimal_comma(words, where):
                         "separator and spaces between numbers" % (where, word))
 
 
+def reason(message, path):
+    """A mesh error's ``message`` as a sentence without the file's ``path`` that starts it,
+    for a caller whose own message names the file (R's grasp_objective(): "'part.stl' can't
+    be simulated."), which would otherwise name it twice: "/x/part.stl can't be simulated:
+    it is not a closed surface" gives "It is not a closed surface.", "/x/part.stl holds no
+    faces" "It holds no faces.", "/x/part.obj line 3: ..." "Line 3: ...". Other messages
+    are kept, as sentences."""
+    for prefix in (path + " can't be simulated: ", path + ": ", path + " "):
+        if path and message.startswith(prefix):
+            message = message[len(prefix):]
+            if prefix == path + " " and not message.startswith("line "):
+                message = "it " + message
+            break
+    message = message[:1].upper() + message[1:]
+    return message if message.endswith(".") else message + "."
+
+
 def _plural(n, one, many):
     """The word that goes with a count of ``n`` in a message: ``one`` for 1, ``many`` for any
     other ("1 face was", "2 faces were")."""
@@ -99,7 +116,12 @@ def read_mesh(path, repairs=None):
     if largest > MAX_COORDINATE:
         raise MeshError("%s has coordinates as large as %.3g, beyond %.0e: no unit makes "
                         "that a part" % (path, largest, MAX_COORDINATE))
+    n_triangles = len(faces)
     vertices, faces = weld(vertices, faces)
+    if len(faces) == 0:  # nothing is left to measure or orient
+        raise MeshError("%s holds no faces: all its %d %s degenerate (two equal corners)"
+                        % (path, n_triangles, _plural(n_triangles, "triangle is",
+                                                      "triangles are")))
     oriented, repaired = orient(vertices, faces)
     if not _encloses_volume(vertices, oriented):
         # Only then: a few twins in a solid (a wall between two bodies) are read as before.
@@ -264,6 +286,10 @@ def _orientation_repair(label, flipped, repairable):
         return "Its faces were wound inward (inside out)%s: all %d were turned outward" % (
             where, int(turned.sum()))
     n = int(flipped.sum())
+    if 2 * n > len(flipped):  # "like the others" would name the few that were right
+        return ("Its faces were wound inconsistently, most of them inward: %d of its %d "
+                "faces %s turned to face outward" % (n, len(flipped),
+                                                     _plural(n, "was", "were")))
     return ("Its faces were wound inconsistently: %d of its %d faces %s turned to face "
             "outward like the others" % (n, len(flipped), _plural(n, "was", "were")))
 
@@ -1120,6 +1146,10 @@ def _ply_binary(body, elements, endian):
                 _ply_vertex_columns(props)
                 verts = np.column_stack([table[a].astype(np.float64) for a in "xyz"])
             continue
+        # Rows with lists are read one by one, a vertex's x, y, z as the other rows' values
+        # (a vertex may carry a list: texture coordinates per corner, as the ASCII reader reads).
+        xyz = _ply_vertex_columns(props) if name == "vertex" else None
+        rows = []
         for _ in range(count):
             row = []
             for _, kind, count_type, item_type in props:
@@ -1137,5 +1167,9 @@ def _ply_binary(body, elements, endian):
                 faces.append(_ply_face_list(row, props))
             elif name == "tristrips":
                 strips.append(_ply_face_list(row, props))
+            elif xyz is not None:
+                rows.append([row[i] for i in xyz])
+        if xyz is not None:
+            verts = np.array(rows, dtype=np.float64).reshape(-1, 3)
     return verts, np.vstack([_triangles(verts, *_ragged(faces)),
                              np.reshape(_strip_triangles(strips), (-1, 3))])
