@@ -28,8 +28,9 @@ owner_token <- function() {
 memory_host <- function() Sys.info()[["nodename"]]
 
 # What tells a live process from a later one with the same pid: the boot and the process's
-# start (clock ticks since boot), from /proc on Linux; NA elsewhere (then only the pid and
-# the heartbeat tell).
+# start (clock ticks since boot), from /proc on Linux, and its pid namespace
+# ("<boot>:<ticks>:<namespace>"); NA elsewhere (then only the pid and the heartbeat tell).
+# Owners recorded before the namespace was have "<boot>:<ticks>".
 process_identity <- function(pid) {
   stat <- file.path("/proc", pid, "stat")
   boot <- "/proc/sys/kernel/random/boot_id"
@@ -38,7 +39,54 @@ process_identity <- function(pid) {
                      error = function(e) character())
   # Field 22 of stat is the start time; the text after "(comm) " begins at field 3.
   if (length(fields) < 20L) return(NA_character_)
-  paste0(readLines(boot, 1L, warn = FALSE), ":", fields[[20]])
+  paste(readLines(boot, 1L, warn = FALSE), fields[[20]], pid_namespace(pid), sep = ":")
+}
+
+# The pid namespace of a process ("4026531836"), "" where it can't be read.
+pid_namespace <- function(pid) {
+  link <- Sys.readlink(file.path("/proc", pid, "ns", "pid"))
+  gsub("[^0-9]", "", link)
+}
+
+identity_parts <- function(identity) {
+  parts <- strsplit(identity, ":", fixed = TRUE)[[1]]
+  # A namespace that could not be read (another user's process) tells nothing.
+  namespace <- if (length(parts) > 2L && nzchar(parts[3L])) parts[3L] else NA
+  list(boot = parts[1L], ticks = parts[2L], namespace = namespace)
+}
+
+# Whether an owner's process could be looked up here: its host's name is this one's, and,
+# where its identity was recorded, its boot and pid namespace are this process's. Robots
+# cloned from one image, or containers sharing the host's network, have one host name and
+# their own processes: a pid probed here would be another machine's, and a live owner on
+# it would be taken for gone. (A machine rebooted since is such another one: its owner is
+# judged by its heartbeat, like any other host's.)
+owner_on_this_machine <- function(row) {
+  if (!identical(row$host, memory_host())) return(FALSE)
+  started <- row$owner_started
+  if (is.null(started) || is.na(started)) return(TRUE)
+  here <- process_identity(Sys.getpid())
+  if (is.na(here)) return(TRUE)
+  recorded <- identity_parts(started)
+  mine <- identity_parts(here)
+  identical(recorded$boot, mine$boot) &&
+    (is.na(recorded$namespace) || identical(recorded$namespace, mine$namespace))
+}
+
+# Whether the owner in `row` is this very process (a run it started or took over).
+owner_is_this_process <- function(row) {
+  owner_on_this_machine(row) && identical(as.integer(row$pid), Sys.getpid()) &&
+    same_process_identity(row$owner_started, process_identity(Sys.getpid()))
+}
+
+# Two identities of one process: the parts both have agree (an owner recorded without the
+# pid namespace has none to compare).
+same_process_identity <- function(recorded, current) {
+  if (is.null(recorded) || is.na(recorded) || is.na(current)) return(TRUE)
+  a <- identity_parts(recorded)
+  b <- identity_parts(current)
+  identical(a$boot, b$boot) && identical(a$ticks, b$ticks) &&
+    (is.na(a$namespace) || is.na(b$namespace) || identical(a$namespace, b$namespace))
 }
 
 # Linux: a zombie (killed, not yet reaped) counts as gone. Elsewhere, signal 0 probes.
@@ -59,14 +107,10 @@ process_alive <- function(pid) {
 # while it may be alive: on this host its process no longer exists or is another process
 # (pid reused: another start time); on any host it has been silent for `stale_after` s.
 owner_gone_reason <- function(row, stale_after, now = row$now) {
-  if (identical(row$host, memory_host()) && !is.na(row$pid)) {
+  if (!is.na(row$pid) && owner_on_this_machine(row)) {
     if (!process_alive(row$pid)) return("its process is gone")
-    started <- row$owner_started
-    if (!is.null(started) && !is.na(started)) {
-      current <- process_identity(row$pid)
-      if (!is.na(current) && !identical(current, started)) {
-        return("its pid now belongs to another process")
-      }
+    if (!same_process_identity(row$owner_started, process_identity(row$pid))) {
+      return("its pid now belongs to another process")
     }
   }
   if (as.numeric(row$heartbeat_at) < now - stale_after) {
