@@ -23,8 +23,9 @@
 #'   `predicted_se`) or, with `--format env`, as `name=value` lines a shell can `eval`
 #'   (`run_id`, `iteration`, `phase`, then one line per parameter). Numbers are written
 #'   with 17 significant digits, so they read back exactly.
-#' * `tell`: record the score of an asked point ([dcf_tell()]), or give it up with
-#'   `--abandon REASON` ([dcf_abandon()]).
+#' * `tell`: record the score of an asked point ([dcf_tell()]), with `--executed
+#'   name=value,...` the point the cell actually ran when it differs from the one asked,
+#'   or give the point up with `--abandon REASON` ([dcf_abandon()]).
 #' * `status`: where a run stands ([dcf_status()]).
 #' * `dashboard`: serve the live dashboard of a memory ([dcf_dashboard()]); with
 #'   `--experiment FILE` (saved by `experiment`), its comparison too.
@@ -714,8 +715,31 @@ cli_tell_options <- function() {
     optparse::make_option("--phase", default = NULL, help = "the phase told, checked"),
     optparse::make_option("--details", default = NULL,
                           help = "JSON file of details to record with the evaluation"),
+    optparse::make_option("--executed", default = NULL, metavar = "NAME=VALUE,...",
+                          help = paste("the point the cell actually ran, when it differs from",
+                                       "the one asked (e.g. force=15,speed=0.4)")),
     cli_memory_option()
   )
+}
+
+# A decimal number given on the command line, or NA: as.numeric() would also read "0x10"
+# as 16.
+cli_decimal <- function(x) {
+  decimal <- "^[+-]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][+-]?[0-9]+)?$"
+  if (grepl(decimal, x)) as.numeric(x) else NA_real_
+}
+
+# --executed "force=15,speed=0.4" as a named vector, checked by dcf_tell() against the space.
+cli_executed <- function(text) {
+  pairs <- strsplit(strsplit(text, ",", fixed = TRUE)[[1]], "=", fixed = TRUE)
+  ok <- length(pairs) > 0L && all(lengths(pairs) == 2L)
+  values <- if (ok) vapply(pairs, function(p) cli_decimal(trimws(p[[2]])), numeric(1))
+  if (!ok || !all(is.finite(values))) {
+    dcf_abort(c("{.arg --executed} must be {.code name=value} pairs of finite numbers, separated by commas.",
+                x = "Not {.val {text}}."),
+              class = "argument", call = NULL)
+  }
+  stats::setNames(values, trimws(vapply(pairs, `[[`, "", 1L)))
 }
 
 cli_tell <- function(args) {
@@ -725,15 +749,14 @@ cli_tell <- function(args) {
   if (is.null(opts$score) == is.null(opts$abandon)) {
     dcf_abort("Give either {.arg --score} or {.arg --abandon}.", class = "argument", call = NULL)
   }
-  if (!is.null(opts$abandon) && !is.null(opts$details)) {
-    dcf_abort("{.arg --details} go with a {.arg --score}; an abandoned point records its reason only.",
+  if (!is.null(opts$abandon) && (!is.null(opts$details) || !is.null(opts$executed))) {
+    dcf_abort("{.arg --details} and {.arg --executed} go with a {.arg --score}; an abandoned point records its reason only.",
               class = "argument", call = NULL)
   }
+  executed <- if (!is.null(opts$executed)) cli_executed(opts$executed)
   score <- NULL
   if (!is.null(opts$score)) {
-    # A decimal number: as.numeric() would also read "0x10" as 16.
-    decimal <- "^[+-]?([0-9]+[.]?[0-9]*|[.][0-9]+)([eE][+-]?[0-9]+)?$"
-    score <- if (grepl(decimal, opts$score)) as.numeric(opts$score) else NA_real_
+    score <- cli_decimal(opts$score)
     if (!is.finite(score)) {
       dcf_abort("{.arg --score} must be a finite number, not {.val {opts$score}}.",
                 class = "argument", call = NULL)
@@ -747,7 +770,7 @@ cli_tell <- function(args) {
                 memory = memory)
   } else {
     dcf_tell(opts$run, opts$iteration, score = score, details = details, phase = opts$phase,
-             memory = memory)
+             executed = executed, memory = memory)
   }
   print(status)
   invisible(status)

@@ -39,8 +39,8 @@ table, tests and figures (\code{\link[=dcf_report]{dcf_report()}}).
 \code{predicted_se}) or, with \verb{--format env}, as \code{name=value} lines a shell can \code{eval}
 (\code{run_id}, \code{iteration}, \code{phase}, then one line per parameter). Numbers are written
 with 17 significant digits, so they read back exactly.
-\item \code{tell}: record the score of an asked point (\code{\link[=dcf_tell]{dcf_tell()}}), or give it up with
-\verb{--abandon REASON} (\code{\link[=dcf_abandon]{dcf_abandon()}}).
+\item \code{tell}: record the score of an asked point (\code{\link[=dcf_tell]{dcf_tell()}}), with \verb{--executed name=value,...} the point the cell actually ran when it differs from the one asked,
+or give the point up with \verb{--abandon REASON} (\code{\link[=dcf_abandon]{dcf_abandon()}}).
 \item \code{status}: where a run stands (\code{\link[=dcf_status]{dcf_status()}}).
 \item \code{dashboard}: serve the live dashboard of a memory (\code{\link[=dcf_dashboard]{dcf_dashboard()}}); with
 \verb{--experiment FILE} (saved by \code{experiment}), its comparison too.

@@ -187,6 +187,24 @@ test_that("ask prints the next point as JSON or shell lines, tell and status rec
   utils::capture.output(dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--abandon",
                                   "cell door open", "--memory", url)))
   expect_equal(dcf_iterations(memory)$error[2], "cell door open")
+  # The point the cell ran, when its controller rounded one: --executed, checked as
+  # dcf_tell() checks it.
+  p <- jsonlite::fromJSON(utils::capture.output(dcf_cli(ask)))
+  ran <- replace(unlist(p$parameters), "b", round(p$parameters$b))
+  tell <- c("tell", "--run", "1", "--iteration", "3", "--score", "7", "--memory", url)
+  for (bad in c("b=11", "b", "b=0x1", "b=1,,c=0")) {
+    expect_message(status <- dcf_cli(c(tell, "--executed", bad)), "executed")
+    expect_equal(status, 2L)
+  }
+  expect_message(status <- dcf_cli(c(tell[1:5], "--abandon", "x", "--executed", "b=1",
+                                     "--memory", url)), "go with a")
+  expect_equal(status, 2L)
+  executed <- paste0(names(ran), "=", sprintf("%.17g", ran), collapse = ",")
+  utils::capture.output(status <- dcf_cli(c(tell, "--executed", executed)))
+  expect_equal(status, 0L)
+  ev <- dcf_iterations(memory, details = TRUE)
+  expect_equal(unlist(ev[3, c("a", "b", "c")]), ran)
+  expect_equal(unlist(ev$details[[3]]$asked), unlist(p$parameters))
 })
 
 test_that("status says when a running run's owner is gone, and how to resume it", {
