@@ -46,7 +46,8 @@ experiment_truth <- function(units, memory, objective) {
 experiment_convergence <- function(units, memory) {
   ids <- units$run_id[units$stage == "target" & !is.na(units$run_id)]
   if (length(ids) == 0L) return(data.frame())
-  it <- dcf_iterations(memory, run_id = ids)
+  # The runs the memory still holds (dcf_iterations() refuses a list of none).
+  it <- memory_iterations_query(memory, unique(as.integer(ids)), space = NULL, details = FALSE)
   it <- it[it$phase != "final", c("run_id", "iteration", "raw")]
   it <- it[order(it$run_id, it$iteration), ]
   it$best <- stats::ave(it$raw, it$run_id, FUN = best_so_far)

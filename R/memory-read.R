@@ -68,7 +68,9 @@ dcf_runs <- function(memory, task = NULL) {
 #' different parameters, a parameter a task doesn't have is `NA`.
 #'
 #' @inheritParams dcf_runs
-#' @param run_id Run ids, or `NULL` for all runs.
+#' @param run_id Run ids, or `NULL` for all runs. Ids not in the memory are left out; none
+#'   in it is an error of class `dcf_error_memory`, as a mistyped id would read as a run
+#'   with no evaluations.
 #' @param task A task name, or `NULL` for all tasks.
 #' @param details Also return each evaluation's details: what the objective attached to its
 #'   score (a simulation's per-trial outcomes), what a cell told with [dcf_tell()] or
@@ -99,6 +101,9 @@ dcf_iterations <- function(memory, run_id = NULL, task = NULL, details = FALSE) 
               class = "argument")
   }
   runs <- if (is.null(run_id)) NULL else unique(as.integer(run_id))
+  # A mistyped run id would read as a run with no evaluations. (Of a list, the ids in the
+  # memory are read: a caller may pass candidates.)
+  if (length(runs)) memory_require_some_run(memory, runs)
   found <- NULL
   if (!is.null(task)) {
     found <- memory_task_require(memory, task)
@@ -106,6 +111,21 @@ dcf_iterations <- function(memory, run_id = NULL, task = NULL, details = FALSE) 
     runs <- if (is.null(runs)) task_runs else intersect(runs, task_runs)
   }
   memory_iterations_query(memory, runs, space = found$space, details = details)
+}
+
+memory_require_some_run <- function(memory, run_ids, call = rlang::caller_env()) {
+  known <- memory_do(memory, call = call, function() {
+    db_get(memory, paste("SELECT run_id FROM runs WHERE", sql_in(memory, "run_id"), "LIMIT 1"),
+           list(sql_ids(memory, run_ids)))
+  })
+  if (nrow(known) == 0L) {
+    if (length(run_ids) == 1L) {
+      dcf_abort("Run {run_ids} is not in the memory.", class = "memory", call = call)
+    }
+    shown <- paste(utils::head(run_ids, 5L), collapse = ", ")
+    more <- if (length(run_ids) > 5L) sprintf(" and %d more", length(run_ids) - 5L) else ""
+    dcf_abort("None of the runs {shown}{more} is in the memory.", class = "memory", call = call)
+  }
 }
 
 # A task's run ids. Readers filter evaluations by this explicit list rather than by a join

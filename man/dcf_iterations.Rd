@@ -9,7 +9,9 @@ dcf_iterations(memory, run_id = NULL, task = NULL, details = FALSE)
 \arguments{
 \item{memory}{A memory opened by \code{\link[=dcf_memory]{dcf_memory()}}.}
 
-\item{run_id}{Run ids, or \code{NULL} for all runs.}
+\item{run_id}{Run ids, or \code{NULL} for all runs. Ids not in the memory are left out; none
+in it is an error of class \code{dcf_error_memory}, as a mistyped id would read as a run
+with no evaluations.}
 
 \item{task}{A task name, or \code{NULL} for all tasks.}
 

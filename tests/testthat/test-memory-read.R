@@ -66,7 +66,9 @@ test_memory("dcf_iterations() gives both scales, by run or task", {
   expect_true(all(c("speed", "force_unit", "p9") %in% names(everything)))
   expect_true(all(is.na(everything$p1[everything$task == "push"])))
   expect_true(all(is.na(everything$speed[everything$task == "grasp A"])))
-  expect_identical(nrow(dcf_iterations(memory, run_id = 999)), 0L)
+  expect_error(dcf_iterations(memory, run_id = 999), "Run 999 is not in the memory",
+               class = "dcf_error_memory")
+  expect_identical(unique(dcf_iterations(memory, run_id = c(999, runs[[2]]))$run_id), runs[[2]])
   expect_error(dcf_iterations(memory, run_id = "one"), class = "dcf_error_argument")
 })
 
@@ -247,7 +249,8 @@ test_memory("dcf_iterations() reads any number of run ids", {
   ev <- dcf_iterations(memory, run_id = many)
   expect_identical(ev, dcf_iterations(memory))
   expect_identical(unique(ev$run_id), sort(runs))
-  expect_identical(nrow(dcf_iterations(memory, run_id = 5000:40000)), 0L)
+  expect_error(dcf_iterations(memory, run_id = 5000:40000), "None of the runs 5000, 5001, 5002, 5003, 5004 and 34996 more",
+               class = "dcf_error_memory")
 })
 
 # `n` copies of run `run_id`, finished and without evaluations, made in one statement.
