@@ -166,10 +166,19 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
 # least 1, in order; none for NULL or an empty vector.
 check_checkpoints <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   if (is.null(x) || (is.numeric(x) && length(x) == 0L)) return(integer())
-  ok <- is.numeric(x) && all(!is.na(x) & is.finite(x) & x == round(x) & x >= 1 &
-                               x <= .Machine$integer.max) && !anyDuplicated(x)
-  if (!ok) {
-    dcf_abort("{.arg {arg}} must be `NULL` or distinct whole numbers of at least 1, not {.obj_type_friendly {x}}.",
+  problem <- if (!is.numeric(x)) {
+    paste("not", what_was(x))
+  } else if (any(is.na(x) | !is.finite(x))) {
+    "not finite"
+  } else if (any(x != round(x))) {
+    sprintf("not whole: %s", format(x[x != round(x)][[1L]]))
+  } else if (any(x < 1 | x > .Machine$integer.max)) {
+    sprintf("out of range: %s", format(x[x < 1 | x > .Machine$integer.max][[1L]]))
+  } else if (anyDuplicated(x)) {
+    sprintf("repeated: %s", format(x[duplicated(x)][[1L]]))
+  }
+  if (!is.null(problem)) {
+    dcf_abort("{.arg {arg}} must be `NULL` or distinct whole numbers of at least 1; {problem}.",
               class = "argument", call = call)
   }
   sort(as.integer(x))

@@ -55,9 +55,13 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_error(dcf_settings(guard_keep_share = NA), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_screen_share = -0.1), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_screen_share = "half"), class = "dcf_error_argument")
-  expect_error(dcf_settings(guard_checkpoints = 0), class = "dcf_error_argument")
-  expect_error(dcf_settings(guard_checkpoints = c(5, 5)), class = "dcf_error_argument")
-  expect_error(dcf_settings(guard_checkpoints = 2.5), class = "dcf_error_argument")
+  # The message names what is wrong with a number, not "not a number".
+  expect_error(dcf_settings(guard_checkpoints = 0), "out of range: 0",
+               class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = c(5, 5)), "repeated: 5",
+               class = "dcf_error_argument")
+  expect_error(dcf_settings(guard_checkpoints = 2.5), "not whole: 2.5",
+               class = "dcf_error_argument")
   expect_error(dcf_settings(guard_checkpoints = "5"), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_face_tolerance = 0.6), class = "dcf_error_argument")
   expect_error(dcf_settings(guard_baseline = "median"), class = "dcf_error_argument")
