@@ -191,9 +191,11 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
   with_step_seed(seed, 0L, {
     if (nrow(it) > max_points) it <- it[sort(sample.int(nrow(it), max_points)), , drop = FALSE]
     design <- as.data.frame(space_to_unit(space, it[ids]))
+    # DiceKriging's own warnings (a reference whose scores are all alike draws NA starting
+    # angles) say nothing a user can act on: a fit that fails is noted, below.
     model <- tryCatch(
-      DiceKriging::km(design = design, response = it$raw, covtype = kernel, nugget.estim = TRUE,
-                      control = list(trace = FALSE)),
+      suppressWarnings(DiceKriging::km(design = design, response = it$raw, covtype = kernel,
+                                       nugget.estim = TRUE, control = list(trace = FALSE))),
       error = function(e) e)
   })
   if (inherits(model, "error")) {

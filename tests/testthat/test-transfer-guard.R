@@ -879,3 +879,18 @@ test_that("probe points outside the reference's space are not judged by its mode
     expect_identical(box_check$action, "trust")
   }
 })
+
+test_that("a reference whose scores are all alike is noted, without DiceKriging's warnings", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 5, infill = 3, final = 1, transfer = 2)
+  for (s in 1:2) {
+    dcf_optimize(function(x) 40, space = space, task = "flat", budget = budget, seed = s,
+                 memory = memory)
+  }
+  expect_no_warning(run <- dcf_optimize(function(x) 40 - sum((x - 0.3)^2), space = space,
+                                        task = "target", strategy = "auto", reference = "flat",
+                                        budget = budget, seed = 1, memory = memory))
+  expect_true(any(grepl("no model of the reference's scores could be fitted", run$notes)))
+})
