@@ -51,8 +51,8 @@ bounds_to_box <- function(bounds) {
 #' @param x A `dcf_bounds`, from [dcf_reduce_bounds()].
 #' @param ... Not used.
 #' @returns A data frame with one row per parameter: `parameter`, `decision`
-#'   (`keep`, `raise_lower`, `reduce_upper`, `both`, `degenerate` or
-#'   `too_few`), the old and new bounds on the real scale (`old_lower`,
+#'   (`keep`, `raise_lower`, `reduce_upper`, `both`, `degenerate`, `too_few`
+#'   or `no_contrast`), the old and new bounds on the real scale (`old_lower`,
 #'   `old_upper`, `new_lower`, `new_upper`) and on the task's normalised scale
 #'   (the same with a `_unit` suffix), the uniformity test's statistic `H`,
 #'   window `m` and p-value `p_dm`, the Wilcoxon test's p-value `p_w` (`NA`
@@ -91,7 +91,7 @@ print.dcf_bounds <- function(x, ...) {
   n <- x$counts
   cat_text(
     "{.cls dcf_bounds} for {.val {x$task}}: the best {n[['kept']]} of {n[['analysed']]} ",
-    "evaluation{?s} analysed (top {format(100 * x$settings$top)} %)."
+    "evaluation{?s} analysed ({bounds_share_text(n, x$settings$top)})."
   )
   dropped <- n[c("final", "missing", "outside")]
   if (any(dropped > 0)) {
@@ -115,6 +115,16 @@ print.dcf_bounds <- function(x, ...) {
     "nrepl {s$nrepl}, seed {if (is.null(s$seed)) 'none' else s$seed}."
   )
   invisible(x)
+}
+
+# The share kept, as the header says it: ties with the last of the top share are kept whole
+# (top_rows()), so the share actually kept can exceed `top`, up to every evaluation.
+bounds_share_text <- function(counts, top) {
+  kept <- counts[["kept"]]
+  analysed <- counts[["analysed"]]
+  if (kept <= top_count(analysed, top)) return(sprintf("top %s %%", format(100 * top)))
+  sprintf("%s %% kept: the top %s %% and every evaluation tied with its last",
+          format(round(100 * kept / analysed)), format(100 * top))
 }
 
 format_p <- function(p) ifelse(is.na(p), "", formatC(p, digits = 2, format = "g"))

@@ -54,6 +54,12 @@
 #'   [dvdm_test()]):
 #'   nothing is reduced, every parameter's decision is `"too_few"`, and a
 #'   message of class `dcf_message_bounds_too_few` says so.
+#' * **No contrast.** When ties stretch the kept set over every evaluation
+#'   analysed (a flat objective: every score equal), the tests would measure
+#'   where the optimiser sampled, not where the good scores lie: nothing is
+#'   reduced, every parameter's decision is `"no_contrast"`, and a message of
+#'   class `dcf_message_bounds_no_contrast` says so. (`top = 1` keeps every
+#'   evaluation on purpose, and tests them.)
 #' * **Median.** The sample median of the kept values ([stats::median()]),
 #'   not the test's pseudo-median. When the Wilcoxon test is significant but
 #'   the median is exactly 0.5, both bounds move, as in the algorithm's
@@ -232,6 +238,18 @@ reduce_bounds_unit <- function(values, bounds = NULL, top = 0.35, alpha_dm = 0.1
     tests <- lapply(params, function(p) untested_parameter(p, old, "too_few"))
     return(unit_result(tests, old, kept, counts, settings))
   }
+  # Ties that stretch the top share over every evaluation leave nothing to contrast the best
+  # with: the tests would measure where the optimiser sampled, not where the good scores lie
+  # (a flat objective). A top of 1 keeps everything on purpose, and is tested.
+  if (k == nrow(used$values) && k > top_count(k, top)) {
+    bounds_inform_no_contrast(k, label)
+    tests <- lapply(params, function(p) {
+      out <- untested_parameter(p, old, "no_contrast")
+      out$note <- "every evaluation analysed ties with the top share's last: no contrast"
+      out
+    })
+    return(unit_result(tests, old, kept, counts, settings))
+  }
 
   if (is.null(seed)) seed <- draw_seed()
   settings$seed <- as.integer(seed)
@@ -368,6 +386,16 @@ bounds_inform_too_few <- function(k, n, min_kept, label = NULL) {
     c(paste0("Too few evaluations to reduce the bounds", of, ": the bounds are kept."),
       i = "{k} evaluation{?s} kept out of {n}; at least {min_kept} are needed."),
     class = c("dcf_message_bounds_too_few", "dcf_message")
+  )
+}
+
+bounds_inform_no_contrast <- function(n, label = NULL) {
+  if (!dcf_verbose()) return(invisible())
+  of <- if (length(label)) " of {.val {label}}" else ""
+  cli::cli_inform(
+    c(paste0("No contrast in the scores to reduce the bounds", of, ": the bounds are kept."),
+      i = "Every one of the {n} evaluations analysed ties with the top share's last score."),
+    class = c("dcf_message_bounds_no_contrast", "dcf_message")
   )
 }
 

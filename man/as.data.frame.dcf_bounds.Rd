@@ -13,8 +13,8 @@
 }
 \value{
 A data frame with one row per parameter: \code{parameter}, \code{decision}
-(\code{keep}, \code{raise_lower}, \code{reduce_upper}, \code{both}, \code{degenerate} or
-\code{too_few}), the old and new bounds on the real scale (\code{old_lower},
+(\code{keep}, \code{raise_lower}, \code{reduce_upper}, \code{both}, \code{degenerate}, \code{too_few}
+or \code{no_contrast}), the old and new bounds on the real scale (\code{old_lower},
 \code{old_upper}, \code{new_lower}, \code{new_upper}) and on the task's normalised scale
 (the same with a \verb{_unit} suffix), the uniformity test's statistic \code{H},
 window \code{m} and p-value \code{p_dm}, the Wilcoxon test's p-value \code{p_w} (\code{NA}

@@ -103,6 +103,12 @@ shipped with \code{paper_protocol} and \code{binpick_protocol} come from it.)
 \code{\link[=dvdm_test]{dvdm_test()}}):
 nothing is reduced, every parameter's decision is \code{"too_few"}, and a
 message of class \code{dcf_message_bounds_too_few} says so.
+\item \strong{No contrast.} When ties stretch the kept set over every evaluation
+analysed (a flat objective: every score equal), the tests would measure
+where the optimiser sampled, not where the good scores lie: nothing is
+reduced, every parameter's decision is \code{"no_contrast"}, and a message of
+class \code{dcf_message_bounds_no_contrast} says so. (\code{top = 1} keeps every
+evaluation on purpose, and tests them.)
 \item \strong{Median.} The sample median of the kept values (\code{\link[stats:median]{stats::median()}}),
 not the test's pseudo-median. When the Wilcoxon test is significant but
 the median is exactly 0.5, both bounds move, as in the algorithm's

@@ -41,6 +41,16 @@ test_that("print() says which evaluations were left out", {
   expect_snapshot(print(b))
 })
 
+test_that("print() gives the share actually kept when ties stretch the top share", {
+  withr::local_options(dcf.verbose = FALSE)
+  values <- data.frame(p1 = seq(0, 1, length.out = 26), score = 7)
+  b <- new_dcf_bounds(reduce_bounds_unit(values, seed = 1), dcf_space(p1 = c(0, 1)), "flat")
+  out <- paste(utils::capture.output(print(b)), collapse = "\n")
+  expect_match(out, "the best 26 of 26 evaluations analysed (100 % kept: the top 35 %",
+               fixed = TRUE)
+  expect_match(out, "no_contrast", fixed = TRUE)
+})
+
 test_that("plot() draws the paper's Fig. 4: kept values and the new bounds", {
   b <- local_bounds()
   p <- plot(b)

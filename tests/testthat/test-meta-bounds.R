@@ -169,6 +169,27 @@ test_that("too few evaluations reduce nothing and say so", {
   expect_no_message(reduce_bounds_unit(values[1:20, ], seed = 1))
 })
 
+test_that("ties that keep every evaluation leave no contrast: nothing is reduced", {
+  withr::local_seed(33)
+  withr::local_options(dcf.verbose = TRUE)
+  # A flat objective: every score ties, so the top 35 % is the whole sample, and where the
+  # values lie says where the optimiser sampled (here all in the lower half).
+  values <- data.frame(p1 = stats::runif(30, 0, 0.5), p2 = stats::runif(30), score = 7)
+  expect_message(res <- reduce_bounds_unit(values, seed = 1, label = "flat"),
+                 "No contrast .* of .flat.: the bounds are kept",
+                 class = "dcf_message_bounds_no_contrast")
+  expect_identical(res$table$decision, c("no_contrast", "no_contrast"))
+  expect_match(res$table$note, "no contrast")
+  expect_identical(res$new, res$old)
+  expect_identical(res$counts[["kept"]], 30L)
+  # A top of 1 keeps everything on purpose: the tests run.
+  expect_identical(reduce_bounds_unit(values, top = 1, seed = 1)$table$decision[[1]],
+                   "reduce_upper")
+  # One evaluation out of the tie is contrast enough.
+  values$score[1] <- 6
+  expect_false(any(reduce_bounds_unit(values, seed = 1)$table$decision == "no_contrast"))
+})
+
 test_that("the kept count is ceiling(top * n) without floating-point surprises", {
   expect_identical(top_count(20, 0.35), 7L)
   expect_identical(top_count(30, 0.35), 11L)
@@ -187,6 +208,7 @@ test_that("a tie in score at the cut is kept whole", {
   expect_identical(res$counts[["kept"]], 15L)
   expect_identical(res$settings$m, 7L)
   flat <- data.frame(p1 = seq(0.01, 0.99, length.out = 30), score = 0.5)
+  withr::local_options(dcf.verbose = FALSE)
   expect_identical(nrow(reduce_bounds_unit(flat, seed = 1)$kept), 30L)
   expect_identical(top_rows(numeric(), 0L), integer())
   expect_identical(top_rows(c(3, 1, 2), 2L), c(1L, 3L))
