@@ -117,6 +117,10 @@
 #'   Under `ml` and `ml+tl`, a reference whose bounds were never reduced has them
 #'   reduced first, by [dcf_reduce_bounds()] with its defaults and the run's seed,
 #'   and stored, which the run notes; reduce them yourself to choose its settings.
+#'   Stored bounds that analysed another number of scored evaluations than the
+#'   reference now has (it gained runs since) are reduced again the same way, with
+#'   the settings they were reduced with. Bounds that reduced nothing (too few
+#'   evaluations, say) are noted: the run searches the whole space.
 #' @param object Name of the object this task is about (a registered
 #'   [dcf_object()]), used to find similar tasks; optional.
 #' @param on_error `"impute"` or `"stop"`, see Details.

@@ -186,6 +186,15 @@ bounds_history <- function(memory, task, call = rlang::caller_env()) {
   list(evaluations = evaluations[order(evaluations$run_id), , drop = FALSE], space = space)
 }
 
+# How many evaluations of the tasks Algorithm 1 would analyse now (scored, not final): the
+# count stored bounds are compared with, to tell whether the tasks have changed since.
+bounds_analysed <- function(memory, task, call = rlang::caller_env()) {
+  history <- bounds_history(memory, task, call = call)
+  params <- space_names(history$space)
+  used <- bounds_usable(history$evaluations, params, bounds_box(NULL, params))
+  used$counts[["analysed"]]
+}
+
 # Stores the whole dcf_bounds object (tests included) in the procedural
 # memory under its scope.
 bounds_store <- function(memory, scope, task, bounds) {

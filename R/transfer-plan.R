@@ -49,8 +49,8 @@ check_strategy_budget <- function(strategy, budget, call = rlang::caller_env()) 
 
 # The plan of a new run, for dcf_optimize() and dcf_ask() alike: the reference
 # resolved, its bounds reduced when a strategy with a box needs them and the
-# memory has none yet (an explicit step, noted in the run), then the
-# strategy's components.
+# memory has none yet, or none from the reference's evaluations as they are now
+# (an explicit step, noted in the run), then the strategy's components.
 plan_new_run <- function(strategy, task, reference, object, space, budget, memory, seed,
                          settings, call = rlang::caller_env()) {
   check_strategy_budget(strategy, budget, call = call)
@@ -64,9 +64,7 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
   if (strategy != "raw") {
     ref <- resolve_reference(memory, task, reference, object, space, strategy = strategy,
                              call = call)
-    if (identical(box_source, "reduced") && is.null(ref$bounds)) {
-      ref <- reference_reduce_bounds(memory, ref, seed)
-    }
+    if (identical(box_source, "reduced")) ref <- reference_current_bounds(memory, ref, seed)
   }
   plan_strategy(strategy, ref, space, budget, memory, settings, seed = seed, call = call)
 }

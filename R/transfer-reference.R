@@ -33,17 +33,72 @@ resolve_reference <- function(memory, task, reference = NULL, object = NULL, spa
             class = "reference", call = call)
 }
 
-# The explicit step before planning an ml run whose reference has no reduced bounds yet:
-# Algorithm 1 on the reference's evaluations, seeded by the run's seed (so the run stays
-# reproducible), stored in the procedural memory and noted in the run.
-reference_reduce_bounds <- function(memory, ref, seed) {
-  bounds <- dcf_reduce_bounds(ref$tasks, memory, seed = seed, scope = ref$name)
-  note <- sprintf("bounds of %s reduced on the fly from %d evaluations", ref$name,
-                  bounds$counts[["analysed"]] %||% NA_integer_)
-  dcf_inform("Reduced the bounds of {.val {ref$name}} for this run (none were stored).")
-  ref$bounds <- bounds
-  ref$notes <- c(ref$notes, note)
+# The explicit step before planning a run with a box from Algorithm 1: the reference's
+# stored bounds while they still describe its evaluations; else Algorithm 1 on them, seeded
+# by the run's seed (so the run stays reproducible), stored in the procedural memory and
+# noted in the run. Stored bounds that analysed another number of scored evaluations than
+# the reference now has (runs added since, or a "too few" result of a young reference)
+# are reduced again, with the settings they were reduced with. A box that reduced nothing
+# is noted too: the run then searches the whole space.
+reference_current_bounds <- function(memory, ref, seed) {
+  stored <- ref$bounds
+  if (is.null(stored)) return(reference_reduce_bounds(memory, ref, seed, ref$tasks))
+  tasks <- as.character(unlist(stored$task))
+  analysed <- stored$counts[["analysed"]]
+  if (!identical(bounds_analysed(memory, tasks), as.integer(analysed))) {
+    return(reference_reduce_bounds(memory, ref, seed, tasks, stored = stored))
+  }
+  ref$notes <- c(ref$notes, bounds_plan_note(ref$name, stored))
   ref
+}
+
+# Algorithm 1 on `tasks` for the run, stored under the reference's name: with the defaults,
+# or with the settings of the `stored` bounds it replaces.
+reference_reduce_bounds <- function(memory, ref, seed, tasks, stored = NULL) {
+  settings <- stored$settings[c("top", "alpha_dm", "alpha_w", "probs", "nrepl")]
+  settings <- Filter(Negate(is.null), settings)
+  bounds <- do.call(dcf_reduce_bounds, c(list(tasks, memory, seed = seed, scope = ref$name),
+                                          settings))
+  if (is.null(stored)) {
+    dcf_inform("Reduced the bounds of {.val {ref$name}} for this run (none were stored).")
+  } else {
+    dcf_inform(c("Reduced the bounds of {.val {ref$name}} again for this run.",
+                 i = "The stored ones analysed {stored$counts[['analysed']]} evaluation{?s}, the reference now has {bounds$counts[['analysed']]}."))
+  }
+  ref$bounds <- bounds
+  how <- if (is.null(stored)) "fly" else "again"
+  ref$notes <- c(ref$notes, bounds_plan_note(ref$name, bounds, how, stored))
+  ref
+}
+
+# What the run notes of the bounds it searches: how they came (`how`: reduced "fly" on the
+# fly, "again" in place of `stored` ones, or "stored", which alone needs no note) and, when
+# they reduced nothing, that the box is the whole space, and why.
+bounds_plan_note <- function(name, bounds, how = "stored", stored = NULL) {
+  n <- bounds$counts[["analysed"]] %||% NA_integer_
+  from <- switch(how,
+    fly = sprintf("on the fly from %d evaluations", n),
+    again = sprintf("again on the fly from %d evaluations (the stored ones analysed %d)", n,
+                    stored$counts[["analysed"]] %||% NA_integer_),
+    stored = sprintf("from %d evaluations", n)
+  )
+  if (any(bounds$new$lower > bounds$old$lower | bounds$new$upper < bounds$old$upper)) {
+    if (how == "stored") return(character())
+    return(sprintf("bounds of %s reduced %s", name, from))
+  }
+  sprintf("bounds of %s: nothing reduced %s (%s): ML searches the whole space", name, from,
+          bounds_unreduced_why(bounds))
+}
+
+# Why Algorithm 1 kept every bound, in the words of its decisions.
+bounds_unreduced_why <- function(bounds) {
+  decisions <- bounds$parameters$decision
+  if (all(decisions == "too_few")) {
+    return(sprintf("too few: %d kept, %d needed", bounds$counts[["kept"]],
+                   bounds$settings$min_kept %||% bounds_min_kept))
+  }
+  if (all(decisions == "no_contrast")) return("every score ties: no contrast")
+  "the best values fill every parameter's range"
 }
 
 # The reference's best optimised parameter sets: of its task, or pooled over the tasks of

@@ -50,7 +50,11 @@ guarded transfer beyond the paper; see "Choosing a strategy".}
 task to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).
 Under \code{ml} and \code{ml+tl}, a reference whose bounds were never reduced has them
 reduced first, by \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} with its defaults and the run's seed,
-and stored, which the run notes; reduce them yourself to choose its settings.}
+and stored, which the run notes; reduce them yourself to choose its settings.
+Stored bounds that analysed another number of scored evaluations than the
+reference now has (it gained runs since) are reduced again the same way, with
+the settings they were reduced with. Bounds that reduced nothing (too few
+evaluations, say) are noted: the run searches the whole space.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}. Left out, an open run goes on
 on its own space and a new run of a task the memory knows takes the task's; a new

@@ -59,7 +59,11 @@ user's embedded SQLite memory, or the one \code{DCF_MEMORY_URL} names), or
 task to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).
 Under \code{ml} and \code{ml+tl}, a reference whose bounds were never reduced has them
 reduced first, by \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} with its defaults and the run's seed,
-and stored, which the run notes; reduce them yourself to choose its settings.}
+and stored, which the run notes; reduce them yourself to choose its settings.
+Stored bounds that analysed another number of scored evaluations than the
+reference now has (it gained runs since) are reduced again the same way, with
+the settings they were reduced with. Bounds that reduced nothing (too few
+evaluations, say) are noted: the run searches the whole space.}
 
 \item{object}{Name of the object this task is about (a registered
 \code{\link[=dcf_object]{dcf_object()}}), used to find similar tasks; optional.}

@@ -1,4 +1,6 @@
-# What the guard learns of a reference beyond its best points: a model of its scores.
+# What a strategy learns of its reference: Algorithm 1's bounds, kept current with the
+# reference's evaluations, and what the guard learns beyond its best points (a model of
+# its scores).
 
 test_that("the reference's model follows its scores, seeded, and says when it cannot be fitted", {
   withr::local_options(dcf.verbose = FALSE)
@@ -54,4 +56,48 @@ test_that("an auto run without a model of its reference decides on its transferr
   expect_false(guard_probes(plan$guard))
   expect_true(any(grepl("too few evaluations for a model of its scores \\(5, 10 needed\\)",
                         plan$notes)))
+})
+
+test_that("stored bounds that reduced nothing are noted, and reduced again once the reference grows", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 4), b = c(-5, 5))
+  f <- function(x) 100 - 10 * (x[["a"]] - 2)^2 - (x[["b"]] + 3)^2
+  grow <- function(seed, init = 10) {
+    dcf_optimize(f, space = space, task = "young", seed = seed, memory = memory,
+                 budget = dcf_budget(init = init, infill = 0, final = 0), progress = FALSE)
+  }
+  ml <- function(task, seed) {
+    dcf_optimize(f, space = space, task = task, strategy = "ml", reference = "young",
+                 seed = seed, memory = memory, progress = FALSE,
+                 budget = dcf_budget(init = 3, infill = 0, final = 0))
+  }
+  grow(1, init = 13)
+  # 13 evaluations keep 5: Algorithm 1 reduces nothing, and the note says so.
+  first <- ml("t1", 1)
+  expect_identical(memory_bounds_load(memory, "young")$parameters$decision, c("too_few", "too_few"))
+  expect_identical(first$notes, paste(
+    "bounds of young: nothing reduced on the fly from 13 evaluations (too few: 5 kept, 10",
+    "needed): ML searches the whole space"))
+  # The reference unchanged: the stored bounds serve, and the run says what they are.
+  again <- ml("t2", 2)
+  expect_identical(nrow(memory_bounds_list(memory, "young")), 1L)
+  expect_match(again$notes, "bounds of young: nothing reduced from 13 evaluations (too few",
+               fixed = TRUE)
+  # The reference grown: reduced again, with the settings the stored ones were reduced with.
+  dcf_reduce_bounds("young", memory, top = 0.5, seed = 1)
+  for (s in 2:3) grow(s)
+  grown <- ml("t3", 3)
+  stored <- memory_bounds_list(memory, "young")
+  expect_identical(nrow(stored), 3L)
+  latest <- stored$bounds[[1]]
+  expect_identical(latest$counts[["analysed"]], 33L)
+  expect_identical(latest$settings$top, 0.5)
+  expect_identical(latest$settings$seed, 3L)
+  expect_equal(grown$bounds, bounds_to_box(latest))
+  expect_match(grown$notes, "again on the fly from 33 evaluations (the stored ones analysed 13)",
+               fixed = TRUE)
+  # Current again: the next run reuses them.
+  ml("t4", 4)
+  expect_identical(nrow(memory_bounds_list(memory, "young")), 3L)
 })
