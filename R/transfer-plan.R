@@ -66,7 +66,36 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
                              call = call)
     if (identical(box_source, "reduced")) ref <- reference_current_bounds(memory, ref, seed)
   }
-  plan_strategy(strategy, ref, space, budget, memory, settings, seed = seed, call = call)
+  plan <- plan_strategy(strategy, ref, space, budget, memory, settings, seed = seed, call = call)
+  if (!is.null(ref)) warn_reference_empty(strategy, ref, plan)
+  plan
+}
+
+# A tl, ml or ml+tl run whose reference lends it nothing (no measured point to transfer,
+# too few scored evaluations to reduce bounds) searches as a raw run would, yet is recorded,
+# and compared, under its strategy: the user hears so before any evaluation. An auto run
+# says so itself, by distrusting the reference.
+warn_reference_empty <- function(strategy, ref, plan) {
+  components <- strategy_components[[strategy]]
+  if ("guard" %in% components) return(invisible())
+  why <- character()
+  if ("transfer" %in% components) {
+    if (nrow(plan$transfer_unit) > 0L) return(invisible())
+    why <- c(x = "It has no finished run with a measured point to transfer.")
+  }
+  if ("box" %in% components) {
+    if (!all(ref$bounds$parameters$decision == "too_few")) return(invisible())
+    n <- ref$bounds$counts[["analysed"]]
+    why <- c(why, x = if (n == 0L) {
+      "It has no scored evaluation to reduce bounds from."
+    } else {
+      "Its {n} scored evaluation{?s} are too few for Algorithm 1 to reduce bounds."
+    })
+  }
+  dcf_warn(c("The reference {.val {ref$name}} holds nothing a {.val {strategy}} run can use.",
+             why,
+             i = "The run searches as a raw run would (a Latin hypercube in the whole space), recorded as {.val {strategy}}."),
+           class = "reference_empty")
 }
 
 # The plan of a new run: the components of its strategy, learnt from the reference that

@@ -93,6 +93,7 @@ bounds_plan_note <- function(name, bounds, how = "stored", stored = NULL) {
 # Why Algorithm 1 kept every bound, in the words of its decisions.
 bounds_unreduced_why <- function(bounds) {
   decisions <- bounds$parameters$decision
+  if (identical(bounds$counts[["analysed"]], 0L)) return("no scored evaluation")
   if (all(decisions == "too_few")) {
     return(sprintf("too few: %d kept, %d needed", bounds$counts[["kept"]],
                    bounds$settings$min_kept %||% bounds_min_kept))

@@ -23,7 +23,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
-    "dcf_warning_part_small"
+    "dcf_warning_part_small", "dcf_warning_reference_empty"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -32,7 +32,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error_objective", "dcf_error",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 9)
+    NA, rep("dcf_warning", 10)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -88,7 +88,10 @@ dcf_condition_table <- data.frame(
     paste("A guarded run's baseline is so far below the reference's scores that a typical point",
           "would pass the trust check (a score with an offset, measured from 0)."),
     paste("A part that, once scaled, shows the grasp planner a surface it takes only where",
-          "parts touch or lie on one another: most trials will score 0 (`grasp_objective()`).")
+          "parts touch or lie on one another: most trials will score 0 (`grasp_objective()`)."),
+    paste("A tl, ml or ml+tl run whose reference lends it nothing (no measured point to",
+          "transfer, too few scored evaluations to reduce bounds): it searches as a raw run",
+          "would, recorded under its strategy.")
   ),
   stringsAsFactors = FALSE
 )

@@ -62,6 +62,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_run_unscored} < \code{dcf_warning} \tab Every evaluation of a run failed: it finishes, measured nothing, and transfer leaves it out. \cr
    \code{dcf_warning_guard_blind} < \code{dcf_warning} \tab A guarded run's baseline is so far below the reference's scores that a typical point would pass the trust check (a score with an offset, measured from 0). \cr
    \code{dcf_warning_part_small} < \code{dcf_warning} \tab A part that, once scaled, shows the grasp planner a surface it takes only where parts touch or lie on one another: most trials will score 0 (\code{grasp_objective()}). \cr
+   \code{dcf_warning_reference_empty} < \code{dcf_warning} \tab A tl, ml or ml+tl run whose reference lends it nothing (no measured point to transfer, too few scored evaluations to reduce bounds): it searches as a raw run would, recorded under its strategy. \cr
 }
 }
 \examples{

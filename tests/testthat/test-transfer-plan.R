@@ -263,6 +263,44 @@ test_that("a reference given to a raw run is ignored, and the user hears so", {
   expect_identical(dcf_runs(memory)$reference, NA_character_)
 })
 
+test_that("a reference that lends nothing is said, before any evaluation", {
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  withr::local_options(dcf.verbose = FALSE)
+  suppressWarnings(dcf_optimize(function(x) stop("driver not loaded"), space = space,
+                                task = "dead", seed = 1, memory = memory, progress = FALSE,
+                                budget = dcf_budget(init = 3, infill = 0, final = 0)))
+  calls <- 0
+  counted <- function(x) { calls <<- calls + 1; sum(x) }
+  budget <- dcf_budget(init = 4, infill = 0, final = 0, transfer = 1)
+  for (strategy in c("tl", "ml", "ml+tl")) {
+    calls <- 0
+    at <- NA
+    withCallingHandlers(
+      dcf_optimize(counted, space = space, task = paste("from dead", strategy),
+                   strategy = strategy, reference = "dead", budget = budget, seed = 2,
+                   memory = memory, progress = FALSE),
+      dcf_warning_reference_empty = function(w) {
+        at <<- calls
+        expect_match(conditionMessage(w), "holds nothing")
+        invokeRestart("muffleWarning")
+      })
+    expect_identical(at, 0)
+  }
+  # A reference with a measured point lends it: no such warning.
+  dcf_optimize(counted, space = space, task = "alive", seed = 1, memory = memory,
+               progress = FALSE, budget = dcf_budget(init = 3, infill = 0, final = 1))
+  expect_no_warning(dcf_optimize(counted, space = space, task = "from alive", strategy = "tl",
+                                 reference = "alive", budget = budget, seed = 2,
+                                 memory = memory, progress = FALSE),
+                    class = "dcf_warning_reference_empty")
+  expect_match(conditionMessage(expect_warning(
+    dcf_optimize(counted, space = space, task = "from alive ml", strategy = "ml",
+                 reference = "alive", budget = budget, seed = 2, memory = memory,
+                 progress = FALSE),
+    class = "dcf_warning_reference_empty")), "too few for Algorithm 1")
+})
+
 test_that("a strategy that transfers points needs a budget that transfers some", {
   memory <- local_memory()
   space <- dcf_space(a = c(0, 1), b = c(0, 1))

@@ -74,13 +74,13 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
   }
   grow(1, init = 13)
   # 13 evaluations keep 5: Algorithm 1 reduces nothing, and the note says so.
-  first <- ml("t1", 1)
+  expect_warning(first <- ml("t1", 1), "too few", class = "dcf_warning_reference_empty")
   expect_identical(memory_bounds_load(memory, "young")$parameters$decision, c("too_few", "too_few"))
   expect_identical(first$notes, paste(
     "bounds of young: nothing reduced on the fly from 13 evaluations (too few: 5 kept, 10",
     "needed): ML searches the whole space"))
   # The reference unchanged: the stored bounds serve, and the run says what they are.
-  again <- ml("t2", 2)
+  expect_warning(again <- ml("t2", 2), class = "dcf_warning_reference_empty")
   expect_identical(nrow(memory_bounds_list(memory, "young")), 1L)
   expect_match(again$notes, "bounds of young: nothing reduced from 13 evaluations (too few",
                fixed = TRUE)
