@@ -9,18 +9,24 @@
 # Rule for points outside the box (ml+tl: the reference's optimum can lie
 # outside its own reduced bounds, and mlrMBO rejects infeasible design
 # points): each coordinate is clamped to the box, the nearest feasible point,
-# and the run records which points were moved.
+# and the run records which points were moved. Points that clamp onto one spot
+# (a box or a narrower space that excludes the reference's optimum: they all
+# land on its nearest corner) are evaluated once, the first of them kept: a
+# repeated design point teaches the surrogate nothing, and the Latin hypercube
+# fills the freed slots, as it does when fewer points are available.
+#
+# `rows` gives, for each point returned, its row of `best_real`.
 transfer_design_points <- function(best_real, space, box, n) {
   ids <- space_names(space)
   notes <- character()
   empty <- matrix(numeric(), 0L, length(ids), dimnames = list(NULL, ids))
-  if (n == 0L) return(list(points = empty, notes = notes))
+  if (n == 0L) return(list(points = empty, notes = notes, rows = integer()))
   available <- if (is.null(best_real)) 0L else nrow(best_real)
   if (available < n) {
     notes <- c(notes, sprintf("%d of %d transfer points available; the Latin hypercube fills the rest",
                               available, n))
   }
-  if (available == 0L) return(list(points = empty, notes = notes))
+  if (available == 0L) return(list(points = empty, notes = notes, rows = integer()))
   missing <- setdiff(ids, names(best_real))
   if (length(missing)) {
     dcf_abort("The reference's parameter sets lack {.field {missing}}.", class = "reference")
@@ -34,5 +40,23 @@ transfer_design_points <- function(best_real, space, box, n) {
                               paste(moved, collapse = ", ")))
   }
   dimnames(clamped) <- list(NULL, ids)
-  list(points = clamped, notes = notes)
+  repeated <- repeated_points(clamped)
+  if (any(repeated)) {
+    notes <- c(notes, sprintf(
+      "transfer point %s coincide with an earlier one once clamped: evaluated once, the Latin hypercube fills the rest",
+      paste(which(repeated), collapse = ", ")))
+  }
+  list(points = clamped[!repeated, , drop = FALSE], notes = notes, rows = which(!repeated))
+}
+
+# Rows of a matrix of normalised points that repeat an earlier row within `tol` in every
+# coordinate.
+repeated_points <- function(points, tol = 1e-9) {
+  out <- logical(nrow(points))
+  for (i in seq_len(nrow(points))[-1L]) {
+    earlier <- points[seq_len(i - 1L), , drop = FALSE][!out[seq_len(i - 1L)], , drop = FALSE]
+    gap <- abs(sweep(earlier, 2, points[i, ]))
+    out[i] <- any(apply(gap <= tol, 1, all))
+  }
+  out
 }

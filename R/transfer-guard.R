@@ -137,7 +137,7 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
                        call = call)
   plan$guard <- c(g, list(
     reduced = reduced,
-    reference_scores = if (n) reference_point_scores(best)[seq_len(n)] else numeric(),
+    reference_scores = if (n) reference_point_scores(best)[transfer$rows] else numeric(),
     probe_unit = probe$unit, probe_reference = probe$reference
   ))
   plan$notes <- c(plan$notes, probe$note)

@@ -26,6 +26,24 @@ test_that("points outside a reduced box are clamped into it", {
   expect_match(out$notes, "point 1 clamped")
 })
 
+test_that("points that clamp onto one spot are evaluated once, the hypercube filling the rest", {
+  space <- dcf_space(a = c(0, 10), b = c(-1, 1))
+  box <- list(lower = c(a = 0.3, b = 0.5), upper = c(a = 0.6, b = 1))
+  # The first two land on the box's corner (0.3, 0.5); the third within 1e-12 of the fourth.
+  best <- data.frame(a = c(1, 2, 4, 4 + 1e-11), b = c(-1, -0.5, 0.5, 0.5), run_id = 1:4)
+  out <- transfer_design_points(best, space, box, 4)
+  expect_equal(unname(out$points), unname(rbind(c(0.3, 0.5), c(0.4, 0.75))))
+  expect_identical(out$rows, c(1L, 3L))
+  expect_match(out$notes, "transfer point 2, 4 coincide with an earlier one once clamped: evaluated once",
+               all = FALSE)
+  # The design's Latin hypercube fills the freed slots.
+  ctx <- list(plan = new_plan(space, box = box, transfer_unit = out$points),
+              budget = dcf_budget(init = 5))
+  design <- initial_design(ctx)
+  expect_identical(design$phase, rep(c("init", "transfer"), c(3, 2)))
+  expect_identical(nrow(unique(round(design[c("a", "b")], 9))), 5L)
+})
+
 test_that("sets missing a parameter are refused", {
   space <- dcf_space(a = c(0, 10), b = c(-1, 1))
   expect_error(transfer_design_points(data.frame(a = 1), space, unit_box(space), 1),
