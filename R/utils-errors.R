@@ -23,7 +23,8 @@ dcf_condition_table <- data.frame(
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
-    "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies"
+    "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
+    "dcf_warning_reference_empty"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -32,7 +33,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error_objective", "dcf_error",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 11)
+    NA, rep("dcf_warning", 12)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -94,7 +95,10 @@ dcf_condition_table <- data.frame(
           "are solid in the simulation (`grasp_objective()`)."),
     paste("A part file that holds several bodies apart (pieces that neither touch nor nest:",
           "their bounding boxes are apart), which the simulation moves as one rigid part",
-          "(`grasp_objective()`).")
+          "(`grasp_objective()`)."),
+    paste("A tl, ml or ml+tl run whose reference lends it nothing (no measured point to",
+          "transfer, too few scored evaluations to reduce bounds): it searches as a raw run",
+          "would, recorded under its strategy.")
   ),
   stringsAsFactors = FALSE
 )

@@ -64,6 +64,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_part_small} < \code{dcf_warning} \tab A part that, once scaled, shows the grasp planner a surface it takes only where parts touch or lie on one another: most trials will score 0 (\code{grasp_objective()}). \cr
    \code{dcf_warning_part_hulls} < \code{dcf_warning} \tab A part whose convex decomposition, its collision shape, holds more than 1.2 times its volume even at 16 times the given \code{vhacd_resolution}: its holes and pockets are solid in the simulation (\code{grasp_objective()}). \cr
    \code{dcf_warning_part_bodies} < \code{dcf_warning} \tab A part file that holds several bodies apart (pieces that neither touch nor nest: their bounding boxes are apart), which the simulation moves as one rigid part (\code{grasp_objective()}). \cr
+   \code{dcf_warning_reference_empty} < \code{dcf_warning} \tab A tl, ml or ml+tl run whose reference lends it nothing (no measured point to transfer, too few scored evaluations to reduce bounds): it searches as a raw run would, recorded under its strategy. \cr
 }
 }
 \examples{
