@@ -21,11 +21,14 @@ db_insert_id <- function(memory, sql, params, key) {
 memory_transaction <- function(memory, f) {
   dialect <- memory_dialect(memory)
   dialect$begin(memory$con)
+  memory$transaction <- TRUE
   committed <- FALSE
   # A statement that failed may leave its result set open (RPostgres, when binding fails):
   # the rollback closes it, and that is no news worth a warning.
-  on.exit(if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE),
-          add = TRUE)
+  on.exit({
+    if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE)
+    memory$transaction <- FALSE
+  }, add = TRUE)
   out <- f()
   dialect$commit(memory$con)
   committed <- TRUE
@@ -68,8 +71,12 @@ memory_lost <- function(memory, e) {
   grepl(lost, conditionMessage(e), ignore.case = TRUE) || !memory_alive(memory)
 }
 
+# A connection whose driver still holds a transaction that dcf no longer runs lost it: its
+# ROLLBACK could not reach the server (RPostgres then keeps its flag, and every later BEGIN
+# fails with "Nested transactions not supported"). Only a new connection is usable again.
 memory_alive <- function(memory) {
-  DBI::dbIsValid(memory$con) &&
+  stale <- !isTRUE(memory$transaction) && memory_dialect(memory)$in_transaction(memory$con)
+  DBI::dbIsValid(memory$con) && !stale &&
     tryCatch(is.data.frame(DBI::dbGetQuery(memory$con, "SELECT 1")), error = function(e) FALSE)
 }
 
@@ -88,13 +95,21 @@ memory_abort_query <- function(e, call) {
             call = call)
 }
 
+# TRUE once the session's settings are set; FALSE when the connection failed meanwhile.
+memory_try_configure <- function(memory) {
+  tryCatch({
+    memory_configure(memory)
+    TRUE
+  }, error = function(e) FALSE)
+}
+
 # Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries.
 memory_reconnect <- function(memory, e, call) {
   where <- memory_redact_url(memory$url)
   tries <- as.integer(getOption("dcf.memory.reconnect", 3L))
-  if (tries > 0L && memory_alive(memory)) {
-    # The driver reconnected: the session's settings are gone, set them again.
-    memory_configure(memory)
+  # The driver reconnected: the session's settings are gone, set them again. The connection
+  # may drop again before they are set: then a new one is opened, as for any lost one.
+  if (tries > 0L && memory_alive(memory) && memory_try_configure(memory)) {
     return(invisible(memory))
   }
   if (!memory$owned || is.null(memory_url(memory))) {
@@ -111,11 +126,7 @@ memory_reconnect <- function(memory, e, call) {
       try(DBI::dbDisconnect(memory$con), silent = TRUE)
       memory$con <- con
       # A server still starting (or dropping connections) may refuse the session's settings.
-      configured <- tryCatch({
-        memory_configure(memory)
-        TRUE
-      }, error = function(e) FALSE)
-      if (configured) return(invisible(memory))
+      if (memory_try_configure(memory)) return(invisible(memory))
     }
   }
   dcf_abort(c("Lost the connection to the memory at {.val {where}}.",

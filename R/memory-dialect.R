@@ -65,6 +65,9 @@ memory_dialects <- list(
     begin = function(con) DBI::dbExecute(con, "BEGIN IMMEDIATE"),
     commit = function(con) DBI::dbExecute(con, "COMMIT"),
     rollback = function(con) DBI::dbExecute(con, "ROLLBACK"),
+    # Whether the driver believes a transaction is open (see memory_alive()): RSQLite keeps
+    # no such state for a BEGIN that dcf writes itself.
+    in_transaction = function(con) FALSE,
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)
@@ -106,6 +109,7 @@ memory_dialects <- list(
     begin = function(con) DBI::dbBegin(con),
     commit = function(con) DBI::dbCommit(con),
     rollback = function(con) DBI::dbRollback(con),
+    in_transaction = function(con) DBI::dbIsValid(con) && RPostgres::postgresIsTransacting(con),
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",

@@ -44,3 +44,59 @@ test_that("a lock that outlasts the hold stops the run clearly, and it can be re
   expect_identical(dcf_iterations(other)$iteration, 1:6)
   expect_identical(dcf_runs(other)$status, "finished")
 })
+
+test_that("a connection that drops again while its settings are restored is replaced", {
+  withr::local_options(dcf.memory.reconnect = 1L)
+  memory <- local_memory(paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite")))
+  configure <- memory_configure
+  drops <- 1L
+  local_package_binding("memory_configure", function(memory) {
+    if (drops > 0L) {
+      drops <<- drops - 1L
+      stop("server closed the connection unexpectedly")
+    }
+    configure(memory)
+  })
+  lost <- TRUE
+  answer <- memory_do(memory, function() {
+    if (lost) {
+      lost <<- FALSE
+      stop("server closed the connection unexpectedly")
+    }
+    42
+  })
+  expect_identical(answer, 42)
+  # A connection that keeps dropping fails classed, never with the driver's bare error.
+  drops <- 10L
+  lost <- TRUE
+  expect_error(memory_do(memory, function() stop("server closed the connection unexpectedly")),
+               class = "dcf_error_memory_connect")
+})
+
+test_that("a transaction lost with its connection is not taken for a nested one", {
+  memory <- local_memory(local_memory_url(postgres_backend()))
+  run <- memory_run_start(memory, test_run_info())
+  # The connection drops in a transaction, and its ROLLBACK can't reach the server either:
+  # RPostgres still believes the transaction open.
+  dialects <- memory_dialects
+  rollback <- dialects$postgres$rollback
+  unreachable <- TRUE
+  dialects$postgres$rollback <- function(con) {
+    if (unreachable) {
+      unreachable <<- FALSE
+      stop("server closed the connection unexpectedly")
+    }
+    rollback(con)
+  }
+  local_package_binding("memory_dialects", dialects)
+  lost <- TRUE
+  memory_do(memory, transaction = TRUE, function() {
+    if (lost) {
+      lost <<- FALSE
+      stop("server closed the connection unexpectedly")
+    }
+    db_exec(memory, "UPDATE runs SET notes = $1 WHERE run_id = $2", list("kept", run))
+  })
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
+})
