@@ -11,17 +11,19 @@
 #'
 #' SQLite memories use write-ahead logging and wait up to `getOption("dcf.memory.busy_timeout",
 #' 30000)` milliseconds for another process's write, so a few local processes can write at
-#' once; use PostgreSQL for more. A PostgreSQL URL may leave out the password, which libpq then
-#' takes from `PGPASSWORD` or `~/.pgpass`; extra `?key=value` pairs are passed to libpq
-#' (for instance `sslmode=require` or `options=-csearch_path%3Ddcf`). Every part of a URL
-#' is percent-decoded: a `%` in a path or password is written `%25`.
+#' once; use PostgreSQL for more. On PostgreSQL the same option is the session's
+#' `lock_timeout`: a write blocked by another session's lock waits that long. A PostgreSQL
+#' URL may leave out the password, which libpq then takes from `PGPASSWORD` or `~/.pgpass`;
+#' extra `?key=value` pairs are passed to libpq (for instance `sslmode=require` or
+#' `options=-csearch_path%3Ddcf`). Every part of a URL is percent-decoded: a `%` in a path or
+#' password is written `%25`.
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
-#' while the memory stays out of reach (or a SQLite memory stays locked by another process's
-#' write past the busy timeout, `dcf_error_memory_locked`) is held by the run, which writes
-#' it once the memory is back, for up to `getOption("dcf.memory.hold", 300)` seconds, and only then stops (the
-#' run can be continued with [dcf_resume()]).
+#' while the memory stays out of reach (or stays locked past the busy timeout, or past a
+#' PostgreSQL `statement_timeout`: `dcf_error_memory_locked`) is held by the run, which
+#' writes it once the memory is back, for up to `getOption("dcf.memory.hold", 300)` seconds,
+#' and only then stops (the run can be continued with [dcf_resume()]).
 #'
 #' @param url Where the memory is:
 #'   * `NULL` (default): the environment variable `DCF_MEMORY_URL` when it is set, otherwise

@@ -49,7 +49,7 @@ memory_do <- function(memory, f, transaction = FALSE, done = NULL,
     e <- result$error
     if (is.null(e)) return(result$value)
     if (inherits(e, "dcf_error")) stop(e)
-    if (!memory_lost(memory, e)) memory_abort_query(e, call)
+    if (!memory_lost(memory, e)) memory_abort_query(memory, e, call)
     memory_reconnect(memory, e, call)
     if (!is.null(done) && isTRUE(tryCatch(done(), error = function(e) FALSE))) {
       return(invisible(NULL))
@@ -80,19 +80,24 @@ memory_alive <- function(memory) {
     tryCatch(is.data.frame(DBI::dbGetQuery(memory$con, "SELECT 1")), error = function(e) FALSE)
 }
 
-# A lock held past the busy timeout is no failed query but a memory out of reach for a
-# while: its own class, under dcf_error_memory_connect, so that a run holds its evaluation
-# until the lock is free, as it does through a server's outage.
-memory_abort_query <- function(e, call) {
-  if (grepl("database is locked|database table is locked|SQLITE_BUSY", conditionMessage(e),
-            ignore.case = TRUE)) {
-    dcf_abort(c("The memory is locked: another process held its write lock for longer than the busy timeout.",
-                i = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
-                          "many writers better than SQLite.")),
+# A lock held past the time a query may wait for it is no failed query but a memory out of
+# reach for a while: its own class, under dcf_error_memory_connect, so that a run holds its
+# evaluation until the lock is free, as it does through a server's outage. The dialect says
+# how its driver words such a failure (see memory_dialects).
+memory_abort_query <- function(memory, e, call) {
+  dialect <- memory_dialect(memory)
+  if (memory_failed_as(dialect$locked$pattern, e)) {
+    # Pasted, not interpolated: cli reads the markup the dialect's words hold.
+    dcf_abort(c(paste0("The memory is locked: ", dialect$locked$why, "."), i = dialect$locked$hint),
               class = "memory_locked", parent = e, call = call)
   }
   dcf_abort("The memory couldn't carry out a query.", class = "memory_query", parent = e,
             call = call)
+}
+
+# Whether a driver's error message matches `pattern` (NULL: a failure the dialect never has).
+memory_failed_as <- function(pattern, e) {
+  !is.null(pattern) && grepl(pattern, conditionMessage(e), ignore.case = TRUE)
 }
 
 # TRUE once the session's settings are set; FALSE when the connection failed meanwhile.

@@ -68,6 +68,13 @@ memory_dialects <- list(
     # Whether the driver believes a transaction is open (see memory_alive()): RSQLite keeps
     # no such state for a BEGIN that dcf writes itself.
     in_transaction = function(con) FALSE,
+    # A write lock another process held past the busy timeout (see memory_abort_query()).
+    locked = list(
+      pattern = "database is locked|database table is locked|SQLITE_BUSY",
+      why = "another process held its write lock for longer than the busy timeout",
+      hint = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
+                   "many writers better than SQLite.")
+    ),
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)
@@ -104,12 +111,27 @@ memory_dialects <- list(
       }
       con
     },
-    # Quiet: "relation already exists, skipping" is no news.
-    configure = function(memory) DBI::dbExecute(memory$con, "SET client_min_messages TO warning"),
+    # Quiet: "relation already exists, skipping" is no news. A statement waits for another
+    # session's lock as long as a SQLite writer waits for the file's (0 would be no limit at
+    # all), then fails as locked, and a run holds its evaluation (see memory_abort_query()).
+    configure = function(memory) {
+      DBI::dbExecute(memory$con, "SET client_min_messages TO warning")
+      DBI::dbExecute(memory$con, paste0("SET lock_timeout = ", max(memory_busy_timeout(), 1L)))
+    },
     begin = function(con) DBI::dbBegin(con),
     commit = function(con) DBI::dbCommit(con),
     rollback = function(con) DBI::dbRollback(con),
     in_transaction = function(con) DBI::dbIsValid(con) && RPostgres::postgresIsTransacting(con),
+    # SQLSTATE 55P03 and 57014: a lock waited for past lock_timeout, a statement that ran past
+    # the role's or the database's statement_timeout (waiting for a lock, most likely).
+    locked = list(
+      pattern = "canceling statement due to (lock|statement) timeout",
+      why = paste("a query waited for another session's lock past {.code lock_timeout}, or ran",
+                  "past {.code statement_timeout}"),
+      hint = paste("{.code options(dcf.memory.busy_timeout)} (ms) sets the session's",
+                   "{.code lock_timeout}; a {.code statement_timeout} is set for the role or",
+                   "the database.")
+    ),
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",

@@ -31,17 +31,19 @@ robots or workers. Opening a memory creates or upgrades its schema.
 }
 \details{
 SQLite memories use write-ahead logging and wait up to \code{getOption("dcf.memory.busy_timeout", 30000)} milliseconds for another process's write, so a few local processes can write at
-once; use PostgreSQL for more. A PostgreSQL URL may leave out the password, which libpq then
-takes from \code{PGPASSWORD} or \verb{~/.pgpass}; extra \code{?key=value} pairs are passed to libpq
-(for instance \code{sslmode=require} or \verb{options=-csearch_path\%3Ddcf}). Every part of a URL
-is percent-decoded: a \verb{\%} in a path or password is written \verb{\%25}.
+once; use PostgreSQL for more. On PostgreSQL the same option is the session's
+\code{lock_timeout}: a write blocked by another session's lock waits that long. A PostgreSQL
+URL may leave out the password, which libpq then takes from \code{PGPASSWORD} or \verb{~/.pgpass};
+extra \code{?key=value} pairs are passed to libpq (for instance \code{sslmode=require} or
+\verb{options=-csearch_path\%3Ddcf}). Every part of a URL is percent-decoded: a \verb{\%} in a path or
+password is written \verb{\%25}.
 
 A lost connection (a server restarted, a network down) is reopened at once, with
 \code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends
-while the memory stays out of reach (or a SQLite memory stays locked by another process's
-write past the busy timeout, \code{dcf_error_memory_locked}) is held by the run, which writes
-it once the memory is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds, and only then stops (the
-run can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
+while the memory stays out of reach (or stays locked past the busy timeout, or past a
+PostgreSQL \code{statement_timeout}: \code{dcf_error_memory_locked}) is held by the run, which
+writes it once the memory is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds,
+and only then stops (the run can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

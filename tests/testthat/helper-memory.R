@@ -171,6 +171,27 @@ local_sqlite_lock <- function(path, seconds, env = parent.frame()) {
   locker
 }
 
+# Another PostgreSQL session holds `table` of the memory at `url` locked in SHARE mode (no
+# writes) for `seconds`, as an admin's forgotten `BEGIN; LOCK ...` would: returns once it
+# holds the lock. The process is killed when `env` ends.
+local_postgres_lock <- function(url, table, seconds, env = parent.frame()) {
+  ready <- withr::local_tempfile(.local_envir = env)
+  locker <- callr::r_bg(function(args, table, seconds, ready) {
+    con <- do.call(DBI::dbConnect, c(list(RPostgres::Postgres()), args))
+    DBI::dbExecute(con, "BEGIN")
+    DBI::dbExecute(con, paste("LOCK TABLE", table, "IN SHARE MODE"))
+    writeLines("locked", ready)
+    Sys.sleep(seconds)
+    DBI::dbExecute(con, "ROLLBACK")
+    DBI::dbDisconnect(con)
+  }, list(args = memory_parse_url(url)$args, table = table, seconds = seconds, ready = ready))
+  withr::defer(if (locker$is_alive()) locker$kill(), envir = env)
+  deadline <- Sys.time() + 30
+  while (!file.exists(ready) && locker$is_alive() && Sys.time() < deadline) Sys.sleep(0.05)
+  if (!file.exists(ready)) stop("The locking process did not start: ", locker$read_all_error())
+  locker
+}
+
 # Worker processes (callr::r_bg) get only their arguments: they load dcf the way the tests
 # did and open the memory from its URL.
 

@@ -100,3 +100,26 @@ test_that("a transaction lost with its connection is not taken for a nested one"
   memory_record_evaluation(memory, run, test_evaluation(1))
   expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
 })
+
+test_that("a PostgreSQL write blocked by another session's lock is bounded, held, then written", {
+  withr::local_options(dcf.memory.busy_timeout = 300L)
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  run <- memory_run_start(memory, test_run_info())
+  locker <- local_postgres_lock(url, "evaluations", 4)
+  err <- expect_error(memory_record_evaluation(memory, run, test_evaluation(1)),
+                      class = "dcf_error_memory_locked")
+  expect_match(conditionMessage(err), "lock_timeout")
+  # The loop's write holds the evaluation until the lock is free, then writes it once.
+  expect_message(expect_message(record_held_evaluation(memory, run, test_evaluation(1)),
+                                "is held"), "memory is back")
+  expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
+})
+
+test_that("a PostgreSQL statement_timeout is a memory locked for a while, not a failed query", {
+  memory <- local_memory(local_memory_url(postgres_backend()))
+  DBI::dbExecute(memory$con, "SET statement_timeout = 50")
+  err <- expect_error(memory_do(memory, function() db_get(memory, "SELECT pg_sleep(1)")),
+                      class = "dcf_error_memory_locked")
+  expect_match(conditionMessage(err), "statement_timeout")
+})

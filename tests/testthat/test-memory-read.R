@@ -205,8 +205,8 @@ test_memory("a run started as its task is forgotten gets the task made again", {
 test_that("a forget holds its task while it checks and deletes: a run started meanwhile waits", {
   url <- local_memory_url(postgres_backend())
   memory <- local_memory(url)
+  withr::local_options(dcf.memory.busy_timeout = 1000L) # the session's lock_timeout
   starter <- local_memory(url)
-  DBI::dbExecute(starter$con, "SET lock_timeout = '1s'")
   memory_task_ensure(starter, "held", grasp_space())
   check <- check_task_runs_unowned
   started <- NULL
@@ -219,8 +219,8 @@ test_that("a forget holds its task while it checks and deletes: a run started me
   })
   suppressMessages(dcf_forget(memory, "held"))
   # The start waited for the forget's lock (here, up to its lock timeout) instead of adding a
-  # run that the forget then deleted.
-  expect_s3_class(started, "dcf_error_memory_query")
+  # run that the forget then deleted; a run would hold its write while the memory is locked.
+  expect_s3_class(started, "dcf_error_memory_locked")
   expect_match(conditionMessage(started$parent), "lock timeout")
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
