@@ -74,13 +74,7 @@ with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memo
       return(invisible(TRUE))
     }
     left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
-    if (left <= 0) {
-      locked <- inherits(lost, "dcf_error_memory_locked")
-      why <- if (locked) "locked" else "out of reach"
-      dcf_abort(c("Couldn't record {what}: the memory was {why} for {hold} s.",
-                  i = paste("Raise {.code options(dcf.memory.hold)} to wait longer;", then)),
-                class = if (locked) "memory_locked" else "memory_connect", parent = lost)
-    }
+    if (left <= 0) abort_memory_held(lost, what, then, hold, call = rlang::caller_env())
     if (!held) {
       dcf_inform("The memory can't be reached: {what} is held, and written once it can (for up to {hold} s).")
       held <- TRUE
@@ -88,6 +82,23 @@ with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memo
     Sys.sleep(min(wait, left))
     wait <- min(2 * wait, 15)
   }
+}
+
+# The end of a hold: what kept the memory from writing, and how to go on. Waiting longer is
+# no help to a full disk; space is.
+abort_memory_held <- function(lost, what, then, hold, call) {
+  class <- intersect(c("dcf_error_memory_locked", "dcf_error_memory_full"), class(lost))[1]
+  if (identical(class, "dcf_error_memory_full")) {
+    dcf_abort(c("Couldn't record {what}: the memory's disk was full for {hold} s.",
+                i = paste("Free space on the disk that holds the memory, then continue the run:",
+                          then)),
+              class = "memory_full", parent = lost, call = call)
+  }
+  locked <- identical(class, "dcf_error_memory_locked")
+  why <- if (locked) "locked" else "out of reach"
+  dcf_abort(c("Couldn't record {what}: the memory was {why} for {hold} s.",
+              i = paste("Raise {.code options(dcf.memory.hold)} to wait longer;", then)),
+            class = if (locked) "memory_locked" else "memory_connect", parent = lost, call = call)
 }
 
 # The run's end is held through an outage as its evaluations are: the run is all done.

@@ -21,9 +21,10 @@
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
 #' while the memory stays out of reach (or stays locked past the busy timeout, or past a
-#' PostgreSQL `statement_timeout`: `dcf_error_memory_locked`) is held by the run, which
-#' writes it once the memory is back, for up to `getOption("dcf.memory.hold", 300)` seconds,
-#' and only then stops (the run can be continued with [dcf_resume()]).
+#' PostgreSQL `statement_timeout`: `dcf_error_memory_locked`; or a SQLite memory's disk is
+#' full: `dcf_error_memory_full`) is held by the run, which writes it once the memory is
+#' back, for up to `getOption("dcf.memory.hold", 300)` seconds, and only then stops (the run
+#' can be continued with [dcf_resume()]).
 #'
 #' @param url Where the memory is:
 #'   * `NULL` (default): the environment variable `DCF_MEMORY_URL` when it is set, otherwise

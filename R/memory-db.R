@@ -80,16 +80,23 @@ memory_alive <- function(memory) {
     tryCatch(is.data.frame(DBI::dbGetQuery(memory$con, "SELECT 1")), error = function(e) FALSE)
 }
 
-# A lock held past the time a query may wait for it is no failed query but a memory out of
-# reach for a while: its own class, under dcf_error_memory_connect, so that a run holds its
-# evaluation until the lock is free, as it does through a server's outage. The dialect says
-# how its driver words such a failure (see memory_dialects).
+# A lock held past the time a query may wait for it, or a full disk, is no failed query but
+# a memory out of reach for a while: classes of their own, under dcf_error_memory_connect,
+# so that a run holds its evaluation until the lock is free or there is room, as it does
+# through a server's outage. The dialect says how its driver words such a failure (see
+# memory_dialects).
 memory_abort_query <- function(memory, e, call) {
   dialect <- memory_dialect(memory)
   if (memory_failed_as(dialect$locked$pattern, e)) {
     # Pasted, not interpolated: cli reads the markup the dialect's words hold.
     dcf_abort(c(paste0("The memory is locked: ", dialect$locked$why, "."), i = dialect$locked$hint),
               class = "memory_locked", parent = e, call = call)
+  }
+  # A full disk is a memory out of reach too: freeing space lets the same write through.
+  if (memory_failed_as(dialect$full, e)) {
+    dcf_abort(c("The memory can't write: its disk is full (or failing).",
+                i = "Free space on the disk that holds it."),
+              class = "memory_full", parent = e, call = call)
   }
   dcf_abort("The memory couldn't carry out a query.", class = "memory_query", parent = e,
             call = call)

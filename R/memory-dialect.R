@@ -75,6 +75,9 @@ memory_dialects <- list(
       hint = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
                    "many writers better than SQLite.")
     ),
+    # A disk with no room for the file to grow: "database or disk is full" (SQLITE_FULL), or
+    # "disk I/O error" where a size limit (a quota, ulimit -f) fails the write itself.
+    full = "database or disk is full|disk I/O error",
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)

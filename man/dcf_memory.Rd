@@ -41,9 +41,10 @@ password is written \verb{\%25}.
 A lost connection (a server restarted, a network down) is reopened at once, with
 \code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends
 while the memory stays out of reach (or stays locked past the busy timeout, or past a
-PostgreSQL \code{statement_timeout}: \code{dcf_error_memory_locked}) is held by the run, which
-writes it once the memory is back, for up to \code{getOption("dcf.memory.hold", 300)} seconds,
-and only then stops (the run can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
+PostgreSQL \code{statement_timeout}: \code{dcf_error_memory_locked}; or a SQLite memory's disk is
+full: \code{dcf_error_memory_full}) is held by the run, which writes it once the memory is
+back, for up to \code{getOption("dcf.memory.hold", 300)} seconds, and only then stops (the run
+can be continued with \code{\link[=dcf_resume]{dcf_resume()}}).
 }
 \examples{
 memory <- dcf_memory("sqlite::memory:")

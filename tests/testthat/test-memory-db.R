@@ -123,3 +123,24 @@ test_that("a PostgreSQL statement_timeout is a memory locked for a while, not a 
                       class = "dcf_error_memory_locked")
   expect_match(conditionMessage(err), "statement_timeout")
 })
+
+test_that("a full disk holds the evaluation, then stops saying to free space and resume", {
+  withr::local_options(dcf.memory.hold = 1, dcf.verbose = FALSE)
+  memory <- local_memory(paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite")))
+  run <- memory_run_start(memory, test_run_info())
+  # A file that may not grow (SQLite's max_page_count) fails a write as a full disk does.
+  pages <- DBI::dbGetQuery(memory$con, "PRAGMA page_count")[[1]]
+  DBI::dbGetQuery(memory$con, paste("PRAGMA max_page_count =", pages))
+  ev <- test_evaluation(1)
+  ev$details <- list(log = strrep("x", 2e5))
+  err <- expect_error(memory_record_evaluation(memory, run, ev), class = "dcf_error_memory_full")
+  expect_s3_class(err, "dcf_error_memory_connect")
+  expect_match(conditionMessage(err), "disk is full")
+  err <- expect_error(record_held_evaluation(memory, run, ev), "disk was full for 1 s",
+                      class = "dcf_error_memory_full")
+  expect_match(conditionMessage(err), "Free space.*dcf_resume")
+  # With room again, the same connection writes it.
+  DBI::dbGetQuery(memory$con, "PRAGMA max_page_count = 1073741823")
+  record_held_evaluation(memory, run, ev)
+  expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
+})
