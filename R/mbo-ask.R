@@ -328,6 +328,27 @@ tell_target <- function(proposal, iteration, phase, call = rlang::caller_env()) 
 # Records the outcome of a pending point (told or abandoned) as the run's evaluation, and
 # finishes the run when that was its last.
 tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()) {
+  ctx <- tryCatch(
+    tell_record(memory, target, out, status, call),
+    dcf_error_memory_connect = function(e) abort_tell_unrecorded(e, target, status, call)
+  )
+  if (length(ctx$records) >= run_length(ctx$budget)) asktell_finish(ctx)
+  invisible(dcf_status(target$run_id, memory))
+}
+
+# A tell that can't reach the memory recorded nothing (its write is one transaction): the
+# caller tells again once the memory is back. dcf_resume() refuses ask/tell runs.
+abort_tell_unrecorded <- function(e, target, status, call) {
+  again <- if (identical(status, "told")) "dcf_tell" else "dcf_abandon"
+  what <- if (identical(status, "told")) "The score" else "The abandon"
+  dcf_abort(c("Couldn't record iteration {target$iteration} of run {target$run_id}.",
+              i = paste("{what} was not recorded: call {.fn {again}} again once the memory",
+                        "can be reached.")),
+            class = sub("^dcf_error_", "", class(e)[[1]]), parent = e, call = call)
+}
+
+# The checks of a tell, and its write: the run's context with the new evaluation.
+tell_record <- function(memory, target, out, status, call) {
   run_id <- target$run_id
   iteration <- target$iteration
   pending <- memory_proposal_get(memory, run_id, iteration, call = call)
@@ -369,8 +390,7 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
   ev <- evaluation_record(ctx, step, out)
   memory_proposal_close(memory, run_id, ev, status, call = call)
   ctx$records <- c(ctx$records, list(ev))
-  if (length(ctx$records) >= run_length(ctx$budget)) asktell_finish(ctx)
-  invisible(dcf_status(run_id, memory))
+  ctx
 }
 
 run_length <- function(budget) budget$init + budget$infill + budget$final

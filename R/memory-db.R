@@ -115,7 +115,9 @@ memory_try_configure <- function(memory) {
   }, error = function(e) FALSE)
 }
 
-# Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries.
+# Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries. How
+# to go on is the caller's to say (a run's hold names dcf_resume(), a tell says to tell
+# again, a read needs nothing).
 memory_reconnect <- function(memory, e, call) {
   where <- memory_redact_url(memory$url)
   tries <- as.integer(getOption("dcf.memory.reconnect", 3L))
@@ -135,7 +137,8 @@ memory_reconnect <- function(memory, e, call) {
     Sys.sleep(0.5 * 2^(k - 1))
     con <- tryCatch(memory_connect(spec, call = call), dcf_error = function(e) NULL)
     if (!is.null(con)) {
-      try(DBI::dbDisconnect(memory$con), silent = TRUE)
+      # The lost connection may be closed already: its driver's word on that is no news.
+      try(suppressWarnings(DBI::dbDisconnect(memory$con)), silent = TRUE)
       memory$con <- con
       # A server still starting (or dropping connections) may refuse the session's settings.
       if (memory_try_configure(memory)) return(invisible(memory))
@@ -143,6 +146,6 @@ memory_reconnect <- function(memory, e, call) {
   }
   dcf_abort(c("Lost the connection to the memory at {.val {where}}.",
               x = "Couldn't reconnect after {tries} tr{?y/ies}.",
-              i = "Nothing half-written was kept; the run can be continued with {.fn dcf_resume}."),
+              i = "Nothing half-written was kept."),
             class = "memory_connect", parent = e, call = call)
 }

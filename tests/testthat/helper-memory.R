@@ -171,6 +171,19 @@ local_sqlite_lock <- function(path, seconds, env = parent.frame()) {
   locker
 }
 
+# A SQLite file memory out of reach, as from this process: its connection is closed and its
+# folder moved away, so every reconnection fails. `restore()` moves the folder back (also when
+# `env` ends).
+local_sqlite_outage <- function(memory, env = parent.frame()) {
+  dir <- dirname(memory$path)
+  away <- paste0(dir, "-away")
+  restore <- function() if (dir.exists(away)) file.rename(away, dir)
+  withr::defer(restore(), envir = env)
+  DBI::dbDisconnect(memory$con)
+  file.rename(dir, away)
+  list(restore = restore)
+}
+
 # Another PostgreSQL session holds `table` of the memory at `url` locked in SHARE mode (no
 # writes) for `seconds`, as an admin's forgotten `BEGIN; LOCK ...` would: returns once it
 # holds the lock. The process is killed when `env` ends.

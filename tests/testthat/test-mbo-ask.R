@@ -484,3 +484,17 @@ test_that("dcf_status() shows scores as print() of the run does, and a gone owne
   expect_match(shown[[1]], ": running, owner gone$")
   expect_match(shown, sprintf("dcf_resume(%d, objective)", run), fixed = TRUE, all = FALSE)
 })
+
+test_that("a tell that can't reach the memory says to tell again, not to resume", {
+  withr::local_options(dcf.verbose = FALSE, dcf.memory.reconnect = 1L)
+  memory <- local_memory(paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite")))
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 2, memory = memory)
+  outage <- local_sqlite_outage(memory)
+  err <- expect_error(dcf_tell(p, score = ask_cell(p$parameters), memory = memory),
+                      "score was not recorded", class = "dcf_error_memory_connect")
+  expect_match(conditionMessage(err), "dcf_tell\\(\\)` again")
+  expect_no_match(conditionMessage(err), "dcf_resume")
+  outage$restore()
+  status <- dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+  expect_identical(status$evaluations, 1L)
+})

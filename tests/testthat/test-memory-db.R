@@ -144,3 +144,13 @@ test_that("a full disk holds the evaluation, then stops saying to free space and
   record_held_evaluation(memory, run, ev)
   expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
 })
+
+test_that("a read that can't reconnect fails classed, with no word of dcf_resume()", {
+  withr::local_options(dcf.memory.reconnect = 1L)
+  memory <- local_memory(paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite")))
+  outage <- local_sqlite_outage(memory)
+  err <- expect_error(dcf_runs(memory), "Couldn't reconnect", class = "dcf_error_memory_connect")
+  expect_no_match(conditionMessage(err), "dcf_resume")
+  outage$restore()
+  expect_identical(nrow(dcf_runs(memory)), 0L)
+})
