@@ -7,7 +7,9 @@
 #' memory), what it knows (objects and tasks: the semantic memory) and how to do things
 #' (optimised parameter sets and reduced bounds: the procedural memory). It lives in a
 #' database: an embedded SQLite file by default, or a PostgreSQL server shared by several
-#' robots or workers. Opening a memory creates or upgrades its schema.
+#' robots or workers. Opening a memory creates or upgrades its schema. A SQLite file that
+#' holds other tables and no dcf schema is another program's: it is refused
+#' (`dcf_error_schema`) and left as it was.
 #'
 #' SQLite memories use write-ahead logging and wait up to `getOption("dcf.memory.busy_timeout",
 #' 30000)` milliseconds for another process's write, so a few local processes can write at

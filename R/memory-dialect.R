@@ -39,6 +39,21 @@ check_sqlite_file <- function(con, path) {
   invisible(con)
 }
 
+# A SQLite database that holds tables but no dcf schema is another program's: refused
+# before anything changes in it (WAL mode stays in the file; a migration would add dcf's
+# tables to it). A dcf memory's tables are committed with its schema_version, in one
+# transaction, so another dcf process's new memory never looks half-made here.
+check_sqlite_dcf <- function(con, path) {
+  tables <- DBI::dbGetQuery(con, paste(
+    "SELECT name FROM sqlite_master WHERE type IN ('table', 'view')",
+    "AND name NOT LIKE 'sqlite^_%' ESCAPE '^' ORDER BY name"
+  ))$name
+  if (length(tables) && !"schema_version" %in% tables) {
+    abort_memory_not_dcf(memory_sqlite_url(path), tables, call = NULL)
+  }
+  invisible(con)
+}
+
 memory_busy_timeout <- function() as.integer(getOption("dcf.memory.busy_timeout", 30000L))
 
 memory_dialects <- list(
@@ -56,6 +71,7 @@ memory_dialects <- list(
       DBI::dbExecute(con, "PRAGMA synchronous = FULL")
       DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
       if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
+        check_sqlite_dcf(con, memory$path)
         DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
       }
     },

@@ -42,11 +42,13 @@ memory_check_foreign <- function(memory, migrations, call) {
   names <- unique(sub("^CREATE TABLE (IF NOT EXISTS )?([A-Za-z_]+).*$", "\\2",
                       grep("^CREATE TABLE", sql, value = TRUE)))
   taken <- names[vapply(names, function(n) DBI::dbExistsTable(memory$con, n), logical(1))]
-  if (length(taken)) {
-    dcf_abort(c("{.val {memory_redact_url(memory$url)}} is not a dcf memory: it holds {cli::qty(length(taken))}table{?s} {.field {taken}} but no dcf schema.",
-                i = "Give dcf a database (or SQLite file) of its own."),
-              class = "schema", call = call)
-  }
+  if (length(taken)) abort_memory_not_dcf(memory$url, taken, call)
+}
+
+abort_memory_not_dcf <- function(url, tables, call) {
+  dcf_abort(c("{.val {memory_redact_url(url)}} is not a dcf memory: it holds {cli::qty(length(tables))}table{?s} {.field {tables}} but no dcf schema.",
+              i = "Give dcf a database (or SQLite file) of its own."),
+            class = "schema", call = call)
 }
 
 memory_check_schema <- function(current, known, call) {

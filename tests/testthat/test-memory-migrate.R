@@ -28,6 +28,24 @@ test_that("another program's database is refused, and left as it was", {
   con <- DBI::dbConnect(RSQLite::SQLite(), path)
   withr::defer(DBI::dbDisconnect(con))
   expect_identical(DBI::dbListTables(con), "runs")
+  expect_identical(DBI::dbGetQuery(con, "PRAGMA journal_mode")[[1]], "delete")
+})
+
+test_that("a database of another program's tables is refused, not given dcf's", {
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  con <- DBI::dbConnect(RSQLite::SQLite(), path)
+  withr::defer(DBI::dbDisconnect(con))
+  DBI::dbExecute(con, "CREATE TABLE users (id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT)")
+  DBI::dbExecute(con, "INSERT INTO users (name) VALUES ('alice')")
+  expect_error(dcf_memory(paste0("sqlite://", path)), "not a dcf memory: it holds table users",
+               class = "dcf_error_schema")
+  expect_identical(DBI::dbListTables(con), c("sqlite_sequence", "users"))
+  expect_identical(DBI::dbGetQuery(con, "PRAGMA journal_mode")[[1]], "delete")
+  # An empty file is a new memory, and a memory opens again.
+  fresh <- withr::local_tempfile(fileext = ".sqlite")
+  file.create(fresh)
+  dcf_memory_close(dcf_memory(paste0("sqlite://", fresh)))
+  expect_s3_class(local_memory(paste0("sqlite://", fresh)), "dcf_memory")
 })
 
 test_that("the schema error says what to do", {
