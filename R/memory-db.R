@@ -98,6 +98,12 @@ memory_abort_query <- function(memory, e, call) {
                 i = "Free space on the disk that holds it."),
               class = "memory_full", parent = e, call = call)
   }
+  if (memory_failed_as(dialect$read_only$pattern, e)) {
+    where <- dialect$describe(memory)
+    dcf_abort(c(paste0("Can't write to the memory ({where}): ", dialect$read_only$why, "."),
+                i = dialect$read_only$hint),
+              class = "memory_query", parent = e, call = call)
+  }
   dcf_abort("The memory couldn't carry out a query.", class = "memory_query", parent = e,
             call = call)
 }

@@ -94,6 +94,13 @@ memory_dialects <- list(
     # A disk with no room for the file to grow: "database or disk is full" (SQLITE_FULL), or
     # "disk I/O error" where a size limit (a quota, ulimit -f) fails the write itself.
     full = "database or disk is full|disk I/O error",
+    # A file that opened read-only: SQLite says so only at the first write.
+    read_only = list(
+      pattern = "attempt to write a readonly database",
+      why = "its file, or the folder that holds it, can't be written by this user",
+      hint = paste("SQLite writes beside the file (its -wal and -shm files): give this user",
+                   "write permission on both, or copy the memory where it can write.")
+    ),
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)

@@ -154,3 +154,16 @@ test_that("a read that can't reconnect fails classed, with no word of dcf_resume
   outage$restore()
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
+
+test_that("a memory that can't be written says that its file or folder is read-only", {
+  path <- file.path(withr::local_tempdir(), "memory.sqlite")
+  memory <- local_memory(paste0("sqlite://", path))
+  # A connection that can't write stands for a file of mode 0444 or a read-only folder
+  # (root ignores modes: chmod would not do).
+  writable <- memory$con
+  memory$con <- DBI::dbConnect(RSQLite::SQLite(), path, flags = RSQLite::SQLITE_RO)
+  withr::defer(DBI::dbDisconnect(writable))
+  err <- expect_error(memory_run_start(memory, test_run_info()), class = "dcf_error_memory_query")
+  expect_match(conditionMessage(err), "folder that holds it, can't be written")
+  expect_match(conditionMessage(err), path, fixed = TRUE)
+})
