@@ -93,7 +93,7 @@ memory_abort_query <- function(memory, e, call) {
               class = "memory_locked", parent = e, call = call)
   }
   # A full disk is a memory out of reach too: freeing space lets the same write through.
-  if (memory_failed_as(dialect$full, e)) {
+  if (memory_failed_as(dialect$full$pattern, e)) {
     dcf_abort(c("The memory can't write: its disk is full (or failing).",
                 i = "Free space on the disk that holds it."),
               class = "memory_full", parent = e, call = call)

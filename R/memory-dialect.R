@@ -93,7 +93,7 @@ memory_dialects <- list(
     ),
     # A disk with no room for the file to grow: "database or disk is full" (SQLITE_FULL), or
     # "disk I/O error" where a size limit (a quota, ulimit -f) fails the write itself.
-    full = "database or disk is full|disk I/O error",
+    full = list(pattern = "database or disk is full|disk I/O error"),
     # A file that opened read-only: SQLite says so only at the first write.
     read_only = list(
       pattern = "attempt to write a readonly database",
