@@ -21,11 +21,14 @@ db_insert_id <- function(memory, sql, params, key) {
 memory_transaction <- function(memory, f) {
   dialect <- memory_dialect(memory)
   dialect$begin(memory$con)
+  memory$transaction <- TRUE
   committed <- FALSE
   # A statement that failed may leave its result set open (RPostgres, when binding fails):
   # the rollback closes it, and that is no news worth a warning.
-  on.exit(if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE),
-          add = TRUE)
+  on.exit({
+    if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE)
+    memory$transaction <- FALSE
+  }, add = TRUE)
   out <- f()
   dialect$commit(memory$con)
   committed <- TRUE
@@ -46,7 +49,7 @@ memory_do <- function(memory, f, transaction = FALSE, done = NULL,
     e <- result$error
     if (is.null(e)) return(result$value)
     if (inherits(e, "dcf_error")) stop(e)
-    if (!memory_lost(memory, e)) memory_abort_query(e, call)
+    if (!memory_lost(memory, e)) memory_abort_query(memory, e, call)
     memory_reconnect(memory, e, call)
     if (!is.null(done) && isTRUE(tryCatch(done(), error = function(e) FALSE))) {
       return(invisible(NULL))
@@ -68,33 +71,65 @@ memory_lost <- function(memory, e) {
   grepl(lost, conditionMessage(e), ignore.case = TRUE) || !memory_alive(memory)
 }
 
+# A connection whose driver still holds a transaction that dcf no longer runs lost it: its
+# ROLLBACK could not reach the server (RPostgres then keeps its flag, and every later BEGIN
+# fails with "Nested transactions not supported"). Only a new connection is usable again.
 memory_alive <- function(memory) {
-  DBI::dbIsValid(memory$con) &&
+  stale <- !isTRUE(memory$transaction) && memory_dialect(memory)$in_transaction(memory$con)
+  DBI::dbIsValid(memory$con) && !stale &&
     tryCatch(is.data.frame(DBI::dbGetQuery(memory$con, "SELECT 1")), error = function(e) FALSE)
 }
 
-# A lock held past the busy timeout is no failed query but a memory out of reach for a
-# while: its own class, under dcf_error_memory_connect, so that a run holds its evaluation
-# until the lock is free, as it does through a server's outage.
-memory_abort_query <- function(e, call) {
-  if (grepl("database is locked|database table is locked|SQLITE_BUSY", conditionMessage(e),
-            ignore.case = TRUE)) {
-    dcf_abort(c("The memory is locked: another process held its write lock for longer than the busy timeout.",
-                i = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
-                          "many writers better than SQLite.")),
+# A lock held past the time a query may wait for it, or a full disk, is no failed query but
+# a memory out of reach for a while: classes of their own, under dcf_error_memory_connect,
+# so that a run holds its evaluation until the lock is free or there is room, as it does
+# through a server's outage. The dialect says how its driver words such a failure (see
+# memory_dialects).
+memory_abort_query <- function(memory, e, call) {
+  dialect <- memory_dialect(memory)
+  if (memory_failed_as(dialect$locked$pattern, e)) {
+    # Pasted, not interpolated: cli reads the markup the dialect's words hold.
+    dcf_abort(c(paste0("The memory is locked: ", dialect$locked$why, "."), i = dialect$locked$hint),
               class = "memory_locked", parent = e, call = call)
+  }
+  # A full disk is a memory out of reach too: freeing space lets the same write through.
+  if (memory_failed_as(dialect$full$pattern, e)) {
+    dcf_abort(c("The memory can't write: its disk is full (or failing).",
+                i = "Free space on the disk that holds it."),
+              class = "memory_full", parent = e, call = call)
+  }
+  if (memory_failed_as(dialect$read_only$pattern, e)) {
+    where <- dialect$describe(memory)
+    dcf_abort(c(paste0("Can't write to the memory ({where}): ", dialect$read_only$why, "."),
+                i = dialect$read_only$hint),
+              class = "memory_query", parent = e, call = call)
   }
   dcf_abort("The memory couldn't carry out a query.", class = "memory_query", parent = e,
             call = call)
 }
 
-# Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries.
+# Whether a driver's error message matches `pattern` (NULL: a failure the dialect never has).
+memory_failed_as <- function(pattern, e) {
+  !is.null(pattern) && grepl(pattern, conditionMessage(e), ignore.case = TRUE)
+}
+
+# TRUE once the session's settings are set; FALSE when the connection failed meanwhile.
+memory_try_configure <- function(memory) {
+  tryCatch({
+    memory_configure(memory)
+    TRUE
+  }, error = function(e) FALSE)
+}
+
+# Reconnects with exponential back-off, `getOption("dcf.memory.reconnect", 3)` tries. How
+# to go on is the caller's to say (a run's hold names dcf_resume(), a tell says to tell
+# again, a read needs nothing).
 memory_reconnect <- function(memory, e, call) {
   where <- memory_redact_url(memory$url)
   tries <- as.integer(getOption("dcf.memory.reconnect", 3L))
-  if (tries > 0L && memory_alive(memory)) {
-    # The driver reconnected: the session's settings are gone, set them again.
-    memory_configure(memory)
+  # The driver reconnected: the session's settings are gone, set them again. The connection
+  # may drop again before they are set: then a new one is opened, as for any lost one.
+  if (tries > 0L && memory_alive(memory) && memory_try_configure(memory)) {
     return(invisible(memory))
   }
   if (!memory$owned || is.null(memory_url(memory))) {
@@ -108,18 +143,15 @@ memory_reconnect <- function(memory, e, call) {
     Sys.sleep(0.5 * 2^(k - 1))
     con <- tryCatch(memory_connect(spec, call = call), dcf_error = function(e) NULL)
     if (!is.null(con)) {
-      try(DBI::dbDisconnect(memory$con), silent = TRUE)
+      # The lost connection may be closed already: its driver's word on that is no news.
+      try(suppressWarnings(DBI::dbDisconnect(memory$con)), silent = TRUE)
       memory$con <- con
       # A server still starting (or dropping connections) may refuse the session's settings.
-      configured <- tryCatch({
-        memory_configure(memory)
-        TRUE
-      }, error = function(e) FALSE)
-      if (configured) return(invisible(memory))
+      if (memory_try_configure(memory)) return(invisible(memory))
     }
   }
   dcf_abort(c("Lost the connection to the memory at {.val {where}}.",
               x = "Couldn't reconnect after {tries} tr{?y/ies}.",
-              i = "Nothing half-written was kept; the run can be continued with {.fn dcf_resume}."),
+              i = "Nothing half-written was kept."),
             class = "memory_connect", parent = e, call = call)
 }

@@ -39,6 +39,21 @@ check_sqlite_file <- function(con, path) {
   invisible(con)
 }
 
+# A SQLite database that holds tables but no dcf schema is another program's: refused
+# before anything changes in it (WAL mode stays in the file; a migration would add dcf's
+# tables to it). A dcf memory's tables are committed with its schema_version, in one
+# transaction, so another dcf process's new memory never looks half-made here.
+check_sqlite_dcf <- function(con, path) {
+  tables <- DBI::dbGetQuery(con, paste(
+    "SELECT name FROM sqlite_master WHERE type IN ('table', 'view')",
+    "AND name NOT LIKE 'sqlite^_%' ESCAPE '^' ORDER BY name"
+  ))$name
+  if (length(tables) && !"schema_version" %in% tables) {
+    abort_memory_not_dcf(memory_sqlite_url(path), tables, call = NULL)
+  }
+  invisible(con)
+}
+
 memory_busy_timeout <- function() as.integer(getOption("dcf.memory.busy_timeout", 30000L))
 
 memory_dialects <- list(
@@ -56,6 +71,7 @@ memory_dialects <- list(
       DBI::dbExecute(con, "PRAGMA synchronous = FULL")
       DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
       if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
+        check_sqlite_dcf(con, memory$path)
         DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
       }
     },
@@ -65,6 +81,26 @@ memory_dialects <- list(
     begin = function(con) DBI::dbExecute(con, "BEGIN IMMEDIATE"),
     commit = function(con) DBI::dbExecute(con, "COMMIT"),
     rollback = function(con) DBI::dbExecute(con, "ROLLBACK"),
+    # Whether the driver believes a transaction is open (see memory_alive()): RSQLite keeps
+    # no such state for a BEGIN that dcf writes itself.
+    in_transaction = function(con) FALSE,
+    # A write lock another process held past the busy timeout (see memory_abort_query()).
+    locked = list(
+      pattern = "database is locked|database table is locked|SQLITE_BUSY",
+      why = "another process held its write lock for longer than the busy timeout",
+      hint = paste("Raise {.code options(dcf.memory.busy_timeout)} (ms); PostgreSQL suits",
+                   "many writers better than SQLite.")
+    ),
+    # A disk with no room for the file to grow: "database or disk is full" (SQLITE_FULL), or
+    # "disk I/O error" where a size limit (a quota, ulimit -f) fails the write itself.
+    full = list(pattern = "database or disk is full|disk I/O error"),
+    # A file that opened read-only: SQLite says so only at the first write.
+    read_only = list(
+      pattern = "attempt to write a readonly database",
+      why = "its file, or the folder that holds it, can't be written by this user",
+      hint = paste("SQLite writes beside the file (its -wal and -shm files): give this user",
+                   "write permission on both, or copy the memory where it can write.")
+    ),
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)
@@ -101,11 +137,27 @@ memory_dialects <- list(
       }
       con
     },
-    # Quiet: "relation already exists, skipping" is no news.
-    configure = function(memory) DBI::dbExecute(memory$con, "SET client_min_messages TO warning"),
+    # Quiet: "relation already exists, skipping" is no news. A statement waits for another
+    # session's lock as long as a SQLite writer waits for the file's (0 would be no limit at
+    # all), then fails as locked, and a run holds its evaluation (see memory_abort_query()).
+    configure = function(memory) {
+      DBI::dbExecute(memory$con, "SET client_min_messages TO warning")
+      DBI::dbExecute(memory$con, paste0("SET lock_timeout = ", max(memory_busy_timeout(), 1L)))
+    },
     begin = function(con) DBI::dbBegin(con),
     commit = function(con) DBI::dbCommit(con),
     rollback = function(con) DBI::dbRollback(con),
+    in_transaction = function(con) DBI::dbIsValid(con) && RPostgres::postgresIsTransacting(con),
+    # SQLSTATE 55P03 and 57014: a lock waited for past lock_timeout, a statement that ran past
+    # the role's or the database's statement_timeout (waiting for a lock, most likely).
+    locked = list(
+      pattern = "canceling statement due to (lock|statement) timeout",
+      why = paste("a query waited for another session's lock past {.code lock_timeout}, or ran",
+                  "past {.code statement_timeout}"),
+      hint = paste("{.code options(dcf.memory.busy_timeout)} (ms) sets the session's",
+                   "{.code lock_timeout}; a {.code statement_timeout} is set for the role or",
+                   "the database.")
+    ),
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",
