@@ -308,7 +308,7 @@ guard_trust_check <- function(ctx) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     ctx$guard_probing <- probes
     stretched <- if (evidence$incumbent_in_box) "" else
-      sprintf(", stretched to hold the best of them (%.1f)", evidence$incumbent)
+      sprintf(", stretched to hold the best of them (%s)", guard_num(evidence$incumbent))
     action <- if (probes) "probe" else "trust"
     text <- if (probes) {
       sprintf("reference screened: the transferred points kept %.0f %% %s (%s), at least %.0f %%; the rest of the design probes %s, for the box check%s",
@@ -360,9 +360,9 @@ guard_box_check <- function(ctx) {
                              g$baseline_source)
   if (!is.na(kept) && kept >= g$keep_share) {
     action <- "trust"
-    text <- sprintf("box trusted: its %d design points kept %.0f %% %s (%.1f vs %.1f); infill in %s",
-                    evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
-                    guard_searched_box_words(g))
+    text <- sprintf("box trusted: its %d design points kept %.0f %% %s (%s vs %s); infill in %s",
+                    evidence$points, 100 * kept, share_of, guard_num(evidence$target),
+                    guard_num(evidence$reference), guard_searched_box_words(g))
   } else {
     ctx$search$box <- unit_box(ctx$space)
     ctx$guard_spread <- g$spread
@@ -378,9 +378,9 @@ guard_box_check <- function(ctx) {
                 "the reference's scores for its design points are not above the baseline",
               infill)
     } else {
-      sprintf("box distrusted: its %d design points kept %.0f %% %s (%.1f vs %.1f), less than %.0f %%; %s",
-              evidence$points, 100 * kept, share_of, evidence$target, evidence$reference,
-              100 * g$keep_share, infill)
+      sprintf("box distrusted: its %d design points kept %.0f %% %s (%s vs %s), less than %.0f %%; %s",
+              evidence$points, 100 * kept, share_of, guard_num(evidence$target),
+              guard_num(evidence$reference), 100 * g$keep_share, infill)
     }
   }
   guard_entry(ctx, check = "box", action = action, after = length(design),
@@ -457,7 +457,14 @@ kept_share <- function(target, reference, baseline = 0) {
 }
 
 guard_scores_text <- function(evidence) {
-  sprintf("%.1f vs %.1f", evidence$transfer_target, evidence$transfer_reference)
+  sprintf("%s vs %s", guard_num(evidence$transfer_target), guard_num(evidence$transfer_reference))
+}
+
+# A score in a decision's words: one decimal, as a success rate reads, or three significant
+# digits for a score too small for it (a task scored in 1e-7 read "0.0 vs 0.0").
+guard_num <- function(x) {
+  if (is.na(x)) return("NA")
+  if (abs(x) >= 0.05 || x == 0) sprintf("%.1f", x) else format(signif(x, 3))
 }
 
 # The decision's words when the reference's points scored no better than the baseline.
@@ -506,9 +513,9 @@ guard_widen_faces <- function(ctx, records, checkpoint) {
   new$upper[high] <- pmin(full$upper[high], box$upper[high] + width[high])
   ctx$search$box <- new
   faces <- c(if (length(low)) paste0(low, " lower"), if (length(high)) paste0(high, " upper"))
-  text <- sprintf("after %d infill evaluations the incumbent (%.1f) sits on the %s face%s of the search box: widened",
-                  checkpoint, best_observed_record(records)$score, paste(faces, collapse = ", "),
-                  if (length(faces) > 1L) "s" else "")
+  text <- sprintf("after %d infill evaluations the incumbent (%s) sits on the %s face%s of the search box: widened",
+                  checkpoint, guard_num(best_observed_record(records)$score),
+                  paste(faces, collapse = ", "), if (length(faces) > 1L) "s" else "")
   guard_entry(ctx, check = "face", action = "widen", after = length(records),
             evidence = list(faces = faces, incumbent = unname(best_observed_record(records)$score)),
             text = text)

@@ -894,3 +894,14 @@ test_that("a reference whose scores are all alike is noted, without DiceKriging'
                                         budget = budget, seed = 1, memory = memory))
   expect_true(any(grepl("no model of the reference's scores could be fitted", run$notes)))
 })
+
+test_that("decisions give scores too small for one decimal with three significant digits", {
+  expect_identical(guard_num(73.25), "73.2")
+  expect_identical(guard_num(0.5), "0.5")
+  expect_identical(guard_num(0), "0.0")
+  expect_identical(guard_num(9.989e-08), "9.99e-08")
+  expect_identical(guard_num(-0.00123), "-0.00123")
+  expect_identical(guard_num(NA_real_), "NA")
+  evidence <- list(transfer_target = 9.9e-08, transfer_reference = 1e-07)
+  expect_identical(guard_scores_text(evidence), "9.9e-08 vs 1e-07")
+})
