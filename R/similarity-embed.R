@@ -76,6 +76,12 @@ dcf_normalize_points <- function(points) {
   points <- check_points(points)
   centred <- sweep(points, 2, colMeans(points))
   radius <- max(sqrt(rowSums(centred^2)))
+  # Coordinates of 1e154 or more overflow when squared (every point then came out at 0):
+  # scaled down first, they are normalised alike.
+  if (is.infinite(radius)) {
+    centred <- centred / max(abs(centred))
+    radius <- max(sqrt(rowSums(centred^2)))
+  }
   if (!(radius > 0)) {
     dcf_abort("{.arg points} must not all be the same point.", class = "argument")
   }

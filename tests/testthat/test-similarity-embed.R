@@ -5,6 +5,8 @@ test_that("dcf_normalize_points() centres and scales into the unit sphere", {
   expect_equal(unname(colMeans(out)), c(0, 0, 0))
   expect_equal(max(sqrt(rowSums(out^2))), 1)
   expect_equal(dcf_normalize_points(as.data.frame(pts)), out)
+  # Coordinates whose squares overflow are normalised as the same cloud at a usual scale.
+  expect_equal(dcf_normalize_points(pts * 1e160), out)
 })
 
 test_that("point clouds are checked", {
