@@ -35,7 +35,10 @@ transfer_frame <- function(ctx) {
 }
 
 record_evaluation <- function(ctx, ev) {
-  if (!is.null(ctx$memory)) record_held_evaluation(ctx$memory, ctx$run_id, ev)
+  if (!is.null(ctx$memory)) {
+    record_held_evaluation(ctx$memory, ctx$run_id, ev)
+    memory_check_file_attached(ctx$memory)
+  }
   run_beat_hooks()
   invisible(ev)
 }

@@ -323,6 +323,43 @@ new_memory <- function(con, spec, owned) {
   memory
 }
 
+# A SQLite memory's file deleted, or replaced by another (a backup restored, a sync tool),
+# while this process has it open: SQLite goes on writing to the file it opened, which no
+# path names any more, and what it writes is lost when the connection closes (or, through
+# its -wal file, laid over the new file). Linux names an open file that is gone
+# "<path> (deleted)" in /proc/self/fd: then what the old file holds, the run's evaluations
+# included, is saved beside the path, and the run stops (dcf_error_memory_moved), to be
+# resumed on the saved copy. Elsewhere, and for PostgreSQL, nothing is checked.
+memory_check_file_attached <- function(memory, call = rlang::caller_env()) {
+  path <- memory$path
+  if (is.null(path) || identical(path, ":memory:") || !dir.exists("/proc/self/fd")) {
+    return(invisible(TRUE))
+  }
+  links <- suppressWarnings(Sys.readlink(list.files("/proc/self/fd", full.names = TRUE)))
+  if (!paste(normalizePath(path, mustWork = FALSE), "(deleted)") %in% links) {
+    return(invisible(TRUE))
+  }
+  saved <- memory_save_detached(memory, path)
+  dcf_abort(c("The memory's file {.file {path}} was deleted or replaced while this process had it open: what it wrote there since is in no file the path names.",
+              i = if (!is.null(saved)) "Its contents, this run's evaluations included, are saved in {.file {saved}}: resume the run there with {.fn dcf_resume} ({.code force = TRUE} from this session, which still owns it).",
+              x = if (is.null(saved)) "They could not be saved beside it."),
+            class = "memory_moved", call = call)
+}
+
+# The open (detached) database copied, through SQLite's backup, to a new file beside `path`;
+# NULL when that fails.
+memory_save_detached <- function(memory, path) {
+  saved <- sprintf("%s.saved-%s.sqlite", sub("[.]sqlite$", "", path),
+                   format(Sys.time(), "%Y%m%d-%H%M%S"))
+  ok <- tryCatch({
+    to <- DBI::dbConnect(RSQLite::SQLite(), saved)
+    on.exit(DBI::dbDisconnect(to))
+    RSQLite::sqliteCopyDatabase(memory$con, to)
+    TRUE
+  }, error = function(e) FALSE)
+  if (ok) saved
+}
+
 memory_finalize <- function(memory) {
   if (isTRUE(memory$owned) && DBI::dbIsValid(memory$con)) {
     try(DBI::dbDisconnect(memory$con), silent = TRUE)

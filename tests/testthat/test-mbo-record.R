@@ -46,3 +46,32 @@ test_that("the end of a run is held while the memory is locked, and written once
   expect_identical(info$result$final_mean, 2)
   expect_identical(info$notes, "noted")
 })
+
+test_that("a SQLite memory deleted under a run stops it, its evaluations saved beside the path", {
+  skip_if_not(dir.exists("/proc/self/fd"), "no /proc here")
+  withr::local_options(dcf.verbose = FALSE)
+  dir <- withr::local_tempdir()
+  path <- file.path(dir, "memory.sqlite")
+  memory <- local_memory(paste0("sqlite://", path))
+  calls <- 0
+  f <- function(x) {
+    calls <<- calls + 1
+    if (calls == 3) unlink(path)
+    sum(x)
+  }
+  expect_error(dcf_optimize(f, space = dcf_space(a = c(0, 1), b = c(0, 1)), task = "t",
+                            memory = memory, seed = 1,
+                            budget = dcf_budget(init = 4, infill = 1, final = 1)),
+               "deleted or replaced", class = "dcf_error_memory_moved")
+  expect_identical(calls, 3)
+  saved <- list.files(dir, pattern = "^memory[.]saved-.*[.]sqlite$", full.names = TRUE)
+  expect_length(saved, 1L)
+  copy <- local_memory(paste0("sqlite://", saved))
+  expect_identical(dcf_runs(copy)$n_evaluations, 3L)
+  run <- dcf_resume(1, f, memory = copy, force = TRUE)
+  expect_identical(dcf_runs(copy)$n_evaluations, 6L)
+  expect_identical(dcf_runs(copy)$status, "finished")
+  # A memory whose file stays is not touched.
+  kept <- local_memory(paste0("sqlite://", file.path(dir, "kept.sqlite")))
+  expect_true(memory_check_file_attached(kept))
+})
