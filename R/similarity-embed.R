@@ -96,6 +96,12 @@ dcf_normalize_points <- function(points) {
 #' mode, so a cloud's embedding is deterministic and does not depend on the other clouds
 #' of the call. Similar shapes have close embeddings (Euclidean distance).
 #'
+#' The network was trained with clouds turned about the z axis only, as parts lie in a
+#' bin: an embedding does not depend on a part's turn about z, but it does on which of
+#' its axes is up. Export every part with z up, as the library's are: the same part
+#' exported with y up lies 11 to 66 apart from itself, farther than from most right
+#' references (2 to 44), and 5 of the library's 10 targets then find a wrong one.
+#'
 #' Needs Python with numpy and torch ([dcf_has_torch()]); otherwise fails with an error
 #' of class `dcf_error_python` that says what to install. The option `dcf.torch_threads`
 #' sets the number of CPU threads torch uses.

@@ -10,8 +10,9 @@
 #' Registering a name again replaces its shape; a `NULL` label keeps the stored one.
 #'
 #' @param name The object's unique name, for instance `"hammer_claw"`.
-#' @param mesh Path to a mesh file (OBJ, STL or PLY, see [dcf_sample_mesh()]). Give either
-#'   `mesh` or `points`.
+#' @param mesh Path to a mesh file (OBJ, STL or PLY, see [dcf_sample_mesh()]), exported with
+#'   z up as the library's parts are (see [dcf_embed()]: which axis is up changes the
+#'   embedding). Give either `mesh` or `points`.
 #' @param points An N x 3 numeric matrix or data frame (x, y, z: by name when its columns
 #'   are named x, y and z in any order, else by position).
 #' @param label An optional class label, such as `"hammer"`; [dcf_similar()] can rank

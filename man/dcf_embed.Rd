@@ -28,6 +28,12 @@ mode, so a cloud's embedding is deterministic and does not depend on the other c
 of the call. Similar shapes have close embeddings (Euclidean distance).
 }
 \details{
+The network was trained with clouds turned about the z axis only, as parts lie in a
+bin: an embedding does not depend on a part's turn about z, but it does on which of
+its axes is up. Export every part with z up, as the library's are: the same part
+exported with y up lies 11 to 66 apart from itself, farther than from most right
+references (2 to 44), and 5 of the library's 10 targets then find a wrong one.
+
 Needs Python with numpy and torch (\code{\link[=dcf_has_torch]{dcf_has_torch()}}); otherwise fails with an error
 of class \code{dcf_error_python} that says what to install. The option \code{dcf.torch_threads}
 sets the number of CPU threads torch uses.

@@ -17,8 +17,9 @@ dcf_object(
 \arguments{
 \item{name}{The object's unique name, for instance \code{"hammer_claw"}.}
 
-\item{mesh}{Path to a mesh file (OBJ, STL or PLY, see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}). Give either
-\code{mesh} or \code{points}.}
+\item{mesh}{Path to a mesh file (OBJ, STL or PLY, see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}), exported with
+z up as the library's parts are (see \code{\link[=dcf_embed]{dcf_embed()}}: which axis is up changes the
+embedding). Give either \code{mesh} or \code{points}.}
 
 \item{points}{An N x 3 numeric matrix or data frame (x, y, z: by name when its columns
 are named x, y and z in any order, else by position).}
