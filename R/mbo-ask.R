@@ -96,6 +96,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   on.exit(memory_claim_release(memory, start$key, start$token), add = TRUE)
   proposal <- ask_open_run_fresh(memory, task, given)
   if (!is.null(proposal)) return(proposal)
+  ask_release_orphans(memory, task)
   # The next run of a known task is on the task's space unless another one is given (which
   # the run's start then checks against the task's).
   if (missing(space)) space <- memory_task_get(memory, task)$space %||% space
@@ -125,6 +126,32 @@ ask_open_run <- function(memory, task, given, call = rlang::caller_env()) {
   }
   check_open_run_agrees(ctx, given, call = call)
   ask_step(ctx)
+}
+
+# A process that died between starting a run and storing its first proposal (an ask killed
+# while it planned) left a run marked running with nothing in it: while this process holds
+# the start claim no other ask is starting one, so such a run whose owner is gone is taken
+# and marked interrupted (resumable like any), before the next run starts.
+ask_release_orphans <- function(memory, task, call = rlang::caller_env()) {
+  rows <- memory_do(memory, call = call, function() {
+    db_get(memory, paste(
+      "SELECT r.run_id FROM runs r JOIN tasks t ON t.task_id = r.task_id",
+      "WHERE t.name = $1 AND r.status = 'running'",
+      "AND NOT EXISTS (SELECT 1 FROM proposals p WHERE p.run_id = r.run_id)",
+      "AND NOT EXISTS (SELECT 1 FROM evaluations e WHERE e.run_id = r.run_id)"
+    ), list(task))
+  })
+  for (run_id in as.integer(rows$run_id)) {
+    taken <- tryCatch({
+      memory_run_claim(memory, run_id, call = call)
+      TRUE
+    }, dcf_error_run_busy = function(e) FALSE)
+    if (taken) {
+      memory_run_release(memory, run_id, "interrupted", call = call,
+                         error = "the process that started it stopped before its first point")
+    }
+  }
+  invisible()
 }
 
 # Another process may tell the pending point after this one read the run's records: the point

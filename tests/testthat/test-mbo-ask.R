@@ -498,3 +498,24 @@ test_that("a tell that can't reach the memory says to tell again, not to resume"
   status <- dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
   expect_identical(status$evaluations, 1L)
 })
+
+test_that("a run left empty by an ask that died before its first point is marked interrupted", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  orphan <- memory_run_start(memory, test_run_info(task = "cell", space = ask_space(),
+                                                   budget = ask_budget()))
+  dead <- processx::process$new("true")
+  dead$wait()
+  DBI::dbExecute(memory$con, "UPDATE runs SET pid = $1 WHERE run_id = $2",
+                 params = list(dead$get_pid(), orphan))
+  # A live process's run, not yet evaluated (a dcf_optimize() planning), is left alone.
+  live <- memory_run_start(memory, test_run_info(task = "cell", space = ask_space(),
+                                                 budget = ask_budget()))
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$status[runs$run_id == orphan], "interrupted")
+  expect_match(runs$error[runs$run_id == orphan], "stopped before its first point")
+  expect_true(is.na(runs$owner_gone[runs$run_id == orphan]))
+  expect_identical(runs$status[runs$run_id == live], "running")
+  expect_false(p$run_id %in% c(orphan, live))
+})
