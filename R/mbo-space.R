@@ -107,8 +107,19 @@ check_space <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
                 i = "Build it again with {.fn dcf_space}."),
               class = "space", call = call)
   }
+  # The quick test first: the memory's readers check their spaces too, many times a query.
+  if (space_looks_valid(x)) return(invisible(x))
   rebuild <- function(s) new_space(Map(c, s$lower, s$upper), call = NULL)
   check_rebuilds(x, rebuild, "dcf_space", arg, call)
+}
+
+# What new_space() checks, vectorised; its messages are given when this fails.
+space_looks_valid <- function(x) {
+  nms <- names(x$lower)
+  length(nms) > 0L && !anyDuplicated(nms) &&
+    all(!is.na(nms) & grepl("^[A-Za-z][A-Za-z0-9_.]*$", nms)) &&
+    all(is.finite(x$lower) & is.finite(x$upper) & x$lower < x$upper &
+          is.finite(x$upper - x$lower))
 }
 
 space_names <- function(space) names(space$lower)
