@@ -371,7 +371,7 @@ abort_tell_unrecorded <- function(e, target, status, call) {
   dcf_abort(c("Couldn't record iteration {target$iteration} of run {target$run_id}.",
               i = paste("{what} was not recorded: call {.fn {again}} again once the memory",
                         "can be reached.")),
-            class = sub("^dcf_error_", "", class(e)[[1]]), parent = e, call = call)
+            class = dcf_error_class_of(e), parent = e, call = call)
 }
 
 # The checks of a tell, and its write: the run's context with the new evaluation.

@@ -30,6 +30,10 @@ dcf_space <- function(...) {
   new_space(pairs)
 }
 
+# A parameter's name: the columns of mlrMBO's design and of the memory's readers, and a
+# cell's shell variables (see ?dcf_space).
+space_name_pattern <- "^[A-Za-z][A-Za-z0-9_.]*$"
+
 new_space <- function(pairs, call = rlang::caller_env()) {
   if (length(pairs) == 0L) {
     dcf_abort("A space must have at least one parameter.", class = "space", call = call)
@@ -44,8 +48,8 @@ new_space <- function(pairs, call = rlang::caller_env()) {
     dcf_abort("Parameter names must be unique; {.val {unique(nms[duplicated(nms)])}} is repeated.",
               class = "names", call = call)
   }
-  if (any(!grepl("^[A-Za-z][A-Za-z0-9_.]*$", nms))) {
-    bad <- nms[!grepl("^[A-Za-z][A-Za-z0-9_.]*$", nms)]
+  if (any(!grepl(space_name_pattern, nms))) {
+    bad <- nms[!grepl(space_name_pattern, nms)]
     dcf_abort(c("Parameter names must start with a letter and hold only letters, digits, {.code _} and {.code .}.",
                 x = "Not valid: {.val {bad}}."),
               class = "names", call = call)
@@ -117,7 +121,7 @@ check_space <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
 space_looks_valid <- function(x) {
   nms <- names(x$lower)
   length(nms) > 0L && !anyDuplicated(nms) &&
-    all(!is.na(nms) & grepl("^[A-Za-z][A-Za-z0-9_.]*$", nms)) &&
+    all(!is.na(nms) & grepl(space_name_pattern, nms)) &&
     all(is.finite(x$lower) & is.finite(x$upper) & x$lower < x$upper &
           is.finite(x$upper - x$lower))
 }

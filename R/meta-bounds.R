@@ -252,11 +252,8 @@ reduce_bounds_unit <- function(values, bounds = NULL, top = 0.35, alpha_dm = 0.1
   # (a flat objective). A top of 1 keeps everything on purpose, and is tested.
   if (k == nrow(used$values) && k > top_count(k, top)) {
     bounds_inform_no_contrast(k, label)
-    tests <- lapply(params, function(p) {
-      out <- untested_parameter(p, old, "no_contrast")
-      out$note <- "every evaluation analysed ties with the top share's last: no contrast"
-      out
-    })
+    tests <- lapply(params, untested_parameter, old = old, decision = "no_contrast",
+                    note = "every evaluation analysed ties with the top share's last: no contrast")
     return(unit_result(tests, old, kept, counts, settings))
   }
 
@@ -327,12 +324,12 @@ wilcox_centre <- function(v) {
   list(p = p, note = if (length(notes)) paste(unique(notes), collapse = "; ") else NA_character_)
 }
 
-untested_parameter <- function(param, old, decision) {
+untested_parameter <- function(param, old, decision, note = NA_character_) {
   list(parameter = param, decision = decision, statistic = NA_real_, m = NA_integer_,
        p_dm = NA_real_, p_w = NA_real_, median = NA_real_,
        old_lower = old$lower[[param]], old_upper = old$upper[[param]],
        new_lower = old$lower[[param]], new_upper = old$upper[[param]],
-       note = NA_character_)
+       note = note)
 }
 
 unit_result <- function(tests, old, kept, counts, settings) {

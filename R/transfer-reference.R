@@ -262,18 +262,16 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
   newdata <- as.data.frame(unit_points)[ids]
   values <- as.numeric(DiceKriging::predict(model, newdata = newdata, type = "UK",
                                             checkNames = FALSE)$mean)
-  box <- reference_space_box(memory, ref, space, call = call)
+  box <- reference_space_box(ref, space)
   inside <- apply(as.matrix(newdata), 1, function(u) in_box(u[ids], box))
   values[!inside] <- NA
   list(values = values)
 }
 
-# The box on this task's normalised scale that the reference's tasks' spaces cover (their
-# union's bounding box): where the reference could have evaluated.
-reference_space_box <- function(memory, ref, space, call = rlang::caller_env()) {
+# The reference's space (a group's tasks share one, bounds_history()) on this task's
+# normalised scale: where the reference could have evaluated.
+reference_space_box <- function(ref, space) {
   ids <- space_names(space)
-  spaces <- lapply(ref$tasks, function(t) memory_task_get(memory, t, call = call)$space)
-  lower <- do.call(pmin, lapply(spaces, function(s) s$lower[ids]))
-  upper <- do.call(pmax, lapply(spaces, function(s) s$upper[ids]))
-  list(lower = space_to_unit(space, lower), upper = space_to_unit(space, upper))
+  list(lower = space_to_unit(space, ref$space$lower[ids]),
+       upper = space_to_unit(space, ref$space$upper[ids]))
 }

@@ -91,10 +91,9 @@ check_flag <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()
 # constructor checks it, before any evaluation; the error keeps the constructor's class.
 check_rebuilds <- function(x, rebuild, builder, arg, call) {
   tryCatch(rebuild(x), dcf_error = function(e) {
-    class <- sub("^dcf_error_?", "", class(e)[[1L]])
     dcf_abort(c("{.arg {arg}} was changed after {.fn {builder}} built it, and is no longer valid.",
                 i = "Build it again with {.fn {builder}}."),
-              class = class, call = call, parent = e)
+              class = dcf_error_class_of(e), call = call, parent = e)
   })
   invisible(x)
 }

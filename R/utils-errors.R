@@ -110,6 +110,10 @@ dcf_condition_table <- data.frame(
   stringsAsFactors = FALSE
 )
 
+# The class a dcf error was raised with ("bounds" for dcf_error_bounds), to raise another
+# of the same class around it.
+dcf_error_class_of <- function(e) sub("^dcf_error_?", "", class(e)[[1L]])
+
 # The class vector of a condition, most specific first: dcf_condition_class("memory_connect")
 # is c("dcf_error_memory_connect", "dcf_error_memory", "dcf_error").
 dcf_condition_class <- function(class, kind = "dcf_error") {

@@ -868,7 +868,7 @@ test_that("probe points outside the reference's space are not judged by its mode
   predicted <- reference_predictions(memory, ref, wide, unit, "matern3_2", seed = 1)$values
   expect_true(is.finite(predicted[[1]]))
   expect_true(is.na(predicted[[2]]))
-  box <- reference_space_box(memory, ref, wide)
+  box <- reference_space_box(ref, wide)
   expect_equal(unname(box$lower), c(1 / 3, 0.25))
   expect_equal(unname(box$upper), c(2 / 3, 0.75))
   for (s in 11:12) {
