@@ -142,7 +142,9 @@ experiment_task <- function(name, object) paste0(name, ":", object)
 # experiment after the runs before it had been spent.
 experiment_space <- function(objective, objects, call = rlang::caller_env()) {
   spaces <- lapply(objects, function(object) {
-    built <- tryCatch(objective(object), dcf_error = function(e) stop(e), error = function(e) {
+    # One handler: a dcf_error handler beside it would re-raise into this one.
+    built <- tryCatch(objective(object), error = function(e) {
+      if (inherits(e, "dcf_error")) stop(e)
       dcf_abort("{.arg objective} fails for the object {.val {object}}.", class = "objective",
                 parent = e, call = call)
     })

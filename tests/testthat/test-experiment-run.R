@@ -77,6 +77,13 @@ test_that("an objective factory that fails for one object stops the experiment b
                    seed = 1)
   }
   expect_error(run(factory), "fails for the object \"t2\"", class = "dcf_error_objective")
+  # dcf's own error (a mesh the simulator can't use) reaches the user with its class.
+  mesh_error <- function(object) {
+    if (object == "t2") dcf:::dcf_abort("The part file is not a mesh.", class = "mesh")
+    factory(object)
+  }
+  err <- expect_error(run(mesh_error), "not a mesh", class = "dcf_error_mesh")
+  expect_false(grepl("fails for the object", conditionMessage(err)))
   # Every object must search one space: a transfer needs it.
   other <- function(object) {
     dcf_objective(function(x) sum(x), if (object == "t2") dcf_space(a = c(0, 2), b = c(0, 1)) else
