@@ -95,10 +95,24 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
 check_same_objective <- function(run_id, recorded, given, force, call = rlang::caller_env()) {
   known <- !is.null(recorded) && !is.na(recorded) && !is.null(given)
   if (!known || identical(recorded, given) || force) return(invisible())
+  if (is_undigested_id(recorded, given)) {
+    dcf_warn(c("Run {run_id} was recorded as {.val {recorded}}, before objective ids carried a digest of what they evaluate: it resumes on {.val {given}}.",
+               i = "Whether that is the part the run started on can't be checked."),
+             class = "objective_unchecked", call = call)
+    return(invisible())
+  }
   dcf_abort(c("Run {run_id} was recorded with another objective.",
               x = "Recorded: {.val {recorded}}; given: {.val {given}}.",
               i = "Give the run's own objective, or {.code force = TRUE} to mix them anyway."),
             class = "objective_mismatch", call = call)
+}
+
+# An id of dcf 0.1.0, which named a grasp objective by its file alone ("grasp:part"), for the
+# same objective now that its id ends in a digest of the part ("grasp:part@1a2b3c4d"): an
+# interrupted run of before the upgrade must still resume.
+is_undigested_id <- function(recorded, given) {
+  grepl("@[0-9a-f]{8}$", given) && !grepl("@", recorded, fixed = TRUE) &&
+    identical(sub("@[0-9a-f]{8}$", "", given), recorded)
 }
 
 # The loop's context of a run recorded in the memory (`info` from memory_run_info()).

@@ -25,7 +25,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
-    "dcf_warning_reference_empty"
+    "dcf_warning_reference_empty", "dcf_warning_objective_unchecked"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -35,7 +35,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory",
-    NA, rep("dcf_warning", 12)
+    NA, rep("dcf_warning", 13)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -105,7 +105,10 @@ dcf_condition_table <- data.frame(
           "(`grasp_objective()`)."),
     paste("A tl, ml or ml+tl run whose reference lends it nothing (no measured point to",
           "transfer, too few scored evaluations to reduce bounds): it searches as a raw run",
-          "would, recorded under its strategy.")
+          "would, recorded under its strategy."),
+    paste("A run recorded before objective ids carried a digest of what they evaluate",
+          "(`grasp:<name>`, dcf 0.1.0) is resumed on the objective of that name, whose",
+          "content can't be checked against the run's (`dcf_resume()`).")
   ),
   stringsAsFactors = FALSE
 )

@@ -161,6 +161,32 @@ test_that("a run recorded with one objective is not resumed with another", {
   expect_identical(memory_run_info(memory, 2)$objective, "function(x) sum(x)")
 })
 
+test_that("a grasp run of dcf 0.1.0, whose id had no digest, resumes on its part with a warning", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  cut <- function(x) stop("cut")
+  try(dcf_optimize(cut, space = space, task = "grasp:part", budget = budget, seed = 1,
+                   memory = memory, on_error = "stop", objective_id = "grasp:part"),
+      silent = TRUE)
+  upgraded <- dcf_objective(function(x) sum(x), space, id = "grasp:part@1a2b3c4d")
+  expect_warning(dcf_resume(1, upgraded, memory = memory), "grasp:part@1a2b3c4d",
+                 class = "dcf_warning_objective_unchecked")
+  expect_identical(dcf_runs(memory)$status, "finished")
+  # Another part, or a digested id against another digested one, is still another objective.
+  try(dcf_optimize(cut, space = space, task = "grasp:part", budget = budget, seed = 1,
+                   memory = memory, on_error = "stop", objective_id = "grasp:part@1a2b3c4d"),
+      silent = TRUE)
+  try(dcf_optimize(cut, space = space, task = "grasp:part", budget = budget, seed = 1,
+                   memory = memory, on_error = "stop", objective_id = "grasp:part"),
+      silent = TRUE)
+  changed <- dcf_objective(function(x) sum(x), space, id = "grasp:part@99999999")
+  expect_error(dcf_resume(2, changed, memory = memory), class = "dcf_error_objective_mismatch")
+  other <- dcf_objective(function(x) sum(x), space, id = "grasp:gear@1a2b3c4d")
+  expect_error(dcf_resume(3, other, memory = memory), class = "dcf_error_objective_mismatch")
+})
+
 test_that("two processes resuming one live run: one finishes it, the other is refused", {
   skip_on_cran()
   path <- withr::local_tempfile(fileext = ".sqlite")
