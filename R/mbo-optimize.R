@@ -152,6 +152,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   check_flag(progress)
   on_error <- arg_match_dcf(on_error)
   check_settings(settings)
+  named_task <- !is.null(task)
   task <- task %||% objective$id %||% expression
   check_task_name(task)
   objective_id <- objective_id %||% objective$id %||% expression
@@ -159,6 +160,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   check_string(reference, allow_null = TRUE)
   check_string(object, allow_null = TRUE)
   check_memory_arg(memory)
+  if (!named_task) warn_undigested_task(memory, task)
 
   seed <- seed %||% draw_seed()
   plan <- plan_new_run(strategy, task, reference, object, space, budget, memory, seed,
@@ -171,6 +173,19 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
 
 #' @importFrom rlang %||%
 NULL
+
+# dcf 0.1.0 named a grasp objective's task by its part's file alone ("grasp:part"); the
+# default task is now its id, which ends in the part's digest. A memory of before the
+# upgrade would be split without a word: the runs of "grasp:part" are no longer this task's
+# (the same name may be another part, which is why the digest is there).
+warn_undigested_task <- function(memory, task, call = rlang::caller_env()) {
+  old <- undigested_id(task)
+  if (is.null(memory) || !is_undigested_id(old, task)) return(invisible())
+  if (is.null(memory_task_get(memory, old, call = call))) return(invisible())
+  dcf_warn(c("The memory holds task {.val {old}}, named as dcf 0.1.0 named a grasp task: this run is task {.val {task}}, the part's file name and a digest of its content.",
+             i = "If {.val {old}} is this part, give {.code task = \"{old}\"} to continue it, or {.code reference = \"{old}\"} to learn from it."),
+           class = "task_undigested", call = call)
+}
 
 # The paper's strategies, then the ones beyond it.
 paper_strategies <- c("raw", "tl", "ml", "ml+tl")

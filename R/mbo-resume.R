@@ -110,10 +110,12 @@ check_same_objective <- function(run_id, recorded, given, force, call = rlang::c
 # An id of dcf 0.1.0, which named a grasp objective by its file alone ("grasp:part"), for the
 # same objective now that its id ends in a digest of the part ("grasp:part@1a2b3c4d"): an
 # interrupted run of before the upgrade must still resume.
+# Only grasp ids changed: any other id with a suffix is a changed objective.
 is_undigested_id <- function(recorded, given) {
-  grepl("@[0-9a-f]{8}$", given) && !grepl("@", recorded, fixed = TRUE) &&
-    identical(sub("@[0-9a-f]{8}$", "", given), recorded)
+  grepl("^grasp:[^@]+@[0-9a-f]{8}$", given) && identical(undigested_id(given), recorded)
 }
+
+undigested_id <- function(id) sub("@[0-9a-f]{8}$", "", id)
 
 # The loop's context of a run recorded in the memory (`info` from memory_run_info()).
 resumed_context <- function(info, objective, memory, progress, on_error) {

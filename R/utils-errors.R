@@ -25,7 +25,8 @@ dcf_condition_table <- data.frame(
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
-    "dcf_warning_reference_empty", "dcf_warning_objective_unchecked"
+    "dcf_warning_reference_empty", "dcf_warning_objective_unchecked",
+    "dcf_warning_task_undigested"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -35,7 +36,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory",
-    NA, rep("dcf_warning", 13)
+    NA, rep("dcf_warning", 14)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -108,7 +109,10 @@ dcf_condition_table <- data.frame(
           "would, recorded under its strategy."),
     paste("A run recorded before objective ids carried a digest of what they evaluate",
           "(`grasp:<name>`, dcf 0.1.0) is resumed on the objective of that name, whose",
-          "content can't be checked against the run's (`dcf_resume()`).")
+          "content can't be checked against the run's (`dcf_resume()`)."),
+    paste("A grasp objective's run whose task is named by default, in a memory that holds the",
+          "task dcf 0.1.0 named after the same file (`grasp:<name>`, no digest): the run is",
+          "another task unless `task` names the old one.")
   ),
   stringsAsFactors = FALSE
 )

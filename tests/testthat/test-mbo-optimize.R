@@ -77,6 +77,25 @@ test_that("a dcf_objective gives the run its space, task and trials, all recorde
   expect_true(is.na(dcf_runs(memory, task = "bare")$trials))
 })
 
+test_that("a grasp task named by default warns of the task dcf 0.1.0 named after its file", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  part <- dcf_objective(function(x) sum(x), space, id = "grasp:part@1a2b3c4d")
+  # No old task: nothing to say.
+  expect_no_warning(dcf_optimize(part, budget = budget, seed = 1, memory = memory))
+  dcf_optimize(function(x) sum(x), space = space, task = "grasp:part", budget = budget,
+               seed = 1, memory = memory)
+  expect_warning(run <- dcf_optimize(part, budget = budget, seed = 2, memory = memory),
+                 "task = \"grasp:part\"", class = "dcf_warning_task_undigested")
+  expect_identical(run$task, "grasp:part@1a2b3c4d")
+  # A task the user names is theirs to name.
+  expect_no_warning(dcf_optimize(part, task = "grasp:part", budget = budget, seed = 3,
+                                 memory = memory))
+  expect_identical(nrow(dcf_runs(memory, task = "grasp:part")), 2L)
+})
+
 test_that("bad input fails with a classed error before any evaluation", {
   obj <- counting_objective()
   expect_error(dcf_optimize("sum"), class = "dcf_error_objective")

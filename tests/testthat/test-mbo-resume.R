@@ -185,6 +185,12 @@ test_that("a grasp run of dcf 0.1.0, whose id had no digest, resumes on its part
   expect_error(dcf_resume(2, changed, memory = memory), class = "dcf_error_objective_mismatch")
   other <- dcf_objective(function(x) sum(x), space, id = "grasp:gear@1a2b3c4d")
   expect_error(dcf_resume(3, other, memory = memory), class = "dcf_error_objective_mismatch")
+  # Only grasp ids gained a digest: a user's own id with a suffix is another objective.
+  try(dcf_optimize(cut, space = space, task = "cell", budget = budget, seed = 1,
+                   memory = memory, on_error = "stop", objective_id = "controller"),
+      silent = TRUE)
+  versioned <- dcf_objective(function(x) sum(x), space, id = "controller@1a2b3c4d")
+  expect_error(dcf_resume(4, versioned, memory = memory), class = "dcf_error_objective_mismatch")
 })
 
 test_that("two processes resuming one live run: one finishes it, the other is refused", {
