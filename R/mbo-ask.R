@@ -109,7 +109,9 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   ctx$objective_id <- objective_id
   ctx$trials <- as.integer(trials)
   ctx$run_id <- record_run_start(ctx)
-  ask_step(ctx)
+  # Stopped before its first point is recorded (a Ctrl-C while it plans), the new run would
+  # stay running with nothing in it, owned by this live session: no later ask could take it.
+  with_run_marked_on_stop(ctx, ask_step(ctx))
 }
 
 # The next point of the task's open ask/tell run; NULL when it has none (or had one whose

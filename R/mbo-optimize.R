@@ -251,25 +251,29 @@ run_optimization <- function(ctx, done = list()) {
 
   bar <- start_progress(ctx, already = length(done))
 
-  # A run that stops early is marked in the memory so it can be resumed:
-  # calling handlers see the condition without unwinding it. A run another
-  # process took over is no longer this one's to mark.
-  result <- withCallingHandlers(
-    interrupt = function(cnd) record_run_status(ctx, "interrupted"),
-    error = function(cnd) {
-      if (!inherits(cnd, "dcf_error_run_busy")) {
-        record_run_status(ctx, "failed", conditionMessage(cnd))
-      }
-    },
-    {
-      while (!is.null(step <- next_step(ctx))) evaluate_and_record(ctx, step, bar = bar)
-      run_result(ctx)
-    }
-  )
-  record_run_finish(ctx, result)
+  # A run that stops early, its end's record included, is marked in the memory so it can be
+  # resumed: calling handlers see the condition without unwinding it. A run another process
+  # took over is no longer this one's to mark.
+  result <- with_run_marked_on_stop(ctx, {
+    while (!is.null(step <- next_step(ctx))) evaluate_and_record(ctx, step, bar = bar)
+    record_run_finish(ctx, run_result(ctx))
+  })
   finish_progress(bar)
   warn_if_unscored(ctx)
   new_dcf_run(ctx, result)
+}
+
+# Evaluates `code`; a Ctrl-C or an error in it marks the run interrupted or failed first.
+with_run_marked_on_stop <- function(ctx, code, error_status = "failed") {
+  withCallingHandlers(
+    interrupt = function(cnd) record_run_status(ctx, "interrupted"),
+    error = function(cnd) {
+      if (!inherits(cnd, "dcf_error_run_busy")) {
+        record_run_status(ctx, error_status, conditionMessage(cnd))
+      }
+    },
+    code
+  )
 }
 
 # A run whose every evaluation failed optimised nothing: it finishes (its evaluations are

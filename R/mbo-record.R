@@ -128,6 +128,7 @@ record_run_finish <- function(ctx, result) {
 # one leaves its status alone.
 record_run_status <- function(ctx, status, error = NA_character_) {
   if (is.null(ctx$memory) || is.na(ctx$run_id)) return(invisible(FALSE))
+  memory_abandon_transaction(ctx$memory)
   tryCatch(
     memory_run_release(ctx$memory, ctx$run_id, status, error = error),
     dcf_error_run_busy = function(e) NULL,

@@ -20,19 +20,31 @@ db_insert_id <- function(memory, sql, params, key) {
 # A write transaction as the dialect begins and ends one (see R/memory-dialect.R).
 memory_transaction <- function(memory, f) {
   dialect <- memory_dialect(memory)
-  dialect$begin(memory$con)
-  memory$transaction <- TRUE
   committed <- FALSE
   # A statement that failed may leave its result set open (RPostgres, when binding fails):
-  # the rollback closes it, and that is no news worth a warning.
+  # the rollback closes it, and that is no news worth a warning. Armed, and the flag set,
+  # before BEGIN: a Ctrl-C as BEGIN returns would otherwise leave the transaction open, and
+  # a SQLite file's write lock held by this session for good.
   on.exit({
     if (!committed) try(suppressWarnings(dialect$rollback(memory$con)), silent = TRUE)
     memory$transaction <- FALSE
   }, add = TRUE)
+  memory$transaction <- TRUE
+  dialect$begin(memory$con)
   out <- f()
   dialect$commit(memory$con)
   committed <- TRUE
   out
+}
+
+# Rolls back the transaction in flight, if any. A calling handler (a Ctrl-C's, which runs
+# before the stack unwinds) that writes to the memory calls it first: the statement it
+# interrupted would otherwise hold its transaction open, and the handler's own would nest.
+memory_abandon_transaction <- function(memory) {
+  if (!isTRUE(memory$transaction)) return(invisible(FALSE))
+  try(suppressWarnings(memory_dialect(memory)$rollback(memory$con)), silent = TRUE)
+  memory$transaction <- FALSE
+  invisible(TRUE)
 }
 
 # Runs `f()` (in a transaction when asked) and turns database failures into classed errors.

@@ -519,3 +519,20 @@ test_that("a run left empty by an ask that died before its first point is marked
   expect_identical(runs$status[runs$run_id == live], "running")
   expect_false(p$run_id %in% c(orphan, live))
 })
+
+test_that("a run whose first ask is interrupted while it plans is marked interrupted at once", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  local({
+    local_package_binding("next_step", function(ctx) rlang::interrupt())
+    expect_identical(
+      tryCatch(dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1,
+                       memory = memory), interrupt = function(e) "interrupted"),
+      "interrupted")
+  })
+  # This session is alive: it must not keep the empty run running as its own.
+  expect_identical(dcf_runs(memory)$status, "interrupted")
+  p <- dcf_ask("cell", space = ask_space(), budget = ask_budget(), seed = 1, memory = memory)
+  expect_identical(p$run_id, 2L)
+  expect_identical(dcf_runs(memory)$status, c("interrupted", "running"))
+})

@@ -252,3 +252,67 @@ test_that("an ask/tell run is not resumed: its pending point waits for the cell'
                "driven by ask/tell", class = "dcf_error_resume")
   expect_identical(dcf_tell(p, score = ask_cell(p$parameters), memory = memory)$evaluations, 1L)
 })
+
+# A Ctrl-C reaches R between any two of its steps; these put one at the steps that write to
+# the memory. The run must be marked interrupted, and the session's own resume take it at once.
+interrupt_at <- function(name, when) {
+  original <- get(name, envir = environment(memory_run_start))
+  function(...) {
+    if (when(...)) rlang::interrupt()
+    original(...)
+  }
+}
+
+run_interrupted <- function(memory, task) {
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  tryCatch(dcf_optimize(function(x) sum(x), space = space, task = task, seed = 3,
+                        budget = dcf_budget(init = 4, infill = 1, final = 1), memory = memory),
+           interrupt = function(e) "interrupted")
+}
+
+expect_resumes_at_once <- function(memory, task, evaluations = NULL) {
+  run <- dcf_runs(memory, task = task)
+  expect_identical(run$status, "interrupted")
+  if (!is.null(evaluations)) expect_identical(run$n_evaluations, evaluations)
+  resumed <- dcf_resume(run$run_id, function(x) sum(x), memory = memory)
+  expect_identical(dcf_runs(memory, task = task)$status, "finished")
+  expect_identical(dcf_iterations(memory, run_id = run$run_id)$iteration, 1:6)
+}
+
+test_memory("a Ctrl-C while an evaluation is written leaves the run interrupted, resumable at once", {
+  withr::local_options(dcf.verbose = FALSE)
+  local({
+    local_package_binding("memory_insert_evaluation", interrupt_at(
+      "memory_insert_evaluation", function(memory, run_id, row) row$iteration == 3L))
+    expect_identical(run_interrupted(memory, "write"), "interrupted")
+  })
+  expect_resumes_at_once(memory, "write", 2L)
+})
+
+test_memory("a Ctrl-C as a transaction begins leaves neither it nor the run open", {
+  withr::local_options(dcf.verbose = FALSE)
+  dialect <- memory_dialect(memory)
+  begins <- 0
+  interrupted <- dialect
+  interrupted$begin <- function(con) {
+    dialect$begin(con)
+    begins <<- begins + 1
+    if (begins == 4) rlang::interrupt()
+  }
+  local({
+    local_package_binding("memory_dialect", function(x) interrupted)
+    expect_identical(run_interrupted(memory, "begin"), "interrupted")
+  })
+  expect_false(isTRUE(memory$transaction))
+  expect_resumes_at_once(memory, "begin")
+})
+
+test_memory("a Ctrl-C while the run's end is written leaves it interrupted, resumable at once", {
+  withr::local_options(dcf.verbose = FALSE)
+  local({
+    local_package_binding("memory_run_finish", interrupt_at("memory_run_finish",
+                                                            function(...) TRUE))
+    expect_identical(run_interrupted(memory, "end"), "interrupted")
+  })
+  expect_resumes_at_once(memory, "end", 6L)
+})
