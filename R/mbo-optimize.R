@@ -243,6 +243,9 @@ new_run_context <- function(objective, space, task, strategy, budget, seed, prog
 # and the records before it (next_step()), so the continued run is the one
 # the uninterrupted run would have been.
 run_optimization <- function(ctx, done = list()) {
+  # The exported function the user called (dcf_optimize(), dcf_resume()): the call that the
+  # memory's errors in the loop name, not the loop's own closures.
+  ctx$call <- rlang::caller_env()
   local_infill_optimizer()
   local_quiet_mlr()
   if (is.na(ctx$run_id)) ctx$run_id <- record_run_start(ctx)

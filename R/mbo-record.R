@@ -36,7 +36,7 @@ transfer_frame <- function(ctx) {
 
 record_evaluation <- function(ctx, ev) {
   if (!is.null(ctx$memory)) {
-    record_held_evaluation(ctx$memory, ctx$run_id, ev)
+    record_held_evaluation(ctx$memory, ctx$run_id, ev, call = ctx$call %||% rlang::caller_env())
     memory_check_file_attached(ctx$memory)
   }
   run_beat_hooks()
@@ -48,14 +48,15 @@ record_evaluation <- function(ctx, ev) {
 # past the busy timeout), it is held and its write retried for
 # `getOption("dcf.memory.hold", 300)` seconds before the run stops. A write whose commit got
 # through before the connection broke is not written twice.
-record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.memory.hold", 300)) {
+record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.memory.hold", 300),
+                                   call = rlang::caller_env()) {
   with_memory_hold(
-    function() memory_record_evaluation(memory, run_id, ev),
+    function() memory_record_evaluation(memory, run_id, ev, call = call),
     done = function() {
       memory_do(memory, function() memory_evaluation_exists(memory, run_id, ev$iteration))
     },
     what = sprintf("evaluation %d of run %d", ev$iteration, run_id),
-    then = "{.fn dcf_resume} evaluates it again.", hold = hold
+    then = "{.fn dcf_resume} evaluates it again.", hold = hold, call = call
   )
   invisible(run_id)
 }
@@ -63,7 +64,8 @@ record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.mem
 # Runs `write()` until it gets through, holding it while the memory is out of reach or locked
 # (dcf_error_memory_connect), for `hold` seconds; then stops with that class. Before each
 # retry, `done()` tells whether a write whose commit got through is already in the memory.
-with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memory.hold", 300)) {
+with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memory.hold", 300),
+                             call = rlang::caller_env()) {
   deadline <- Sys.time() + hold
   wait <- 1
   held <- FALSE
@@ -77,7 +79,7 @@ with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memo
       return(invisible(TRUE))
     }
     left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
-    if (left <= 0) abort_memory_held(lost, what, then, hold, call = rlang::caller_env())
+    if (left <= 0) abort_memory_held(lost, what, then, hold, call = call)
     if (!held) {
       dcf_inform("The memory can't be reached: {what} is held, and written once it can (for up to {hold} s).")
       held <- TRUE
@@ -109,16 +111,17 @@ record_run_finish <- function(ctx, result) {
   if (is.null(ctx$memory)) return(invisible(result))
   memory <- ctx$memory
   run_id <- ctx$run_id
+  call <- ctx$call %||% rlang::caller_env()
   with_memory_hold(
     function() {
       memory_run_finish(memory, run_id, c(result[c("unit", "real", "predicted", "final_mean")],
-                                          list(notes = ctx$plan$notes)))
+                                          list(notes = ctx$plan$notes)), call = call)
     },
     done = function() {
       memory_do(memory, function() identical(memory_run_status_of(memory, run_id), "finished"))
     },
     what = sprintf("the end of run %d", run_id),
-    then = "{.fn dcf_resume} finishes it."
+    then = "{.fn dcf_resume} finishes it.", call = call
   )
   invisible(result)
 }

@@ -121,6 +121,8 @@ test_that("a run of a live process is refused; with force, its owner stops and k
                                    budget = dcf_budget(init = 5, infill = 1, final = 1),
                                    seed = 1, memory = memory),
                       class = "dcf_error_run_busy")
+  # The loser's error names the function the user called, not the loop's own closures.
+  expect_identical(rlang::call_name(err$call), "dcf_optimize")
   expect_s3_class(seized, "dcf_error_run_busy")
   expect_match(conditionMessage(seized), paste("pid", Sys.getpid()))
   expect_identical(seized$owner$pid, Sys.getpid())
