@@ -55,6 +55,7 @@
 #' @examples
 #' dcf_cli("--help")
 dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
+  the$interrupted_run <- NULL
   status <- tryCatch(
     {
       # A warning is said when it happens, in the command's words: Rscript would hold it
@@ -69,7 +70,9 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
     error = function(e) cli_fail(e, 1L, args),
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
     interrupt = function(e) {
-      message("dcf: interrupted; an interrupted run continues with `dcf resume --run <id>`")
+      run <- the$interrupted_run
+      message(if (is.null(run)) "dcf: interrupted" else
+        sprintf("dcf: interrupted; run %d continues with `dcf resume --run %d`", run, run))
       130L
     }
   )
@@ -392,9 +395,9 @@ cli_memory <- function(url) {
 # The memory of --memory for commands that read what is already there (tell, status): a
 # SQLite file that does not exist, or is empty, is refused before anything is created (opening
 # it would make an empty memory, and report the run unknown from it).
-cli_existing_memory <- function(url) {
-  given <- !is.null(url) || nzchar(Sys.getenv("DCF_MEMORY_URL"))
-  url <- url %||% memory_default_url(create = FALSE)
+cli_existing_memory <- function(option) {
+  given <- !is.null(option) || nzchar(Sys.getenv("DCF_MEMORY_URL"))
+  url <- option %||% memory_default_url(create = FALSE)
   spec <- memory_parse_url(url, call = NULL)
   missing <- identical(spec$dialect, "sqlite") && !identical(spec$path, ":memory:") &&
     !isTRUE(file.size(spec$path) > 0)
@@ -403,7 +406,8 @@ cli_existing_memory <- function(url) {
     dcf_abort(paste0("There is no memory at ", where, ": {.arg --memory} must name an existing one."),
               class = "memory_missing", call = NULL)
   }
-  cli_memory(url)
+  # The option, not the URL it resolved to: a password from DCF_MEMORY_URL is no one's to see.
+  cli_memory(option)
 }
 
 cli_resume_options <- function() {

@@ -132,6 +132,8 @@ record_run_finish <- function(ctx, result) {
 record_run_status <- function(ctx, status, error = NA_character_) {
   if (is.null(ctx$memory) || is.na(ctx$run_id)) return(invisible(FALSE))
   memory_abandon_transaction(ctx$memory)
+  # For the command line's last word on a Ctrl-C: which run to resume.
+  if (identical(status, "interrupted")) the$interrupted_run <- ctx$run_id
   tryCatch(
     memory_run_release(ctx$memory, ctx$run_id, status, error = error),
     dcf_error_run_busy = function(e) NULL,

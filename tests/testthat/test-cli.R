@@ -97,6 +97,10 @@ test_that("help says how to keep the memory's password out of the command line",
   expect_warning(tryCatch(cli_memory("postgresql://u:pw@127.0.0.1:1/db"),
                           dcf_error_memory_connect = function(e) NULL),
                  class = "dcf_warning_password")
+  # A password from DCF_MEMORY_URL, as the warning advises, is no one's to see.
+  withr::local_envvar(DCF_MEMORY_URL = "postgresql://u:pw@127.0.0.1:1/db")
+  expect_no_warning(tryCatch(cli_existing_memory(NULL),
+                             dcf_error_memory_connect = function(e) NULL))
 })
 
 test_that("resume continues a run on its recorded objective and refuses another one", {
@@ -565,7 +569,7 @@ test_that("an interrupted optimisation exits 130 and can be resumed", {
       invokeRestart("muffleMessage")
     }))
   expect_equal(status, 130L)
-  expect_match(lines[length(lines)], "^dcf: interrupted")
+  expect_match(lines[length(lines)], "^dcf: interrupted; run 1 continues with `dcf resume --run 1`")
   memory <- local_memory(url)
   expect_identical(dcf_runs(memory)$status, "interrupted")
   expect_identical(dcf_runs(memory)$n_evaluations, 2L)
