@@ -298,10 +298,21 @@ memory_open_read_only <- function(url, call = rlang::caller_env()) {
   ok <- FALSE
   on.exit(if (!ok) dcf_memory_close(memory))
   memory_configure(memory)
-  memory_check_schema(memory_do(memory, function() memory_schema_version(memory), call = call),
-                      memory_schema_known(), call)
+  current <- memory_do(memory, function() memory_schema_version(memory), call = call)
+  memory_check_schema(current, memory_schema_known(), call)
+  memory_check_schema_current(current, memory_schema_known(), call)
   ok <- TRUE
   memory
+}
+
+# A reader can't upgrade an older memory (a new dcf's dashboard, first to open it after the
+# upgrade): its queries would fail on columns the migrations add. A memory with no schema yet
+# (0, a new file) has nothing to read, and the readers say so.
+memory_check_schema_current <- function(current, known, call) {
+  if (current == 0L || current >= known) return(invisible())
+  dcf_abort(c("This memory's schema (version {current}) is older than this dcf's ({known}), and a reader can't upgrade it.",
+              i = "Open it once with {.fn dcf_memory} (or any dcf command that records), which upgrades it; update every dcf that still writes to it first."),
+            class = "schema", call = call)
 }
 
 # The memory is an environment so that a reconnection replaces the connection for every

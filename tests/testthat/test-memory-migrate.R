@@ -18,6 +18,21 @@ test_memory("a memory from a newer dcf is refused with dcf_error_schema", {
   expect_error(dcf_memory(reopen), class = "dcf_error_schema")
 })
 
+test_memory("a reader refuses an older memory it can't upgrade, and says how to", {
+  skip_if(is.null(url))
+  dcf_optimize(function(x) sum(x), space = dcf_space(a = c(0, 1), b = c(0, 1)), task = "t",
+               budget = dcf_budget(init = 4, infill = 1, final = 1), seed = 1, memory = memory)
+  # As dcf 0.1.0 left it, for the schema's record (its columns are the reader's trouble).
+  applied <- DBI::dbGetQuery(memory$con, "SELECT * FROM schema_version WHERE version > 1")
+  DBI::dbExecute(memory$con, "DELETE FROM schema_version WHERE version > 1")
+  err <- expect_error(memory_open_read_only(url), "older than this dcf", class = "dcf_error_schema")
+  expect_match(conditionMessage(err), "dcf_memory")
+  DBI::dbAppendTable(memory$con, "schema_version", applied)
+  reader <- memory_open_read_only(url)
+  withr::defer(dcf_memory_close(reader))
+  expect_identical(dcf_runs(reader)$status, "finished")
+}, shared = TRUE)
+
 test_that("another program's database is refused, and left as it was", {
   path <- withr::local_tempfile(fileext = ".sqlite")
   con <- DBI::dbConnect(RSQLite::SQLite(), path)
