@@ -51,7 +51,10 @@ record_evaluation <- function(ctx, ev) {
 record_held_evaluation <- function(memory, run_id, ev, hold = getOption("dcf.memory.hold", 300),
                                    call = rlang::caller_env()) {
   with_memory_hold(
-    function() memory_record_evaluation(memory, run_id, ev, call = call),
+    function() {
+      tryCatch(memory_record_evaluation(memory, run_id, ev, call = call),
+               dcf_error_memory_duplicate = function(e) abort_foreign_writer(e, call))
+    },
     done = function() {
       memory_do(memory, function() memory_evaluation_exists(memory, run_id, ev$iteration))
     },
@@ -104,6 +107,17 @@ abort_memory_held <- function(lost, what, then, hold, call) {
   dcf_abort(c("Couldn't record {what}: the memory was {why} for {hold} s.",
               i = paste("Raise {.code options(dcf.memory.hold)} to wait longer;", then)),
             class = if (locked) "memory_locked" else "memory_connect", parent = lost, call = call)
+}
+
+# The loop never writes an iteration twice (with_memory_hold() asks done() before it writes
+# again), so one already there was written by another process that writes to the run
+# without checking who owns it: a dcf of before run ownership, whose run this one took over
+# as silent. This one stops and leaves the run, and its status, to it.
+abort_foreign_writer <- function(e, call) {
+  dcf_abort(c("Another process wrote iteration {e$iteration} of run {e$run_id}, which this process had taken over.",
+              i = "It writes without checking who owns the run (a dcf older than run ownership); this process stops and leaves the run to it.",
+              i = "Update or stop that process; {.fn dcf_resume} then continues the run."),
+            class = "run_busy", run_id = e$run_id, parent = e, call = call)
 }
 
 # The run's end is held through an outage as its evaluations are: the run is all done.

@@ -175,7 +175,8 @@ memory_record_evaluation <- function(memory, run_id, ev,
     memory_touch_running(memory, run_id, token, call)
     if (exists()) {
       dcf_abort("Iteration {row$iteration} of run {run_id} is already in the memory.",
-                class = "memory", call = call)
+                class = "memory_duplicate", run_id = run_id, iteration = row$iteration,
+                call = call)
     }
     memory_insert_evaluation(memory, run_id, row)
   })
@@ -277,7 +278,8 @@ memory_abort_not_owner <- function(memory, run_id, token, call) {
 }
 
 # The run belongs to another process: the condition names it (fields `run_id`, `owner`).
-memory_abort_busy <- function(run_id, row, lost = FALSE, call = rlang::caller_env()) {
+memory_abort_busy <- function(run_id, row, lost = FALSE, call = rlang::caller_env(),
+                              stale_after = NULL) {
   owner <- owner_describe(row)
   msg <- if (lost) {
     c("This process no longer owns run {run_id}: another process took it over.",
@@ -285,11 +287,21 @@ memory_abort_busy <- function(run_id, row, lost = FALSE, call = rlang::caller_en
   } else {
     c("Run {run_id} belongs to a live process ({owner}).",
       i = paste("A run is resumed only when its owner is gone: dead, or silent for",
-                "{.arg stale_after} seconds; {.code force = TRUE} takes it anyway."))
+                "{.arg stale_after} seconds; {.code force = TRUE} takes it anyway."),
+      i = busy_until_text(row, stale_after))
   }
   dcf_abort(msg, class = "run_busy", run_id = run_id,
             owner = list(host = row$host, pid = row$pid, heartbeat_at = row$heartbeat_at),
             call = call)
+}
+
+# When a resume will find a silent owner gone: a process on another host can't be looked
+# up, so a user whose robot's session died there learns how long to wait.
+busy_until_text <- function(row, stale_after) {
+  if (is.null(stale_after)) return(NULL)
+  left <- stale_after - (row$now - as.numeric(row$heartbeat_at))
+  sprintf("With stale_after = %.0f s, it can be resumed in about %.0f s if its owner stays silent.",
+          stale_after, max(left, 0))
 }
 
 # For evaluations that take long: tells readers the run's process is alive. Fails with
@@ -406,7 +418,7 @@ memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
                 call = call)
     }
     free <- force || row$status != "running" || !is.na(owner_gone_reason(row, stale_after))
-    if (!free) memory_abort_busy(run_id, row, call = call)
+    if (!free) memory_abort_busy(run_id, row, stale_after = stale_after, call = call)
     n <- db_exec(memory, paste(
       "UPDATE runs SET status = 'running', ended_at = NULL, error = NULL, heartbeat_at = $1,",
       "host = $2, pid = $3, owner_started = $4, owner_token = $5",

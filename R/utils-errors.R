@@ -20,7 +20,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_proposal", "dcf_error_proposal_unknown", "dcf_error_proposal_told",
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_error_memory_locked", "dcf_error_memory_foreign", "dcf_error_memory_full",
-    "dcf_error_memory_moved",
+    "dcf_error_memory_moved", "dcf_error_memory_duplicate",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
@@ -35,7 +35,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error_objective", "dcf_error",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
-    "dcf_error_memory",
+    "dcf_error_memory", "dcf_error_memory",
     NA, rep("dcf_warning", 14)
   ),
   raised = c(
@@ -84,6 +84,8 @@ dcf_condition_table <- data.frame(
           "reach, a run holds its evaluation until there is room, then says to free space."),
     paste("A SQLite memory's file was deleted or replaced while a run wrote to it: the run",
           "stops, and what the old file held is saved beside the path, to resume from."),
+    paste("An evaluation of an iteration the run already holds; in a run's loop, written by",
+          "another process that ignores run ownership (then `dcf_error_run_busy`)."),
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",

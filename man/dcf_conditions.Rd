@@ -54,6 +54,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_memory_foreign} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's SQLite file is not a database: no wait opens it (the command line exits 2, not 3). \cr
    \code{dcf_error_memory_full} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The disk of a SQLite memory is full (or fails to write): like a memory out of reach, a run holds its evaluation until there is room, then says to free space. \cr
    \code{dcf_error_memory_moved} < \code{dcf_error_memory} < \code{dcf_error} \tab A SQLite memory's file was deleted or replaced while a run wrote to it: the run stops, and what the old file held is saved beside the path, to resume from. \cr
+   \code{dcf_error_memory_duplicate} < \code{dcf_error_memory} < \code{dcf_error} \tab An evaluation of an iteration the run already holds; in a run's loop, written by another process that ignores run ownership (then \code{dcf_error_run_busy}). \cr
    \code{dcf_warning} \tab Every warning dcf raises. \cr
    \code{dcf_warning_memory} < \code{dcf_warning} \tab A stopped run could not be marked as stopped in the memory. \cr
    \code{dcf_warning_bounds_degenerate} < \code{dcf_warning} \tab Algorithm 1 kept a parameter's old bounds: the new ones would have no width. \cr

@@ -125,6 +125,7 @@ test_that("a run of a live process is refused; with force, its owner stops and k
   expect_identical(rlang::call_name(err$call), "dcf_optimize")
   expect_s3_class(seized, "dcf_error_run_busy")
   expect_match(conditionMessage(seized), paste("pid", Sys.getpid()))
+  expect_match(conditionMessage(seized), "stale_after = 600 s, it can be resumed in about 600 s")
   expect_identical(seized$owner$pid, Sys.getpid())
   # The loser wrote nothing more and left the status to the new owner.
   expect_identical(dcf_runs(memory)$status, "running")
@@ -132,6 +133,31 @@ test_that("a run of a live process is refused; with force, its owner stops and k
   run <- dcf_resume(1, function(x) sum(x), memory = other, force = TRUE)
   expect_identical(dcf_runs(memory)$status, "finished")
   expect_identical(dcf_iterations(memory)$iteration, 1:7)
+})
+
+test_that("a process writing to a run without checking its owner makes its new owner stop", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  n <- 0
+  # A dcf of before run ownership, whose run this one took over, records iteration 3 first.
+  old_writer <- function(x) {
+    n <<- n + 1
+    if (n == 3) {
+      ev <- list(iteration = 3L, phase = "init", unit = c(a = 0.5, b = 0.5),
+                 real = c(a = 0.5, b = 0.5), score = 1, raw = 1, time = Sys.time())
+      row <- memory_evaluation_row(ev, space, NULL)
+      memory_insert_evaluation(memory, 1L, row)
+    }
+    sum(x)
+  }
+  err <- expect_error(dcf_optimize(old_writer, space = space, task = "shared", seed = 1,
+                                   budget = dcf_budget(init = 4, infill = 1, final = 1),
+                                   memory = memory),
+                      "Another process wrote iteration 3", class = "dcf_error_run_busy")
+  # The status is the other writer's to set; the evaluations are both processes' own.
+  expect_identical(dcf_runs(memory)$status, "running")
+  expect_identical(dcf_iterations(memory)$iteration, 1:3)
 })
 
 test_that("a run recorded with one objective is not resumed with another", {
