@@ -82,8 +82,26 @@ memory_default_url <- function(create = TRUE) {
   env <- Sys.getenv("DCF_MEMORY_URL", "")
   if (nzchar(env)) return(env)
   dir <- tools::R_user_dir("dcf", "data")
-  if (create) dir.create(dir, recursive = TRUE, showWarnings = FALSE)
+  if (create) memory_create_default_folder(dir)
   paste0("sqlite://", normalizePath(file.path(dir, "memory.sqlite"), mustWork = FALSE))
+}
+
+# The default memory's folder, made if need be; when it can't be, the user hears why (a HOME
+# that is a file, a read-only home) rather than only that it does not exist.
+memory_create_default_folder <- function(dir, call = rlang::caller_env()) {
+  if (dir.exists(dir)) return(invisible(dir))
+  why <- NULL
+  withCallingHandlers(dir.create(dir, recursive = TRUE), warning = function(w) {
+    why <<- c(why, conditionMessage(w))
+    invokeRestart("muffleWarning")
+  })
+  if (!dir.exists(dir)) {
+    dcf_abort(c("Can't make the default memory's folder {.file {dir}}.",
+                x = if (length(why)) why[[length(why)]],
+                i = "Set {.envvar R_USER_DATA_DIR} or {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
+              class = "memory_connect", call = call)
+  }
+  invisible(dir)
 }
 
 # A URL to a connection spec: the dialect and what DBI::dbConnect() needs.

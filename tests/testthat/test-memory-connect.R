@@ -279,3 +279,13 @@ test_that("a PostgreSQL memory opened again from memory_url() is the same databa
   again <- local_memory(memory_url(memory))
   expect_identical(dcf_runs(again)$run_id, run)
 })
+
+test_that("a default memory whose folder can't be made says why", {
+  file <- withr::local_tempfile()
+  writeLines("not a folder", file)
+  withr::local_envvar(DCF_MEMORY_URL = "", R_USER_DATA_DIR = file.path(file, "data"))
+  err <- expect_error(memory_default_url(), "Can't make the default memory's folder",
+                      class = "dcf_error_memory_connect")
+  expect_match(conditionMessage(err), "Not a directory|cannot create dir")
+  expect_match(conditionMessage(err), "DCF_MEMORY_URL")
+})
