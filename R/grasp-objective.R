@@ -93,7 +93,13 @@
 #' runs past `timeout` or raises a Python error is a failed evaluation of class
 #' `dcf_error_evaluation` whose `details$failure` is `"crash"`, `"timeout"` or `"error"`:
 #' [dcf_optimize()] records it and goes on (see its `on_error`), and the next evaluation
-#' starts a new worker if the old one died.
+#' starts a new worker if the old one died. A worker killed from outside (signal 9 or 15:
+#' another process, the system out of memory) is a `"crash"` whose message says so. A worker
+#' that hangs or crashes while it starts is stopped after 60 s (option
+#' `dcf.grasp_worker_start_timeout`), apart from `timeout`; its evaluation fails
+#' (`"timeout"` or `"crash"`). When the mesh is checked, either of these is an error of class
+#' `dcf_error_worker`, not the mesh's. A crash's message quotes the last lines the worker
+#' wrote to its standard output or error (an assertion of V-HACD, a segfault's traceback).
 #'
 #' @param object The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
 #'   of an object of the package's library (`inst/extdata/objects/<name>.obj`).
@@ -238,17 +244,23 @@ grasp_default_timeout <- function(seconds) {
 }
 
 # Asks the worker whether pybullet is there and the part can be simulated: a classed error
-# before any evaluation when not. A crash of the worker here is V-HACD's (or the reader's).
+# before any evaluation when not. A crash of the worker here is V-HACD's (or the reader's);
+# a worker killed from outside, or one that could not start, is not the mesh's fault.
 grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
                              call = rlang::caller_env()) {
   args <- c(list(path, scale = scale, cache_dir = cache_dir), fidelity)
   res <- grasp_worker_call("check_part", args, timeout = timeout, call = call)
+  if (isTRUE(res$killed) || identical(res$stage, "start")) {
+    dcf_abort(c("The simulation's worker process could not check {.file {path}}.",
+                x = "{res$message}", i = "This is not the mesh's fault: try again."),
+              class = "worker", failure = res$failure, call = call)
+  }
   if (!is.null(res$failure)) {
     what <- switch(res$failure,
                    crash = "Reading or decomposing the mesh crashed the simulation's worker.",
                    timeout = "Reading or decomposing the mesh took too long.",
                    "The mesh could not be prepared for the simulation.")
-    dcf_abort(c("{.file {path}} can't be simulated.", x = what, i = res$message),
+    dcf_abort(c("{.file {path}} can't be simulated.", x = what, i = "{res$message}"),
               class = "mesh", failure = res$failure, call = call)
   }
   if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
@@ -342,7 +354,7 @@ grasp_evaluate <- function(path, params, trials, seed, scale, cache_dir, fidelit
   res <- grasp_worker_call("evaluate", args, timeout = timeout, call = call)
   seconds <- proc.time()[["elapsed"]] - clock
   if (!is.null(res$failure)) {
-    dcf_abort(c("The bin-picking simulation failed ({res$failure}).", x = res$message),
+    dcf_abort(c("The bin-picking simulation failed ({res$failure}).", x = "{res$message}"),
               class = "evaluation", call = call,
               details = list(seed = as.integer(seed), failure = res$failure,
                              message = res$message, seconds = seconds))

@@ -45,7 +45,7 @@ grasp_snapshot <- function(object, params, file, seed = 1, ..., scale = "auto",
   res <- grasp_worker_call("snapshot_file", args, timeout = 600)
   if (!is.null(res$failure)) {
     dcf_abort(c("The bin-picking simulation failed to picture the grasp ({res$failure}).",
-                x = res$message), class = "evaluation")
+                x = "{res$message}"), class = "evaluation")
   }
   invisible(file)
 }

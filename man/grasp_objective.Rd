@@ -152,7 +152,13 @@ During a run, a simulation that crashes (the worker dies, e.g. of a segmentation
 runs past \code{timeout} or raises a Python error is a failed evaluation of class
 \code{dcf_error_evaluation} whose \code{details$failure} is \code{"crash"}, \code{"timeout"} or \code{"error"}:
 \code{\link[=dcf_optimize]{dcf_optimize()}} records it and goes on (see its \code{on_error}), and the next evaluation
-starts a new worker if the old one died.
+starts a new worker if the old one died. A worker killed from outside (signal 9 or 15:
+another process, the system out of memory) is a \code{"crash"} whose message says so. A worker
+that hangs or crashes while it starts is stopped after 60 s (option
+\code{dcf.grasp_worker_start_timeout}), apart from \code{timeout}; its evaluation fails
+(\code{"timeout"} or \code{"crash"}). When the mesh is checked, either of these is an error of class
+\code{dcf_error_worker}, not the mesh's. A crash's message quotes the last lines the worker
+wrote to its standard output or error (an assertion of V-HACD, a segfault's traceback).
 }
 
 \examples{

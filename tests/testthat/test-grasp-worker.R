@@ -238,3 +238,85 @@ test_that("a mesh file changed under its objective stops the run, its evaluation
   unlink(path)
   expect_error(f(x), "is gone", class = "dcf_error_objective_changed")
 })
+
+test_that("a segmentation fault is a crash at once, not a timeout", {
+  # R's handler in the worker writes a long traceback to its standard error: a pipe that no
+  # one read blocked the worker in write() until the timeout.
+  local_standin_worker("segfault")
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 30)
+  clock <- proc.time()[["elapsed"]]
+  err <- expect_error(f(good_grasp_params()), class = "dcf_error_evaluation")
+  expect_lt(proc.time()[["elapsed"]] - clock, 15)
+  expect_equal(err$details$failure, "crash")
+  expect_match(err$details$message, "died (signal 11)", fixed = TRUE)
+})
+
+test_that("what the worker writes to its standard error never blocks it, and is bounded", {
+  # A pipe holds some 64 KB: 300 KB in six evaluations blocked the worker.
+  script <- local_standin_worker(c(rep("stderr 50000", 6), "stderr 3000000"))
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 10)
+  pid <- the$grasp_worker$pid
+  scores <- vapply(1:7, function(i) as.numeric(f(good_grasp_params())), numeric(1))
+  expect_true(all(is.finite(scores)))
+  expect_equal(the$grasp_worker$pid, pid)
+  expect_lte(file.size(the$grasp_worker$log), grasp_worker_log_limit)
+})
+
+test_that("a crash's message quotes the last lines the worker wrote", {
+  local_standin_worker("assert")
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 30)
+  err <- expect_error(f(good_grasp_params()), class = "dcf_error_evaluation")
+  expect_match(err$details$message,
+               "died (signal 6): Assertion `hull.size() > 0' failed in VHACD", fixed = TRUE)
+})
+
+# Whether process `pid` runs (a zombie, dead but not yet reaped, does not).
+process_running <- function(pid) {
+  tryCatch(ps::ps_status(ps::ps_handle(as.integer(pid))) != "zombie", error = function(e) FALSE)
+}
+
+# The processes this R process started that are still running.
+live_children <- function() {
+  pids <- vapply(ps::ps_children(ps::ps_handle()), ps::ps_pid, integer(1))
+  pids[vapply(pids, process_running, logical(1))]
+}
+
+test_that("a worker that hangs or crashes while it starts is stopped, not waited for", {
+  local_standin_worker()
+  withr::local_options(dcf.grasp_worker_start_timeout = 2)
+  before <- live_children()
+  withr::local_envvar(DCF_STANDIN_START = "hang")
+  clock <- proc.time()[["elapsed"]]
+  err <- expect_error(grasp_objective(local_box_obj()), class = "dcf_error_worker")
+  expect_lt(proc.time()[["elapsed"]] - clock, 10)
+  expect_match(conditionMessage(err), "did not start within 2 s")
+  expect_false(inherits(err, "dcf_error_mesh"))
+  Sys.sleep(0.2)
+  expect_length(setdiff(live_children(), before), 0L)
+  withr::local_envvar(DCF_STANDIN_START = "segfault")
+  withr::local_options(dcf.grasp_worker_start_timeout = 30)
+  err <- expect_error(grasp_objective(local_box_obj()), class = "dcf_error_worker")
+  expect_match(conditionMessage(err), "died (signal 11) while starting", fixed = TRUE)
+  expect_length(setdiff(live_children(), before), 0L)
+})
+
+# Kills the worker with SIGKILL after `after` seconds, as another process would.
+kill_worker_later <- function(after = 1) {
+  pid <- grasp_worker()$pid
+  processx::process$new("sh", c("-c", sprintf("sleep %s; kill -9 %d", after, pid)))
+}
+
+test_that("a worker killed from outside says so, and is not the mesh's fault", {
+  local_standin_worker("sleep 30")
+  slow <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c("# slow-decomposition", readLines(local_box_obj())), slow)
+  killer <- kill_worker_later()
+  err <- expect_error(grasp_objective(slow), class = "dcf_error_worker")
+  expect_false(inherits(err, "dcf_error_mesh"))
+  expect_match(conditionMessage(err), "killed (signal 9)", fixed = TRUE)
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 30)
+  killer <- kill_worker_later()
+  err <- expect_error(f(good_grasp_params()), class = "dcf_error_evaluation")
+  expect_equal(err$details$failure, "crash")
+  expect_match(err$details$message, "killed (signal 9)", fixed = TRUE)
+})
