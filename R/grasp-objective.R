@@ -100,6 +100,7 @@
 #' (`"timeout"` or `"crash"`). When the mesh is checked, either of these is an error of class
 #' `dcf_error_worker`, not the mesh's. A crash's message quotes the last lines the worker
 #' wrote to its standard output or error (an assertion of V-HACD, a segfault's traceback).
+#' The worker dies with the R process that started it, however that ends.
 #'
 #' @param object The part: a mesh file (Wavefront OBJ, STL or PLY; see Details), or the name
 #'   of an object of the package's library (`inst/extdata/objects/<name>.obj`).

@@ -3,7 +3,9 @@
 # down with them. So every simulation call goes to a worker: a callr R session, started by dcf
 # on first use and reused, that imports the simulation module (`dcf.binpick`) with reticulate.
 # One worker per R process: parallel runs (future multisession) each have their own. A crash
-# or a timeout kills the worker; the next call starts a new one.
+# or a timeout kills the worker; the next call starts a new one. The worker dies with the R
+# process that started it, however that ends: it asks the kernel for that itself
+# (dcf.worker.die_with_parent), as callr's `supervise` never reaches an r_session's process.
 # What it writes to its standard output and error (a segfault's traceback, V-HACD's
 # assertions) is copied into its log file while a call is awaited: callr gives both as pipes,
 # which nobody else reads, and a full pipe would block the worker in write().
@@ -57,12 +59,14 @@ grasp_worker_start <- function(module, timeout, call = rlang::caller_env()) {
   on.exit(if (!started) try(session$kill(), silent = TRUE), add = TRUE)
   ready <- grasp_worker_await(w, deadline) && grasp_worker_read(w)$code %in% 201L
   if (ready) {
-    session$call(function(python, module, path) {
+    session$call(function(python, module, path, dcf_path, parent) {
       reticulate::use_python(python, required = TRUE)
+      # First, so that the worker never outlives R, even while it imports.
+      reticulate::import_from_path("dcf.worker", path = dcf_path)$die_with_parent(parent)
       sim <- reticulate::import_from_path(module, path = path)
       assign(".dcf_sim", sim, envir = globalenv())
       TRUE
-    }, list(python, module[["module"]], module[["path"]]))
+    }, list(python, module[["module"]], module[["path"]], python_path(), Sys.getpid()))
     ready <- grasp_worker_await(w, deadline)
   }
   if (!ready) {

@@ -159,6 +159,7 @@ that hangs or crashes while it starts is stopped after 60 s (option
 (\code{"timeout"} or \code{"crash"}). When the mesh is checked, either of these is an error of class
 \code{dcf_error_worker}, not the mesh's. A crash's message quotes the last lines the worker
 wrote to its standard output or error (an assertion of V-HACD, a segfault's traceback).
+The worker dies with the R process that started it, however that ends.
 }
 
 \examples{

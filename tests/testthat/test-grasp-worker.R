@@ -320,3 +320,37 @@ test_that("a worker killed from outside says so, and is not the mesh's fault", {
   expect_equal(err$details$failure, "crash")
   expect_match(err$details$message, "killed (signal 9)", fixed = TRUE)
 })
+
+test_that("a busy worker dies with the R process that started it, killed or not", {
+  skip_on_cran()
+  script <- local_standin_worker("sleep 60")
+  pkg <- normalizePath(testthat::test_path("..", ".."))
+  if (!file.exists(file.path(pkg, "DESCRIPTION"))) pkg <- NULL
+  pid_file <- withr::local_tempfile()
+  r <- callr::r_bg(function(pkg, module, env, pid_file) {
+    do.call(Sys.setenv, as.list(env))
+    options(dcf.grasp_worker_module = module, dcf.verbose = FALSE)
+    if (is.null(pkg)) {
+      loadNamespace("dcf")
+    } else {
+      suppressMessages(pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE))
+    }
+    w <- get("grasp_worker", asNamespace("dcf"))()
+    writeLines(as.character(w$pid), pid_file)
+    get("grasp_worker_call", asNamespace("dcf"))("evaluate", list("part.obj", list(p3 = 60)))
+  }, list(pkg = pkg, module = getOption("dcf.grasp_worker_module"),
+          env = Sys.getenv(c("DCF_STANDIN_SCRIPT", "DCF_STANDIN_DCF_PATH")),
+          pid_file = pid_file))
+  on.exit(r$kill(), add = TRUE)
+  # Busy: the worker has started its evaluation.
+  deadline <- Sys.time() + 60
+  while (standin_evaluations(script) < 1L && Sys.time() < deadline && r$is_alive()) {
+    Sys.sleep(0.1)
+  }
+  expect_equal(standin_evaluations(script), 1L)
+  pid <- as.integer(readLines(pid_file))
+  r$kill()  # SIGKILL: no finaliser, no exit hook runs
+  deadline <- Sys.time() + 5
+  while (process_running(pid) && Sys.time() < deadline) Sys.sleep(0.1)
+  expect_false(process_running(pid))
+})
