@@ -265,6 +265,11 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
               class = "mesh", failure = res$failure, call = call)
   }
   if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
+  if (!is.null(full <- res$value$cache_full)) {
+    dcf_abort(c("No space left on the disk of the simulation's cache directory {.file {full}}.",
+                i = "Free space there, or give {.arg cache_dir} (option {.code dcf.cache_dir}) on another disk."),
+              class = "cache_full", call = call)
+  }
   # The worker's sentences are interpolated, not used as templates: a path may hold braces.
   # What the planner can see of the part comes with what to do (`hint`).
   problem <- res$value$problem

@@ -294,3 +294,12 @@ test_that("an inside-out part is turned outward and simulated as the outward one
   x <- good_grasp_params()
   expect_equal(as.numeric(bad(x, seed = 11)), as.numeric(good(x, seed = 11)))
 })
+
+test_that("a full disk of the cache is the cache's error, naming it, not the mesh's", {
+  local_checked_part(NULL, cache_full = "/some/cache/vhacd")
+  err <- expect_error(grasp_objective(local_box_obj()), class = "dcf_error_cache_full")
+  expect_false(inherits(err, "dcf_error_mesh"))
+  message <- cli::ansi_strip(conditionMessage(err))
+  expect_match(message, "No space left on the disk of the simulation's cache directory")
+  expect_match(message, "/some/cache/vhacd", fixed = TRUE)
+})

@@ -50,10 +50,13 @@ such a region only where parts touch.
 
 import contextlib
 from dataclasses import dataclass
+import errno
+import fcntl
 import hashlib
 import json
 import math
 import os
+import re
 import tempfile
 import time
 
@@ -247,6 +250,95 @@ def silenced():
             os.close(fd)
 
 
+class CacheFullError(OSError):
+    """The cache's disk is full: nothing is wrong with the part."""
+
+    def __init__(self, directory):
+        super().__init__(errno.ENOSPC, "No space left on the disk of the cache directory %s"
+                         % directory)
+        self.directory = directory
+
+
+# Below this many free bytes after V-HACD ran, its output is taken as cut short by a full disk
+# (V-HACD writes without a word on failure: an empty file, or part of one).
+CACHE_FREE_LEAST = 1 << 20
+# A temporary file of the cache older than this and locked by no process is left over from a
+# process killed while writing it (a finally block does not run on SIGKILL).
+CACHE_STALE_SECONDS = 60
+_CACHE_TEMP = re.compile(r"^tmp[^.]+\.(obj|json)$")
+
+
+def _check_cache_space(directory):
+    """Raise CacheFullError when the disk of ``directory`` has less than CACHE_FREE_LEAST
+    bytes free."""
+    st = os.statvfs(directory)
+    if st.f_bavail * st.f_frsize < CACHE_FREE_LEAST:
+        raise CacheFullError(directory)
+
+
+@contextlib.contextmanager
+def cache_temp(directory, suffix):
+    """A temporary file in the cache ``directory``, to be renamed onto its cached name: the
+    one way the cache is written, so processes may share it and no half-written file ever
+    has a cached name. The file is locked while it is written (``remove_stale_temps`` leaves
+    it alone), removed (and files named after it, ``<tmp>.log``) if it is still there at the
+    end, and a full disk is a CacheFullError."""
+    try:
+        fd, tmp = tempfile.mkstemp(suffix=suffix, dir=directory)
+    except OSError as e:
+        _raise_if_full(e, directory)
+        raise
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        yield tmp
+    except OSError as e:
+        _raise_if_full(e, directory)
+        raise
+    finally:
+        _remove_temp(tmp)
+        os.close(fd)
+
+
+def _raise_if_full(error, directory):
+    if error.errno in (errno.ENOSPC, errno.EDQUOT) and not isinstance(error, CacheFullError):
+        raise CacheFullError(directory) from error
+
+
+def _remove_temp(tmp):
+    for f in (tmp, tmp + ".log", tmp + ".in.obj"):
+        with contextlib.suppress(FileNotFoundError):
+            os.remove(f)
+
+
+def remove_stale_temps(directory, age=CACHE_STALE_SECONDS):
+    """Remove the temporary files (``cache_temp``) in ``directory`` that a process killed
+    while writing left behind: older than ``age`` seconds and locked by no live process (a
+    process sharing the cache may be writing one right now)."""
+    try:
+        names = os.listdir(directory)
+    except FileNotFoundError:
+        return
+    now = time.time()
+    for name in names:
+        if not _CACHE_TEMP.match(name):
+            continue
+        tmp = os.path.join(directory, name)
+        try:
+            if now - os.stat(tmp).st_mtime < age:
+                continue
+            fd = os.open(tmp, os.O_RDONLY)
+        except FileNotFoundError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            continue
+        else:
+            _remove_temp(tmp)
+        finally:
+            os.close(fd)
+
+
 def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=64):
     """Path of the cached convex decomposition of an OBJ file that dcf wrote (see ``prepare``),
     computing it the first time. The cache key is the file's content and the settings; writing
@@ -262,27 +354,21 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=
     out = os.path.join(cache_dir, key + ".obj")
     if os.path.exists(out):
         return out
-    fd, tmp = tempfile.mkstemp(suffix=".obj", dir=cache_dir)
-    os.close(fd)
-    log = tmp + ".log"
-    rotated = tmp + ".in.obj"
-    try:
+    remove_stale_temps(cache_dir)
+    with cache_temp(cache_dir, ".obj") as tmp:
         source = path
         if _vhacd_needs_rotation(path):
-            _rotate_obj(path, rotated, 1)
-            source = rotated
+            source = tmp + ".in.obj"
+            _rotate_obj(path, source, 1)
         with silenced():
-            pybullet.vhacd(source, tmp, log, resolution=int(resolution),
+            pybullet.vhacd(source, tmp, tmp + ".log", resolution=int(resolution),
                            concavity=float(concavity), maxNumVerticesPerCH=int(max_vertices))
+        _check_cache_space(cache_dir)
         if os.path.getsize(tmp) == 0:
             raise mesh.MeshError("V-HACD found no convex hull in it")
-        if source == rotated:
+        if source != path:
             _rotate_obj(tmp, tmp, -1)
         os.replace(tmp, out)
-    finally:
-        for f in (tmp, log, rotated):
-            if os.path.exists(f):
-                os.remove(f)
     return out
 
 
@@ -496,10 +582,10 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
     digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:20]
     clean = os.path.join(parts_dir, digest + ".obj")
     if not os.path.exists(clean):
-        fd, tmp = tempfile.mkstemp(suffix=".obj", dir=parts_dir)
-        os.close(fd)
-        mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
-        os.replace(tmp, clean)
+        remove_stale_temps(parts_dir)
+        with cache_temp(parts_dir, ".obj") as tmp:
+            mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
+            os.replace(tmp, clean)
     hulls, fill, resolution = decompose(clean, verts, faces, cache_root, *decomposition)
     visual = visual_mesh(clean, verts, faces, k)
     volume, centroid = mesh_mass_properties(verts * k, faces)
@@ -529,10 +615,9 @@ def visual_mesh(clean, verts, faces, scale):
     if not os.path.exists(out):
         extent = float(np.ptp(verts, axis=0).max())
         v, f = mesh.weld(verts, faces, tolerance=cell / extent)
-        fd, tmp = tempfile.mkstemp(suffix=".obj", dir=os.path.dirname(clean))
-        os.close(fd)
-        mesh.write_obj(tmp, v, f, comment="dcf's visual copy of %s" % os.path.basename(clean))
-        os.replace(tmp, out)
+        with cache_temp(os.path.dirname(clean), ".obj") as tmp:
+            mesh.write_obj(tmp, v, f, comment="dcf's visual copy of %s" % os.path.basename(clean))
+            os.replace(tmp, out)
     return out
 
 
@@ -598,10 +683,10 @@ def largest_view(path, scale="auto", cache_dir=None, **settings):
                 _VIEWS[file] = json.load(f)
         else:
             _VIEWS[file] = _look(path, scale, cache_dir, s)
-            fd, tmp = tempfile.mkstemp(suffix=".json", dir=views_dir)
-            with os.fdopen(fd, "w") as f:
-                json.dump(_VIEWS[file], f)
-            os.replace(tmp, file)
+            with cache_temp(views_dir, ".json") as tmp:
+                with open(tmp, "w") as f:
+                    json.dump(_VIEWS[file], f)
+                os.replace(tmp, file)
     return dict(_VIEWS[file])
 
 
@@ -796,12 +881,20 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     ``bodies_warning`` (it holds several bodies apart, see ``separate_bodies``). A part too
     large or too small for the simulated cell (``size_problem``) is a problem too, and so is
     one that shows the planner no region it takes even when two parts touch
-    (``view_problem``); one that shows it one only then is a warning. A crash inside V-HACD
-    ends the worker instead: R reports it as a mesh problem."""
+    (``view_problem``); one that shows it one only then is a warning. A full disk of the
+    cache is no problem of the part's: ``cache_full`` (the cache directory) says so instead.
+    A crash inside V-HACD ends the worker instead: R reports it as a mesh problem."""
     out = {"pybullet": has_pybullet(), "part": None, "problem": None, "warning": None,
            "hint": None, "hulls_warning": None, "bodies_warning": None}
     if not out["pybullet"]:
         return out
+    try:
+        return _check_prepared(out, path, scale, cache_dir, settings)
+    except CacheFullError as e:
+        return dict(out, cache_full=e.directory)
+
+
+def _check_prepared(out, path, scale, cache_dir, settings):
     try:
         part = prepare(path, scale, cache_dir, **settings)
     except mesh.MeshError as e:
