@@ -49,6 +49,19 @@ def part_file(tmp_path):
     return meshes.write_obj(tmp_path / "box.obj", *meshes.box(0.06, 0.035, 0.025))
 
 
+def test_a_deleted_cache_is_rebuilt_for_a_remembered_part(vhacd, part_file, tmp_path):
+    cache = str(tmp_path / "cache")
+    first = binpick.prepare(part_file, cache_dir=cache)
+    shutil.rmtree(cache)
+    again = binpick.prepare(part_file, cache_dir=cache)
+    assert os.path.exists(again.clean) and os.path.exists(again.hulls)
+    assert again.hulls == first.hulls
+    assert len(vhacd) == 2
+    # With its files there, the part is remembered.
+    assert binpick.prepare(part_file, cache_dir=cache) is again
+    assert len(vhacd) == 2
+
+
 def no_space(monkeypatch):
     full = types.SimpleNamespace(f_bavail=0, f_frsize=4096)
     monkeypatch.setattr(binpick.os, "statvfs", lambda path: full)

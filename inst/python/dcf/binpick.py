@@ -565,7 +565,9 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
     stat = os.stat(path)
     key = (os.path.abspath(path), stat.st_mtime_ns, stat.st_size, str(scale), decomposition,
            cache_dir)
-    if key in _PARTS:
+    # The files of a remembered part may have gone with the cache (deleted during a run):
+    # they are made again.
+    if key in _PARTS and _part_files_exist(_PARTS[key]):
         return _PARTS[key]
     repairs = []
     verts, faces = mesh.read_mesh(path, repairs)
@@ -599,6 +601,10 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
                 vhacd_resolution=resolution, bodies=separate_bodies(verts, faces))
     _PARTS[key] = part
     return part
+
+
+def _part_files_exist(part):
+    return all(os.path.exists(f) for f in (part.clean, part.hulls, part.visual or part.clean))
 
 
 def visual_mesh(clean, verts, faces, scale):
