@@ -102,7 +102,9 @@ def test_a_write_cut_short_by_a_full_disk_leaves_no_file(vhacd, monkeypatch, par
 def test_temporary_files_of_a_killed_process_are_removed(vhacd, part_file, tmp_path):
     cache = str(tmp_path / "cache")
     vhacd_dir = os.path.join(cache, "vhacd")
-    os.makedirs(vhacd_dir)
+    # The part decomposed before, by a process that died: the next one finds the files.
+    binpick.prepare(part_file, cache_dir=cache)
+    binpick._PARTS.clear()
     old = time.time() - 2 * binpick.CACHE_STALE_SECONDS
 
     def temp(name, age):

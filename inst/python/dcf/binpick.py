@@ -354,7 +354,6 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=
     out = os.path.join(cache_dir, key + ".obj")
     if os.path.exists(out):
         return out
-    remove_stale_temps(cache_dir)
     with cache_temp(cache_dir, ".obj") as tmp:
         source = path
         if _vhacd_needs_rotation(path):
@@ -583,8 +582,9 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
     os.makedirs(parts_dir, exist_ok=True)
     digest = hashlib.sha1(verts.tobytes() + faces.tobytes()).hexdigest()[:20]
     clean = os.path.join(parts_dir, digest + ".obj")
+    for sub in ("parts", "vhacd", "views"):
+        remove_stale_temps(os.path.join(cache_root, sub))
     if not os.path.exists(clean):
-        remove_stale_temps(parts_dir)
         with cache_temp(parts_dir, ".obj") as tmp:
             mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
             os.replace(tmp, clean)
