@@ -118,7 +118,9 @@
 #' @param scale Factor from the mesh file's units to metres, or `"auto"` (metres when the
 #'   largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 #'   rescaled to 8 cm).
-#' @param cache_dir Where the cleaned meshes and their convex decompositions are cached.
+#' @param cache_dir Where the cleaned meshes and their convex decompositions are cached. A
+#'   full disk there is an error of class `dcf_error_cache_full` that names it (not the
+#'   mesh's); a cache deleted during a run is made again.
 #' @param timeout Seconds an evaluation may take before its worker is stopped and the
 #'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
 #'   objective's evaluations so far (at least 60 s), 600 s before the first one.
@@ -267,7 +269,8 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
   if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
   if (!is.null(full <- res$value$cache_full)) {
     dcf_abort(c("No space left on the disk of the simulation's cache directory {.file {full}}.",
-                i = "Free space there, or give {.arg cache_dir} (option {.code dcf.cache_dir}) on another disk."),
+                i = paste("Free space there, or give {.arg cache_dir} (option",
+                          "{.code dcf.cache_dir}) on another disk.")),
               class = "cache_full", call = call)
   }
   # The worker's sentences are interpolated, not used as templates: a path may hold braces.

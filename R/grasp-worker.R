@@ -71,8 +71,8 @@ grasp_worker_start <- function(module, timeout, call = rlang::caller_env()) {
   }
   if (!ready) {
     return(list(failure = "timeout", stage = "start", killed = FALSE,
-                message = sprintf("the simulation's worker process did not start within %s s; it was stopped",
-                                  format(signif(timeout, 3)))))
+                message = sprintf(paste("the simulation's worker process did not start within",
+                                        "%s s; it was stopped"), format(signif(timeout, 3)))))
   }
   res <- grasp_worker_read(w)
   if (!res$code %in% 200L || !session$is_alive()) {

@@ -38,7 +38,9 @@ part: a 0.30 m bin for parts up to 12 cm.}
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 rescaled to 8 cm).}
 
-\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached.}
+\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached. A
+full disk there is an error of class \code{dcf_error_cache_full} that names it (not the
+mesh's); a cache deleted during a run is made again.}
 
 \item{timeout}{Seconds an evaluation may take before its worker is stopped and the
 evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the median of this

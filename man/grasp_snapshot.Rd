@@ -32,7 +32,9 @@ picture's height in pixels (default 360 here).}
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 rescaled to 8 cm).}
 
-\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached.}
+\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached. A
+full disk there is an error of class \code{dcf_error_cache_full} that names it (not the
+mesh's); a cache deleted during a run is made again.}
 }
 \value{
 \code{file}, invisibly.
