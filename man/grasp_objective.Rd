@@ -38,7 +38,9 @@ part: a 0.30 m bin for parts up to 12 cm.}
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 rescaled to 8 cm).}
 
-\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached.}
+\item{cache_dir}{Where the cleaned meshes and their convex decompositions are cached. A
+full disk there is an error of class \code{dcf_error_cache_full} that names it (not the
+mesh's); a cache deleted during a run is made again.}
 
 \item{timeout}{Seconds an evaluation may take before its worker is stopped and the
 evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the median of this
@@ -152,7 +154,14 @@ During a run, a simulation that crashes (the worker dies, e.g. of a segmentation
 runs past \code{timeout} or raises a Python error is a failed evaluation of class
 \code{dcf_error_evaluation} whose \code{details$failure} is \code{"crash"}, \code{"timeout"} or \code{"error"}:
 \code{\link[=dcf_optimize]{dcf_optimize()}} records it and goes on (see its \code{on_error}), and the next evaluation
-starts a new worker if the old one died.
+starts a new worker if the old one died. A worker killed from outside (signal 9 or 15:
+another process, the system out of memory) is a \code{"crash"} whose message says so. A worker
+that hangs or crashes while it starts is stopped after 60 s (option
+\code{dcf.grasp_worker_start_timeout}), apart from \code{timeout}; its evaluation fails
+(\code{"timeout"} or \code{"crash"}). When the mesh is checked, either of these is an error of class
+\code{dcf_error_worker}, not the mesh's. A crash's message quotes the last lines the worker
+wrote to its standard output or error (an assertion of V-HACD, a segfault's traceback).
+The worker dies with the R process that started it, however that ends.
 }
 
 \examples{
