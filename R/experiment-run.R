@@ -282,7 +282,7 @@ experiment_parallel <- function() {
 
 # Runs the units not finished yet, as many as this process can claim, and waits for those
 # that other processes hold; returns one row per unit with its run.
-experiment_run_units <- function(units, job, memory) {
+experiment_run_units <- function(units, job, memory, call = rlang::caller_env()) {
   if (nrow(units) == 0L) return(cbind(units, run_id = integer(), status = character()))
   repeat {
     existing <- with_memory_retry(function() experiment_existing(units, memory))
@@ -292,7 +292,7 @@ experiment_run_units <- function(units, job, memory) {
     # target and condition (seeds are per unit: the order changes no result).
     todo <- todo[order(units$rep[todo])]
     unit_list <- lapply(todo, function(i) as.list(units[i, ]))
-    results <- experiment_map(unit_list, job, memory)
+    results <- experiment_map(unit_list, job, memory, call = call)
     if (!any(vapply(results, function(r) isTRUE(r$ran), logical(1)))) experiment_wait()
   }
   cbind(units, existing)
@@ -339,7 +339,7 @@ experiment_job <- function(objective, budget, settings, url, name, stale_after =
        stale_after = stale_after)
 }
 
-experiment_map <- function(unit_list, job, memory) {
+experiment_map <- function(unit_list, job, memory, call = rlang::caller_env()) {
   progress <- if (requireNamespace("progressr", quietly = TRUE)) {
     progressr::progressor(steps = length(unit_list))
   } else {
@@ -351,11 +351,26 @@ experiment_map <- function(unit_list, job, memory) {
   }
   if (!is.null(job$url) && requireNamespace("future.apply", quietly = TRUE)) {
     # One unit a future: workers take the units in order, replicate by replicate.
-    future.apply::future_lapply(unit_list, worker, future.seed = TRUE,
-                                future.packages = "dcf", future.chunk.size = 1L)
+    tryCatch(experiment_future_lapply(unit_list, worker),
+             FutureError = function(e) abort_experiment_worker(e, call))
   } else {
     lapply(unit_list, worker)
   }
+}
+
+experiment_future_lapply <- function(unit_list, worker) {
+  future.apply::future_lapply(unit_list, worker, future.seed = TRUE, future.packages = "dcf",
+                              future.chunk.size = 1L)
+}
+
+# A worker of the user's plan died (killed, out of memory): future says so in its own words,
+# which speak of exportable references. Every unit is claimed in the memory, so the same
+# call again runs what is left, and leaves the units other workers still run to them.
+abort_experiment_worker <- function(e, call) {
+  dcf_abort(c("A parallel worker of the experiment died before its unit ended.",
+              i = "The units that ended are in the memory; the same call again runs the others (a unit still running in another worker is left to it).",
+              i = "The plan's report: {conditionMessage(e)}"),
+            class = "worker", parent = e, call = call)
 }
 
 # One unit, in whatever process runs it: a fresh connection when the memory has a URL (a

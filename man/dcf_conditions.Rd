@@ -41,7 +41,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_evaluation} < \code{dcf_error} \tab An evaluation failed under \code{on_error = "stop"}, or the simulation failed. \cr
    \code{dcf_error_python} < \code{dcf_error} \tab Python (or a Python module dcf needs) can't be started or imported. \cr
    \code{dcf_error_pybullet} < \code{dcf_error_python} < \code{dcf_error} \tab The bin-picking simulation needs pybullet, which can't be imported. \cr
-   \code{dcf_error_worker} < \code{dcf_error} \tab The simulation's worker process was killed from outside (signal 9 or 15: another process, the system out of memory) while it checked a mesh, or it died or hung while starting: not the mesh's fault (\code{grasp_objective()}). \cr
+   \code{dcf_error_worker} < \code{dcf_error} \tab The simulation's worker process was killed from outside (signal 9 or 15: another process, the system out of memory) while it checked a mesh, or it died or hung while starting: not the mesh's fault (\code{grasp_objective()}); or a parallel worker of \code{dcf_experiment()} died (its units done are kept). \cr
    \code{dcf_error_cache_full} < \code{dcf_error} \tab The disk of the simulation's cache directory is full (or over quota) while a part is prepared: not the mesh's fault (\code{grasp_objective()}). \cr
    \code{dcf_error_run_busy} < \code{dcf_error} \tab A run belongs to a live process (a resume refused), or this process lost it to another one (it stops and leaves the run's status alone); names the owner. \cr
    \code{dcf_error_objective_mismatch} < \code{dcf_error_objective} < \code{dcf_error_argument} < \code{dcf_error} \tab A run is resumed with another objective than the one it recorded. \cr

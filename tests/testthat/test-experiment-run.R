@@ -189,3 +189,23 @@ test_that("two experiment processes on one PostgreSQL memory run each unit once"
   expect_identical(nrow(memory_bounds_list(memory)), 1L)
   expect_identical(memory_claims(memory, "tiny")$status, rep("done", 5L))
 })
+
+test_that("a parallel worker that dies is a dcf error that says the units done are kept", {
+  skip_if_not_installed("future.apply")
+  withr::local_options(dcf.verbose = FALSE)
+  url <- paste0("sqlite://", withr::local_tempfile(fileext = ".sqlite"))
+  memory <- local_memory(url)
+  # What future raises when a multisession worker's process is killed mid-unit.
+  local_package_binding("experiment_future_lapply", function(unit_list, worker) {
+    stop(structure(class = c("FutureError", "error", "condition"),
+                   list(message = "Failed to retrieve the result of MultisessionFuture", call = NULL)))
+  })
+  factory <- function(object) dcf_objective(function(x) sum(x), dcf_space(a = c(0, 1), b = c(0, 1)))
+  err <- expect_error(
+    dcf_experiment(targets = "t1", references = c(t1 = "r"), conditions = "raw", runs = 1,
+                   reference_runs = 1, objective = factory, memory = memory, seed = 1,
+                   budget = dcf_budget(init = 4, infill = 1, final = 1)),
+    "parallel worker of the experiment died", class = "dcf_error_worker")
+  expect_match(conditionMessage(err), "the same call again runs the others")
+  expect_identical(rlang::call_name(err$call), "dcf_experiment")
+})
