@@ -43,8 +43,8 @@ records_frame <- function(records, space) {
     duration = num("duration"),
     stringsAsFactors = FALSE
   )
-  out$time <- as.POSIXct(vapply(records, function(r) as.numeric(r$time), numeric(1)),
-                         origin = "1970-01-01")
+  # In UTC, as dcf_iterations() and dcf_runs() give times, whatever the session's zone.
+  out$time <- as_time(vapply(records, function(r) as.numeric(r$time), numeric(1)))
   out
 }
 
@@ -56,7 +56,7 @@ records_frame <- function(records, space) {
 #' optimiser used: imputed for failures), `raw` (what the objective returned,
 #' `NA` on failure), `error`, `proposal` (for infill points, how mlrMBO
 #' proposed them: `infill_eqi`, or `random_error` when the surrogate failed),
-#' `duration` (seconds) and `time`.
+#' `duration` (seconds) and `time` (when the evaluation started, in UTC).
 #' `summary()` gives per-phase statistics: for each phase the number of
 #' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,
 #' and `duration`, the phase's total seconds (the sum over its evaluations,

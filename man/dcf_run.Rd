@@ -32,7 +32,7 @@
 optimiser used: imputed for failures), \code{raw} (what the objective returned,
 \code{NA} on failure), \code{error}, \code{proposal} (for infill points, how mlrMBO
 proposed them: \code{infill_eqi}, or \code{random_error} when the surrogate failed),
-\code{duration} (seconds) and \code{time}.
+\code{duration} (seconds) and \code{time} (when the evaluation started, in UTC).
 \code{summary()} gives per-phase statistics: for each phase the number of
 evaluations \code{n}, how many \code{failed}, the \code{mean} and \code{max} of their raw scores,
 and \code{duration}, the phase's total seconds (the sum over its evaluations,

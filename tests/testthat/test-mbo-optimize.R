@@ -375,3 +375,16 @@ test_that("an over-long task name is refused before any evaluation", {
                "at most 500", class = "dcf_error_argument")
   expect_identical(n, 0)
 })
+
+test_that("a run's table gives its times in UTC, as the memory's readers do", {
+  withr::local_timezone("Asia/Tokyo")
+  space <- grasp_space()
+  ev <- test_evaluation(1, space)
+  frame <- records_frame(list(ev), space)
+  expect_identical(attr(frame$time, "tzone"), "UTC")
+  expect_identical(as.numeric(frame$time), as.numeric(ev$time))
+  memory <- local_memory()
+  run <- memory_run_start(memory, test_run_info(space = space))
+  memory_record_evaluation(memory, run, ev)
+  expect_identical(attr(frame$time, "tzone"), attr(dcf_iterations(memory)$time, "tzone"))
+})
