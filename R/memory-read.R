@@ -12,7 +12,8 @@
 #' @returns A data frame, one row per run in start order, with columns `run_id`, `task`,
 #'   `object`, `strategy`, `reference` (the task knowledge was taken from), `status`
 #'   (`"running"`, `"finished"`, `"failed"` or `"interrupted"`), `error`, `seed`,
-#'   `started_at`, `ended_at`, `heartbeat_at` (UTC times), `budget_init`, `budget_infill`,
+#'   `started_at`, `ended_at`, `heartbeat_at` (UTC times by the memory's clock: the PostgreSQL
+#'   server's, a SQLite file's host's), `budget_init`, `budget_infill`,
 #'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `objective` (the
 #'   id of the [dcf_objective()] optimised, `NA` when it had none), `n_evaluations`,
 #'   `predicted` and `final_mean` (of the optimised point, for finished runs), `host`,
@@ -80,7 +81,8 @@ dcf_runs <- function(memory, task = NULL) {
 #'   `"final"`), the parameters on the real scale, the parameters on the normalised scale
 #'   (`<name>_unit`), `score` (the score the optimiser used, imputed when the objective
 #'   failed), `raw` (what the objective returned, `NA` when it failed), `error`, `duration`
-#'   (seconds) and `time` (UTC); with `details = TRUE`, a list column `details` too (`NULL`
+#'   (seconds) and `time` (the evaluation's start in UTC, by the memory's clock); with
+#'   `details = TRUE`, a list column `details` too (`NULL`
 #'   where there are none).
 #' @family memory
 #' @export

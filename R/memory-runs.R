@@ -172,15 +172,24 @@ memory_record_evaluation <- function(memory, run_id, ev,
   row <- memory_evaluation_row(ev, space, call)
   exists <- function() memory_evaluation_exists(memory, run_id, row$iteration)
   memory_do(memory, transaction = TRUE, done = exists, call = call, function() {
-    memory_touch_running(memory, run_id, token, call)
+    now <- memory_touch_running(memory, run_id, token, call)
     if (exists()) {
       dcf_abort("Iteration {row$iteration} of run {run_id} is already in the memory.",
                 class = "memory", call = call)
     }
+    row$time <- memory_clock_time(row$time, now)
     memory_insert_evaluation(memory, run_id, row)
   })
   invisible(run_id)
 }
+
+# An evaluation's start, `time` by this host's clock, on the memory's clock (`now`, the
+# memory's time of the write): the memory's time less the evaluation's age by this host's
+# clock, in which the two clocks' difference cancels out. Readers put evaluations beside
+# the run's start and heartbeats (dcf_iterations(), the dashboard, a resume's records) and
+# ask/tell stores the ask's time by the memory's clock (memory_proposal_add()): by the
+# writer's clock, a host 10 minutes behind would record evaluations before its run began.
+memory_clock_time <- function(time, now) now - (now_seconds() - time)
 
 # The INSERT of a checked evaluation row (memory_evaluation_row()), inside the caller's
 # transaction.
@@ -253,15 +262,18 @@ memory_evaluation_exists <- function(memory, run_id, iteration) {
               list(run_id, iteration))) > 0L
 }
 
-# Updates the heartbeat of a running run, in one statement that checks the owner's token.
-# No row updated: the run is unknown, no longer running, or another process owns it now.
+# Updates the heartbeat of a running run, in one statement that checks the owner's token,
+# and returns it: the memory's clock now. No row updated: the run is unknown, no longer
+# running, or another process owns it now.
 memory_touch_running <- function(memory, run_id, token, call) {
   # The memory's clock in the statement itself: this is the first statement of every
   # evaluation's write, where a query more for the time would be a round trip more.
-  n <- db_exec(memory, paste("UPDATE runs SET heartbeat_at =", memory_dialect(memory)$now_sql,
-                             "WHERE run_id = $1 AND status = 'running' AND owner_token = $2"),
-               list(run_id, sql_token(token)))
-  if (n == 0L) memory_abort_not_owner(memory, run_id, token, call)
+  row <- db_get(memory, paste("UPDATE runs SET heartbeat_at =", memory_dialect(memory)$now_sql,
+                              "WHERE run_id = $1 AND status = 'running' AND owner_token = $2",
+                              "RETURNING heartbeat_at"),
+                list(run_id, sql_token(token)))
+  if (nrow(row) == 0L) memory_abort_not_owner(memory, run_id, token, call)
+  as.numeric(row$heartbeat_at[[1]])
 }
 
 # A token as the SQL compares it: a run without owner has none, which no token equals.
@@ -315,15 +327,15 @@ memory_run_finish <- function(memory, run_id, result, token = memory_held_token(
   if (!is.list(result)) {
     dcf_abort("{.arg result} must be a list.", class = "argument", call = call)
   }
-  now <- now_seconds()
   params <- list(
     run_id,
     json_numbers(memory_check_point(result$unit, space, "result$unit", call)),
     json_numbers(memory_check_point(result$real, space, "result$real", call)),
     memory_check_scalar(result$predicted, "result$predicted", call),
-    memory_check_scalar(result$final_mean, "result$final_mean", call),
-    now
+    memory_check_scalar(result$final_mean, "result$final_mean", call)
   )
+  # The end by the memory's clock, as the start and the heartbeats (see db_now()).
+  now_sql <- memory_dialect(memory)$now_sql
   # What the run noted up to its end (e.g. a final model that failed to fit).
   notes <- if (is.null(result$notes)) NA_character_ else json_pack(as.character(result$notes))
   done <- function() identical(memory_run_status_of(memory, run_id), "finished")
@@ -331,15 +343,15 @@ memory_run_finish <- function(memory, run_id, result, token = memory_held_token(
     memory_touch_running(memory, run_id, token, call)
     db_exec(memory, paste(
       "INSERT INTO results (run_id, unit_params, real_params, predicted, final_mean,",
-      "created_at) VALUES ($1, $2, $3, $4, $5, $6) ON CONFLICT (run_id) DO UPDATE SET",
+      "created_at) VALUES ($1, $2, $3, $4, $5,", now_sql, ") ON CONFLICT (run_id) DO UPDATE SET",
       "unit_params = excluded.unit_params, real_params = excluded.real_params,",
       "predicted = excluded.predicted, final_mean = excluded.final_mean,",
       "created_at = excluded.created_at"
     ), params)
-    db_exec(memory, paste("UPDATE runs SET status = 'finished', ended_at = $1, error = NULL,",
-                          "notes = COALESCE($2, notes) WHERE run_id = $3 AND status = 'running'",
-                          "AND owner_token = $4"),
-            list(now, notes, run_id, sql_token(token)))
+    db_exec(memory, paste("UPDATE runs SET status = 'finished', ended_at =", now_sql, ",",
+                          "error = NULL, notes = COALESCE($1, notes) WHERE run_id = $2 AND",
+                          "status = 'running' AND owner_token = $3"),
+            list(notes, run_id, sql_token(token)))
   })
   invisible(run_id)
 }
@@ -364,10 +376,11 @@ memory_run_release <- function(memory, run_id, status, error = NA,
   }
   error <- memory_check_text(error, "error", call)
   memory_do(memory, transaction = TRUE, call = call, function() {
+    # The end by the memory's clock, as the start and the heartbeats (see db_now()).
     n <- db_exec(memory, paste(
-      "UPDATE runs SET status = $1, ended_at = $2, error = $3",
-      "WHERE run_id = $4 AND status = 'running' AND owner_token = $5"
-    ), list(status, now_seconds(), error, run_id, sql_token(token)))
+      "UPDATE runs SET status = $1, ended_at =", memory_dialect(memory)$now_sql, ", error = $2",
+      "WHERE run_id = $3 AND status = 'running' AND owner_token = $4"
+    ), list(status, error, run_id, sql_token(token)))
     if (n == 0L) {
       row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
                                   "FROM runs WHERE run_id = $1"), list(run_id))

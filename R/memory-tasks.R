@@ -22,9 +22,9 @@ memory_task_ensure <- function(memory, task, space, object = NULL,
   row <- memory_do(memory, transaction = TRUE, call = call, function() {
     object_id <- if (is.null(object)) NA_integer_ else memory_object_ensure(memory, object)
     db_exec(memory, paste(
-      "INSERT INTO tasks (name, object_id, space, created_at) VALUES ($1, $2, $3, $4)",
-      "ON CONFLICT (name) DO NOTHING"
-    ), list(task, object_id, space_json, now_seconds()))
+      "INSERT INTO tasks (name, object_id, space, created_at) VALUES ($1, $2, $3,",
+      memory_dialect(memory)$now_sql, ") ON CONFLICT (name) DO NOTHING"
+    ), list(task, object_id, space_json))
     row <- db_get(memory, "SELECT task_id, object_id, space FROM tasks WHERE name = $1",
                   list(task))
     if (!is.na(object_id) && is.na(row$object_id)) {

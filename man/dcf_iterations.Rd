@@ -25,7 +25,8 @@ A data frame ordered by run and iteration, with columns \code{run_id}, \code{tas
 \code{"final"}), the parameters on the real scale, the parameters on the normalised scale
 (\verb{<name>_unit}), \code{score} (the score the optimiser used, imputed when the objective
 failed), \code{raw} (what the objective returned, \code{NA} when it failed), \code{error}, \code{duration}
-(seconds) and \code{time} (UTC); with \code{details = TRUE}, a list column \code{details} too (\code{NULL}
+(seconds) and \code{time} (the evaluation's start in UTC, by the memory's clock); with
+\code{details = TRUE}, a list column \code{details} too (\code{NULL}
 where there are none).
 }
 \description{

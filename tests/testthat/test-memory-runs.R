@@ -377,3 +377,28 @@ test_that("heartbeats are written and judged by the server's clock, whatever the
   expect_match(conditionMessage(err), "last heartbeat [0-9] s ago")
   expect_identical(memory_runs_resumable(other, stale_after = 0)$run_id, run)
 })
+
+test_memory("a run's times are the memory's clock, whatever the writing host's says", {
+  # This host's clock runs 10 minutes behind the memory's: a run it ends, by its own clock,
+  # would end before it started.
+  local_package_binding("now_seconds", function() as.numeric(Sys.time()) - 600)
+  run <- memory_run_start(memory, test_run_info())
+  ev <- test_evaluation(1)
+  ev$time <- Sys.time() - 602 # started 2 s ago, by this host's clock
+  memory_record_evaluation(memory, run, ev)
+  memory_run_finish(memory, run, list(unit = ev$unit, real = ev$real, predicted = 1,
+                                      final_mean = 1))
+  info <- memory_run_info(memory, run)
+  started <- as.numeric(info$started_at)
+  expect_gte(as.numeric(info$ended_at), started)
+  expect_lt(as.numeric(info$ended_at) - started, 60)
+  # An evaluation's time is its start by the memory's clock: the memory's time at its write
+  # less its age by this host's clock.
+  time <- as.numeric(memory_run_evaluations(memory, run)$time)
+  expect_lt(abs(time - (started - 2)), 30)
+  expect_lt(abs(as.numeric(memory_tasks(memory)$created_at) - started), 30)
+  failed <- memory_run_start(memory, test_run_info())
+  memory_run_release(memory, failed, "failed", error = "unplugged")
+  info <- memory_run_info(memory, failed)
+  expect_gte(as.numeric(info$ended_at), as.numeric(info$started_at))
+})
