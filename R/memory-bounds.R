@@ -23,32 +23,34 @@ memory_bounds_save <- function(memory, task, bounds_list, settings = list(),
   }
   params <- list(
     task, as.character(jsonlite::toJSON(unname(tasks))), json_pack(bounds_list),
-    json_pack(settings), sql_value(n_evaluations, "integer"), now_seconds()
+    json_pack(settings), sql_value(n_evaluations, "integer")
   )
   memory_do(memory, transaction = TRUE, call = call, function() {
     db_insert_id(memory, paste(
       "INSERT INTO bounds (scope, tasks, payload, settings, n_evaluations, created_at)",
-      "VALUES ($1, $2, $3, $4, $5, $6)"
+      "VALUES ($1, $2, $3, $4, $5,", memory_dialect(memory)$now_sql, ")"
     ), params, "bounds_id")
   })
 }
 
-# The latest bounds saved for a scope, as saved, or NULL when there are none.
+# The latest bounds saved for a scope, as saved, or NULL when there are none. The latest is
+# the last inserted (the highest id), not the latest time: times written by hosts whose
+# clocks disagree (rows of dcf versions that wrote the host's time) don't order the saves.
 memory_bounds_load <- function(memory, task, call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_string(task, call = call)
   row <- memory_do(memory, call = call, function() {
     db_get(memory, paste(
       "SELECT payload FROM bounds WHERE scope = $1",
-      "ORDER BY created_at DESC, bounds_id DESC LIMIT 1"
+      "ORDER BY bounds_id DESC LIMIT 1"
     ), list(task))
   })
   if (nrow(row) == 0L) return(NULL)
   json_unpack(row$payload)
 }
 
-# Every analysis saved (for one scope, or all), newest first, with list columns `tasks`,
-# `settings` and `bounds`.
+# Every analysis saved (for one scope, or all), newest (last inserted) first, with list
+# columns `tasks`, `settings` and `bounds`.
 memory_bounds_list <- function(memory, task = NULL, call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_string(task, allow_null = TRUE, call = call)
@@ -56,7 +58,7 @@ memory_bounds_list <- function(memory, task = NULL, call = rlang::caller_env()) 
   rows <- memory_do(memory, call = call, function() {
     db_get(memory, paste(
       "SELECT bounds_id, scope, tasks, n_evaluations, created_at, settings, payload",
-      "FROM bounds", where, "ORDER BY created_at DESC, bounds_id DESC"
+      "FROM bounds", where, "ORDER BY bounds_id DESC"
     ), if (is.null(task)) NULL else list(task))
   })
   data.frame(

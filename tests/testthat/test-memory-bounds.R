@@ -29,3 +29,18 @@ test_memory("malformed bounds are refused", {
                class = "dcf_error_argument")
   expect_identical(nrow(memory_bounds_list(memory)), 0L)
 })
+
+test_memory("the latest bounds are the last saved, whatever the saving hosts' clocks say", {
+  older <- structure(list(lower = c(p1 = 0.1), upper = c(p1 = 0.8)), class = "dcf_bounds")
+  newer <- structure(list(lower = c(p1 = 0.2), upper = c(p1 = 0.7)), class = "dcf_bounds")
+  # The first analysis is saved from a host whose clock runs 10 minutes ahead.
+  local({
+    local_package_binding("now_seconds", function() as.numeric(Sys.time()) + 600)
+    memory_bounds_save(memory, "grasp A", older)
+  })
+  memory_bounds_save(memory, "grasp A", newer)
+  expect_identical(memory_bounds_load(memory, "grasp A"), newer)
+  listed <- memory_bounds_list(memory, "grasp A")
+  expect_identical(unclass(listed$bounds), list(newer, older))
+  expect_lt(abs(diff(as.numeric(listed$created_at))), 60)
+})
