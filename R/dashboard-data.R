@@ -96,7 +96,9 @@ dashboard_pending <- function(memory) {
 }
 
 # A cheap fingerprint of everything the dashboard shows: it changes when anything is
-# written, so the app re-reads only then.
+# written, so the app re-reads only then. Objects change in place: the sum of their update
+# times changes with any save, where the latest would not while another object's time is
+# later (a row an older dcf wrote by the clock of a host ahead).
 dashboard_signature <- function(memory) {
   row <- memory_do(memory, function() {
     db_get(memory, paste(
@@ -105,7 +107,7 @@ dashboard_signature <- function(memory) {
       "(SELECT MAX(evaluation_id) FROM evaluations) AS evaluations,",
       "(SELECT COUNT(*) FROM results) AS results,",
       "(SELECT MAX(bounds_id) FROM bounds) AS bounds,",
-      "(SELECT MAX(updated_at) FROM objects) AS objects,",
+      "(SELECT SUM(updated_at) FROM objects) AS objects,",
       "(SELECT COUNT(*) FROM objects) AS n_objects"
     ))
   })

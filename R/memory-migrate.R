@@ -75,8 +75,9 @@ memory_apply_migration <- function(memory, migration, call) {
   for (statement in memory_sql_statements(migration$path, memory$dialect)) {
     db_exec(memory, statement)
   }
-  db_exec(memory, "INSERT INTO schema_version (version, name, applied_at) VALUES ($1, $2, $3)",
-          list(migration$version, migration$name, now_seconds()))
+  db_exec(memory, paste("INSERT INTO schema_version (version, name, applied_at) VALUES ($1, $2,",
+                        memory_dialect(memory)$now_sql, ")"),
+          list(migration$version, migration$name))
   invisible(TRUE)
 }
 

@@ -12,17 +12,18 @@ memory_objects_save <- function(memory, name, points = NULL, embedding = NULL, m
   check_string(source, allow_null = TRUE, call = call)
   points <- memory_check_points(points, call)
   embedding <- memory_check_embedding(embedding, model, call)
-  now <- now_seconds()
   params <- list(
     name, sql_value(label), sql_value(source),
     if (is.null(points)) NA_character_ else json_array(json_rows(points)),
     if (is.null(points)) NA_integer_ else nrow(points),
     if (is.null(embedding)) NA_character_ else json_numbers(embedding),
-    sql_value(model), now
+    sql_value(model)
   )
+  # Times by the memory's clock (see db_now()), whatever this host's says.
+  now <- memory_dialect(memory)$now_sql
   sql <- paste(
     "INSERT INTO objects (name, label, source, points, n_points, embedding, embedding_model,",
-    "created_at, updated_at) VALUES ($1, $2, $3, $4, $5, $6, $7, $8, $8)",
+    "created_at, updated_at) VALUES ($1, $2, $3, $4, $5, $6, $7,", now, ",", now, ")",
     "ON CONFLICT (name) DO UPDATE SET",
     "label = COALESCE(excluded.label, objects.label),",
     "source = COALESCE(excluded.source, objects.source),",
@@ -54,11 +55,11 @@ memory_check_embedding <- function(embedding, model, call) {
 
 # An object that an unknown name refers to (a task of a new object): a name only.
 memory_object_ensure <- function(memory, name) {
-  now <- now_seconds()
+  now <- memory_dialect(memory)$now_sql
   db_exec(memory, paste(
-    "INSERT INTO objects (name, created_at, updated_at) VALUES ($1, $2, $2)",
+    "INSERT INTO objects (name, created_at, updated_at) VALUES ($1,", now, ",", now, ")",
     "ON CONFLICT (name) DO NOTHING"
-  ), list(name, now))
+  ), list(name))
   as.integer(db_get(memory, "SELECT object_id FROM objects WHERE name = $1", list(name))[[1]])
 }
 

@@ -52,3 +52,20 @@ test_memory("objects with malicious names are stored as data", {
   expect_identical(memory_objects_get(memory, evil)$label, evil)
   expect_true(DBI::dbExistsTable(memory$con, "runs"))
 })
+
+test_memory("objects' times are the memory's clock, and a relabel changes the dashboard's signature", {
+  # Saved from a host whose clock runs 10 minutes ahead.
+  local({
+    local_package_binding("now_seconds", function() as.numeric(Sys.time()) + 600)
+    memory_objects_save(memory, "ahead", label = "a")
+  })
+  memory_objects_save(memory, "plain", label = "x")
+  times <- as.numeric(unlist(memory_objects_list(memory)[c("created_at", "updated_at")]))
+  expect_lt(diff(range(times)), 60)
+  # A time an older dcf wrote from a host ahead stays in the memory: a relabel on a host
+  # whose clock is right is still seen.
+  db_exec(memory, "UPDATE objects SET updated_at = updated_at + 600 WHERE name = 'ahead'")
+  before <- dashboard_signature(memory)
+  memory_objects_save(memory, "plain", label = "y")
+  expect_false(identical(dashboard_signature(memory), before))
+})
