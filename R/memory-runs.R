@@ -35,8 +35,10 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
     started <<- memory_run_owned_by(memory, owner$token)
     !is.null(started)
   }
+  task_id <- NA_integer_
   insert <- function() {
-    params[[1]] <- memory_task_ensure(memory, info$task, info$space, info$object, call = call)
+    task_id <<- memory_task_ensure(memory, info$task, info$space, info$object, call = call)
+    params[[1]] <- task_id
     memory_do(memory, transaction = TRUE, done = done, call = call, function() {
       db_insert_id(memory, sql, params, "run_id")
     }) %||% started
@@ -44,7 +46,7 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
   # A dcf_forget() of the task between its ensure and the insert leaves the run no task (a
   # foreign key violation): the forget came first, so the task is made again for this run.
   run_id <- tryCatch(insert(), dcf_error_memory_query = function(e) {
-    if (!memory_task_vanished(e)) stop(e)
+    if (!memory_task_vanished(memory, task_id, call)) stop(e)
     insert()
   })
   memory$spaces[[as.character(run_id)]] <- info$space
@@ -52,8 +54,13 @@ memory_run_start <- function(memory, info, call = rlang::caller_env()) {
   run_id
 }
 
-memory_task_vanished <- function(e) {
-  grepl("foreign key", conditionMessage(e$parent %||% e), ignore.case = TRUE)
+# Told by the task's row, not by the driver's message, which is in the server's language.
+memory_task_vanished <- function(memory, task_id, call) {
+  if (is.na(task_id)) return(FALSE)
+  row <- memory_do(memory, call = call, function() {
+    db_get(memory, "SELECT 1 FROM tasks WHERE task_id = $1", list(task_id))
+  })
+  nrow(row) == 0L
 }
 
 # The run an owner token holds, or NULL: each start and each claim draws a new token.

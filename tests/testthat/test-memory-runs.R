@@ -402,3 +402,29 @@ test_memory("a run's times are the memory's clock, whatever the writing host's s
   info <- memory_run_info(memory, failed)
   expect_gte(as.numeric(info$ended_at), as.numeric(info$started_at))
 })
+
+test_memory("a task forgotten between its ensure and its run's start is made again, in any language", {
+  ensure <- memory_task_ensure
+  forgotten <- FALSE
+  # Another process's dcf_forget() commits between the two transactions.
+  local_package_binding("memory_task_ensure", function(memory, task, ...) {
+    id <- ensure(memory, task, ...)
+    if (!forgotten) {
+      forgotten <<- TRUE
+      db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(id))
+    }
+    id
+  })
+  # The foreign key violation as a server in another language words it.
+  insert_id <- db_insert_id
+  local_package_binding("db_insert_id", function(memory, sql, params, key) {
+    tryCatch(insert_id(memory, sql, params, key), error = function(e) {
+      stop("FEHLER:  Einfügen oder Aktualisieren in Tabelle »runs« verletzt Constraint")
+    })
+  })
+  run <- memory_run_start(memory, test_run_info())
+  expect_true(forgotten)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$run_id, run)
+  expect_identical(runs$task, "grasp A")
+})
