@@ -274,9 +274,12 @@ without_timezone_probe <- function(expr) {
   })
 }
 
-# Per-connection settings, set again after a reconnection.
+# Per-connection settings, set again after a reconnection, and the server session they are
+# set in (see memory_session_reset()).
 memory_configure <- function(memory) {
-  memory_dialect(memory)$configure(memory)
+  dialect <- memory_dialect(memory)
+  dialect$configure(memory)
+  memory$session <- dialect$session(memory$con)
   invisible(memory)
 }
 

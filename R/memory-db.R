@@ -60,7 +60,8 @@ memory_do <- function(memory, f, transaction = FALSE, done = NULL,
 }
 
 # RPostgres resets a broken connection by itself at its next use, so a connection that
-# works again may still have lost the transaction in flight: the message tells.
+# works again may still have lost the transaction in flight: the message tells, or, in a
+# language dcf can't read, the new server session (memory_session_reset()).
 memory_lost <- function(memory, e) {
   lost <- paste(
     "server closed the connection", "terminating connection", "no connection to the server",
@@ -68,7 +69,16 @@ memory_lost <- function(memory, e) {
     "could not send data", "broken pipe", "connection reset", "ssl syscall",
     sep = "|"
   )
-  grepl(lost, conditionMessage(e), ignore.case = TRUE) || !memory_alive(memory)
+  grepl(lost, conditionMessage(e), ignore.case = TRUE) || !memory_alive(memory) ||
+    memory_session_reset(memory)
+}
+
+# Whether the connection is another server session than the one memory_configure() set up:
+# the driver reconnected under dcf, so the transaction in flight and the session's settings
+# are gone (memory_reconnect() sets them again).
+memory_session_reset <- function(memory) {
+  now <- tryCatch(memory_dialect(memory)$session(memory$con), error = function(e) NA)
+  !identical(now, memory$session)
 }
 
 # A connection whose driver still holds a transaction that dcf no longer runs lost it: its

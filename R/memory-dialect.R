@@ -84,6 +84,9 @@ memory_dialects <- list(
     # Whether the driver believes a transaction is open (see memory_alive()): RSQLite keeps
     # no such state for a BEGIN that dcf writes itself.
     in_transaction = function(con) FALSE,
+    # Which server session the connection is (see memory_session_reset()): RSQLite never
+    # opens another behind dcf's back.
+    session = function(con) NULL,
     # A write lock another process held past the busy timeout (see memory_abort_query()).
     locked = list(
       pattern = "database is locked|database table is locked|SQLITE_BUSY",
@@ -148,6 +151,9 @@ memory_dialects <- list(
     commit = function(con) DBI::dbCommit(con),
     rollback = function(con) DBI::dbRollback(con),
     in_transaction = function(con) DBI::dbIsValid(con) && RPostgres::postgresIsTransacting(con),
+    # The server process of the session: RPostgres reconnects a broken connection at its
+    # next use without a word, and only a new process tells (see memory_session_reset()).
+    session = function(con) DBI::dbGetQuery(con, "SELECT pg_backend_pid() AS pid")$pid,
     # SQLSTATE 55P03 and 57014: a lock waited for past lock_timeout, a statement that ran past
     # the role's or the database's statement_timeout (waiting for a lock, most likely).
     locked = list(
@@ -193,3 +199,4 @@ memory_describe_postgres <- function(memory) {
   info <- tryCatch(DBI::dbGetInfo(memory$con), error = function(e) list())
   paste0(info$username, "@", info$host, ":", info$port, "/", info$dbname)
 }
+

@@ -167,3 +167,26 @@ test_that("a memory that can't be written says that its file or folder is read-o
   expect_match(conditionMessage(err), "folder that holds it, can't be written")
   expect_match(conditionMessage(err), path, fixed = TRUE)
 })
+
+test_that("a connection the driver reset under dcf is lost, in any language, and set up again", {
+  withr::local_options(dcf.memory.busy_timeout = 1234L)
+  url <- local_memory_url(postgres_backend())
+  memory <- local_memory(url)
+  admin <- local_memory(url)
+  pid <- DBI::dbGetQuery(memory$con, "SELECT pg_backend_pid() AS pid")$pid
+  DBI::dbGetQuery(admin$con, "SELECT pg_terminate_backend($1)", params = list(pid))
+  # RPostgres reconnects at the next use without a word; the failure itself is worded in the
+  # server's language, here not one dcf reads.
+  failed <- FALSE
+  answer <- memory_do(memory, function() {
+    tryCatch(db_get(memory, "SELECT 42 AS answer")$answer, error = function(e) {
+      failed <<- TRUE
+      stop("FATAL:  Verbindung wird abgebrochen aufgrund von Anweisung des Administrators")
+    })
+  })
+  expect_true(failed)
+  expect_identical(answer, 42L)
+  expect_false(identical(DBI::dbGetQuery(memory$con, "SELECT pg_backend_pid() AS pid")$pid, pid))
+  # The new session has the memory's settings.
+  expect_identical(DBI::dbGetQuery(memory$con, "SHOW lock_timeout")[[1]], "1234ms")
+})
