@@ -18,7 +18,12 @@
 #' URL may leave out the password, which libpq then takes from `PGPASSWORD` or `~/.pgpass`;
 #' extra `?key=value` pairs are passed to libpq (for instance `sslmode=require` or
 #' `options=-csearch_path%3Ddcf`). Every part of a URL is percent-decoded: a `%` in a path or
-#' password is written `%25`.
+#' password is written `%25`. dcf knows a PostgreSQL lock or statement timeout by the
+#' server's English message, so it sets the session's `lc_messages` to `C`; where the role
+#' may not (PostgreSQL lets a superuser, or a role granted `SET ON PARAMETER lc_messages`,
+#' from version 15), a session in another language is warned of once
+#' (`dcf_warning_memory_locale`): an administrator runs `ALTER ROLE <role> SET lc_messages =
+#' 'C'`.
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends

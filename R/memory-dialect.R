@@ -143,9 +143,11 @@ memory_dialects <- list(
     # Quiet: "relation already exists, skipping" is no news. A statement waits for another
     # session's lock as long as a SQLite writer waits for the file's (0 would be no limit at
     # all), then fails as locked, and a run holds its evaluation (see memory_abort_query()).
+    # Messages in English, which `locked` reads (see postgres_messages_in_english()).
     configure = function(memory) {
       DBI::dbExecute(memory$con, "SET client_min_messages TO warning")
       DBI::dbExecute(memory$con, paste0("SET lock_timeout = ", max(memory_busy_timeout(), 1L)))
+      postgres_messages_in_english(memory)
     },
     begin = function(con) DBI::dbBegin(con),
     commit = function(con) DBI::dbCommit(con),
@@ -156,6 +158,7 @@ memory_dialects <- list(
     session = function(con) DBI::dbGetQuery(con, "SELECT pg_backend_pid() AS pid")$pid,
     # SQLSTATE 55P03 and 57014: a lock waited for past lock_timeout, a statement that ran past
     # the role's or the database's statement_timeout (waiting for a lock, most likely).
+    # RPostgres gives no SQLSTATE, only the message, in the session's lc_messages.
     locked = list(
       pattern = "canceling statement due to (lock|statement) timeout",
       why = paste("a query waited for another session's lock past {.code lock_timeout}, or ran",
@@ -200,3 +203,51 @@ memory_describe_postgres <- function(memory) {
   paste0(info$username, "@", info$host, ":", info$port, "/", info$dbname)
 }
 
+# dcf knows a lock or statement timeout by PostgreSQL's English words (`locked`: RPostgres
+# gives no SQLSTATE), so a session's messages are made English where its role may set them
+# (a superuser, or a role granted SET on lc_messages, PostgreSQL >= 15). A session that stays
+# in another language is warned of once per memory: a run would take a lock held too long
+# for a failed query, and stop instead of holding its evaluation.
+postgres_messages_in_english <- function(memory) {
+  if (postgres_set_messages_english(memory$con)) return(invisible(TRUE))
+  session <- postgres_session_messages(memory$con)
+  if (!messages_in_english(session$lc_messages)) {
+    warn_messages_not_english(memory, session$lc_messages, session$role)
+  }
+  invisible(FALSE)
+}
+
+# FALSE when the role may not set lc_messages. A connection that failed meanwhile fails
+# the next statement (postgres_session_messages()), which configure lets through.
+postgres_set_messages_english <- function(con) {
+  tryCatch({
+    DBI::dbExecute(con, "SET lc_messages TO 'C'")
+    TRUE
+  }, error = function(e) FALSE)
+}
+
+postgres_session_messages <- function(con) {
+  as.list(DBI::dbGetQuery(con, paste("SELECT current_setting('lc_messages') AS lc_messages,",
+                                     "current_user AS role")))
+}
+
+# C, POSIX and English locales speak PostgreSQL's own words; "" (the server's environment)
+# may speak anything.
+messages_in_english <- function(lc) grepl("^(C|POSIX|en(_[A-Za-z]+)?)([.@].*)?$", lc)
+
+warn_messages_not_english <- function(memory, lc_messages, role) {
+  where <- memory_dialect(memory)$describe(memory)
+  if (where %in% the$messages_warned) return(invisible())
+  the$messages_warned <- c(the$messages_warned, where)
+  role <- as.character(DBI::dbQuoteIdentifier(memory$con, role))
+  alter <- paste0("ALTER ROLE ", role, " SET lc_messages = 'C'")
+  grant <- paste0("GRANT SET ON PARAMETER lc_messages TO ", role)
+  dcf_warn(c("The memory's PostgreSQL session gives its messages in {.val {lc_messages}}, which dcf can't read.",
+             i = paste("dcf knows a lock or statement timeout by PostgreSQL's English message:",
+                       "in another language, a run takes one for a failed query and stops",
+                       "instead of holding its evaluation."),
+             i = paste("An administrator makes them English with {.code {alter}} (as a",
+                       "superuser), or lets dcf do so with {.code {grant}} (PostgreSQL 15",
+                       "or later).")),
+           class = "memory_locale")
+}

@@ -26,7 +26,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
     "dcf_warning_reference_empty", "dcf_warning_objective_unchecked",
-    "dcf_warning_task_undigested"
+    "dcf_warning_task_undigested", "dcf_warning_memory_locale"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -36,7 +36,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory",
-    NA, rep("dcf_warning", 14)
+    NA, rep("dcf_warning", 15)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -112,7 +112,11 @@ dcf_condition_table <- data.frame(
           "content can't be checked against the run's (`dcf_resume()`)."),
     paste("A grasp objective's run whose task is named by default, in a memory that holds the",
           "task dcf 0.1.0 named after the same file (`grasp:<name>`, no digest): the run is",
-          "another task unless `task` names the old one.")
+          "another task unless `task` names the old one."),
+    paste("A PostgreSQL memory's session gives its messages in a language other than English",
+          "(`lc_messages`), which its role may not change: dcf knows a lock or statement",
+          "timeout by its English message (once per memory; the warning says what an",
+          "administrator runs).")
   ),
   stringsAsFactors = FALSE
 )

@@ -190,3 +190,38 @@ test_that("a connection the driver reset under dcf is lost, in any language, and
   # The new session has the memory's settings.
   expect_identical(DBI::dbGetQuery(memory$con, "SHOW lock_timeout")[[1]], "1234ms")
 })
+
+test_that("a PostgreSQL session speaks English to dcf where its role may be set so", {
+  memory <- local_memory(local_memory_url(postgres_backend()))
+  may <- DBI::dbGetQuery(memory$con, paste(
+    "SELECT rolsuper OR has_parameter_privilege('lc_messages', 'SET') AS may",
+    "FROM pg_roles WHERE rolname = current_user"
+  ))$may
+  skip_if_not(isTRUE(may), "the test role may not set lc_messages")
+  expect_identical(DBI::dbGetQuery(memory$con, "SHOW lc_messages")[[1]], "C")
+})
+
+test_that("a PostgreSQL session in another language is warned of once per memory", {
+  url <- local_memory_url(postgres_backend())
+  local_package_binding("postgres_set_messages_english", function(con) FALSE)
+  local_package_binding("postgres_session_messages", function(con) {
+    list(lc_messages = "de_DE.UTF-8", role = "robot cell")
+  })
+  w <- expect_warning(first <- dcf_memory(url), class = "dcf_warning_memory_locale")
+  withr::defer(dcf_memory_close(first))
+  expect_match(conditionMessage(w), "de_DE.UTF-8", fixed = TRUE)
+  expect_match(conditionMessage(w), "ALTER ROLE \"robot cell\" SET lc_messages = 'C'",
+               fixed = TRUE)
+  expect_match(conditionMessage(w), "GRANT SET ON PARAMETER lc_messages TO \"robot cell\"",
+               fixed = TRUE)
+  expect_no_warning(second <- dcf_memory(url))
+  dcf_memory_close(second)
+})
+
+test_that("C, POSIX and English are the languages dcf reads PostgreSQL's messages in", {
+  expect_identical(
+    messages_in_english(c("C", "C.UTF-8", "POSIX", "en_US.UTF-8", "en_GB", "english",
+                          "de_DE.UTF-8", "fr_FR", "")),
+    c(TRUE, TRUE, TRUE, TRUE, TRUE, FALSE, FALSE, FALSE, FALSE)
+  )
+})
