@@ -19,9 +19,9 @@
 #' extra `?key=value` pairs are passed to libpq (for instance `sslmode=require` or
 #' `options=-csearch_path%3Ddcf`). Every part of a URL is percent-decoded: a `%` in a path or
 #' password is written `%25`. dcf knows a PostgreSQL lock or statement timeout by the
-#' server's English message, so it sets the session's `lc_messages` to `C`; where the role
-#' may not (PostgreSQL lets a superuser, or a role granted `SET ON PARAMETER lc_messages`,
-#' from version 15), a session in another language is warned of once
+#' server's English message, so it sets a session in another language to `lc_messages = 'C'`;
+#' where the role may not (PostgreSQL lets a superuser, or a role granted `SET ON PARAMETER
+#' lc_messages`, from version 15), it warns once
 #' (`dcf_warning_memory_locale`): an administrator runs `ALTER ROLE <role> SET lc_messages =
 #' 'C'`.
 #'

@@ -204,21 +204,22 @@ memory_describe_postgres <- function(memory) {
 }
 
 # dcf knows a lock or statement timeout by PostgreSQL's English words (`locked`: RPostgres
-# gives no SQLSTATE), so a session's messages are made English where its role may set them
-# (a superuser, or a role granted SET on lc_messages, PostgreSQL >= 15). A session that stays
-# in another language is warned of once per memory: a run would take a lock held too long
-# for a failed query, and stop instead of holding its evaluation.
+# gives no SQLSTATE), so a session in another language is made English where its role may
+# set lc_messages (a superuser, or a role granted SET on it, PostgreSQL >= 15). A session
+# already English is left alone: a SET the role may not make would log an error on the
+# server at every connection. A session that stays in another language is warned of once
+# per memory: a run would take a lock held too long for a failed query, and stop instead of
+# holding its evaluation.
 postgres_messages_in_english <- function(memory) {
-  if (postgres_set_messages_english(memory$con)) return(invisible(TRUE))
   session <- postgres_session_messages(memory$con)
-  if (!messages_in_english(session$lc_messages)) {
-    warn_messages_not_english(memory, session$lc_messages, session$role)
-  }
+  if (messages_in_english(session$lc_messages)) return(invisible(TRUE))
+  if (postgres_set_messages_english(memory$con)) return(invisible(TRUE))
+  warn_messages_not_english(memory, session$lc_messages, session$role)
   invisible(FALSE)
 }
 
-# FALSE when the role may not set lc_messages. A connection that failed meanwhile fails
-# the next statement (postgres_session_messages()), which configure lets through.
+# FALSE when the role may not set lc_messages (or the connection failed meanwhile: then
+# the next statement fails, which configure lets through).
 postgres_set_messages_english <- function(con) {
   tryCatch({
     DBI::dbExecute(con, "SET lc_messages TO 'C'")

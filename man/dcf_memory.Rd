@@ -39,9 +39,8 @@ URL may leave out the password, which libpq then takes from \code{PGPASSWORD} or
 extra \code{?key=value} pairs are passed to libpq (for instance \code{sslmode=require} or
 \verb{options=-csearch_path\%3Ddcf}). Every part of a URL is percent-decoded: a \verb{\%} in a path or
 password is written \verb{\%25}. dcf knows a PostgreSQL lock or statement timeout by the
-server's English message, so it sets the session's \code{lc_messages} to \code{C}; where the role
-may not (PostgreSQL lets a superuser, or a role granted \verb{SET ON PARAMETER lc_messages},
-from version 15), a session in another language is warned of once
+server's English message, so it sets a session in another language to \code{lc_messages = 'C'};
+where the role may not (PostgreSQL lets a superuser, or a role granted \verb{SET ON PARAMETER lc_messages}, from version 15), it warns once
 (\code{dcf_warning_memory_locale}): an administrator runs \verb{ALTER ROLE <role> SET lc_messages = 'C'}.
 
 A lost connection (a server restarted, a network down) is reopened at once, with

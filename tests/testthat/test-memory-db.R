@@ -198,7 +198,7 @@ test_that("a PostgreSQL session speaks English to dcf where its role may be set 
     "FROM pg_roles WHERE rolname = current_user"
   ))$may
   skip_if_not(isTRUE(may), "the test role may not set lc_messages")
-  expect_identical(DBI::dbGetQuery(memory$con, "SHOW lc_messages")[[1]], "C")
+  expect_true(messages_in_english(DBI::dbGetQuery(memory$con, "SHOW lc_messages")[[1]]))
 })
 
 test_that("a PostgreSQL session in another language is warned of once per memory", {
