@@ -18,7 +18,12 @@
 #' URL may leave out the password, which libpq then takes from `PGPASSWORD` or `~/.pgpass`;
 #' extra `?key=value` pairs are passed to libpq (for instance `sslmode=require` or
 #' `options=-csearch_path%3Ddcf`). Every part of a URL is percent-decoded: a `%` in a path or
-#' password is written `%25`.
+#' password is written `%25`. dcf knows a PostgreSQL lock or statement timeout by the
+#' server's English message, so it sets a session in another language to `lc_messages = 'C'`;
+#' where the role may not (PostgreSQL lets a superuser, or a role granted `SET ON PARAMETER
+#' lc_messages`, from version 15), it warns once
+#' (`dcf_warning_memory_locale`): an administrator runs `ALTER ROLE <role> SET lc_messages =
+#' 'C'`.
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
@@ -292,9 +297,12 @@ without_timezone_probe <- function(expr) {
   })
 }
 
-# Per-connection settings, set again after a reconnection.
+# Per-connection settings, set again after a reconnection, and the server session they are
+# set in (see memory_session_reset()).
 memory_configure <- function(memory) {
-  memory_dialect(memory)$configure(memory)
+  dialect <- memory_dialect(memory)
+  dialect$configure(memory)
+  memory$session <- dialect$session(memory$con)
   invisible(memory)
 }
 
