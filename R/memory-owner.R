@@ -136,7 +136,9 @@ owner_gone_text <- function(run_id, reason, pid, host,
 
 # The memory's clock (seconds since 1970), by which every owner's heartbeat is written and
 # judged: the PostgreSQL server's, so that a host whose clock is off neither looks silent
-# nor takes a live owner's run; a SQLite file's host's. Ownership rows read with
+# nor takes a live owner's run. SQLite's is each writing process's own (SQLite computes it
+# in the library), which is one clock for the processes of one machine that share a file.
+# Ownership rows read with
 # `owner_columns()` carry it as `now`; a plain heartbeat writes the dialect's `now_sql`.
 db_now <- function(memory) {
   as.numeric(db_get(memory, paste("SELECT", memory_dialect(memory)$now_sql, "AS now"))$now)

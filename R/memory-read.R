@@ -13,7 +13,7 @@
 #'   `object`, `strategy`, `reference` (the task knowledge was taken from), `status`
 #'   (`"running"`, `"finished"`, `"failed"` or `"interrupted"`), `error`, `seed`,
 #'   `started_at`, `ended_at`, `heartbeat_at` (UTC times by the memory's clock: the PostgreSQL
-#'   server's, a SQLite file's host's), `budget_init`, `budget_infill`,
+#'   server's; for SQLite, the machine's that writes), `budget_init`, `budget_infill`,
 #'   `budget_final`, `budget_transfer`, `trials` (trials per evaluation), `objective` (the
 #'   id of the [dcf_objective()] optimised, `NA` when it had none), `n_evaluations`,
 #'   `predicted` and `final_mean` (of the optimised point, for finished runs), `host`,

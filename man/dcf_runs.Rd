@@ -17,7 +17,7 @@ A data frame, one row per run in start order, with columns \code{run_id}, \code{
 \code{object}, \code{strategy}, \code{reference} (the task knowledge was taken from), \code{status}
 (\code{"running"}, \code{"finished"}, \code{"failed"} or \code{"interrupted"}), \code{error}, \code{seed},
 \code{started_at}, \code{ended_at}, \code{heartbeat_at} (UTC times by the memory's clock: the PostgreSQL
-server's, a SQLite file's host's), \code{budget_init}, \code{budget_infill},
+server's; for SQLite, the machine's that writes), \code{budget_init}, \code{budget_infill},
 \code{budget_final}, \code{budget_transfer}, \code{trials} (trials per evaluation), \code{objective} (the
 id of the \code{\link[=dcf_objective]{dcf_objective()}} optimised, \code{NA} when it had none), \code{n_evaluations},
 \code{predicted} and \code{final_mean} (of the optimised point, for finished runs), \code{host},
