@@ -104,6 +104,8 @@ dashboard_signature <- function(memory) {
     db_get(memory, paste(
       "SELECT (SELECT COUNT(*) FROM runs) AS runs,",
       "(SELECT MAX(heartbeat_at) FROM runs) AS heartbeat,",
+      # A run marked failed or interrupted changes its status and end only; a resume clears it.
+      "(SELECT SUM(ended_at) FROM runs) AS ended,",
       "(SELECT MAX(evaluation_id) FROM evaluations) AS evaluations,",
       "(SELECT COUNT(*) FROM results) AS results,",
       "(SELECT MAX(bounds_id) FROM bounds) AS bounds,",

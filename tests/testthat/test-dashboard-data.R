@@ -34,6 +34,10 @@ test_that("the dashboard reads a memory it can't write to, and never blocks a wr
   dcf_tell(p, score = 50, memory = writer)
   expect_false(identical(dashboard_signature(ro), before))
   expect_equal(dashboard_runs(ro)$progress[4], "1/8")
+  # A run marked stopped, its heartbeat unchanged (as memory_run_release() marks it).
+  told <- dashboard_signature(ro)
+  DBI::dbExecute(writer$con, "UPDATE runs SET status = 'interrupted', ended_at = 1 WHERE run_id = 4")
+  expect_false(identical(dashboard_signature(ro), told))
 })
 
 test_that("neighbours come from stored embeddings of the same network", {
