@@ -80,6 +80,30 @@ local_standin_worker <- function(script = character(), env = parent.frame()) {
   invisible(file)
 }
 
+# Runs `f(ns, ...)` (`ns`: dcf's namespace) in a child R process with dcf loaded, the source
+# tree under test_local() and the installed package under R CMD check, and this session's
+# stand-in worker module; `background = TRUE` gives the callr::r_bg() process instead of f's
+# value. `f` must be self-contained: it runs where none of this session's objects are.
+in_child_with_standin <- function(f, args = list(), background = FALSE) {
+  pkg <- normalizePath(testthat::test_path("..", ".."))
+  if (!file.exists(file.path(pkg, "DESCRIPTION"))) pkg <- NULL
+  environment(f) <- globalenv()
+  child <- function(pkg, module, env, f, args) {
+    do.call(Sys.setenv, as.list(env))
+    options(dcf.grasp_worker_module = module, dcf.verbose = FALSE)
+    if (is.null(pkg)) {
+      loadNamespace("dcf")
+    } else {
+      suppressMessages(pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE))
+    }
+    do.call(f, c(list(asNamespace("dcf")), args))
+  }
+  given <- list(pkg = pkg, module = getOption("dcf.grasp_worker_module"),
+                env = Sys.getenv(c("DCF_STANDIN_SCRIPT", "DCF_STANDIN_DCF_PATH")),
+                f = f, args = args)
+  if (background) callr::r_bg(child, given) else callr::r(child, given)
+}
+
 # How many evaluations the stand-in has been asked for (it counts in a file next to the
 # script, across crashes of its worker).
 standin_evaluations <- function(script) {

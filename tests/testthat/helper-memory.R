@@ -284,3 +284,21 @@ local_package_binding <- function(name, value, env = parent.frame()) {
     rlang::env_binding_lock(ns, name)
   }, envir = env)
 }
+
+# Forgets a task once, by `forget(memory, task, task_id)`, between a run start's ensure of it
+# and the run's insert: another process's dcf_forget() committing in between. The returned
+# environment's `forgotten` says whether it did.
+local_forget_at_start <- function(forget, env = parent.frame()) {
+  ensure <- memory_task_ensure
+  state <- new.env(parent = emptyenv())
+  state$forgotten <- FALSE
+  local_package_binding("memory_task_ensure", function(memory, task, ...) {
+    id <- ensure(memory, task, ...)
+    if (!state$forgotten) {
+      state$forgotten <- TRUE
+      forget(memory, task, id)
+    }
+    id
+  }, env = env)
+  state
+}

@@ -170,21 +170,7 @@ test_that("the worker does not outlive the R process that started it", {
   skip_on_cran()
   local_standin_worker()
   skip_if_not_installed("callr")
-  # From the source tree (test_local) or the installed package (R CMD check).
-  pkg <- normalizePath(testthat::test_path("..", ".."))
-  if (!file.exists(file.path(pkg, "DESCRIPTION"))) pkg <- NULL
-  pid <- callr::r(function(pkg, module, env) {
-    do.call(Sys.setenv, as.list(env))
-    options(dcf.grasp_worker_module = module, dcf.verbose = FALSE)
-    if (is.null(pkg)) {
-      loadNamespace("dcf")
-    } else {
-      suppressMessages(pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE))
-    }
-    w <- get("grasp_worker", asNamespace("dcf"))()
-    w$pid
-  }, list(pkg = pkg, module = getOption("dcf.grasp_worker_module"),
-          env = Sys.getenv(c("DCF_STANDIN_SCRIPT", "DCF_STANDIN_DCF_PATH"))))
+  pid <- in_child_with_standin(function(ns) ns$grasp_worker()$pid)
   Sys.sleep(1)
   expect_false(pid %in% ps::ps_pids())
 })
@@ -324,23 +310,11 @@ test_that("a worker killed from outside says so, and is not the mesh's fault", {
 test_that("a busy worker dies with the R process that started it, killed or not", {
   skip_on_cran()
   script <- local_standin_worker("sleep 60")
-  pkg <- normalizePath(testthat::test_path("..", ".."))
-  if (!file.exists(file.path(pkg, "DESCRIPTION"))) pkg <- NULL
   pid_file <- withr::local_tempfile()
-  r <- callr::r_bg(function(pkg, module, env, pid_file) {
-    do.call(Sys.setenv, as.list(env))
-    options(dcf.grasp_worker_module = module, dcf.verbose = FALSE)
-    if (is.null(pkg)) {
-      loadNamespace("dcf")
-    } else {
-      suppressMessages(pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE))
-    }
-    w <- get("grasp_worker", asNamespace("dcf"))()
-    writeLines(as.character(w$pid), pid_file)
-    get("grasp_worker_call", asNamespace("dcf"))("evaluate", list("part.obj", list(p3 = 60)))
-  }, list(pkg = pkg, module = getOption("dcf.grasp_worker_module"),
-          env = Sys.getenv(c("DCF_STANDIN_SCRIPT", "DCF_STANDIN_DCF_PATH")),
-          pid_file = pid_file))
+  r <- in_child_with_standin(function(ns, pid_file) {
+    writeLines(as.character(ns$grasp_worker()$pid), pid_file)
+    ns$grasp_worker_call("evaluate", list("part.obj", list(p3 = 60)))
+  }, list(pid_file = pid_file), background = TRUE)
   on.exit(r$kill(), add = TRUE)
   # Busy: the worker has started its evaluation.
   deadline <- Sys.time() + 60

@@ -186,19 +186,11 @@ test_memory("malicious names are stored, read back and forgotten as data", {
 test_memory("a run started as its task is forgotten gets the task made again", {
   other <- local_memory(url)
   if (backend$kind == "sqlite-memory") other <- memory # (one in-memory database per connection)
-  ensure <- memory_task_ensure
-  forgotten <- FALSE
-  # Another process forgets the task between this start's ensure and its insert.
-  local_package_binding("memory_task_ensure", function(memory, task, ...) {
-    id <- ensure(memory, task, ...)
-    if (!forgotten) {
-      forgotten <<- TRUE
-      suppressMessages(dcf_forget(other, task))
-    }
-    id
+  state <- local_forget_at_start(function(memory, task, id) {
+    suppressMessages(dcf_forget(other, task))
   })
   run <- memory_run_start(memory, test_run_info(task = "raced"))
-  expect_true(forgotten)
+  expect_true(state$forgotten)
   runs <- dcf_runs(memory)
   expect_identical(runs$run_id, run)
   expect_identical(runs$task, "raced")

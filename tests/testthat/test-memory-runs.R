@@ -404,16 +404,8 @@ test_memory("a run's times are the memory's clock, whatever the writing host's s
 })
 
 test_memory("a task forgotten between its ensure and its run's start is made again, in any language", {
-  ensure <- memory_task_ensure
-  forgotten <- FALSE
-  # Another process's dcf_forget() commits between the two transactions.
-  local_package_binding("memory_task_ensure", function(memory, task, ...) {
-    id <- ensure(memory, task, ...)
-    if (!forgotten) {
-      forgotten <<- TRUE
-      db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(id))
-    }
-    id
+  state <- local_forget_at_start(function(memory, task, id) {
+    db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(id))
   })
   # The foreign key violation as a server in another language words it.
   insert_id <- db_insert_id
@@ -423,7 +415,7 @@ test_memory("a task forgotten between its ensure and its run's start is made aga
     })
   })
   run <- memory_run_start(memory, test_run_info())
-  expect_true(forgotten)
+  expect_true(state$forgotten)
   runs <- dcf_runs(memory)
   expect_identical(runs$run_id, run)
   expect_identical(runs$task, "grasp A")
