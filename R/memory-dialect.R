@@ -167,6 +167,17 @@ memory_dialects <- list(
                    "{.code lock_timeout}; a {.code statement_timeout} is set for the role or",
                    "the database.")
     ),
+    # SQLSTATE 53100 and 53400: the server's disk is full (a table or its WAL can't grow),
+    # or a quota or temp_file_limit stopped the write. Freeing room lets it through.
+    full = list(pattern = paste("could not extend file|no space left on device|disk is full",
+                                "|temporary file size exceeds temp_file_limit", sep = "")),
+    # SQLSTATE 25006: a standby, or a role or database whose transactions are read-only.
+    read_only = list(
+      pattern = "cannot execute [A-Z ]+ in a read-only transaction",
+      why = "its session is read-only (a standby server, or default_transaction_read_only)",
+      hint = paste("Connect to the primary server, or ask its administrator for a role whose",
+                   "transactions may write.")
+    ),
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",

@@ -168,6 +168,21 @@ test_that("a memory that can't be written says that its file or folder is read-o
   expect_match(conditionMessage(err), path, fixed = TRUE)
 })
 
+test_that("a PostgreSQL session that can't write says so, and a full server disk holds the write", {
+  memory <- local_memory(local_memory_url(postgres_backend()))
+  # As on a standby, or for a role or database with default_transaction_read_only.
+  DBI::dbExecute(memory$con, "SET SESSION CHARACTERISTICS AS TRANSACTION READ ONLY")
+  err <- expect_error(memory_run_start(memory, test_run_info()), class = "dcf_error_memory_query")
+  expect_match(conditionMessage(err), "its session is read-only")
+  expect_match(conditionMessage(err), "primary server")
+  DBI::dbExecute(memory$con, "SET SESSION CHARACTERISTICS AS TRANSACTION READ WRITE")
+  # The server's words for a disk with no room (SQLSTATE 53100): a full disk, held like one.
+  err <- expect_error(memory_do(memory, function() {
+    stop('ERROR:  could not extend file "base/16384/16402": No space left on device')
+  }), class = "dcf_error_memory_full")
+  expect_s3_class(err, "dcf_error_memory_connect")
+})
+
 test_that("a connection the driver reset under dcf is lost, in any language, and set up again", {
   withr::local_options(dcf.memory.busy_timeout = 1234L)
   url <- local_memory_url(postgres_backend())
