@@ -127,8 +127,7 @@ final_prediction_words <- function(final, digits) {
 # looks as it does. Lines for cat_bullets(), whose inline markup the notes must not take.
 run_notes_bullets <- function(notes) {
   if (length(notes) == 0L) return(character())
-  escaped <- gsub("}", "}}", gsub("{", "{{", notes, fixed = TRUE), fixed = TRUE)
-  stats::setNames(paste("note:", escaped), rep("*", length(notes)))
+  stats::setNames(paste("note:", escape_braces(unname(notes))), rep("*", length(notes)))
 }
 
 # The best and the mean of a run's scores, NA where none was scored (every evaluation

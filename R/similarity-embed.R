@@ -96,22 +96,37 @@ dcf_normalize_points <- function(points) {
 #' mode, so a cloud's embedding is deterministic and does not depend on the other clouds
 #' of the call. Similar shapes have close embeddings (Euclidean distance).
 #'
-#' The network was trained with clouds turned about the z axis only, as parts lie in a
-#' bin: an embedding does not depend on a part's turn about z, but it does on which of
-#' its axes is up. Export every part with z up, as the library's are: the same part
+#' The network was trained with clouds turned about the z axis, as parts lie in a bin, yet
+#' an embedding still depends on the turn: a library part turned 90 degrees about z lies 2
+#' to 19 from itself unturned (resampling it moves it 0.4 to 3.9), as far as from a sibling
+#' of its family, so with all 16 library parts known, 9 of them turned 90 degrees find
+#' themselves first and 7 a sibling. Families stay apart: turned 0, 45 or 90 degrees, each
+#' of the library's 10 targets finds its right reference among the 6. Register parts as
+#' they were exported, not turned, so that siblings compare alike. Which axis is up
+#' matters more: export every part with z up, as the library's are; the same part
 #' exported with y up lies 11 to 66 apart from itself, farther than from most right
 #' references (2 to 44), and 5 of the library's 10 targets then find a wrong one.
 #'
-#' Needs Python with numpy and torch ([dcf_has_torch()]); otherwise fails with an error
-#' of class `dcf_error_python` that says what to install. The option `dcf.torch_threads`
-#' sets the number of CPU threads torch uses.
+#' A cloud of more than `max_points` points is embedded from `max_points` of them, drawn
+#' without replacement by a fixed draw (the same cloud always gives the same embedding, and
+#' R's random stream is left alone). PointNet's features are maxima over the points, so a
+#' denser cloud of a part lies farther from it: 20,000 points of a library part embedded
+#' whole lie 1 to 11 from its 1,024-point cloud, and 0.5 to 5.4 subsampled, about as far
+#' as a resample. The cost grows with the points too (a million took 6 minutes and 9 GB).
+#'
+#' Needs Python with numpy and torch and dcf's PointNet weights ([dcf_has_torch()]);
+#' otherwise fails with an error of class `dcf_error_python` that says what to do. The
+#' option `dcf.torch_threads` (a whole number of at least 1) sets the number of CPU
+#' threads torch uses; unset, torch's own setting is left alone.
 #'
 #' @param points An N x 3 numeric matrix, or a list of them (N may differ between
-#'   clouds). PointNet was trained on clouds of 1024 points.
+#'   clouds).
 #' @param normalize Normalise each cloud first ([dcf_normalize_points()]); leave `TRUE`
 #'   unless the clouds are already normalised.
 #' @param model Path to PointNet weights saved by `dcf.pointnet.save_model()`; `NULL`
 #'   uses the network shipped with dcf.
+#' @param max_points The most points of a cloud that go through the network; PointNet was
+#'   trained on clouds of 1024 points.
 #' @returns A numeric matrix with one row per cloud (named after the list's names) and
 #'   1024 columns.
 #' @family similarity
@@ -122,38 +137,73 @@ dcf_normalize_points <- function(points) {
 #' emb <- dcf_embed(clouds)
 #' dim(emb)
 #' dist(emb)
-dcf_embed <- function(points, normalize = TRUE, model = NULL) {
+dcf_embed <- function(points, normalize = TRUE, model = NULL, max_points = 1024) {
   clouds <- if (is.list(points) && !is.data.frame(points)) points else list(points)
   if (length(clouds) == 0L) {
     dcf_abort("{.arg points} must hold at least one point cloud.", class = "argument")
   }
-  clouds <- stats::setNames(lapply(seq_along(clouds), function(i) {
-    check_points(clouds[[i]], arg = if (length(clouds) > 1L) sprintf("points[[%d]]", i) else "points")
-  }), names(clouds))
   check_flag(normalize)
+  check_count(max_points, min = 1)
+  clouds <- stats::setNames(lapply(seq_along(clouds), function(i) {
+    arg <- if (length(clouds) > 1L) sprintf("points[[%d]]", i) else "points"
+    subsample_points(check_points(clouds[[i]], arg = arg), max_points)
+  }), names(clouds))
   if (normalize) clouds <- lapply(clouds, dcf_normalize_points)
   model <- pointnet_model_file(model)
   pn <- dcf_py_module("pointnet")
   set_torch_threads(pn)
+  pointnet_check_weights(pn, model)
   emb <- pn$embed(model, unname(lapply(clouds, unclass)))
   emb <- matrix(as.numeric(emb), nrow = length(clouds))
   rownames(emb) <- names(clouds)
   emb
 }
 
+# `n` of the cloud's points, by a fixed draw that leaves R's random stream alone (rows kept
+# in their order), or the whole cloud when it has no more.
+subsample_points <- function(points, n) {
+  if (nrow(points) <= n) return(points)
+  keep <- withr::with_seed(1L, sort(sample.int(nrow(points), n)),
+                           .rng_kind = "Mersenne-Twister", .rng_normal_kind = "Inversion",
+                           .rng_sample_kind = "Rejection")
+  points[keep, , drop = FALSE]
+}
+
 # The weights file and a stable identifier of the model, stored with each embedding so
 # that embeddings of different networks are never compared.
 pointnet_model_file <- function(model = NULL, call = rlang::caller_env()) {
   if (is.null(model)) {
-    return(system.file("extdata", "pointnet", "pointnet.pt", package = "dcf",
-                       mustWork = TRUE))
+    file <- system.file("extdata", "pointnet", "pointnet.pt", package = "dcf")
+    if (!nzchar(file)) {
+      dcf_abort(c("dcf's PointNet weights ({.file extdata/pointnet/pointnet.pt}) are missing from its installation.",
+                  i = "Reinstall dcf, or give {.arg model}: weights saved by {.code dcf.pointnet.save_model()}."),
+                class = "python", call = call)
+    }
+    return(file)
   }
   check_string(model, call = call)
-  if (!file.exists(model)) {
-    dcf_abort("PointNet weights {.file {model}} do not exist.", class = "argument",
-              call = call)
+  if (!file.exists(model) || dir.exists(model)) {
+    dcf_abort("PointNet weights {.file {model}} do not exist (or are a folder).",
+              class = "argument", call = call)
   }
   normalizePath(model)
+}
+
+# Loads the weights (cached by Python for the session): a file that isn't PointNet
+# weights, or damaged ones, is a classed error naming it, not torch's unpickling error.
+pointnet_check_weights <- function(pn, model, call = rlang::caller_env()) {
+  tryCatch(pn$model_meta(model), error = function(e) {
+    shipped <- identical(model, system.file("extdata", "pointnet", "pointnet.pt", package = "dcf"))
+    if (shipped) {
+      dcf_abort(c("dcf's PointNet weights {.file {model}} can't be loaded: the file is damaged.",
+                  i = "Reinstall dcf."),
+                class = "python", call = call, parent = e)
+    }
+    dcf_abort(c("{.file {model}} can't be loaded as PointNet weights.",
+                i = "Give weights saved by {.code dcf.pointnet.save_model()}."),
+              class = "argument", call = call, parent = e)
+  })
+  invisible(model)
 }
 
 pointnet_model_id <- function(model = NULL) {
@@ -168,10 +218,10 @@ pointnet_model_id <- function(model = NULL) {
 
 set_torch_threads <- function(pn) {
   threads <- getOption("dcf.torch_threads")
-  if (!is.null(threads) && !identical(the$torch_threads, threads)) {
-    pn$set_threads(as.integer(threads))
-    the$torch_threads <- threads
-  }
+  if (is.null(threads) || identical(the$torch_threads, threads)) return(invisible())
+  check_count(threads, min = 1, arg = "options(dcf.torch_threads)")
+  pn$set_threads(as.integer(threads))
+  the$torch_threads <- threads
 }
 
 

@@ -18,7 +18,9 @@
 #' @param label An optional class label, such as `"hammer"`; [dcf_similar()] can rank
 #'   objects of the same label first.
 #' @param memory A memory from [dcf_memory()].
-#' @param n Number of points sampled from `mesh`.
+#' @param n Number of points sampled from `mesh`, and the most points kept of `points`
+#'   (a larger cloud is subsampled by a fixed draw, as [dcf_embed()] does: the stored cloud
+#'   is the one embedded).
 #' @param seed Seed of the sampling from `mesh` (see [dcf_sample_mesh()]); the stored
 #'   points make the embedding reproducible whatever the seed.
 #' @returns A `dcf_object`: a list with `name`, `label`, `source` (the mesh file or
@@ -49,10 +51,11 @@ dcf_object <- function(name, mesh = NULL, points = NULL, label = NULL, memory,
     points <- dcf_sample_mesh(mesh, n = n, seed = seed)
     source <- normalizePath(mesh)
   } else {
-    points <- dcf_normalize_points(points)
+    check_count(n, min = 2)
+    points <- dcf_normalize_points(subsample_points(check_points(points), n))
     source <- "points"
   }
-  embedding <- dcf_embed(points, normalize = FALSE)[1, ]
+  embedding <- dcf_embed(points, normalize = FALSE, max_points = nrow(points))[1, ]
   model <- pointnet_model_id()
   memory_objects_save(memory, name, points = unclass_points(points), embedding = embedding,
                       model = model, label = label, source = source)

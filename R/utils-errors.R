@@ -203,6 +203,13 @@ dcf_abort <- function(message, class, ..., call = rlang::caller_env(),
   )
 }
 
+# Text already formatted (where its values are) made literal for cli, whose inline markup
+# dcf_abort() and the print methods apply again.
+escape_braces <- function(text) {
+  stats::setNames(gsub("}", "}}", gsub("{", "{{", text, fixed = TRUE), fixed = TRUE),
+                  names(text))
+}
+
 dcf_warn <- function(message, class, ..., .envir = parent.frame()) {
   cli::cli_warn(
     message,

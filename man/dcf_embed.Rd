@@ -4,17 +4,20 @@
 \alias{dcf_embed}
 \title{Embed point clouds with PointNet}
 \usage{
-dcf_embed(points, normalize = TRUE, model = NULL)
+dcf_embed(points, normalize = TRUE, model = NULL, max_points = 1024)
 }
 \arguments{
 \item{points}{An N x 3 numeric matrix, or a list of them (N may differ between
-clouds). PointNet was trained on clouds of 1024 points.}
+clouds).}
 
 \item{normalize}{Normalise each cloud first (\code{\link[=dcf_normalize_points]{dcf_normalize_points()}}); leave \code{TRUE}
 unless the clouds are already normalised.}
 
 \item{model}{Path to PointNet weights saved by \code{dcf.pointnet.save_model()}; \code{NULL}
 uses the network shipped with dcf.}
+
+\item{max_points}{The most points of a cloud that go through the network; PointNet was
+trained on clouds of 1024 points.}
 }
 \value{
 A numeric matrix with one row per cloud (named after the list's names) and
@@ -28,15 +31,27 @@ mode, so a cloud's embedding is deterministic and does not depend on the other c
 of the call. Similar shapes have close embeddings (Euclidean distance).
 }
 \details{
-The network was trained with clouds turned about the z axis only, as parts lie in a
-bin: an embedding does not depend on a part's turn about z, but it does on which of
-its axes is up. Export every part with z up, as the library's are: the same part
+The network was trained with clouds turned about the z axis, as parts lie in a bin, yet
+an embedding still depends on the turn: a library part turned 90 degrees about z lies 4
+to 18 from itself unturned (resampling it moves it 0.4 to 4), as far as from a sibling
+of its family, so with all 16 library parts known, 9 of them turned 90 degrees find
+themselves first and 7 a sibling. Families stay apart: turned 0, 45 or 90 degrees, each
+of the library's 10 targets finds its right reference among the 6. Register parts as
+they were exported, not turned, so that siblings compare alike. Which axis is up
+matters more: export every part with z up, as the library's are; the same part
 exported with y up lies 11 to 66 apart from itself, farther than from most right
 references (2 to 44), and 5 of the library's 10 targets then find a wrong one.
 
-Needs Python with numpy and torch (\code{\link[=dcf_has_torch]{dcf_has_torch()}}); otherwise fails with an error
-of class \code{dcf_error_python} that says what to install. The option \code{dcf.torch_threads}
-sets the number of CPU threads torch uses.
+A cloud of more than \code{max_points} points is embedded from \code{max_points} of them, drawn
+without replacement by a fixed draw (the same cloud always gives the same embedding, and
+R's random stream is left alone). PointNet's features are maxima over the points, so a
+denser cloud of the same part lies farther from it, and its cost grows with the points
+(a million took 6 minutes and 9 GB).
+
+Needs Python with numpy and torch and dcf's PointNet weights (\code{\link[=dcf_has_torch]{dcf_has_torch()}});
+otherwise fails with an error of class \code{dcf_error_python} that says what to do. The
+option \code{dcf.torch_threads} (a whole number of at least 1) sets the number of CPU
+threads torch uses; unset, torch's own setting is left alone.
 }
 \examples{
 \dontshow{if (dcf_has_torch()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}

@@ -10,10 +10,17 @@ dcf_has_torch()
 \code{TRUE} or \code{FALSE}.
 }
 \description{
-Checks that Python (option \code{dcf.python}, by default Debian's \verb{/usr/bin/python3})
-starts, imports numpy and torch, and runs a tiny torch computation. Shape features
-(\code{\link[=dcf_embed]{dcf_embed()}}, \code{\link[=dcf_object]{dcf_object()}}, \code{\link[=dcf_similar]{dcf_similar()}}) need it; the rest of dcf does not.
-dcf never installs Python packages: on Debian, \verb{apt-get install python3-torch python3-numpy} provides them.
+Checks that Python starts, imports numpy and torch, runs a tiny torch computation and
+loads dcf's PointNet weights. Shape features (\code{\link[=dcf_embed]{dcf_embed()}}, \code{\link[=dcf_object]{dcf_object()}},
+\code{\link[=dcf_similar]{dcf_similar()}}) need it; the rest of dcf does not, and starts no Python.
+}
+\details{
+The interpreter is the one the environment variable \code{RETICULATE_PYTHON} names when it
+is set (reticulate lets it override any choice made in R), else option \code{dcf.python}, by
+default Debian's \verb{/usr/bin/python3}. dcf makes that choice when it first needs Python,
+over an earlier \code{reticulate::use_python()}; once Python runs in an R session it can't
+change there, and dcf uses whichever it is. dcf never installs Python packages: on
+Debian, \verb{apt-get install python3-torch python3-numpy} provides them.
 }
 \examples{
 dcf_has_torch()

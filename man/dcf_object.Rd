@@ -29,7 +29,9 @@ objects of the same label first.}
 
 \item{memory}{A memory from \code{\link[=dcf_memory]{dcf_memory()}}.}
 
-\item{n}{Number of points sampled from \code{mesh}.}
+\item{n}{Number of points sampled from \code{mesh}, and the most points kept of \code{points}
+(a larger cloud is subsampled by a fixed draw, as \code{\link[=dcf_embed]{dcf_embed()}} does: the stored cloud
+is the one embedded).}
 
 \item{seed}{Seed of the sampling from \code{mesh} (see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}); the stored
 points make the embedding reproducible whatever the seed.}

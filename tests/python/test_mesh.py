@@ -291,6 +291,22 @@ def test_binary_stl_with_trailing_bytes_is_binary(tmp_path):
         mesh.read_mesh(path)
 
 
+def test_binary_stl_counting_too_few_triangles_is_refused(tmp_path):
+    # 12 triangles counted as 10: reading the 10 would drop two faces of the box unseen;
+    # 50 bytes of zeros after a right count are padding.
+    v, f = BOX
+    path = write_stl_binary(tmp_path / "under.stl", v, f)
+    with open(path, "r+b") as fh:
+        fh.seek(80)
+        fh.write(struct.pack("<I", 10))
+    with pytest.raises(mesh.MeshError, match="counts 10 triangles, yet 2 more whole triangles"):
+        mesh.read_mesh(path)
+    path = write_stl_binary(tmp_path / "zeros.stl", v, f)
+    with open(path, "ab") as fh:
+        fh.write(b"\0" * 50)
+    assert mesh.read_mesh(path)[1].shape == (12, 3)
+
+
 def ply_ascii(path, vertex_props, face_props, vertex_rows, face_rows):
     head = ["ply", "format ascii 1.0", "element vertex %d" % len(vertex_rows)]
     head += ["property %s" % p for p in vertex_props]

@@ -78,7 +78,45 @@ test_that("dcf_embed() gives deterministic 1024-d features", {
 test_that("dcf_embed() uses the given weights file", {
   skip_if_no_torch()
   expect_error(dcf_embed(diag(3), model = tempfile()), class = "dcf_error_argument")
+  expect_error(dcf_embed(diag(3), model = tempdir()), class = "dcf_error_argument")
   expect_match(pointnet_model_id(), "^pointnet-dcf-1-[0-9a-f]{12}$")
+})
+
+test_that("weights that don't load are a classed error naming the file, not torch's", {
+  skip_if_no_torch()
+  garbage <- withr::local_tempfile(fileext = ".pt")
+  writeBin(as.raw(c(0xde, 0xad, 0xbe, 0xef, 1:60)), garbage)
+  err <- expect_error(dcf_embed(diag(3), model = garbage), class = "dcf_error_argument")
+  expect_match(conditionMessage(err), "can't be loaded as PointNet weights", fixed = TRUE)
+  file.create(garbage)
+  expect_error(dcf_embed(diag(3), model = garbage), class = "dcf_error_argument")
+})
+
+test_that("a large cloud is embedded from a fixed subsample of max_points points", {
+  skip_if_no_torch()
+  dense <- dcf_sample_mesh(dcf_library()$file[[1]], n = 3000, seed = 4)
+  withr::local_seed(11)
+  before <- .Random.seed
+  emb <- dcf_embed(dense)
+  # The same draw every time, R's random stream untouched.
+  expect_identical(.Random.seed, before)
+  expect_identical(dcf_embed(dense), emb)
+  expect_equal(emb, dcf_embed(subsample_points(dense, 1024)))
+  expect_equal(nrow(subsample_points(dense, 1024)), 1024)
+  # Whole, the denser cloud embeds otherwise; a cloud no larger than max_points is whole.
+  whole <- dcf_embed(dense, max_points = 3000)
+  expect_false(isTRUE(all.equal(whole, emb)))
+  expect_identical(subsample_points(dense[1:10, ], 1024), dense[1:10, ])
+  expect_error(dcf_embed(dense, max_points = 0), class = "dcf_error_argument")
+})
+
+test_that("options(dcf.torch_threads) is checked, not handed to torch as it is", {
+  skip_if_no_torch()
+  for (bad in list("four", 0, -2, NA, 2.5, TRUE)) {
+    withr::local_options(dcf.torch_threads = bad)
+    expect_error(dcf_embed(diag(3)), class = "dcf_error_argument",
+                 regexp = "options(dcf.torch_threads)", fixed = TRUE)
+  }
 })
 
 test_that("each target of the library is nearest to its paired reference", {

@@ -45,6 +45,18 @@ test_that("dcf_object() takes a point cloud and normalises it", {
   expect_equal(obj$points, dcf_normalize_points(pts), ignore_attr = TRUE)
 })
 
+test_that("dcf_object() keeps n points of a larger cloud, the ones it embeds", {
+  skip_if_no_torch()
+  memory <- local_memory()
+  dense <- dcf_sample_mesh(dcf_library()$file[[1]], n = 2000, seed = 5)
+  obj <- dcf_object("tube", points = dense, n = 600, memory = memory)
+  expect_equal(nrow(obj$points), 600)
+  expect_equal(dcf_objects(memory)$n_points, 600)
+  expect_equal(obj$embedding, dcf_embed(obj$points, normalize = FALSE, max_points = 600)[1, ])
+  expect_equal(obj$points, dcf_normalize_points(subsample_points(dense, 600)),
+               ignore_attr = TRUE)
+})
+
 test_that("dcf_object() wants exactly one of mesh and points", {
   memory <- local_memory()
   expect_error(dcf_object("x", memory = memory), class = "dcf_error_argument")

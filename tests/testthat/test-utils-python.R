@@ -41,17 +41,76 @@ test_that("Python starts only when a Python feature is used", {
   from_source <- file.exists(file.path(root, "DESCRIPTION"))
   res <- callr::r(function(root, from_source) {
     if (from_source) pkgload::load_all(root, quiet = TRUE) else library(dcf)
-    ns <- asNamespace("dcf")
+    dcf_normalize_points(matrix(stats::runif(30), ncol = 3))
+    dcf_space(a = c(0, 1))
     before <- reticulate::py_available(initialize = FALSE)
-    module <- ns$dcf_py_module("shapes")
-    after_module <- reticulate::py_available(initialize = FALSE)
-    ok <- tryCatch(is.character(module$FAMILIES[[1]]), error = function(e) NA)
-    list(before = before, after_module = after_module,
-         after_use = reticulate::py_available(initialize = FALSE), ok = ok)
+    ok <- tryCatch(is.character(dcf_py_module("shapes")$FAMILIES[[1]]), error = function(e) NA)
+    list(before = before, after_use = reticulate::py_available(initialize = FALSE), ok = ok)
   }, args = list(root = root, from_source = from_source))
   expect_false(res$before)
-  expect_false(res$after_module)
   if (!is.na(res$ok)) expect_true(res$after_use)
+})
+
+# Runs `code` in a child R with dcf and the environment `env`; returns what it returns.
+in_child_python <- function(code, env = character()) {
+  root <- testthat::test_path("..", "..")
+  callr::r(function(root, from_source, code) {
+    if (from_source) pkgload::load_all(root, quiet = TRUE) else library(dcf)
+    # The message on one line, as the tests match it.
+    catch <- function(expr) tryCatch({ expr; list(class = "none", message = "") },
+      error = function(e) {
+        list(class = class(e), message = gsub("\\s+", " ", cli::ansi_strip(conditionMessage(e))))
+      })
+    eval(code)
+  }, args = list(root = root, from_source = file.exists(file.path(root, "DESCRIPTION")),
+                 code = code), env = c(callr::rcmd_safe_env(), env))
+}
+
+test_that("a RETICULATE_PYTHON that names no interpreter is dcf_error_python, not a bad mesh", {
+  skip_if_not_installed("callr")
+  res <- in_child_python(quote(list(
+    mesh = catch(dcf_sample_mesh(dcf_library()$file[[1]], seed = 1)),
+    embed = catch(dcf_embed(diag(3))),
+    has_torch = dcf_has_torch()
+  )), env = c(RETICULATE_PYTHON = "/opt/old-venv/bin/python3"))
+  for (err in res[c("mesh", "embed")]) {
+    expect_true("dcf_error_python" %in% err$class)
+    expect_false("dcf_error_mesh" %in% err$class)
+    expect_match(err$message, "/opt/old-venv/bin/python3", fixed = TRUE)
+    expect_match(err$message, "RETICULATE_PYTHON", fixed = TRUE)
+  }
+  expect_false(res$has_torch)
+  empty <- in_child_python(quote(catch(dcf_embed(diag(3)))), env = c(RETICULATE_PYTHON = ""))
+  expect_true("dcf_error_python" %in% empty$class)
+  expect_match(empty$message, "RETICULATE_PYTHON` is set but empty", fixed = TRUE)
+})
+
+test_that("with Python already running, the advice is to restart R, not an option", {
+  skip_if_not_installed("callr")
+  skip_if_not(file.exists("/usr/bin/python3"))
+  # A Python whose numpy can't be imported: a package named numpy that refuses.
+  shadow <- withr::local_tempdir()
+  dir.create(file.path(shadow, "numpy"))
+  writeLines('raise ImportError("no numpy here")', file.path(shadow, "numpy", "__init__.py"))
+  env <- c(PYTHONPATH = shadow)
+  code <- quote({
+    options(dcf.python = "/usr/bin/python3")
+    first <- catch(dcf_sample_mesh(dcf_library()$file[[1]], seed = 1))
+    list(running = reticulate::py_available(), first = first,
+         again = catch(dcf_sample_mesh(dcf_library()$file[[1]], seed = 1)))
+  })
+  res <- in_child_python(code, env)
+  expect_true(res$running)
+  for (err in res[c("first", "again")]) {
+    expect_true("dcf_error_python" %in% err$class)
+    expect_match(err$message, "can't import \"numpy\"")
+    expect_match(err$message, "restart R", fixed = TRUE)
+    expect_match(err$message, "apt-get install python3-numpy", fixed = TRUE)
+  }
+  # RETICULATE_PYTHON chose it: the advice names the variable, which overrides the option.
+  res <- in_child_python(code, c(env, RETICULATE_PYTHON = "/usr/bin/python3"))
+  expect_match(res$first$message, "unset the environment variable `RETICULATE_PYTHON`",
+               fixed = TRUE)
 })
 
 test_that("without its Python, dcf fails with a classed error and keeps working", {
@@ -63,7 +122,8 @@ test_that("without its Python, dcf fails with a classed error and keeps working"
     options(dcf.python = "/nonexistent/python3")
     err <- tryCatch(dcf_sample_mesh(dcf_library()$file[[1]], seed = 1),
                     error = function(e) e)
-    list(class = class(err), message = conditionMessage(err), has_torch = dcf_has_torch(),
+    list(class = class(err), message = gsub("\\s+", " ", conditionMessage(err)),
+         has_torch = dcf_has_torch(),
          space = class(dcf_space(a = c(0, 1))))
   }, args = list(root = root, from_source = from_source))
   expect_true("dcf_error_python" %in% res$class)

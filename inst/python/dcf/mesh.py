@@ -741,6 +741,13 @@ def _read_stl(path):
                         % (path, len(data) - 84, _plural(len(data) - 84, "byte follows",
                                                          "bytes follow")))
     if n is not None:
+        extra = _stl_uncounted_triangles(data, n)
+        if extra:
+            raise MeshError("%s: its binary header counts %d %s, yet %d more whole %s "
+                            "follow them: the count is wrong, and reading only the counted "
+                            "ones would lose part of the shape"
+                            % (path, n, _plural(n, "triangle", "triangles"), extra,
+                               _plural(extra, "triangle", "triangles")))
         return _stl_binary(data, n)
     text = data[len(_BOM):] if data.startswith(_BOM) else data
     # A truncated binary file whose header starts with 'solid' is no ASCII STL either: its
@@ -769,6 +776,15 @@ def _stl_binary_count(data):
         return None
     (n,) = struct.unpack_from("<I", data, 80)
     return n if 84 + 50 * n <= len(data) else None
+
+
+def _stl_uncounted_triangles(data, n):
+    """How many whole triangles follow the `n` a binary STL counts: 0 when the bytes after
+    them are padding (zeros, or not a whole number of 50-byte records)."""
+    rest = data[84 + 50 * n:]
+    if not rest or len(rest) % 50 or not rest.strip(b"\0"):
+        return 0
+    return len(rest) // 50
 
 
 def _stl_binary(data, n):
