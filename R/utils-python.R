@@ -1,7 +1,7 @@
 # The R/Python boundary, in one file: which interpreter dcf uses, the modules of the `dcf`
 # Python package shipped in inst/python (reached only through dcf_py_module()), and the one
-# message that names the Debian packages a missing module comes from. Nothing here starts
-# Python: it starts when a module's first attribute is used.
+# message that names the Debian packages a missing module comes from. Python starts when
+# dcf first takes one of its modules, never at load.
 
 # The third-party Python modules each submodule of `dcf` imports, and the Debian package
 # of each (dcf never downloads Python packages).
