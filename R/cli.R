@@ -688,7 +688,7 @@ cli_space <- function(file) {
   env$space
 }
 
-cli_number_json <- function(x) if (is.na(x)) "null" else sprintf("%.17g", x)
+cli_number_json <- function(x) if (is.na(x)) "null" else sprintf_c("%.17g", x)
 
 cli_string_json <- function(x) as.character(jsonlite::toJSON(x, auto_unbox = TRUE))
 
@@ -785,7 +785,7 @@ cli_details <- function(file) {
     dcf_abort("{.arg --details} must be a JSON file; {.file {file}} does not exist.",
               class = "argument", call = NULL)
   }
-  details <- tryCatch(jsonlite::fromJSON(file, simplifyVector = TRUE),
+  details <- tryCatch(with_c_numeric(jsonlite::fromJSON(file, simplifyVector = TRUE)),
                       error = function(e) {
                         dcf_abort("{.file {file}} is not valid JSON: {conditionMessage(e)}",
                                   class = "argument", call = NULL)

@@ -49,7 +49,9 @@ experiment_convergence <- function(units, memory) {
   # The runs the memory still holds (dcf_iterations() refuses a list of none).
   it <- memory_iterations_query(memory, unique(as.integer(ids)), space = NULL, details = FALSE)
   it <- it[it$phase != "final", c("run_id", "iteration", "raw")]
-  it <- it[order(it$run_id, it$iteration), ]
+  # In the units' order, as `runs` is: the order the runs were stored in (which worker
+  # started first) changes no row.
+  it <- it[order(match(it$run_id, units$run_id), it$iteration), ]
   it$best <- stats::ave(it$raw, it$run_id, FUN = best_so_far)
   key <- match(it$run_id, units$run_id)
   data.frame(target = units$target[key], condition = units$condition[key],

@@ -61,7 +61,8 @@ landscape_objective <- function(object, trials = 15, seed = NULL, latent = NULL)
       draw()
     } else {
       calls <<- calls + 1L
-      withr::with_seed(seed + calls, draw())
+      withr::with_seed(seed + calls, draw(), .rng_kind = "Mersenne-Twister",
+                       .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection")
     }
     score <- ifelse(outcome < probs[["success"]], 1,
                     ifelse(outcome < probs[["success"]] + probs[["half"]], 0.5, 0))

@@ -252,7 +252,9 @@ experiment_units <- function(pairs, conditions, runs, reference_runs, name, seed
 # unit i its seed, whatever runs first.
 stream_seeds <- function(seed, n) {
   withr::with_preserve_seed({
-    withr::with_seed(seed, .rng_kind = "L'Ecuyer-CMRG", {
+    # Every kind named, as step_seed() does: sample.int() follows the sample kind.
+    withr::with_seed(seed, .rng_kind = "L'Ecuyer-CMRG", .rng_normal_kind = "Inversion",
+                     .rng_sample_kind = "Rejection", {
       stream <- .Random.seed
       vapply(seq_len(n), function(i) {
         stream <<- parallel::nextRNGStream(stream)
@@ -359,8 +361,12 @@ experiment_map <- function(unit_list, job, memory, call = rlang::caller_env()) {
 }
 
 experiment_future_lapply <- function(unit_list, worker) {
-  future.apply::future_lapply(unit_list, worker, future.seed = TRUE, future.packages = "dcf",
-                              future.chunk.size = 1L)
+  # Each unit runs from its own seed (stream_seeds()); future's streams, drawn from the
+  # caller's, are only for its own checks, and the caller's stream is left as it was.
+  withr::with_preserve_seed(
+    future.apply::future_lapply(unit_list, worker, future.seed = TRUE, future.packages = "dcf",
+                                future.chunk.size = 1L)
+  )
 }
 
 # A worker of the user's plan died (killed, out of memory): future says so in its own words,

@@ -10,7 +10,10 @@
 # with neighbouring seeds share no step's stream.
 step_seed <- function(seed, step, stream = c("propose", "evaluate")) {
   stream <- match.arg(stream)
-  withr::with_seed(seed, .rng_kind = "L'Ecuyer-CMRG", {
+  # Every kind named: sample.int() follows the session's sample kind (RNGversion("3.5.0")'s
+  # "Rounding" gave other step seeds, so another run for the same seed).
+  withr::with_seed(seed, .rng_kind = "L'Ecuyer-CMRG", .rng_normal_kind = "Inversion",
+                   .rng_sample_kind = "Rejection", {
     s <- get(".Random.seed", envir = globalenv())
     for (k in seq_len(step)) s <- parallel::nextRNGStream(s)
     if (stream == "evaluate") s <- parallel::nextRNGSubStream(s)

@@ -64,7 +64,7 @@ memory_bounds_list <- function(memory, task = NULL, call = rlang::caller_env()) 
   data.frame(
     bounds_id = as.integer(rows$bounds_id),
     scope = as.character(rows$scope),
-    tasks = I(lapply(rows$tasks, function(t) as.character(unlist(jsonlite::parse_json(t))))),
+    tasks = I(lapply(rows$tasks, function(t) as.character(unlist(json_parse(t))))),
     n_evaluations = as.integer(rows$n_evaluations),
     created_at = as_time(rows$created_at),
     settings = I(lapply(rows$settings, json_unpack)),

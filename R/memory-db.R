@@ -2,14 +2,16 @@
 # happens when a query fails or the connection is lost (a classed error, or a bounded
 # reconnection for memories opened from a URL).
 
+# Numbers cross to and from the drivers as text on some backends: with C's decimal point
+# whatever the session's LC_NUMERIC is (with_c_numeric()).
 db_get <- function(memory, sql, params = NULL) {
-  if (length(params) == 0L) return(DBI::dbGetQuery(memory$con, sql))
-  DBI::dbGetQuery(memory$con, sql, params = unname(params))
+  if (length(params) == 0L) return(with_c_numeric(DBI::dbGetQuery(memory$con, sql)))
+  with_c_numeric(DBI::dbGetQuery(memory$con, sql, params = unname(params)))
 }
 
 db_exec <- function(memory, sql, params = NULL) {
-  if (length(params) == 0L) return(DBI::dbExecute(memory$con, sql))
-  DBI::dbExecute(memory$con, sql, params = unname(params))
+  if (length(params) == 0L) return(with_c_numeric(DBI::dbExecute(memory$con, sql)))
+  with_c_numeric(DBI::dbExecute(memory$con, sql, params = unname(params)))
 }
 
 # Inserts a row and returns its generated key; RETURNING works in SQLite >= 3.35 too.

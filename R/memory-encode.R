@@ -16,31 +16,51 @@ sql_value <- function(x, type = c("character", "double", "integer")) {
   x
 }
 
+# Evaluates `code` with C's decimal point. C's number formatting and parsing follow
+# LC_NUMERIC, and so do sprintf(), jsonlite (both ways) and the database drivers' text:
+# under a decimal comma (Sys.setlocale("LC_NUMERIC", "de_DE.UTF-8")) every stored array
+# read "[0,5,1,25]", which no later reader could parse, and a good memory read 0.5 as 0.
+# The user's setting is put back after.
+with_c_numeric <- function(code) {
+  numeric <- Sys.getlocale("LC_NUMERIC")
+  if (!identical(numeric, "C")) {
+    Sys.setlocale("LC_NUMERIC", "C")
+    # R warns on setting LC_NUMERIC to anything but C: this is the user's own setting.
+    on.exit(suppressWarnings(Sys.setlocale("LC_NUMERIC", numeric)), add = TRUE)
+  }
+  code
+}
+
+sprintf_c <- function(fmt, ...) with_c_numeric(sprintf(fmt, ...))
+
+# jsonlite's reader with C's decimal point (see with_c_numeric()).
+json_parse <- function(txt, ...) with_c_numeric(jsonlite::parse_json(txt, ...))
+
 # A numeric vector as a JSON array. Parameter vectors and point clouds are always finite.
 json_numbers <- function(x) {
-  paste0("[", paste(sprintf("%.17g", x), collapse = ","), "]")
+  paste0("[", paste(sprintf_c("%.17g", x), collapse = ","), "]")
 }
 
 # Each row of a numeric matrix as a JSON array, vectorised over rows.
 json_rows <- function(m) {
   if (nrow(m) == 0L) return(character())
   fmt <- paste0("[", paste(rep("%.17g", ncol(m)), collapse = ","), "]")
-  do.call(sprintf, c(list(fmt), lapply(seq_len(ncol(m)), function(j) m[, j])))
+  do.call(sprintf_c, c(list(fmt), lapply(seq_len(ncol(m)), function(j) m[, j])))
 }
 
 # JSON arrays of `d` numbers each (one per element of `txt`) back to an n x d matrix.
 # One call to the parser for all rows: per-row parsing is ten times slower.
 json_parse_rows <- function(txt, d) {
   if (length(txt) == 0L) return(matrix(numeric(), 0L, d))
-  m <- jsonlite::parse_json(paste0("[", paste(txt, collapse = ","), "]"),
-                            simplifyVector = TRUE, simplifyMatrix = TRUE)
+  m <- json_parse(paste0("[", paste(txt, collapse = ","), "]"),
+                  simplifyVector = TRUE, simplifyMatrix = TRUE)
   storage.mode(m) <- "double"
   matrix(m, nrow = length(txt), ncol = d)
 }
 
 # A JSON array of numbers, or of arrays of numbers, flattened in reading order (row by row).
 json_parse_numbers <- function(txt) {
-  as.double(unlist(jsonlite::parse_json(txt, simplifyVector = FALSE)))
+  as.double(unlist(json_parse(txt, simplifyVector = FALSE)))
 }
 
 # The exact codec for any R value made of NULL, logical, integer, double, character and
@@ -109,7 +129,7 @@ json_array <- function(items) paste0("[", paste(items, collapse = ","), "]")
 
 # JSON has no NA, NaN or infinities: they are written as strings.
 json_doubles <- function(x) {
-  items <- sprintf("%.17g", x)
+  items <- sprintf_c("%.17g", x)
   items[is.na(x)] <- '"NA"'
   items[is.nan(x)] <- '"NaN"'
   items[is.infinite(x)] <- ifelse(x[is.infinite(x)] > 0, '"Inf"', '"-Inf"')
@@ -118,7 +138,7 @@ json_doubles <- function(x) {
 
 json_unpack <- function(txt) {
   if (is.na(txt)) return(NULL)
-  json_unpack_node(jsonlite::parse_json(txt, simplifyVector = FALSE))
+  json_unpack_node(json_parse(txt, simplifyVector = FALSE))
 }
 
 json_unpack_node <- function(node) {

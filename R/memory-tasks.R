@@ -77,7 +77,7 @@ memory_space_json <- function(space) {
 }
 
 memory_space_parse <- function(txt) {
-  s <- jsonlite::parse_json(txt, simplifyVector = TRUE)
+  s <- json_parse(txt, simplifyVector = TRUE)
   pairs <- Map(function(lo, up) c(lo, up), as.double(s$lower), as.double(s$upper))
   dcf_space(stats::setNames(pairs, s$names))
 }

@@ -244,6 +244,10 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
       "the reference has too few evaluations for a model of its scores (%d, %d needed): the transferred points alone decide the trust",
       NROW(it), min_points)))
   }
+  # Rows in an order of their values, not of their runs': which worker started first must
+  # change neither the subsample nor the fit (the same evaluations, the same model).
+  it <- it[do.call(order, c(unname(as.list(it[c(ids, "raw")])), method = "radix")), ,
+           drop = FALSE]
   with_step_seed(seed, 0L, {
     if (nrow(it) > max_points) it <- it[sort(sample.int(nrow(it), max_points)), , drop = FALSE]
     design <- as.data.frame(space_to_unit(space, it[ids]))

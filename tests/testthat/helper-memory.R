@@ -302,3 +302,21 @@ local_forget_at_start <- function(forget, env = parent.frame()) {
   }, env = env)
   state
 }
+
+# Sets LC_NUMERIC to a decimal-comma locale (German, built with localedef into a temporary
+# folder when the system has none) until the end of the calling test; skips where no locale
+# can be had.
+local_decimal_comma <- function(env = parent.frame()) {
+  old <- Sys.getlocale("LC_NUMERIC")
+  if (!nzchar(Sys.which("localedef"))) testthat::skip("no localedef to build a decimal-comma locale")
+  dir <- withr::local_tempdir(.local_envir = env)
+  built <- system2("localedef", c("-i", "de_DE", "-f", "UTF-8", file.path(dir, "de_DE.UTF-8")),
+                   stdout = FALSE, stderr = FALSE)
+  if (built != 0L) testthat::skip("localedef could not build de_DE.UTF-8")
+  withr::local_envvar(LOCPATH = dir, .local_envir = env)
+  if (!nzchar(suppressWarnings(Sys.setlocale("LC_NUMERIC", "de_DE.UTF-8")))) {
+    testthat::skip("the built de_DE.UTF-8 locale can't be set")
+  }
+  withr::defer(suppressWarnings(Sys.setlocale("LC_NUMERIC", old)), envir = env)
+  invisible(dir)
+}

@@ -206,6 +206,23 @@ test_that("convergence is NA until a run has a score, and curves average the run
   expect_true(all(is.finite(curve$y)))
 })
 
+test_that("convergence rows follow the units, not the order their runs were stored in", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1))
+  budget <- dcf_budget(init = 3, infill = 1, final = 1)
+  # Unit 2's run stored before unit 1's, as when another worker started first.
+  late <- dcf_optimize(function(x) x[["a"]], space = space, task = "u2", seed = 2,
+                       budget = budget, memory = memory, progress = FALSE)$run_id
+  early <- dcf_optimize(function(x) 1 - x[["a"]], space = space, task = "u1", seed = 1,
+                        budget = budget, memory = memory, progress = FALSE)$run_id
+  units <- data.frame(stage = "target", run_id = c(early, late), target = c("T1", "T2"),
+                      condition = "raw", rep = 1L, pairing = "right")
+  cv <- experiment_convergence(units, memory)
+  expect_equal(cv$target, rep(c("T1", "T2"), each = 4))
+  expect_equal(cv$iteration, rep(1:4, 2))
+})
+
 test_that("runs without a final performance are listed, and an experiment without any is refused", {
   final <- five_objects()
   ex <- known_experiment(final)

@@ -53,6 +53,18 @@ test_that("unit seeds come from L'Ecuyer streams and leave the caller's stream a
   expect_false(identical(stream_seeds(2, 4), s))
 })
 
+test_that("an experiment leaves the caller's random stream as it was", {
+  withr::local_options(dcf.verbose = FALSE)
+  skip_if_not_installed("future.apply")
+  # A memory with a URL: the units go through future, whose seeds are drawn from the stream.
+  url <- paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite"))
+  memory <- local_memory(url)
+  withr::local_seed(42)
+  before <- .Random.seed
+  tiny_experiment(memory)
+  expect_identical(.Random.seed, before)
+})
+
 test_that("bad experiment settings fail before any run", {
   memory <- local_memory()
   expect_error(dcf_experiment(1, "a", memory = memory), class = "dcf_error_argument")

@@ -30,3 +30,39 @@ test_that("values the codec can't store are refused", {
   expect_error(json_pack(list(f = function(x) x)), class = "dcf_error_memory")
   expect_error(json_pack(new.env()), class = "dcf_error_memory")
 })
+
+test_that("the codec writes and reads C's decimal point under a decimal-comma LC_NUMERIC", {
+  local_decimal_comma()
+  expect_identical(sprintf("%.1f", 0.5), "0,5")
+  x <- c(0.5, -1.25, 1 / 3, 1e-300)
+  expect_identical(json_numbers(x), "[0.5,-1.25,0.33333333333333331,1e-300]")
+  expect_identical(json_parse_numbers("[0.5,-1.25]"), c(0.5, -1.25))
+  expect_identical(json_parse_numbers(json_numbers(x)), x)
+  m <- matrix(x, 2)
+  expect_identical(json_parse_rows(json_rows(m), 2L), m)
+  expect_identical(json_unpack(json_pack(list(a = x, b = c(NA, Inf)))), list(a = x, b = c(NA, Inf)))
+  # The user's locale is left as it was.
+  expect_identical(Sys.getlocale("LC_NUMERIC"), "de_DE.UTF-8")
+})
+
+test_memory("a run under a decimal-comma LC_NUMERIC is stored and read as in C", {
+  space <- dcf_space(a = c(0, 1), b = c(-5, 5))
+  run_in <- function() {
+    dcf_optimize(function(x) sum(x) + 0.25, space = space, task = "comma", seed = 1,
+                 memory = memory, progress = FALSE, budget = dcf_budget(init = 4, infill = 1, final = 1))
+  }
+  local({
+    local_decimal_comma()
+    run <- run_in()
+    # Read back in the same locale: the values, not their integer parts.
+    it <- dcf_iterations(memory, task = "comma")
+    expect_equal(it$score, as.data.frame(run)$score)
+    expect_true(any(it$a != round(it$a)))
+  })
+  expect_identical(Sys.getlocale("LC_NUMERIC"), "C")
+  it <- dcf_iterations(memory, task = "comma")
+  expect_true(all(it$a >= 0 & it$a <= 1 & it$b >= -5 & it$b <= 5))
+  expect_equal(it$score, it$a + it$b + 0.25)
+  best <- dcf_best_params(memory, "comma")
+  expect_true(best$a > 0 && best$a <= 1 && best$b > -5 && best$b <= 5 && best$a != round(best$a))
+})

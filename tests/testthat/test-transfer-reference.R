@@ -36,6 +36,31 @@ test_that("the reference's model follows its scores, seeded, and says when it ca
   expect_match(failed$note, "no model of the reference's scores could be fitted")
 })
 
+test_that("the reference's model does not depend on the order its runs were stored in", {
+  withr::local_options(dcf.verbose = FALSE)
+  # The same two runs, stored first-to-last in one memory and last-to-first in the other
+  # (as two workers may start them).
+  store <- function(seeds) {
+    memory <- local_memory(env = parent.frame(2))
+    for (seed in seeds) {
+      dcf_optimize(landscape_objective("hammer_claw"), task = "r:ref", seed = seed,
+                   budget = dcf_budget(init = 10, infill = 1, final = 1), memory = memory,
+                   progress = FALSE)
+    }
+    memory
+  }
+  forward <- store(1:2)
+  backward <- store(2:1)
+  space <- grasp_space()
+  unit <- matrix(seq(0.1, 0.9, length.out = 27), 3, dimnames = list(NULL, space_names(space)))
+  predict_on <- function(memory, ...) {
+    ref <- resolve_reference(memory, "r:tgt", "r:ref", strategy = "auto")
+    reference_predictions(memory, ref, space, unit, "matern3_2", seed = 1, ...)$values
+  }
+  expect_identical(predict_on(backward), predict_on(forward))
+  expect_identical(predict_on(backward, max_points = 15), predict_on(forward, max_points = 15))
+})
+
 test_that("an auto run without a model of its reference decides on its transferred points", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
