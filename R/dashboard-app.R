@@ -12,9 +12,12 @@
 #' runs finish.
 #'
 #' The dashboard only reads. Given a URL, it opens the memory read-only (a SQLite file
-#' with SQLite's read-only flag; a PostgreSQL session in read-only mode), and each refresh
-#' is a few short queries outside any transaction, so it never holds a write lock and
-#' never delays a run.
+#' with SQLite's read-only flag; a PostgreSQL session in read-only mode), and reads outside
+#' any transaction, so it never holds a write lock and never delays a run. Every `refresh`
+#' seconds one query checks for changes; after one (a live run changes the memory at each
+#' evaluation) the dashboard reads every run's row and best score again: on a SQLite memory
+#' on a 2-core machine, 0.3 s at 2,000 runs (60,000 evaluations) and 1.4 s at 20,000 runs
+#' (600,000), so give a memory that large a `refresh` of several seconds.
 #'
 #' @param memory A memory URL (opened read-only), `NULL` for the default memory (see
 #'   [dcf_memory()]), or an open [dcf_memory()] (read through as it is).

@@ -45,8 +45,8 @@ dashboard_score_text <- function(x, scale = x, extra = 0L) {
 dashboard_show_scores <- function(frame, columns, group = rep(1L, nrow(frame))) {
   shown <- frame
   for (column in columns) shown[[column]] <- character(nrow(frame))
-  for (g in unique(group)) {
-    rows <- group == g
+  # Rows by group in one pass (a scan per group cost tasks x runs: 4 s at 10,000 tasks).
+  for (rows in split(seq_len(nrow(frame)), group)) {
     scale <- unlist(frame[rows, columns], use.names = FALSE)
     for (column in columns) {
       shown[[column]][rows] <- dashboard_score_text(frame[[column]][rows], scale)
@@ -121,7 +121,9 @@ dashboard_signature <- function(memory) {
 # through one point, ggplot says on every refresh that the group has one observation.
 dashboard_run_plot <- function(memory, run_id) {
   ev <- dcf_iterations(memory, run_id = run_id)
-  run <- dcf_runs(memory)
+  # The runs of its task only, when its evaluations name it: a memory's every run took 0.5 s
+  # at 20,000 runs, on every refresh.
+  run <- dcf_runs(memory, task = if (nrow(ev)) ev$task[[1]] else NULL)
   run <- run[run$run_id == run_id, , drop = FALSE]
   plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
                                                 run$strategy))

@@ -434,7 +434,7 @@ experiment_run_claimed <- function(unit, job, memory, key, token, run_id) {
 # for the bounds to be stored.
 experiment_reduce_bounds <- function(tasks, memory, seed, job) {
   for (task in tasks) {
-    key <- paste("bounds", task, sep = "|")
+    key <- claim_bounds_key(task)
     repeat {
       if (!is.null(with_memory_retry(function() memory_bounds_load(memory, task)))) break
       token <- experiment_claim(memory, job, key)

@@ -4,6 +4,10 @@
 # done at the end; a claim whose owner is provably gone is taken over by compare-and-set on
 # the token. The rules are in ARCHITECTURE.md.
 
+# The key of the unit that reduces a task's bounds (a run's unit is keyed by its experiment,
+# experiment_unit_key()).
+claim_bounds_key <- function(task) paste("bounds", task, sep = "|")
+
 # Claims the unit `key` for this process. Returns the claim's token, or NULL when the unit is
 # held by an owner that may be alive. Of several processes claiming one unit, exactly one
 # gets a token. A claim marked done is taken again: the caller claims units it found

@@ -38,6 +38,19 @@ memory_objects_save <- function(memory, name, points = NULL, embedding = NULL, m
   })
 }
 
+# Replaces an object's embedding by one of the current network, unless the object changed
+# since it was read (re-registered: its embedding is then already current). Returns whether
+# a row was updated.
+memory_objects_update_embedding <- function(memory, name, embedding, model, from_model) {
+  now <- memory_dialect(memory)$now_sql
+  sql <- paste(
+    "UPDATE objects SET embedding = $1, embedding_model = $2, updated_at =", now,
+    "WHERE name = $3 AND (embedding_model = $4 OR (embedding_model IS NULL AND $4 IS NULL))"
+  )
+  params <- list(json_numbers(embedding), model, name, sql_value(from_model))
+  memory_do(memory, transaction = TRUE, function() db_exec(memory, sql, params)) > 0L
+}
+
 memory_check_points <- function(points, call) {
   if (is.null(points)) return(NULL)
   check_points(points, arg = "points", call = call)

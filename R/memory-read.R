@@ -348,7 +348,12 @@ dcf_top_iterations <- function(memory, task, top = 0.35) {
 #' Deletes everything the memory learnt about a task: its runs and their evaluations, their
 #' optimised parameter sets, the reduced bounds stored for the task, and the task itself.
 #' Its object stays in the semantic memory, since other tasks may share it. Reduced bounds
-#' of a group of tasks that includes it are kept too.
+#' of a group of tasks that includes it are kept too. An experiment's claims on the task's
+#' units go with them, so the experiment run again runs them anew.
+#'
+#' A SQLite memory's file keeps the pages it freed, for its next rows; to give them back to
+#' the disk, run `DBI::dbExecute(memory$con, "VACUUM")` while no other process uses the
+#' memory (it rewrites the whole file). PostgreSQL reuses them through its autovacuum.
 #'
 #' A task with a run that a live process is still carrying out is not forgotten: that
 #' process would lose every evaluation it made, and stop at its next one. Nor is a task
@@ -389,6 +394,10 @@ dcf_forget <- function(memory, task, force = FALSE) {
     n_evaluations <- db_exec(memory, paste("DELETE FROM evaluations WHERE", in_runs), ids)
     db_exec(memory, paste("DELETE FROM results WHERE", in_runs), ids)
     db_exec(memory, paste("DELETE FROM proposals WHERE", in_runs), ids)
+    # An experiment's claims on the task's units (its runs, its bounds reduction): done,
+    # they would name runs that are gone; the experiment run again makes them anew.
+    db_exec(memory, paste("DELETE FROM claims WHERE", in_runs), ids)
+    db_exec(memory, "DELETE FROM claims WHERE unit_key = $1", list(claim_bounds_key(task)))
     n_runs <- db_exec(memory, "DELETE FROM runs WHERE task_id = $1", list(task_id))
     db_exec(memory, "DELETE FROM bounds WHERE scope = $1", list(task))
     db_exec(memory, "DELETE FROM tasks WHERE task_id = $1", list(task_id))

@@ -173,14 +173,27 @@ dcf_similar <- function(object, memory, k = 1, by = c("shape", "label")) {
 }
 
 # Embeddings by the current network: the stored ones when they come from it, otherwise
-# recomputed from the stored points (NULL for objects without points).
+# recomputed from the stored points (NULL for objects without points) and stored, so that
+# after an upgrade of the network only the first query pays for them (every query did: 8 s
+# with 40 objects).
 current_embeddings <- function(memory, known, model, embeddings = known$embedding) {
   lapply(seq_len(nrow(known)), function(i) {
     e <- embeddings[[i]]
     if (!is.null(e) && identical(known$embedding_model[[i]], model)) return(e)
     points <- memory_objects_get(memory, known$name[[i]])$points
     if (is.null(points)) return(NULL)
-    dcf_embed(points, normalize = FALSE)[1, ]
+    e <- dcf_embed(points, normalize = FALSE, max_points = nrow(points))[1, ]
+    remember_embedding(memory, known$name[[i]], e, model, known$embedding_model[[i]])
+    e
   })
+}
+
+# A recomputed embedding is a cache: a memory opened read-only (the dashboard), or one that
+# can't take the write now, still answers the query, and the next query recomputes it.
+remember_embedding <- function(memory, name, embedding, model, from_model) {
+  if (isTRUE(memory$read_only)) return(invisible(FALSE))
+  stored <- tryCatch(memory_objects_update_embedding(memory, name, embedding, model, from_model),
+                     dcf_error_memory = function(e) FALSE)
+  invisible(stored)
 }
 

@@ -32,8 +32,8 @@ of the call. Similar shapes have close embeddings (Euclidean distance).
 }
 \details{
 The network was trained with clouds turned about the z axis, as parts lie in a bin, yet
-an embedding still depends on the turn: a library part turned 90 degrees about z lies 4
-to 18 from itself unturned (resampling it moves it 0.4 to 4), as far as from a sibling
+an embedding still depends on the turn: a library part turned 90 degrees about z lies 2
+to 19 from itself unturned (resampling it moves it 0.4 to 3.9), as far as from a sibling
 of its family, so with all 16 library parts known, 9 of them turned 90 degrees find
 themselves first and 7 a sibling. Families stay apart: turned 0, 45 or 90 degrees, each
 of the library's 10 targets finds its right reference among the 6. Register parts as
@@ -45,8 +45,9 @@ references (2 to 44), and 5 of the library's 10 targets then find a wrong one.
 A cloud of more than \code{max_points} points is embedded from \code{max_points} of them, drawn
 without replacement by a fixed draw (the same cloud always gives the same embedding, and
 R's random stream is left alone). PointNet's features are maxima over the points, so a
-denser cloud of the same part lies farther from it, and its cost grows with the points
-(a million took 6 minutes and 9 GB).
+denser cloud of a part lies farther from it: 20,000 points of a library part embedded
+whole lie 1 to 11 from its 1,024-point cloud, and 0.5 to 5.4 subsampled, about as far
+as a resample. The cost grows with the points too (a million took 6 minutes and 9 GB).
 
 Needs Python with numpy and torch and dcf's PointNet weights (\code{\link[=dcf_has_torch]{dcf_has_torch()}});
 otherwise fails with an error of class \code{dcf_error_python} that says what to do. The

@@ -22,9 +22,14 @@ A list with the numbers of \code{runs} and \code{evaluations} forgotten, invisib
 Deletes everything the memory learnt about a task: its runs and their evaluations, their
 optimised parameter sets, the reduced bounds stored for the task, and the task itself.
 Its object stays in the semantic memory, since other tasks may share it. Reduced bounds
-of a group of tasks that includes it are kept too.
+of a group of tasks that includes it are kept too. An experiment's claims on the task's
+units go with them, so the experiment run again runs them anew.
 }
 \details{
+A SQLite memory's file keeps the pages it freed, for its next rows; to give them back to
+the disk, run \code{DBI::dbExecute(memory$con, "VACUUM")} while no other process uses the
+memory (it rewrites the whole file). PostgreSQL reuses them through its autovacuum.
+
 A task with a run that a live process is still carrying out is not forgotten: that
 process would lose every evaluation it made, and stop at its next one. Nor is a task
 with an ask/tell point out for evaluation (\code{\link[=dcf_ask]{dcf_ask()}} without its \code{\link[=dcf_tell]{dcf_tell()}} or

@@ -168,6 +168,19 @@ test_memory("dcf_forget() forgets a task and nothing else", {
   expect_identical(memory_task_get(memory, "grasp A")$space, dcf_space(a = c(0, 1)))
 })
 
+test_memory("dcf_forget() takes an experiment's claims on the task's units with it", {
+  runs <- fill_test_memory(memory)
+  claim <- function(key, run_id = NA_integer_) {
+    token <- memory_claim_unit(memory, "ex", key)
+    memory_claim_done(memory, key, token, run_id = run_id)
+  }
+  claim("run|grasp A|raw|1", runs[[1]])
+  claim(claim_bounds_key("grasp A"))
+  claim("run|push|raw|1", runs[[length(runs)]])
+  suppressMessages(dcf_forget(memory, "grasp A"))
+  expect_identical(memory_claims(memory, "ex")$unit_key, "run|push|raw|1")
+})
+
 test_memory("malicious names are stored, read back and forgotten as data", {
   evil <- "x'); DROP TABLE runs; --"
   run <- memory_run_start(memory, test_run_info(task = evil, object = evil, reference = evil,

@@ -112,4 +112,27 @@ test_that("dcf_similar() skips shapeless objects and re-embeds other models' emb
                tolerance = 1e-6)
   expect_error(dcf_similar("unknown_part", memory), class = "dcf_error_argument")
   expect_error(dcf_similar("never_seen", memory), class = "dcf_error_argument")
+  # The recomputed embedding is stored: the next query needs no network for it.
+  stored <- memory_objects_get(memory, "old_model")
+  expect_identical(stored$model, pointnet_model_id())
+  expect_equal(stored$embedding, slim$embedding, tolerance = 1e-6)
+})
+
+test_that("a read-only memory re-embeds an old model's object without storing it", {
+  skip_if_no_torch()
+  url <- paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite"))
+  memory <- local_memory(url)
+  register_library(memory, c("hammer_claw", "hammer_slim"))
+  slim <- memory_objects_get(memory, "hammer_slim")
+  memory_objects_save(memory, "old_model", points = slim$points, embedding = rep(0, 1024),
+                      model = "pointnet-older")
+  reader <- memory_open_read_only(url)
+  withr::defer(dcf_memory_close(reader))
+  out <- dcf_similar("hammer_claw", reader, k = 3)
+  expect_equal(out$distance[out$name == "old_model"], out$distance[out$name == "hammer_slim"],
+               tolerance = 1e-6)
+  expect_identical(memory_objects_get(memory, "old_model")$model, "pointnet-older")
+  # An object registered again since it was read keeps its new embedding.
+  expect_false(memory_objects_update_embedding(memory, "old_model", rep(1, 1024),
+                                               pointnet_model_id(), from_model = "other"))
 })
