@@ -177,6 +177,14 @@ c.dcf_experiment <- function(...) {
 #' runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML, and
 #' for the guarded strategy Auto > Raw and Auto vs ML+TL (two-sided).
 #'
+#' The tests are R's [stats::wilcox.test()] on the per-object differences: exact
+#' when the differences are all distinct and none is zero, otherwise (ties, or an
+#' object on which both conditions scored alike) the normal approximation with a
+#' continuity correction, zeros dropped, as R does. Differences that are equal but
+#' for floating-point rounding (a billionth of the scores' scale) count as equal:
+#' scores on a grid, such as thirds of a percent of 15 grasps, would otherwise
+#' break ties that are real.
+#'
 #' Runs of the negative-transfer control (`references = "mismatched"` in
 #' [dcf_experiment()]) form a block of their own, `control`, with the same
 #' table and overall means, and the tests that say whether a wrong reference
@@ -345,9 +353,10 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
       x <- wide[[paste0(stat, ".", plan$a[i])]]
       y <- wide[[paste0(stat, ".", plan$b[i])]]
       ok <- !is.na(x) & !is.na(y)
-      p <- if (sum(ok) >= 2L && any(x[ok] != y[ok])) {
-        suppressWarnings(stats::wilcox.test(x[ok], y[ok], paired = TRUE,
-                                            alternative = plan$alternative[i])$p.value)
+      d <- paired_differences(x[ok], y[ok])
+      # The paired signed-rank test is the one-sample test of the differences.
+      p <- if (length(d) >= 2L && any(d != 0)) {
+        suppressWarnings(stats::wilcox.test(d, alternative = plan$alternative[i])$p.value)
       } else {
         NA_real_
       }
@@ -355,12 +364,23 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
         comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
                              toupper(plan$b[i])),
         statistic = stat, objects = sum(ok), mean_a = mean(x[ok]), mean_b = mean(y[ok]),
-        wins = sum(x[ok] > y[ok]), p_value = p, alternative = plan$alternative[i]
+        wins = sum(d > 0), p_value = p, alternative = plan$alternative[i]
       )
     }
   }
   if (length(rows) == 0L) return(data.frame())
   do.call(rbind, rows)
+}
+
+# x - y, with differences equal but for rounding made equal (and zero, zero): scores on a
+# grid (thirds of a percent, 15 grasps) differ by 1e-14 when computed by two roads, and the
+# signed-rank test then ranked a tie as two values and took the exact test as if untied.
+# The grid is a billionth of the scores' scale, so any objective's scale keeps its digits.
+paired_differences <- function(x, y) {
+  d <- x - y
+  tol <- 1e-9 * max(abs(c(x, y)), 0)
+  if (tol > 0) d <- tol * round(d / tol)
+  d
 }
 
 #' @export

@@ -54,6 +54,14 @@ runs: TL > Raw, ML > Raw, ML vs TL (two-sided), ML+TL > TL, ML+TL > ML, and
 for the guarded strategy Auto > Raw and Auto vs ML+TL (two-sided).
 }
 \details{
+The tests are R's \code{\link[stats:wilcox.test]{stats::wilcox.test()}} on the per-object differences: exact
+when the differences are all distinct and none is zero, otherwise (ties, or an
+object on which both conditions scored alike) the normal approximation with a
+continuity correction, zeros dropped, as R does. Differences that are equal but
+for floating-point rounding (a billionth of the scores' scale) count as equal:
+scores on a grid, such as thirds of a percent of 15 grasps, would otherwise
+break ties that are real.
+
 Runs of the negative-transfer control (\code{references = "mismatched"} in
 \code{\link[=dcf_experiment]{dcf_experiment()}}) form a block of their own, \code{control}, with the same
 table and overall means, and the tests that say whether a wrong reference

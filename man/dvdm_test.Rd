@@ -38,8 +38,9 @@ Vasicek's estimator is
   \left(x_{(i+m)} - x_{(i-m)}\right)\right],}
 with \eqn{x_{(j)} = x_{(1)}} for \eqn{j < 1} and \eqn{x_{(j)} = x_{(n)}}
 for \eqn{j > n}. The reported statistic is \eqn{H = -V / \log 2}, the
-negated entropy in bits, as in the \code{uniftest} package. \eqn{H} is
-\code{-scipy.stats.differential_entropy(x, window_length = m, method = "vasicek", base = 2)}. It is not scale invariant: a sample uniform on
+negated entropy in bits, as in the \code{uniftest} package. For \eqn{m < n/2}
+\eqn{H} is \code{-scipy.stats.differential_entropy(x, window_length = m, method = "vasicek", base = 2)} (scipy refuses larger windows, such as the default
+\eqn{m = n/2} for an even \code{n}). It is not scale invariant: a sample uniform on
 [0.1, 0.9] has a larger \eqn{H} than one uniform on [0, 1] and is
 rejected, which is what the bounds reduction needs.
 }

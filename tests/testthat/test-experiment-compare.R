@@ -75,6 +75,28 @@ test_that("the paper's paired Wilcoxon tests run over per-object means and worst
   expect_equal(got("TL > RAW", "mean")$mean_a, mean(means("tl")))
 })
 
+test_that("differences equal but for rounding are tied in the signed-rank test", {
+  # 0.7 - 0.4 and 0.9 - 0.6 are both 0.3, by 1e-16 apart as doubles; 0.1 + 0.2 - 0.3 is 0.
+  raw <- c(0.4, 0.6, 0.5, 0.2, 0.3, 0.3)
+  tl <- c(0.7, 0.9, 0.9, 0.3, 0.8, 0.1 + 0.2)
+  final <- stats::setNames(lapply(seq_along(raw), function(i) list(raw = raw[i], tl = tl[i])),
+                           paste0("obj", seq_along(raw)))
+  tests <- dcf_compare(known_experiment(final, conditions = c("raw", "tl")))$tests
+  exact <- c(0.3, 0.3, 0.4, 0.1, 0.5, 0)
+  expected <- suppressWarnings(stats::wilcox.test(exact, alternative = "greater")$p.value)
+  expect_equal(tests$p_value[tests$statistic == "mean"], expected)
+  expect_false(isTRUE(all.equal(expected, stats::wilcox.test(tl, raw, paired = TRUE,
+                                                             alternative = "greater")$p.value)))
+  expect_equal(tests$wins[tests$statistic == "mean"], 5L)
+  # On any scale (a billionth of the scores' own): the same tie and the same zero.
+  for (scale in c(1e-12, 1, 1e6)) {
+    d <- paired_differences(tl * scale, raw * scale)
+    expect_equal(sum(d == 0), 1L)
+    expect_equal(d[[1]], d[[2]])
+    expect_equal(d / scale, exact, tolerance = 1e-8)
+  }
+})
+
 test_that("tests are left out for conditions that were not run, and NA when tied", {
   final <- lapply(five_objects(), function(o) list(raw = o$raw, tl = o$raw))
   cmp <- dcf_compare(known_experiment(final, conditions = c("raw", "tl")))
