@@ -354,12 +354,7 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
       y <- wide[[paste0(stat, ".", plan$b[i])]]
       ok <- !is.na(x) & !is.na(y)
       d <- paired_differences(x[ok], y[ok])
-      # The paired signed-rank test is the one-sample test of the differences.
-      p <- if (length(d) >= 2L && any(d != 0)) {
-        suppressWarnings(stats::wilcox.test(d, alternative = plan$alternative[i])$p.value)
-      } else {
-        NA_real_
-      }
+      p <- paired_signed_rank(x[ok], y[ok], plan$alternative[i])
       rows[[length(rows) + 1L]] <- data.frame(
         comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
                              toupper(plan$b[i])),
@@ -381,6 +376,16 @@ paired_differences <- function(x, y) {
   tol <- 1e-9 * max(abs(c(x, y)), 0)
   if (tol > 0) d <- tol * round(d / tol)
   d
+}
+
+# The paired Wilcoxon signed-rank test of x against y (the one-sample test of their
+# differences, paired_differences()), as dcf_compare() and the benchmarks in bench/ report
+# it: NA with fewer than two pairs or none that differ.
+paired_signed_rank <- function(x, y, alternative = "two.sided") {
+  d <- paired_differences(x, y)
+  if (length(d) < 2L || all(d == 0)) return(NA_real_)
+  # R's notice that ties or zeros call for the normal approximation: ?dcf_compare says so.
+  suppressWarnings(stats::wilcox.test(d, alternative = alternative)$p.value)
 }
 
 #' @export

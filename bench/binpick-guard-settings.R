@@ -97,8 +97,7 @@ compare <- function(b, alternative) {
   y <- methods[[b]][names(x)]
   data.frame(comparison = paste(label, "vs", b), alternative = alternative,
              mean_a = mean(x), mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
-             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
-                                                           alternative = alternative)$p.value))
+             p_value = dcf:::paired_signed_rank(x, y, alternative))
 }
 tests <- rbind(compare("auto (shipped)", "two.sided"), compare("raw", "greater"),
                compare("tl", "two.sided"), compare("ml+tl", "two.sided"))

@@ -179,8 +179,8 @@ changed_text <- function(rows, what) {
   if (nrow(x) == 0L) return(sprintf("- %s: none", what))
   d <- x$variant - x$default
   test <- if (all(d == 0)) "every run the same" else if (nrow(x) < 2L) "one run" else
-    sprintf("paired Wilcoxon over runs p = %.2f", suppressWarnings(
-      stats::wilcox.test(x$variant, x$default, paired = TRUE)$p.value))
+    sprintf("paired Wilcoxon over runs p = %.2f",
+            dcf:::paired_signed_rank(x$variant, x$default))
   sprintf("- %s: %d runs, default %.1f, %s %.1f (%+.1f, better in %d, %s), Raw %.1f",
           what, nrow(x), mean(x$default), variant, mean(x$variant), mean(d), sum(d > 0), test,
           mean(x$raw))

@@ -79,7 +79,7 @@ paired <- function(a, b) {
   d <- score(a) - score(b)
   data.frame(comparison = paste(a, "vs", b), mean_a = mean(score(a)), mean_b = mean(score(b)),
              diff = mean(d), se_diff = stats::sd(d) / sqrt(length(d)), wins = sum(d > 0),
-             p_value = suppressWarnings(stats::wilcox.test(score(a), score(b), paired = TRUE)$p.value))
+             p_value = dcf:::paired_signed_rank(score(a), score(b)))
 }
 tests <- do.call(rbind, c(
   lapply(names(reference), function(p) paired(paste0("auto, ", p), "raw")),

@@ -123,8 +123,7 @@ test <- function(x, y, alternative) {
   y <- y[names(x)]
   if (identical(unname(x), unname(y))) return("-")
   sprintf("%+.1f, %d/10, p = %.2f", mean(x - y), sum(x > y),
-          suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
-                                              alternative = alternative)$p.value))
+          dcf:::paired_signed_rank(x, y, alternative))
 }
 summary_of <- function(label) {
   x <- results[results$variant == label, ]

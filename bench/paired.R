@@ -7,8 +7,7 @@ paired_over_objects <- function(per_object, a, b, alternative) {
   y <- per_object[, b]
   data.frame(comparison = paste(a, "vs", b), alternative = alternative,
              mean_a = mean(x), mean_b = mean(y), diff = mean(x - y), wins = sum(x > y),
-             p_value = suppressWarnings(stats::wilcox.test(x, y, paired = TRUE,
-                                                           alternative = alternative)$p.value))
+             p_value = dcf:::paired_signed_rank(x, y, alternative))
 }
 
 # The results of a paired benchmark, as bench/guard-paired.R, bench/guard-box.R and

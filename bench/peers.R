@@ -487,8 +487,7 @@ paired_test <- function(m) {
   a <- wide[[paste0("final_mean.", against)]]
   b <- wide[[paste0("final_mean.", m)]]
   data.frame(comparison = paste(label, ">", m), wins = sum(a > b),
-             p_value = suppressWarnings(stats::wilcox.test(a, b, paired = TRUE,
-                                                          alternative = "greater")$p.value))
+             p_value = dcf:::paired_signed_rank(a, b, "greater"))
 }
 tests <- if (nrow(wide) < 5) data.frame() else
   do.call(rbind, lapply(setdiff(methods, against), paired_test))

@@ -156,8 +156,8 @@ the protocol's 6 seeds 52.8 \% against Raw's 62.4 \%, on 20 seeds of their
 own (\code{bench/guard-poor-pair.R}) 61.3 \% against 62.5 \% (p = 0.67), level
 with TL's 61.5 \%. On 20 held-out families of the landscape benchmark
 (two sets of 10, \code{bench/guard-heldout.R}) it stays 1.7 points above
-ML+TL (better on 13 of 20, p = 0.036) and 0.9 above Raw with mismatched
-references, and 1.1 above Perrone's box (11 of 20, p = 0.22); its 4
+ML+TL (better on 13 of 20, p = 0.038) and 0.9 above Raw with mismatched
+references, and 1.1 above Perrone's box (11 of 20, p = 0.21); its 4
 latent-grip targets, distrusted every time, end 4.2 points below Raw.
 Pick it when nobody has checked the pairing; pick
 \code{"ml+tl"} when a person has. Its decisions are in the memory with the
