@@ -53,6 +53,7 @@ python_start <- function(name, call = rlang::caller_env()) {
   if (reticulate::py_available(initialize = FALSE)) return(invisible(FALSE))
   requested <- python_requested()
   python <- requested$python
+  if (requested$by == "dcf.python") check_string(python, arg = "options(dcf.python)", call = call)
   if (!nzchar(python) || !file.exists(python) || dir.exists(python)) {
     dcf_abort(python_missing_message(name, python, modules = "python3", by = requested$by),
               class = "python", call = call)

@@ -83,6 +83,12 @@ test_that("a RETICULATE_PYTHON that names no interpreter is dcf_error_python, no
   empty <- in_child_python(quote(catch(dcf_embed(diag(3)))), env = c(RETICULATE_PYTHON = ""))
   expect_true("dcf_error_python" %in% empty$class)
   expect_match(empty$message, "RETICULATE_PYTHON` is set but empty", fixed = TRUE)
+  odd <- in_child_python(quote({
+    options(dcf.python = 3)
+    catch(dcf_embed(diag(3)))
+  }))
+  expect_true("dcf_error_argument" %in% odd$class)
+  expect_match(odd$message, "options(dcf.python)", fixed = TRUE)
 })
 
 test_that("with Python already running, the advice is to restart R, not an option", {
