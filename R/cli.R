@@ -42,10 +42,19 @@
 #' `dcf resume --run N` continues the run on that objective and refuses
 #' another one (or a file that changed since) unless `--force`.
 #'
+#' Ctrl-C (SIGINT) marks the run interrupted: `dcf resume` continues it at once,
+#' on any host. SIGTERM and SIGHUP, which schedulers and `timeout` send, end R at
+#' once (Rscript has no handler for them), leaving the run `running`: on the same
+#' host `resume` sees its process gone and continues it at once; on another host
+#' (a job requeued elsewhere) only once its heartbeat is `--stale-after` seconds
+#' old (600 by default), or with `--force`. Have the scheduler send SIGINT first:
+#' `timeout -s INT`, SLURM's `--signal=INT@60`, systemd's `KillSignal=SIGINT`.
+#'
 #' @param args Character vector of arguments, as from
 #'   `commandArgs(trailingOnly = TRUE)`.
 #' @returns The exit status, invisibly: 0 on success; 2 for bad input (a `dcf_error`,
-#'   reported in one line); 3 when the memory can't be reached or stays locked
+#'   reported in one line, and a memory's wrong address or credentials,
+#'   `dcf_error_memory_setup`); 3 when the memory can't be reached or stays locked
 #'   (`dcf_error_memory_connect`: try again later); 4 for a tell of a point already told
 #'   or abandoned (`dcf_error_proposal_told`: its outcome is recorded); 5 when another
 #'   live process holds the run (`dcf_error_run_busy`); 130 when interrupted; 1 for any
@@ -56,6 +65,7 @@
 #' dcf_cli("--help")
 dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
   the$interrupted_run <- NULL
+  args <- cli_args_utf8(args)
   status <- tryCatch(
     {
       # A warning is said when it happens, in the command's words: Rscript would hold it
@@ -83,9 +93,8 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
 # again later); 4, the point was told already (its score is in: go on); 5, another live
 # process holds the run (wait for it); 2, the command itself is wrong (stop).
 cli_exit_status <- function(e) {
-  if (inherits(e, "dcf_error_memory_connect") && !inherits(e, "dcf_error_memory_foreign")) {
-    return(3L)
-  }
+  lasting <- c("dcf_error_memory_foreign", "dcf_error_memory_setup")
+  if (inherits(e, "dcf_error_memory_connect") && !inherits(e, lasting)) return(3L)
   if (inherits(e, "dcf_error_proposal_told")) return(4L)
   if (inherits(e, "dcf_error_run_busy")) return(5L)
   2L
@@ -198,7 +207,32 @@ cli_usage <- function() {
   cat(lines, sep = "\n")
 }
 
+# Arguments come in the session's native encoding: under cron's LANG=C, R took a UTF-8
+# `--task café` for bytes and stored "caf<c3><a9>", another task. Valid UTF-8 is read as
+# UTF-8 in any locale.
+cli_args_utf8 <- function(args) {
+  utf8 <- validUTF8(args) & !grepl("^[[:ascii:]]*$", args, perl = TRUE)
+  Encoding(args[utf8]) <- "UTF-8"
+  args
+}
+
+# getopt takes a unique prefix of a long flag for the flag (`--sc` for `--score`): each is
+# written out in full first, so that the checks after see every option by its name (a
+# prefix escaped the check for an option given twice: `--score 5 --sc 6` recorded 6).
+cli_expand_prefixes <- function(args, option_list) {
+  flags <- vapply(option_list, function(o) o@long_flag, character(1))
+  vapply(args, function(a) {
+    if (!startsWith(a, "--") || a == "--") return(a)
+    name <- sub("=.*$", "", a)
+    if (name %in% flags) return(a)
+    hit <- flags[startsWith(flags, name)]
+    if (length(hit) != 1L) return(a)
+    paste0(hit, substring(a, nchar(name) + 1L))
+  }, character(1), USE.NAMES = FALSE)
+}
+
 cli_parse <- function(option_list, args, prog) {
+  args <- cli_expand_prefixes(args, option_list)
   # Whole-number options are read as text and checked here: optparse would truncate 2.5 to 2
   # and keep 1e400 or "abc" as a string for a later, R-worded error.
   whole <- vapply(option_list, function(o) identical(o@type, "integer"), logical(1))
@@ -340,7 +374,10 @@ cli_objective <- function(spec) {
   }
   env <- cli_source(spec, "objective")
   if (!is.function(env$objective)) {
-    dcf_abort("{.file {spec}} must define a function {.code objective}.", class = "objective", call = NULL)
+    # Written as the code the file holds: a bare `objective` would read as the option
+    # --objective (cli_name_options()).
+    dcf_abort("{.file {spec}} must define a function: {.code objective <- function(x) ...}.",
+              class = "objective", call = NULL)
   }
   list(objective = env$objective, space = env$space %||% grasp_space(),
        task = tools::file_path_sans_ext(basename(spec)), id = cli_file_id(spec))
@@ -419,6 +456,9 @@ cli_resume_options <- function() {
     optparse::make_option("--force", action = "store_true", default = FALSE,
                           help = paste("continue with another objective than the recorded one,",
                                        "or take the run from a live process")),
+    optparse::make_option("--stale-after", dest = "stale_after", type = "integer", default = 600,
+                          help = paste("take over a run left running on another host once its",
+                                       "heartbeat is this many seconds old [default %default]")),
     optparse::make_option("--progress", action = "store_true", default = FALSE,
                           help = "show progress")
   )
@@ -442,7 +482,8 @@ cli_resume <- function(args) {
   }
   target <- cli_objective(spec)
   run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress,
-                    objective_id = target$id, force = opts$force)
+                    objective_id = target$id, force = opts$force,
+                    stale_after = opts$stale_after)
   print(run)
   invisible(run)
 }
@@ -682,7 +723,7 @@ cli_space <- function(file) {
   }
   env <- cli_source(file, "space")
   if (!inherits(env$space, "dcf_space")) {
-    dcf_abort("{.file {file}} must define {.code space} with {.fn dcf_space}.", class = "space",
+    dcf_abort("{.file {file}} must define its space: {.code space <- dcf_space(...)}.", class = "space",
               call = NULL)
   }
   env$space

@@ -42,7 +42,21 @@ dcf_dashboard <- function(memory = NULL, experiment = NULL, port = NULL, host = 
   check_string(host)
   check_flag(launch.browser)
   app <- dcf_dashboard_app(memory, experiment = experiment, refresh = refresh)
+  if (!is.null(port)) check_port_free(host, port)
   shiny::runApp(app, port = port, host = host, launch.browser = launch.browser)
+}
+
+# A port another server holds is said before shiny says "Listening on" it and then fails
+# with httpuv's "Failed to create server" (a plain error).
+check_port_free <- function(host, port, call = rlang::caller_env()) {
+  server <- tryCatch(httpuv::startServer(host, port, list()), error = identity)
+  if (inherits(server, "error")) {
+    dcf_abort(c("Can't serve the dashboard on {.val {host}} port {port}: {conditionMessage(server)}.",
+                i = "Another server may hold the port: choose another {.arg port}."),
+              class = "dashboard", call = call)
+  }
+  httpuv::stopServer(server)
+  invisible(port)
 }
 
 #' @rdname dcf_dashboard

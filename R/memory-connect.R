@@ -104,7 +104,7 @@ memory_create_default_folder <- function(dir, call = rlang::caller_env()) {
     dcf_abort(c("Can't make the default memory's folder {.file {dir}}.",
                 x = if (length(why)) why[[length(why)]],
                 i = "Set {.envvar R_USER_DATA_DIR} or {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
-              class = "memory_connect", call = call)
+              class = "memory_setup", call = call)
   }
   invisible(dir)
 }
@@ -264,7 +264,16 @@ abort_memory_open <- function(e, spec, call) {
   if (inherits(e, "dcf_error")) stop(e)
   dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
               x = memory_redact_message(conditionMessage(e), spec)),
-            class = "memory_connect", call = call)
+            class = if (memory_refused_setup(conditionMessage(e))) "memory_setup" else "memory_connect",
+            call = call)
+}
+
+# A server that refused the connection's credentials or database: waiting won't mend it.
+# (libpq's and the server's English words; in another language it stays "out of reach".)
+memory_refused_setup <- function(message) {
+  grepl(paste("password authentication failed", "no password supplied",
+              "(database|role) \"[^\"]*\" does not exist", "no pg_hba\\.conf entry",
+              "(Peer|Ident) authentication failed", sep = "|"), message)
 }
 
 memory_connect_and_migrate <- function(spec, owned, call) {

@@ -7,9 +7,17 @@
 # Top-level, so that R CMD check sees the drivers the memory uses.
 memory_connect_sqlite <- function(path, read_only = FALSE) {
   if (path != ":memory:" && !dir.exists(dirname(path))) {
-    stop("The folder ", dirname(path), " does not exist.", call. = FALSE)
+    dcf_abort("Can't open the memory at {.file {path}}: the folder {.file {dirname(path)}} does not exist.",
+              class = "memory_setup", call = NULL)
   }
-  if (read_only && !file.exists(path)) stop("There is no memory at ", path, ".", call. = FALSE)
+  if (path != ":memory:" && dir.exists(path)) {
+    dcf_abort(c("Can't open the memory at {.file {path}}: it is a folder.",
+                i = "Name a file in it, such as {.file {file.path(path, 'memory.sqlite')}}."),
+              class = "memory_setup", call = NULL)
+  }
+  if (read_only && !file.exists(path)) {
+    dcf_abort("There is no memory at {.file {path}}.", class = "memory_missing", call = NULL)
+  }
   # No statement yet: the busy timeout must come first (see check_sqlite_file(), configure).
   con <- if (read_only) {
     DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", flags = RSQLite::SQLITE_RO)

@@ -12,7 +12,8 @@ dcf_cli(args = commandArgs(trailingOnly = TRUE))
 }
 \value{
 The exit status, invisibly: 0 on success; 2 for bad input (a \code{dcf_error},
-reported in one line); 3 when the memory can't be reached or stays locked
+reported in one line, and a memory's wrong address or credentials,
+\code{dcf_error_memory_setup}); 3 when the memory can't be reached or stays locked
 (\code{dcf_error_memory_connect}: try again later); 4 for a tell of a point already told
 or abandoned (\code{dcf_error_proposal_told}: its outcome is recorded); 5 when another
 live process holds the run (\code{dcf_error_run_busy}); 130 when interrupted; 1 for any
@@ -58,6 +59,14 @@ file (\verb{postgresql:///?service=name}).
 A run records its objective: \code{toy}, or the R file's path and SHA-256.
 \verb{dcf resume --run N} continues the run on that objective and refuses
 another one (or a file that changed since) unless \code{--force}.
+
+Ctrl-C (SIGINT) marks the run interrupted: \verb{dcf resume} continues it at once,
+on any host. SIGTERM and SIGHUP, which schedulers and \code{timeout} send, end R at
+once (Rscript has no handler for them), leaving the run \code{running}: on the same
+host \code{resume} sees its process gone and continues it at once; on another host
+(a job requeued elsewhere) only once its heartbeat is \code{--stale-after} seconds
+old (600 by default), or with \code{--force}. Have the scheduler send SIGINT first:
+\verb{timeout -s INT}, SLURM's \verb{--signal=INT@60}, systemd's \code{KillSignal=SIGINT}.
 }
 \examples{
 dcf_cli("--help")

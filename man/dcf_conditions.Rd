@@ -50,13 +50,14 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_proposal_unknown} < \code{dcf_error_proposal} < \code{dcf_error} \tab A tell of an iteration the run was never asked for, or of another point. \cr
    \code{dcf_error_proposal_told} < \code{dcf_error_proposal} < \code{dcf_error} \tab A tell of an iteration that is already told or abandoned. \cr
    \code{dcf_error_proposal_phase} < \code{dcf_error_proposal} < \code{dcf_error} \tab A tell with another phase than the asked point's. \cr
-   \code{dcf_error_dashboard} < \code{dcf_error} \tab The dashboard can't start (shiny is missing). \cr
+   \code{dcf_error_dashboard} < \code{dcf_error} \tab The dashboard can't start (shiny is missing, or its port is taken). \cr
    \code{dcf_error_memory_missing} < \code{dcf_error_argument} < \code{dcf_error} \tab A command that reads an existing memory (\verb{dcf tell}, \verb{dcf status}) is given a SQLite file that does not exist or is empty. \cr
    \code{dcf_error_memory_locked} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab Another process held the memory's lock past the busy timeout (SQLite), or PostgreSQL's \code{lock_timeout} or \code{statement_timeout} ended a query: like a memory out of reach, a run holds its evaluation until the lock is free. \cr
    \code{dcf_error_memory_foreign} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's SQLite file is not a database: no wait opens it (the command line exits 2, not 3). \cr
    \code{dcf_error_memory_full} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The disk of a SQLite memory, or of a PostgreSQL server, is full (or fails to write): like a memory out of reach, a run holds its evaluation until there is room, then says to free space. \cr
    \code{dcf_error_memory_moved} < \code{dcf_error_memory} < \code{dcf_error} \tab A SQLite memory's file was deleted or replaced while a run wrote to it: the run stops, and what the old file held is saved beside the path, to resume from. \cr
    \code{dcf_error_memory_duplicate} < \code{dcf_error_memory} < \code{dcf_error} \tab An evaluation of an iteration the run already holds; in a run's loop, written by another process that ignores run ownership (then \code{dcf_error_run_busy}). \cr
+   \code{dcf_error_memory_setup} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's address or credentials are wrong, which no wait mends: a SQLite file's folder that does not exist, a path that is a folder, a default folder that can't be made, a PostgreSQL password, role or database refused (the command line exits 2, not 3). \cr
    \code{dcf_warning} \tab Every warning dcf raises. \cr
    \code{dcf_warning_memory} < \code{dcf_warning} \tab A stopped run could not be marked as stopped in the memory. \cr
    \code{dcf_warning_bounds_degenerate} < \code{dcf_warning} \tab Algorithm 1 kept a parameter's old bounds: the new ones would have no width. \cr

@@ -187,6 +187,10 @@ test_that("ask prints the next point as JSON or shell lines, tell and status rec
   expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--score", "5",
                                      "--score", "6", "--memory", url)), "more than once")
   expect_equal(status, 2L)
+  # A unique prefix is the option: given beside the option, it is given twice.
+  expect_message(status <- dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--score", "5",
+                                     "--sc", "6", "--memory", url)), "--score.*more than once")
+  expect_equal(status, 2L)
   expect_identical(nrow(dcf_iterations(memory)), 1L)
   utils::capture.output(dcf_cli(c("tell", "--run", "1", "--iteration", "2", "--abandon",
                                   "cell door open", "--memory", url)))
@@ -649,4 +653,60 @@ test_that("objective and space files call dcf's functions without dcf::, as the 
   memory <- local_memory(url)
   runs <- dcf_runs(memory)
   expect_identical(runs$status[runs$task == "cell"], "finished")
+})
+
+test_that("a unique prefix of an option is written out in full; UTF-8 arguments read as UTF-8", {
+  options <- cli_tell_options()
+  expect_identical(cli_expand_prefixes(c("--sc", "-5", "--run=3", "--memory", "x", "--", "--zz"),
+                                       options),
+                   c("--score", "-5", "--run=3", "--memory", "x", "--", "--zz"))
+  cafe <- "caf\xc3\xa9"
+  Encoding(cafe) <- "unknown"
+  got <- cli_args_utf8(c("optimize", "--task", cafe, "caf\xe9"))
+  expect_identical(Encoding(got), c("unknown", "unknown", "UTF-8", "unknown"))
+  expect_identical(got[[3]], "caf\u00e9")
+})
+
+test_that("under LANG=C a UTF-8 task name on the command line names the same task", {
+  skip_on_os("windows")
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  dcf <- local_dcf_executable()
+  run <- function(locale) {
+    system2(dcf, c("optimize", "--objective", "toy", "--task", "caf\u00e9", "--seed", "1",
+                   "--init", "10", "--infill", "0", "--final", "1", "--memory", url),
+            stdout = TRUE, stderr = TRUE, env = c(paste0("LANG=", locale), paste0("LC_ALL=", locale)))
+  }
+  for (locale in c("C.UTF-8", "C")) expect_null(attr(run(locale), "status"))
+  memory <- local_memory(url)
+  expect_identical(unique(dcf_runs(memory)$task), "caf\u00e9")
+})
+
+test_that("resume --stale-after takes over a run another host left running", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  memory <- local_memory(url)
+  info <- test_run_info(budget = dcf_budget(init = 10, infill = 0, final = 1), objective = "toy")
+  run <- memory_run_start(memory, info)
+  # As a job killed by SIGTERM on another host leaves it: running, silent for 100 s.
+  DBI::dbExecute(memory$con, "UPDATE runs SET host = 'robot-7', heartbeat_at = heartbeat_at - 100")
+  resume <- c("resume", "--run", run, "--objective", "toy", "--memory", url)
+  expect_message(status <- dcf_cli(resume), "--stale-after")
+  expect_identical(status, 5L)
+  utils::capture.output(status <- dcf_cli(c(resume, "--stale-after", "60")))
+  expect_identical(status, 0L)
+  expect_identical(dcf_runs(memory)$status, "finished")
+})
+
+test_that("errors about an R file's objects name them as code, not as the options", {
+  dir <- withr::local_tempdir()
+  empty <- file.path(dir, "empty.R")
+  writeLines("x <- 1", empty)
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  expect_message(status <- dcf_cli(c("optimize", "--objective", empty, "--memory", url)),
+                 "must define a function: `objective <- function\\(x\\) ...`")
+  expect_identical(status, 2L)
+  expect_message(status <- dcf_cli(c("ask", "--task", "t", "--space", empty, "--memory", url)),
+                 "must define its space: `space <- dcf_space\\(...\\)`")
+  expect_identical(status, 2L)
 })

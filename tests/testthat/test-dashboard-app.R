@@ -151,3 +151,18 @@ test_that("every table shows a missing value as a blank", {
     }
   })
 })
+
+test_that("a port another server holds is a dcf_error_dashboard before shiny starts", {
+  skip_if_not_installed("shiny")
+  skip_if_not_installed("httpuv")
+  port <- httpuv::randomPort()
+  holder <- httpuv::startServer("127.0.0.1", port, list())
+  withr::defer(httpuv::stopServer(holder))
+  url <- paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite"))
+  dcf_memory_close(dcf_memory(url))
+  err <- expect_error(dcf_dashboard(url, port = port, launch.browser = FALSE),
+                      class = "dcf_error_dashboard")
+  expect_match(conditionMessage(err), paste("port", port))
+  free <- httpuv::randomPort()
+  expect_identical(check_port_free("127.0.0.1", free), free)
+})

@@ -35,6 +35,23 @@ test_that("unreachable servers and missing folders fail with dcf_error_memory_co
   expect_error(dcf_memory(paste0("sqlite://", missing)), class = "dcf_error_memory_connect")
 })
 
+test_that("a wrong address is dcf_error_memory_setup, which the command line doesn't retry", {
+  dir <- withr::local_tempdir()
+  # A server out of reach may come back: try again later (3).
+  expect_identical(cli_exit_status(tryCatch(dcf_memory("postgresql://dcf:pw@127.0.0.1:1/dcf"),
+                                            error = identity)), 3L)
+  # A folder that does not exist, or a path that is a folder, won't mend with time (2).
+  for (path in c(file.path(dir, "no", "memory.sqlite"), dir)) {
+    err <- expect_error(dcf_memory(paste0("sqlite://", path)), class = "dcf_error_memory_setup")
+    expect_s3_class(err, "dcf_error_memory_connect")
+    expect_identical(cli_exit_status(err), 2L)
+  }
+  expect_match(conditionMessage(err), "it is a folder")
+  expect_true(memory_refused_setup('FATAL:  password authentication failed for user "dcf"'))
+  expect_true(memory_refused_setup('FATAL:  database "nope" does not exist'))
+  expect_false(memory_refused_setup("could not connect to server: Connection refused"))
+})
+
 test_that("the default memory is DCF_MEMORY_URL, else a file in the user's data folder", {
   data <- withr::local_tempdir()
   withr::local_envvar(DCF_MEMORY_URL = NA, R_USER_DATA_DIR = data)
@@ -88,8 +105,10 @@ test_that("the PostgreSQL memory of DCF_TEST_POSTGRES_URL opens, and hides its p
   expect_no_match(paste(utils::capture.output(print(memory)), collapse = "\n"), password,
                   fixed = TRUE)
   wrong <- sub(paste0(":", password, "@"), ":not-the-password@", url, fixed = TRUE)
-  err <- expect_error(dcf_memory(wrong), class = "dcf_error_memory_connect")
+  err <- expect_error(dcf_memory(wrong), class = "dcf_error_memory_setup")
   expect_no_match(conditionMessage(err), "not-the-password", fixed = TRUE)
+  no_database <- sub("/([^/?]+)(\\?|$)", "/no_such_database\\2", url)
+  expect_error(dcf_memory(no_database), class = "dcf_error_memory_setup")
 })
 
 test_that("a file that is not a database fails classed, and the command line exits 2", {
@@ -285,7 +304,7 @@ test_that("a default memory whose folder can't be made says why", {
   writeLines("not a folder", file)
   withr::local_envvar(DCF_MEMORY_URL = "", R_USER_DATA_DIR = file.path(file, "data"))
   err <- expect_error(memory_default_url(), "Can't make the default memory's folder",
-                      class = "dcf_error_memory_connect")
+                      class = "dcf_error_memory_setup")
   expect_match(conditionMessage(err), "Not a directory|cannot create dir")
   expect_match(conditionMessage(err), "DCF_MEMORY_URL")
 })
