@@ -77,7 +77,12 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
     },
     dcf_cli_help = function(e) 0L,
     dcf_error = function(e) cli_fail(e, cli_exit_status(e), args),
-    error = function(e) cli_fail(e, 1L, args),
+    error = function(e) {
+      # The reader of stdout went away (`dcf ... | head -1`): nobody is left to tell, and
+      # the shell's status for a process ended by SIGPIPE is 141.
+      if (grepl("ignoring SIGPIPE signal", conditionMessage(e), fixed = TRUE)) return(141L)
+      cli_fail(e, 1L, args)
+    },
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
     interrupt = function(e) {
       run <- the$interrupted_run
@@ -110,6 +115,10 @@ cli_fail <- function(e, status, args) {
 cli_condition_line <- function(condition, args) {
   msg <- gsub("\\s+", " ", paste(cli::ansi_strip(conditionMessage(condition)), collapse = " "))
   command <- if (length(args)) args[[1]] else ""
+  # A URL no --memory gave came from the environment: the message names where to fix it.
+  if (!any(grepl("^--mem", args)) && nzchar(Sys.getenv("DCF_MEMORY_URL"))) {
+    msg <- gsub("`url`", "`DCF_MEMORY_URL`", msg, fixed = TRUE)
+  }
   if (command %in% names(cli_commands)) msg <- cli_name_options(msg, cli_command_options(command))
   trimws(msg)
 }
@@ -167,18 +176,16 @@ cli_dispatch <- function(args) {
     dcf_abort("No command given.", class = "argument", call = NULL)
   }
   if (args[[1]] %in% c("-h", "--help", "help")) {
-    # "dcf --help optimize" is the command's help.
-    if (length(args) >= 2L && args[[2]] %in% names(cli_commands)) {
+    # "dcf --help optimize" is the command's help; "dcf help bogus" names no command.
+    if (length(args) >= 2L) {
+      if (!args[[2]] %in% names(cli_commands)) cli_abort_unknown_command(args[[2]])
       return(cli_dispatch(c(args[[2]], "--help")))
     }
     cli_usage()
     return(0L)
   }
   command <- args[[1]]
-  if (!command %in% names(cli_commands)) {
-    dcf_abort(c("Unknown command {.val {command}}; commands: {.val {names(cli_commands)}}."),
-              class = "argument", call = NULL)
-  }
+  if (!command %in% names(cli_commands)) cli_abort_unknown_command(command)
   rest <- args[-1]
   switch(command,
     optimize = cli_optimize(rest),
@@ -193,6 +200,11 @@ cli_dispatch <- function(args) {
     dashboard = cli_dashboard(rest)
   )
   0L
+}
+
+cli_abort_unknown_command <- function(command) {
+  dcf_abort(c("Unknown command {.val {command}}; commands: {.val {names(cli_commands)}}."),
+            class = "argument", call = NULL)
 }
 
 cli_usage <- function() {
@@ -302,9 +314,13 @@ cli_join_negative <- function(args, option_list) {
 cli_whole_number <- function(value, flag) {
   if (is.null(value) || is.integer(value)) return(value)
   number <- if (grepl("^[+-]?[0-9]+$", value)) suppressWarnings(as.numeric(value)) else NA
-  if (is.na(number) || abs(number) > .Machine$integer.max) {
+  if (is.na(number)) {
     dcf_abort("{.arg {flag}} must be a whole number, not {.val {value}}.", class = "argument",
               call = NULL)
+  }
+  if (abs(number) > .Machine$integer.max) {
+    dcf_abort("{.arg {flag}} must be a whole number of at most {(.Machine$integer.max)} in size, not {value}.",
+              class = "argument", call = NULL)
   }
   as.integer(number)
 }

@@ -710,3 +710,29 @@ test_that("errors about an R file's objects name them as code, not as the option
                  "must define its space: `space <- dcf_space\\(...\\)`")
   expect_identical(status, 2L)
 })
+
+test_that("help of no command, an out-of-range number and DCF_MEMORY_URL's errors say what is wrong", {
+  expect_message(status <- dcf_cli(c("help", "bogus")), "Unknown command \"bogus\"")
+  expect_identical(status, 2L)
+  expect_message(status <- dcf_cli(c("optimize", "--seed", "99999999999")),
+                 "whole number of at most 2147483647 in size, not 99999999999")
+  expect_identical(status, 2L)
+  withr::local_envvar(DCF_MEMORY_URL = "/tmp/a-bare-path.sqlite")
+  expect_message(status <- dcf_cli(c("status", "--run", "1")), "`DCF_MEMORY_URL` must start")
+  expect_identical(status, 2L)
+  expect_message(dcf_cli(c("status", "--run", "1", "--memory", "/tmp/x.sqlite")),
+                 "`--memory` must start")
+})
+
+test_that("a reader of stdout that went away ends the command as SIGPIPE would, silently", {
+  skip_on_os("windows")
+  dir <- withr::local_tempdir()
+  dcf <- local_dcf_executable()
+  script <- file.path(dir, "pipe.sh")
+  # The reader is gone before R starts writing: every write meets a closed pipe.
+  writeLines(c(sprintf("'%s' optimize --help | true", dcf),
+               "echo \"${PIPESTATUS[0]}\""), script)
+  out <- system2("bash", script, stdout = TRUE, stderr = TRUE)
+  expect_identical(out[length(out)], "141")
+  expect_false(any(grepl("dcf: error", out)))
+})
