@@ -85,13 +85,23 @@ dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
     },
     # Ctrl-C: the run is marked interrupted (run_optimization()); the shell's status for it.
     interrupt = function(e) {
-      run <- the$interrupted_run
-      message(if (is.null(run)) "dcf: interrupted" else
-        sprintf("dcf: interrupted; run %d continues with `dcf resume --run %d`", run, run))
+      message(cli_interrupted_message(args, the$interrupted_run))
       130L
     }
   )
   invisible(status)
+}
+
+# What continues the work a Ctrl-C stopped: the run's resume, or the experiment's command
+# again (its finished units are kept, its interrupted runs resumed).
+cli_interrupted_message <- function(args, run = NULL) {
+  # An experiment's unit stopped is resumed by the experiment, with the units after it.
+  if (length(args) && identical(args[[1]], "experiment")) {
+    return(paste("dcf: interrupted; the same command again continues the experiment",
+                 "(its finished runs are kept)"))
+  }
+  if (is.null(run)) return("dcf: interrupted")
+  sprintf("dcf: interrupted; run %d continues with `dcf resume --run %d`", run, run)
 }
 
 # A cell's controller loop acts on the status: 3, the memory is out of reach or locked (try

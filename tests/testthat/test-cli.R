@@ -736,3 +736,10 @@ test_that("a reader of stdout that went away ends the command as SIGPIPE would, 
   expect_identical(out[length(out)], "141")
   expect_false(any(grepl("dcf: error", out)))
 })
+
+test_that("an interrupted command says what continues its work", {
+  expect_match(cli_interrupted_message(c("optimize"), run = 7L), "dcf resume --run 7")
+  expect_match(cli_interrupted_message(c("experiment", "--memory", "x"), run = 3L),
+               "same command again continues the experiment")
+  expect_identical(cli_interrupted_message("status"), "dcf: interrupted")
+})
