@@ -354,7 +354,7 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
       y <- wide[[paste0(stat, ".", plan$b[i])]]
       ok <- !is.na(x) & !is.na(y)
       d <- paired_differences(x[ok], y[ok])
-      p <- paired_signed_rank(x[ok], y[ok], plan$alternative[i])
+      p <- signed_rank_p(d, plan$alternative[i])
       rows[[length(rows) + 1L]] <- data.frame(
         comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
                              toupper(plan$b[i])),
@@ -382,7 +382,10 @@ paired_differences <- function(x, y) {
 # differences, paired_differences()), as dcf_compare() and the benchmarks in bench/ report
 # it: NA with fewer than two pairs or none that differ.
 paired_signed_rank <- function(x, y, alternative = "two.sided") {
-  d <- paired_differences(x, y)
+  signed_rank_p(paired_differences(x, y), alternative)
+}
+
+signed_rank_p <- function(d, alternative) {
   if (length(d) < 2L || all(d == 0)) return(NA_real_)
   # R's notice that ties or zeros call for the normal approximation: ?dcf_compare says so.
   suppressWarnings(stats::wilcox.test(d, alternative = alternative)$p.value)

@@ -283,22 +283,24 @@ def test_binary_stl_with_trailing_bytes_is_binary(tmp_path):
         got_v, got_f = mesh.read_mesh(path)
         assert got_f.shape == (12, 3) and box_volume(got_v, got_f) == pytest.approx(
             0.06 * 0.04 * 0.02, rel=1e-5)
-    path = write_stl_binary(tmp_path / "count0.stl", v, f)
-    with open(path, "r+b") as fh:
-        fh.seek(80)
-        fh.write(struct.pack("<I", 0))
+    path = recount_stl(write_stl_binary(tmp_path / "count0.stl", v, f), 0)
     with pytest.raises(mesh.MeshError, match="counts 0 triangles, yet 600 bytes follow"):
         mesh.read_mesh(path)
+
+
+def recount_stl(path, n):
+    """The binary STL at `path` with its header's triangle count set to `n`."""
+    with open(path, "r+b") as fh:
+        fh.seek(80)
+        fh.write(struct.pack("<I", n))
+    return path
 
 
 def test_binary_stl_counting_too_few_triangles_is_refused(tmp_path):
     # 12 triangles counted as 10: reading the 10 would drop two faces of the box unseen;
     # 50 bytes of zeros after a right count are padding.
     v, f = BOX
-    path = write_stl_binary(tmp_path / "under.stl", v, f)
-    with open(path, "r+b") as fh:
-        fh.seek(80)
-        fh.write(struct.pack("<I", 10))
+    path = recount_stl(write_stl_binary(tmp_path / "under.stl", v, f), 10)
     with pytest.raises(mesh.MeshError, match="counts 10 triangles, yet 2 more whole triangles"):
         mesh.read_mesh(path)
     path = write_stl_binary(tmp_path / "zeros.stl", v, f)
