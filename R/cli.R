@@ -137,14 +137,15 @@ cli_condition_line <- function(condition, args) {
 cli_option_aliases <- c(url = "--memory", run_id = "--run", proposal = "--run",
                         objective_id = "--objective", reason = "--abandon")
 
-# `msg` with each argument a command's option gives, as cli marks it up (`port`), named as
-# the option (`--port`).
+# `msg` with each argument a command's option gives, as cli marks it up (`port`), or as R
+# code sets it (`force = TRUE`, `dcf_budget(init = )`), named as the option (`--port`).
 cli_name_options <- function(msg, option_list) {
   flags <- unlist(lapply(option_list, function(o) stats::setNames(o@long_flag, o@dest)))
   aliases <- cli_option_aliases[cli_option_aliases %in% flags]
   flags <- c(flags, aliases[setdiff(names(aliases), names(flags))])
   for (arg in names(flags)) {
-    msg <- gsub(paste0("`", arg, "`"), paste0("`", flags[[arg]], "`"), msg, fixed = TRUE)
+    code <- paste0("`", c(arg, paste(arg, "= TRUE"), paste0("dcf_budget(", arg, " = )")), "`")
+    for (phrase in code) msg <- gsub(phrase, paste0("`", flags[[arg]], "`"), msg, fixed = TRUE)
   }
   msg
 }
@@ -362,7 +363,12 @@ cli_optimize <- function(args) {
   sizes <- list(init = opts$init, infill = opts$infill, final = opts$final,
                 transfer = opts$transfer)
   budget <- do.call(dcf_budget, Filter(Negate(is.null), sizes))
+  check_strategy_budget(opts$strategy, budget, call = NULL)
+  cli_warn_transfer_ignored(opts$strategy, opts$transfer)
   target <- cli_objective(opts$objective)
+  # The budget against the file's space before the memory is opened, or made.
+  check_space(target$space, arg = "space", call = NULL)
+  check_budget(budget, target$space, call = NULL)
   memory <- cli_memory(opts$memory)
   on.exit(dcf_memory_close(memory), add = TRUE)
   # A run that measured nothing is the command's error (exit 2), said after its summary.
@@ -385,6 +391,16 @@ cli_optimize <- function(args) {
               class = "objective", call = NULL)
   }
   invisible(run)
+}
+
+# dcf_budget() always holds a number of points to transfer, which raw and ml runs leave
+# alone: only an explicit --transfer says the user meant transfer, and is warned of.
+cli_warn_transfer_ignored <- function(strategy, transfer) {
+  if (is.null(strategy) || is.null(transfer) ||
+      "transfer" %in% strategy_components[[strategy]]) return(invisible())
+  dcf_warn(c("Strategy {.val {strategy}} transfers no points: {.arg --transfer} is ignored.",
+             i = "Give {.arg --strategy} {.val tl}, {.val ml+tl} or {.val auto} to transfer them."),
+           class = "transfer_ignored")
 }
 
 # An objective by name, or from an R file that defines `objective`; `id` is what the run
@@ -432,7 +448,7 @@ cli_file_id <- function(path) {
 cli_recorded_objective <- function(id) {
   if (is.null(id) || is.na(id)) return(NULL)
   if (identical(id, "toy")) return("toy")
-  if (startsWith(id, "file:")) return(sub("#sha256:[0-9a-f]*$", "", substring(id, 6L)))
+  if (startsWith(id, "file:")) return(substring(objective_id_source(id), 6L))
   NULL
 }
 
@@ -698,6 +714,7 @@ cli_ask <- function(args) {
     dcf_abort("{.arg --trials} must be at least 1.", class = "argument", call = NULL)
   }
   if (!is.null(opts$strategy)) ask$strategy <- check_strategy(opts$strategy, call = NULL)
+  cli_warn_transfer_ignored(ask$strategy, opts$transfer)
   if (!is.null(opts$space)) ask$space <- cli_space(opts$space)
   sizes <- opts[intersect(c("init", "infill", "final", "transfer"), names(opts))]
   if (length(sizes)) ask$budget <- do.call(dcf_budget, sizes)

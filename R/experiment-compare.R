@@ -411,13 +411,14 @@ print.dcf_comparison <- function(x, ...) {
 comparison_print_block <- function(block) {
   t <- block$table
   num <- table_formatter(t)
+  pm <- plus_minus()
   shown <- data.frame(
     object = ifelse(t$condition == "raw", t$object,
                     sprintf("%s_%s_%s", t$object, toupper(t$condition), t$reference)),
-    `mean +- sd, median` = sprintf("%s \u00b1 %s, %s", num(t$mean), num(t$sd, 1L), num(t$median)),
-    worst = num(t$worst), best = num(t$best),
-    check.names = FALSE
+    spread = sprintf("%s %s %s, %s", num(t$mean), pm, num(t$sd, 1L), num(t$median)),
+    worst = num(t$worst), best = num(t$best)
   )
+  names(shown)[[2L]] <- paste("mean", pm, "sd, median")
   cat_text("Final performance by object and condition:")
   print(shown, row.names = FALSE, right = FALSE)
   cat_text("")

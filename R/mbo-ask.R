@@ -266,7 +266,7 @@ format.dcf_proposal <- function(x, ...) {
   c(sprintf("<dcf_proposal> run %d of \"%s\", iteration %d (%s)", x$run_id, x$task,
             x$iteration, x$phase),
     paste0("* try: ", fmt_point(x$parameters)),
-    sprintf("* predicted score: %s \u00b1 %s", fmt_num(x$predicted), fmt_num(x$predicted_se)))
+    sprintf("* predicted score: %s %s %s", fmt_num(x$predicted), plus_minus(), fmt_num(x$predicted_se)))
 }
 
 #' @export

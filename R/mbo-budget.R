@@ -49,8 +49,8 @@ check_budget <- function(budget, space, call = rlang::caller_env()) {
   if (is.null(space)) return(invisible(budget))
   d <- space_dim(space)
   if (budget$init < d + 1L) {
-    dcf_abort(c("{.arg budget} must have at least {d + 1} initial points for {d} parameter{?s}.",
-                x = "It has {budget$init}.",
+    dcf_abort(c("{d} parameter{?s} need{?s/} at least {d + 1} initial points.",
+                x = "The budget has {budget$init} ({.code dcf_budget(init = )}).",
                 i = "The kriging model needs more points than dimensions."),
               class = "budget", call = call)
   }

@@ -84,19 +84,41 @@ check_objective_point <- function(x, space, arg = rlang::caller_arg(x), class = 
   force(arg) # the argument's name, taken before `x` is reordered below
   if (is.null(x)) return(NULL)
   nms <- space_names(space)
-  ok <- is.numeric(x) && !is.null(names(x)) && setequal(names(x), nms) &&
-    length(x) == length(nms) && all(is.finite(x))
-  if (ok) {
-    x <- x[nms]
-    tol <- 1e-9 * (space$upper - space$lower)
-    ok <- all(x >= space$lower - tol & x <= space$upper + tol)
-  }
-  if (!ok) {
-    dcf_abort(c("{.arg {arg}} must be `NULL` or a point of the space.",
+  problem <- point_problem(x, space)
+  if (!is.null(problem)) {
+    dcf_abort(c("{.arg {arg}} must be a point of the space.",
+                x = escape_braces(problem),
                 i = "Finite values named {.field {nms}}, within its bounds."),
               class = class, call = call)
   }
-  stats::setNames(as.numeric(x), nms)
+  stats::setNames(as.numeric(x[nms]), nms)
+}
+
+# What keeps `x` from being a point of the space, in words (NULL: nothing): the user who
+# typed the point needs the parameter and its range, not only that something is off.
+point_problem <- function(x, space) {
+  nms <- space_names(space)
+  if (!is.numeric(x) || is.null(names(x))) {
+    return(cli::format_inline("It is {.obj_type_friendly {x}}{if (is.numeric(x)) ' without names' else ''}."))
+  }
+  missing <- setdiff(nms, names(x))
+  unknown <- setdiff(names(x), nms)
+  if (length(missing) || length(unknown) || anyDuplicated(names(x))) {
+    return(cli::format_inline(paste0(
+      if (length(missing)) "Missing {.field {missing}}. " else "",
+      if (length(unknown)) "Not parameters of the space: {.field {unknown}}. " else "",
+      if (anyDuplicated(names(x))) "{.field {unique(names(x)[duplicated(names(x))])}} given twice." else ""
+    )))
+  }
+  x <- x[nms]
+  if (!all(is.finite(x))) {
+    return(cli::format_inline("Not finite: {.field {nms[!is.finite(x)]}}."))
+  }
+  tol <- 1e-9 * (space$upper - space$lower)
+  outside <- x < space$lower - tol | x > space$upper + tol
+  if (!any(outside)) return(NULL)
+  paste0(paste(sprintf_c("%s = %g is outside [%g, %g]", nms[outside], x[outside],
+                         space$lower[outside], space$upper[outside]), collapse = "; "), ".")
 }
 
 #' @export

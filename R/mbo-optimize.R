@@ -179,7 +179,7 @@ NULL
 # upgrade would be split without a word: the runs of "grasp:part" are no longer this task's
 # (the same name may be another part, which is why the digest is there).
 warn_undigested_task <- function(memory, task, call = rlang::caller_env()) {
-  old <- undigested_id(task)
+  old <- objective_id_source(task)
   if (is.null(memory) || !is_undigested_id(old, task)) return(invisible())
   if (is.null(memory_task_get(memory, old, call = call))) return(invisible())
   dcf_warn(c("The memory holds task {.val {old}}, named as dcf 0.1.0 named a grasp task: this run is task {.val {task}}, the part's file name and a digest of its content.",

@@ -101,8 +101,10 @@ check_same_objective <- function(run_id, recorded, given, force, call = rlang::c
              class = "objective_unchecked", call = call)
     return(invisible())
   }
+  changed <- identical(objective_id_source(recorded), objective_id_source(given))
   dcf_abort(c("Run {run_id} was recorded with another objective.",
-              x = "Recorded: {.val {recorded}}; given: {.val {given}}.",
+              x = if (changed) "{.val {objective_id_source(given)}} changed since the run recorded it: its digest differs."
+                  else "Recorded: {.val {recorded}}; given: {.val {given}}.",
               i = "Give the run's own objective, or {.code force = TRUE} to mix them anyway."),
             class = "objective_mismatch", call = call)
 }
@@ -112,10 +114,11 @@ check_same_objective <- function(run_id, recorded, given, force, call = rlang::c
 # interrupted run of before the upgrade must still resume.
 # Only grasp ids changed: any other id with a suffix is a changed objective.
 is_undigested_id <- function(recorded, given) {
-  grepl("^grasp:[^@]+@[0-9a-f]{8}$", given) && identical(undigested_id(given), recorded)
+  grepl("^grasp:[^@]+@[0-9a-f]{8}$", given) && identical(objective_id_source(given), recorded)
 }
 
-undigested_id <- function(id) sub("@[0-9a-f]{8}$", "", id)
+# What an id digests (a part, an objective file): the id without its digest.
+objective_id_source <- function(id) sub("(@[0-9a-f]{8}|#sha256:[0-9a-f]+)$", "", id)
 
 # The loop's context of a run recorded in the memory (`info` from memory_run_info()).
 resumed_context <- function(info, objective, memory, progress, on_error) {

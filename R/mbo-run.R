@@ -119,7 +119,7 @@ best_searched <- function(ev) max_scored(ev$raw[ev$phase != "final"])
 # "best predicted: 71.2 ± 1.3", or why there is no prediction.
 final_prediction_words <- function(final, digits) {
   if (is.na(final$predicted %||% NA)) return("no prediction: see the notes")
-  paste0("best predicted: ", fmt_num(final$predicted, digits), " \u00b1 ",
+  paste0("best predicted: ", fmt_num(final$predicted, digits), " ", plus_minus(), " ",
          fmt_num(final$predicted_se))
 }
 

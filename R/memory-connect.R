@@ -86,9 +86,23 @@ memory_default <- function() {
 memory_default_url <- function(create = TRUE) {
   env <- Sys.getenv("DCF_MEMORY_URL", "")
   if (nzchar(env)) return(env)
-  dir <- tools::R_user_dir("dcf", "data")
+  dir <- default_memory_folder()
   if (create) memory_create_default_folder(dir)
   paste0("sqlite://", normalizePath(file.path(dir, "memory.sqlite"), mustWork = FALSE))
+}
+
+# R's folder for dcf's data. A HOME that does not exist (a service account's `/nonexistent`)
+# would be made, with R's warning, to hold it: the user hears where to put the memory instead.
+default_memory_folder <- function(call = rlang::caller_env()) {
+  from_home <- !nzchar(Sys.getenv("R_USER_DATA_DIR")) && !nzchar(Sys.getenv("XDG_DATA_HOME"))
+  home <- Sys.getenv("HOME")
+  if (.Platform$OS.type == "unix" && from_home && !dir.exists(path.expand("~"))) {
+    dcf_abort(c("The default memory lives under your home folder, and {.envvar HOME} ({.file {home}}) does not exist.",
+                i = "Set {.envvar R_USER_DATA_DIR} or {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
+              class = "memory_setup", call = call)
+  }
+  # R_user_dir() normalises "~" even where R_USER_DATA_DIR makes it no part of the folder.
+  suppressWarnings(tools::R_user_dir("dcf", "data"))
 }
 
 # The default memory's folder, made if need be; when it can't be, the user hears why (a HOME

@@ -40,7 +40,7 @@ new_plan <- function(space, box = NULL, transfer_unit = NULL, reference = NULL,
 # before its first run is spent.
 check_strategy_budget <- function(strategy, budget, call = rlang::caller_env()) {
   if ("transfer" %in% strategy_components[[strategy]] && budget$transfer == 0L) {
-    dcf_abort(c("Strategy {.val {strategy}} transfers the reference's best points, and {.arg budget} transfers none.",
+    dcf_abort(c("Strategy {.val {strategy}} transfers the reference's best points, and the budget transfers none.",
                 i = "Give {.code dcf_budget(transfer = )} 1 or more, or use strategy {.val ml} (the box alone)."),
               class = "budget", call = call)
   }

@@ -27,7 +27,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
     "dcf_warning_reference_empty", "dcf_warning_objective_unchecked",
-    "dcf_warning_task_undigested", "dcf_warning_memory_locale"
+    "dcf_warning_task_undigested", "dcf_warning_memory_locale", "dcf_warning_transfer_ignored"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -37,7 +37,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory", "dcf_error_memory", "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 15)
+    NA, rep("dcf_warning", 16)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -130,7 +130,9 @@ dcf_condition_table <- data.frame(
     paste("A PostgreSQL memory's session gives its messages in a language other than English",
           "(`lc_messages`), which its role may not change: dcf knows a lock or statement",
           "timeout by its English message (once per memory; the warning says what an",
-          "administrator runs).")
+          "administrator runs)."),
+    paste("A number of points to transfer given on the command line (`--transfer`) to a",
+          "strategy that transfers none (raw, ml): the run ignores it.")
   ),
   stringsAsFactors = FALSE
 )

@@ -9,3 +9,7 @@ cat_text <- function(..., .envir = parent.frame()) {
 cat_bullets <- function(lines, .envir = parent.frame()) {
   cli::cat_bullet(vapply(lines, cli::format_inline, character(1), .envir = .envir))
 }
+
+# "±" where the output can show it, "+/-" elsewhere (a C locale would print "<U+00B1>"),
+# as cli picks its bullets.
+plus_minus <- function() if (cli::is_utf8_output()) "\u00b1" else "+/-"

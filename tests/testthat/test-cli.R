@@ -140,7 +140,7 @@ test_that("resume continues a run on its recorded objective and refuses another 
   interrupt_run(1)
   cat("# edited\n", file = file, append = TRUE)
   expect_message(status <- dcf_cli(c("resume", "--run", "1", "--memory", url)),
-                 "another objective")
+                 "another objective.*objective.R\" changed since the run recorded it.*`--force` to mix")
   expect_identical(status, 2L)
   expect_identical(quiet(c("resume", "--run", "1", "--memory", url, "--force")), 0L)
   expect_identical(dcf_runs(memory)$status, "finished")
@@ -742,4 +742,36 @@ test_that("an interrupted command says what continues its work", {
   expect_match(cli_interrupted_message(c("experiment", "--memory", "x"), run = 3L),
                "same command again continues the experiment")
   expect_identical(cli_interrupted_message("status"), "dcf: interrupted")
+})
+
+test_that("errors set in R code are named as the options, and an ignored --transfer is said", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  file <- file.path(dir, "objective.R")
+  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(-1, 1), c = c(0, 1))",
+               "objective <- function(x) -sum(x^2)"), file)
+  expect_message(status <- dcf_cli(c("optimize", "--objective", file, "--init", "3",
+                                     "--memory", url)),
+                 "3 parameters need at least 4 initial points.* The budget has 3 \\(`--init`\\)")
+  expect_identical(status, 2L)
+  expect_message(dcf_cli(c("optimize", "--strategy", "tl", "--transfer", "0", "--memory", url)),
+                 "Give `--transfer` 1 or more")
+  expect_false(file.exists(file.path(dir, "memory.sqlite")))
+  lines <- character()
+  utils::capture.output(withCallingHandlers(
+    status <- dcf_cli(c("optimize", "--objective", file, "--transfer", "2", "--init", "4",
+                        "--infill", "0", "--final", "1", "--seed", "1", "--memory", url)),
+    message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    }))
+  expect_identical(status, 0L)
+  expect_match(paste(lines, collapse = ""), "Strategy \"raw\" transfers no points: `--transfer` is ignored")
+  # A tell of a point outside the space names the parameter and its range.
+  utils::capture.output(suppressMessages(
+    dcf_cli(c("ask", "--task", "cell", "--space", file, "--init", "4", "--memory", url))))
+  expect_message(status <- dcf_cli(c("tell", "--run", "2", "--iteration", "1", "--score", "1",
+                                     "--executed", "a=2,b=0.5,c=0", "--memory", url)),
+                 "`--executed` must be a point of the space.* a = 2 is outside \\[0, 1\\]")
+  expect_identical(status, 2L)
 })

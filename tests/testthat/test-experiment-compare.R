@@ -301,3 +301,19 @@ test_that("scores on a small scale print with the digits they need", {
   expect_identical(num(0.0123, 1L), "0.01230")
   expect_identical(score_formatter(c(79.5, 84))(c(79.53, 84)), c("79.5", "84.0"))
 })
+
+test_that("the comparison's spread reads as the output can show it", {
+  cmp <- dcf_compare(paper_protocol)
+  header <- function(unicode) {
+    withr::local_options(cli.unicode = unicode)
+    printed <- utils::capture.output(print(cmp), type = "output")
+    grep("^ *object ", printed, value = TRUE)[[1L]]
+  }
+  expect_match(header(TRUE), "mean \u00b1 sd, median", fixed = TRUE)
+  ascii <- header(FALSE)
+  expect_match(ascii, "mean +/- sd, median", fixed = TRUE)
+  withr::local_options(cli.unicode = FALSE)
+  rows <- utils::capture.output(print(cmp), type = "output")
+  expect_false(any(grepl("\u00b1|<U\\+00B1>", rows)))
+  expect_true(any(grepl("[0-9] \\+/- [0-9]", rows)))
+})

@@ -105,3 +105,22 @@ test_that("a function that can't take the point is refused before any evaluation
     expect_no_error(dcf_objective(ok, space))
   }
 })
+
+test_that("a point that is not of the space says what is wrong with it", {
+  space <- dcf_space(a = c(0, 1), b = c(-5, 5))
+  problem <- function(x) {
+    e <- tryCatch(check_objective_point(x, space, arg = "executed"), error = identity)
+    expect_s3_class(e, "dcf_error_objective")
+    cli::ansi_strip(conditionMessage(e))
+  }
+  expect_match(problem(c(a = 2, b = 0.5)), "a = 2 is outside \\[0, 1\\]\\.")
+  expect_match(problem(c(b = 9, a = -1)), "a = -1 is outside \\[0, 1\\]; b = 9 is outside \\[-5, 5\\]")
+  expect_match(problem(c(a = 0.2)), "Missing b")
+  expect_match(problem(c(a = 0.1, b = 1, c = 3)), "Not parameters of the space: c")
+  expect_match(problem(c(a = 1, a = 2, b = 1)), "a given twice")
+  expect_match(problem(c(a = NA, b = 1)), "Not finite: a")
+  expect_match(problem(c(0.1, 0.2)), "without names")
+  expect_match(problem("a"), "It is a string")
+  # Within the bounds' tolerance, and in any order, is a point of the space.
+  expect_identical(check_objective_point(c(b = 5 + 1e-12, a = 0.5), space), c(a = 0.5, b = 5 + 1e-12))
+})

@@ -308,3 +308,17 @@ test_that("a default memory whose folder can't be made says why", {
   expect_match(conditionMessage(err), "Not a directory|cannot create dir")
   expect_match(conditionMessage(err), "DCF_MEMORY_URL")
 })
+
+test_that("a HOME that does not exist is not made to hold the default memory", {
+  skip_on_os("windows")
+  home <- file.path(withr::local_tempdir(), "no", "such", "home")
+  withr::local_envvar(DCF_MEMORY_URL = "", R_USER_DATA_DIR = "", XDG_DATA_HOME = "", HOME = home)
+  expect_error(memory_default_url(), "`HOME` .* does not exist", class = "dcf_error_memory_setup")
+  expect_false(dir.exists(home))
+  # A data folder given elsewhere needs no home, and R's warning about it is not passed on.
+  data <- withr::local_tempdir()
+  withr::local_envvar(R_USER_DATA_DIR = data)
+  expect_no_warning(url <- memory_default_url())
+  expect_identical(url, paste0("sqlite://", normalizePath(file.path(data, "R", "dcf", "memory.sqlite"))))
+  expect_false(dir.exists(home))
+})
