@@ -239,6 +239,26 @@ cli_args_utf8 <- function(args) {
   args
 }
 
+# A file or URL option's value is for the file system, which takes the bytes given: marked
+# UTF-8 under LANG=C, R would translate "café" to "caf<U+00E9>" and find no such file. The
+# options that name files say so by their metavar (FILE, URL).
+cli_path_options <- c("FILE", "URL")
+
+cli_native_paths <- function(parsed, option_list) {
+  for (o in option_list) {
+    if (o@metavar %in% cli_path_options && is.character(parsed[[o@dest]])) {
+      parsed[[o@dest]] <- as_path_bytes(parsed[[o@dest]])
+    }
+  }
+  parsed
+}
+
+# A path as the bytes the file system holds, whatever encoding R had marked.
+as_path_bytes <- function(path) {
+  Encoding(path) <- "unknown"
+  path
+}
+
 # getopt takes a unique prefix of a long flag for the flag (`--sc` for `--score`): each is
 # written out in full first, so that the checks after see every option by its name (a
 # prefix escaped the check for an option given twice: `--score 5 --sc 6` recorded 6).
@@ -281,7 +301,7 @@ cli_parse <- function(option_list, args, prog) {
   }
   for (o in option_list[whole]) parsed[[o@dest]] <- cli_whole_number(parsed[[o@dest]], o@long_flag)
   cli_check_once(args, option_list, prog)
-  structure(parsed, class = "dcf_cli_options")
+  structure(cli_native_paths(parsed, option_list), class = "dcf_cli_options")
 }
 
 # An option given twice is a mistake to say, not one to settle: getopt keeps the last
@@ -338,7 +358,7 @@ cli_whole_number <- function(value, flag) {
 
 cli_optimize_options <- function() {
   list(
-    optparse::make_option("--objective", default = "toy",
+    optparse::make_option("--objective", default = "toy", metavar = "FILE",
                           help = "'toy' or an R file defining `objective` (and optionally `space`) [%default]"),
     optparse::make_option("--task", default = NULL, help = "task name (default: the objective's)"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
@@ -387,7 +407,7 @@ cli_optimize <- function(args) {
   cat(cli::format_inline("Recorded as run {run$run_id} of {.val {run$task}} in {memory_dialect(memory)$describe(memory)}."),
       "\n", sep = "")
   if (!is.null(unscored)) {
-    dcf_abort(c(conditionMessage(unscored), i = "Fix the objective, then run again."),
+    dcf_abort(c(escape_braces(conditionMessage(unscored)), i = "Fix the objective, then run again."),
               class = "objective", call = NULL)
   }
   invisible(run)
@@ -421,8 +441,10 @@ cli_objective <- function(spec) {
     dcf_abort("{.file {spec}} must define a function: {.code objective <- function(x) ...}.",
               class = "objective", call = NULL)
   }
+  # The task and the id are text the memory stores: UTF-8, like a --task given.
   list(objective = env$objective, space = env$space %||% grasp_space(),
-       task = tools::file_path_sans_ext(basename(spec)), id = cli_file_id(spec))
+       task = cli_args_utf8(tools::file_path_sans_ext(basename(spec))),
+       id = cli_args_utf8(cli_file_id(spec)))
 }
 
 # The definitions of an objective or space file (`what`), evaluated where dcf's functions
@@ -448,12 +470,12 @@ cli_file_id <- function(path) {
 cli_recorded_objective <- function(id) {
   if (is.null(id) || is.na(id)) return(NULL)
   if (identical(id, "toy")) return("toy")
-  if (startsWith(id, "file:")) return(substring(objective_id_source(id), 6L))
+  if (startsWith(id, "file:")) return(as_path_bytes(substring(objective_id_source(id), 6L)))
   NULL
 }
 
 cli_memory_option <- function() {
-  optparse::make_option("--memory", default = NULL, help = paste(
+  optparse::make_option("--memory", default = NULL, metavar = "URL", help = paste(
     "memory URL (default: DCF_MEMORY_URL, else the SQLite file). Keep passwords out of it:",
     "other users see command lines. Set DCF_MEMORY_URL, or give a URL without password",
     "(postgresql://user@host/db) and let PostgreSQL read it from ~/.pgpass (PGPASSFILE) or",
@@ -492,7 +514,7 @@ cli_existing_memory <- function(option) {
 cli_resume_options <- function() {
   list(
     optparse::make_option("--run", type = "integer", default = NULL, help = "run id"),
-    optparse::make_option("--objective", default = NULL,
+    optparse::make_option("--objective", default = NULL, metavar = "FILE",
                           help = "as for optimize (default: the objective the run recorded)"),
     cli_memory_option(),
     optparse::make_option("--force", action = "store_true", default = FALSE,
@@ -549,7 +571,8 @@ cli_experiment_options <- function() {
     optparse::make_option("--name", default = "dcf", help = "experiment name [%default]"),
     optparse::make_option("--workers", type = "integer", default = 1L,
                           help = "parallel worker processes [%default]"),
-    optparse::make_option("--out", default = "experiment.rds", help = "result file [%default]"),
+    optparse::make_option("--out", default = "experiment.rds", metavar = "FILE",
+                          help = "result file [%default]"),
     cli_memory_option()
   )
 }
@@ -649,7 +672,8 @@ cli_read_experiment <- function(file) {
 }
 
 cli_compare_options <- function() {
-  list(optparse::make_option("--experiment", default = "experiment.rds", help = "[%default]"))
+  list(optparse::make_option("--experiment", default = "experiment.rds", metavar = "FILE",
+                             help = "[%default]"))
 }
 
 cli_compare <- function(args) {
@@ -661,8 +685,9 @@ cli_compare <- function(args) {
 
 cli_report_options <- function() {
   list(
-    optparse::make_option("--experiment", default = "experiment.rds", help = "[%default]"),
-    optparse::make_option("--output", default = "report.html",
+    optparse::make_option("--experiment", default = "experiment.rds", metavar = "FILE",
+                          help = "[%default]"),
+    optparse::make_option("--output", default = "report.html", metavar = "FILE",
                           help = "report file, .html or .pdf [%default]")
   )
 }
@@ -685,7 +710,7 @@ cli_ask_options <- function() {
                           help = "raw, tl, ml, ml+tl or auto (guarded transfer) [raw]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
-    optparse::make_option("--space", default = NULL,
+    optparse::make_option("--space", default = NULL, metavar = "FILE",
                           help = "R file defining `space` (default: grasp_space())"),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
     optparse::make_option("--init", type = "integer", default = NULL, help = "initial points [10]"),
@@ -801,7 +826,7 @@ cli_tell_options <- function() {
     optparse::make_option("--abandon", default = NULL,
                           help = "give the point up, for this reason (instead of --score)"),
     optparse::make_option("--phase", default = NULL, help = "the phase told, checked"),
-    optparse::make_option("--details", default = NULL,
+    optparse::make_option("--details", default = NULL, metavar = "FILE",
                           help = "JSON file of details to record with the evaluation"),
     optparse::make_option("--executed", default = NULL, metavar = "NAME=VALUE,...",
                           help = paste("the point the cell actually ran, when it differs from",
@@ -900,7 +925,7 @@ cli_status <- function(args) {
 cli_dashboard_options <- function() {
   list(
     cli_memory_option(),
-    optparse::make_option("--experiment", default = NULL,
+    optparse::make_option("--experiment", default = NULL, metavar = "FILE",
                           help = paste("an experiment saved by `dcf experiment`, to compare",
                                        "as its runs finish")),
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),

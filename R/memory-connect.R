@@ -214,11 +214,14 @@ memory_url_decode <- function(x, url, part, call) {
 
 # Percent-encodes every byte but the unreserved ones (RFC 3986), so that memory_url_decode()
 # gives `x` back whatever it holds ("@", ":", "/", "%", spaces).
-memory_url_encode <- function(x) {
-  bytes <- charToRaw(enc2utf8(x))
+memory_url_encode <- function(x) percent_encode(charToRaw(enc2utf8(x)))
+
+# `bytes` with every byte but RFC 3986's unreserved ones (and those in `keep`) as %HH.
+percent_encode <- function(bytes, keep = character()) {
   code <- as.integer(bytes)
   plain <- (code >= 48L & code <= 57L) | (code >= 65L & code <= 90L) |
-    (code >= 97L & code <= 122L) | code %in% c(45L, 46L, 95L, 126L)
+    (code >= 97L & code <= 122L) | code %in% c(45L, 46L, 95L, 126L) |
+    code %in% as.integer(charToRaw(paste(keep, collapse = "")))
   out <- sprintf("%%%02X", code)
   out[plain] <- vapply(bytes[plain], rawToChar, "")
   paste(out, collapse = "")

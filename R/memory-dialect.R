@@ -19,13 +19,25 @@ memory_connect_sqlite <- function(path, read_only = FALSE) {
     dcf_abort("There is no memory at {.file {path}}.", class = "memory_missing", call = NULL)
   }
   # No statement yet: the busy timeout must come first (see check_sqlite_file(), configure).
+  name <- sqlite_open_name(path)
   con <- if (read_only) {
-    DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", flags = RSQLite::SQLITE_RO)
+    DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", flags = RSQLite::SQLITE_RO)
   } else {
-    DBI::dbConnect(RSQLite::SQLite(), path, bigint = "integer", synchronous = NULL)
+    DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", synchronous = NULL)
   }
   if (path != ":memory:") check_sqlite_file(con, path)
   con
+}
+
+# The name RSQLite opens a file by. It converts a path to UTF-8 from the session's encoding,
+# and under LANG=C (cron, containers) a path with "é" comes out as "<c3><a9>", a file that
+# does not exist: there, a file: URI, percent-encoded and so ASCII, names the same bytes.
+sqlite_open_name <- function(path) {
+  if (path == ":memory:" || l10n_info()[["UTF-8"]] || !grepl("[^ -~]", path, useBytes = TRUE)) {
+    return(path)
+  }
+  # The path's own bytes (enc2utf8() is what goes wrong), its slashes kept.
+  paste0("file://", percent_encode(charToRaw(path), keep = "/"))
 }
 
 # SQLite itself reads the file's header, so a file that is not a database is refused

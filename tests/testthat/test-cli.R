@@ -775,3 +775,34 @@ test_that("errors set in R code are named as the options, and an ignored --trans
                  "`--executed` must be a point of the space.* a = 2 is outside \\[0, 1\\]")
   expect_identical(status, 2L)
 })
+
+test_that("under LANG=C files and memories at UTF-8 paths are found, and their names stored as UTF-8", {
+  skip_on_os("windows")
+  dir <- file.path(withr::local_tempdir(), "caf\u00e9")
+  dir.create(dir)
+  url <- paste0("sqlite://", file.path(dir, "m\u00e9moire.sqlite"))
+  file <- file.path(dir, "\u00e9lan.R")
+  writeLines(c("space <- dcf_space(a = c(0, 1), b = c(-1, 1))",
+               "objective <- function(x) -sum(x^2)"), file)
+  dcf <- local_dcf_executable()
+  c_locale <- c("LANG=C", "LC_ALL=C")
+  out <- system2(dcf, c("optimize", "--objective", file, "--init", "3", "--infill", "0",
+                        "--final", "1", "--seed", "1", "--memory", url),
+                 stdout = TRUE, stderr = TRUE, env = c_locale)
+  expect_null(attr(out, "status"))
+  out <- system2(dcf, c("ask", "--task", "cell", "--space", file, "--init", "3", "--memory", url),
+                 stdout = TRUE, stderr = TRUE, env = c_locale)
+  expect_null(attr(out, "status"))
+  memory <- local_memory(url)
+  runs <- dcf_runs(memory)
+  expect_identical(runs$task, c("\u00e9lan", "cell"))
+  expect_identical(memory_run_info(memory, 1)$objective, cli_file_id(file))
+  # The recorded file is found again under C, to resume on.
+  DBI::dbExecute(memory$con, "UPDATE runs SET status = 'interrupted' WHERE run_id = 1")
+  DBI::dbExecute(memory$con, "DELETE FROM evaluations WHERE run_id = 1 AND iteration > 2")
+  DBI::dbExecute(memory$con, "DELETE FROM results WHERE run_id = 1")
+  out <- system2(dcf, c("resume", "--run", "1", "--memory", url), stdout = TRUE, stderr = TRUE,
+                 env = c_locale)
+  expect_null(attr(out, "status"))
+  expect_identical(dcf_runs(memory)$status[[1]], "finished")
+})
