@@ -38,9 +38,15 @@
 #' find it in its password file (`~/.pgpass`, or `PGPASSFILE`) or a service
 #' file (`postgresql:///?service=name`).
 #'
-#' A run records its objective: `toy`, or the R file's path and SHA-256.
+#' Objective and space files (`--objective FILE`, `--space FILE`) are R code, run
+#' with the user's rights as `source()` would run them: give only files you would
+#' source. A run records its objective: `toy`, or the R file's path and SHA-256.
 #' `dcf resume --run N` continues the run on that objective and refuses
-#' another one (or a file that changed since) unless `--force`.
+#' another one (or a file that changed since, before any of it runs) unless `--force`.
+#'
+#' Under a locale that is not UTF-8 (cron's `LANG=C`), arguments that are valid UTF-8 are
+#' read as UTF-8 (a task `café` is the same task from any shell), and file and URL
+#' options as the bytes given, so that a file at a UTF-8 path is found.
 #'
 #' Ctrl-C (SIGINT) marks the run interrupted: `dcf resume` continues it at once,
 #' on any host. SIGTERM and SIGHUP, which schedulers and `timeout` send, end R at
@@ -359,7 +365,8 @@ cli_whole_number <- function(value, flag) {
 cli_optimize_options <- function() {
   list(
     optparse::make_option("--objective", default = "toy", metavar = "FILE",
-                          help = "'toy' or an R file defining `objective` (and optionally `space`) [%default]"),
+                          help = paste("'toy' or an R file (run as R code) defining `objective`",
+                                       "(and optionally `space`) [%default]")),
     optparse::make_option("--task", default = NULL, help = "task name (default: the objective's)"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--strategy", default = "raw",
@@ -544,6 +551,12 @@ cli_resume <- function(args) {
                 i = "Give the objective with {.arg --objective} (and {.arg --force} if it is another one)."),
               class = "objective", call = NULL)
   }
+  # An objective file is R code: one that changed since the run recorded it is refused
+  # before it runs, not after.
+  if (!identical(spec, "toy") && file.exists(spec)) {
+    check_same_objective(opts$run, recorded, cli_args_utf8(cli_file_id(spec)), opts$force,
+                         call = NULL)
+  }
   target <- cli_objective(spec)
   run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress,
                     objective_id = target$id, force = opts$force,
@@ -711,7 +724,7 @@ cli_ask_options <- function() {
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--space", default = NULL, metavar = "FILE",
-                          help = "R file defining `space` (default: grasp_space())"),
+                          help = "R file (run as R code) defining `space` (default: grasp_space())"),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
     optparse::make_option("--init", type = "integer", default = NULL, help = "initial points [10]"),
     optparse::make_option("--infill", type = "integer", default = NULL,

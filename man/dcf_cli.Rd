@@ -56,9 +56,15 @@ every user of the machine sees a command's arguments. Put the URL in
 find it in its password file (\verb{~/.pgpass}, or \code{PGPASSFILE}) or a service
 file (\verb{postgresql:///?service=name}).
 
-A run records its objective: \code{toy}, or the R file's path and SHA-256.
+Objective and space files (\verb{--objective FILE}, \verb{--space FILE}) are R code, run
+with the user's rights as \code{source()} would run them: give only files you would
+source. A run records its objective: \code{toy}, or the R file's path and SHA-256.
 \verb{dcf resume --run N} continues the run on that objective and refuses
-another one (or a file that changed since) unless \code{--force}.
+another one (or a file that changed since, before any of it runs) unless \code{--force}.
+
+Under a locale that is not UTF-8 (cron's \code{LANG=C}), arguments that are valid UTF-8 are
+read as UTF-8 (a task \code{café} is the same task from any shell), and file and URL
+options as the bytes given, so that a file at a UTF-8 path is found.
 
 Ctrl-C (SIGINT) marks the run interrupted: \verb{dcf resume} continues it at once,
 on any host. SIGTERM and SIGHUP, which schedulers and \code{timeout} send, end R at

@@ -138,10 +138,13 @@ test_that("resume continues a run on its recorded objective and refuses another 
   expect_identical(nrow(dcf_iterations(memory)), 6L)
   # A file that changed since is another objective, unless --force.
   interrupt_run(1)
-  cat("# edited\n", file = file, append = TRUE)
+  # The edit's code would run if the file were read before it is refused.
+  marker <- file.path(dir, "ran")
+  cat(sprintf("file.create('%s')\n", marker), file = file, append = TRUE)
   expect_message(status <- dcf_cli(c("resume", "--run", "1", "--memory", url)),
                  "another objective.*objective.R\" changed since the run recorded it.*`--force` to mix")
   expect_identical(status, 2L)
+  expect_false(file.exists(marker))
   expect_identical(quiet(c("resume", "--run", "1", "--memory", url, "--force")), 0L)
   expect_identical(dcf_runs(memory)$status, "finished")
 })
@@ -742,6 +745,24 @@ test_that("an interrupted command says what continues its work", {
   expect_match(cli_interrupted_message(c("experiment", "--memory", "x"), run = 3L),
                "same command again continues the experiment")
   expect_identical(cli_interrupted_message("status"), "dcf: interrupted")
+})
+
+test_that("an objective's error is shown as it is, never read as markup", {
+  dir <- withr::local_tempdir()
+  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
+  file <- file.path(dir, "objective.R")
+  writeLines(c("space <- dcf_space(a = c(0, 1), b = c(-1, 1))",
+               "objective <- function(x) stop('robot said {\"code\": 5} {Sys.getpid()}')"), file)
+  lines <- character()
+  utils::capture.output(withCallingHandlers(
+    status <- dcf_cli(c("optimize", "--objective", file, "--init", "3", "--infill", "0",
+                        "--final", "1", "--memory", url)),
+    message = function(m) {
+      lines <<- c(lines, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    }))
+  expect_identical(status, 2L)
+  expect_match(paste(lines, collapse = ""), "robot said {\"code\": 5} {Sys.getpid()}", fixed = TRUE)
 })
 
 test_that("errors set in R code are named as the options, and an ignored --transfer is said", {
