@@ -25,6 +25,17 @@
 #' (`dcf_warning_memory_locale`): an administrator runs `ALTER ROLE <role> SET lc_messages =
 #' 'C'`.
 #'
+#' A SQLite memory's path is resolved once, when it is opened (its folder's symbolic links
+#' and a relative path of a DBI connection included), and must name a file: a URL ending in
+#' `/` is refused. SQLite takes paths of at most 504 bytes. A SQLite file is made with the
+#' permissions the process's umask gives (under the usual `022`, `0644`: every local user
+#' may read it), and its `-wal` and `-shm` files take the file's. A memory holds a lab's
+#' data, so the default memory's folder is made private (`0700`); for a memory elsewhere,
+#' make its folder private yourself (`chmod 700`, or `750` for a group) or run under
+#' `umask 077`. A reader that may read the file but not write in its folder (a dashboard
+#' under another account) still opens it: a memory that no writer has open is then read
+#' as it was when it was opened.
+#'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
 #' while the memory stays out of reach (or stays locked past the busy timeout, or past a
@@ -88,7 +99,7 @@ memory_default_url <- function(create = TRUE) {
   if (nzchar(env)) return(env)
   dir <- default_memory_folder()
   if (create) memory_create_default_folder(dir)
-  paste0("sqlite://", normalizePath(file.path(dir, "memory.sqlite"), mustWork = FALSE))
+  memory_sqlite_url(memory_sqlite_path(file.path(dir, "memory.sqlite")))
 }
 
 # R's folder for dcf's data. A HOME that does not exist (a service account's `/nonexistent`)
@@ -101,22 +112,44 @@ default_memory_folder <- function(call = rlang::caller_env()) {
                 i = "Set {.envvar R_USER_DATA_DIR} or {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
               class = "memory_setup", call = call)
   }
+  check_data_dir_absolute(call)
   # R_user_dir() normalises "~" even where R_USER_DATA_DIR makes it no part of the folder.
   suppressWarnings(tools::R_user_dir("dcf", "data"))
 }
 
+# A relative data folder would name another memory from every working folder (and a
+# relative SQLite URL is refused): the variable that gives it is named before anything is made.
+check_data_dir_absolute <- function(call) {
+  for (var in c("R_USER_DATA_DIR", "XDG_DATA_HOME")) {
+    value <- Sys.getenv(var)
+    if (!nzchar(value)) next
+    if (is_absolute_path(value)) return(invisible())
+    dcf_abort(c("{.envvar {var}} must be an absolute path to hold the default memory, not {.file {value}}.",
+                i = "Set it to an absolute folder, or set {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
+              class = "memory_setup", call = call)
+  }
+  invisible()
+}
+
+is_absolute_path <- function(path) grepl("^(/|~|[A-Za-z]:[/\\\\])", path)
+
 # The default memory's folder, made if need be; when it can't be, the user hears why (a HOME
-# that is a file, a read-only home) rather than only that it does not exist.
+# that is a file, a read-only home) rather than only that it does not exist. A memory holds
+# a lab's data: its own folder is private (0700), whatever the umask; the folders above it
+# are made as any other.
 memory_create_default_folder <- function(dir, call = rlang::caller_env()) {
   if (dir.exists(dir)) return(invisible(dir))
   why <- NULL
-  withCallingHandlers(dir.create(dir, recursive = TRUE), warning = function(w) {
+  withCallingHandlers({
+    if (!dir.exists(dirname(dir))) dir.create(dirname(dir), recursive = TRUE)
+    dir.create(dir, mode = "0700")
+  }, warning = function(w) {
     why <<- c(why, conditionMessage(w))
     invokeRestart("muffleWarning")
   })
   if (!dir.exists(dir)) {
     dcf_abort(c("Can't make the default memory's folder {.file {dir}}.",
-                x = if (length(why)) why[[length(why)]],
+                x = if (length(why)) escape_braces(why[[length(why)]]),
                 i = "Set {.envvar R_USER_DATA_DIR} or {.envvar DCF_MEMORY_URL}, or give {.arg memory} a URL."),
               class = "memory_setup", call = call)
   }
@@ -125,19 +158,20 @@ memory_create_default_folder <- function(dir, call = rlang::caller_env()) {
 
 # A URL to a connection spec: the dialect and what DBI::dbConnect() needs.
 memory_parse_url <- function(url, call = rlang::caller_env()) {
+  call <- memory_redacted_call(call)
   if (identical(url, "sqlite::memory:")) {
     return(list(dialect = "sqlite", path = ":memory:", url = url))
   }
   if (startsWith(url, "sqlite://")) {
     path <- memory_url_decode(substring(url, nchar("sqlite://") + 1L), url, "path", call)
-    if (!grepl("^(/|~|[A-Za-z]:[/\\\\])", path)) {
+    if (!is_absolute_path(path)) {
       dcf_abort(c("A SQLite memory URL must hold an absolute path.",
                   x = "{.val {url}} does not.",
                   i = paste("Write {.code sqlite:///absolute/path/memory.sqlite}",
                             "or {.code sqlite::memory:}.")),
                 class = "memory_url", call = call)
     }
-    path <- normalizePath(path, mustWork = FALSE)
+    path <- memory_sqlite_path(path, call = call)
     return(list(dialect = "sqlite", path = path, url = memory_sqlite_url(path)))
   }
   if (grepl("^postgres(ql)?://", url)) {
@@ -230,6 +264,26 @@ percent_encode <- function(bytes, keep = character()) {
 # The URL of a SQLite file: only "%" needs an escape (the path runs to the URL's end).
 memory_sqlite_url <- function(path) paste0("sqlite://", gsub("%", "%25", path, fixed = TRUE))
 
+# A SQLite memory's file, named once, canonically: its folder resolved (a symlink, "//",
+# "..", a relative path) even when the file does not exist yet, which normalizePath() alone
+# leaves as given. Every later look at the path then names the same file: the deleted-file
+# guard (memory_check_file_attached()) against /proc's canonical links, memory_url() for
+# workers, a reconnection after a setwd(). A path ending in "/" names a folder, not a file.
+memory_sqlite_path <- function(path, call = rlang::caller_env()) {
+  if (path %in% c("", ":memory:")) return(path)
+  if (endsWith(path, "/")) abort_memory_folder(sub("/+$", "", path), path, call)
+  path <- path.expand(path)
+  if (file.exists(path)) return(normalizePath(path))
+  file.path(normalizePath(dirname(path), mustWork = FALSE), basename(path))
+}
+
+# A memory's path that names a folder (`given`, as the user wrote it): a lasting mistake.
+abort_memory_folder <- function(folder, given = folder, call = rlang::caller_env()) {
+  dcf_abort(c("Can't open the memory at {.file {given}}: it names a folder.",
+              i = "Name a file in it, such as {.file {file.path(folder, 'memory.sqlite')}}."),
+            class = "memory_setup", call = call)
+}
+
 # The URL that opens the PostgreSQL database of connection arguments `args` again, each
 # part encoded, whatever its characters.
 memory_postgres_url <- function(args) {
@@ -254,7 +308,7 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
   }
   dialect <- memory_dialect_of_connection(con)
   if (identical(dialect, "sqlite")) {
-    path <- con@dbname
+    path <- memory_sqlite_path(memory_connection_file(con), call = call)
     url <- if (path %in% c("", ":memory:")) NULL else memory_sqlite_url(path)
     return(list(dialect = "sqlite", con = con, url = url, path = path))
   }
@@ -264,6 +318,15 @@ memory_spec_connection <- function(con, call = rlang::caller_env()) {
   dcf_abort(c("The memory works with SQLite and PostgreSQL connections only.",
               x = "{.arg url} is a {.cls {class(con)[[1]]}}."),
             class = "memory_url", call = call)
+}
+
+# The file a SQLite connection has open, as SQLite named it when it opened (absolute, from
+# the working folder of that moment): `con@dbname` is the path as the caller wrote it, which
+# a relative one makes another file after a setwd(). "" or ":memory:" for no file.
+memory_connection_file <- function(con) {
+  files <- tryCatch(DBI::dbGetQuery(con, "PRAGMA database_list"), error = function(e) NULL)
+  file <- files$file[files$name == "main"]
+  if (length(file) == 1L && !is.na(file) && nzchar(file)) file else con@dbname
 }
 
 # A failure while opening (connecting, configuring, migrating) is a classed error.
@@ -277,19 +340,34 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 # other as dcf_error_memory_connect, with the URL's password redacted. One handler does
 # both: with a second, for dcf's own errors, R would nest the two, and the outer one would
 # catch what the inner one signals again.
+# The driver's message is outside text, which may hold braces (a database named
+# `lab{"a": 1}`, which PostgreSQL echoes): it is shown as it is, never read as cli markup.
 abort_memory_open <- function(e, spec, call) {
   if (inherits(e, "dcf_error")) stop(e)
   dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-              x = memory_redact_message(conditionMessage(e), spec)),
+              x = escape_braces(memory_redact_message(conditionMessage(e), spec))),
             class = if (memory_refused_setup(conditionMessage(e))) "memory_setup" else "memory_connect",
-            call = call)
+            call = memory_redacted_call(call))
+}
+
+# The call an error from opening a memory names (`conditionCall()`, R's "Error in" header):
+# the caller's, with any URL written into it literally redacted, as its message is.
+memory_redacted_call <- function(call) {
+  if (is.environment(call)) call <- rlang::frame_call(call)
+  if (!is.call(call)) return(call)
+  redact <- function(x) {
+    if (is.character(x)) return(vapply(x, memory_redact_url, "", USE.NAMES = FALSE))
+    if (is.call(x)) return(as.call(lapply(as.list(x), redact)))
+    x
+  }
+  redact(call)
 }
 
 # A server that refused the connection's credentials or database: waiting won't mend it.
 # (libpq's and the server's English words; in another language it stays "out of reach".)
 memory_refused_setup <- function(message) {
   grepl(paste("password authentication failed", "no password supplied",
-              "(database|role) \"[^\"]*\" does not exist", "no pg_hba\\.conf entry",
+              "(database|role) \".*\" does not exist", "no pg_hba\\.conf entry",
               "(Peer|Ident) authentication failed", sep = "|"), message)
 }
 
@@ -399,7 +477,9 @@ memory_check_file_attached <- function(memory, call = rlang::caller_env()) {
     return(invisible(TRUE))
   }
   links <- suppressWarnings(Sys.readlink(list.files("/proc/self/fd", full.names = TRUE)))
-  if (!paste(normalizePath(path, mustWork = FALSE), "(deleted)") %in% links) {
+  # `path` is canonical (memory_sqlite_path()), as the links are: once the file is gone,
+  # normalizePath() could no longer resolve it.
+  if (!paste(path, "(deleted)") %in% links) {
     return(invisible(TRUE))
   }
   saved <- memory_save_detached(memory, path)
@@ -454,12 +534,41 @@ memory_url <- function(memory) {
   memory_sqlite_url(memory$path)
 }
 
-# Any "scheme://user:password@": the password runs to the last "@", whatever it holds.
-# Both places a URL holds a password: "user:password@" and libpq's "?password=" parameter.
+# Both places a URL holds a password, "user:password@" and libpq's "password=" parameter,
+# masked wherever they are: this text is also what the user wrote when it failed to parse
+# (a scheme with one slash, "jdbc:postgresql://", a leading blank, a libpq keyword string).
+# A SQLite URL holds a path, never a password.
 memory_redact_url <- function(url) {
   if (is.null(url)) return("a DBI connection")
-  url <- sub("^([A-Za-z][A-Za-z0-9+.-]*://[^:@/]*):.*@", "\\1:****@", url)
-  gsub("([?&]password=)[^&]*", "\\1****", url, ignore.case = TRUE)
+  if (startsWith(url, "sqlite:")) return(url)
+  memory_redact_password_params(memory_redact_userinfo(url))
+}
+
+# "user:password@": the user follows a "/" (or starts the text, or a blank), the password
+# runs from the ":" after it to the last "@", whatever it holds. A ":" followed by "/" or by
+# another scheme ("jdbc:postgresql://") ends a scheme, not a user.
+memory_redact_userinfo <- function(url) {
+  sub("(^|[/[:space:]])([^:@/[:space:]]*):(?!/|[A-Za-z][A-Za-z0-9+.-]*:/).*@", "\\1\\2:****@",
+      url, perl = TRUE)
+}
+
+# The value of every "password=" parameter, its key matched as libpq reads it
+# (percent-decoded, in any case: "?pass%77ord=" is one too), in a URL's query or a libpq
+# keyword string ("host=lab password='s e'").
+memory_redact_password_params <- function(url) {
+  pattern <- "(?<=^|[?&;[:space:]])([^=?&;[:space:]]+)=('(?:[^'\\\\]|\\\\.)*'|[^&;[:space:]]*)"
+  m <- gregexpr(pattern, url, perl = TRUE)
+  pairs <- regmatches(url, m)[[1]]
+  if (!length(pairs)) return(url)
+  key <- sub("=.*$", "", pairs)
+  is_password <- tolower(vapply(key, url_decode_quietly, "")) == "password"
+  pairs[is_password] <- paste0(key[is_password], "=****")
+  regmatches(url, m) <- list(pairs)
+  url
+}
+
+url_decode_quietly <- function(x) {
+  tryCatch(utils::URLdecode(x), error = function(e) x, warning = function(w) x)
 }
 
 # A driver's message with the password, if it ever shows it, masked.

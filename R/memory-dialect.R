@@ -6,6 +6,7 @@
 
 # Top-level, so that R CMD check sees the drivers the memory uses.
 memory_connect_sqlite <- function(path, read_only = FALSE) {
+  if (path != ":memory:") check_sqlite_path_length(path)
   if (path != ":memory:" && !dir.exists(dirname(path))) {
     dcf_abort("Can't open the memory at {.file {path}}: the folder {.file {dirname(path)}} does not exist.",
               class = "memory_setup", call = NULL)
@@ -19,36 +20,82 @@ memory_connect_sqlite <- function(path, read_only = FALSE) {
     dcf_abort("There is no memory at {.file {path}}.", class = "memory_missing", call = NULL)
   }
   # No statement yet: the busy timeout must come first (see check_sqlite_file(), configure).
-  name <- sqlite_open_name(path)
-  con <- if (read_only) {
-    DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", flags = RSQLite::SQLITE_RO)
-  } else {
-    DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", synchronous = NULL)
-  }
+  # synchronous = NULL: RSQLite would set it, a write that a read-only file refuses with a
+  # warning; configure sets it per connection.
+  if (read_only) return(memory_connect_sqlite_read_only(path))
+  con <- DBI::dbConnect(RSQLite::SQLite(), sqlite_open_name(path), bigint = "integer",
+                        synchronous = NULL)
   if (path != ":memory:") check_sqlite_file(con, path)
   con
 }
 
+# SQLite names a file's -journal and -wal files in a buffer of 512 bytes (SQLITE_MAX_PATHNAME,
+# "-journal" included); a longer path fails as "unable to open database file", which no wait
+# mends (Linux allows paths of 4096).
+sqlite_max_path_bytes <- 512L - nchar("-journal")
+
+check_sqlite_path_length <- function(path) {
+  bytes <- nchar(path, type = "bytes")
+  if (bytes <= sqlite_max_path_bytes) return(invisible(path))
+  dcf_abort(c("Can't open the memory at {.file {path}}: its path is {bytes} bytes long, and SQLite takes at most {sqlite_max_path_bytes}.",
+              i = "SQLite's limit is 512 bytes with its {.file -journal} suffix (SQLITE_MAX_PATHNAME).",
+              i = "Keep the memory in a folder with a shorter path, or reach it through a shorter symbolic link."),
+            class = "memory_setup", call = NULL)
+}
+
+# A reader opens the file read-only. Under WAL, SQLite reads only beside its -shm file: one
+# that a writer has open has it; one closed cleanly has none, and a user who may read the
+# file but not write in its folder (a lab's memory owned by the robot's account) can't make
+# it. Such a file, with no -wal either, holds everything committed, and is read as it is
+# (SQLite's immutable mode): what a writer adds once this reader has opened it shows only
+# after the reader opens it again.
+memory_connect_sqlite_read_only <- function(path) {
+  open <- function(name) {
+    DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", flags = RSQLite::SQLITE_RO,
+                   synchronous = NULL)
+  }
+  con <- open(sqlite_open_name(path))
+  readable <- tryCatch({
+    check_sqlite_file(con, path, close = FALSE)
+    TRUE
+  }, error = function(e) {
+    if (!grepl("attempt to write a readonly database", conditionMessage(e), fixed = TRUE) ||
+        file.exists(paste0(path, "-wal"))) {
+      DBI::dbDisconnect(con)
+      stop(e)
+    }
+    FALSE
+  })
+  if (readable) return(con)
+  DBI::dbDisconnect(con)
+  con <- open(paste0(sqlite_file_uri(path), "?immutable=1"))
+  check_sqlite_file(con, path)
+}
+
 # The name RSQLite opens a file by. It converts a path to UTF-8 from the session's encoding,
 # and under LANG=C (cron, containers) a path with "é" comes out as "<c3><a9>", a file that
-# does not exist: there, a file: URI, percent-encoded and so ASCII, names the same bytes.
+# does not exist: there, the file's URI, ASCII, names the same bytes.
 sqlite_open_name <- function(path) {
   if (path == ":memory:" || l10n_info()[["UTF-8"]] || !grepl("[^ -~]", path, useBytes = TRUE)) {
     return(path)
   }
-  # The path's own bytes (enc2utf8() is what goes wrong), its slashes kept.
-  paste0("file://", percent_encode(charToRaw(path), keep = "/"))
+  sqlite_file_uri(path)
 }
+
+# A file's SQLite "file:" URI: its own bytes percent-encoded (enc2utf8() is what goes wrong
+# under LANG=C; "%", "?" and "#" would be read as escapes, the query and the fragment),
+# its slashes kept.
+sqlite_file_uri <- function(path) paste0("file://", percent_encode(charToRaw(path), keep = "/"))
 
 # SQLite itself reads the file's header, so a file that is not a database is refused
 # before the memory writes anything. The file is never opened outside SQLite (readBin()
 # and the like): closing any descriptor of it drops every POSIX lock this process holds on
 # it, those of its other connections included (SQLite's "How To Corrupt An SQLite Database
 # File", section 2.2), and their next read fails with "disk I/O error", or worse.
-check_sqlite_file <- function(con, path) {
+check_sqlite_file <- function(con, path, close = TRUE) {
   DBI::dbExecute(con, paste0("PRAGMA busy_timeout = ", memory_busy_timeout()))
   tryCatch(DBI::dbGetQuery(con, "PRAGMA schema_version"), error = function(e) {
-    DBI::dbDisconnect(con)
+    if (close) DBI::dbDisconnect(con)
     if (grepl("not a database", conditionMessage(e), fixed = TRUE)) {
       dcf_abort(c("Can't open the memory at {.val {path}}.",
                   x = "The file is not a SQLite database."),

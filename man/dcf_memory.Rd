@@ -43,6 +43,17 @@ server's English message, so it sets a session in another language to \code{lc_m
 where the role may not (PostgreSQL lets a superuser, or a role granted \verb{SET ON PARAMETER lc_messages}, from version 15), it warns once
 (\code{dcf_warning_memory_locale}): an administrator runs \verb{ALTER ROLE <role> SET lc_messages = 'C'}.
 
+A SQLite memory's path is resolved once, when it is opened (its folder's symbolic links
+and a relative path of a DBI connection included), and must name a file: a URL ending in
+\code{/} is refused. SQLite takes paths of at most 504 bytes. A SQLite file is made with the
+permissions the process's umask gives (under the usual \code{022}, \code{0644}: every local user
+may read it), and its \code{-wal} and \code{-shm} files take the file's. A memory holds a lab's
+data, so the default memory's folder is made private (\code{0700}); for a memory elsewhere,
+make its folder private yourself (\verb{chmod 700}, or \code{750} for a group) or run under
+\verb{umask 077}. A reader that may read the file but not write in its folder (a dashboard
+under another account) still opens it: a memory that no writer has open is then read
+as it was when it was opened.
+
 A lost connection (a server restarted, a network down) is reopened at once, with
 \code{getOption("dcf.memory.reconnect", 3)} tries over a few seconds. An evaluation that ends
 while the memory stays out of reach (or stays locked past the busy timeout, or past a

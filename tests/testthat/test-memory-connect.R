@@ -319,6 +319,209 @@ test_that("a HOME that does not exist is not made to hold the default memory", {
   data <- withr::local_tempdir()
   withr::local_envvar(R_USER_DATA_DIR = data)
   expect_no_warning(url <- memory_default_url())
-  expect_identical(url, paste0("sqlite://", normalizePath(file.path(data, "R", "dcf", "memory.sqlite"))))
+  expect_identical(url, paste0("sqlite://", normalizePath(file.path(data, "R", "dcf", "memory.sqlite"),
+                                                          mustWork = FALSE)))
   expect_false(dir.exists(home))
+})
+
+# A new memory whose file is deleted while open: memory_check_file_attached() must see it.
+expect_guard_sees_deletion <- function(memory, file) {
+  unlink(paste0(file, c("", "-wal", "-shm")))
+  expect_error(memory_check_file_attached(memory), "deleted or replaced",
+               class = "dcf_error_memory_moved")
+  unlink(list.files(dirname(file), "[.]saved-", full.names = TRUE))
+}
+
+test_that("a SQLite memory's path is canonical, so the deleted-file guard sees it gone", {
+  skip_if_not(dir.exists("/proc/self/fd"), "no /proc/self/fd")
+  base <- withr::local_tempdir()
+  real <- normalizePath(file.path(base, "real"), mustWork = FALSE)
+  dir.create(real)
+  skip_if_not(file.symlink(real, file.path(base, "link")), "no symbolic links")
+  canonical <- function(name) file.path(normalizePath(real), name)
+
+  # A new memory in a folder reached through a link, and a URL with a doubled slash.
+  for (case in list(c(paste0("sqlite://", base, "/link/b.sqlite"), "b.sqlite"),
+                    c(paste0("sqlite:///", base, "/real/e.sqlite"), "e.sqlite"))) {
+    memory <- local_memory(case[[1]])
+    expect_identical(memory$path, canonical(case[[2]]))
+    expect_guard_sees_deletion(memory, canonical(case[[2]]))
+  }
+
+  # A DBI connection on a relative path: the file SQLite opened, wherever R is now.
+  withr::with_dir(base, con <- DBI::dbConnect(RSQLite::SQLite(), "real/d.sqlite"))
+  withr::defer(DBI::dbDisconnect(con))
+  memory <- local_memory(con)
+  expect_identical(memory$path, canonical("d.sqlite"))
+  expect_identical(memory_url(memory), paste0("sqlite://", canonical("d.sqlite")))
+  expect_guard_sees_deletion(memory, canonical("d.sqlite"))
+})
+
+test_that("a SQLite URL ending in / names a folder, and no file is made there", {
+  base <- withr::local_tempdir()
+  for (url in paste0("sqlite://", file.path(base, c("memories/", "memories//")))) {
+    err <- expect_error(dcf_memory(url), "names a folder", class = "dcf_error_memory_setup")
+    expect_match(conditionMessage(err), "memories/memory.sqlite", fixed = TRUE)
+    expect_identical(cli_exit_status(err), 2L)
+    expect_false(file.exists(file.path(base, "memories")))
+  }
+})
+
+test_that("a password is masked wherever it stands in a URL that failed to parse", {
+  pw <- "ZQSECRETPW42"
+  wrong <- c(
+    sprintf("postgresql:/secu:%s@127.0.0.1:5541/secdb", pw),
+    sprintf("postgresql//secu:%s@127.0.0.1:5541/secdb", pw),
+    sprintf("jdbc:postgresql://secu:%s@127.0.0.1:5541/secdb", pw),
+    sprintf(" postgresql://secu:%s@127.0.0.1:5541/secdb", pw),
+    sprintf("host=lab user=secu password='a %s' dbname=x", pw)
+  )
+  for (url in wrong) {
+    expect_no_match(memory_redact_url(url), pw, fixed = TRUE)
+    err <- expect_error(dcf_memory(url), class = "dcf_error_memory_url")
+    expect_no_match(conditionMessage(err), pw, fixed = TRUE)
+  }
+  expect_identical(memory_redact_url(wrong[[1]]), "postgresql:/secu:****@127.0.0.1:5541/secdb")
+  expect_identical(memory_redact_url(wrong[[3]]),
+                   "jdbc:postgresql://secu:****@127.0.0.1:5541/secdb")
+  # libpq decodes a parameter's key: "pass%77ord" is its password.
+  encoded <- sprintf("postgresql://dcf@127.0.0.1:1/db?sslmode=disable&pass%%77ord=%s", pw)
+  expect_identical(memory_redact_url(encoded),
+                   "postgresql://dcf@127.0.0.1:1/db?sslmode=disable&pass%77ord=****")
+  memory <- structure(list2env(list(dialect = "postgres", url = encoded)), class = "dcf_memory")
+  expect_no_match(memory_dialect(memory)$describe(memory), pw, fixed = TRUE)
+  # What holds no password is left as it is; a SQLite path is a path.
+  for (url in c("postgresql://robot@lab:5432/db", "postgresql://u@[::1]:5432/db",
+                "postgresql://h/db?options=-csearch_path%3Ddcf", "sqlite:///tmp/a:b@c.sqlite")) {
+    expect_identical(memory_redact_url(url), url)
+  }
+})
+
+test_that("the driver's message is shown as it is, braces included, under its own class", {
+  spec <- list(dialect = "postgres", url = "postgresql://dcf@h/x", args = list())
+  for (db in c("lab{\"a\": 1}", "lab{Sys.getenv('HOME')}", "{spec$url}")) {
+    e <- simpleError(sprintf('FATAL:  database "%s" does not exist', db))
+    err <- expect_error(abort_memory_open(e, spec, NULL), class = "dcf_error_memory_setup")
+    expect_match(conditionMessage(err), db, fixed = TRUE)
+  }
+  e <- simpleError("could not connect: {nope}")
+  err <- expect_error(abort_memory_open(e, spec, NULL), class = "dcf_error_memory_connect")
+  expect_match(conditionMessage(err), "{nope}", fixed = TRUE)
+})
+
+test_that("a PostgreSQL database name holding braces is refused literally, as setup", {
+  url <- Sys.getenv("DCF_TEST_POSTGRES_URL")
+  skip_if(!nzchar(url), "DCF_TEST_POSTGRES_URL is not set")
+  for (db in c("lab{\"a\": 1}", "lab{Sys.getenv('HOME')}", "{spec$args$password}")) {
+    bad <- sub("/([^/?]+)(\\?|$)", paste0("/", memory_url_encode(db), "\\2"), url)
+    err <- expect_error(dcf_memory(bad), class = "dcf_error_memory_setup")
+    expect_match(conditionMessage(err), db, fixed = TRUE)
+    expect_no_match(conditionMessage(err), "dcf-test-password", fixed = TRUE)
+  }
+})
+
+test_that("a SQLite path longer than SQLite takes is a lasting error that names the limit", {
+  dir <- withr::local_tempdir()
+  long <- file.path(normalizePath(dir), paste(rep(strrep("d", 100), 4), collapse = "/"))
+  dir.create(long, recursive = TRUE)
+  # The longest path SQLite opens, and one byte more.
+  room <- sqlite_max_path_bytes - nchar(long, "bytes") - 1L
+  err <- expect_error(dcf_memory(paste0("sqlite://", file.path(long, strrep("m", room + 1L)))),
+                      "at most 504", class = "dcf_error_memory_setup")
+  expect_match(conditionMessage(err), "512 bytes")
+  expect_identical(cli_exit_status(err), 2L)
+  expect_no_error(dcf_memory_close(dcf_memory(paste0("sqlite://", file.path(long, strrep("m", room))))))
+})
+
+test_that("a memory this user may read but not write beside opens read-only, quietly", {
+  skip_on_os("windows")
+  # Outside R's own temporary folder, which only this user may enter.
+  dir <- withr::local_tempdir(tmpdir = "/tmp")
+  Sys.chmod(dir, "0755")
+  url <- paste0("sqlite://", dir, "/m.sqlite")
+  memory <- dcf_memory(url)
+  memory_run_start(memory, test_run_info())
+  dcf_memory_close(memory)
+  expect_false(file.exists(file.path(dir, "m.sqlite-shm")))
+  read <- function(pkg, url) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    ns <- asNamespace("dcf")
+    memory <- ns$memory_open_read_only(url)
+    nrow(ns$dcf_runs(memory))
+  }
+  if (identical(unname(Sys.info()[["effective_user"]]), "root")) {
+    # Root writes anywhere: another user reads.
+    skip_if(!nzchar(Sys.which("runuser")), "no runuser to read as another user")
+    script <- file.path(dir, "read.R")
+    writeLines(c(paste("read <-", paste(deparse(read), collapse = "\n")),
+                 sprintf("cat(read(%s, %s))", deparse(dcf_source_path()), deparse(url))),
+               script)
+    Sys.chmod(script, "0644")
+    out <- suppressWarnings(system2("runuser", c("-u", "nobody", "--", "env", "HOME=/tmp",
+                                                 file.path(R.home("bin"), "Rscript"),
+                                                 "--vanilla", script),
+                                    stdout = TRUE, stderr = TRUE))
+    expect_identical(out, "1")
+  } else {
+    Sys.chmod(dir, "0555")
+    withr::defer(Sys.chmod(dir, "0755"))
+    expect_no_warning(n <- read("", url))
+    expect_identical(n, 1L)
+  }
+})
+
+test_that("a relative data folder is refused by name before any folder is made", {
+  dir <- withr::local_tempdir()
+  withr::local_dir(dir)
+  for (var in c("R_USER_DATA_DIR", "XDG_DATA_HOME")) {
+    env <- c(DCF_MEMORY_URL = "", R_USER_DATA_DIR = "", XDG_DATA_HOME = "")
+    env[[var]] <- "rdata"
+    withr::local_envvar(env)
+    err <- expect_error(dcf_memory(), "must be an absolute path",
+                        class = "dcf_error_memory_setup")
+    expect_match(conditionMessage(err), var, fixed = TRUE)
+    expect_identical(list.files(dir), character())
+  }
+})
+
+test_that("an error from a URL written into the call shows no password in its call", {
+  err <- tryCatch(dcf_memory("postgresql://secu:ZQSECRETPW42@127.0.0.1:1/secdb"), error = identity)
+  expect_s3_class(err, "dcf_error_memory_connect")
+  expect_no_match(paste(deparse(conditionCall(err)), collapse = ""), "ZQSECRETPW42")
+  expect_match(paste(deparse(conditionCall(err)), collapse = ""), "dcf_memory", fixed = TRUE)
+  err <- tryCatch(dcf_memory("postgresql:/secu:ZQSECRETPW42@h/db"), error = identity)
+  expect_s3_class(err, "dcf_error_memory_url")
+  expect_no_match(paste(deparse(conditionCall(err)), collapse = ""), "ZQSECRETPW42")
+})
+
+test_that("the default memory's folder is private", {
+  skip_on_os("windows")
+  data <- withr::local_tempdir()
+  withr::local_envvar(DCF_MEMORY_URL = "", R_USER_DATA_DIR = data)
+  umask <- Sys.umask("022")
+  withr::defer(Sys.umask(umask))
+  memory_default_url()
+  expect_identical(format(file.mode(file.path(data, "R", "dcf"))), "700")
+  expect_identical(format(file.mode(file.path(data, "R"))), "755")
+})
+
+test_that("tools/start-postgres.sh starts a server in a folder whose name holds a space", {
+  script <- file.path(dcf_source_path(), "tools", "start-postgres.sh")
+  skip_if(!nzchar(dcf_source_path()) || !file.exists(script), "not a source checkout")
+  skip_if(!length(Sys.glob("/usr/lib/postgresql/*/bin/initdb")), "no PostgreSQL server")
+  skip_on_cran()
+  # Outside R's own temporary folder, which the server's user (as root: postgres) can't enter.
+  dir <- file.path(withr::local_tempdir(tmpdir = "/tmp"), "pg dir 'q'")
+  port <- as.character(20000L + Sys.getpid() %% 10000L)
+  env <- c(paste0("DCF_PG_DIR=", shQuote(dir)), paste0("DCF_PG_PORT=", port))
+  withr::defer(system2("env", c(env, "bash", shQuote(script), "stop"), stdout = FALSE,
+                       stderr = FALSE))
+  out <- suppressWarnings(system2("env", c(env, "bash", shQuote(script)), stdout = TRUE,
+                                  stderr = TRUE))
+  expect_null(attr(out, "status"))
+  expect_match(out[length(out)], paste0("^postgresql://.*:", port, "/"))
 })
