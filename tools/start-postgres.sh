@@ -52,9 +52,12 @@ if [ ! -f "$data/PG_VERSION" ]; then
     --auth-host=scram-sha-256 -E UTF8 --locale=C.UTF-8 >"$dir/initdb.log"
 fi
 
+# pg_ctl hands -o to postgres through a shell, which would split a folder holding a space:
+# the socket folder is single-quoted there (a quote in it written '\'').
+socket_dir="'${dir//\'/\'\\\'\'}'"
 if ! as_owner "$bindir/pg_isready" -q -h "$dir" -p "$port"; then
   as_owner "$bindir/pg_ctl" -D "$data" -l "$dir/server.log" -w -t 60 \
-    -o "-p $port -k $dir -c listen_addresses=127.0.0.1 -c max_connections=100" start >/dev/null
+    -o "-p $port -k $socket_dir -c listen_addresses=127.0.0.1 -c max_connections=100" start >/dev/null
 fi
 
 psql_su() { as_owner "$bindir/psql" -h "$dir" -p "$port" -U postgres -d postgres -qtA "$@"; }
