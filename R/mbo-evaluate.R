@@ -7,8 +7,8 @@
 #
 # An objective with a `stream` argument (a simulation, see grasp_objective())
 # is given the run's random stream, c(seed = run seed, iteration = number of
-# the evaluation in the run): its noise then depends on the run's seed only,
-# the same after dcf_resume().
+# the evaluation in the run, visit = how often the run has evaluated the point):
+# its noise then depends on the run's seed only, the same after dcf_resume().
 call_objective <- function(objective, real, stream = NULL) {
   start <- Sys.time()
   clock <- proc.time()[["elapsed"]]

@@ -92,8 +92,10 @@
 #'   evaluation; an error it signals may carry a field `details`, recorded with
 #'   the failed evaluation. When its function has an argument `stream`, each
 #'   call gets `stream = c(seed = <the run's seed>, iteration = <the
-#'   evaluation's number>)`, for objectives that draw their own noise (a
-#'   simulation's heaps, see [grasp_objective()]). A `dcf_objective`'s `trials`
+#'   evaluation's number>, visit = <how many times the run has evaluated this
+#'   point, this time included>)`, for objectives that draw their own noise (a
+#'   simulation's heaps, see [grasp_objective()]); a resumed run passes the
+#'   same. A `dcf_objective`'s `trials`
 #'   and `id` are recorded with the run.
 #' @param space The task's parameter space, a [dcf_space()]: its bounds are the
 #'   default bounds that normalisation refers to. By default the objective's
@@ -571,10 +573,12 @@ best_observed_record <- function(records) {
 
 # Evaluates a step of next_step() with the random state of its iteration (the
 # objective's own stream) and records it. A simulation is handed the run's heap
-# stream (see call_objective()).
+# stream (see call_objective()), and how often the run has now evaluated the point.
 evaluate_and_record <- function(ctx, step, bar = NULL) {
-  real <- space_to_real(ctx$space, step$unit[ctx$plan$ids])
-  stream <- c(seed = ctx$seed, iteration = step$iteration)
+  unit <- step$unit[ctx$plan$ids]
+  real <- space_to_real(ctx$space, unit)
+  stream <- c(seed = ctx$seed, iteration = step$iteration,
+              visit = point_visit(ctx$records, unit))
   out <- with_step_seed(ctx$seed, step$iteration,
                         call_objective(ctx$objective, real, stream = stream),
                         stream = "evaluate")
@@ -590,6 +594,17 @@ evaluate_and_record <- function(ctx, step, bar = NULL) {
               evaluations = records_frame(ctx$records, ctx$space), call = NULL)
   }
   ev
+}
+
+# How many times the run has evaluated `unit`, this time included (1 for a new point),
+# counted in its records, a resumed run's recorded ones too: an objective with common random
+# numbers gives the k-th evaluation of a point its k-th heap (grasp_objective()), which must
+# not depend on the process or the objective object that evaluates it. Points are compared
+# to 12 digits, as their values come back from the memory.
+point_visit <- function(records, unit) {
+  key <- function(u) paste(format(unname(u), digits = 12), collapse = ",")
+  this <- key(unit)
+  1L + sum(vapply(records, function(r) identical(key(r$unit), this), logical(1)))
 }
 
 # The record of one evaluation of a step, from its outcome `out` (as from

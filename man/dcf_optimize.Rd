@@ -27,8 +27,9 @@ number to maximise (for grasping, the percentage of successes). It may
 attach an attribute \code{"details"} (a list) that is recorded with the
 evaluation; an error it signals may carry a field \code{details}, recorded with
 the failed evaluation. When its function has an argument \code{stream}, each
-call gets \verb{stream = c(seed = <the run's seed>, iteration = <the evaluation's number>)}, for objectives that draw their own noise (a
-simulation's heaps, see \code{\link[=grasp_objective]{grasp_objective()}}). A \code{dcf_objective}'s \code{trials}
+call gets \verb{stream = c(seed = <the run's seed>, iteration = <the evaluation's number>, visit = <how many times the run has evaluated this point, this time included>)}, for objectives that draw their own noise (a
+simulation's heaps, see \code{\link[=grasp_objective]{grasp_objective()}}); a resumed run passes the
+same. A \code{dcf_objective}'s \code{trials}
 and \code{id} are recorded with the run.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}: its bounds are the
