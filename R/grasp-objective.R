@@ -45,7 +45,11 @@
 #' paper: the first evaluation of every parameter vector sees the stream's first heap, the
 #' `k`-th evaluation of the same vector (the final evaluations of a run) its `k`-th heap, so
 #' differences between vectors are not differences between heaps, but the optimiser then
-#' fits the scores of a few heaps. Calling the objective with `seed =` fixes the heap.
+#' fits the scores of a few heaps. In [dcf_optimize()] the run counts a vector's
+#' evaluations (`stream`'s `visit`), its recorded ones included: a resumed run, or a second
+#' run of the same seed on the same objective, sees the heaps of an uninterrupted run.
+#' Called directly, the objective counts its own evaluations of the vector, per stream.
+#' Calling the objective with `seed =` fixes the heap.
 #'
 #' # Isolation and failures
 #' The simulation runs in a worker process that dcf starts on first use and reuses (one per
@@ -123,16 +127,21 @@
 #'   mesh's); a cache deleted during a run is made again.
 #' @param timeout Seconds an evaluation may take before its worker is stopped and the
 #'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
-#'   objective's evaluations so far (at least 60 s), 600 s before the first one.
+#'   objective's evaluations so far (at least 60 s), 600 s before the first one. The check
+#'   of the mesh when the objective is created is not held to it: reading and decomposing
+#'   a part the first time (then cached) may take minutes, and gets 600 s, or `timeout`
+#'   when that is longer.
 #' @returns A [dcf_objective()] (space [grasp_space()], `object` the mesh file, `trials`,
 #'   id `"grasp:<name>@<digest>"`: the file's name, and 8 hex digits of a digest of its
 #'   content and the scale, so that two parts' files of one name are two tasks): a function `f(x, seed = NULL, stream = NULL)` of a named numeric vector `x` (`p1`
-#'   to `p9`, real scale) that returns the score in \[0, 100\] with an attribute `"details"`:
+#'   to `p9`, real scale, within [grasp_space()]: a point outside it is an error of class
+#'   `dcf_error_argument`, before anything is simulated) that returns the score in
+#'   \[0, 100\] with an attribute `"details"`:
 #'   a list with `seed` (the heap's), `stream` (its stream seed and number), `crn`, `trials`
 #'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
 #'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
-#'   signals an error whose field `details` holds `seed`, `stream`, `failure` and `message`.
-#'   [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker
+#'   signals an error whose field `details` holds `seed`, `stream`, `crn`, `failure`,
+#'   `message` and `seconds`. [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker
 #'   found in the mesh: scale, extent, mass in kg, clipped to \[0.02, 0.5\] (see Details),
 #'   number of convex hulls `n_hulls`, `hull_fill` (how many times the part's volume they
 #'   hold, when measured), `vhacd_resolution` (the one they were made at), `scale_rule`,
@@ -167,7 +176,8 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
   # Taken before the worker reads the file: a change while it checks is caught by the first
   # evaluation.
   file <- grasp_file_state(path)
-  part <- grasp_check_part(path, scale, cache_dir, fidelity, timeout = timeout %||% 600)
+  part <- grasp_check_part(path, scale, cache_dir, fidelity,
+                           timeout = grasp_check_timeout(timeout))
   grasp_inform_part(part, path)
   own_seed <- if (is.null(seed)) draw_seed() else as.integer(seed)
   state <- new.env(parent = emptyenv())
@@ -180,15 +190,17 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
     params <- check_grasp_params(x)
     grasp_check_unchanged(path, state)
     state$calls <- state$calls + 1L
-    key <- paste(format(params, digits = 12), collapse = ",")
-    state$repeats[[key]] <- (state$repeats[[key]] %||% 0L) + 1L
-    stream <- c(seed = if (is.null(stream)) own_seed else as.integer(stream[["seed"]]),
-                index = if (crn) state$repeats[[key]]
-                        else if (is.null(stream)) state$calls
-                        else as.integer(stream[["iteration"]]))
+    stream <- grasp_stream(stream, params, own_seed, crn, state)
     heap <- if (is.null(seed)) grasp_heap_seed(stream[["seed"]], stream[["index"]]) else seed
     limit <- timeout %||% grasp_default_timeout(state$seconds)
-    value <- grasp_evaluate(path, params, trials, heap, scale, cache_dir, fidelity, limit)
+    value <- tryCatch(
+      grasp_evaluate(path, params, trials, heap, scale, cache_dir, fidelity, limit),
+      dcf_error_evaluation = function(e) {
+        # A failure's details say which heap of which stream failed, as a success's do.
+        e$details <- c(e$details, list(stream = stream, crn = crn))
+        stop(e)
+      }
+    )
     details <- utils::modifyList(attr(value, "details"), list(stream = stream, crn = crn))
     state$seconds <- c(state$seconds, details$seconds)
     structure(value, details = details)
@@ -233,12 +245,39 @@ grasp_check_unchanged <- function(path, state, call = rlang::caller_env()) {
             class = "objective_changed", call = call)
 }
 
+# The heap stream of an evaluation and the heap's number in it, c(seed =, index =): the
+# run's stream in dcf_optimize() (`stream` holds its seed, the evaluation's iteration and the
+# run's `visit` of the point), else the objective's own. Under common random numbers the
+# number is how often the point has been evaluated: the run counts (its records, a resumed
+# run's included), so a resumed run, or a second run on this objective, sees the heaps of an
+# uninterrupted one; a direct call counts on this objective, per stream.
+grasp_stream <- function(stream, params, own_seed, crn, state) {
+  seed <- if (is.null(stream)) own_seed else as.integer(stream[["seed"]])
+  if (!crn) {
+    index <- if (is.null(stream)) state$calls else as.integer(stream[["iteration"]])
+    return(c(seed = seed, index = index))
+  }
+  if (!is.null(stream) && "visit" %in% names(stream)) {
+    return(c(seed = seed, index = as.integer(stream[["visit"]])))
+  }
+  key <- paste(c(seed, format(params, digits = 12)), collapse = ",")
+  state$repeats[[key]] <- (state$repeats[[key]] %||% 0L) + 1L
+  c(seed = seed, index = state$repeats[[key]])
+}
+
 # The seed of heap `index` of the stream `seed`: that number of R's Mersenne-Twister stream
 # seeded with `seed`, whatever the session's random number generator is.
 grasp_heap_seed <- function(seed, index) {
   draws <- withr::with_seed(seed, stats::runif(index), .rng_kind = "Mersenne-Twister",
                             .rng_normal_kind = "Inversion", .rng_sample_kind = "Rejection")
   as.integer(floor(draws[[index]] * .Machine$integer.max))
+}
+
+# The check of a part when its objective is created reads, cleans and decomposes the mesh
+# once (then cached): V-HACD on a dense part can take minutes, far longer than the
+# evaluations that `timeout` is sized for, so it gets 600 s, or `timeout` when longer.
+grasp_check_timeout <- function(timeout) {
+  max(600, timeout %||% 0)
 }
 
 grasp_default_timeout <- function(seconds) {
@@ -454,12 +493,9 @@ check_grasp_params <- function(x, arg = rlang::caller_arg(x), call = rlang::call
                 x = "Missing: {.field {setdiff(nms, names(x))}}."),
               class = "names", call = call)
   }
-  x <- x[nms]
-  if (any(!is.finite(x))) {
-    dcf_abort("Grasp parameters must be finite, not {.val {x[!is.finite(x)]}}.",
-              class = "argument", call = call)
-  }
-  stats::setNames(as.numeric(x), nms)
+  # Outside grasp_space() the planner is not defined (p9 = -1 divides by zero, p3 = 500 is
+  # clipped to the gripper's opening): refused before a heap is built.
+  check_objective_point(x[nms], grasp_space(), arg = arg, class = "argument", call = call)
 }
 
 check_scale <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {

@@ -80,7 +80,7 @@ grasp_worker_start <- function(module, timeout, call = rlang::caller_env()) {
   }
   if (!is.null(res$error)) {
     dcf_abort(c("The simulation's worker process could not import {.val {module[['module']]}}.",
-                x = conditionMessage(res$error)),
+                x = escape_braces(conditionMessage(res$error))),
               class = "python", call = call)
   }
   started <- TRUE

@@ -29,6 +29,30 @@ test_that("grasp parameters need the nine names and finite values", {
   expect_error(check_grasp_params(x), class = "dcf_error_argument")
 })
 
+test_that("grasp parameters outside grasp_space() are refused, naming them and their range", {
+  x <- good_grasp_params()
+  problem <- function(...) {
+    err <- expect_error(check_grasp_params(replace(x, ...)), class = "dcf_error_argument")
+    cli::ansi_strip(conditionMessage(err))
+  }
+  expect_match(problem("p9", -1), "p9 = -1 is outside [1, 10]", fixed = TRUE)
+  expect_match(problem("p3", 500), "p3 = 500 is outside [16, 100]", fixed = TRUE)
+  expect_match(problem("p6", 0), "p6 = 0 is outside [5, 40]", fixed = TRUE)
+  # The bounds themselves, and extra names, are fine.
+  expect_equal(check_grasp_params(c(x, extra = 1)), x)
+  expect_equal(check_grasp_params(replace(x, c("p9", "p3"), c(1, 100))),
+               replace(x, c("p9", "p3"), c(1, 100)))
+})
+
+test_that("an objective called outside grasp_space() simulates nothing", {
+  script <- local_standin_worker()
+  f <- grasp_objective(local_box_obj(), trials = 1, seed = 1)
+  expect_error(f(replace(good_grasp_params(), "p9", -1)), class = "dcf_error_argument",
+               "p9 = -1 is outside")
+  expect_equal(standin_evaluations(script), 0L)
+  expect_true(is.finite(f(good_grasp_params())))
+})
+
 test_that("fidelity settings are checked against the simulation's list", {
   expect_equal(check_fidelity(list(heap_size = 4, speed = 0.4)),
                list(heap_size = 4L, speed = 0.4))

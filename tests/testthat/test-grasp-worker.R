@@ -79,6 +79,42 @@ test_that("a run's heaps follow its seed: rerun the same, another seed new heaps
   expect_false(identical(a$scores, c$scores))
 })
 
+test_that("common random numbers in a run: the run counts a point's evaluations", {
+  # The k-th evaluation of a point sees heap k of the run's stream: a second run on the same
+  # objective, and a run resumed with a new one, see the heaps of an uninterrupted run.
+  script <- local_standin_worker()
+  obj <- local_box_obj()
+  make <- function() grasp_objective(obj, trials = 3, seed = 1, crn = TRUE)
+  f <- make()
+  budget <- dcf_budget(init = 10, infill = 1, final = 3)
+  heaps <- function(memory, run_id) {
+    ev <- memory_run_evaluations(memory, run_id)
+    list(heaps = vapply(ev$details, function(d) d$objective$seed, numeric(1)),
+         index = vapply(ev$details, function(d) d$objective$stream[["index"]], numeric(1)),
+         phase = ev$phase)
+  }
+  first <- local_memory()
+  a <- heaps(first, dcf_optimize(f, task = "crn", budget = budget, seed = 11,
+                                 memory = first)$run_id)
+  # Final evaluations repeat one point: heaps 1 to 3 at least, one more per earlier visit.
+  expect_equal(diff(a$index[a$phase == "final"]), c(1, 1))
+  expect_true(all(a$index[a$phase == "init"] == 1))
+  second <- local_memory()
+  b <- heaps(second, dcf_optimize(f, task = "crn", budget = budget, seed = 11,
+                                  memory = second)$run_id)
+  expect_equal(b, a)
+  # Stopped by a failure at its 13th evaluation, then resumed in a new objective.
+  writeLines(c(rep("ok", 12), "raise"), script)
+  unlink(paste0(script, ".count"))
+  third <- local_memory()
+  expect_error(dcf_optimize(make(), task = "crn", budget = budget, seed = 11, memory = third,
+                            on_error = "stop"),
+               class = "dcf_error_evaluation")
+  run_id <- dcf_runs(third)$run_id
+  suppressMessages(dcf_resume(run_id, make(), memory = third))
+  expect_equal(heaps(third, run_id), a)
+})
+
 test_that("a crash, a timeout and a Python error are recorded failures; the run goes on", {
   script <- local_standin_worker(c("ok", "ok", "abort", "ok", "raise", "sleep 30", "ok"))
   f <- grasp_objective(local_box_obj(), trials = 3, seed = 2, timeout = 3)
@@ -110,6 +146,7 @@ test_that("a failed evaluation called directly is a classed error with details",
   err <- expect_error(f(good_grasp_params()), class = "dcf_error_evaluation")
   expect_equal(err$details$failure, "crash")
   expect_equal(err$details$seed, grasp_heap_seed(2L, 1L))
+  expect_equal(err$details$stream, c(seed = 2L, index = 1L))
   # The next evaluation starts a new worker.
   expect_true(is.finite(f(good_grasp_params())))
   expect_false(identical(the$grasp_worker$pid, pid))
@@ -327,4 +364,39 @@ test_that("a busy worker dies with the R process that started it, killed or not"
   deadline <- Sys.time() + 5
   while (process_running(pid) && Sys.time() < deadline) Sys.sleep(0.1)
   expect_false(process_running(pid))
+})
+
+test_that("a failed evaluation of a run's stream says which stream and heap failed", {
+  local_standin_worker("raise")
+  f <- grasp_objective(local_box_obj(), trials = 3, seed = 2)
+  err <- expect_error(f(good_grasp_params(), stream = c(seed = 7, iteration = 3)),
+                      class = "dcf_error_evaluation")
+  expect_equal(err$details$failure, "error")
+  expect_equal(err$details$stream, c(seed = 7L, index = 3L))
+  expect_equal(err$details$seed, grasp_heap_seed(7L, 3L))
+  expect_false(err$details$crn)
+})
+
+test_that("the check of a part is not held to the evaluations' timeout", {
+  # The first decomposition of a part can take far longer than an evaluation; a part that
+  # is fine must not be refused for it.
+  local_standin_worker()
+  slow <- withr::local_tempfile(fileext = ".obj")
+  writeLines(c("# slow-decomposition 3", readLines(local_box_obj())), slow)
+  f <- expect_no_error(grasp_objective(slow, trials = 3, seed = 2, timeout = 1))
+  expect_s3_class(f, "dcf_objective")
+  expect_equal(grasp_check_timeout(1), 600)
+  expect_equal(grasp_check_timeout(NULL), 600)
+  expect_equal(grasp_check_timeout(3600), 3600)
+})
+
+test_that("a worker that can't import its module says why, braces and all", {
+  skip_if_no_python_numpy()
+  dir <- withr::local_tempdir()
+  writeLines("raise ImportError('needs {libfoo} {stop(1)}')", file.path(dir, "dcf_broken.py"))
+  withr::local_options(dcf.grasp_worker_module = c(module = "dcf_broken", path = dir))
+  grasp_worker_stop()
+  withr::defer(grasp_worker_stop())
+  err <- expect_error(grasp_worker_call("evaluate", list()), class = "dcf_error_python")
+  expect_match(conditionMessage(err), "needs {libfoo} {stop(1)}", fixed = TRUE)
 })
