@@ -8,13 +8,20 @@
 #' the planner's height map with its candidate surfaces (accepted in green, rejected in red,
 #' chosen in yellow).
 #'
+#' With the fidelity settings of an evaluation (the same `...`, by default none), the grasp
+#' drawn is the one that evaluation's first trial executes on the heap of that seed
+#' (`details$seed`, `details$trials[1, ]`): the camera and the planner see the image they
+#' see there, and a taller picture is that image enlarged.
+#'
 #' @inheritParams grasp_objective
 #' @param params The nine planner parameters: a named numeric vector (`p1` to `p9`, real
-#'   scale), a named list or a one-row data frame.
+#'   scale, within [grasp_space()]), a named list or a one-row data frame.
 #' @param file Path of the PNG file to write.
 #' @param seed Seed of the world (the heap).
-#' @param ... Fidelity settings, as for [grasp_objective()]; `image_size` also sets the
-#'   picture's height in pixels (default 360 here).
+#' @param ... Fidelity settings, as for [grasp_objective()]. `image_size` is the camera's,
+#'   as in an evaluation: another one than the objective's gives the planner another image,
+#'   and may draw another grasp than the one the evaluation tried.
+#' @param height The picture's height in pixels (its width is twice that).
 #' @returns `file`, invisibly.
 #' @family grasp
 #' @export
@@ -29,19 +36,20 @@
 #' ), obj)
 #' x <- c(p1 = 0, p2 = 12, p3 = 60, p4 = 18, p5 = 20, p6 = 30, p7 = 100, p8 = 14, p9 = 3)
 #' grasp_snapshot(obj, x, file.path(tempdir(), "grasp.png"), cache_dir = tempdir())
-grasp_snapshot <- function(object, params, file, seed = 1, ..., scale = "auto",
+grasp_snapshot <- function(object, params, file, seed = 1, ..., height = 360, scale = "auto",
                            cache_dir = grasp_cache_dir()) {
   path <- grasp_object_path(object)
   params <- check_grasp_params(params)
   check_string(file)
   check_seed(seed)
+  check_count(height, min = 16)
   check_scale(scale)
   check_string(cache_dir)
-  fidelity <- check_fidelity(utils::modifyList(list(image_size = 360L), list(...)))
-  grasp_check_part(path, scale, cache_dir, fidelity, timeout = 600)
+  fidelity <- check_fidelity(list(...))
+  grasp_check_part(path, scale, cache_dir, fidelity, timeout = grasp_check_timeout(NULL))
   if (is.null(seed)) seed <- 1L
-  args <- c(list(path, as.list(params), seed = as.integer(seed),
-                 file = path.expand(file), scale = scale, cache_dir = cache_dir), fidelity)
+  args <- c(list(path, as.list(params), seed = as.integer(seed), file = path.expand(file),
+                 height = as.integer(height), scale = scale, cache_dir = cache_dir), fidelity)
   res <- grasp_worker_call("snapshot_file", args, timeout = 600)
   if (!is.null(res$failure)) {
     dcf_abort(c("The bin-picking simulation failed to picture the grasp ({res$failure}).",

@@ -10,6 +10,7 @@ grasp_snapshot(
   file,
   seed = 1,
   ...,
+  height = 360,
   scale = "auto",
   cache_dir = grasp_cache_dir()
 )
@@ -19,14 +20,17 @@ grasp_snapshot(
 of an object of the package's library (\verb{inst/extdata/objects/<name>.obj}).}
 
 \item{params}{The nine planner parameters: a named numeric vector (\code{p1} to \code{p9}, real
-scale), a named list or a one-row data frame.}
+scale, within \code{\link[=grasp_space]{grasp_space()}}), a named list or a one-row data frame.}
 
 \item{file}{Path of the PNG file to write.}
 
 \item{seed}{Seed of the world (the heap).}
 
-\item{...}{Fidelity settings, as for \code{\link[=grasp_objective]{grasp_objective()}}; \code{image_size} also sets the
-picture's height in pixels (default 360 here).}
+\item{...}{Fidelity settings, as for \code{\link[=grasp_objective]{grasp_objective()}}. \code{image_size} is the camera's,
+as in an evaluation: another one than the objective's gives the planner another image,
+and may draw another grasp than the one the evaluation tried.}
+
+\item{height}{The picture's height in pixels (its width is twice that).}
 
 \item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
@@ -45,6 +49,12 @@ of the first trial, plans a grasp with \code{params} and writes a PNG: on the le
 view with the grasp drawn (finger footprints in orange, closing line in red), on the right
 the planner's height map with its candidate surfaces (accepted in green, rejected in red,
 chosen in yellow).
+}
+\details{
+With the fidelity settings of an evaluation (the same \code{...}, by default none), the grasp
+drawn is the one that evaluation's first trial executes on the heap of that seed
+(\code{details$seed}, \code{details$trials[1, ]}): the camera and the planner see the image they
+see there, and a taller picture is that image enlarged.
 }
 \examples{
 \dontshow{if (dcf_has_pybullet()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}

@@ -349,6 +349,11 @@ def test_snapshot_pictures_the_plan(pybullet, box_obj, cache, tmp_path):
                            image_size=100)
     assert img.shape == (100, 200, 3) and img.dtype == np.uint8
     assert open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n"
+    # Taller: the same camera image (the one an evaluation plans on) enlarged.
+    big = binpick.snapshot(box_obj, GOOD, seed=2, cache_dir=cache, heap_size=3,
+                           image_size=100, height=200)
+    assert big.shape == (200, 400, 3)
+    assert (big[::2, ::2] == img).all(axis=2).mean() > 0.95
 
 
 def test_a_part_is_prepared_from_a_clean_copy(pybullet, tmp_path):

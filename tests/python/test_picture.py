@@ -52,3 +52,22 @@ def test_plan_picture_shows_the_grasp():
     empty = planner.plan(depth_image([]), CAMERA, BIN, PARAMS)
     blank = picture.plan_picture(rgb, CAMERA, BIN, empty, planner.Gripper())
     assert not (blank == picture.ORANGE).all(axis=2).any()
+
+
+def test_a_taller_picture_enlarges_the_image_planned_on():
+    # grasp_snapshot()'s picture is taller than the camera's image: the same image and grasp,
+    # enlarged, not a sharper camera that would make the planner choose another grasp.
+    depth = depth_image([("box", (0.0, 0.0, 0.06, 0.03, 0.03, 0.3))])
+    rgb = np.full(depth.shape + (3,), 128, dtype=np.uint8)
+    result = planner.plan(depth, CAMERA, BIN, PARAMS)
+    small = picture.plan_picture(rgb, CAMERA, BIN, result, planner.Gripper())
+    big = picture.plan_picture(rgb, CAMERA, BIN, result, planner.Gripper(),
+                               size=2 * CAMERA.height)
+    assert big.shape == (2 * CAMERA.height, 4 * CAMERA.width, 3)
+
+    def centre(img, colour):
+        rows, cols = np.nonzero((img[:, :img.shape[1] // 2] == colour).all(axis=2))
+        return np.array([rows.mean(), cols.mean()])
+
+    for colour in (picture.RED, picture.ORANGE):
+        assert np.allclose(centre(big, colour), 2 * centre(small, colour), atol=2.0)

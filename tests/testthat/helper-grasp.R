@@ -110,3 +110,10 @@ standin_evaluations <- function(script) {
   counter <- paste0(script, ".count")
   if (file.exists(counter)) as.integer(readLines(counter, warn = FALSE)) else 0L
 }
+
+# Width and height of a PNG file, from its IHDR chunk (big-endian).
+png_size <- function(file) {
+  bytes <- readBin(file, "raw", 24)
+  size <- function(b) sum(as.integer(b) * 256^(3:0))
+  c(size(bytes[17:20]), size(bytes[21:24]))
+}

@@ -2,13 +2,35 @@ test_that("a snapshot is a PNG of the camera view and the height map", {
   skip_if_no_pybullet()
   file <- withr::local_tempfile(fileext = ".png")
   out <- grasp_snapshot(local_box_obj(), good_grasp_params(), file, seed = 3,
-                        heap_size = 3, image_size = 120, cache_dir = withr::local_tempdir())
+                        heap_size = 3, image_size = 120, height = 120,
+                        cache_dir = withr::local_tempdir())
   expect_equal(out, file)
   bytes <- readBin(file, "raw", 24)
   expect_equal(bytes[1:8], as.raw(c(0x89, 0x50, 0x4e, 0x47, 0x0d, 0x0a, 0x1a, 0x0a)))
-  # IHDR: width and height, big-endian.
-  size <- function(b) sum(as.integer(b) * 256^(3:0))
-  expect_equal(c(size(bytes[17:20]), size(bytes[21:24])), c(240, 120))
+  expect_equal(png_size(file), c(240, 120))
+  # By default 360 pixels high, whatever the camera's resolution.
+  grasp_snapshot(local_box_obj(), good_grasp_params(), file, seed = 3, heap_size = 3,
+                 cache_dir = withr::local_tempdir())
+  expect_equal(png_size(file), c(720, 360))
+})
+
+test_that("a snapshot plans on the image an evaluation sees, drawn at its own height", {
+  # The default picture once raised the camera to 360 pixels, and the planner chose on that
+  # image another grasp than the evaluation's trial had executed.
+  calls <- list()
+  local_package_binding("grasp_check_part", function(...) list())
+  local_package_binding("grasp_worker_call", function(fun, args, ...) {
+    calls[[fun]] <<- args
+    list(value = args$file)
+  })
+  grasp_snapshot(local_box_obj(), good_grasp_params(), tempfile(), seed = 3)
+  args <- calls$snapshot_file
+  expect_false("image_size" %in% names(args))
+  expect_equal(args$height, 360L)
+  grasp_snapshot(local_box_obj(), good_grasp_params(), tempfile(), image_size = 240,
+                 height = 480)
+  expect_equal(calls$snapshot_file[c("image_size", "height")],
+               list(image_size = 240L, height = 480L))
 })
 
 test_that("without pybullet a snapshot is a classed error", {
@@ -22,4 +44,9 @@ test_that("without pybullet a snapshot is a classed error", {
 test_that("snapshot parameters are checked", {
   expect_error(grasp_snapshot(local_box_obj(), c(p1 = 0), tempfile()),
                class = "dcf_error_names")
+  expect_error(grasp_snapshot(local_box_obj(), replace(good_grasp_params(), "p9", -1),
+                              tempfile()),
+               class = "dcf_error_argument", "p9 = -1 is outside")
+  expect_error(grasp_snapshot(local_box_obj(), good_grasp_params(), tempfile(), height = 0),
+               class = "dcf_error_argument")
 })

@@ -1400,11 +1400,14 @@ def evaluate(object_path, params, trials=15, seed=0, scale="auto", cache_dir=Non
             "profile": sim.profile, "heap_contacts": sim.heap_contacts}
 
 
-def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=None, **settings):
+def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=None,
+             height=None, **settings):
     """What the robot sees and chooses on the first trial of an evaluation with ``seed``: the
     camera view with the planned grasp drawn, beside the planner's height map and candidate
-    regions (see ``dcf.picture``). Returns the (h, 2h, 3) uint8 RGB array; writes it as a PNG
-    to ``file`` when given."""
+    regions (see ``dcf.picture``). Returns the (h, 2h, 3) uint8 RGB array, ``h`` = ``height``
+    (by default the camera's ``image_size``); writes it as a PNG to ``file`` when given. The
+    camera and the planner see what they see in an evaluation with the same settings: a
+    taller picture is the same image enlarged, so it shows the grasp the trial executes."""
     p = planner.as_params(params)
     sim = BinPicking(object_path, seed=seed, scale=scale, cache_dir=cache_dir, **settings)
     try:
@@ -1413,16 +1416,17 @@ def snapshot(object_path, params, seed=0, file=None, scale="auto", cache_dir=Non
                               cell=sim.cell)
     finally:
         sim.close()
-    img = picture.plan_picture(rgb, sim.camera, sim.bin, result, GRIPPER)
+    img = picture.plan_picture(rgb, sim.camera, sim.bin, result, GRIPPER,
+                               size=None if height is None else int(height))
     if file is not None:
         picture.write_png(file, img)
     return img
 
 
 def snapshot_file(object_path, params, seed=0, file=None, scale="auto", cache_dir=None,
-                  **settings):
+                  height=None, **settings):
     """``snapshot`` writing the PNG only: what R's grasp_snapshot() asks the worker for (the
     image itself need not travel back)."""
     snapshot(object_path, params, seed=seed, file=file, scale=scale, cache_dir=cache_dir,
-             **settings)
+             height=height, **settings)
     return file

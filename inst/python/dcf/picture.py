@@ -92,14 +92,33 @@ def height_panel(result, bin, size):
     return img[rows][:, cols].copy()
 
 
-def plan_picture(rgb, camera, bin, result, gripper):
-    """Camera view with the chosen grasp | height map with the candidates. (h, 2w, 3) uint8."""
-    view = np.array(rgb, dtype=np.uint8)[:, :, :3].copy()
+def enlarged(img, size):
+    """``img`` resized to ``size`` rows (nearest pixel, the aspect kept)."""
+    ny, nx = img.shape[:2]
+    rows = np.minimum((np.arange(size) * ny / size).astype(int), ny - 1)
+    cols = np.minimum((np.arange(round(size * nx / ny)) * ny / size).astype(int), nx - 1)
+    return img[rows][:, cols].copy()
+
+
+def plan_picture(rgb, camera, bin, result, gripper, size=None):
+    """Camera view with the chosen grasp | height map with the candidates. (h, 2w, 3) uint8.
+
+    ``size``: the picture's height in pixels, by default the camera's. The camera image is
+    enlarged to it rather than taken larger, so the picture shows the grasp planned on the
+    image an evaluation sees; the grasp is drawn at the picture's resolution."""
+    view = np.array(rgb, dtype=np.uint8)[:, :, :3]
+    zoom = 1.0 if size is None else size / view.shape[0]
+    view = view.copy() if size is None else enlarged(view, int(size))
     size = view.shape[0]
     panel = height_panel(result, bin, size)
     if result.grasp is not None:
         z = result.grasp["top"]
-        draw_grasp(view, lambda x, y: camera.project(x, y, z), result.grasp, gripper)
+
+        def to_pixel(x, y):
+            column, row = camera.project(x, y, z)
+            return column * zoom, row * zoom
+
+        draw_grasp(view, to_pixel, result.grasp, gripper)
         ny, nx = result.heights.shape
         sx = size / (bin.x_max - bin.x_min)
         sy = size / (bin.y_max - bin.y_min)
