@@ -69,7 +69,9 @@
 #' When a copy shows more than half but less than the whole, only parts touching or lying
 #' on one another make a region the planner takes: most trials will score 0, and a warning
 #' of class `dcf_warning_part_small` says so. Either names the scale at which one part shows
-#' a large enough region. The look takes a fraction of a second (a part of a usual size:
+#' a large enough region. A part wider, in every direction, than the gripper's jaws open
+#' (100 mm, `p3`'s largest: a 150 mm cube) can be grasped in no pose, and a warning of class
+#' `dcf_warning_part_wide` gives its narrowest width and the scale at which it fits. The look takes a fraction of a second (a part of a usual size:
 #' some 20 ms) and is cached with the part's decomposition.
 #' Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 #' way, some the other) are turned outward over each closed piece of the mesh, a message
@@ -118,7 +120,11 @@
 #'   (1e5), `vhacd_concavity` (0.02), `vhacd_max_vertices` (64), `settle_steps` (120),
 #'   `settle_time_step` (1/120 s: the step while the heap settles, the trials run at
 #'   `time_step`), `speed` (0.8 m/s). The bin, the drop box and the camera are sized for the
-#'   part: a 0.30 m bin for parts up to 12 cm.
+#'   part: a 0.30 m bin for parts up to 12 cm, larger for larger parts (2.5 times the
+#'   part's largest extent, up to 0.9 m). The height-map cell is `cell` but no finer than
+#'   one camera pixel on the bin's floor: with the default `image_size` a part over 12 cm
+#'   gets a coarser one (2.9 mm for a 195 mm bottle, 5.2 mm for a 360 mm hammer); a larger
+#'   `image_size` makes it finer, down to `cell`.
 #' @param scale Factor from the mesh file's units to metres, or `"auto"` (metres when the
 #'   largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 #'   rescaled to 8 cm).
@@ -333,9 +339,15 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
 
 # What the simulation does to a part it accepts that the user would not expect: the collision
 # shape fills its holes even at the finest resolution the worker tried (the setting that
-# makes it finer still is the user's to pay for: V-HACD's time grows with it), or the file
-# holds several bodies apart, which move as one.
+# makes it finer still is the user's to pay for: V-HACD's time grows with it), the file
+# holds several bodies apart, which move as one, or the part is too wide for the jaws
+# whichever way it lies (a warning, not an error: the user may mean to measure just that).
 grasp_warn_part <- function(checked, path) {
+  if (!is.null(wide <- checked$width_warning)) {
+    dcf_warn(c("Every trial on {.file {path}} will score 0.", "!" = "{wide$warning}.",
+               i = "{wide$hint}"),
+             class = "part_wide")
+  }
   if (!is.null(found <- checked$hulls_warning)) {
     resolution <- format(4 * checked$part$vhacd_resolution, scientific = TRUE)
     dcf_warn(c("The simulation fills the holes of {.file {path}}.", "!" = "{found}.",

@@ -27,7 +27,8 @@ dcf_condition_table <- data.frame(
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
     "dcf_warning_reference_empty", "dcf_warning_objective_unchecked",
-    "dcf_warning_task_undigested", "dcf_warning_memory_locale", "dcf_warning_transfer_ignored"
+    "dcf_warning_task_undigested", "dcf_warning_memory_locale", "dcf_warning_transfer_ignored",
+    "dcf_warning_part_wide"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -37,7 +38,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory", "dcf_error_memory", "dcf_error_memory_connect",
-    NA, rep("dcf_warning", 16)
+    NA, rep("dcf_warning", 17)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -132,7 +133,10 @@ dcf_condition_table <- data.frame(
           "timeout by its English message (once per memory; the warning says what an",
           "administrator runs)."),
     paste("A number of points to transfer given on the command line (`--transfer`) to a",
-          "strategy that transfers none (raw, ml): the run ignores it.")
+          "strategy that transfers none (raw, ml): the run ignores it."),
+    paste("A part that, once scaled, is wider than the gripper's jaws open in every",
+          "direction: no grasp can close on it, and every trial will score 0",
+          "(`grasp_objective()`).")
   ),
   stringsAsFactors = FALSE
 )

@@ -75,6 +75,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_task_undigested} < \code{dcf_warning} \tab A grasp objective's run whose task is named by default, in a memory that holds the task dcf 0.1.0 named after the same file (\verb{grasp:<name>}, no digest): the run is another task unless \code{task} names the old one. \cr
    \code{dcf_warning_memory_locale} < \code{dcf_warning} \tab A PostgreSQL memory's session gives its messages in a language other than English (\code{lc_messages}), which its role may not change: dcf knows a lock or statement timeout by its English message (once per memory; the warning says what an administrator runs). \cr
    \code{dcf_warning_transfer_ignored} < \code{dcf_warning} \tab A number of points to transfer given on the command line (\code{--transfer}) to a strategy that transfers none (raw, ml): the run ignores it. \cr
+   \code{dcf_warning_part_wide} < \code{dcf_warning} \tab A part that, once scaled, is wider than the gripper's jaws open in every direction: no grasp can close on it, and every trial will score 0 (\code{grasp_objective()}). \cr
 }
 }
 \examples{

@@ -32,7 +32,11 @@ default.}
 (1e5), \code{vhacd_concavity} (0.02), \code{vhacd_max_vertices} (64), \code{settle_steps} (120),
 \code{settle_time_step} (1/120 s: the step while the heap settles, the trials run at
 \code{time_step}), \code{speed} (0.8 m/s). The bin, the drop box and the camera are sized for the
-part: a 0.30 m bin for parts up to 12 cm.}
+part: a 0.30 m bin for parts up to 12 cm, larger for larger parts (2.5 times the
+part's largest extent, up to 0.9 m). The height-map cell is \code{cell} but no finer than
+one camera pixel on the bin's floor: with the default \code{image_size} a part over 12 cm
+gets a coarser one (2.9 mm for a 195 mm bottle, 5.2 mm for a 360 mm hammer); a larger
+\code{image_size} makes it finer, down to \code{cell}.}
 
 \item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
@@ -44,18 +48,23 @@ mesh's); a cache deleted during a run is made again.}
 
 \item{timeout}{Seconds an evaluation may take before its worker is stopped and the
 evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the median of this
-objective's evaluations so far (at least 60 s), 600 s before the first one.}
+objective's evaluations so far (at least 60 s), 600 s before the first one. The check
+of the mesh when the objective is created is not held to it: reading and decomposing
+a part the first time (then cached) may take minutes, and gets 600 s, or \code{timeout}
+when that is longer.}
 }
 \value{
 A \code{\link[=dcf_objective]{dcf_objective()}} (space \code{\link[=grasp_space]{grasp_space()}}, \code{object} the mesh file, \code{trials},
 id \code{"grasp:<name>@<digest>"}: the file's name, and 8 hex digits of a digest of its
 content and the scale, so that two parts' files of one name are two tasks): a function \code{f(x, seed = NULL, stream = NULL)} of a named numeric vector \code{x} (\code{p1}
-to \code{p9}, real scale) that returns the score in [0, 100] with an attribute \code{"details"}:
+to \code{p9}, real scale, within \code{\link[=grasp_space]{grasp_space()}}: a point outside it is an error of class
+\code{dcf_error_argument}, before anything is simulated) that returns the score in
+[0, 100] with an attribute \code{"details"}:
 a list with \code{seed} (the heap's), \code{stream} (its stream seed and number), \code{crn}, \code{trials}
 (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),
 \code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
-signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{failure} and \code{message}.
-\code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker
+signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{crn}, \code{failure},
+\code{message} and \code{seconds}. \code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker
 found in the mesh: scale, extent, mass in kg, clipped to [0.02, 0.5] (see Details),
 number of convex hulls \code{n_hulls}, \code{hull_fill} (how many times the part's volume they
 hold, when measured), \code{vhacd_resolution} (the one they were made at), \code{scale_rule},
@@ -105,7 +114,11 @@ its own stream (\code{seed}, \code{k} = the number of the call).
 paper: the first evaluation of every parameter vector sees the stream's first heap, the
 \code{k}-th evaluation of the same vector (the final evaluations of a run) its \code{k}-th heap, so
 differences between vectors are not differences between heaps, but the optimiser then
-fits the scores of a few heaps. Calling the objective with \verb{seed =} fixes the heap.
+fits the scores of a few heaps. In \code{\link[=dcf_optimize]{dcf_optimize()}} the run counts a vector's
+evaluations (\code{stream}'s \code{visit}), its recorded ones included: a resumed run, or a second
+run of the same seed on the same objective, sees the heaps of an uninterrupted run.
+Called directly, the objective counts its own evaluations of the vector, per stream.
+Calling the objective with \verb{seed =} fixes the heap.
 }
 
 \section{Isolation and failures}{
@@ -126,7 +139,9 @@ hammers under 16 to 23 mm).
 When a copy shows more than half but less than the whole, only parts touching or lying
 on one another make a region the planner takes: most trials will score 0, and a warning
 of class \code{dcf_warning_part_small} says so. Either names the scale at which one part shows
-a large enough region. The look takes a fraction of a second (a part of a usual size:
+a large enough region. A part wider, in every direction, than the gripper's jaws open
+(100 mm, \code{p3}'s largest: a 150 mm cube) can be grasped in no pose, and a warning of class
+\code{dcf_warning_part_wide} gives its narrowest width and the scale at which it fits. The look takes a fraction of a second (a part of a usual size:
 some 20 ms) and is cached with the part's decomposition.
 Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 way, some the other) are turned outward over each closed piece of the mesh, a message

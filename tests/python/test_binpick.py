@@ -51,6 +51,17 @@ def test_how_the_scale_was_chosen_is_known():
     assert binpick.scale_rule(v, scale=0.5) == (0.5, "given")
 
 
+def test_the_narrowest_width_of_a_part_is_found_in_any_direction():
+    v, f = meshes.box(0.15, 0.12, 0.11)
+    assert binpick.narrowest_width(v) == pytest.approx(0.11, abs=2e-4)
+    # A plate turned off its axes: its bounding box is wide, its thickness is not.
+    a = math.radians(35)
+    turn = np.array([[1, 0, 0], [0, math.cos(a), -math.sin(a)], [0, math.sin(a), math.cos(a)]])
+    plate = meshes.box(0.2, 0.2, 0.01)[0] @ turn.T
+    assert np.ptp(plate, axis=0).min() > 0.1
+    assert binpick.narrowest_width(plate) == pytest.approx(0.01, abs=2e-4)
+
+
 def test_parts_the_cell_cannot_hold_or_see_are_problems():
     assert binpick.size_problem((0.06, 0.035, 0.025), {}) is None
     assert binpick.size_problem((0.36, 0.2, 0.1), {}) is None
@@ -341,6 +352,19 @@ def test_a_square_thin_plate_decomposes_in_little_memory(pybullet, tmp_path):
     # plate of this size) thicken the thin one, as they do a plate that is not square.
     assert extent[:2] == pytest.approx([0.1, 0.1], rel=0.05)
     assert 0.0005 <= extent[2] < 0.003
+
+
+def test_a_part_wider_than_the_jaws_open_is_warned_of(pybullet, cache, tmp_path):
+    # 150 mm across every way: the jaws open 100 mm at most, no trial can grasp it.
+    cube = meshes.write_obj(tmp_path / "cube.obj", *meshes.box(0.15, 0.15, 0.15))
+    out = binpick.check_part(cube, cache_dir=cache)
+    assert out["problem"] is None and out["part"] is not None
+    wide = out["width_warning"]
+    assert "wider than the gripper's jaws open (100 mm" in wide["warning"]
+    assert wide["hint"].startswith("Give scale = 0.")
+    # A part as long but 60 mm thick fits between them.
+    bar = meshes.write_obj(tmp_path / "bar.obj", *meshes.box(0.15, 0.15, 0.06))
+    assert binpick.check_part(bar, cache_dir=cache)["width_warning"] is None
 
 
 def test_snapshot_pictures_the_plan(pybullet, box_obj, cache, tmp_path):

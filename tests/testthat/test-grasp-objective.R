@@ -278,6 +278,30 @@ test_that("a file of several bodies apart is a warning naming how many", {
   expect_s3_class(f, "dcf_objective")
 })
 
+test_that("a part wider than the jaws open in every direction is warned of, with a scale", {
+  # What binpick.check_part answers for a 150 mm cube (width_warning).
+  wide <- list(
+    warning = paste("At 150 x 150 x 150 mm (after scaling) it is 152 mm across at its",
+                    "narrowest, wider than the gripper's jaws open (100 mm, p3's largest): no",
+                    "grasp can close on it, whichever way it lies, and every trial would score 0"),
+    hint = "Give scale = 0.59 or less: at 88.6 x 88.6 x 88.6 mm it is 90 mm across at its narrowest."
+  )
+  local_checked_part(checked_part(file_extent = c(0.15, 0.15, 0.15)), width_warning = wide)
+  w <- expect_warning(f <- grasp_objective(local_box_obj()), class = "dcf_warning_part_wide")
+  expect_match(conditionMessage(w), "Every trial on .* will score 0")
+  expect_match(conditionMessage(w), "152 mm across at its narrowest", fixed = TRUE)
+  expect_match(conditionMessage(w), "Give scale = 0.59 or less", fixed = TRUE)
+  expect_s3_class(f, "dcf_objective")
+})
+
+test_that("a real 150 mm cube is warned of as too wide; a 60 mm thick slab is not", {
+  skip_if_no_pybullet()
+  withr::local_options(dcf.cache_dir = withr::local_tempdir())
+  expect_warning(grasp_objective(local_box_obj(0.15, 0.15, 0.15)),
+                 class = "dcf_warning_part_wide", "wider than the gripper's jaws open")
+  expect_no_warning(grasp_objective(local_box_obj(0.15, 0.15, 0.06)))
+})
+
 test_that("a real file of two cubes apart is warned of; one of two touching is not", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())

@@ -864,6 +864,55 @@ def _round_up(x, digits=2):
     return math.ceil(x / unit - 1e-9) * unit
 
 
+def narrowest_width(points, samples=2000, refine=40):
+    """The least width of a point cloud over all directions (metres in, metres out): the
+    least spread of the points along a direction, sampled on a half sphere and refined
+    about the best samples. An estimate from above, within a fraction of a millimetre."""
+    n = np.arange(samples) + 0.5
+    z = n / samples  # a Fibonacci half sphere: widths along d and -d are the same
+    phi = math.pi * (1 + 5 ** 0.5) * n
+    r = np.sqrt(1 - z ** 2)
+    dirs = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1)
+    widths = np.ptp(points @ dirs.T, axis=0)
+    best = widths.min()
+    step = math.sqrt(4 * math.pi / samples)
+    for d in dirs[np.argsort(widths)[:5]]:
+        w = float(np.ptp(points @ d))
+        for _ in range(refine):
+            trials = d + step * np.random.RandomState(len(points)).normal(size=(24, 3))
+            trials /= np.linalg.norm(trials, axis=1, keepdims=True)
+            tw = np.ptp(points @ trials.T, axis=0)
+            if tw.min() < w:
+                d, w = trials[tw.argmin()], float(tw.min())
+            else:
+                step *= 0.6
+        best = min(best, w)
+    return float(best)
+
+
+def width_warning(part):
+    """Why no grasp can close on the part, or None: the jaws open at most
+    ``GRIPPER.max_opening``, and a part wider than that in every direction (its convex
+    decomposition's least width) fits between them whichever way it lies: every trial
+    scores 0. With a hint, the scale at which it fits."""
+    with open(part.hulls) as f:
+        points = np.array([[float(t) for t in line.split()[1:4]] for line in f
+                           if line.startswith("v ")])
+    if len(points) < 4:
+        return None
+    width = narrowest_width(points * part.scale)
+    if width <= GRIPPER.max_opening:
+        return None
+    fits = 0.9 * GRIPPER.max_opening / width
+    found = ("At %s mm (after scaling) it is %.0f mm across at its narrowest, wider than the "
+             "gripper's jaws open (%.0f mm, p3's largest): no grasp can close on it, whichever "
+             "way it lies, and every trial would score 0" % (
+                 extent_mm(part.extent), 1000 * width, 1000 * GRIPPER.max_opening))
+    hint = ("Give scale = %.2g or less: at %s mm it is %.0f mm across at its narrowest." % (
+        part.scale * fits, extent_mm(np.array(part.extent) * fits), 1000 * width * fits))
+    return {"warning": found, "hint": hint}
+
+
 def hulls_warning(part):
     """The sentence that tells the user a part's collision shape fills its holes, or None:
     even at the finest resolution ``decompose`` tried, its hulls hold more than
@@ -884,14 +933,16 @@ def check_part(path, scale="auto", cache_dir=None, **settings):
     the file, as R's message does: ``dcf.mesh.reason``; or None), ``warning`` (why most
     trials will score 0, or None), ``hint`` (what to do about either, or None) and
     ``hulls_warning`` (``hulls_warning``: its collision shape fills its holes) and
-    ``bodies_warning`` (it holds several bodies apart, see ``separate_bodies``). A part too
+    ``bodies_warning`` (it holds several bodies apart, see ``separate_bodies``) and
+    ``width_warning`` (the jaws can't close on it: ``width_warning``, a dict with its
+    ``warning`` and ``hint``). A part too
     large or too small for the simulated cell (``size_problem``) is a problem too, and so is
     one that shows the planner no region it takes even when two parts touch
     (``view_problem``); one that shows it one only then is a warning. A full disk of the
     cache is no problem of the part's: ``cache_full`` (the cache directory) says so instead.
     A crash inside V-HACD ends the worker instead: R reports it as a mesh problem."""
     out = {"pybullet": has_pybullet(), "part": None, "problem": None, "warning": None,
-           "hint": None, "hulls_warning": None, "bodies_warning": None}
+           "hint": None, "hulls_warning": None, "bodies_warning": None, "width_warning": None}
     if not out["pybullet"]:
         return out
     try:
@@ -914,6 +965,7 @@ def _check_prepared(out, path, scale, cache_dir, settings):
             "grasp on one carries the others" % part.bodies)
     problem = size_problem(part.extent, settings)
     if problem is None:
+        out["width_warning"] = width_warning(part)
         view = view_problem(path, part, scale, cache_dir, **settings)
         if view is not None and not view["refused"]:
             found = view["problem"]
