@@ -69,10 +69,11 @@
 #' When a copy shows more than half but less than the whole, only parts touching or lying
 #' on one another make a region the planner takes: most trials will score 0, and a warning
 #' of class `dcf_warning_part_small` says so. Either names the scale at which one part shows
-#' a large enough region. A part wider, in every direction, than the gripper's jaws open
-#' (100 mm, `p3`'s largest: a 150 mm cube) can be grasped in no pose, and a warning of class
-#' `dcf_warning_part_wide` gives its narrowest width and the scale at which it fits. The look takes a fraction of a second (a part of a usual size:
+#' a large enough region. The look takes a fraction of a second (a part of a usual size:
 #' some 20 ms) and is cached with the part's decomposition.
+#' A part wider, in every direction, than the gripper's jaws open (100 mm, `p3`'s largest:
+#' a 150 mm cube) can be grasped in no pose: a warning of class `dcf_warning_part_wide`
+#' gives its narrowest width and the scale at which it fits.
 #' Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 #' way, some the other) are turned outward over each closed piece of the mesh, a message
 #' (class `dcf_message`) says so, and the part is simulated as the correctly wound one;
@@ -147,7 +148,8 @@
 #'   (a data frame, one row per trial: `score`, `stage`, `reason` and the grasp pose),
 #'   `steps` (physics steps), `cpu_seconds` and `seconds` (wall time). A failed evaluation
 #'   signals an error whose field `details` holds `seed`, `stream`, `crn`, `failure`,
-#'   `message` and `seconds`. [dcf_optimize()] passes `stream`. It also carries attributes `part` (what the worker
+#'   `message` and `seconds`. [dcf_optimize()] passes `stream`. It also carries attributes
+#'   `part` (what the worker
 #'   found in the mesh: scale, extent, mass in kg, clipped to \[0.02, 0.5\] (see Details),
 #'   number of convex hulls `n_hulls`, `hull_fill` (how many times the part's volume they
 #'   hold, when measured), `vhacd_resolution` (the one they were made at), `scale_rule`,

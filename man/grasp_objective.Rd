@@ -64,7 +64,8 @@ a list with \code{seed} (the heap's), \code{stream} (its stream seed and number)
 (a data frame, one row per trial: \code{score}, \code{stage}, \code{reason} and the grasp pose),
 \code{steps} (physics steps), \code{cpu_seconds} and \code{seconds} (wall time). A failed evaluation
 signals an error whose field \code{details} holds \code{seed}, \code{stream}, \code{crn}, \code{failure},
-\code{message} and \code{seconds}. \code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes \code{part} (what the worker
+\code{message} and \code{seconds}. \code{\link[=dcf_optimize]{dcf_optimize()}} passes \code{stream}. It also carries attributes
+\code{part} (what the worker
 found in the mesh: scale, extent, mass in kg, clipped to [0.02, 0.5] (see Details),
 number of convex hulls \code{n_hulls}, \code{hull_fill} (how many times the part's volume they
 hold, when measured), \code{vhacd_resolution} (the one they were made at), \code{scale_rule},
@@ -139,10 +140,11 @@ hammers under 16 to 23 mm).
 When a copy shows more than half but less than the whole, only parts touching or lying
 on one another make a region the planner takes: most trials will score 0, and a warning
 of class \code{dcf_warning_part_small} says so. Either names the scale at which one part shows
-a large enough region. A part wider, in every direction, than the gripper's jaws open
-(100 mm, \code{p3}'s largest: a 150 mm cube) can be grasped in no pose, and a warning of class
-\code{dcf_warning_part_wide} gives its narrowest width and the scale at which it fits. The look takes a fraction of a second (a part of a usual size:
+a large enough region. The look takes a fraction of a second (a part of a usual size:
 some 20 ms) and is cached with the part's decomposition.
+A part wider, in every direction, than the gripper's jaws open (100 mm, \code{p3}'s largest:
+a 150 mm cube) can be grasped in no pose: a warning of class \code{dcf_warning_part_wide}
+gives its narrowest width and the scale at which it fits.
 Faces wound inward (a mirrored CAD body) or inconsistently (some triangles one
 way, some the other) are turned outward over each closed piece of the mesh, a message
 (class \code{dcf_message}) says so, and the part is simulated as the correctly wound one;
