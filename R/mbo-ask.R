@@ -406,6 +406,15 @@ tell_record <- function(memory, target, out, status, call) {
     dcf_abort("Run {run_id} was not asked for this point at iteration {iteration}.",
               class = "proposal_unknown", call = call)
   }
+  # Another cell may tell the point between the check above and the write below; when it
+  # was the run's last, what this tell meets then is a finished run.
+  told_meanwhile(memory, target, call, tell_write(memory, target, pending, out, status, call))
+}
+
+# The write of a tell whose checks passed: the run's context with the new evaluation.
+tell_write <- function(memory, target, pending, out, status, call) {
+  run_id <- target$run_id
+  iteration <- target$iteration
   ctx <- asktell_context(memory, run_id, call = call)
   step <- list(iteration = iteration, phase = pending$phase,
                unit = executed_unit(ctx$space, target, pending, call),
@@ -420,6 +429,20 @@ tell_record <- function(memory, target, out, status, call) {
   memory_proposal_close(memory, run_id, ev, status, call = call)
   ctx$records <- c(ctx$records, list(ev))
   ctx
+}
+
+# `write` (a tell's write, evaluated here) as it fails when the point was told or abandoned
+# by another cell after this tell's checks: that is dcf_error_proposal_told, as the same race
+# gives on any other iteration, whatever the finished run made the write meet ("Run 1 is
+# finished"). A cell's loop goes on after it (the command line's exit 4).
+told_meanwhile <- function(memory, target, call, write) {
+  tryCatch(write, dcf_error = function(e) {
+    if (inherits(e, c("dcf_error_proposal_told", "dcf_error_memory_connect"))) stop(e)
+    now <- memory_proposal_get(memory, target$run_id, target$iteration, call = call)
+    if (is.null(now) || identical(now$status, "pending")) stop(e)
+    dcf_abort("Iteration {target$iteration} of run {target$run_id} was {now$status} meanwhile, by another cell.",
+              class = "proposal_told", call = call)
+  })
 }
 
 run_length <- function(budget) budget$init + budget$infill + budget$final

@@ -536,3 +536,36 @@ test_that("a run whose first ask is interrupted while it plans is marked interru
   expect_identical(p$run_id, 2L)
   expect_identical(dcf_runs(memory)$status, c("interrupted", "running"))
 })
+
+test_memory("two cells telling a run's last point at once: the later one hears it was told", {
+  withr::local_options(dcf.verbose = FALSE)
+  budget <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 0)
+  other <- local_memory(url)
+  ns <- asNamespace("dcf")
+  for (where in c("asktell_context", "memory_proposal_close")) {
+    repeat {
+      p <- dcf_ask(paste("cell", where), space = ask_space(), budget = budget, seed = 3,
+                   memory = memory)
+      if (p$iteration == 6L) break
+      dcf_tell(p, score = ask_cell(p$parameters), memory = memory)
+    }
+    # The other cell's tell lands after this tell's checks, before its write.
+    state <- new.env()
+    state$raced <- FALSE
+    tell_once <- function() {
+      if (state$raced) return()
+      state$raced <- TRUE
+      dcf_tell(p, score = 61, memory = other)
+    }
+    suppressMessages(trace(where, tracer = bquote(.(tell_once)()), where = ns, print = FALSE))
+    err <- tryCatch(dcf_tell(p, score = 60, memory = memory), error = identity)
+    suppressMessages(untrace(where, where = ns))
+    expect_true(state$raced)
+    expect_s3_class(err, "dcf_error_proposal_told")
+    expect_match(conditionMessage(err), "was told meanwhile, by another cell")
+    expect_identical(cli_exit_status(err), 4L)
+    expect_identical(dcf_status(p$run_id, memory)$status, "finished")
+    evals <- dcf_iterations(memory, run_id = p$run_id)
+    expect_identical(evals$raw[evals$iteration == 6L], 61)
+  }
+}, shared = TRUE)
