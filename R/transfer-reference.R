@@ -25,8 +25,12 @@ resolve_reference <- function(memory, task, reference = NULL, object = NULL, spa
                 bounds = bounds))
   }
   if (!is.null(bounds)) {
-    return(list(name = name, kind = "group", tasks = as.character(unlist(bounds$task)),
-                space = bounds$space, bounds = bounds))
+    # A member forgotten since the group's bounds were reduced lends nothing more.
+    members <- as.character(unlist(bounds$task))
+    known <- vapply(members, function(t) !is.null(memory_task_get(memory, t, call = call)),
+                    logical(1))
+    return(list(name = name, kind = "group", tasks = members[known], space = bounds$space,
+                bounds = bounds))
   }
   dcf_abort(c("The reference {.val {name}} is not in the memory.",
               i = "Name a task, or the scope of bounds reduced for a group of tasks."),
@@ -44,6 +48,15 @@ reference_current_bounds <- function(memory, ref, seed) {
   stored <- ref$bounds
   if (is.null(stored)) return(reference_reduce_bounds(memory, ref, seed, ref$tasks))
   tasks <- as.character(unlist(stored$task))
+  # A group's bounds outlive a member forgotten since (dcf_forget()): they can't be checked
+  # against its evaluations, or reduced again without them, and are used as stored.
+  gone <- tasks[vapply(tasks, function(t) is.null(memory_task_get(memory, t)), logical(1))]
+  if (length(gone)) {
+    ref$notes <- c(ref$notes, sprintf(
+      "bounds of %s used as stored: %s, forgotten since they were reduced, can't be analysed again",
+      ref$name, paste(gone, collapse = ", ")))
+    return(ref)
+  }
   analysed <- stored$counts[["analysed"]]
   if (!identical(bounds_analysed(memory, tasks), as.integer(analysed))) {
     return(reference_reduce_bounds(memory, ref, seed, tasks, stored = stored))

@@ -22,7 +22,10 @@ A list with the numbers of \code{runs} and \code{evaluations} forgotten, invisib
 Deletes everything the memory learnt about a task: its runs and their evaluations, their
 optimised parameter sets, the reduced bounds stored for the task, and the task itself.
 Its object stays in the semantic memory, since other tasks may share it. Reduced bounds
-of a group of tasks that includes it are kept too. An experiment's claims on the task's
+of a group of tasks that includes it are kept too: a run that names the group as its
+reference uses them as stored (they can't be reduced again without the task's
+evaluations, and the run notes it), and learns its points from the group's other tasks.
+An experiment's claims on the task's
 units go with them, so the experiment run again runs them anew.
 }
 \details{

@@ -126,3 +126,31 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
   ml("t4", 4)
   expect_identical(nrow(memory_bounds_list(memory, "young")), 3L)
 })
+
+test_that("a group's bounds kept after a member was forgotten are used as stored, and noted", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 4), b = c(-5, 5))
+  f <- function(x) 100 - 10 * (x[["a"]] - 1)^2 - (x[["b"]] + 3)^2
+  budget <- dcf_budget(init = 10, infill = 4, final = 1, transfer = 2)
+  for (seed in 1:2) for (task in c("R", "S")) {
+    dcf_optimize(f, space = space, task = task, budget = budget, seed = seed, memory = memory,
+                 progress = FALSE)
+  }
+  group <- dcf_reduce_bounds(c("R", "S"), memory, seed = 1)
+  dcf_forget(memory, "R")
+  small <- dcf_budget(init = 4, infill = 1, final = 1, transfer = 2)
+  for (strategy in c("ml", "ml+tl")) {
+    run <- dcf_optimize(f, space = space, task = paste("T", strategy), strategy = strategy,
+                        reference = "R + S", budget = small, seed = 5, memory = memory,
+                        progress = FALSE)
+    expect_equal(run$bounds, bounds_to_box(group))
+    expect_true(any(grepl("bounds of R + S used as stored: R, forgotten since", run$notes,
+                          fixed = TRUE)))
+  }
+  # Nothing was reduced again without R's evaluations.
+  expect_identical(nrow(memory_bounds_list(memory, "R + S")), 1L)
+  p <- dcf_ask("T ask", strategy = "ml", reference = "R + S", space = space, budget = small,
+               seed = 5, memory = memory)
+  expect_identical(p$iteration, 1L)
+})
