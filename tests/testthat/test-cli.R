@@ -466,9 +466,17 @@ test_that("a shell loop of dcf ask and dcf tell, no R process between calls, is 
   withr::local_options(dcf.verbose = FALSE)
   dir <- withr::local_tempdir()
   url <- paste0("sqlite://", file.path(dir, "cell.sqlite"))
-  withr::local_envvar(DCF = local_dcf_executable())
-  out <- system2("bash", c(example_file("robot-cell-loop.sh"), url, "3", "4", "2", "1"),
-                 stdout = TRUE, stderr = TRUE)
+  # The example and dcf's command at paths that hold spaces, as a library's may.
+  examples <- file.path(dir, "my examples")
+  dir.create(examples)
+  for (f in c("robot-cell-loop.sh", "robot-cell-space.R", "robot-cell.py")) file.copy(example_file(f), examples)
+  dcf <- file.path(dir, "dcf bin", "dcf")
+  dir.create(dirname(dcf))
+  file.copy(local_dcf_executable(), dcf)
+  Sys.chmod(dcf, "0755")
+  withr::local_envvar(DCF = dcf)
+  out <- system2("bash", c(shQuote(file.path(examples, "robot-cell-loop.sh")), url, "3", "4",
+                           "2", "1"), stdout = TRUE, stderr = TRUE)
   expect_match(paste(out, collapse = "\n"), "7 of 7 evaluations.*finished|finished.*7 of 7")
   memory <- local_memory(url)
   runs <- dcf_runs(memory)
