@@ -200,7 +200,10 @@ pointnet_check_weights <- function(pn, model, call = rlang::caller_env()) {
                 class = "python", call = call, parent = e)
     }
     dcf_abort(c("{.file {model}} can't be loaded as PointNet weights.",
-                i = "Give weights saved by {.code dcf.pointnet.save_model()}."),
+                i = "Give weights saved by {.code dcf.pointnet.save_model()}.",
+                i = paste("Weights other than dcf's own are read without running code (torch's",
+                          "weights-only loading): a file that holds more than tensors, numbers and",
+                          "text, or saved by the {.code save_model()} of dcf 0.1.0, is refused.")),
               class = "argument", call = call, parent = e)
   })
   invisible(model)

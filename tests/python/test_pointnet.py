@@ -8,6 +8,7 @@ import csv
 import json
 import math
 import os
+import pickle
 
 import numpy as np
 import pytest
@@ -143,6 +144,26 @@ def test_save_and_load_in_float16(tmp_path):
     np.testing.assert_allclose(b, a, rtol=2e-2, atol=2e-3)
 
 
+class _RunsCode:
+    """Unpickled, it runs code: what a weights file from elsewhere may hold."""
+
+    def __init__(self, marker):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+def test_weights_from_elsewhere_are_read_without_running_their_code(tmp_path):
+    marker = tmp_path / "ran"
+    path = str(tmp_path / "evil.pt")
+    torch.save({"state_dict": {}, "n_classes": 2, "meta": _RunsCode(str(marker))}, path)
+    with pytest.raises(pickle.UnpicklingError):
+        pn.load_model(path)
+    assert not marker.exists()
+    assert not pn.is_shipped_weights(path)
+
+
 # ---------------------------------------------------------------------------------------
 # The shipped network
 
@@ -196,3 +217,7 @@ def test_each_target_of_the_library_is_nearest_to_its_paired_reference(shipped):
     for name, ref in expected.items():
         if name != "flange_hub":
             assert nearest[name] == ref, name
+
+
+def test_the_shipped_weights_are_known_as_dcf_own():
+    assert pn.is_shipped_weights(WEIGHTS)

@@ -92,6 +92,30 @@ test_that("weights that don't load are a classed error naming the file, not torc
   expect_error(dcf_embed(diag(3), model = garbage), class = "dcf_error_argument")
 })
 
+test_that("weights from elsewhere are read without running the code a pickle may hold", {
+  skip_if_no_torch()
+  dir <- withr::local_tempdir()
+  evil <- file.path(dir, "evil.pt")
+  marker <- file.path(dir, "ran")
+  reticulate::py_run_string(sprintf(paste(
+    "import torch",
+    "class RunsCode:",
+    "    def __reduce__(self):",
+    "        return (open, (%s, 'w'))",
+    "torch.save({'state_dict': {}, 'n_classes': 2, 'meta': RunsCode()}, %s)", sep = "\n"),
+    encodeString(marker, quote = "'"), encodeString(evil, quote = "'")))
+  err <- expect_error(dcf_embed(diag(3), model = evil), class = "dcf_error_argument")
+  expect_match(conditionMessage(err), "read without running code", fixed = TRUE)
+  expect_false(file.exists(marker))
+  # Weights saved by save_model() load, and the shipped ones too.
+  saved <- file.path(dir, "mine.pt")
+  pn <- dcf_py_module("pointnet")
+  pn$save_model(pn$build_model(3L, seed = 1L), saved, meta = list(classes = c("a", "b", "c"), lr = 0.5))
+  expect_identical(dim(dcf_embed(diag(3), model = saved)), c(1L, 1024L))
+  expect_identical(jsonlite::fromJSON(pn$model_meta(saved))$lr, 0.5)
+  expect_identical(dim(dcf_embed(diag(3))), c(1L, 1024L))
+})
+
 test_that("a large cloud is embedded from a fixed subsample of max_points points", {
   skip_if_no_torch()
   dense <- dcf_sample_mesh(dcf_library()$file[[1]], n = 3000, seed = 4)

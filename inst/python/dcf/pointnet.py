@@ -139,19 +139,41 @@ def save_model(model, path, meta=None, half=True):
         if half and value.is_floating_point():
             value = value.half()
         state[name] = value.clone()
-    payload = {"state_dict": state, "n_classes": model.n_classes, "meta": meta or {}}
+    # The metadata as JSON text: torch 1.13's weights-only unpickler, which load_model()
+    # uses on weights from elsewhere, takes no floats.
+    payload = {"state_dict": state, "n_classes": model.n_classes,
+               "meta": json.dumps(meta or {})}
     torch.save(payload, path)
 
 
+# dcf's own weights, as installed beside this package (inst/extdata in the source tree).
+SHIPPED_WEIGHTS = os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir,
+                               "extdata", "pointnet", "pointnet.pt")
+
+
+def is_shipped_weights(path):
+    """Whether ``path`` is the weights file installed with dcf."""
+    try:
+        return os.path.samefile(path, SHIPPED_WEIGHTS)
+    except OSError:
+        return False
+
+
 def load_model(path):
-    """Load a saved model in eval mode, in float32. Returns ``(model, meta)``."""
-    payload = torch.load(path, map_location="cpu")
+    """Load a saved model in eval mode, in float32. Returns ``(model, meta)``.
+
+    A torch file is a pickle, and unpickling runs whatever code it names: weights other than
+    dcf's own are read with torch's weights-only unpickler, which takes tensors, numbers,
+    strings and containers and refuses the rest (``pickle.UnpicklingError``).
+    """
+    payload = torch.load(path, map_location="cpu", weights_only=not is_shipped_weights(path))
     model = PointNet(int(payload["n_classes"]))
     state = {k: (v.float() if v.is_floating_point() else v)
              for k, v in payload["state_dict"].items()}
     model.load_state_dict(state)
     model.eval()
-    return model, payload.get("meta", {})
+    meta = payload.get("meta", {})
+    return model, json.loads(meta) if isinstance(meta, str) else meta
 
 
 _CACHE = {}
