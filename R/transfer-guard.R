@@ -101,8 +101,8 @@ guard_settings_text <- function(settings) {
   }
   share_of <- guard_share_of("score", g$baseline, g$baseline_source)
   if (is.null(g$screen_share)) {
-    return(sprintf("guard (strategy auto): trusts a reference whose points keep %.0f %% %s, %s; trusted, searches %s",
-                   100 * g$keep_share, share_of, faces, guard_box_words(g$box)))
+    return(sprintf("guard (strategy auto): trusts a reference whose points keep %s %% %s, %s; trusted, searches %s",
+                   guard_pct(g$keep_share), share_of, faces, guard_box_words(g$box)))
   }
   outside <- settings$guard_probe_outside %||% 0L
   spread <- if (g$spread > 0L) {
@@ -110,10 +110,10 @@ guard_settings_text <- function(settings) {
   } else {
     ""
   }
-  sprintf("guard (strategy auto): probes the box of a reference whose points keep %.0f %% %s with the rest of the design%s, trusts it when the design keeps %.0f %%%s, %s; trusted, searches %s",
-          100 * g$screen_share, share_of,
+  sprintf("guard (strategy auto): probes the box of a reference whose points keep %s %% %s with the rest of the design%s, trusts it when the design keeps %s %%%s, %s; trusted, searches %s",
+          guard_pct(g$screen_share), share_of,
           if (outside > 0L) sprintf(" (%d of its points in the whole space)", outside) else "",
-          100 * g$keep_share, spread, faces, guard_box_words(g$box))
+          guard_pct(g$keep_share), spread, faces, guard_box_words(g$box))
 }
 
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
@@ -304,6 +304,8 @@ guard_trust_check <- function(ctx) {
                                    g$baseline)
   kept <- evidence$kept_share
   share_of <- guard_share_of("reference score", g$baseline, g$baseline_source)
+  scores <- guard_scores_text(evidence$transfer_target, evidence$transfer_reference,
+                              evidence$baseline, threshold)
   if (!is.na(kept) && kept >= threshold) {
     ctx$search$box <- stretch_box(g$reduced, best$unit[ctx$plan$ids], g$face_tolerance)
     ctx$guard_probing <- probes
@@ -311,12 +313,12 @@ guard_trust_check <- function(ctx) {
       sprintf(", stretched to hold the best of them (%s)", guard_num(evidence$incumbent))
     action <- if (probes) "probe" else "trust"
     text <- if (probes) {
-      sprintf("reference screened: the transferred points kept %.0f %% %s (%s), at least %.0f %%; the rest of the design probes %s, for the box check%s",
-              100 * kept, share_of, guard_scores_text(evidence), 100 * threshold,
+      sprintf("reference screened: the transferred points kept %s %% %s (%s), at least %s %%; the rest of the design probes %s, for the box check%s",
+              guard_pct(kept, threshold), share_of, scores, guard_pct(threshold),
               guard_searched_box_words(g), if (nzchar(stretched)) paste0("; the infill's box is that box", stretched) else "")
     } else {
-      sprintf("reference trusted: the transferred points kept %.0f %% %s (%s); design and infill in %s%s",
-              100 * kept, share_of, guard_scores_text(evidence), guard_searched_box_words(g), stretched)
+      sprintf("reference trusted: the transferred points kept %s %% %s (%s); design and infill in %s%s",
+              guard_pct(kept, threshold), share_of, scores, guard_searched_box_words(g), stretched)
     }
   } else {
     ctx$search$box <- unit_box(ctx$space)
@@ -326,8 +328,8 @@ guard_trust_check <- function(ctx) {
     } else if (is.na(kept)) {
       guard_no_share_text(evidence, g$baseline, g$baseline_source)
     } else {
-      sprintf("reference distrusted: the transferred points kept %.0f %% %s (%s), less than %.0f %%; design and infill in the whole space",
-              100 * kept, share_of, guard_scores_text(evidence), 100 * threshold)
+      sprintf("reference distrusted: the transferred points kept %s %% %s (%s), less than %s %%; design and infill in the whole space",
+              guard_pct(kept, threshold), share_of, scores, guard_pct(threshold))
     }
   }
   guard_entry(ctx, check = "trust", action = action, after = length(transferred),
@@ -360,9 +362,11 @@ guard_box_check <- function(ctx) {
                              g$baseline_source)
   if (!is.na(kept) && kept >= g$keep_share) {
     action <- "trust"
-    text <- sprintf("box trusted: its %d design points kept %.0f %% %s (%s vs %s); infill in %s",
-                    evidence$points, 100 * kept, share_of, guard_num(evidence$target),
-                    guard_num(evidence$reference), guard_searched_box_words(g))
+    text <- sprintf("box trusted: its %d design points kept %s %% %s (%s); infill in %s",
+                    evidence$points, guard_pct(kept, g$keep_share), share_of,
+                    guard_scores_text(evidence$target, evidence$reference, evidence$baseline,
+                                      g$keep_share),
+                    guard_searched_box_words(g))
   } else {
     ctx$search$box <- unit_box(ctx$space)
     ctx$guard_spread <- g$spread
@@ -378,9 +382,11 @@ guard_box_check <- function(ctx) {
                 "the reference's scores for its design points are not above the baseline",
               infill)
     } else {
-      sprintf("box distrusted: its %d design points kept %.0f %% %s (%s vs %s), less than %.0f %%; %s",
-              evidence$points, 100 * kept, share_of, guard_num(evidence$target),
-              guard_num(evidence$reference), 100 * g$keep_share, infill)
+      sprintf("box distrusted: its %d design points kept %s %% %s (%s), less than %s %%; %s",
+              evidence$points, guard_pct(kept, g$keep_share), share_of,
+              guard_scores_text(evidence$target, evidence$reference, evidence$baseline,
+                                g$keep_share),
+              guard_pct(g$keep_share), infill)
     }
   }
   guard_entry(ctx, check = "box", action = action, after = length(design),
@@ -456,15 +462,41 @@ kept_share <- function(target, reference, baseline = 0) {
   if (isTRUE(gain > 0)) (mean(target) - baseline) / gain else NA_real_
 }
 
-guard_scores_text <- function(evidence) {
-  sprintf("%s vs %s", guard_num(evidence$transfer_target), guard_num(evidence$transfer_reference))
+# "49.96 vs 100.00": the mean scores a share was measured from, with the decimals that keep
+# the share they show (from `baseline`) on the side of `threshold` the measured one is on;
+# "50.0 vs 100.0" beside "less than 50 %" read as a contradiction.
+guard_scores_text <- function(target, reference, baseline, threshold) {
+  below <- kept_share(target, reference, baseline) < threshold
+  for (extra in 0:6) {
+    shown <- c(guard_num(target, extra), guard_num(reference, extra))
+    if (is.na(below)) break
+    share <- kept_share(as.numeric(shown[[1]]), as.numeric(shown[[2]]), baseline)
+    if (identical(share < threshold, below)) break
+  }
+  paste(shown, collapse = " vs ")
+}
+
+# A share in a decision's words, as a percentage. A threshold (`share` alone) is shown as
+# it was set (0.825: "82.5", not "82"); a share measured against `threshold`, with the
+# fewest decimals that keep it on its side: 0.4996 against 0.5 reads "49.96", where
+# "50 %, less than 50 %" read as a contradiction.
+guard_pct <- function(share, threshold = NULL) {
+  if (is.null(threshold)) return(format(signif(100 * share, 6)))
+  limit <- signif(100 * threshold, 6)
+  below <- share < threshold
+  for (decimals in 0:8) {
+    shown <- formatC(100 * share, format = "f", digits = decimals)
+    if ((as.numeric(shown) < limit) == below) return(shown)
+  }
+  shown
 }
 
 # A score in a decision's words: one decimal, as a success rate reads, or three significant
 # digits for a score too small for it (a task scored in 1e-7 read "0.0 vs 0.0").
-guard_num <- function(x) {
+guard_num <- function(x, extra = 0L) {
   if (is.na(x)) return("NA")
-  if (abs(x) >= 0.05 || x == 0) sprintf("%.1f", x) else format(signif(x, 3))
+  if (abs(x) >= 0.05 || x == 0) formatC(x, format = "f", digits = 1L + extra) else
+    format(signif(x, 3L + extra))
 }
 
 # The decision's words when the reference's points scored no better than the baseline.

@@ -91,6 +91,12 @@ test_that("the guard's checks are validated and read back as a run records them"
   expect_error(dcf_settings(guard_spread = "3"), class = "dcf_error_argument")
   expect_match(guard_settings_text(dcf_settings(guard_screen_share = NULL)),
                "trusts a reference whose points keep 80 % of their score, faces")
+  # A share shows as it was set: 0.825 read "82 %".
+  out <- paste(utils::capture.output(print(dcf_settings(guard_keep_share = 0.825))),
+               collapse = " ")
+  expect_match(out, "trusts it when the design keeps 82.5 %", fixed = TRUE)
+  shares <- dcf_settings(guard_screen_share = 0.333, guard_keep_share = 0.9)
+  expect_match(guard_settings_text(shares), "keep 33.3 % .* keeps 90 %")
   # A run's settings go to the memory as JSON and are read back for a resume.
   for (baseline in list(0, -12.5, "reference")) {
     settings <- dcf_settings(guard_keep_share = 0.5, guard_checkpoints = NULL,

@@ -902,6 +902,35 @@ test_that("decisions give scores too small for one decimal with three significan
   expect_identical(guard_num(9.989e-08), "9.99e-08")
   expect_identical(guard_num(-0.00123), "-0.00123")
   expect_identical(guard_num(NA_real_), "NA")
-  evidence <- list(transfer_target = 9.9e-08, transfer_reference = 1e-07)
-  expect_identical(guard_scores_text(evidence), "9.9e-08 vs 1e-07")
+  expect_identical(guard_scores_text(9.9e-08, 1e-07, 0, 0.8), "9.9e-08 vs 1e-07")
+})
+
+test_that("a decision shows a share with the digits that keep it on its side of the threshold", {
+  # 49.96 % against 50 %: "kept 50 % (50.0 vs 100.0), less than 50 %" read as a contradiction.
+  ctx <- guard_context(c(49.96, 49.96, 49.96), reference_scores = c(100, 100, 100),
+                       settings = dcf_settings(guard_keep_share = 0.5))
+  decided <- guard_trust_check(ctx)$guard
+  expect_identical(decided$action, "distrust")
+  expect_match(decided$text, "kept 49.96 % .*\\(49.96 vs 100.00\\), less than 50 %")
+  expect_identical(guard_pct(0.4996, 0.5), "49.96")
+  expect_identical(guard_pct(0.4375, 0.5), "44")
+  expect_identical(guard_pct(0.8249, 0.825), "82")
+  expect_identical(guard_pct(0.8251, 0.825), "83")
+  # At the threshold, or just above it, "at least" holds as shown.
+  expect_identical(guard_pct(0.50004, 0.5), "50")
+  expect_identical(guard_pct(0.5, 0.5), "50")
+  expect_identical(guard_pct(0.82499, 0.825), "82")
+  expect_identical(guard_pct(0.824999, 0.825), "82")
+  # A threshold as it was set.
+  expect_identical(guard_pct(0.825), "82.5")
+  expect_identical(guard_pct(0.5), "50")
+  # The scores a share was measured from are not rounded across the threshold either.
+  ctx <- guard_context(c(82.49, 82.49, 82.49), reference_scores = c(100, 100, 100),
+                       settings = dcf_settings(guard_keep_share = 0.825))
+  expect_match(guard_trust_check(ctx)$guard$text,
+               "kept 82 % .*\\(82.49 vs 100.00\\), less than 82.5 %")
+  expect_identical(guard_scores_text(70, 80, 0, 0.8), "70.0 vs 80.0")
+  expect_identical(guard_scores_text(NA, 80, 0, 0.8), "NA vs 80.0")
+  # From a baseline of -40: 20 of 40 points above it is half, not 49.96 % of 100.
+  expect_identical(guard_scores_text(-20.01, 0, -40, 0.5), "-20.01 vs 0.00")
 })
