@@ -50,7 +50,7 @@ new_space <- function(pairs, call = rlang::caller_env()) {
   }
   if (any(!grepl(space_name_pattern, nms))) {
     bad <- nms[!grepl(space_name_pattern, nms)]
-    dcf_abort(c("Parameter names must start with a letter and hold only letters, digits, {.code _} and {.code .}.",
+    dcf_abort(c("Parameter names must start with an ASCII letter and hold only ASCII letters, digits, {.code _} and {.code .}.",
                 x = "Not valid: {.val {bad}}."),
               class = "names", call = call)
   }

@@ -59,3 +59,8 @@ test_that("a space edited after dcf_space() built it is checked again before any
   expect_identical(nrow(dcf_runs(memory)), 0L)
   expect_no_error(check_space(dcf_space(a = c(0, 1), b = c(-5, 5))))
 })
+
+test_that("the name error says which letters a parameter name may hold: ASCII ones", {
+  expect_error(dcf_space("vitesse_\u00e9t\u00e9" = c(0, 1)), "ASCII letter",
+               class = "dcf_error_names")
+})
