@@ -83,7 +83,8 @@ dashboard_align <- function(frame, right) {
 dashboard_owner_notes <- function(runs) {
   gone <- which(!is.na(runs$owner_gone))
   vapply(gone, function(i) {
-    owner_gone_text(runs$run_id[i], runs$owner_gone[i], runs$pid[i], runs$host[i])
+    owner_gone_text(runs$run_id[i], runs$owner_gone[i], runs$pid[i],
+                    shown_name(runs$host[i], quote = ""))
   }, character(1))
 }
 
@@ -125,7 +126,7 @@ dashboard_run_plot <- function(memory, run_id) {
   # at 20,000 runs, on every refresh.
   run <- dcf_runs(memory, task = if (nrow(ev)) ev$task[[1]] else NULL)
   run <- run[run$run_id == run_id, , drop = FALSE]
-  plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, run$task,
+  plot_evaluations(ev, run$final_mean, sprintf("Run %d: %s (%s)", run_id, plot_title_name(run$task),
                                                 run$strategy))
 }
 

@@ -68,7 +68,7 @@ best_so_far <- function(x) {
 #' @export
 print.dcf_experiment <- function(x, ...) {
   tgt <- x$runs[x$runs$stage == "target", ]
-  cat_text("{.cls dcf_experiment} {.val {x$name}}: {length(unique(tgt$target))} target{?s}, ",
+  cat_text("{.cls dcf_experiment} {shown_name(x$name)}: {length(unique(tgt$target))} target{?s}, ",
           "{length(x$conditions)} condition{?s}, {x$runs_per_condition} run{?s} each ",
           "({sum(tgt$status == 'finished', na.rm = TRUE)}/{nrow(tgt)} finished)")
   # The means dcf_compare() gives: over objects, each block of references apart.
@@ -617,6 +617,8 @@ comparison_plot_convergence <- function(x, call = rlang::caller_env()) {
   agg$pairing <- factor(panels[agg$pairing], levels = panels)
   p <- ggplot2::ggplot(agg, ggplot2::aes(.data$iteration, .data$best, colour = .data$condition)) +
     ggplot2::geom_line(linewidth = 1) +
+    # Evaluations are counted: no break at 2.5 of them (as plot() of a run).
+    ggplot2::scale_x_continuous(breaks = whole_breaks) +
     ggplot2::scale_colour_manual(values = condition_colours) +
     ggplot2::labs(x = "Evaluation", y = "Best score so far (mean over runs and objects)",
                   colour = "Condition", title = "Convergence by condition",

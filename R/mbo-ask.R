@@ -44,7 +44,8 @@
 #' @returns `dcf_ask()`: a `dcf_proposal`, a list with `run_id`, `task`, `iteration`,
 #'   `phase` (`init`, `transfer`, `infill` or `final`), `parameters` (named, real scale:
 #'   what to try), `unit` (normalised), `predicted` and `predicted_se` (the surrogate's
-#'   prediction there, `NA` before there is a model), `asked_at` and `details`.
+#'   prediction there, `NA` before there is a model), `asked_at`, `details` and `digits`
+#'   (the significant digits that show the run's scores, as its [dcf_status()] does).
 #'   `dcf_tell()` and `dcf_abandon()`: the run's [dcf_status()], invisibly.
 #' @family ask/tell
 #' @export
@@ -239,7 +240,8 @@ check_open_run_agrees <- function(ctx, given, call = rlang::caller_env()) {
 # budget is spent.
 ask_step <- function(ctx) {
   pending <- memory_proposal_pending(ctx$memory, ctx$run_id)
-  if (!is.null(pending)) return(new_dcf_proposal(ctx, pending))
+  digits <- score_digits(vapply(ctx$records, function(r) as.numeric(r$raw), numeric(1)))
+  if (!is.null(pending)) return(new_dcf_proposal(ctx, pending, digits))
   step <- next_step(ctx)
   if (is.null(step)) return(NULL)
   row <- memory_proposal_add(ctx$memory, ctx$run_id, list(
@@ -249,24 +251,40 @@ ask_step <- function(ctx) {
     predicted_se = step$details$predicted_se %||% NA_real_,
     details = step$details
   ))
-  new_dcf_proposal(ctx, row)
+  new_dcf_proposal(ctx, row, digits)
 }
 
-new_dcf_proposal <- function(ctx, row) {
+# `digits`: what shows the run's scores so far (score_digits()), as its status shows them.
+new_dcf_proposal <- function(ctx, row, digits = 4L) {
   structure(
     list(run_id = ctx$run_id, task = ctx$task, iteration = row$iteration, phase = row$phase,
          parameters = row$real, unit = row$unit, predicted = row$predicted,
-         predicted_se = row$predicted_se, asked_at = row$asked_at, details = row$details),
+         predicted_se = row$predicted_se, asked_at = row$asked_at, details = row$details,
+         digits = digits),
     class = "dcf_proposal"
   )
 }
 
 #' @export
 format.dcf_proposal <- function(x, ...) {
-  c(sprintf("<dcf_proposal> run %d of \"%s\", iteration %d (%s)", x$run_id, x$task,
+  c(sprintf("<dcf_proposal> run %d of %s, iteration %d (%s)", x$run_id, shown_name(x$task),
             x$iteration, x$phase),
     paste0("* try: ", fmt_point(x$parameters)),
-    sprintf("* predicted score: %s %s %s", fmt_num(x$predicted), plus_minus(), fmt_num(x$predicted_se)))
+    paste0("* predicted score: ", proposal_prediction_words(x)))
+}
+
+# "1000.336 ± 0.05858", to the digits of the run's status (a score offset by 1000 reads
+# 1000 at fmt_num()'s default), or why there is none.
+proposal_prediction_words <- function(x) {
+  if (is.na(x$predicted %||% NA)) {
+    return(if (x$phase %in% c("init", "transfer")) {
+      "none yet: the design's points come before the model"
+    } else {
+      "none: the model gave no prediction here"
+    })
+  }
+  d <- (x$digits %||% 4L) - 1L
+  paste(fmt_num(x$predicted, d), plus_minus(), fmt_num(x$predicted_se))
 }
 
 #' @export
@@ -528,7 +546,8 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
          failed = sum(!is.na(ev$error)),
          best = best_searched(ev),
          pending = if (!is.null(pending)) {
-           new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending)
+           new_dcf_proposal(list(run_id = info$run_id, task = info$task), pending,
+                            score_digits(ev$raw))
          },
          result = status_result(info$result, ev),
          guard = guard_decisions(ev$iteration, ev$details),
@@ -559,8 +578,8 @@ format.dcf_status <- function(x, ...) {
   d <- (x$digits %||% 4L) - 1L
   gone <- !is.null(x$owner_gone) && !is.na(x$owner_gone)
   lines <- c(
-    sprintf("<dcf_status> run %d of \"%s\" (%s%s, seed %s): %s%s", x$run_id, x$task, x$strategy,
-            if (!is.null(x$reference)) paste0(" from ", x$reference) else "", x$seed, x$status,
+    sprintf("<dcf_status> run %d of %s (%s%s, seed %s): %s%s", x$run_id, shown_name(x$task),
+            x$strategy, reference_words(x$reference), x$seed, x$status,
             if (gone) ", owner gone" else ""),
     sprintf("* %d of %d evaluations%s; %d failed", x$evaluations, x$total,
             if (length(phases)) paste0(": ", paste(phases, names(phases), collapse = ", ")) else "",
@@ -570,7 +589,8 @@ format.dcf_status <- function(x, ...) {
   if (gone) {
     resume <- sprintf("dcf_resume(%d, objective) (from the shell: `dcf resume --run %d`)",
                       x$run_id, x$run_id)
-    lines <- c(lines, paste("*", owner_gone_text(x$run_id, x$owner_gone, x$pid, x$host,
+    lines <- c(lines, paste("*", owner_gone_text(x$run_id, x$owner_gone, x$pid,
+                                                 shown_name(x$host, quote = ""),
                                                  resume = resume)))
   }
   if (!is.null(x$pending)) {

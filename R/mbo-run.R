@@ -99,17 +99,38 @@ print.dcf_run <- function(x, ...) {
   phases <- table(factor(ev$phase, levels = c("init", "transfer", "infill", "final")))
   phases <- phases[phases > 0]
   d <- score_digits(ev$raw) - 1L
-  cat_text("{.cls dcf_run} task {.val {x$task}}, strategy {.val {x$strategy}}",
-          "{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, seed {x$seed}",
+  cat_text("{.cls dcf_run} task {shown_name(x$task)}, strategy {.val {x$strategy}}",
+          "{reference_words(x$reference)}, seed {x$seed}",
           "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
   cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
     "*" = "best observed before the final phase: {fmt_num(best_searched(ev), d)}",
     "*" = "final point ({final_prediction_words(x$final, d)}): {fmt_point(x$final$real)}",
-    "*" = "final performance: {fmt_num(x$final$final_mean, d)} (mean of {sum(ev$phase == 'final')} evaluation{?s})",
+    "*" = "final performance: {final_performance_words(ev, x$final$final_mean, d)}",
     run_notes_bullets(x$notes)
   ))
   invisible(x)
+}
+
+# "55.6 (mean of 1 scored evaluation; 1 failed)": the final mean is over the scored final
+# evaluations only (mean_scored()), so those are what it counts; with none, why.
+final_performance_words <- function(ev, final_mean, digits) {
+  final <- ev$raw[ev$phase == "final"]
+  n_failed <- sum(is.na(final))
+  n_scored <- length(final) - n_failed
+  if (length(final) == 0L) return("none: the run has no final evaluations")
+  if (n_scored == 0L) {
+    return(if (n_failed == 1L) "none: its final evaluation failed" else
+      sprintf("none: all %d of its final evaluations failed", n_failed))
+  }
+  counted <- if (n_failed == 0L) cli::pluralize("{n_scored} evaluation{?s}") else
+    cli::pluralize("{n_scored} scored evaluation{?s}; {n_failed} failed")
+  sprintf("%s (mean of %s)", fmt_num(final_mean, digits), counted)
+}
+
+# " from <reference>" after a run's strategy, or nothing for a run without one.
+reference_words <- function(reference) {
+  if (is.null(reference)) "" else paste0(" from ", shown_name(reference, quote = ""))
 }
 
 # The best score the search measured: the final evaluations repeat one point, and a lucky
@@ -182,8 +203,8 @@ summary.dcf_run <- function(object, ...) {
 #' @export
 print.dcf_run_summary <- function(x, ...) {
   run <- if (is.na(x$run_id)) "Run" else paste("Run", x$run_id)
-  cat_text("{run} on task {.val {x$task}} ",
-           "({x$strategy}{if (!is.null(x$reference)) paste0(' from ', x$reference) else ''}, ",
+  cat_text("{run} on task {shown_name(x$task)} ",
+           "({x$strategy}{reference_words(x$reference)}, ",
            "seed {x$seed}); duration: the phase's total seconds")
   d <- x$digits %||% 4L
   print(x$by_phase, row.names = FALSE, digits = d)
@@ -205,7 +226,17 @@ print.dcf_run_summary <- function(x, ...) {
 #' @export
 plot.dcf_run <- function(x, ...) {
   plot_evaluations(x$evaluations, x$final$final_mean,
-                   title = sprintf("%s (%s)", x$task, x$strategy))
+                   title = sprintf("%s (%s)", plot_title_name(x$task), x$strategy))
+}
+
+# A task's name in a plot's title: escaped as print() shows it (a newline would split the
+# title) and cut with "…" past `width` characters, where a long name ran off the plot's
+# right edge.
+plot_title_name <- function(name, width = 50L) {
+  name <- shown_name(name, quote = "")
+  long <- nchar(name) > width
+  name[long] <- paste0(substr(name[long], 1L, width - 1L), "\u2026")
+  name
 }
 
 # A run's score per evaluation by phase, its best-so-far line and the mean of
@@ -228,7 +259,7 @@ plot_evaluations <- function(ev, final_mean, title) {
     ggplot2::geom_rug(data = failed, ggplot2::aes(x = .data$iteration), inherit.aes = FALSE,
                       sides = "b", colour = "firebrick", linewidth = 0.8) +
     ggplot2::geom_hline(yintercept = final_mean, linetype = "dashed", colour = "grey40") +
-    ggplot2::scale_x_continuous(limits = range(ev$iteration), breaks = whole_breaks) +
+    ggplot2::scale_x_continuous(limits = evaluations_range(ev$iteration), breaks = whole_breaks) +
     ggplot2::scale_colour_discrete(limits = levels(droplevels(ev$phase)),
                                    guide = if (nrow(scored)) "legend" else "none") +
     ggplot2::labs(x = "Evaluation", y = "Score", colour = "Phase", title = title,
@@ -237,8 +268,14 @@ plot_evaluations <- function(ev, final_mean, title) {
     ggplot2::theme_minimal()
 }
 
+# The x axis's limits: the evaluations', or ggplot's default for a run with none yet (a
+# run just asked for, or interrupted before its first evaluation ended), where range()
+# would warn and give Inf.
+evaluations_range <- function(iteration) if (length(iteration)) range(iteration)
+
 # What the lines and ticks of plot_evaluations() are, naming only those drawn.
 evaluations_plot_legend <- function(searched, final, n_failed, n) {
+  if (n == 0L) return("Nothing evaluated yet")
   if (n_failed == n) return("Every evaluation failed (red ticks): nothing was scored")
   lines <- c(if (searched) "line: best score so far",
              if (final) "dashed: mean of the final evaluations")

@@ -103,7 +103,8 @@ point in its details (\code{asked}). \code{NULL}: the point asked. A proposal wh
 \code{dcf_ask()}: a \code{dcf_proposal}, a list with \code{run_id}, \code{task}, \code{iteration},
 \code{phase} (\code{init}, \code{transfer}, \code{infill} or \code{final}), \code{parameters} (named, real scale:
 what to try), \code{unit} (normalised), \code{predicted} and \code{predicted_se} (the surrogate's
-prediction there, \code{NA} before there is a model), \code{asked_at} and \code{details}.
+prediction there, \code{NA} before there is a model), \code{asked_at}, \code{details} and \code{digits}
+(the significant digits that show the run's scores, as its \code{\link[=dcf_status]{dcf_status()}} does).
 \code{dcf_tell()} and \code{dcf_abandon()}: the run's \code{\link[=dcf_status]{dcf_status()}}, invisibly.
 }
 \description{

@@ -85,6 +85,17 @@ test_that("a run with one evaluation is plotted without a line through one point
   expect_silent(print(plot))
 })
 
+test_that("a run with no evaluation yet is plotted as such, not as all failed", {
+  memory <- local_memory()
+  p <- dcf_ask("robot cell", space = dcf_space(speed = c(0.1, 1), force = c(5, 40)), seed = 2,
+               memory = memory, budget = dcf_budget(init = 4, infill = 3, final = 2))
+  plot <- dashboard_run_plot(memory, p$run_id)
+  expect_identical(plot$labels$subtitle, "Nothing evaluated yet")
+  expect_identical(plot$labels$title, "Run 1: robot cell (raw)")
+  withr::local_pdf(NULL)
+  expect_silent(print(plot))
+})
+
 test_that("the comparison's p-values keep two significant digits, as print() gives them", {
   cmp <- dcf_compare(paper_protocol)
   cmp$tests$p_value[1:2] <- c(0.0002, NA)

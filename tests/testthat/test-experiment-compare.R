@@ -317,3 +317,21 @@ test_that("the comparison's spread reads as the output can show it", {
   expect_false(any(grepl("\u00b1|<U\\+00B1>", rows)))
   expect_true(any(grepl("[0-9] \\+/- [0-9]", rows)))
 })
+
+test_that("the convergence plot counts evaluations in whole numbers", {
+  ex <- known_experiment(five_objects(), conditions = c("raw", "tl"))
+  ex$convergence <- data.frame(target = "obj1", condition = rep(c("raw", "tl"), each = 12),
+                               rep = 1L, iteration = rep(1:12, 2),
+                               best = c(cummax(1:12), cummax(12:1)))
+  built <- ggplot2::ggplot_build(plot(dcf_compare(ex), type = "convergence"))
+  breaks <- stats::na.omit(built$layout$panel_params[[1]]$x$breaks)
+  expect_gt(length(breaks), 1L)
+  expect_identical(breaks, round(breaks))
+})
+
+test_that("an experiment's name prints escaped, as a run's task does", {
+  ex <- known_experiment(five_objects())
+  ex$name <- "cell\n\033[2Jforged"
+  out <- utils::capture.output(print(ex))
+  expect_match(out[[1]], "\"cell\\n\\033[2Jforged\"", fixed = TRUE)
+})

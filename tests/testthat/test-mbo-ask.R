@@ -569,3 +569,53 @@ test_memory("two cells telling a run's last point at once: the later one hears i
     expect_identical(evals$raw[evals$iteration == 6L], 61)
   }
 }, shared = TRUE)
+
+test_that("a status and a proposal show names from the memory escaped, as print() of a run", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  # A writer of a shared memory names a task to clear the reader's screen and forge a line.
+  task <- "cell 2\033[2J\033[H\nRun 7 of \"cell 1\" (raw, seed 1): finished"
+  shown_task <- "\"cell 2\\033[2J\\033[H\\nRun 7 of \\\"cell 1\\\" (raw, seed 1): finished\""
+  run <- memory_run_start(memory, test_run_info(task = task, strategy = "tl",
+                                                reference = "ref\tB"))
+  memory_record_evaluation(memory, run, test_evaluation(1))
+  # Its owner on another host, silent for a day.
+  DBI::dbExecute(memory$con,
+                 "UPDATE runs SET host = $1, heartbeat_at = heartbeat_at - 86400 WHERE run_id = $2",
+                 params = list("host\033]0;owned\a", run))
+  shown <- format(dcf_status(run, memory))
+  expect_false(any(grepl("[[:cntrl:]]", shown)))
+  expect_identical(sub(" \\(.*", "", substring(shown[[1]], nchar("<dcf_status> run 1 of ") + 1L)),
+                   sub(" \\(.*", "", shown_task))
+  expect_match(shown[[1]], "(tl from ref\\tB, seed 42)", fixed = TRUE)
+  expect_match(shown, "on host host\\033]0;owned\\a)", fixed = TRUE, all = FALSE)
+  # The same one way for a proposal of that task.
+  p <- new_dcf_proposal(list(run_id = 1L, task = task),
+                        list(iteration = 1L, phase = "init", real = c(a = 1), predicted = NA))
+  expect_match(format(p)[[1]], paste("run 1 of", shown_task), fixed = TRUE)
+})
+
+test_that("a proposal shows its prediction to the digits of the run's status, or says none", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(speed = c(0.1, 1), force = c(5, 40))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  cell <- function(x) 1000 + 0.37 * x[["speed"]] - (x[["force"]] - 20)^2 / 4000
+  repeat {
+    p <- dcf_ask("offset cell", space = space, seed = 2, memory = memory, budget = budget)
+    if (p$phase == "init") {
+      expect_identical(format(p)[[3]],
+                       "* predicted score: none yet: the design's points come before the model")
+    } else {
+      status <- dcf_status(p$run_id, memory)
+      expect_identical(format(status$pending), format(p))
+      # 1000.336, where four digits read 1000 for every proposal.
+      expect_gt(p$digits, 4L)
+      expect_identical(p$digits, status$digits)
+      expect_match(format(p)[[3]], paste0("predicted score: ", fmt_num(p$predicted, p$digits - 1L)),
+                   fixed = TRUE)
+      expect_no_match(format(p)[[3]], "predicted score: 1000 ", fixed = TRUE)
+    }
+    if (dcf_tell(p, score = cell(p$parameters), memory = memory)$status == "finished") break
+  }
+})

@@ -237,7 +237,8 @@ test_that("runs without final evaluations, or without any score, print and summa
   run <- dcf_optimize(function(x) sum(x), space = space, budget = dcf_budget(3, 1, 0, 0),
                       seed = 1, memory = NULL)
   out <- utils::capture.output(print(run), type = "output")
-  expect_match(paste(out, collapse = " "), "final performance: NA (mean of 0 evaluations)",
+  expect_match(paste(out, collapse = " "),
+               "final performance: none: the run has no final evaluations",
                fixed = TRUE)
   expect_warning(broken <- dcf_optimize(function(x) stop("sensor offline"), space = space,
                                         budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL),
