@@ -49,13 +49,53 @@ dcf_report <- function(experiment, output = "report.html") {
   workdir <- withr::local_tempdir()
   file.copy(report_template(), file.path(workdir, "report.Rmd"))
   out_format <- if (format == "pdf") rmarkdown::pdf_document() else rmarkdown::html_document()
-  rendered <- rmarkdown::render(file.path(workdir, "report.Rmd"), output_format = out_format,
-                                params = list(experiment = experiment), quiet = TRUE,
-                                envir = report_envir())
+  rendered <- tryCatch(
+    rmarkdown::render(file.path(workdir, "report.Rmd"), output_format = out_format,
+                      params = list(experiment = experiment), quiet = TRUE,
+                      envir = report_envir()),
+    error = function(e) {
+      dcf_abort(c("The report could not be rendered to {.file {output}}.",
+                  i = "The reason is below; {.fn rmarkdown::pandoc_version} names the pandoc."),
+                class = "report", parent = e)
+    }
+  )
   dir.create(dirname(normalizePath(output, mustWork = FALSE)), showWarnings = FALSE,
              recursive = TRUE)
   file.copy(rendered, output, overwrite = TRUE)
   invisible(normalizePath(output))
+}
+
+# Text from outside the report (an experiment's name, its memory, a reference's name) as
+# literal markdown: written as print() shows a name (a newline as "\n"), then every ASCII
+# punctuation mark as its numeric character reference ("<" as "&#60;"), which pandoc reads
+# as that character and nothing else, in HTML and LaTeX alike (a backslash escape would
+# make "\(" math). A name like "<script>" or "<img src=/a/file>" is then text, not markup
+# (nor a local file that pandoc's self-contained mode would inline), and "<binpick
+# protocol>" no longer vanishes as an unknown tag.
+report_text <- function(x) {
+  vapply(shown_name(x, quote = ""), function(text) {
+    chars <- strsplit(text, "", fixed = TRUE)[[1]]
+    markup <- chars %in% report_punctuation
+    chars[markup] <- sprintf("&#%d;", vapply(chars[markup], utf8ToInt, integer(1)))
+    paste(chars, collapse = "")
+  }, character(1), USE.NAMES = FALSE)
+}
+
+report_punctuation <- strsplit("!\"#$%&'()*+,-./:;<=>?@[\\]^_`{|}~", "", fixed = TRUE)[[1]]
+
+# The report's opening paragraph: what was run, in words that count right ("1 target",
+# "1 run each").
+report_opening <- function(ex) {
+  n_targets <- length(unique(ex$pairs$target))
+  runs <- ex$runs_per_condition
+  seed <- if (is.null(ex$seed)) "none" else format(ex$seed, scientific = FALSE)
+  paste0(
+    "Experiment **", report_text(ex$name), "**: ",
+    cli::pluralize("{n_targets} target{?s}, {cli::qty(length(ex$conditions))}condition{?s} "),
+    paste(ex$conditions, collapse = ", "), ", ", cli::pluralize("{runs} run{?s} each "),
+    "(evaluations per run: ", ex$budget$init, " initial, ", ex$budget$infill, " infill, ",
+    ex$budget$final, " final), seed ", seed, "; memory ", report_text(ex$memory), "."
+  )
 }
 
 report_template <- function() {

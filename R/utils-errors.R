@@ -22,6 +22,7 @@ dcf_condition_table <- data.frame(
     "dcf_error_proposal_phase", "dcf_error_dashboard", "dcf_error_memory_missing",
     "dcf_error_memory_locked", "dcf_error_memory_foreign", "dcf_error_memory_full",
     "dcf_error_memory_moved", "dcf_error_memory_duplicate", "dcf_error_memory_setup",
+    "dcf_error_report",
     "dcf_warning", "dcf_warning_memory", "dcf_warning_bounds_degenerate",
     "dcf_warning_password", "dcf_warning_guard_foregone", "dcf_warning_details",
     "dcf_warning_reference_ignored", "dcf_warning_run_unscored", "dcf_warning_guard_blind",
@@ -37,7 +38,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", "dcf_error", "dcf_error", "dcf_error_objective", "dcf_error",
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
-    "dcf_error_memory", "dcf_error_memory", "dcf_error_memory_connect",
+    "dcf_error_memory", "dcf_error_memory", "dcf_error_memory_connect", "dcf_error",
     NA, rep("dcf_warning", 17)
   ),
   raised = c(
@@ -99,6 +100,7 @@ dcf_condition_table <- data.frame(
           "file's folder that does not exist, a path that is a folder, a default folder",
           "that can't be made, a PostgreSQL password, role or database refused (the",
           "command line exits 2, not 3)."),
+    "A report that pandoc (or LaTeX, for a PDF) failed to render (`dcf_report()`).",
     "Every warning dcf raises.",
     "A stopped run could not be marked as stopped in the memory.",
     "Algorithm 1 kept a parameter's old bounds: the new ones would have no width.",

@@ -58,6 +58,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_memory_moved} < \code{dcf_error_memory} < \code{dcf_error} \tab A SQLite memory's file was deleted or replaced while a run wrote to it: the run stops, and what the old file held is saved beside the path, to resume from. \cr
    \code{dcf_error_memory_duplicate} < \code{dcf_error_memory} < \code{dcf_error} \tab An evaluation of an iteration the run already holds; in a run's loop, written by another process that ignores run ownership (then \code{dcf_error_run_busy}). \cr
    \code{dcf_error_memory_setup} < \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's address or credentials are wrong, which no wait mends: a SQLite file's folder that does not exist, a path that is a folder, a default folder that can't be made, a PostgreSQL password, role or database refused (the command line exits 2, not 3). \cr
+   \code{dcf_error_report} < \code{dcf_error} \tab A report that pandoc (or LaTeX, for a PDF) failed to render (\code{dcf_report()}). \cr
    \code{dcf_warning} \tab Every warning dcf raises. \cr
    \code{dcf_warning_memory} < \code{dcf_warning} \tab A stopped run could not be marked as stopped in the memory. \cr
    \code{dcf_warning_bounds_degenerate} < \code{dcf_warning} \tab Algorithm 1 kept a parameter's old bounds: the new ones would have no width. \cr

@@ -86,3 +86,62 @@ test_that("dcf_report() writes an HTML report with the control", {
   expect_true(has("Runs left out"))
   expect_false(has("-0.0 \u00b1"))
 })
+
+test_that("the report's opening counts right and shows outside text as text", {
+  ex <- report_experiment()
+  ex$pairs <- data.frame(target = "o1")
+  ex$runs_per_condition <- 1
+  ex$conditions <- "tl"
+  ex$budget <- dcf_budget(init = 10, infill = 2, final = 1)
+  opening <- report_opening(ex)
+  expect_match(opening, "1 target, condition tl, 1 run each", fixed = TRUE)
+  expect_match(opening, "(evaluations per run: 10 initial, 2 infill, 1 final)", fixed = TRUE)
+  expect_match(report_opening(report_experiment()), "3 targets, conditions raw, tl, 3 runs each",
+               fixed = TRUE)
+  # A name or a memory holding markup is text: no tag, no file for pandoc to inline.
+  expect_identical(report_text("<binpick protocol>"), "&#60;binpick protocol&#62;")
+  expect_identical(report_text("*a_b* [x](y) $z$"),
+                   "&#42;a&#95;b&#42; &#91;x&#93;&#40;y&#41; &#36;z&#36;")
+  expect_identical(report_text("cell\n2"), "cell&#92;n2")
+  ex$name <- "<script>alert(1)</script>"
+  ex$memory <- "<connection>"
+  md <- knit_report(ex)
+  expect_false(any(grepl("<script>", md, fixed = TRUE)))
+  expect_false(any(grepl("<connection>", md, fixed = TRUE)))
+})
+
+test_that("dcf_report() shows an experiment's name and memory as text in the HTML", {
+  skip_if_not(rmarkdown::pandoc_available())
+  withr::local_options(dcf.verbose = FALSE)
+  ex <- report_experiment()
+  ex$name <- "<script>alert(document.cookie)</script>"
+  ex$memory <- "<binpick protocol>"
+  out <- withr::local_tempfile(fileext = ".html")
+  dcf_report(ex, out)
+  html <- paste(readLines(out, warn = FALSE), collapse = " ")
+  expect_false(grepl("<script>alert", html, fixed = TRUE))
+  expect_true(grepl("<strong>&lt;script&gt;alert(document.cookie)&lt;/script&gt;</strong>", html,
+                    fixed = TRUE))
+  expect_true(grepl("memory &lt;binpick protocol&gt;.", html, fixed = TRUE))
+  # A file named in markup is not inlined into the "self-contained" report.
+  secret <- withr::local_tempfile(lines = "SECRET-4242")
+  ex$name <- sprintf("<img src=\"%s\">", secret)
+  dcf_report(ex, out)
+  html <- paste(readLines(out, warn = FALSE), collapse = " ")
+  expect_false(grepl("SECRET%2D4242|U0VDUkVU", html))
+  expect_false(grepl("<img src=\"data:text/plain", html, fixed = TRUE))
+})
+
+test_that("a report pandoc fails to render is a classed error", {
+  skip_if_not(rmarkdown::pandoc_available())
+  withr::local_options(dcf.verbose = FALSE)
+  # An image pandoc can't find fails its self-contained HTML.
+  broken <- withr::local_tempfile(fileext = ".Rmd",
+                                  lines = c("---", "title: broken", "---", "![a](missing.png)"))
+  local_package_binding("report_template", function() broken)
+  out <- withr::local_tempfile(fileext = ".html")
+  err <- expect_error(dcf_report(report_experiment(), out), "could not be rendered",
+                      class = "dcf_error_report")
+  expect_match(conditionMessage(err$parent), "pandoc")
+  expect_false(file.exists(out))
+})
