@@ -411,7 +411,7 @@ cli_optimize <- function(args) {
   })
   print(summary(run))
   # On stdout with the summary: the run's id is what a batch job needs next.
-  cat(cli::format_inline("Recorded as run {run$run_id} of {.val {run$task}} in {memory_dialect(memory)$describe(memory)}."),
+  cat(cli::format_inline("Recorded as run {run$run_id} of {shown_name(run$task)} in {memory_dialect(memory)$describe(memory)}."),
       "\n", sep = "")
   if (!is.null(unscored)) {
     dcf_abort(c(escape_braces(conditionMessage(unscored)), i = "Fix the objective, then run again."),

@@ -90,7 +90,7 @@ as.data.frame.dcf_bounds <- function(x, ...) {
 print.dcf_bounds <- function(x, ...) {
   n <- x$counts
   cat_text(
-    "{.cls dcf_bounds} for {.val {x$task}}: the best {n[['kept']]} of {n[['analysed']]} ",
+    "{.cls dcf_bounds} for {shown_name(x$task)}: the best {n[['kept']]} of {n[['analysed']]} ",
     "evaluation{?s} analysed ({bounds_share_text(n, x$settings$top)})."
   )
   dropped <- n[c("final", "missing", "outside")]
