@@ -942,7 +942,9 @@ cli_dashboard_options <- function() {
                           help = paste("an experiment saved by `dcf experiment`, to compare",
                                        "as its runs finish")),
     optparse::make_option("--port", type = "integer", default = 8080L, help = "[%default]"),
-    optparse::make_option("--host", default = "127.0.0.1", help = "[%default]")
+    optparse::make_option("--host", default = "127.0.0.1",
+                          help = paste("address to listen on [%default: this machine only;",
+                                       "the dashboard has no login, see ?dcf_dashboard]"))
   )
 }
 

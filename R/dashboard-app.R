@@ -19,6 +19,12 @@
 #' on a 2-core machine, 0.3 s at 2,000 runs (60,000 evaluations) and 1.4 s at 20,000 runs
 #' (600,000), so give a memory that large a `refresh` of several seconds.
 #'
+#' The app has no login: whoever reaches its port sees every task, run, score, object,
+#' host name and process id of the memory. It listens on this machine only (`host =
+#' "127.0.0.1"`) by default. To watch it from another one, keep that and forward the port
+#' (`ssh -L 8080:127.0.0.1:8080 robot-host`), or serve it behind a proxy that
+#' authenticates; `host = "0.0.0.0"` shows it to the whole network.
+#'
 #' @param memory A memory URL (opened read-only), `NULL` for the default memory (see
 #'   [dcf_memory()]), or an open [dcf_memory()] (read through as it is).
 #' @param experiment Optionally a [dcf_experiment()] result, or the RDS file it was saved
@@ -27,7 +33,8 @@
 #'   memory (when it recorded which), and a run must have the unit's task, id and seed
 #'   (run ids alone repeat from one memory to another). Other runs keep the experiment's
 #'   stored results; a note in the tab says which were shown.
-#' @param port,host Where to serve the app.
+#' @param port,host Where to serve the app (`host`: the address it listens on; see above
+#'   before you give another than the loopback).
 #' @param refresh Seconds between checks of the memory for changes.
 #' @param launch.browser Open a browser on the app.
 #' @returns `dcf_dashboard()` runs the app until it is stopped. `dcf_dashboard_app()`

@@ -27,7 +27,8 @@ memory (when it recorded which), and a run must have the unit's task, id and see
 (run ids alone repeat from one memory to another). Other runs keep the experiment's
 stored results; a note in the tab says which were shown.}
 
-\item{port, host}{Where to serve the app.}
+\item{port, host}{Where to serve the app (\code{host}: the address it listens on; see above
+before you give another than the loopback).}
 
 \item{refresh}{Seconds between checks of the memory for changes.}
 
@@ -53,6 +54,11 @@ seconds one query checks for changes; after one (a live run changes the memory a
 evaluation) the dashboard reads every run's row and best score again: on a SQLite memory
 on a 2-core machine, 0.3 s at 2,000 runs (60,000 evaluations) and 1.4 s at 20,000 runs
 (600,000), so give a memory that large a \code{refresh} of several seconds.
+
+The app has no login: whoever reaches its port sees every task, run, score, object,
+host name and process id of the memory. It listens on this machine only (\code{host = "127.0.0.1"}) by default. To watch it from another one, keep that and forward the port
+(\verb{ssh -L 8080:127.0.0.1:8080 robot-host}), or serve it behind a proxy that
+authenticates; \code{host = "0.0.0.0"} shows it to the whole network.
 }
 \examples{
 \dontshow{if (interactive() && requireNamespace("shiny", quietly = TRUE)) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}
