@@ -122,10 +122,19 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings, seed =
   if ("transfer" %in% components) {
     best <- reference_best_params(memory, ref, n = budget$transfer)
     transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)
-    notes <- c(notes, transfer$notes)
+    notes <- c(notes, transfer_source_note(ref, best[transfer$rows, , drop = FALSE]),
+               transfer$notes)
     transfer <- transfer$points
   }
   new_plan(space, box = box, transfer_unit = transfer, reference = ref$name, notes = notes)
+}
+
+# Which of the reference's runs lent the transferred points: the reference grows and may be
+# forgotten, and the run must still say where its points came from.
+transfer_source_note <- function(ref, used) {
+  if (NROW(used) == 0L) return(character())
+  sprintf("transfer points from %s: the optimised points of run%s %s", ref$name,
+          if (nrow(used) > 1L) "s" else "", paste(used$run_id, collapse = ", "))
 }
 
 # The plan of a recorded run, as memory_run_info() gives it back: its box, its transfer

@@ -72,6 +72,11 @@ test_that("a tl run ends its initial design with the reference's best sets", {
   ids <- space_names(grasp_space())
   expect_equal(unname(as.matrix(ev[8:10, ids])), unname(as.matrix(best[ids])))
   expect_equal(nrow(memory_run_info(memory, run$run_id)$transfer), 3L)
+  # The run says which of the reference's runs lent them, as the memory keeps it.
+  source <- sprintf("transfer points from corner: the optimised points of runs %s",
+                    paste(best$run_id, collapse = ", "))
+  expect_true(source %in% run$notes)
+  expect_true(source %in% memory_run_info(memory, run$run_id)$notes)
 })
 
 test_that("ml+tl clamps transferred points into the reduced bounds", {
