@@ -88,3 +88,14 @@ local_dashboard_memory <- function(env = parent.frame()) {
                       label = "hammer")
   list(memory = memory, url = url)
 }
+
+# A command run from R as the shell would run it: its exit status, and what it said on
+# stderr (its messages, one line each, joined); what it printed on stdout is dropped.
+cli_said <- function(args) {
+  lines <- character()
+  utils::capture.output(withCallingHandlers(status <- dcf_cli(args), message = function(m) {
+    lines <<- c(lines, conditionMessage(m))
+    invokeRestart("muffleMessage")
+  }))
+  list(status = status, said = paste(lines, collapse = ""))
+}

@@ -761,16 +761,10 @@ test_that("an objective's error is shown as it is, never read as markup", {
   file <- file.path(dir, "objective.R")
   writeLines(c("space <- dcf_space(a = c(0, 1), b = c(-1, 1))",
                "objective <- function(x) stop('robot said {\"code\": 5} {Sys.getpid()}')"), file)
-  lines <- character()
-  utils::capture.output(withCallingHandlers(
-    status <- dcf_cli(c("optimize", "--objective", file, "--init", "3", "--infill", "0",
-                        "--final", "1", "--memory", url)),
-    message = function(m) {
-      lines <<- c(lines, conditionMessage(m))
-      invokeRestart("muffleMessage")
-    }))
-  expect_identical(status, 2L)
-  expect_match(paste(lines, collapse = ""), "robot said {\"code\": 5} {Sys.getpid()}", fixed = TRUE)
+  out <- cli_said(c("optimize", "--objective", file, "--init", "3", "--infill", "0",
+                    "--final", "1", "--memory", url))
+  expect_identical(out$status, 2L)
+  expect_match(out$said, "robot said {\"code\": 5} {Sys.getpid()}", fixed = TRUE)
 })
 
 test_that("errors set in R code are named as the options, and an ignored --transfer is said", {
@@ -786,16 +780,10 @@ test_that("errors set in R code are named as the options, and an ignored --trans
   expect_message(dcf_cli(c("optimize", "--strategy", "tl", "--transfer", "0", "--memory", url)),
                  "Give `--transfer` 1 or more")
   expect_false(file.exists(file.path(dir, "memory.sqlite")))
-  lines <- character()
-  utils::capture.output(withCallingHandlers(
-    status <- dcf_cli(c("optimize", "--objective", file, "--transfer", "2", "--init", "4",
-                        "--infill", "0", "--final", "1", "--seed", "1", "--memory", url)),
-    message = function(m) {
-      lines <<- c(lines, conditionMessage(m))
-      invokeRestart("muffleMessage")
-    }))
-  expect_identical(status, 0L)
-  expect_match(paste(lines, collapse = ""), "Strategy \"raw\" transfers no points: `--transfer` is ignored")
+  out <- cli_said(c("optimize", "--objective", file, "--transfer", "2", "--init", "4",
+                    "--infill", "0", "--final", "1", "--seed", "1", "--memory", url))
+  expect_identical(out$status, 0L)
+  expect_match(out$said, "Strategy \"raw\" transfers no points: `--transfer` is ignored")
   # A tell of a point outside the space names the parameter and its range.
   utils::capture.output(suppressMessages(
     dcf_cli(c("ask", "--task", "cell", "--space", file, "--init", "4", "--memory", url))))
