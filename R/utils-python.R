@@ -59,7 +59,9 @@ python_start <- function(name, call = rlang::caller_env()) {
               class = "python", call = call)
   }
   # No conda prompt, no download: dcf only ever uses an interpreter that is already there.
-  Sys.setenv(RETICULATE_MINICONDA_ENABLED = "FALSE")
+  # Only while Python starts (the only time reticulate would offer one): the user's setting
+  # is theirs again after.
+  withr::local_envvar(RETICULATE_MINICONDA_ENABLED = "FALSE")
   if (requested$by == "dcf.python") reticulate::use_python(python, required = TRUE)
   tryCatch(reticulate::py_config(), error = function(e) {
     feature <- python_features[[name]]

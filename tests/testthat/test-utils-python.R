@@ -44,11 +44,15 @@ test_that("Python starts only when a Python feature is used", {
     dcf_normalize_points(matrix(stats::runif(30), ncol = 3))
     dcf_space(a = c(0, 1))
     before <- reticulate::py_available(initialize = FALSE)
+    Sys.setenv(RETICULATE_MINICONDA_ENABLED = "TRUE")
     ok <- tryCatch(is.character(dcf_py_module("shapes")$FAMILIES[[1]]), error = function(e) NA)
-    list(before = before, after_use = reticulate::py_available(initialize = FALSE), ok = ok)
+    list(before = before, after_use = reticulate::py_available(initialize = FALSE), ok = ok,
+         miniconda = Sys.getenv("RETICULATE_MINICONDA_ENABLED"))
   }, args = list(root = root, from_source = from_source))
   expect_false(res$before)
   if (!is.na(res$ok)) expect_true(res$after_use)
+  # dcf keeps reticulate from offering Miniconda while Python starts, not for the session.
+  expect_identical(res$miniconda, "TRUE")
 })
 
 # Runs `code` in a child R with dcf and the environment `env`; returns what it returns.
