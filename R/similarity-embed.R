@@ -209,12 +209,29 @@ pointnet_check_weights <- function(pn, model, call = rlang::caller_env()) {
   invisible(model)
 }
 
+# The id stored with every embedding: the one its training wrote beside the weights
+# (pointnet.json) while that file describes these weights (its SHA-256 is theirs), else one
+# from the weights' own digest. Weights replaced beside an old pointnet.json would otherwise
+# pass for the old ones, and embeddings of two networks be compared. Ids are kept per
+# file, size and time: the shipped weights are 7 MB to digest.
 pointnet_model_id <- function(model = NULL) {
   file <- pointnet_model_file(model)
+  info <- file.info(file)
+  key <- paste(file, info$size, as.numeric(info$mtime))
+  if (!identical(the$pointnet_id_key, key)) {
+    the$pointnet_id <- pointnet_model_id_of(file)
+    the$pointnet_id_key <- key
+  }
+  the$pointnet_id
+}
+
+pointnet_model_id_of <- function(file) {
+  digest <- digest::digest(file = file, algo = "sha256")
   meta <- file.path(dirname(file), sub("\\.pt$", ".json", basename(file)))
   if (file.exists(meta)) {
-    id <- jsonlite::read_json(meta)$model_id
-    if (is.character(id) && length(id) == 1L) return(id)
+    described <- jsonlite::read_json(meta)
+    id <- described$model_id
+    if (identical(described$sha256, digest) && is.character(id) && length(id) == 1L) return(id)
   }
   paste0("pointnet-", substr(unname(tools::md5sum(file)), 1, 12))
 }

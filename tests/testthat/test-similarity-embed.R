@@ -82,6 +82,24 @@ test_that("dcf_embed() uses the given weights file", {
   expect_match(pointnet_model_id(), "^pointnet-dcf-1-[0-9a-f]{12}$")
 })
 
+test_that("weights replaced beside their training's pointnet.json get an id of their own", {
+  dir <- withr::local_tempdir()
+  shipped <- pointnet_model_file()
+  copy <- file.path(dir, "pointnet.pt")
+  file.copy(shipped, copy)
+  file.copy(file.path(dirname(shipped), "pointnet.json"), dir)
+  # The json describes these weights: its id.
+  expect_identical(pointnet_model_id(copy), pointnet_model_id())
+  # Other weights in their place, the json left as it was: the weights' own id.
+  bytes <- readBin(copy, "raw", file.size(copy))
+  bytes[length(bytes)] <- xor(bytes[length(bytes)], as.raw(1))
+  writeBin(bytes, copy)
+  Sys.setFileTime(copy, Sys.time() + 5)
+  replaced <- pointnet_model_id(copy)
+  expect_false(identical(replaced, pointnet_model_id()))
+  expect_identical(replaced, paste0("pointnet-", substr(unname(tools::md5sum(copy)), 1, 12)))
+})
+
 test_that("weights that don't load are a classed error naming the file, not torch's", {
   skip_if_no_torch()
   garbage <- withr::local_tempfile(fileext = ".pt")
