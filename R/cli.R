@@ -491,19 +491,22 @@ cli_memory_option <- function() {
 }
 
 # The memory of --memory; a password in it is visible to every user in the process list.
-cli_memory <- function(url) {
+# A command that only reads opens the memory read-only, as the dashboard does: a memory that
+# this user may read but not write beside (a lab's, owned by the robot's account) is read.
+cli_memory <- function(url, read_only = FALSE) {
   if (!is.null(url) && !identical(memory_redact_url(url), url)) {
     dcf_warn(c("{.arg --memory} holds a password, which other users can see in the process list.",
                i = "Set {.envvar DCF_MEMORY_URL}, or use PostgreSQL's password or service file."),
              class = "password")
   }
+  if (read_only) return(memory_open_read_only(url %||% memory_default_url(create = FALSE)))
   dcf_memory(url)
 }
 
 # The memory of --memory for commands that read what is already there (tell, status): a
 # SQLite file that does not exist, or is empty, is refused before anything is created (opening
 # it would make an empty memory, and report the run unknown from it).
-cli_existing_memory <- function(option) {
+cli_existing_memory <- function(option, read_only = FALSE) {
   given <- !is.null(option) || nzchar(Sys.getenv("DCF_MEMORY_URL"))
   url <- option %||% memory_default_url(create = FALSE)
   spec <- memory_parse_url(url, call = NULL)
@@ -515,7 +518,7 @@ cli_existing_memory <- function(option) {
               class = "memory_missing", call = NULL)
   }
   # The option, not the URL it resolved to: a password from DCF_MEMORY_URL is no one's to see.
-  cli_memory(option)
+  cli_memory(option, read_only = read_only)
 }
 
 cli_resume_options <- function() {
@@ -928,7 +931,7 @@ cli_status_options <- function() {
 cli_status <- function(args) {
   opts <- cli_parse(cli_status_options(), args, "status")
   cli_require(opts, "run")
-  memory <- cli_existing_memory(opts$memory)
+  memory <- cli_existing_memory(opts$memory, read_only = TRUE)
   on.exit(dcf_memory_close(memory), add = TRUE)
   status <- dcf_status(opts$run, memory)
   print(status)

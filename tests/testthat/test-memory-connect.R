@@ -451,7 +451,10 @@ test_that("a memory this user may read but not write beside opens read-only, qui
     }
     ns <- asNamespace("dcf")
     memory <- ns$memory_open_read_only(url)
-    nrow(ns$dcf_runs(memory))
+    # `dcf status` reads too.
+    utils::capture.output(status <- suppressMessages(
+      ns$dcf_cli(c("status", "--run", "1", "--memory", url))))
+    paste(nrow(ns$dcf_runs(memory)), status)
   }
   if (identical(unname(Sys.info()[["effective_user"]]), "root")) {
     # Root writes anywhere: another user reads.
@@ -465,12 +468,12 @@ test_that("a memory this user may read but not write beside opens read-only, qui
                                                  file.path(R.home("bin"), "Rscript"),
                                                  "--vanilla", script),
                                     stdout = TRUE, stderr = TRUE))
-    expect_identical(out, "1")
+    expect_identical(out, "1 0")
   } else {
     Sys.chmod(dir, "0555")
     withr::defer(Sys.chmod(dir, "0755"))
     expect_no_warning(n <- read("", url))
-    expect_identical(n, 1L)
+    expect_identical(n, "1 0")
   }
 })
 
