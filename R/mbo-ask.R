@@ -601,9 +601,13 @@ format.dcf_status <- function(x, ...) {
     lines <- c(lines, sprintf("* guard, after evaluation %d: %s", x$guard$after, x$guard$text))
   }
   if (!is.null(x$result)) {
-    lines <- c(lines, sprintf("* final point %s, predicted %s, scored %s on average",
-                              fmt_point(x$result$real), fmt_num(x$result$predicted, d),
-                              fmt_num(x$result$final_mean, d)))
+    scored <- if (is.na(x$result$final_mean)) {
+      "no final evaluation scored (every one failed)"
+    } else {
+      sprintf("scored %s on average", fmt_num(x$result$final_mean, d))
+    }
+    lines <- c(lines, sprintf("* final point %s, predicted %s, %s", fmt_point(x$result$real),
+                              fmt_num(x$result$predicted, d), scored))
   }
   lines
 }

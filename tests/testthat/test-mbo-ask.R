@@ -483,6 +483,18 @@ test_that("dcf_status() shows scores as print() of the run does, and a gone owne
   shown <- format(status)
   expect_match(shown[[1]], ": running, owner gone$")
   expect_match(shown, sprintf("dcf_resume(%d, objective)", run), fixed = TRUE, all = FALSE)
+  # A run whose every final evaluation failed says so, not "scored NA on average".
+  calls <- 0
+  failing <- function(x) {
+    calls <<- calls + 1
+    if (calls > 5) stop("camera lost")
+    sum(x)
+  }
+  lost <- suppressWarnings(dcf_optimize(failing, space = space, task = "lost", budget = budget,
+                                        seed = 1, memory = memory))
+  shown <- format(dcf_status(lost$run_id, memory))
+  expect_match(shown, "no final evaluation scored (every one failed)", fixed = TRUE, all = FALSE)
+  expect_no_match(shown, "NA on average", fixed = TRUE)
 })
 
 test_that("a tell that can't reach the memory says to tell again, not to resume", {
