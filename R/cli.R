@@ -599,7 +599,7 @@ cli_experiment <- function(args) {
     dcf_abort("{.arg --objective} must be {.val landscape} or {.val grasp}.",
               class = "objective", call = NULL))
   targets <- cli_targets(opts$targets)
-  cli_writable_file(opts$out, "--out")
+  check_writable_file(opts$out, "--out", call = NULL)
   if (opts$workers < 1L) {
     dcf_abort("{.arg --workers} must be at least 1, not {opts$workers}.", class = "argument",
               call = NULL)
@@ -624,21 +624,6 @@ cli_experiment <- function(args) {
   print(ex)
   cli::cli_text("Saved to {.file {opts$out}}.")
   invisible(ex)
-}
-
-# A file the command will write at its end, checked before any work: its folder must exist
-# and be writable (an experiment's runs would be spent before saveRDS() failed).
-cli_writable_file <- function(path, flag) {
-  folder <- dirname(path)
-  if (!dir.exists(folder)) {
-    dcf_abort("{.arg {flag}}: the folder {.file {folder}} does not exist.", class = "argument",
-              call = NULL)
-  }
-  if (dir.exists(path) || file.access(folder, 2L) != 0L ||
-      (file.exists(path) && file.access(path, 2L) != 0L)) {
-    dcf_abort("{.arg {flag}}: {.file {path}} can't be written.", class = "argument", call = NULL)
-  }
-  invisible(path)
 }
 
 # The library's targets, all or those named in a comma-separated list.
@@ -710,7 +695,7 @@ cli_report_options <- function() {
 
 cli_report <- function(args) {
   opts <- cli_parse(cli_report_options(), args, "report")
-  cli_writable_file(opts$output, "--output")
+  check_writable_file(opts$output, "--output", call = NULL)
   file <- dcf_report(cli_read_experiment(opts$experiment), opts$output)
   cli::cli_text("Wrote {.file {file}}.")
   invisible(file)

@@ -44,6 +44,11 @@ dcf_report <- function(experiment, output = "report.html") {
                 i = "Write an HTML report, or install {.code texlive-latex-base}."),
               class = "argument")
   }
+  # The report's folder is made if need be; what can't take the file is said before pandoc
+  # runs, not after (the report was rendered, then silently not written).
+  dir.create(dirname(normalizePath(output, mustWork = FALSE)), showWarnings = FALSE,
+             recursive = TRUE)
+  check_writable_file(output)
   # What the report's template compares, checked before pandoc and knitr are started.
   dcf_compare(experiment)
   workdir <- withr::local_tempdir()
@@ -59,9 +64,10 @@ dcf_report <- function(experiment, output = "report.html") {
                 class = "report", parent = e)
     }
   )
-  dir.create(dirname(normalizePath(output, mustWork = FALSE)), showWarnings = FALSE,
-             recursive = TRUE)
-  file.copy(rendered, output, overwrite = TRUE)
+  if (!file.copy(rendered, output, overwrite = TRUE)) {
+    dcf_abort("The report was rendered but could not be written to {.file {output}}.",
+              class = "report")
+  }
   invisible(normalizePath(output))
 }
 

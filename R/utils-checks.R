@@ -149,3 +149,18 @@ points_by_axis_names <- function(points) {
   }
   points[, match(c("x", "y", "z"), axes), drop = FALSE]
 }
+
+# A file that work will end in writing: its folder exists and takes files, and the file, if
+# there, may be replaced. Checked before the work, which otherwise ends unsaved.
+check_writable_file <- function(path, arg = rlang::caller_arg(path), call = rlang::caller_env()) {
+  folder <- dirname(path)
+  if (!dir.exists(folder)) {
+    dcf_abort("{.arg {arg}}: the folder {.file {folder}} does not exist.", class = "argument",
+              call = call)
+  }
+  if (dir.exists(path) || file.access(folder, 2L) != 0L ||
+      (file.exists(path) && file.access(path, 2L) != 0L)) {
+    dcf_abort("{.arg {arg}}: {.file {path}} can't be written.", class = "argument", call = call)
+  }
+  invisible(path)
+}

@@ -145,3 +145,17 @@ test_that("a report pandoc fails to render is a classed error", {
   expect_match(conditionMessage(err$parent), "pandoc")
   expect_false(file.exists(out))
 })
+
+test_that("a report that can't be written is refused before anything is rendered", {
+  skip_if_not(rmarkdown::pandoc_available())
+  file <- withr::local_tempfile()
+  writeLines("a file, not a folder", file)
+  started <- FALSE
+  local_package_binding("report_envir", function(...) {
+    started <<- TRUE
+    new.env()
+  })
+  expect_error(dcf_report(paper_protocol, file.path(file, "report.html")),
+               "can't be written|does not exist", class = "dcf_error_argument")
+  expect_false(started)
+})
