@@ -99,3 +99,11 @@ cli_said <- function(args) {
   }))
   list(status = status, said = paste(lines, collapse = ""))
 }
+
+# An objective file (`lines` of R) and a memory URL, in a folder of their own.
+local_objective_file <- function(lines, env = parent.frame()) {
+  dir <- withr::local_tempdir(.local_envir = env)
+  file <- file.path(dir, "objective.R")
+  writeLines(lines, file)
+  list(dir = dir, file = file, url = paste0("sqlite://", file.path(dir, "memory.sqlite")))
+}

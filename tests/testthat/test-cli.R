@@ -756,23 +756,20 @@ test_that("an interrupted command says what continues its work", {
 })
 
 test_that("an objective's error is shown as it is, never read as markup", {
-  dir <- withr::local_tempdir()
-  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
-  file <- file.path(dir, "objective.R")
-  writeLines(c("space <- dcf_space(a = c(0, 1), b = c(-1, 1))",
-               "objective <- function(x) stop('robot said {\"code\": 5} {Sys.getpid()}')"), file)
-  out <- cli_said(c("optimize", "--objective", file, "--init", "3", "--infill", "0",
-                    "--final", "1", "--memory", url))
+  cell <- local_objective_file(c("space <- dcf_space(a = c(0, 1), b = c(-1, 1))",
+    "objective <- function(x) stop('robot said {\"code\": 5} {Sys.getpid()}')"))
+  out <- cli_said(c("optimize", "--objective", cell$file, "--init", "3", "--infill", "0",
+                    "--final", "1", "--memory", cell$url))
   expect_identical(out$status, 2L)
   expect_match(out$said, "robot said {\"code\": 5} {Sys.getpid()}", fixed = TRUE)
 })
 
 test_that("errors set in R code are named as the options, and an ignored --transfer is said", {
-  dir <- withr::local_tempdir()
-  url <- paste0("sqlite://", file.path(dir, "memory.sqlite"))
-  file <- file.path(dir, "objective.R")
-  writeLines(c("space <- dcf::dcf_space(a = c(0, 1), b = c(-1, 1), c = c(0, 1))",
-               "objective <- function(x) -sum(x^2)"), file)
+  cell <- local_objective_file(c("space <- dcf::dcf_space(a = c(0, 1), b = c(-1, 1), c = c(0, 1))",
+                                 "objective <- function(x) -sum(x^2)"))
+  dir <- cell$dir
+  url <- cell$url
+  file <- cell$file
   expect_message(status <- dcf_cli(c("optimize", "--objective", file, "--init", "3",
                                      "--memory", url)),
                  "3 parameters need at least 4 initial points.* The budget has 3 \\(`--init`\\)")
