@@ -268,7 +268,7 @@ grasp_stream <- function(stream, params, own_seed, crn, state) {
   if (!is.null(stream) && "visit" %in% names(stream)) {
     return(c(seed = seed, index = as.integer(stream[["visit"]])))
   }
-  key <- paste(c(seed, format(params, digits = 12)), collapse = ",")
+  key <- paste(seed, point_key(params), sep = ",")
   state$repeats[[key]] <- (state$repeats[[key]] %||% 0L) + 1L
   c(seed = seed, index = state$repeats[[key]])
 }

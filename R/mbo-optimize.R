@@ -602,10 +602,13 @@ evaluate_and_record <- function(ctx, step, bar = NULL) {
 # not depend on the process or the objective object that evaluates it. Points are compared
 # to 12 digits, as their values come back from the memory.
 point_visit <- function(records, unit) {
-  key <- function(u) paste(format(unname(u), digits = 12), collapse = ",")
-  this <- key(unit)
-  1L + sum(vapply(records, function(r) identical(key(r$unit), this), logical(1)))
+  this <- point_key(unit)
+  1L + sum(vapply(records, function(r) identical(point_key(r$unit), this), logical(1)))
 }
+
+# A point as text that names it, to 12 digits: what counting the evaluations of one point
+# compares (point_visit(), a grasp objective's own count).
+point_key <- function(x) paste(format(unname(x), digits = 12), collapse = ",")
 
 # The record of one evaluation of a step, from its outcome `out` (as from
 # call_objective(): raw, error, duration, time, details), whoever evaluated it.
