@@ -85,18 +85,18 @@ reference_reduce_bounds <- function(memory, ref, seed, tasks, stored = NULL) {
 }
 
 # What the run notes of the bounds it searches: how they came (`how`: reduced "fly" on the
-# fly, "again" in place of `stored` ones, or "stored", which alone needs no note) and, when
-# they reduced nothing, that the box is the whole space, and why.
+# fly, "again" in place of `stored` ones, or "stored": used as the memory holds them, noted
+# too, since a later analysis replaces them) and, when they reduced nothing, that the box is
+# the whole space, and why.
 bounds_plan_note <- function(name, bounds, how = "stored", stored = NULL) {
   n <- bounds$counts[["analysed"]] %||% NA_integer_
   from <- switch(how,
     fly = sprintf("on the fly from %d evaluations", n),
     again = sprintf("again on the fly from %d evaluations (the stored ones analysed %d)", n,
                     stored$counts[["analysed"]] %||% NA_integer_),
-    stored = sprintf("from %d evaluations", n)
+    stored = sprintf("from %d evaluations, as stored", n)
   )
   if (any(bounds$new$lower > bounds$old$lower | bounds$new$upper < bounds$old$upper)) {
-    if (how == "stored") return(character())
     return(sprintf("bounds of %s reduced %s", name, from))
   }
   sprintf("bounds of %s: nothing reduced %s (%s): ML searches the whole space", name, from,

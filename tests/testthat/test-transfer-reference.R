@@ -107,7 +107,7 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
   # The reference unchanged: the stored bounds serve, and the run says what they are.
   expect_warning(again <- ml("t2", 2), class = "dcf_warning_reference_empty")
   expect_identical(nrow(memory_bounds_list(memory, "young")), 1L)
-  expect_match(again$notes, "bounds of young: nothing reduced from 13 evaluations (too few",
+  expect_match(again$notes, "bounds of young: nothing reduced from 13 evaluations, as stored (too few",
                fixed = TRUE)
   # The reference grown: reduced again, with the settings the stored ones were reduced with.
   dcf_reduce_bounds("young", memory, top = 0.5, seed = 1)
@@ -122,9 +122,12 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
   expect_equal(grown$bounds, bounds_to_box(latest))
   expect_match(grown$notes, "again on the fly from 33 evaluations (the stored ones analysed 13)",
                fixed = TRUE)
-  # Current again: the next run reuses them.
-  ml("t4", 4)
+  # Current again: the next run reuses them, and notes which it searched, since a later
+  # analysis of the reference replaces them.
+  reused <- ml("t4", 4)
   expect_identical(nrow(memory_bounds_list(memory, "young")), 3L)
+  expect_true("bounds of young reduced from 33 evaluations, as stored" %in% reused$notes)
+  expect_identical(memory_run_info(memory, reused$run_id)$notes, reused$notes)
 })
 
 test_that("a group's bounds kept after a member was forgotten are used as stored, and noted", {
