@@ -8,7 +8,9 @@
 #' Commands:
 #' * `optimize`: one run of [dcf_optimize()] on an objective given by name
 #'   (`toy`) or by an R file that defines a function `objective` and,
-#'   optionally, a `space`.
+#'   optionally, a `space` (by default the space of a [dcf_objective()], else
+#'   [grasp_space()]; the task, by default, is the objective's `id` or the
+#'   file's name).
 #' * `resume`: continue an interrupted run ([dcf_resume()]).
 #' * `experiment`: run, or resume, the paper's protocol ([dcf_experiment()])
 #'   on the object library, with the `landscape` or `grasp` objective, in
@@ -431,7 +433,9 @@ cli_warn_transfer_ignored <- function(strategy, transfer) {
 }
 
 # An objective by name, or from an R file that defines `objective`; `id` is what the run
-# records: the name, or the file's path and the SHA-256 of its content.
+# records: the name, or the file's path and the SHA-256 of its content. A dcf_objective()
+# brings its space and its id (the default task) as it does to dcf_optimize(); a `space`
+# the file defines beside it is the one searched, as dcf_optimize(space =) would be.
 cli_objective <- function(spec) {
   if (identical(spec, "toy")) {
     return(list(objective = toy_objective(), space = grasp_space(), task = "toy", id = "toy"))
@@ -448,9 +452,10 @@ cli_objective <- function(spec) {
     dcf_abort("{.file {spec}} must define a function: {.code objective <- function(x) ...}.",
               class = "objective", call = NULL)
   }
+  own <- if (is_objective(env$objective)) env$objective
   # The task and the id are text the memory stores: UTF-8, like a --task given.
-  list(objective = env$objective, space = env$space %||% grasp_space(),
-       task = cli_args_utf8(tools::file_path_sans_ext(basename(spec))),
+  list(objective = env$objective, space = env$space %||% own$space %||% grasp_space(),
+       task = own$id %||% cli_args_utf8(tools::file_path_sans_ext(basename(spec))),
        id = cli_args_utf8(cli_file_id(spec)))
 }
 

@@ -25,7 +25,9 @@ Commands:
 \itemize{
 \item \code{optimize}: one run of \code{\link[=dcf_optimize]{dcf_optimize()}} on an objective given by name
 (\code{toy}) or by an R file that defines a function \code{objective} and,
-optionally, a \code{space}.
+optionally, a \code{space} (by default the space of a \code{\link[=dcf_objective]{dcf_objective()}}, else
+\code{\link[=grasp_space]{grasp_space()}}; the task, by default, is the objective's \code{id} or the
+file's name).
 \item \code{resume}: continue an interrupted run (\code{\link[=dcf_resume]{dcf_resume()}}).
 \item \code{experiment}: run, or resume, the paper's protocol (\code{\link[=dcf_experiment]{dcf_experiment()}})
 on the object library, with the \code{landscape} or \code{grasp} objective, in

@@ -33,6 +33,28 @@ test_that("an objective can come from an R file", {
   expect_equal(dcf_runs(memory)$task, tools::file_path_sans_ext(basename(file)))
 })
 
+test_that("an objective file's dcf_objective() brings its space and its id, as in R", {
+  cell <- local_objective_file(
+    'objective <- dcf_objective(function(x) -(x[["u"]] - 0.5)^2, dcf_space(u = c(0, 1)), id = "bowl")')
+  out <- cli_said(c("optimize", "--objective", cell$file, "--init", "3", "--infill", "1",
+                    "--final", "1", "--seed", "1", "--memory", cell$url))
+  expect_identical(out$status, 0L)
+  memory <- local_memory(cell$url)
+  expect_identical(dcf_runs(memory)$task, "bowl")
+  expect_identical(space_names(memory_task_get(memory, "bowl")$space), "u")
+  # A space the file defines beside it is the one searched, as dcf_optimize(space =) would.
+  cell <- local_objective_file(c(
+    'space <- dcf_space(u = c(0.4, 0.6))',
+    'objective <- dcf_objective(function(x) -(x[["u"]] - 0.5)^2, dcf_space(u = c(0, 1)))'))
+  out <- cli_said(c("optimize", "--objective", cell$file, "--init", "3", "--infill", "0",
+                    "--final", "1", "--memory", cell$url))
+  expect_identical(out$status, 0L)
+  memory <- local_memory(cell$url)
+  u <- dcf_iterations(memory)$u
+  expect_true(all(u >= 0.4 & u <= 0.6))
+  expect_identical(dcf_runs(memory)$task, "objective")
+})
+
 test_that("bad input exits 2 with a one-line reason, before any evaluation", {
   expect_message(status <- dcf_cli(c("optimize", "--objective", "nowhere.R")),
                  "^dcf: error: .*does not exist")
