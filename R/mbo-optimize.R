@@ -115,7 +115,9 @@
 #'   user's embedded SQLite memory, or the one `DCF_MEMORY_URL` names), or
 #'   `NULL` for an amnesic run that records nothing.
 #' @param reference Under `tl`, `ml`, `ml+tl` and `auto`: the name of the known
-#'   task to learn from. `NULL` picks the most similar one (see [dcf_similar()]).
+#'   task to learn from. `NULL` picks the task of the most similar object (see
+#'   [dcf_similar()]): by shape, or by class label under
+#'   `dcf_settings(similarity = "label")`.
 #'   Under `ml` and `ml+tl`, a reference whose bounds were never reduced has them
 #'   reduced first, by [dcf_reduce_bounds()] with its defaults and the run's seed,
 #'   and stored, which the run notes; reduce them yourself to choose its settings.

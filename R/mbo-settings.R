@@ -115,6 +115,13 @@
 #'   with right references and with mismatched ones, and 2.6 lower over the 28
 #'   runs whose box was distrusted. See the README, "When the reference is
 #'   wrong".
+#' @param similarity How a run given no `reference` picks one ([dcf_optimize()],
+#'   [dcf_ask()]): among the known objects with a finished task on the run's
+#'   parameters, the most similar to the run's `object` by `"shape"` (the
+#'   distance of PointNet embeddings, the paper's visual similarity module), or by
+#'   `"label"` (the objects of the same class label first, the paper's
+#'   alternative, each group by shape; see [dcf_similar()]). A person's choice is
+#'   `reference =` itself.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export
@@ -126,12 +133,15 @@
 #' dcf_settings(guard_baseline = "reference")
 #' # A trusted reference's box: Algorithm 1's reduced bounds, as ML+TL searches.
 #' dcf_settings(guard_box = "reduced")
+#' # The reference of a run given none: the task of an object of the same class label.
+#' dcf_settings(similarity = "label")
 dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40,
                          cmaes_lambda = 40, cmaes_restarts = 2, cmaes_sigma = 0.3,
                          impute = "worst", impute_empty = 0, guard_keep_share = 0.8,
                          guard_screen_share = 0.5, guard_baseline = 0,
                          guard_checkpoints = c(5, 10, 15), guard_face_tolerance = 0.05,
-                         guard_box = "top", guard_probe_outside = 3, guard_spread = 0) {
+                         guard_box = "top", guard_probe_outside = 3, guard_spread = 0,
+                         similarity = "shape") {
   check_number(eqi_beta, min = 0.5, max = 1)
   kernel <- arg_match_dcf(kernel, c("matern3_2", "matern5_2", "gauss", "exp", "powexp"))
   check_count(cmaes_maxit, min = 1)
@@ -148,6 +158,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
   guard_box <- arg_match_dcf(guard_box, c("top", "reduced", "incumbents"))
   check_count(guard_probe_outside, min = 0)
   check_count(guard_spread, min = 0)
+  similarity <- arg_match_dcf(similarity, c("shape", "label"))
   structure(
     list(eqi_beta = eqi_beta, kernel = kernel, cmaes_maxit = as.integer(cmaes_maxit),
          cmaes_lambda = as.integer(cmaes_lambda),
@@ -157,7 +168,7 @@ dcf_settings <- function(eqi_beta = 0.65, kernel = "matern3_2", cmaes_maxit = 40
          guard_checkpoints = guard_checkpoints, guard_face_tolerance = guard_face_tolerance,
          guard_box = guard_box,
          guard_probe_outside = as.integer(guard_probe_outside),
-         guard_spread = as.integer(guard_spread)),
+         guard_spread = as.integer(guard_spread), similarity = similarity),
     class = "dcf_settings"
   )
 }
@@ -193,6 +204,7 @@ print.dcf_settings <- function(x, ...) {
     "*" = "criterion optimiser: cmaes::cma_es, {x$cmaes_restarts} run{?s} of at most {x$cmaes_maxit} iterations of {x$cmaes_lambda} candidates",
     "*" = "final point: best predicted over all visited points",
     "*" = "failed evaluations scored: {x$impute}",
+    "*" = "reference, when none is named: the task of the most similar object by {x$similarity %||% 'shape'}",
     "*" = guard_settings_text(x)
   ))
   invisible(x)

@@ -20,7 +20,7 @@ similar_reference <- function(memory, task, object = NULL, space = NULL, by = "s
     # next most similar object's task is taken instead. (Only the candidates met are read.)
     if (!is.null(space)) found <- Filter(function(t) task_has_params(memory, t, space_names(space)), found)
     if (length(found)) {
-      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, the most similar with finished runs on these parameters).")
+      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, {similar_reference_why(memory, object, candidates$label[[i]], by)} with finished runs on these parameters).")
       similar_reference_tie(candidates, i)
       return(found[[1]])
     }
@@ -28,6 +28,19 @@ similar_reference <- function(memory, task, object = NULL, space = NULL, by = "s
   dcf_abort(c("Can't find a reference task for {.val {task}}.",
               x = "No object similar to {.val {object}} has a task with finished runs on its parameters."),
             class = "reference", call = call)
+}
+
+# How the chosen object was ranked first: by shape, or by its label (the query's, or, when no
+# object of that label has a task to lend, the nearest shape of another).
+similar_reference_why <- function(memory, object, label, by) {
+  if (by == "shape") return("the most similar")
+  query <- memory_objects_get(memory, object)$label
+  if (!is.na(query) && identical(label, query)) {
+    return(sprintf("labelled %s like %s, the most similar of them", label, object))
+  }
+  what <- if (is.na(query)) sprintf("%s has no label", object) else
+    sprintf("no object labelled %s has a task", query)
+  sprintf("%s: the most similar by shape", what)
 }
 
 # Objects as similar as the chosen one (row `i` of the ranking) were passed over by name

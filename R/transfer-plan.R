@@ -63,7 +63,7 @@ plan_new_run <- function(strategy, task, reference, object, space, budget, memor
   }
   if (strategy != "raw") {
     ref <- resolve_reference(memory, task, reference, object, space, strategy = strategy,
-                             call = call)
+                             by = settings$similarity %||% "shape", call = call)
     if (identical(box_source, "reduced")) ref <- reference_current_bounds(memory, ref, seed)
   }
   plan <- plan_strategy(strategy, ref, space, budget, memory, settings, seed = seed, call = call)

@@ -6,14 +6,14 @@
 # "group" or "similar"), `tasks` (the tasks behind it), `space` (their space) and
 # `bounds` (the latest reduced bounds stored under `name`, or NULL).
 resolve_reference <- function(memory, task, reference = NULL, object = NULL, space = NULL,
-                              strategy = "tl", call = rlang::caller_env()) {
+                              strategy = "tl", by = "shape", call = rlang::caller_env()) {
   if (is.null(memory)) {
     dcf_abort(c("Strategy {.val {strategy}} learns from past tasks, so it needs a {.arg memory}.",
                 i = "Pass {.code memory = dcf_memory()}."),
               class = "reference", call = call)
   }
   kind <- if (is.null(reference)) "similar" else NULL
-  name <- reference %||% similar_reference(memory, task, object, space, call = call)
+  name <- reference %||% similar_reference(memory, task, object, space, by = by, call = call)
   if (identical(name, task)) {
     dcf_abort("{.arg reference} must be another task than {.val {task}}.", class = "reference",
               call = call)

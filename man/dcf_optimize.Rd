@@ -57,7 +57,9 @@ user's embedded SQLite memory, or the one \code{DCF_MEMORY_URL} names), or
 \code{NULL} for an amnesic run that records nothing.}
 
 \item{reference}{Under \code{tl}, \code{ml}, \code{ml+tl} and \code{auto}: the name of the known
-task to learn from. \code{NULL} picks the most similar one (see \code{\link[=dcf_similar]{dcf_similar()}}).
+task to learn from. \code{NULL} picks the task of the most similar object (see
+\code{\link[=dcf_similar]{dcf_similar()}}): by shape, or by class label under
+\code{dcf_settings(similarity = "label")}.
 Under \code{ml} and \code{ml+tl}, a reference whose bounds were never reduced has them
 reduced first, by \code{\link[=dcf_reduce_bounds]{dcf_reduce_bounds()}} with its defaults and the run's seed,
 and stored, which the run notes; reduce them yourself to choose its settings.

@@ -20,7 +20,8 @@ dcf_settings(
   guard_face_tolerance = 0.05,
   guard_box = "top",
   guard_probe_outside = 3,
-  guard_spread = 0
+  guard_spread = 0,
+  similarity = "shape"
 )
 }
 \arguments{
@@ -133,6 +134,14 @@ infill to the surrogate: on held-out families of the landscape benchmark
 with right references and with mismatched ones, and 2.6 lower over the 28
 runs whose box was distrusted. See the README, "When the reference is
 wrong".}
+
+\item{similarity}{How a run given no \code{reference} picks one (\code{\link[=dcf_optimize]{dcf_optimize()}},
+\code{\link[=dcf_ask]{dcf_ask()}}): among the known objects with a finished task on the run's
+parameters, the most similar to the run's \code{object} by \code{"shape"} (the
+distance of PointNet embeddings, the paper's visual similarity module), or by
+\code{"label"} (the objects of the same class label first, the paper's
+alternative, each group by shape; see \code{\link[=dcf_similar]{dcf_similar()}}). A person's choice is
+\verb{reference =} itself.}
 }
 \value{
 A \code{dcf_settings} object.
@@ -158,6 +167,8 @@ dcf_settings(guard_keep_share = 0.7, guard_checkpoints = NULL)
 dcf_settings(guard_baseline = "reference")
 # A trusted reference's box: Algorithm 1's reduced bounds, as ML+TL searches.
 dcf_settings(guard_box = "reduced")
+# The reference of a run given none: the task of an object of the same class label.
+dcf_settings(similarity = "label")
 }
 \seealso{
 Other optimisation: 

@@ -216,6 +216,39 @@ test_that("a reference chosen among objects at the same distance says it won a t
   expect_identical(ref$name, "grasp alpha")
 })
 
+test_that("dcf_settings(similarity = 'label') picks the reference of an object of the same label", {
+  memory <- local_memory()
+  model <- pointnet_model_id()
+  memory_objects_save(memory, "new mug", embedding = c(1, 0, 0), model = model, label = "mug")
+  # The nearest shape is a bottle; the mug is farther.
+  memory_objects_save(memory, "bottle", embedding = c(0.9, 0, 0), model = model, label = "bottle")
+  memory_objects_save(memory, "old mug", embedding = c(0, 1, 0), model = model, label = "mug")
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 0, final = 1, transfer = 1)
+  for (o in c("bottle", "old mug")) {
+    dcf_optimize(function(x) sum(x), space = space, task = paste("grasp", o), object = o,
+                 budget = budget, seed = 1, memory = memory, progress = FALSE)
+  }
+  by_shape <- dcf_optimize(function(x) sum(x), space = space, task = "grasp new mug",
+                           object = "new mug", strategy = "tl", budget = budget, seed = 2,
+                           memory = memory, progress = FALSE)
+  expect_identical(by_shape$reference, "grasp bottle")
+  expect_message(
+    by_label <- dcf_optimize(function(x) sum(x), space = space, task = "grasp new mug 2",
+                             object = "new mug", strategy = "tl", budget = budget, seed = 2,
+                             memory = memory, progress = FALSE,
+                             settings = dcf_settings(similarity = "label")),
+    "\"grasp old mug\".*labelled mug like new mug, the most similar of them")
+  expect_identical(by_label$reference, "grasp old mug")
+  # No object of its label has a task to lend: the nearest shape, and the user hears why.
+  memory_objects_save(memory, "new cup", embedding = c(1, 0, 0), model = model, label = "cup")
+  expect_message(ref <- resolve_reference(memory, "grasp new cup", object = "new cup",
+                                          space = space, by = "label"),
+                 "no object labelled cup has a task: the most similar by shape")
+  expect_identical(ref$name, "grasp new mug")
+  expect_error(dcf_settings(similarity = "colour"), class = "dcf_error_argument")
+})
+
 test_that("a group scope of reduced bounds is a reference of ml and tl", {
   memory <- known_memory()
   dcf_optimize(toy_objective(optimum = corner), task = "corner twin", seed = 9,
