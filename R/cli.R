@@ -42,9 +42,11 @@
 #'
 #' Objective and space files (`--objective FILE`, `--space FILE`) are R code, run
 #' with the user's rights as `source()` would run them: give only files you would
-#' source. A run records its objective: `toy`, or the R file's path and SHA-256.
-#' `dcf resume --run N` continues the run on that objective and refuses
-#' another one (or a file that changed since, before any of it runs) unless `--force`.
+#' source. A run records its objective: `toy`, or the R file's path and SHA-256,
+#' followed by the id of the [dcf_objective()] it defines, if any (a
+#' [grasp_objective()]'s digests its part's mesh). `dcf resume --run N` continues
+#' the run on that objective and refuses another one (a file that changed since,
+#' before any of it runs, or a part re-exported since) unless `--force`.
 #'
 #' Under a locale that is not UTF-8 (cron's `LANG=C`), arguments that are valid UTF-8 are
 #' read as UTF-8 (a task `café` is the same task from any shell), and file and URL
@@ -456,7 +458,22 @@ cli_objective <- function(spec) {
   # The task and the id are text the memory stores: UTF-8, like a --task given.
   list(objective = env$objective, space = env$space %||% own$space %||% grasp_space(),
        task = own$id %||% cli_args_utf8(tools::file_path_sans_ext(basename(spec))),
-       id = cli_args_utf8(cli_file_id(spec)))
+       id = cli_objective_id(cli_args_utf8(cli_file_id(spec)), own$id))
+}
+
+# What a run of an objective file records: the file's id, and the id of the dcf_objective()
+# it defines, which digests what the file's code reads (a grasp_objective()'s mesh): a run
+# resumes on the part it started on, not only on the same code.
+cli_objective_id <- function(file_id, own_id = NULL) {
+  if (is.null(own_id)) return(file_id)
+  paste0(file_id, " with ", own_id)
+}
+
+# The file's id in a recorded objective id (see cli_objective_id()); NULL for no file's.
+cli_objective_file_part <- function(id) {
+  pattern <- "^(file:.*#sha256:[0-9a-f]{64})( with .*)?$"
+  if (is.null(id) || is.na(id) || !grepl(pattern, id)) return(NULL)
+  sub(pattern, "\\1", id)
 }
 
 # The definitions of an objective or space file (`what`), evaluated where dcf's functions
@@ -478,11 +495,12 @@ cli_file_id <- function(path) {
   paste0("file:", path, "#sha256:", digest::digest(file = path, algo = "sha256"))
 }
 
-# The objective a run recorded: "toy", or "file:<path>#sha256:<hash>" (NULL if unknown).
+# The objective a run recorded: "toy", or the path of its file (NULL if unknown).
 cli_recorded_objective <- function(id) {
   if (is.null(id) || is.na(id)) return(NULL)
   if (identical(id, "toy")) return("toy")
-  if (startsWith(id, "file:")) return(as_path_bytes(substring(objective_id_source(id), 6L)))
+  file <- cli_objective_file_part(id)
+  if (!is.null(file)) return(as_path_bytes(substring(objective_id_source(file), 6L)))
   NULL
 }
 
@@ -562,8 +580,8 @@ cli_resume <- function(args) {
   # An objective file is R code: one that changed since the run recorded it is refused
   # before it runs, not after.
   if (!identical(spec, "toy") && file.exists(spec)) {
-    check_same_objective(opts$run, recorded, cli_args_utf8(cli_file_id(spec)), opts$force,
-                         call = NULL)
+    check_same_objective(opts$run, cli_objective_file_part(recorded) %||% recorded,
+                         cli_args_utf8(cli_file_id(spec)), opts$force, call = NULL)
   }
   target <- cli_objective(spec)
   run <- dcf_resume(opts$run, target$objective, memory = memory, progress = opts$progress,

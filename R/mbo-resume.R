@@ -109,12 +109,19 @@ check_same_objective <- function(run_id, recorded, given, force, call = rlang::c
             class = "objective_mismatch", call = call)
 }
 
-# An id of dcf 0.1.0, which named a grasp objective by its file alone ("grasp:part"), for the
-# same objective now that its id ends in a digest of the part ("grasp:part@1a2b3c4d"): an
-# interrupted run of before the upgrade must still resume.
-# Only grasp ids changed: any other id with a suffix is a changed objective.
+# An id of dcf 0.1.0 for the same objective as `given`, the id of now, which digests more of
+# what it evaluates, so that an interrupted run of before the upgrade still resumes (with a
+# warning: the part can't be checked). Two ids changed so: a grasp objective's, then its
+# file's name alone ("grasp:part"), now followed by a digest of the part
+# ("grasp:part@1a2b3c4d"); and an objective file's of the command line that defines a
+# dcf_objective(), then the file's alone ("file:...#sha256:..."), now followed by the
+# objective's own id. Any other id with a suffix is a changed objective.
 is_undigested_id <- function(recorded, given) {
-  grepl("^grasp:[^@]+@[0-9a-f]{8}$", given) && identical(objective_id_source(given), recorded)
+  if (grepl("^grasp:[^@]+@[0-9a-f]{8}$", given)) {
+    return(identical(objective_id_source(given), recorded))
+  }
+  file <- cli_objective_file_part(given)
+  !is.null(file) && !identical(file, given) && identical(file, recorded)
 }
 
 # What an id digests (a part, an objective file): the id without its digest.

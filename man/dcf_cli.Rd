@@ -60,9 +60,11 @@ file (\verb{postgresql:///?service=name}).
 
 Objective and space files (\verb{--objective FILE}, \verb{--space FILE}) are R code, run
 with the user's rights as \code{source()} would run them: give only files you would
-source. A run records its objective: \code{toy}, or the R file's path and SHA-256.
-\verb{dcf resume --run N} continues the run on that objective and refuses
-another one (or a file that changed since, before any of it runs) unless \code{--force}.
+source. A run records its objective: \code{toy}, or the R file's path and SHA-256,
+followed by the id of the \code{\link[=dcf_objective]{dcf_objective()}} it defines, if any (a
+\code{\link[=grasp_objective]{grasp_objective()}}'s digests its part's mesh). \verb{dcf resume --run N} continues
+the run on that objective and refuses another one (a file that changed since,
+before any of it runs, or a part re-exported since) unless \code{--force}.
 
 Under a locale that is not UTF-8 (cron's \code{LANG=C}), arguments that are valid UTF-8 are
 read as UTF-8 (a task \code{café} is the same task from any shell), and file and URL

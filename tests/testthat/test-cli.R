@@ -842,3 +842,50 @@ test_that("under LANG=C files and memories at UTF-8 paths are found, and their n
   expect_null(attr(out, "status"))
   expect_identical(dcf_runs(memory)$status[[1]], "finished")
 })
+
+test_that("resume refuses an objective file whose dcf_objective() evaluates other data since", {
+  withr::local_options(dcf.verbose = FALSE)
+  # The objective's id digests the data its code reads, as a grasp_objective()'s digests
+  # its mesh: the R file itself does not change.
+  cell <- local_objective_file(c(
+    'data <- "target.txt"',
+    'target <- as.numeric(readLines(data))',
+    'objective <- dcf_objective(function(x) -(x[["u"]] - target)^2, dcf_space(u = c(0, 1)),',
+    '  id = paste0("target@", substr(digest::digest(file = data), 1, 8)))'))
+  data <- file.path(cell$dir, "target.txt")
+  writeLines("0.3", data)
+  withr::local_dir(cell$dir)
+  interrupt_after_two <- function() {
+    memory <- local_memory(cell$url)
+    DBI::dbExecute(memory$con, "UPDATE runs SET status = 'interrupted'")
+    DBI::dbExecute(memory$con, "DELETE FROM evaluations WHERE iteration > 2")
+    DBI::dbExecute(memory$con, "DELETE FROM results")
+    dcf_memory_close(memory)
+  }
+  args <- c("--objective", cell$file, "--memory", cell$url)
+  out <- cli_said(c("optimize", args, "--init", "3", "--infill", "0", "--final", "1",
+                    "--seed", "1"))
+  expect_identical(out$status, 0L)
+  memory <- local_memory(cell$url)
+  recorded <- memory_run_info(memory, 1)$objective
+  expect_identical(cli_objective_file_part(recorded), cli_file_id(cell$file))
+  expect_match(recorded, " with target@[0-9a-f]{8}$")
+  expect_identical(cli_recorded_objective(recorded), as_path_bytes(normalizePath(cell$file)))
+  interrupt_after_two()
+  writeLines("0.7", data)
+  out <- cli_said(c("resume", "--run", "1", "--memory", cell$url))
+  expect_identical(out$status, 2L)
+  expect_match(out$said, "changed since the run recorded it")
+  expect_identical(nrow(dcf_iterations(memory)), 2L)
+  # The same data again: it resumes.
+  writeLines("0.3", data)
+  expect_identical(cli_said(c("resume", "--run", "1", "--memory", cell$url))$status, 0L)
+  expect_identical(dcf_runs(memory)$status, "finished")
+  # A run recorded with the file's id alone (before the objective's id was added) resumes,
+  # with a warning that the data can't be checked.
+  interrupt_after_two()
+  DBI::dbExecute(memory$con, "UPDATE runs SET objective = $1", list(cli_file_id(cell$file)))
+  out <- cli_said(c("resume", "--run", "1", "--memory", cell$url))
+  expect_identical(out$status, 0L)
+  expect_match(out$said, "dcf: warning: Run 1 was recorded as .*before objective ids carried a digest")
+})
