@@ -17,7 +17,8 @@
 #'   reference objects), `conditions`, `runs_per_condition`, `reference_runs`,
 #'   `budget`, `seed` (the experiment's seed; every run's own L'Ecuyer seed is
 #'   in `runs`), `memory`, `runs` (one row per run: `stage`, `target`,
-#'   `reference`, `condition`, `rep`, `task`, `reference_task`, `seed`,
+#'   `reference`, `condition`, `rep`, `pairing` (`"right"` for a target's runs,
+#'   `NA` for a reference's), `task`, `reference_task`, `seed`,
 #'   `run_id`, `status`, `final_mean`, and for benchmarks that know their
 #'   optimum `final_expected`, the noise-free score of the final point,
 #'   `optimum` and `regret`), `convergence` (best score so far per evaluation of every
@@ -152,16 +153,19 @@
 #' @format A `dcf_experiment`, as [paper_protocol]; `runs` has a column
 #'   `pairing` (`"right"` or `"mismatched"`), and `pairs` the mismatched
 #'   pairing. One more element, `guard`: the guarded runs' decisions, one row
-#'   each (`target`, `pairing`, `rep`, `run_id`, `after`, the evaluations the
-#'   decision was taken on, `check`, `action`, `text`); and `coverage`, the
+#'   each (`target`, `pairing`, `rep`, `run_id`, then as
+#'   [dcf_guard_decisions()]: `iteration`, the evaluation that carries it,
+#'   `after`, the evaluations it was taken on, `check`, `action`, `text`); and
+#'   `coverage`, the
 #'   number of targets each `condition`, `pairing` and `rep` covers (see
 #'   Source).
 #' @source `data-raw/negative-transfer.R`, run with 2 workers on a memory
-#'   holding [paper_protocol]'s reduced bounds and the 3 best runs of each
-#'   reference (which the script redoes with their seeds): 10 targets x 6 runs
-#'   of each condition and pairing (`coverage` counts them). The guarded runs
-#'   are those of the guard as it is now, rerun alone after its last change
-#'   (blocks `"auto"`, 120 runs, the 13 minutes in `elapsed`); the control's
+#'   holding [paper_protocol]'s reduced bounds and all 36 of its reference runs
+#'   (which the script redoes with their seeds, checking that they end as
+#'   shipped): 10 targets x 6 runs of each condition and pairing (`coverage`
+#'   counts them). The guarded runs are those of the guard as it is now, rerun
+#'   alone after its last change (blocks `"auto"`, 120 runs, the 6.8 minutes in
+#'   `elapsed`); the control's
 #'   runs do not depend on the guard and are kept from the first run (65
 #'   minutes for all 300). `bench/guard-paired.R` compares the guarded runs
 #'   with ML+TL and Raw on their own seeds.

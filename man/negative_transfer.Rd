@@ -8,18 +8,21 @@
 A \code{dcf_experiment}, as \link{paper_protocol}; \code{runs} has a column
 \code{pairing} (\code{"right"} or \code{"mismatched"}), and \code{pairs} the mismatched
 pairing. One more element, \code{guard}: the guarded runs' decisions, one row
-each (\code{target}, \code{pairing}, \code{rep}, \code{run_id}, \code{after}, the evaluations the
-decision was taken on, \code{check}, \code{action}, \code{text}); and \code{coverage}, the
+each (\code{target}, \code{pairing}, \code{rep}, \code{run_id}, then as
+\code{\link[=dcf_guard_decisions]{dcf_guard_decisions()}}: \code{iteration}, the evaluation that carries it,
+\code{after}, the evaluations it was taken on, \code{check}, \code{action}, \code{text}); and
+\code{coverage}, the
 number of targets each \code{condition}, \code{pairing} and \code{rep} covers (see
 Source).
 }
 \source{
 \code{data-raw/negative-transfer.R}, run with 2 workers on a memory
-holding \link{paper_protocol}'s reduced bounds and the 3 best runs of each
-reference (which the script redoes with their seeds): 10 targets x 6 runs
-of each condition and pairing (\code{coverage} counts them). The guarded runs
-are those of the guard as it is now, rerun alone after its last change
-(blocks \code{"auto"}, 120 runs, the 13 minutes in \code{elapsed}); the control's
+holding \link{paper_protocol}'s reduced bounds and all 36 of its reference runs
+(which the script redoes with their seeds, checking that they end as
+shipped): 10 targets x 6 runs of each condition and pairing (\code{coverage}
+counts them). The guarded runs are those of the guard as it is now, rerun
+alone after its last change (blocks \code{"auto"}, 120 runs, the 6.8 minutes in
+\code{elapsed}); the control's
 runs do not depend on the guard and are kept from the first run (65
 minutes for all 300). \code{bench/guard-paired.R} compares the guarded runs
 with ML+TL and Raw on their own seeds.

@@ -9,7 +9,8 @@ A \code{dcf_experiment}: a list with \code{name}, \code{pairs} (target and
 reference objects), \code{conditions}, \code{runs_per_condition}, \code{reference_runs},
 \code{budget}, \code{seed} (the experiment's seed; every run's own L'Ecuyer seed is
 in \code{runs}), \code{memory}, \code{runs} (one row per run: \code{stage}, \code{target},
-\code{reference}, \code{condition}, \code{rep}, \code{task}, \code{reference_task}, \code{seed},
+\code{reference}, \code{condition}, \code{rep}, \code{pairing} (\code{"right"} for a target's runs,
+\code{NA} for a reference's), \code{task}, \code{reference_task}, \code{seed},
 \code{run_id}, \code{status}, \code{final_mean}, and for benchmarks that know their
 optimum \code{final_expected}, the noise-free score of the final point,
 \code{optimum} and \code{regret}), \code{convergence} (best score so far per evaluation of every
