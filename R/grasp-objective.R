@@ -125,7 +125,11 @@
 #'   part's largest extent, up to 0.9 m). The height-map cell is `cell` but no finer than
 #'   one camera pixel on the bin's floor: with the default `image_size` a part over 12 cm
 #'   gets a coarser one (2.9 mm for a 195 mm bottle, 5.2 mm for a 360 mm hammer); a larger
-#'   `image_size` makes it finer, down to `cell`.
+#'   `image_size` makes it finer, down to `cell`. Each must be above 0 (`cell` and
+#'   `vhacd_concavity` may be 0), the counts (`solver_iterations`, `heap_size`,
+#'   `image_size`, `vhacd_resolution`, `vhacd_max_vertices`, at least 4, and `settle_steps`)
+#'   whole numbers: anything else is an error of class `dcf_error_argument`, before the mesh
+#'   is read.
 #' @param scale Factor from the mesh file's units to metres, or `"auto"` (metres when the
 #'   largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else
 #'   rescaled to 8 cm).
@@ -521,10 +525,20 @@ check_scale <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
   invisible(x)
 }
 
-# Fidelity settings are checked against the simulation's own list.
-grasp_fidelity_names <- c("solver_iterations", "time_step", "heap_size", "image_size", "cell",
-                          "vhacd_resolution", "vhacd_concavity", "vhacd_max_vertices",
-                          "settle_steps", "settle_time_step", "speed")
+# Fidelity settings are checked against the simulation's own list, and each against what it
+# means there, before any world is built: a count of at least `min` (no parts is an empty bin
+# that scores 0 in every evaluation, no settling steps drop the trials' parts in mid-air, a
+# hull needs 4 vertices), or a finite number above 0 (a step or a speed of 0 divides by zero
+# in every evaluation), or at least 0 where 0 means something (`cell`: as fine as a camera
+# pixel; `vhacd_concavity`: as concave as nothing).
+grasp_fidelity_rules <- list(
+  solver_iterations = list(count = 1), heap_size = list(count = 1),
+  image_size = list(count = 1), vhacd_resolution = list(count = 1),
+  vhacd_max_vertices = list(count = 4), settle_steps = list(count = 1),
+  time_step = list(positive = TRUE), settle_time_step = list(positive = TRUE),
+  speed = list(positive = TRUE), cell = list(min = 0), vhacd_concavity = list(min = 0)
+)
+grasp_fidelity_names <- names(grasp_fidelity_rules)
 
 check_fidelity <- function(settings, call = rlang::caller_env()) {
   nms <- names(settings)
@@ -537,9 +551,25 @@ check_fidelity <- function(settings, call = rlang::caller_env()) {
                 i = "Known: {.field {grasp_fidelity_names}}."),
               class = "argument", call = call)
   }
-  for (nm in nms) check_number(settings[[nm]], min = 0, arg = nm, call = call)
-  integers <- intersect(nms, c("solver_iterations", "heap_size", "image_size",
-                               "vhacd_resolution", "vhacd_max_vertices", "settle_steps"))
-  settings[integers] <- lapply(settings[integers], as.integer)
+  for (nm in nms) {
+    settings[[nm]] <- check_fidelity_value(settings[[nm]], grasp_fidelity_rules[[nm]], nm, call)
+  }
   settings
+}
+
+# One setting checked by its rule (see grasp_fidelity_rules); a count comes back an integer.
+check_fidelity_value <- function(x, rule, arg, call) {
+  if (!is.null(rule$count)) {
+    check_count(x, min = rule$count, arg = arg, call = call)
+    return(as.integer(x))
+  }
+  if (isTRUE(rule$positive)) {
+    if (!(is.numeric(x) && length(x) == 1L && is.finite(x) && x > 0)) {
+      dcf_abort("{.arg {arg}} must be a finite number above 0, not {what_was(x)}.",
+                class = "argument", call = call)
+    }
+    return(x)
+  }
+  check_number(x, min = rule$min, finite = TRUE, arg = arg, call = call)
+  x
 }

@@ -36,7 +36,11 @@ part: a 0.30 m bin for parts up to 12 cm, larger for larger parts (2.5 times the
 part's largest extent, up to 0.9 m). The height-map cell is \code{cell} but no finer than
 one camera pixel on the bin's floor: with the default \code{image_size} a part over 12 cm
 gets a coarser one (2.9 mm for a 195 mm bottle, 5.2 mm for a 360 mm hammer); a larger
-\code{image_size} makes it finer, down to \code{cell}.}
+\code{image_size} makes it finer, down to \code{cell}. Each must be above 0 (\code{cell} and
+\code{vhacd_concavity} may be 0), the counts (\code{solver_iterations}, \code{heap_size},
+\code{image_size}, \code{vhacd_resolution}, \code{vhacd_max_vertices}, at least 4, and \code{settle_steps})
+whole numbers: anything else is an error of class \code{dcf_error_argument}, before the mesh
+is read.}
 
 \item{scale}{Factor from the mesh file's units to metres, or \code{"auto"} (metres when the
 largest extent is between 1 and 40 cm, millimetres when it is between 10 and 400, else

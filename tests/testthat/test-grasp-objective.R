@@ -63,6 +63,35 @@ test_that("fidelity settings are checked against the simulation's list", {
   expect_setequal(grasp_fidelity_names, names(dcf_py_module("binpick")$FIDELITY))
 })
 
+test_that("fidelity settings that make no simulation are refused before the mesh is read", {
+  # Each was accepted (>= 0, whole or not): an empty bin scored 0 in every evaluation, a
+  # step of 0 failed every evaluation, and image_size = 0 was blamed on the mesh.
+  bad <- list(heap_size = 0, heap_size = 2.5, solver_iterations = 0, image_size = 0,
+              image_size = 90.5, settle_steps = 0, vhacd_resolution = 0,
+              vhacd_max_vertices = 3, time_step = 0, settle_time_step = 0, speed = 0,
+              speed = Inf, time_step = NA_real_, cell = -0.001, vhacd_concavity = -1,
+              heap_size = "8")
+  for (i in seq_along(bad)) {
+    setting <- bad[i]
+    expect_error(check_fidelity(setting), class = "dcf_error_argument",
+                 regexp = names(setting), info = names(setting))
+  }
+  expect_error(check_fidelity(list(time_step = 0)), "must be a finite number above 0")
+  expect_error(check_fidelity(list(heap_size = 2.5)), "must be a whole number of at least 1")
+  # 0 means something for these two: a cell as fine as a camera pixel, no concavity.
+  expect_equal(check_fidelity(list(cell = 0, vhacd_concavity = 0)),
+               list(cell = 0, vhacd_concavity = 0))
+  expect_equal(check_fidelity(list(vhacd_max_vertices = 4, settle_steps = 1)),
+               list(vhacd_max_vertices = 4L, settle_steps = 1L))
+  # Before the worker is asked anything (no Python needed): no evaluation, no world.
+  local_package_binding("grasp_worker_call", function(...) stop("the worker was called"))
+  expect_error(grasp_objective(local_box_obj(), trials = 1, seed = 1, heap_size = 0),
+               class = "dcf_error_argument", "heap_size")
+  expect_error(grasp_snapshot(local_box_obj(), good_grasp_params(), tempfile(fileext = ".png"),
+                              speed = 0),
+               class = "dcf_error_argument", "speed")
+})
+
 test_that("an evaluation scores picks and records every trial", {
   skip_if_no_pybullet()
   withr::local_options(dcf.cache_dir = withr::local_tempdir())
