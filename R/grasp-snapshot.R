@@ -16,7 +16,9 @@
 #' @inheritParams grasp_objective
 #' @param params The nine planner parameters: a named numeric vector (`p1` to `p9`, real
 #'   scale, within [grasp_space()]), a named list or a one-row data frame.
-#' @param file Path of the PNG file to write.
+#' @param file Path of the PNG file to write: a file that can't be written there (its folder
+#'   missing or read-only, or `file` a folder) is an error of class `dcf_error_argument`,
+#'   before anything is simulated.
 #' @param seed Seed of the world (the heap).
 #' @param ... Fidelity settings, as for [grasp_objective()]. `image_size` is the camera's,
 #'   as in an evaluation: another one than the objective's gives the planner another image,
@@ -41,6 +43,9 @@ grasp_snapshot <- function(object, params, file, seed = 1, ..., height = 360, sc
   path <- grasp_object_path(object)
   params <- check_grasp_params(params)
   check_string(file)
+  # Checked before the world is built and simulated, which otherwise ends unsaved with
+  # Python's complaint about the path.
+  check_writable_file(path.expand(file), arg = "file")
   check_seed(seed)
   check_count(height, min = 16)
   check_scale(scale)

@@ -22,7 +22,9 @@ of an object of the package's library (\verb{inst/extdata/objects/<name>.obj}).}
 \item{params}{The nine planner parameters: a named numeric vector (\code{p1} to \code{p9}, real
 scale, within \code{\link[=grasp_space]{grasp_space()}}), a named list or a one-row data frame.}
 
-\item{file}{Path of the PNG file to write.}
+\item{file}{Path of the PNG file to write: a file that can't be written there (its folder
+missing or read-only, or \code{file} a folder) is an error of class \code{dcf_error_argument},
+before anything is simulated.}
 
 \item{seed}{Seed of the world (the heap).}
 

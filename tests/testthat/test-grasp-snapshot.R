@@ -50,3 +50,15 @@ test_that("snapshot parameters are checked", {
   expect_error(grasp_snapshot(local_box_obj(), good_grasp_params(), tempfile(), height = 0),
                class = "dcf_error_argument")
 })
+
+test_that("a file that can't be written is refused before the world is built", {
+  # The world was built and simulated first, and Python's FileNotFoundError blamed on the
+  # simulation (dcf_error_evaluation).
+  local_package_binding("grasp_worker_call", function(...) stop("the worker was called"))
+  dir <- withr::local_tempdir()
+  expect_error(grasp_snapshot(local_box_obj(), good_grasp_params(),
+                              file.path(dir, "no", "such", "grasp.png")),
+               class = "dcf_error_argument", "does not exist")
+  expect_error(grasp_snapshot(local_box_obj(), good_grasp_params(), dir),
+               class = "dcf_error_argument", "can't be written")
+})
