@@ -34,8 +34,8 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
   }
   if (is.null(seed)) seed <- draw_seed()
   shapes <- dcf_py_module("shapes")
-  pts <- tryCatch(
-    shapes$sample_mesh(normalizePath(file), as.integer(n), as.integer(seed), normalize),
+  sampled <- tryCatch(
+    shapes$sample_mesh_checked(normalizePath(file), as.integer(n), as.integer(seed), normalize),
     error = function(e) {
       # Python failing to start or import (dcf_error_python) is not a bad mesh. One
       # handler: a second one for it would be nested inside this one, which would catch
@@ -45,7 +45,13 @@ dcf_sample_mesh <- function(file, n = 1024, seed = NULL, normalize = TRUE) {
                 parent = e)
     }
   )
-  pts <- as_point_matrix(pts)
+  # Why the mesh can't be used comes as grasp_objective()'s check gives it, a sentence that
+  # doesn't name the file (the message does), interpolated as a value: a path may hold braces.
+  if (!is.null(sampled$problem)) {
+    dcf_abort(c("Can't sample points from the mesh {.file {file}}.", x = "{sampled$problem}"),
+              class = "mesh")
+  }
+  pts <- as_point_matrix(sampled$points)
   attr(pts, "seed") <- as.integer(seed)
   pts
 }

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 
+import meshes
 from dcf import shapes
 
 
@@ -160,3 +161,22 @@ def test_descriptors_tell_rods_plates_and_hollow_parts_apart():
     assert plate["flatness"] > 0.9 and plate["elongation"] < 0.3
     assert tube["box_fill"] < 0.3 < solid["box_fill"]
     assert tube["compactness"] < solid["compactness"]
+
+
+def test_a_mesh_that_cannot_be_sampled_says_why_without_naming_the_file(tmp_path):
+    # R's dcf_sample_mesh() quoted the raw exceptions ("dcf.mesh.MeshError: /x/empty.obj
+    # holds no faces", "ValueError: the mesh has no surface area").
+    empty = tmp_path / "empty.obj"
+    empty.write_text("# no faces\n")
+    out = shapes.sample_mesh_checked(str(empty), 10, 1)
+    assert out == {"points": None, "problem": "It holds no faces."}
+    v, f = meshes.box(0.06, 0.035, 0.025)
+    # A tetrahedron whose triangles' areas underflow to 0.
+    tiny = tmp_path / "tiny.obj"
+    tiny.write_text("v 0 0 0\nv 1e-200 0 0\nv 0 1e-200 0\nv 0 0 1e-200\n"
+                    "f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    assert shapes.sample_mesh_checked(str(tiny), 10, 1)["problem"] == (
+        "The mesh has no surface area to sample points from.")
+    box = meshes.write_obj(tmp_path / "box.obj", v, f)
+    out = shapes.sample_mesh_checked(box, 10, 1)
+    assert out["problem"] is None and out["points"].shape == (10, 3)

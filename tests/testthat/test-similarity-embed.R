@@ -209,7 +209,38 @@ test_that("absurd coordinates are a mesh error that says so", {
                        1e160 * c(0, 0, 0, 1)), "f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"),
              huge)
   err <- expect_error(dcf_sample_mesh(huge, n = 10, seed = 1), class = "dcf_error_mesh")
-  expect_match(conditionMessage(err$parent), "coordinates as large as")
+  expect_match(conditionMessage(err), "coordinates as large as")
+})
+
+test_that("a mesh that can't be sampled says why as grasp_objective() does, not as Python", {
+  # The reason came as the parent error, Python's: "dcf.mesh.MeshError: /x/empty.stl holds
+  # no faces", "ValueError: the mesh has no surface area".
+  skip_if_no_python_numpy()
+  dir <- withr::local_tempdir()
+  empty <- file.path(dir, "empty {1}.obj")
+  writeLines("# no faces", empty)
+  err <- expect_error(dcf_sample_mesh(empty, n = 10, seed = 1), class = "dcf_error_mesh")
+  message <- cli::ansi_strip(conditionMessage(err))
+  expect_match(message, "Can't sample points from the mesh", fixed = TRUE)
+  expect_match(message, "It holds no faces.", fixed = TRUE)
+  expect_no_match(message, "MeshError|Error:|Caused by")
+  expect_null(err$parent)
+  # The file is named once, in the first line, braces and all.
+  expect_equal(lengths(regmatches(message, gregexpr("empty {1}.obj", message, fixed = TRUE))),
+               1L)
+  # The same sentence as the simulation's check gives grasp_objective().
+  binpick_reason <- dcf_py_module("shapes")$sample_mesh_checked(normalizePath(empty), 10L, 1L)
+  expect_equal(binpick_reason$problem, "It holds no faces.")
+  # Coordinates whose areas underflow: no surface, said as the mesh's fault.
+  flat <- file.path(dir, "tiny.obj")
+  writeLines(c(sprintf("v %g %g %g", 1e-200 * c(0, 1, 0, 0), 1e-200 * c(0, 0, 1, 0),
+                       1e-200 * c(0, 0, 0, 1)), "f 1 3 2", "f 1 2 4", "f 1 4 3", "f 2 3 4"),
+             flat)
+  err <- expect_error(dcf_object("tiny", mesh = flat, memory = local_memory(), seed = 1),
+                      class = "dcf_error_mesh")
+  message <- cli::ansi_strip(conditionMessage(err))
+  expect_match(message, "The mesh has no surface area to sample points from.", fixed = TRUE)
+  expect_no_match(message, "ValueError")
 })
 
 test_that("a malformed point cloud is refused with what is wrong with it, before Python", {

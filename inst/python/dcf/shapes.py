@@ -23,8 +23,8 @@ from dcf import mesh
 
 __all__ = [
     "FAMILIES", "as_rng", "sample_params", "make_shape", "random_shape", "write_obj",
-    "read_mesh", "sample_surface", "sample_mesh", "normalize", "rotate_z", "mesh_area",
-    "mesh_volume", "shape_descriptors", "DESCRIPTOR_NAMES", "params_json",
+    "read_mesh", "sample_surface", "sample_mesh", "sample_mesh_checked", "normalize",
+    "rotate_z", "mesh_area", "mesh_volume", "shape_descriptors", "DESCRIPTOR_NAMES", "params_json",
 ]
 
 
@@ -519,7 +519,8 @@ def sample_surface(vertices, faces, n, rng):
     areas = _triangle_areas(vertices, faces)
     total = areas.sum()
     if not total > 0:
-        raise ValueError("the mesh has no surface area")
+        # A mesh's fault (a MeshError, still a ValueError): R says it as one.
+        raise mesh.MeshError("the mesh has no surface area to sample points from")
     tri = rng.choice(len(faces), size=int(n), p=areas / total)
     r1 = np.sqrt(rng.uniform(size=int(n)))
     r2 = rng.uniform(size=int(n))
@@ -544,6 +545,17 @@ def sample_mesh(path, n, seed, normalise=True):
     v, f = mesh.read_mesh(path)
     pts = sample_surface(v, f, n, as_rng(seed))
     return normalize(pts) if normalise else pts
+
+
+def sample_mesh_checked(path, n, seed, normalise=True):
+    """``sample_mesh`` for R's dcf_sample_mesh(): a dict with ``points``, or with ``problem``
+    when the file can't be sampled: why, as a sentence that doesn't name the file
+    (``dcf.mesh.reason``), as the simulation's check gives it to grasp_objective(), for a
+    caller whose own message names the file. Other errors are raised."""
+    try:
+        return {"points": sample_mesh(path, n, seed, normalise), "problem": None}
+    except mesh.MeshError as e:
+        return {"points": None, "problem": mesh.reason(str(e), path)}
 
 
 def rotate_z(points, angle):
