@@ -82,7 +82,8 @@
 #' of more than 150,000 triangles (a dense scan) is seen by the camera through a copy
 #' welded at 0.5 mm (the renderer leaves holes in meshes much finer than its pixels);
 #' collisions and mass use the full mesh.
-#' The part's collision shape is its convex decomposition (V-HACD, at `vhacd_resolution`).
+#' The part's collision shape is its convex decomposition (V-HACD, at `vhacd_resolution`),
+#' made at the part's simulated size: the same part decomposes alike in any file units.
 #' When that is a single convex hull holding more than 1.2 times the part's volume (a torus,
 #' a plate with holes: the hole would be solid), the part is decomposed again at 4 and then
 #' 16 times the resolution, up to the first that holds no more (an 80 mm torus: 4 s instead of

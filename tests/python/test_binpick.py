@@ -267,6 +267,36 @@ def test_parts_whose_hulls_hold_little_more_are_decomposed_once(pybullet, tmp_pa
     assert binpick.prepare(box, cache_dir=cache).hull_fill == pytest.approx(1.0, abs=0.01)
 
 
+def test_a_part_in_tiny_file_units_gets_the_collision_shape_it_has_in_metres(pybullet,
+                                                                             tmp_path):
+    # V-HACD saw the part in its file's units and pybullet writes hulls with 6 decimals: the
+    # 60 mm box written with coordinates 1e-4 times its size in metres (an extent of 6e-6)
+    # got a hull of a few quantised steps (hull_fill 0, every grasp missed), at 1e-3 one off
+    # by 3-4 %.
+    v, f = meshes.box(0.06, 0.035, 0.025)
+    cache = str(tmp_path / "cache")
+
+    def hulls_in_metres(vertices, factor, scale):
+        # dcf.mesh writes 9 significant digits (the test meshes' writer, 6 decimals).
+        path = mesh.write_obj(str(tmp_path / ("box-%g-%s.obj" % (factor, scale))),
+                              vertices * factor, f)
+        part = binpick.prepare(path, scale=scale, cache_dir=cache)
+        assert part.hull_fill == pytest.approx(1.0, abs=0.01), (factor, scale)
+        return np.vstack(binpick.hull_vertices(part.hulls)) * part.scale
+
+    metres = hulls_in_metres(v, 1.0, 1.0)
+    for factor in (1e-3, 1e-4):
+        hulls = hulls_in_metres(v, factor, 1.0 / factor)
+        assert hulls.shape == metres.shape
+        np.testing.assert_allclose(hulls, metres, atol=2e-6)
+    # Rescaled by scale = "auto" to 80 mm, as faithful as the 80 mm box in metres.
+    metres = hulls_in_metres(v * 0.08 / 0.06, 1.0, "auto")
+    for factor in (1e-3, 1e-4):
+        hulls = hulls_in_metres(v, factor, "auto")
+        assert hulls.shape == metres.shape
+        np.testing.assert_allclose(hulls, metres, atol=2e-6)
+
+
 def _grid_sphere(n):
     """A closed sphere of radius 0.04 m as a latitude-longitude grid: 2 n (n - 1) triangles."""
     theta = np.linspace(0, math.pi, n + 1)[1:-1]

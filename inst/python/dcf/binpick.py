@@ -339,16 +339,26 @@ def remove_stale_temps(directory, age=CACHE_STALE_SECONDS):
             os.close(fd)
 
 
-def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=64):
+def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=64, scale=1.0):
     """Path of the cached convex decomposition of an OBJ file that dcf wrote (see ``prepare``),
-    computing it the first time. The cache key is the file's content and the settings; writing
-    is atomic, so processes may share the cache."""
+    computing it the first time, in the file's units. The cache key is the file's content and
+    the settings; writing is atomic, so processes may share the cache.
+
+    V-HACD sees the part at its simulated size, ``scale`` (file units to metres) times the
+    file: pybullet writes its hulls with 6 decimals, which in the file's units of a part in
+    tiny units (1e-4 m per unit and less) quantise them to a few steps, or to a point (every
+    grasp then misses); in metres they are within a micrometre. The hulls are written back in
+    the file's units (9 significant digits), so the same part decomposes alike whatever its
+    units."""
     import pybullet
     cache_dir = os.path.join(cache_dir or default_cache_dir(), "vhacd")
     os.makedirs(cache_dir, exist_ok=True)
+    scale = float(scale)
     settings = "%d %.6g" % (int(resolution), float(concavity))
     if int(max_vertices) != 64:  # (the key of V-HACD's default stays as it was)
         settings += " %d" % int(max_vertices)
+    if scale != 1.0:  # (and so does that of a part in metres)
+        settings += " scale %r" % scale
     with open(path, "rb") as f:
         key = hashlib.sha1(f.read() + settings.encode()).hexdigest()[:20]
     out = os.path.join(cache_dir, key + ".obj")
@@ -356,19 +366,37 @@ def vhacd(path, cache_dir=None, resolution=100000, concavity=0.02, max_vertices=
         return out
     with cache_temp(cache_dir, ".obj") as tmp:
         source = path
-        if _vhacd_needs_rotation(path):
+        rotate = _vhacd_needs_rotation(path)
+        if scale != 1.0 or rotate:
             source = tmp + ".in.obj"
-            _rotate_obj(path, source, 1)
+            _scale_obj(path, source, scale)
+            if rotate:
+                _rotate_obj(source, source, 1)
         with silenced():
             pybullet.vhacd(source, tmp, tmp + ".log", resolution=int(resolution),
                            concavity=float(concavity), maxNumVerticesPerCH=int(max_vertices))
         _check_cache_space(cache_dir)
         if os.path.getsize(tmp) == 0:
             raise mesh.MeshError("V-HACD found no convex hull in it")
-        if source != path:
+        if rotate:
             _rotate_obj(tmp, tmp, -1)
+        if scale != 1.0:
+            _scale_obj(tmp, tmp, 1.0 / scale)
         os.replace(tmp, out)
     return out
+
+
+def _scale_obj(path, out, factor):
+    """Rewrite an OBJ file with its vertices multiplied by ``factor`` (9 significant digits,
+    as ``dcf.mesh.write_obj`` writes them); a factor of 1 copies the file as it is."""
+    with open(path) as f:
+        lines = f.readlines()
+    with open(out, "w") as f:
+        for line in lines:
+            if factor != 1.0 and line.startswith("v "):
+                xyz = [float(x) * factor for x in line.split()[1:4]]
+                line = "v %.9g %.9g %.9g\n" % tuple(xyz)
+            f.write(line)
 
 
 def _obj_extent(path):
@@ -475,6 +503,10 @@ def hull_fill(vertices, faces, hulls_path):
     much about the voxels as about holes. One hull holds the part's convex hull: a convex part
     gives 1, a torus 1.24."""
     from scipy.spatial import ConvexHull, QhullError
+    # Measured in units of the part's largest extent: a part in tiny file units has volumes
+    # under mesh_mass_properties' cut-off, and Qhull works best near 1, whatever the units.
+    size = float(np.ptp(vertices, axis=0).max())
+    vertices = np.asarray(vertices, dtype=np.float64) / size
     volume, _ = mesh_mass_properties(vertices, faces)
     a, b, c = (vertices[faces[:, i]] for i in range(3))
     area = 0.5 * np.linalg.norm(np.cross(b - a, c - a), axis=1)
@@ -485,6 +517,7 @@ def hull_fill(vertices, faces, hulls_path):
                         + (r1 * r2)[:, None] * c[tri]])
     held = 0.0
     for hull in hull_vertices(hulls_path):
+        hull = hull / size
         try:
             planes = ConvexHull(hull).equations
             inside = points[(points @ planes[:, :3].T + planes[:, 3]
@@ -496,14 +529,14 @@ def hull_fill(vertices, faces, hulls_path):
 
 
 def decompose(clean, vertices, faces, cache_dir=None, resolution=100000, concavity=0.02,
-              max_vertices=64):
+              max_vertices=64, scale=1.0):
     """The convex decomposition of a clean part file (``vhacd``), its ``hull_fill`` (None for
     several hulls at the given resolution: not measured) and the resolution it was made at:
     the given one, or when that gives one hull holding more than HULL_FILL_LIMIT times the
     part, the first of VHACD_RETRIES' multiples that holds no more, else the one holding
     least. Each is cached as ``vhacd`` caches it, so a part is decomposed once per
-    resolution."""
-    hulls = vhacd(clean, cache_dir, resolution, concavity, max_vertices)
+    resolution. ``scale`` is the part's (see ``vhacd``)."""
+    hulls = vhacd(clean, cache_dir, resolution, concavity, max_vertices, scale)
     if hull_count(hulls) > 1:
         return hulls, None, int(resolution)
     best = (hull_fill(vertices, faces, hulls), hulls, int(resolution))
@@ -511,7 +544,7 @@ def decompose(clean, vertices, faces, cache_dir=None, resolution=100000, concavi
         if best[0] <= HULL_FILL_LIMIT:
             break
         finer = int(resolution) * factor
-        tried = vhacd(clean, cache_dir, finer, concavity, max_vertices)
+        tried = vhacd(clean, cache_dir, finer, concavity, max_vertices, scale)
         best = min(best, (hull_fill(vertices, faces, tried), tried, finer))
     return best[1], best[0], best[2]
 
@@ -588,7 +621,8 @@ def prepare(path, scale="auto", cache_dir=None, **settings):
         with cache_temp(parts_dir, ".obj") as tmp:
             mesh.write_obj(tmp, verts, faces, comment="written by dcf from %s" % path)
             os.replace(tmp, clean)
-    hulls, fill, resolution = decompose(clean, verts, faces, cache_root, *decomposition)
+    hulls, fill, resolution = decompose(clean, verts, faces, cache_root, *decomposition,
+                                        scale=k)
     visual = visual_mesh(clean, verts, faces, k)
     volume, centroid = mesh_mass_properties(verts * k, faces)
     part = Part(source=path, clean=clean, hulls=hulls, n_hulls=hull_count(hulls), scale=k,
