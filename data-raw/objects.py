@@ -88,7 +88,10 @@ def main():
         pj = shapes.params_json(params)
         comment = ("dcf object library: %s (%s, paper object %s), metres, z up\n"
                    "family %s, parameters %s" % (name, label, paper, family, pj))
-        shapes.write_obj(os.path.join(OUT, name + ".obj"), v, f, comment=comment)
+        # Micrometres, as the library was first written: the embeddings, descriptors and
+        # protocols shipped were computed from these very files.
+        shapes.write_obj(os.path.join(OUT, name + ".obj"), v, f, comment=comment,
+                         vertex_format="%.6f")
         rows.append(dict(name=name, role=role, reference=ref, label=label, family=family,
                          paper_name=paper, file=name + ".obj", n_vertices=len(v),
                          n_faces=len(f), params=pj))

@@ -180,3 +180,36 @@ def test_a_mesh_that_cannot_be_sampled_says_why_without_naming_the_file(tmp_path
     box = meshes.write_obj(tmp_path / "box.obj", v, f)
     out = shapes.sample_mesh_checked(box, 10, 1)
     assert out["problem"] is None and out["points"].shape == (10, 3)
+
+
+def test_the_object_library_script_rebuilds_the_shipped_files_byte_for_byte(tmp_path):
+    # The embeddings, descriptors and protocols shipped were computed from these files:
+    # data-raw/objects.py must give them back exactly, coordinates written as they were.
+    import importlib.util
+    import os
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    script = os.path.join(root, "data-raw", "objects.py")
+    if not os.path.exists(script):
+        pytest.skip("data-raw/ is not in this tree (an installed package)")
+    spec = importlib.util.spec_from_file_location("dcf_objects_script", script)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    shipped = module.OUT
+    module.OUT = str(tmp_path)
+    module.main()
+    names = sorted(n for n in os.listdir(tmp_path))
+    assert "objects.csv" in names and len(names) == 17
+    for name in names:
+        with open(os.path.join(shipped, name), "rb") as a, open(tmp_path / name, "rb") as b:
+            assert a.read() == b.read(), name
+
+
+def test_write_obj_writes_coordinates_in_the_format_given(tmp_path):
+    v = np.array([[0.07, -0.03, 0.0], [1e-7, 2.0, 3.0], [0.0, 0.0, 1.0]])
+    f = np.array([[0, 1, 2]])
+    shapes.write_obj(str(tmp_path / "a.obj"), v, f)
+    shapes.write_obj(str(tmp_path / "b.obj"), v, f, vertex_format="%.6f")
+    assert (tmp_path / "a.obj").read_text().splitlines()[0] == "v 0.07 -0.03 0"
+    assert (tmp_path / "a.obj").read_text().splitlines()[1] == "v 1e-07 2 3"
+    assert (tmp_path / "b.obj").read_text().splitlines()[0] == "v 0.070000 -0.030000 0.000000"

@@ -461,15 +461,21 @@ def check_mesh(vertices, faces, max_open=MAX_OPEN_EDGES):
     return None
 
 
-def write_obj(path, vertices, faces, comment=None):
-    """Write a plain Wavefront OBJ file: ``v`` lines and triangular ``f`` lines (1-based)."""
+def write_obj(path, vertices, faces, comment=None, vertex_format="%.9g"):
+    """Write a plain Wavefront OBJ file: ``v`` lines and triangular ``f`` lines (1-based).
+
+    ``vertex_format`` is each coordinate's: 9 significant digits keep a part's shape at any
+    scale; the shipped object library was written with ``"%.6f"`` (micrometres), which its
+    script still gives so that it rebuilds the same files.
+    """
     vertices = np.asarray(vertices, dtype=np.float64)
     faces = np.asarray(faces, dtype=np.int64)
     with open(path, "w", encoding="utf-8") as fh:
         if comment:
             for line in str(comment).splitlines():
                 fh.write("# %s\n" % line)
-        fh.write("".join("v %.9g %.9g %.9g\n" % tuple(v) for v in vertices))
+        line = "v %s %s %s\n" % ((vertex_format,) * 3)
+        fh.write("".join(line % tuple(v) for v in vertices))
         fh.write("".join("f %d %d %d\n" % tuple(t) for t in faces + 1))
     return path
 
