@@ -9,7 +9,9 @@
 #' database: an embedded SQLite file by default, or a PostgreSQL server shared by several
 #' robots or workers. Opening a memory creates or upgrades its schema. A SQLite file that
 #' holds other tables and no dcf schema is another program's: it is refused
-#' (`dcf_error_schema`) and left as it was.
+#' (`dcf_error_schema`) and left as it was. So is a memory of a newer dcf, and one whose
+#' schema skips versions (made by a development dcf before 0.1.0, whose migrations were
+#' numbered otherwise): dcf names the migrations it lacks, and changes nothing in it.
 #'
 #' SQLite memories use write-ahead logging and wait up to `getOption("dcf.memory.busy_timeout",
 #' 30000)` milliseconds for another process's write, so a few local processes can write at
@@ -377,6 +379,10 @@ memory_connect_and_migrate <- function(spec, owned, call) {
   ok <- FALSE
   on.exit(if (!ok) dcf_memory_close(memory))
   memory_configure(memory)
+  # A memory dcf refuses (a newer dcf's, a development dcf's) is left byte for byte as it
+  # was: its schema is read before a writer's settings change the file (SQLite's WAL).
+  memory_check_schema_of(memory, call)
+  memory_dialect(memory)$prepare_writer(memory)
   memory_migrate(memory)
   ok <- TRUE
   memory
@@ -428,8 +434,7 @@ memory_open_read_only <- function(url, call = rlang::caller_env()) {
   ok <- FALSE
   on.exit(if (!ok) dcf_memory_close(memory))
   memory_configure(memory)
-  current <- memory_do(memory, function() memory_schema_version(memory), call = call)
-  memory_check_schema(current, memory_schema_known(), call)
+  current <- memory_check_schema_of(memory, call)
   memory_check_schema_current(current, memory_schema_known(), call)
   ok <- TRUE
   memory

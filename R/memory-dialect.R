@@ -127,8 +127,8 @@ memory_dialects <- list(
   sqlite = list(
     connection_class = "SQLiteConnection",
     connect = function(spec) memory_connect_sqlite(spec$path, isTRUE(spec$read_only)),
-    # WAL lets readers work while one process writes; the busy timeout makes a writer wait
-    # for another instead of failing at once.
+    # Per-connection settings (set again after a reconnection): the busy timeout makes a
+    # writer wait for another instead of failing at once.
     configure = function(memory) {
       con <- memory$con
       # First, so that every statement after it waits for a lock instead of failing at
@@ -137,10 +137,17 @@ memory_dialects <- list(
       # An evaluation is on disk once committed, even after a power cut.
       DBI::dbExecute(con, "PRAGMA synchronous = FULL")
       DBI::dbExecute(con, "PRAGMA foreign_keys = ON")
+    },
+    # What a writer stores in the file itself, once the memory is known to be one it may
+    # write (memory_connect_and_migrate()). WAL lets readers work while one process writes;
+    # it stays in the file for good, so a database dcf refuses (another program's, a newer
+    # dcf's) is refused before it.
+    prepare_writer = function(memory) {
       if (!memory$path %in% c("", ":memory:") && !isTRUE(memory$read_only)) {
-        check_sqlite_dcf(con, memory$path)
-        DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+        check_sqlite_dcf(memory$con, memory$path)
+        DBI::dbGetQuery(memory$con, "PRAGMA journal_mode = WAL")
       }
+      invisible(memory)
     },
     # BEGIN IMMEDIATE takes the write lock at once, so the busy timeout applies. A deferred
     # transaction that reads first and writes later can fail with "database is locked"
@@ -216,6 +223,8 @@ memory_dialects <- list(
       DBI::dbExecute(memory$con, paste0("SET lock_timeout = ", max(memory_busy_timeout(), 1L)))
       postgres_messages_in_english(memory)
     },
+    # A PostgreSQL database keeps no setting of dcf's.
+    prepare_writer = function(memory) invisible(memory),
     begin = function(con) DBI::dbBegin(con),
     commit = function(con) DBI::dbCommit(con),
     rollback = function(con) DBI::dbRollback(con),

@@ -13,18 +13,37 @@ memory_migrations <- function() {
 
 memory_schema_known <- function() max(memory_migrations()$version)
 
+# The versions recorded in schema_version, in order; none for a database that has never
+# held a memory.
+memory_schema_versions <- function(memory) {
+  if (!DBI::dbExistsTable(memory$con, "schema_version")) return(integer())
+  sort(as.integer(db_get(memory, "SELECT version FROM schema_version")$version))
+}
+
 # 0 for a database that has never held a memory.
 memory_schema_version <- function(memory) {
-  if (!DBI::dbExistsTable(memory$con, "schema_version")) return(0L)
-  v <- db_get(memory, "SELECT MAX(version) AS v FROM schema_version")$v
-  if (is.na(v)) 0L else as.integer(v)
+  applied <- memory_schema_versions(memory)
+  if (length(applied)) max(applied) else 0L
+}
+
+# Reads the recorded versions and refuses a memory this dcf can't write (a newer dcf's, or
+# one with versions missing below its latest); returns the latest version. Reads only: a
+# refused memory is left byte for byte as it was.
+memory_check_schema_of <- function(memory, call = rlang::caller_env()) {
+  applied <- memory_do(memory, function() memory_schema_versions(memory), call = call)
+  memory_check_schema_versions(applied, call)
+}
+
+memory_check_schema_versions <- function(applied, call) {
+  current <- if (length(applied)) max(applied) else 0L
+  memory_check_schema(current, memory_schema_known(), call)
+  memory_check_schema_gaps(applied, memory_migrations(), call)
+  current
 }
 
 memory_migrate <- function(memory, call = rlang::caller_env()) {
   migrations <- memory_migrations()
-  known <- max(migrations$version)
-  current <- memory_do(memory, function() memory_schema_version(memory), call = call)
-  memory_check_schema(current, known, call)
+  current <- memory_check_schema_of(memory, call)
   for (i in which(migrations$version > current)) {
     memory_do(memory, function() memory_apply_migration(memory, migrations[i, ], call),
               transaction = TRUE, call = call)
@@ -51,6 +70,21 @@ abort_memory_not_dcf <- function(url, tables, call) {
             class = "schema", call = call)
 }
 
+# Migrations are applied in order, so a memory's versions run 1, 2, ... without a gap. One
+# with a gap (versions 1 and 4) was made by a development dcf (before 0.1.0) whose numbers
+# meant other changes: it lacks the columns of the versions it skips, and every query on
+# them would fail. Applying them is no mend (its tables are not what this dcf's migrations
+# expect), so it is refused, and never modified.
+memory_check_schema_gaps <- function(applied, migrations, call) {
+  below <- migrations[migrations$version < max(c(applied, 0L)), ]
+  missing <- below$name[!below$version %in% applied]
+  if (!length(missing)) return(invisible())
+  dcf_abort(c("This memory's schema is not one this dcf made: it records {cli::qty(length(applied))}version{?s} {applied}, but not {cli::qty(length(missing))}migration{?s} {.val {missing}} below them.",
+              i = "It was made by a development version of dcf (before 0.1.0) whose migrations differ from this dcf's; dcf leaves it as it is.",
+              i = "Give this dcf a new memory; read this one with the dcf that made it."),
+            class = "schema", call = call)
+}
+
 memory_check_schema <- function(current, known, call) {
   if (current > known) {
     dcf_abort(c("This memory's schema (version {current}) is newer than this dcf knows ({known}).",
@@ -68,8 +102,7 @@ memory_apply_migration <- function(memory, migration, call) {
     "CREATE TABLE IF NOT EXISTS schema_version (",
     "version INTEGER PRIMARY KEY, name TEXT NOT NULL, applied_at DOUBLE PRECISION NOT NULL)"
   ))
-  current <- memory_schema_version(memory)
-  memory_check_schema(current, memory_schema_known(), call)
+  current <- memory_check_schema_versions(memory_schema_versions(memory), call)
   if (current >= migration$version) return(invisible(FALSE))
   if (current == 0L) memory_check_foreign(memory, memory_migrations(), call)
   for (statement in memory_sql_statements(migration$path, memory$dialect)) {

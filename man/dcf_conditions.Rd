@@ -35,7 +35,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_memory} < \code{dcf_error} \tab The memory failed: an unknown run or task, a refused write, a value it can't store. \cr
    \code{dcf_error_memory_connect} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory can't be opened or reached, or the connection was lost. \cr
    \code{dcf_error_memory_query} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory couldn't carry out a query. \cr
-   \code{dcf_error_schema} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's schema is newer than this dcf, or the database is another program's. \cr
+   \code{dcf_error_schema} < \code{dcf_error_memory} < \code{dcf_error} \tab The memory's schema is newer than this dcf, or lacks versions below its latest (a development dcf's), or the database is another program's. \cr
    \code{dcf_error_reference} < \code{dcf_error} \tab No usable reference task: none given or found, unknown, its bounds don't fit, or no scored initial design to take the guard's baseline from. \cr
    \code{dcf_error_resume} < \code{dcf_error} \tab A run that can't be resumed (already finished). \cr
    \code{dcf_error_evaluation} < \code{dcf_error} \tab An evaluation failed under \code{on_error = "stop"}, or the simulation failed. \cr

@@ -29,7 +29,9 @@ memory), what it knows (objects and tasks: the semantic memory) and how to do th
 database: an embedded SQLite file by default, or a PostgreSQL server shared by several
 robots or workers. Opening a memory creates or upgrades its schema. A SQLite file that
 holds other tables and no dcf schema is another program's: it is refused
-(\code{dcf_error_schema}) and left as it was.
+(\code{dcf_error_schema}) and left as it was. So is a memory of a newer dcf, and one whose
+schema skips versions (made by a development dcf before 0.1.0, whose migrations were
+numbered otherwise): dcf names the migrations it lacks, and changes nothing in it.
 }
 \details{
 SQLite memories use write-ahead logging and wait up to \code{getOption("dcf.memory.busy_timeout", 30000)} milliseconds for another process's write, so a few local processes can write at

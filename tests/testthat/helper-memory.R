@@ -320,3 +320,16 @@ local_decimal_comma <- function(env = parent.frame()) {
   withr::defer(suppressWarnings(Sys.setlocale("LC_NUMERIC", old)), envir = env)
   invisible(dir)
 }
+
+# A SQLite memory file changed by `versions_sql` (as another dcf left it), closed and in the
+# rollback journal, so that a WAL switch would show; deleted when `env` ends.
+local_refused_memory_file <- function(versions_sql, env = parent.frame()) {
+  path <- file.path(withr::local_tempdir(.local_envir = env), "memory.sqlite")
+  dcf_memory_close(dcf_memory(paste0("sqlite://", path)))
+  con <- DBI::dbConnect(RSQLite::SQLite(), path)
+  DBI::dbExecute(con, versions_sql)
+  DBI::dbGetQuery(con, "PRAGMA journal_mode = DELETE")
+  DBI::dbDisconnect(con)
+  path
+}
+

@@ -18,6 +18,36 @@ test_memory("a memory from a newer dcf is refused with dcf_error_schema", {
   expect_error(dcf_memory(reopen), class = "dcf_error_schema")
 })
 
+test_memory("a memory whose versions have a gap is refused, naming the missing migrations", {
+  # As a development dcf (before 0.1.0) left it: versions 1 and 4, without 2 and 3's columns.
+  DBI::dbExecute(memory$con, "DELETE FROM schema_version WHERE version IN (2, 3)")
+  reopen <- if (is.null(url) || url == "sqlite::memory:") memory$con else url
+  err <- expect_error(dcf_memory(reopen), "not one this dcf made", class = "dcf_error_schema")
+  expect_match(conditionMessage(err), "002-run-record.*003-ownership")
+  expect_match(conditionMessage(err), "new memory")
+  expect_identical(DBI::dbGetQuery(memory$con, "SELECT version FROM schema_version")$version,
+                   c(1L, 4L))
+  if (!is.null(url) && url != "sqlite::memory:") {
+    expect_error(memory_open_read_only(url), "not one this dcf made", class = "dcf_error_schema")
+  }
+})
+
+test_that("a memory dcf refuses for its schema is left byte for byte as it was", {
+  newer <- sprintf("INSERT INTO schema_version VALUES (%d, '999-future', 0)",
+                   memory_schema_known() + 995L)
+  gap <- "DELETE FROM schema_version WHERE version IN (2, 3)"
+  for (sql in c(newer, gap)) {
+    path <- local_refused_memory_file(sql)
+    before <- tools::md5sum(path)
+    expect_error(dcf_memory(paste0("sqlite://", path)), class = "dcf_error_schema")
+    expect_identical(tools::md5sum(path), before)
+    expect_identical(list.files(dirname(path)), "memory.sqlite")
+    con <- DBI::dbConnect(RSQLite::SQLite(), path, flags = RSQLite::SQLITE_RO)
+    expect_identical(DBI::dbGetQuery(con, "PRAGMA journal_mode")[[1]], "delete")
+    DBI::dbDisconnect(con)
+  }
+})
+
 test_memory("a reader refuses an older memory it can't upgrade, and says how to", {
   skip_if(is.null(url))
   dcf_optimize(function(x) sum(x), space = dcf_space(a = c(0, 1), b = c(0, 1)), task = "t",
