@@ -35,8 +35,11 @@
 #' data, so the default memory's folder is made private (`0700`); for a memory elsewhere,
 #' make its folder private yourself (`chmod 700`, or `750` for a group) or run under
 #' `umask 077`. A reader that may read the file but not write in its folder (a dashboard
-#' under another account) still opens it: a memory that no writer has open is then read
-#' as it was when it was opened.
+#' under another account, `dcf status`) still opens it read-only: a memory that no writer
+#' has open is then read as it was when it was opened. `dcf_memory()` records, so it can't
+#' open a memory this user may not write (the file, its `-wal` or `-shm` files, or their
+#' folder): that is a `dcf_error_memory_setup` naming what can't be written (the command
+#' line exits 2).
 #'
 #' A lost connection (a server restarted, a network down) is reopened at once, with
 #' `getOption("dcf.memory.reconnect", 3)` tries over a few seconds. An evaluation that ends
@@ -345,11 +348,42 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 # The driver's message is outside text, which may hold braces (a database named
 # `lab{"a": 1}`, which PostgreSQL echoes): it is shown as it is, never read as cli markup.
 abort_memory_open <- function(e, spec, call) {
+  if (memory_open_refused_write(e, spec)) abort_memory_unwritable(e, spec, call)
   if (inherits(e, "dcf_error")) stop(e)
   dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
               x = escape_braces(memory_redact_message(conditionMessage(e), spec))),
             class = if (memory_refused_setup(conditionMessage(e))) "memory_setup" else "memory_connect",
             call = memory_redacted_call(call))
+}
+
+# A memory this user may read but not write (a file or folder of another account's, a
+# standby server): dcf_memory() writes from its first statements (the journal mode, a
+# migration), so it can't open it. No wait mends that: a setup error (the command line
+# exits 2, where "try again later" would make a cell's loop retry for ever), naming what
+# can't be written and what to do; a reader opens it (memory_open_read_only()).
+abort_memory_unwritable <- function(e, spec, call) {
+  e <- memory_driver_error(e)
+  dialect <- memory_dialect(spec)
+  unwritable <- dialect$unwritable(spec)
+  # Pasted, not interpolated: cli reads the markup the dialect's words hold.
+  dcf_abort(c(paste0("Can't open the memory at {.val {memory_redact_url(spec$url)}} to record: ",
+                     dialect$read_only$why, "."),
+              x = if (length(unwritable)) "This user can't write {.file {unwritable}}.",
+              x = escape_braces(memory_redact_message(conditionMessage(e), spec)),
+              i = dialect$read_only$hint,
+              i = "To read it only, {.code dcf status} and {.fn dcf_dashboard} open it read-only."),
+            class = "memory_setup", call = memory_redacted_call(call))
+}
+
+# Whether opening failed on a write the memory refused: the driver's own error (connecting,
+# the journal mode), or one a query of the migration ran into (memory_do() classes it).
+memory_open_refused_write <- function(e, spec) {
+  driver <- memory_driver_error(e)
+  !inherits(driver, "dcf_error") && memory_failed_as(memory_dialect(spec)$read_only$pattern, driver)
+}
+
+memory_driver_error <- function(e) {
+  if (inherits(e, "dcf_error_memory_query") && inherits(e$parent, "error")) e$parent else e
 }
 
 # The call an error from opening a memory names (`conditionCall()`, R's "Error in" header):
@@ -435,18 +469,26 @@ memory_open_read_only <- function(url, call = rlang::caller_env()) {
   on.exit(if (!ok) dcf_memory_close(memory))
   memory_configure(memory)
   current <- memory_check_schema_of(memory, call)
-  memory_check_schema_current(current, memory_schema_known(), call)
+  memory_check_schema_current(current, memory_schema_known(), call,
+                              unwritable = memory_dialect(spec)$unwritable(spec))
   ok <- TRUE
   memory
 }
 
 # A reader can't upgrade an older memory (a new dcf's dashboard, first to open it after the
 # upgrade): its queries would fail on columns the migrations add. A memory with no schema yet
-# (0, a new file) has nothing to read, and the readers say so.
-memory_check_schema_current <- function(current, known, call) {
+# (0, a new file) has nothing to read, and the readers say so. A reader who can't write
+# the memory's file or folder (`unwritable`) can't upgrade it either: the account that
+# records to it must.
+memory_check_schema_current <- function(current, known, call, unwritable = character()) {
   if (current == 0L || current >= known) return(invisible())
+  who <- if (length(unwritable)) {
+    "This user can't write {.file {unwritable}}: the account that records to the memory opens it once with {.fn dcf_memory} (or any dcf command that records), which upgrades it"
+  } else {
+    "Open it once with {.fn dcf_memory} (or any dcf command that records), which upgrades it"
+  }
   dcf_abort(c("This memory's schema (version {current}) is older than this dcf's ({known}), and a reader can't upgrade it.",
-              i = "Open it once with {.fn dcf_memory} (or any dcf command that records), which upgrades it; update every dcf that still writes to it first."),
+              i = paste0(who, "; update every dcf that still writes to it first.")),
             class = "schema", call = call)
 }
 

@@ -121,6 +121,16 @@ check_sqlite_dcf <- function(con, path) {
   invisible(con)
 }
 
+# The file, its -wal and -shm files (where they exist) and the folder that holds them that
+# this user can't write (access(2), which knows groups and ACLs; root may write anything).
+sqlite_unwritable <- function(path) {
+  if (is.null(path) || path %in% c("", ":memory:")) return(character())
+  files <- c(path, paste0(path, c("-wal", "-shm")))
+  files <- files[file.exists(files)]
+  candidates <- c(files, dirname(path))
+  candidates[file.access(candidates, 2L) != 0L]
+}
+
 memory_busy_timeout <- function() as.integer(getOption("dcf.memory.busy_timeout", 30000L))
 
 memory_dialects <- list(
@@ -178,6 +188,9 @@ memory_dialects <- list(
       hint = paste("SQLite writes beside the file (its -wal and -shm files): give this user",
                    "write permission on both, or copy the memory where it can write.")
     ),
+    # What of a memory this user can't write, as far as the system tells (see
+    # sqlite_unwritable()).
+    unwritable = function(spec) sqlite_unwritable(spec$path),
     # BEGIN IMMEDIATE already serialises the processes that migrate a new memory.
     lock_migrations = function(memory) invisible(),
     lock_rows = "", # (SQLite locks the whole memory for a write transaction)
@@ -254,6 +267,8 @@ memory_dialects <- list(
       hint = paste("Connect to the primary server, or ask its administrator for a role whose",
                    "transactions may write.")
     ),
+    # A server's permissions are its own: nothing to tell from here.
+    unwritable = function(spec) character(),
     lock_migrations = function(memory) db_get(memory, "SELECT pg_advisory_xact_lock(7320151)"),
     # Appended to a SELECT in a transaction: the rows it reads stay as read until the commit.
     lock_rows = " FOR UPDATE",

@@ -333,3 +333,53 @@ local_refused_memory_file <- function(versions_sql, env = parent.frame()) {
   path
 }
 
+# `fun(pkg, ...)` (pkg: dcf_source_path(), for loading dcf as the tests do) run by a user who
+# may read but not write `paths`, which this user made; its value, a character vector. Root
+# writes anywhere: it runs as `nobody`, to whom root's files (0644) and folders (0755) are
+# read-only, and `writable` folders are opened to (0777). Another user takes its own write
+# permission off `paths` while `fun` runs here.
+run_without_write <- function(paths, fun, ..., writable = character()) {
+  skip_on_os("windows")
+  args <- list(...)
+  if (!identical(unname(Sys.info()[["effective_user"]]), "root")) {
+    modes <- file.info(paths)$mode
+    Sys.chmod(paths, as.octmode(bitwAnd(as.integer(modes), bitwNot(146L))), use_umask = FALSE)
+    withr::defer(Sys.chmod(paths, modes, use_umask = FALSE))
+    return(do.call(fun, c(list(""), args)))
+  }
+  skip_if(!nzchar(Sys.which("runuser")), "no runuser to run as another user")
+  dirs <- paths[dir.exists(paths)]
+  Sys.chmod(dirs, "0755")
+  Sys.chmod(setdiff(paths, dirs), "0644")
+  Sys.chmod(writable, "0777", use_umask = FALSE)
+  script <- withr::local_tempfile(tmpdir = "/tmp", fileext = ".R")
+  writeLines(c(paste("fun <-", paste(deparse(fun), collapse = "\n")),
+               sprintf("writeLines(do.call(fun, c(list(%s), %s)))", deparse(dcf_source_path()),
+                       paste(deparse(args), collapse = ""))),
+             script)
+  Sys.chmod(script, "0644")
+  suppressWarnings(system2("runuser", c("-u", "nobody", "--", "env", "HOME=/tmp",
+                                        file.path(R.home("bin"), "Rscript"), "--vanilla",
+                                        script),
+                           stdout = TRUE, stderr = TRUE))
+}
+
+# A SQLite memory as a dcf of schema `version` left it (its migrations up to that one, WAL),
+# closed, in a new folder under /tmp (which other users may enter); its path.
+local_old_memory_file <- function(version, env = parent.frame()) {
+  path <- file.path(withr::local_tempdir(tmpdir = "/tmp", .local_envir = env), "m.sqlite")
+  con <- DBI::dbConnect(RSQLite::SQLite(), path)
+  on.exit(DBI::dbDisconnect(con))
+  DBI::dbGetQuery(con, "PRAGMA journal_mode = WAL")
+  DBI::dbExecute(con, paste("CREATE TABLE schema_version (version INTEGER PRIMARY KEY,",
+                            "name TEXT NOT NULL, applied_at DOUBLE PRECISION NOT NULL)"))
+  migrations <- memory_migrations()
+  for (i in which(migrations$version <= version)) {
+    for (statement in memory_sql_statements(migrations$path[[i]], "sqlite")) {
+      DBI::dbExecute(con, statement)
+    }
+    DBI::dbExecute(con, "INSERT INTO schema_version VALUES ($1, $2, 0)",
+                   params = list(migrations$version[[i]], migrations$name[[i]]))
+  }
+  path
+}

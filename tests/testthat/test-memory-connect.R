@@ -477,6 +477,54 @@ test_that("a memory this user may read but not write beside opens read-only, qui
   }
 })
 
+test_that("a memory this user may read but not write is a setup error when opened to record", {
+  open_to_record <- function(pkg, url) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    ns <- asNamespace("dcf")
+    e <- tryCatch({
+      memory <- ns$dcf_memory(url)
+      ns$memory_run_start(memory, list(task = "t", space = ns$dcf_space(a = c(0, 1)),
+                                       strategy = "raw", seed = 1L, budget = ns$dcf_budget()))
+    }, error = identity)
+    c(class(e)[[1]], ns$cli_exit_status(e), cli::ansi_strip(conditionMessage(e)))
+  }
+  expect_refused <- function(out, class, unwritable) {
+    expect_identical(out[1:2], c(class, "2"))
+    text <- gsub("\\s+", " ", paste(out[-(1:2)], collapse = " "))
+    expect_match(text, "its file, or the folder that holds it, can't be written by this user")
+    if (!is.null(unwritable)) expect_match(text, paste0("This user can't write .*", unwritable))
+    expect_match(text, "give this user write permission")
+  }
+  # Its folder read-only: SQLite can't make the -shm file it reads a WAL file by.
+  for (version in c(1L, memory_schema_known())) {
+    file <- local_old_memory_file(version)
+    out <- run_without_write(c(dirname(file), file), open_to_record, paste0("sqlite://", file))
+    expect_refused(out, "dcf_error_memory_setup", dirname(file))
+  }
+  # The file read-only in a folder this user may write: an old one can't be upgraded; a
+  # current one opens, and its first write says so.
+  file <- local_old_memory_file(1L)
+  out <- run_without_write(file, open_to_record, paste0("sqlite://", file),
+                           writable = dirname(file))
+  expect_refused(out, "dcf_error_memory_setup", file)
+  file <- local_old_memory_file(memory_schema_known())
+  out <- run_without_write(file, open_to_record, paste0("sqlite://", file),
+                           writable = dirname(file))
+  expect_refused(out, "dcf_error_memory_query", NULL)
+})
+
+test_that("a reader who can't write an older memory hears who can upgrade it", {
+  err <- expect_error(memory_check_schema_current(1L, 4L, NULL, unwritable = "/lab/m.sqlite"),
+                      class = "dcf_error_schema")
+  expect_match(conditionMessage(err), "can't write .*/lab/m.sqlite.*the account that records")
+  err <- expect_error(memory_check_schema_current(1L, 4L, NULL), class = "dcf_error_schema")
+  expect_match(conditionMessage(err), "^.*\n.*Open it once with")
+})
+
 test_that("a relative data folder is refused by name before any folder is made", {
   dir <- withr::local_tempdir()
   withr::local_dir(dir)
