@@ -497,6 +497,23 @@ test_that("dcf_status() shows scores as print() of the run does, and a gone owne
   expect_no_match(shown, "NA on average", fixed = TRUE)
 })
 
+test_that("a status with no best score yet says why, as plot() of the run does, not NA", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  budget <- dcf_budget(init = 4, infill = 3, final = 2, transfer = 0)
+  p <- dcf_ask("T", space = ask_space(), budget = budget, seed = 1, memory = memory)
+  shown <- format(dcf_status(p$run_id, memory))
+  expect_true("* best score before the final phase: none: nothing evaluated yet" %in% shown)
+  expect_no_match(shown, "NA", fixed = TRUE)
+  run <- memory_run_start(memory, test_run_info(task = "blind"))
+  failed <- test_evaluation(1)
+  failed[c("raw", "error")] <- list(NA_real_, "camera lost")
+  memory_record_evaluation(memory, run, failed)
+  shown <- format(dcf_status(run, memory))
+  expect_true(paste("* best score before the final phase:",
+                    "none: every evaluation before the final phase failed") %in% shown)
+})
+
 test_that("a tell that can't reach the memory says to tell again, not to resume", {
   withr::local_options(dcf.verbose = FALSE, dcf.memory.reconnect = 1L)
   memory <- local_memory(paste0("sqlite://", file.path(withr::local_tempdir(), "memory.sqlite")))
