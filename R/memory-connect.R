@@ -401,10 +401,15 @@ memory_redacted_call <- function(call) {
 
 # A server that refused the connection's credentials or database: waiting won't mend it.
 # (libpq's and the server's English words; in another language it stays "out of reach".)
+# A host name no resolver knows is a wrong address too ("Name or service not known"; BSD's
+# "nodename nor servname"); a resolver out of reach ("Temporary failure in name
+# resolution") may come back.
 memory_refused_setup <- function(message) {
   grepl(paste("password authentication failed", "no password supplied",
               "(database|role) \".*\" does not exist", "no pg_hba\\.conf entry",
-              "(Peer|Ident) authentication failed", sep = "|"), message)
+              "(Peer|Ident) authentication failed",
+              "could not translate host name .*(Name or service not known|No address associated with hostname|nodename nor servname)",
+              sep = "|"), message)
 }
 
 memory_connect_and_migrate <- function(spec, owned, call) {

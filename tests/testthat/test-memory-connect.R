@@ -50,6 +50,19 @@ test_that("a wrong address is dcf_error_memory_setup, which the command line doe
   expect_true(memory_refused_setup('FATAL:  password authentication failed for user "dcf"'))
   expect_true(memory_refused_setup('FATAL:  database "nope" does not exist'))
   expect_false(memory_refused_setup("could not connect to server: Connection refused"))
+  # A host name that no resolver knows is a wrong address (2); a resolver out of reach may
+  # come back (3).
+  expect_true(memory_refused_setup(
+    'could not translate host name "db" to address: No address associated with hostname'))
+  expect_false(memory_refused_setup(
+    'could not translate host name "db" to address: Temporary failure in name resolution'))
+  err <- tryCatch(dcf_memory("postgresql://robot@no-such-host.invalid:5432/dcf"),
+                  error = identity)
+  if (grepl("Temporary failure", conditionMessage(err))) {
+    skip("this machine's resolver is out of reach: .invalid names can't be told unknown")
+  }
+  expect_s3_class(err, "dcf_error_memory_setup")
+  expect_identical(cli_exit_status(err), 2L)
 })
 
 test_that("the default memory is DCF_MEMORY_URL, else a file in the user's data folder", {
