@@ -152,6 +152,8 @@ record_run_status <- function(ctx, status, error = NA_character_) {
     memory_run_release(ctx$memory, ctx$run_id, status, error = error),
     dcf_error_run_busy = function(e) NULL,
     error = function(e) {
+      # A run forgotten meanwhile has nothing to mark; its error said so.
+      if (isTRUE(e$run_missing)) return(NULL)
       dcf_warn("Could not mark run {ctx$run_id} as {status} in the memory: {conditionMessage(e)}",
                class = "memory")
     }

@@ -161,8 +161,17 @@ memory_run_space <- function(memory, run_id, call = rlang::caller_env()) {
   memory$spaces[[key]]
 }
 
-memory_abort_no_run <- function(run_id, call) {
-  dcf_abort("Run {run_id} is not in the memory.", class = "memory", call = call)
+# `live`: the run was this process's, running, when it went: another process forgot its
+# task (dcf_forget(force = TRUE)). The condition's field `run_missing` lets the run's own
+# clean-up know there is nothing left to mark.
+memory_abort_no_run <- function(run_id, call, live = FALSE) {
+  message <- if (live) {
+    c("Run {run_id} is no longer in the memory: another process forgot its task ({.fn dcf_forget}) while it ran.",
+      i = "Its last evaluation was not recorded, and there is nothing to resume: start a new run.")
+  } else {
+    "Run {run_id} is not in the memory."
+  }
+  dcf_abort(message, class = "memory", run_id = run_id, run_missing = TRUE, call = call)
 }
 
 # Commits one evaluation, and the run's heartbeat, in one transaction. The heartbeat's
@@ -290,7 +299,7 @@ sql_token <- function(token) if (length(token) == 0L || is.na(token)) "" else to
 memory_abort_not_owner <- function(memory, run_id, token, call) {
   row <- db_get(memory, paste("SELECT status, owner_token,", owner_columns(memory),
                               "FROM runs WHERE run_id = $1"), list(run_id))
-  if (nrow(row) == 0L) memory_abort_no_run(run_id, call)
+  if (nrow(row) == 0L) memory_abort_no_run(run_id, call, live = nzchar(sql_token(token)))
   if (!identical(row$owner_token, token)) memory_abort_busy(run_id, row, lost = TRUE, call)
   dcf_abort("Run {run_id} is {.val {row$status}}, not {.val running}.", class = "memory",
             call = call)

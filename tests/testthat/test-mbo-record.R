@@ -75,3 +75,29 @@ test_that("a SQLite memory deleted under a run stops it, its evaluations saved b
   kept <- local_memory(paste0("sqlite://", file.path(dir, "kept.sqlite")))
   expect_true(memory_check_file_attached(kept))
 })
+
+test_that("a run whose task another process forgets while it runs stops saying so, once", {
+  withr::local_options(dcf.verbose = FALSE)
+  path <- withr::local_tempfile(fileext = ".sqlite")
+  url <- paste0("sqlite://", path)
+  memory <- local_memory(url)
+  other <- local_memory(url)
+  objective <- function(x, stream) {
+    if (stream[["iteration"]] == 3L) dcf_forget(other, "forgotten", force = TRUE)
+    sum(x)
+  }
+  warnings <- character()
+  err <- withCallingHandlers(
+    expect_error(dcf_optimize(objective, space = dcf_space(a = c(0, 1), b = c(0, 1)),
+                              task = "forgotten", seed = 1, memory = memory, progress = FALSE,
+                              budget = dcf_budget(init = 4, infill = 1, final = 1)),
+                 class = "dcf_error_memory"),
+    warning = function(w) {
+      warnings <<- c(warnings, conditionMessage(w))
+      invokeRestart("muffleWarning")
+    })
+  expect_match(conditionMessage(err), "no longer in the memory: another process forgot its task")
+  expect_match(conditionMessage(err), "nothing to resume")
+  expect_false(any(grepl("Could not mark run", warnings)))
+  expect_identical(nrow(dcf_runs(memory)), 0L)
+})
