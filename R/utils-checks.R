@@ -98,13 +98,16 @@ check_rebuilds <- function(x, rebuild, builder, arg, call) {
   invisible(x)
 }
 
+# A seed becomes an R integer (set.seed(), the stored seed), so a whole number past the
+# integer range is refused too: the message gives the range, since 2^31 is a whole number.
 check_seed <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   if (is.null(x)) return(invisible(x))
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x == round(x) &&
     abs(x) <= .Machine$integer.max
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be `NULL` or a whole number, not {what_was(x)}.",
-              class = "seed", call = call)
+    most <- format(.Machine$integer.max)
+    dcf_abort(paste("{.arg {arg}} must be `NULL` or a whole number from -{most} to {most},",
+                    "not {what_was(x)}."), class = "seed", call = call)
   }
   invisible(x)
 }

@@ -33,3 +33,14 @@ test_that("check_count() says the range a count must be in", {
   expect_error(check_count(port, min = 1e6), "of at least 1e\\+06")
   expect_identical(check_count(65535, min = 1, max = 65535), 65535)
 })
+
+test_that("check_seed() says the range a whole-number seed must be in", {
+  seed <- 2^31
+  expect_error(check_seed(seed), paste("`seed` must be `NULL` or a whole number",
+                                       "from -2147483647 to 2147483647, not 2147483648"),
+               class = "dcf_error_seed")
+  expect_error(check_seed(-2^31), "not -2147483648", class = "dcf_error_seed")
+  expect_error(check_seed(1.5), "from -2147483647 to 2147483647, not 1.5", class = "dcf_error_seed")
+  expect_identical(check_seed(2147483647), 2147483647)
+  expect_identical(check_seed(-2147483647), -2147483647)
+})
