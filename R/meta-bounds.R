@@ -126,19 +126,28 @@ dcf_reduce_bounds <- function(task, memory, top = 0.35, alpha_dm = 0.15, alpha_w
   }
   check_memory(memory)
   history <- bounds_history(memory, task)
+  # Asked for by name, bounds of a task with no evaluation at all are a mistake (a task not
+  # yet run, a misspelt group member); a run's reference may be as young as that, and
+  # reference_reduce_bounds() reduces its bounds to "too few" instead.
   if (NROW(history$evaluations) == 0L) {
     dcf_abort(c("Can't reduce the bounds of {.val {task}}.",
                 x = paste("The memory holds no evaluation of",
                           "{cli::qty(length(task))}{?this/these} task{?s}.")),
               class = "reference")
   }
-  unit <- reduce_bounds_unit(
-    history$evaluations, top = top, alpha_dm = alpha_dm, alpha_w = alpha_w,
-    probs = probs, nrepl = nrepl, seed = seed, params = space_names(history$space),
-    label = task
-  )
+  bounds_reduce_store(memory, task, scope %||% bounds_scope(task), history = history,
+                      top = top, alpha_dm = alpha_dm, alpha_w = alpha_w, probs = probs,
+                      nrepl = nrepl, seed = seed)
+}
+
+# Algorithm 1 on the evaluations of `task` (its `history`, from bounds_history()), stored
+# under `scope`; `...` are reduce_bounds_unit()'s settings. With no evaluation every
+# decision is "too_few".
+bounds_reduce_store <- function(memory, task, scope, ..., history = bounds_history(memory, task)) {
+  unit <- reduce_bounds_unit(history$evaluations, ..., params = space_names(history$space),
+                             label = task)
   bounds <- new_dcf_bounds(unit, history$space, task)
-  bounds_store(memory, scope %||% bounds_scope(task), task, bounds)
+  bounds_store(memory, scope, task, bounds)
   bounds
 }
 

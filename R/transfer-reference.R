@@ -66,12 +66,15 @@ reference_current_bounds <- function(memory, ref, seed) {
 }
 
 # Algorithm 1 on `tasks` for the run, stored under the reference's name: with the defaults,
-# or with the settings of the `stored` bounds it replaces.
+# or with the settings of the `stored` bounds it replaces. A reference with no evaluation
+# yet (only a pending ask) reduces nothing, as one whose evaluations all failed: the run
+# warns and searches the whole space (warn_reference_empty()), where dcf_reduce_bounds()
+# refuses such a task.
 reference_reduce_bounds <- function(memory, ref, seed, tasks, stored = NULL) {
   settings <- stored$settings[c("top", "alpha_dm", "alpha_w", "probs", "nrepl")]
   settings <- Filter(Negate(is.null), settings)
-  bounds <- do.call(dcf_reduce_bounds, c(list(tasks, memory, seed = seed, scope = ref$name),
-                                          settings))
+  bounds <- do.call(bounds_reduce_store, c(list(memory, tasks, scope = ref$name, seed = seed),
+                                            settings))
   if (is.null(stored)) {
     dcf_inform("Reduced the bounds of {.val {ref$name}} for this run (none were stored).")
   } else {

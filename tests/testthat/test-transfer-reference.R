@@ -157,3 +157,40 @@ test_that("a group's bounds kept after a member was forgotten are used as stored
                seed = 5, memory = memory)
   expect_identical(p$iteration, 1L)
 })
+
+test_that("a reference with no evaluation yet lends nothing, as one whose evaluations all failed", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 1, final = 1)
+  suppressWarnings(dcf_optimize(function(x) NA, space = space, task = "all failed", seed = 1,
+                                budget = budget, memory = memory, progress = FALSE))
+  dcf_ask("pending", space = space, budget = budget, seed = 1, memory = memory)
+  f <- function(x) 100 - 100 * sum((x - 0.3)^2)
+  run_from <- function(reference, strategy, settings = dcf_settings()) {
+    warned <- character()
+    run <- withCallingHandlers(
+      dcf_optimize(f, space = space, task = paste("from", reference, strategy, settings$guard_box),
+                   strategy = strategy, reference = reference, seed = 2, budget = budget,
+                   memory = memory, settings = settings, progress = FALSE),
+      dcf_warning_reference_empty = function(w) {
+        warned <<- conditionMessage(w)
+        invokeRestart("muffleWarning")
+      })
+    list(run = run, warned = warned)
+  }
+  for (strategy in c("ml", "ml+tl", "auto")) {
+    for (settings in list(dcf_settings(), dcf_settings(guard_box = "reduced"))) {
+      failed <- run_from("all failed", strategy, settings)
+      pending <- run_from("pending", strategy, settings)
+      expect_identical(pending$run$bounds, failed$run$bounds)
+      expect_identical(pending$run$final, failed$run$final)
+      expect_identical(sub("pending", "all failed", pending$run$notes), failed$run$notes)
+      expect_identical(length(pending$warned), as.integer(strategy != "auto"))
+      if (strategy != "auto") expect_match(pending$warned, "no scored evaluation to reduce bounds")
+    }
+  }
+  # Asked for by name, bounds of a task with nothing evaluated are still refused.
+  expect_error(dcf_reduce_bounds("pending", memory), "holds no evaluation",
+               class = "dcf_error_reference")
+})
