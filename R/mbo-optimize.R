@@ -108,8 +108,9 @@
 #'   `"ml"` (meta-learning: reduced bounds), `"ml+tl"`, or `"auto"`, the
 #'   guarded transfer beyond the paper; see "Choosing a strategy".
 #' @param budget A [dcf_budget()].
-#' @param seed A whole number; the same seed gives the same run. `NULL` draws
-#'   one from the session's random stream; either way it is recorded.
+#' @param seed A whole number from -2147483647 to 2147483647 (R's integer
+#'   range); the same seed gives the same run. `NULL` draws one from the
+#'   session's random stream; either way it is recorded.
 #' @param progress Show a progress bar.
 #' @param memory A [dcf_memory()] to record the run in (by default the
 #'   user's embedded SQLite memory, or the one `DCF_MEMORY_URL` names), or
@@ -124,7 +125,7 @@
 #'   Stored bounds that analysed another number of scored evaluations than the
 #'   reference now has (it gained runs since) are reduced again the same way, with
 #'   the settings they were reduced with. Bounds that reduced nothing (too few
-#'   evaluations, say) are noted: the run searches the whole space.
+#'   evaluations, say, or none yet) are noted: the run searches the whole space.
 #' @param object Name of the object this task is about (a registered
 #'   [dcf_object()]), used to find similar tasks; optional.
 #' @param on_error `"impute"` or `"stop"`, see Details.

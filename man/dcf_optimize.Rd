@@ -47,8 +47,9 @@ guarded transfer beyond the paper; see "Choosing a strategy".}
 
 \item{budget}{A \code{\link[=dcf_budget]{dcf_budget()}}.}
 
-\item{seed}{A whole number; the same seed gives the same run. \code{NULL} draws
-one from the session's random stream; either way it is recorded.}
+\item{seed}{A whole number from -2147483647 to 2147483647 (R's integer
+range); the same seed gives the same run. \code{NULL} draws one from the
+session's random stream; either way it is recorded.}
 
 \item{progress}{Show a progress bar.}
 
@@ -66,7 +67,7 @@ and stored, which the run notes; reduce them yourself to choose its settings.
 Stored bounds that analysed another number of scored evaluations than the
 reference now has (it gained runs since) are reduced again the same way, with
 the settings they were reduced with. Bounds that reduced nothing (too few
-evaluations, say) are noted: the run searches the whole space.}
+evaluations, say, or none yet) are noted: the run searches the whole space.}
 
 \item{object}{Name of the object this task is about (a registered
 \code{\link[=dcf_object]{dcf_object()}}), used to find similar tasks; optional.}
