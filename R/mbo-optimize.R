@@ -126,6 +126,9 @@
 #'   reference now has (it gained runs since) are reduced again the same way, with
 #'   the settings they were reduced with. Bounds that reduced nothing (too few
 #'   evaluations, say, or none yet) are noted: the run searches the whole space.
+#'   The reference must have each of this task's parameters (by name). It may have
+#'   more: what it lends (points, box, evaluations) is then projected onto this
+#'   task's parameters, its values of the others left out, and the run notes so.
 #' @param object Name of the object this task is about (a registered
 #'   [dcf_object()]), used to find similar tasks; optional.
 #' @param on_error `"impute"` or `"stop"`, see Details.

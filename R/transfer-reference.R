@@ -3,8 +3,9 @@
 # is named, the task of the most similar known object (similar_reference()).
 
 # Returns a list: `name` (what the run records as its reference), `kind` ("task",
-# "group" or "similar"), `tasks` (the tasks behind it), `space` (their space) and
-# `bounds` (the latest reduced bounds stored under `name`, or NULL).
+# "group" or "similar"), `tasks` (the tasks behind it), `space` (their space),
+# `bounds` (the latest reduced bounds stored under `name`, or NULL) and `notes` (what the
+# run notes of it: parameters of its own the run leaves out).
 resolve_reference <- function(memory, task, reference = NULL, object = NULL, space = NULL,
                               strategy = "tl", by = "shape", call = rlang::caller_env()) {
   if (is.null(memory)) {
@@ -20,21 +21,41 @@ resolve_reference <- function(memory, task, reference = NULL, object = NULL, spa
   }
   bounds <- memory_bounds_load(memory, name, call = call)
   found <- memory_task_get(memory, name, call = call)
-  if (!is.null(found)) {
-    return(list(name = name, kind = kind %||% "task", tasks = name, space = found$space,
-                bounds = bounds))
-  }
-  if (!is.null(bounds)) {
+  ref <- if (!is.null(found)) {
+    list(name = name, kind = kind %||% "task", tasks = name, space = found$space,
+         bounds = bounds)
+  } else if (!is.null(bounds)) {
     # A member forgotten since the group's bounds were reduced lends nothing more.
     members <- as.character(unlist(bounds$task))
     known <- vapply(members, function(t) !is.null(memory_task_get(memory, t, call = call)),
                     logical(1))
-    return(list(name = name, kind = "group", tasks = members[known], space = bounds$space,
-                bounds = bounds))
+    list(name = name, kind = "group", tasks = members[known], space = bounds$space,
+         bounds = bounds)
+  } else {
+    dcf_abort(c("The reference {.val {name}} is not in the memory.",
+                i = "Name a task, or the scope of bounds reduced for a group of tasks."),
+              class = "reference", call = call)
   }
-  dcf_abort(c("The reference {.val {name}} is not in the memory.",
-              i = "Name a task, or the scope of bounds reduced for a group of tasks."),
-            class = "reference", call = call)
+  ref$notes <- reference_projection_note(ref, space, strategy)
+  ref
+}
+
+# A reference may have parameters this task lacks: what it lends (points, box, the guard's
+# model of its evaluations) is projected onto this task's parameters (each component
+# selects them), though its best values were best at its values of the others: the run
+# notes it. (A reference lacking one of this task's parameters is refused where it is read.)
+reference_projection_note <- function(ref, space, strategy) {
+  extra <- setdiff(space_names(ref$space), space_names(space %||% ref$space))
+  if (length(extra) == 0L) return(character())
+  # The guard also models the reference's evaluations (reference_predictions()).
+  lent <- c(transfer = "points", box = "box", guard = "evaluations")
+  lent <- lent[intersect(names(lent), strategy_components[[strategy]])]
+  what <- cli::format_inline("{lent}")
+  verb <- if (identical(unname(lent), "box")) "is" else "are"
+  one <- length(extra) == 1L
+  sprintf("reference %s's parameter%s %s %s not in this task: its %s %s used without %s",
+          ref$name, if (one) "" else "s", paste(extra, collapse = ", "),
+          if (one) "is" else "are", what, verb, if (one) "it" else "them")
 }
 
 # The explicit step before planning a run with a box from Algorithm 1: the reference's

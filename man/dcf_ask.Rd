@@ -56,7 +56,10 @@ and stored, which the run notes; reduce them yourself to choose its settings.
 Stored bounds that analysed another number of scored evaluations than the
 reference now has (it gained runs since) are reduced again the same way, with
 the settings they were reduced with. Bounds that reduced nothing (too few
-evaluations, say, or none yet) are noted: the run searches the whole space.}
+evaluations, say, or none yet) are noted: the run searches the whole space.
+The reference must have each of this task's parameters (by name). It may have
+more: what it lends (points, box, evaluations) is then projected onto this
+task's parameters, its values of the others left out, and the run notes so.}
 
 \item{space}{The task's parameter space, a \code{\link[=dcf_space]{dcf_space()}}. Left out, an open run goes on
 on its own space and a new run of a task the memory knows takes the task's; a new

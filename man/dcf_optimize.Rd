@@ -67,7 +67,10 @@ and stored, which the run notes; reduce them yourself to choose its settings.
 Stored bounds that analysed another number of scored evaluations than the
 reference now has (it gained runs since) are reduced again the same way, with
 the settings they were reduced with. Bounds that reduced nothing (too few
-evaluations, say, or none yet) are noted: the run searches the whole space.}
+evaluations, say, or none yet) are noted: the run searches the whole space.
+The reference must have each of this task's parameters (by name). It may have
+more: what it lends (points, box, evaluations) is then projected onto this
+task's parameters, its values of the others left out, and the run notes so.}
 
 \item{object}{Name of the object this task is about (a registered
 \code{\link[=dcf_object]{dcf_object()}}), used to find similar tasks; optional.}

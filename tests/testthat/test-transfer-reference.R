@@ -194,3 +194,38 @@ test_that("a reference with no evaluation yet lends nothing, as one whose evalua
   expect_error(dcf_reduce_bounds("pending", memory), "holds no evaluation",
                class = "dcf_error_reference")
 })
+
+test_that("a reference with parameters this task lacks lends without them, and the run notes it", {
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  wide <- dcf_space(a = c(0, 10), b = c(0, 10), c = c(0, 10), d = c(0, 10))
+  f <- function(x) 100 * exp(-sum((x - 3)^2) / 8)
+  for (seed in 1:2) {
+    dcf_optimize(f, space = wide, task = "abcd", seed = seed, memory = memory,
+                 budget = dcf_budget(init = 12, infill = 2, final = 1), progress = FALSE)
+  }
+  dcf_reduce_bounds("abcd", memory, seed = 1)
+  run_from <- function(space, strategy) {
+    dcf_optimize(f, space = space, task = paste(names(space$lower), collapse = "", strategy),
+                 strategy = strategy, reference = "abcd", seed = 1, memory = memory,
+                 budget = dcf_budget(init = 5, infill = 0, final = 0, transfer = 2),
+                 progress = FALSE)
+  }
+  abc <- dcf_space(a = c(0, 10), b = c(0, 10), c = c(0, 10))
+  ab <- dcf_space(a = c(0, 10), b = c(0, 10))
+  lent <- c(tl = "its points are", ml = "its box is", `ml+tl` = "its points and box are",
+            auto = "its points, box, and evaluations are")
+  for (strategy in names(lent)) {
+    run <- run_from(abc, strategy)
+    expect_identical(run$notes[[1]], paste0(
+      "reference abcd's parameter d is not in this task: ", lent[[strategy]], " used without it"))
+  }
+  expect_identical(run_from(ab, "tl")$notes[[1]], paste(
+    "reference abcd's parameters c, d are not in this task: its points are used without them"))
+  # What it lends is the reference's own, projected: its best points' a and b.
+  tl <- run_from(ab, "tl")
+  best <- dcf_best_params(memory, "abcd", n = 2)
+  expect_equal(unname(as.matrix(tl$transfer[c("a", "b")])), unname(as.matrix(best[c("a", "b")])))
+  # A reference of the task's own parameters lends without a note.
+  expect_false(any(grepl("not in this task", run_from(wide, "ml+tl")$notes)))
+})
