@@ -584,7 +584,9 @@ format.dcf_status <- function(x, ...) {
     sprintf("* %d of %d evaluations%s; %d failed", x$evaluations, x$total,
             if (length(phases)) paste0(": ", paste(phases, names(phases), collapse = ", ")) else "",
             x$failed),
-    paste0("* best score before the final phase: ", best_searched_words(x, d))
+    paste0("* best score before the final phase: ",
+           best_searched_words(x$best, x$evaluations,
+                               x$evaluations - (x$phases[["final"]] %||% 0L), d))
   )
   if (gone) {
     resume <- sprintf("dcf_resume(%d, objective) (from the shell: `dcf resume --run %d`)",
@@ -610,16 +612,6 @@ format.dcf_status <- function(x, ...) {
                               fmt_num(x$result$predicted, d), scored))
   }
   lines
-}
-
-# The best score before the final phase, or why there is none, in the words plot() of a
-# run uses ("Nothing evaluated yet"): NA says neither.
-best_searched_words <- function(x, digits) {
-  if (!is.na(x$best)) return(fmt_num(x$best, digits))
-  searched <- x$evaluations - (x$phases[["final"]] %||% 0L)
-  if (x$evaluations == 0L) return("none: nothing evaluated yet")
-  if (searched == 0L) return("none: no evaluation before the final phase")
-  "none: every evaluation before the final phase failed"
 }
 
 #' @export

@@ -104,7 +104,7 @@ print.dcf_run <- function(x, ...) {
           "{if (!is.na(x$run_id)) paste0(', run ', x$run_id) else ''}")
   cat_bullets(c(
     "*" = "{nrow(ev)} evaluation{?s}: {paste(phases, names(phases), collapse = ', ')}; {n_failed} failed",
-    "*" = "best observed before the final phase: {fmt_num(best_searched(ev), d)}",
+    "*" = "best observed before the final phase: {best_searched_words(best_searched(ev), nrow(ev), sum(ev$phase != 'final'), d)}",
     "*" = "final point ({final_prediction_words(x$final, d)}): {fmt_point(x$final$real)}",
     "*" = "final performance: {final_performance_words(ev, x$final$final_mean, d)}",
     run_notes_bullets(x$notes)
@@ -136,6 +136,16 @@ reference_words <- function(reference) {
 # The best score the search measured: the final evaluations repeat one point, and a lucky
 # repetition is not a better point (summary(), dcf_status() and the dashboard say the same).
 best_searched <- function(ev) max_scored(ev$raw[ev$phase != "final"])
+
+# That best score, or why there is none, in the words plot() of a run uses ("Nothing
+# evaluated yet"): NA says neither. `evaluations` counts all of the run's, `searched` those
+# before the final phase.
+best_searched_words <- function(best, evaluations, searched, digits) {
+  if (!is.na(best)) return(fmt_num(best, digits))
+  if (evaluations == 0L) return("none: nothing evaluated yet")
+  if (searched == 0L) return("none: no evaluation before the final phase")
+  "none: every evaluation before the final phase failed"
+}
 
 # "best predicted: 71.2 ± 1.3", or why there is no prediction.
 final_prediction_words <- function(final, digits) {
@@ -209,7 +219,7 @@ print.dcf_run_summary <- function(x, ...) {
   d <- x$digits %||% 4L
   print(x$by_phase, row.names = FALSE, digits = d)
   cat_bullets(c(
-    "*" = "best observed before the final phase: {fmt_num(x$best_observed, d - 1L)}",
+    "*" = "best observed before the final phase: {best_searched_words(x$best_observed, sum(x$by_phase$n), sum(x$by_phase$n[x$by_phase$phase != 'final']), d - 1L)}",
     "*" = "final point: {fmt_point(x$final$real)}",
     "*" = "final point predicted {fmt_num(x$final$predicted, d - 1L)}, evaluated {fmt_num(x$final$final_mean, d - 1L)} on average",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}",

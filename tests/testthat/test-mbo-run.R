@@ -10,6 +10,24 @@ test_that("a run with no evaluation yet is plotted as such, without warnings", {
   expect_match(evaluations_plot_legend(FALSE, FALSE, 2L, 2L), "Every evaluation failed")
 })
 
+test_that("a run whose every search evaluation failed says so in print() and summary(), not NA", {
+  withr::local_options(dcf.verbose = FALSE)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 3, infill = 1, final = 1)
+  run <- suppressWarnings(dcf_optimize(function(x) stop("camera lost"), space = space,
+                                       budget = budget, seed = 1, memory = NULL))
+  for (shown in list(utils::capture.output(print(run)), utils::capture.output(print(summary(run))))) {
+    shown <- paste(shown, collapse = "\n")
+    expect_match(shown, "best observed before the final phase: none: every evaluation before the final phase failed",
+                 fixed = TRUE)
+    expect_no_match(shown, "phase: NA", fixed = TRUE)
+  }
+  expect_identical(best_searched_words(NA_real_, 0L, 0L, 3L), "none: nothing evaluated yet")
+  expect_identical(best_searched_words(NA_real_, 2L, 0L, 3L),
+                   "none: no evaluation before the final phase")
+  expect_identical(best_searched_words(71.25, 2L, 2L, 3L), fmt_num(71.25, 3L))
+})
+
 test_that("a run's final performance counts the scored final evaluations, and says none", {
   space <- dcf_space(a = c(0, 1), b = c(0, 1))
   budget <- dcf_budget(init = 3, infill = 1, final = 2)
