@@ -50,7 +50,7 @@ dcf_condition_table <- data.frame(
     "A budget not built by `dcf_budget()`, or too small for the space.",
     "An objective that is not a function (or a `dcf_objective()`), or a malformed one.",
     "A strategy (or experimental condition) other than raw, tl, ml, ml+tl, auto.",
-    "A seed that is not `NULL` or a whole number.",
+    "A seed that is not `NULL` or a whole number within R's integer range.",
     "A memory URL that is malformed (e.g. a bare file name).",
     paste("A mesh file that can't be read, has no faces, is not a closed surface, crashes",
           "the convex decomposition, or, once scaled, is too large for the simulated cell or",

@@ -29,7 +29,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_error_budget} < \code{dcf_error_argument} < \code{dcf_error} \tab A budget not built by \code{dcf_budget()}, or too small for the space. \cr
    \code{dcf_error_objective} < \code{dcf_error_argument} < \code{dcf_error} \tab An objective that is not a function (or a \code{dcf_objective()}), or a malformed one. \cr
    \code{dcf_error_strategy} < \code{dcf_error_argument} < \code{dcf_error} \tab A strategy (or experimental condition) other than raw, tl, ml, ml+tl, auto. \cr
-   \code{dcf_error_seed} < \code{dcf_error_argument} < \code{dcf_error} \tab A seed that is not \code{NULL} or a whole number. \cr
+   \code{dcf_error_seed} < \code{dcf_error_argument} < \code{dcf_error} \tab A seed that is not \code{NULL} or a whole number within R's integer range. \cr
    \code{dcf_error_memory_url} < \code{dcf_error_argument} < \code{dcf_error} \tab A memory URL that is malformed (e.g. a bare file name). \cr
    \code{dcf_error_mesh} < \code{dcf_error_argument} < \code{dcf_error} \tab A mesh file that can't be read, has no faces, is not a closed surface, crashes the convex decomposition, or, once scaled, is too large for the simulated cell or too small for its planner to see (checked by \code{grasp_objective()} before any evaluation). \cr
    \code{dcf_error_memory} < \code{dcf_error} \tab The memory failed: an unknown run or task, a refused write, a value it can't store. \cr
