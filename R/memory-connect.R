@@ -34,9 +34,10 @@
 #' may read it), and its `-wal` and `-shm` files take the file's. A memory holds a lab's
 #' data, so the default memory's folder is made private (`0700`); for a memory elsewhere,
 #' make its folder private yourself (`chmod 700`, or `750` for a group) or run under
-#' `umask 077`. A reader that may read the file but not write in its folder (a dashboard
-#' under another account, `dcf status`) still opens it read-only: a memory that no writer
-#' has open is then read as it was when it was opened. `dcf_memory()` records, so it can't
+#' `umask 077`. A reader that may read the file but not write it or its folder (a dashboard
+#' under another account, `dcf status`) still opens it read-only, and leaves no file of its
+#' own beside it: a memory that no writer has open is then read as it was when it was
+#' opened. `dcf_memory()` records, so it can't
 #' open a memory this user may not write (the file, its `-wal` or `-shm` files, or their
 #' folder): that is a `dcf_error_memory_setup` naming what can't be written (the command
 #' line exits 2).
@@ -379,6 +380,7 @@ abort_memory_unwritable <- function(e, spec, call) {
 # the journal mode), or one a query of the migration ran into (memory_do() classes it).
 memory_open_refused_write <- function(e, spec) {
   driver <- memory_driver_error(e)
+  if (inherits(driver, "dcf_sqlite_unwritable")) return(TRUE)
   !inherits(driver, "dcf_error") && memory_failed_as(memory_dialect(spec)$read_only$pattern, driver)
 }
 

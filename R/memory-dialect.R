@@ -23,6 +23,7 @@ memory_connect_sqlite <- function(path, read_only = FALSE) {
   # synchronous = NULL: RSQLite would set it, a write that a read-only file refuses with a
   # warning; configure sets it per connection.
   if (read_only) return(memory_connect_sqlite_read_only(path))
+  check_sqlite_files_writable(path)
   con <- DBI::dbConnect(RSQLite::SQLite(), sqlite_open_name(path), bigint = "integer",
                         synchronous = NULL)
   if (path != ":memory:") check_sqlite_file(con, path)
@@ -43,6 +44,21 @@ check_sqlite_path_length <- function(path) {
             class = "memory_setup", call = NULL)
 }
 
+# A memory whose file (or -wal, -shm file) this user can't write is not opened to record:
+# SQLite would open it read-only, fail at the first write, and leave -wal and -shm files of
+# this user's beside it, which the memory's owner can't write (its next write fails) nor,
+# in a sticky folder such as /tmp, remove. abort_memory_open() makes it a setup error.
+check_sqlite_files_writable <- function(path) {
+  if (path == ":memory:") return(invisible(path))
+  files <- c(path, paste0(path, c("-wal", "-shm")))
+  files <- files[file.exists(files)]
+  if (any(file.access(files, 2L) != 0L)) {
+    rlang::abort("SQLite would open it read-only, and leave files of this user's beside it.",
+                 class = "dcf_sqlite_unwritable")
+  }
+  invisible(path)
+}
+
 # A reader opens the file read-only. Under WAL, SQLite reads only beside its -shm file: one
 # that a writer has open has it; one closed cleanly has none, and a user who may read the
 # file but not write in its folder (a lab's memory owned by the robot's account) can't make
@@ -53,6 +69,12 @@ memory_connect_sqlite_read_only <- function(path) {
   open <- function(name) {
     DBI::dbConnect(RSQLite::SQLite(), name, bigint = "integer", flags = RSQLite::SQLITE_RO,
                    synchronous = NULL)
+  }
+  # A file this user can't write, with no writer's -wal or -shm beside it: read as it is,
+  # without making a -shm file (SQLite would, in a folder this user may write, and the
+  # owner's next write would fail on it).
+  if (file.access(path, 2L) != 0L && !any(file.exists(paste0(path, c("-wal", "-shm"))))) {
+    return(check_sqlite_file(open(paste0(sqlite_file_uri(path), "?immutable=1")), path))
   }
   con <- open(sqlite_open_name(path))
   readable <- tryCatch({

@@ -52,9 +52,10 @@ permissions the process's umask gives (under the usual \code{022}, \code{0644}: 
 may read it), and its \code{-wal} and \code{-shm} files take the file's. A memory holds a lab's
 data, so the default memory's folder is made private (\code{0700}); for a memory elsewhere,
 make its folder private yourself (\verb{chmod 700}, or \code{750} for a group) or run under
-\verb{umask 077}. A reader that may read the file but not write in its folder (a dashboard
-under another account, \verb{dcf status}) still opens it read-only: a memory that no writer
-has open is then read as it was when it was opened. \code{dcf_memory()} records, so it can't
+\verb{umask 077}. A reader that may read the file but not write it or its folder (a dashboard
+under another account, \verb{dcf status}) still opens it read-only, and leaves no file of its
+own beside it: a memory that no writer has open is then read as it was when it was
+opened. \code{dcf_memory()} records, so it can't
 open a memory this user may not write (the file, its \code{-wal} or \code{-shm} files, or their
 folder): that is a \code{dcf_error_memory_setup} naming what can't be written (the command
 line exits 2).

@@ -518,16 +518,42 @@ test_that("a memory this user may read but not write is a setup error when opene
     out <- run_without_write(c(dirname(file), file), open_to_record, paste0("sqlite://", file))
     expect_refused(out, "dcf_error_memory_setup", dirname(file))
   }
-  # The file read-only in a folder this user may write: an old one can't be upgraded; a
-  # current one opens, and its first write says so.
-  file <- local_old_memory_file(1L)
-  out <- run_without_write(file, open_to_record, paste0("sqlite://", file),
-                           writable = dirname(file))
-  expect_refused(out, "dcf_error_memory_setup", file)
+  # The file read-only in a folder this user may write, old or current: refused before
+  # SQLite opens it (it would leave -wal and -shm files of this user's there).
+  for (version in c(1L, memory_schema_known())) {
+    file <- local_old_memory_file(version)
+    out <- run_without_write(file, open_to_record, paste0("sqlite://", file),
+                             writable = dirname(file))
+    expect_refused(out, "dcf_error_memory_setup", file)
+    expect_identical(list.files(dirname(file)), basename(file))
+  }
+})
+
+test_that("a reader who can't write a memory leaves nothing beside it for its owner to trip on", {
   file <- local_old_memory_file(memory_schema_known())
-  out <- run_without_write(file, open_to_record, paste0("sqlite://", file),
-                           writable = dirname(file))
-  expect_refused(out, "dcf_error_memory_query", NULL)
+  memory <- local_memory(paste0("sqlite://", file))
+  memory_run_start(memory, test_run_info(task = "watched"))
+  dcf_memory_close(memory)
+  expect_identical(list.files(dirname(file)), basename(file))
+  read <- function(pkg, url) {
+    if (nzchar(pkg)) {
+      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
+    } else {
+      library(dcf)
+    }
+    ns <- asNamespace("dcf")
+    memory <- ns$memory_open_read_only(url)
+    runs <- ns$dcf_runs(memory)
+    ns$dcf_memory_close(memory)
+    c(runs$task, list.files(dirname(sub("^sqlite://", "", url))))
+  }
+  # In a folder this reader may write, SQLite would make a -shm file of the reader's, and
+  # the owner's next write would fail on it.
+  out <- run_without_write(file, read, paste0("sqlite://", file), writable = dirname(file))
+  expect_identical(utils::tail(out, 2L), c("watched", basename(file)))
+  expect_identical(list.files(dirname(file)), basename(file))
+  memory <- local_memory(paste0("sqlite://", file))
+  expect_no_error(memory_run_start(memory, test_run_info(task = "still recording")))
 })
 
 test_that("a reader who can't write an older memory hears who can upgrade it", {
