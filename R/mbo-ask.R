@@ -608,8 +608,8 @@ format.dcf_status <- function(x, ...) {
     } else {
       sprintf("scored %s on average", fmt_num(x$result$final_mean, d))
     }
-    lines <- c(lines, sprintf("* final point %s, predicted %s, %s", fmt_point(x$result$real),
-                              fmt_num(x$result$predicted, d), scored))
+    lines <- c(lines, sprintf("* final point %s, %s, %s", fmt_point(x$result$real),
+                              final_prediction_words(x$result, d), scored))
   }
   lines
 }

@@ -154,6 +154,13 @@ final_prediction_words <- function(final, digits) {
          fmt_num(final$predicted_se))
 }
 
+# The final evaluations' mean, or that none scored, where the evaluations themselves are not
+# at hand (final_performance_words() counts them).
+final_mean_words <- function(final_mean, digits) {
+  if (is.na(final_mean %||% NA)) return("no final evaluation scored")
+  paste("evaluated", fmt_num(final_mean, digits), "on average")
+}
+
 # What the run noted as it went (a model that failed, a box it widened): why a result
 # looks as it does. Lines for cat_bullets(), whose inline markup the notes must not take.
 run_notes_bullets <- function(notes) {
@@ -221,7 +228,7 @@ print.dcf_run_summary <- function(x, ...) {
   cat_bullets(c(
     "*" = "best observed before the final phase: {best_searched_words(x$best_observed, sum(x$by_phase$n), sum(x$by_phase$n[x$by_phase$phase != 'final']), d - 1L)}",
     "*" = "final point: {fmt_point(x$final$real)}",
-    "*" = "final point predicted {fmt_num(x$final$predicted, d - 1L)}, evaluated {fmt_num(x$final$final_mean, d - 1L)} on average",
+    "*" = "final point {final_prediction_words(x$final, d - 1L)}, {final_mean_words(x$final$final_mean, d - 1L)}",
     "*" = "surrogate {x$settings$surrogate} ({x$settings$covtype}), {x$settings$infill_crit} beta {x$settings$eqi_beta}, optimiser {x$settings$infill_opt}",
     run_notes_bullets(x$notes)
   ))

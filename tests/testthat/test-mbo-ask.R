@@ -495,6 +495,14 @@ test_that("dcf_status() shows scores as print() of the run does, and a gone owne
   shown <- format(dcf_status(lost$run_id, memory))
   expect_match(shown, "no final evaluation scored (every one failed)", fixed = TRUE, all = FALSE)
   expect_no_match(shown, "NA on average", fixed = TRUE)
+  # Nothing ever scored: no prediction either, and the status says so, not "predicted NA".
+  blind <- suppressWarnings(dcf_optimize(function(x) stop("camera lost"), space = space,
+                                         task = "blind", budget = budget, seed = 1,
+                                         memory = memory))
+  shown <- format(dcf_status(blind$run_id, memory))
+  expect_match(shown, "no prediction: see the notes, no final evaluation scored", fixed = TRUE,
+               all = FALSE)
+  expect_no_match(shown, "predicted NA", fixed = TRUE)
 })
 
 test_that("a status with no best score yet says why, as plot() of the run does, not NA", {

@@ -21,7 +21,11 @@ test_that("a run whose every search evaluation failed says so in print() and sum
     expect_match(shown, "best observed before the final phase: none: every evaluation before the final phase failed",
                  fixed = TRUE)
     expect_no_match(shown, "phase: NA", fixed = TRUE)
+    expect_no_match(shown, "predicted NA", fixed = TRUE)
+    expect_no_match(shown, "evaluated NA", fixed = TRUE)
   }
+  expect_match(paste(utils::capture.output(print(summary(run))), collapse = "\n"),
+               "final point no prediction: see the notes, no final evaluation scored", fixed = TRUE)
   expect_identical(best_searched_words(NA_real_, 0L, 0L, 3L), "none: nothing evaluated yet")
   expect_identical(best_searched_words(NA_real_, 2L, 0L, 3L),
                    "none: no evaluation before the final phase")
