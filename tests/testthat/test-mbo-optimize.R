@@ -244,7 +244,8 @@ test_that("runs without final evaluations, or without any score, print and summa
                                         budget = dcf_budget(3, 1, 1, 0), seed = 1, memory = NULL),
                  "Every evaluation of the run failed", class = "dcf_warning_run_unscored")
   expect_no_warning(out <- utils::capture.output(print(broken), print(summary(broken))))
-  expect_match(paste(out, collapse = " "), "best observed before the final phase: NA",
+  expect_match(paste(out, collapse = " "),
+               "best observed before the final phase: none: every evaluation before the final phase failed",
                fixed = TRUE)
   expect_true(all(is.na(summary(broken)$by_phase$max)))
 })
