@@ -44,7 +44,14 @@ check_count <- function(x, min = 0, max = .Machine$integer.max, arg = rlang::cal
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && is.finite(x) &&
     x == round(x) && x >= min && x <= min(max, .Machine$integer.max)
   if (!ok) {
-    range <- if (max < .Machine$integer.max) "in [{min}, {max}]" else "of at least {min}"
+    beyond <- is.numeric(x) && length(x) == 1L && isTRUE(x > .Machine$integer.max)
+    range <- if (max < .Machine$integer.max) {
+      "in [{min}, {max}]"
+    } else if (beyond) {
+      "from {min} to 2147483647 (R's integer range)"
+    } else {
+      "of at least {min}"
+    }
     dcf_abort(paste0("{.arg {arg}} must be a whole number ", range, ", not {what_was(x)}."),
               class = "argument", call = call)
   }
@@ -59,8 +66,12 @@ check_number <- function(x, min = -Inf, max = Inf, arg = rlang::caller_arg(x),
   ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x >= min && x <= max &&
     (!finite || is.finite(x))
   if (!ok) {
-    what <- sprintf("a %snumber in [%s, %s]", if (finite) "finite " else "", min, max)
-    if (finite && is.infinite(min) && is.infinite(max)) what <- "a finite number"
+    number <- if (finite) "a finite number" else "a number"
+    # A bound that is no bound is not named ("in [0, Inf]" reads as if Inf were allowed).
+    what <- if (is.infinite(min) && is.infinite(max)) number
+      else if (is.infinite(max)) sprintf("%s of at least %s", number, min)
+      else if (is.infinite(min)) sprintf("%s of at most %s", number, max)
+      else sprintf("%s in [%s, %s]", number, min, max)
     dcf_abort("{.arg {arg}} must be {what}, not {what_was(x)}.", class = "argument", call = call)
   }
   invisible(x)
