@@ -351,9 +351,11 @@ memory_open <- function(spec, call = rlang::caller_env()) {
 abort_memory_open <- function(e, spec, call) {
   if (memory_open_refused_write(e, spec)) abort_memory_unwritable(e, spec, call)
   if (inherits(e, "dcf_error")) stop(e)
+  setup <- memory_refused_setup(conditionMessage(e))
   dcf_abort(c("Can't open the memory at {.val {memory_redact_url(spec$url)}}.",
-              x = escape_braces(memory_redact_message(conditionMessage(e), spec))),
-            class = if (memory_refused_setup(conditionMessage(e))) "memory_setup" else "memory_connect",
+              x = escape_braces(memory_redact_message(conditionMessage(e), spec)),
+              i = if (setup) "Check the URL's host name, user, password and database: trying again won't mend this."),
+            class = if (setup) "memory_setup" else "memory_connect",
             call = memory_redacted_call(call))
 }
 

@@ -63,6 +63,7 @@ test_that("a wrong address is dcf_error_memory_setup, which the command line doe
   }
   expect_s3_class(err, "dcf_error_memory_setup")
   expect_identical(cli_exit_status(err), 2L)
+  expect_match(conditionMessage(err), "Check the URL's host name, user, password and database")
 })
 
 test_that("the default memory is DCF_MEMORY_URL, else a file in the user's data folder", {
