@@ -51,15 +51,9 @@ cell_space <- function() {
 # package), one fresh R process per call; removed when `env` ends.
 local_dcf_executable <- function(env = parent.frame()) {
   path <- withr::local_tempfile(.local_envir = env)
-  pkg <- dcf_source_path()
   # Loaded, not attached, as inst/bin/dcf leaves it: what a command's files see is theirs.
-  load <- if (nzchar(pkg)) {
-    sprintf(paste0("suppressMessages(pkgload::load_all('%s', quiet = TRUE, helpers = FALSE, ",
-                   "attach = FALSE, attach_testthat = FALSE))"), pkg)
-  } else {
-    "loadNamespace('dcf')"
-  }
-  writeLines(c("#!/usr/bin/env Rscript", load, "quit(status = dcf::dcf_cli(commandArgs(TRUE)))"),
+  writeLines(c("#!/usr/bin/env Rscript", dcf_load_code(attach = FALSE),
+               "quit(status = dcf::dcf_cli(commandArgs(TRUE)))"),
              path)
   Sys.chmod(path, "0755")
   path

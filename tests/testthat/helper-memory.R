@@ -124,6 +124,15 @@ dcf_source_path <- function() {
   pkgload::pkg_path(testthat::test_path())
 }
 
+# The line of R that loads dcf in a fresh R process as the tests load it (the source tree, or
+# the installed package); `attach = FALSE` leaves it loaded, not attached, as inst/bin/dcf.
+dcf_load_code <- function(attach = TRUE) {
+  pkg <- dcf_source_path()
+  if (!nzchar(pkg)) return(if (attach) "library(dcf)" else "loadNamespace('dcf')")
+  sprintf(paste0("suppressMessages(pkgload::load_all(%s, quiet = TRUE, helpers = FALSE, ",
+                 "attach = %s, attach_testthat = FALSE))"), deparse(pkg), attach)
+}
+
 # The PostgreSQL backend, for the tests that only it can run (a server's connection loss).
 postgres_backend <- function() {
   testthat::skip_if_not(nzchar(Sys.getenv("DCF_TEST_POSTGRES_URL")),
@@ -333,8 +342,8 @@ local_refused_memory_file <- function(versions_sql, env = parent.frame()) {
   path
 }
 
-# `fun(pkg, ...)` (pkg: dcf_source_path(), for loading dcf as the tests do) run by a user who
-# may read but not write `paths`, which this user made; its value, a character vector. Root
+# `fun(ns, ...)` (ns: dcf's namespace, loaded as the tests load it) run by a user who may
+# read but not write `paths`, which this user made; its value, a character vector. Root
 # writes anywhere: it runs as `nobody`, to whom root's files (0644) and folders (0755) are
 # read-only, and `writable` folders are opened to (0777). Another user takes its own write
 # permission off `paths` while `fun` runs here.
@@ -345,7 +354,7 @@ run_without_write <- function(paths, fun, ..., writable = character()) {
     modes <- file.info(paths)$mode
     Sys.chmod(paths, as.octmode(bitwAnd(as.integer(modes), bitwNot(146L))), use_umask = FALSE)
     withr::defer(Sys.chmod(paths, modes, use_umask = FALSE))
-    return(do.call(fun, c(list(""), args)))
+    return(do.call(fun, c(list(asNamespace("dcf")), args)))
   }
   skip_if(!nzchar(Sys.which("runuser")), "no runuser to run as another user")
   dirs <- paths[dir.exists(paths)]
@@ -353,8 +362,8 @@ run_without_write <- function(paths, fun, ..., writable = character()) {
   Sys.chmod(setdiff(paths, dirs), "0644")
   Sys.chmod(writable, "0777", use_umask = FALSE)
   script <- withr::local_tempfile(tmpdir = "/tmp", fileext = ".R")
-  writeLines(c(paste("fun <-", paste(deparse(fun), collapse = "\n")),
-               sprintf("writeLines(do.call(fun, c(list(%s), %s)))", deparse(dcf_source_path()),
+  writeLines(c(dcf_load_code(), paste("fun <-", paste(deparse(fun), collapse = "\n")),
+               sprintf("writeLines(do.call(fun, c(list(asNamespace(\"dcf\")), %s)))",
                        paste(deparse(args), collapse = ""))),
              script)
   Sys.chmod(script, "0644")

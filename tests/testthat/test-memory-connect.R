@@ -492,13 +492,7 @@ test_that("a memory this user may read but not write beside opens read-only, qui
 })
 
 test_that("a memory this user may read but not write is a setup error when opened to record", {
-  open_to_record <- function(pkg, url) {
-    if (nzchar(pkg)) {
-      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
-    } else {
-      library(dcf)
-    }
-    ns <- asNamespace("dcf")
+  open_to_record <- function(ns, url) {
     e <- tryCatch({
       memory <- ns$dcf_memory(url)
       ns$memory_run_start(memory, list(task = "t", space = ns$dcf_space(a = c(0, 1)),
@@ -536,13 +530,7 @@ test_that("a reader who can't write a memory leaves nothing beside it for its ow
   memory_run_start(memory, test_run_info(task = "watched"))
   dcf_memory_close(memory)
   expect_identical(list.files(dirname(file)), basename(file))
-  read <- function(pkg, url) {
-    if (nzchar(pkg)) {
-      pkgload::load_all(pkg, quiet = TRUE, helpers = FALSE, attach_testthat = FALSE)
-    } else {
-      library(dcf)
-    }
-    ns <- asNamespace("dcf")
+  read <- function(ns, url) {
     memory <- ns$memory_open_read_only(url)
     runs <- ns$dcf_runs(memory)
     ns$dcf_memory_close(memory)
