@@ -49,10 +49,9 @@ check_sqlite_path_length <- function(path) {
 # this user's beside it, which the memory's owner can't write (its next write fails) nor,
 # in a sticky folder such as /tmp, remove. abort_memory_open() makes it a setup error.
 check_sqlite_files_writable <- function(path) {
-  if (path == ":memory:") return(invisible(path))
-  files <- c(path, paste0(path, c("-wal", "-shm")))
-  files <- files[file.exists(files)]
-  if (any(file.access(files, 2L) != 0L)) {
+  # Its folder is not asked: SQLite writes in it only to make a -wal or -shm file, and then
+  # says so itself.
+  if (length(setdiff(sqlite_unwritable(path), dirname(path)))) {
     rlang::abort("SQLite would open it read-only, and leave files of this user's beside it.",
                  class = "dcf_sqlite_unwritable")
   }
