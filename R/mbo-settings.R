@@ -120,8 +120,8 @@
 #'   parameters, the most similar to the run's `object` by `"shape"` (the
 #'   distance of PointNet embeddings, the paper's visual similarity module), or by
 #'   `"label"` (the objects of the same class label first, the paper's
-#'   alternative, each group by shape; see [dcf_similar()]). A person's choice is
-#'   `reference =` itself.
+#'   alternative, each group by shape, objects known by a label alone after those
+#'   with a shape; see [dcf_similar()]). A person's choice is `reference =` itself.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export

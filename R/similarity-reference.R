@@ -20,23 +20,27 @@ similar_reference <- function(memory, task, object = NULL, space = NULL, by = "s
     # next most similar object's task is taken instead. (Only the candidates met are read.)
     if (!is.null(space)) found <- Filter(function(t) task_has_params(memory, t, space_names(space)), found)
     if (length(found)) {
-      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, {similar_reference_why(memory, object, candidates$label[[i]], by)} with finished runs on these parameters).")
+      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, {similar_reference_why(memory, object, candidates[i, ], by)} with finished runs on these parameters).")
       similar_reference_tie(candidates, i)
       return(found[[1]])
     }
   }
   dcf_abort(c("Can't find a reference task for {.val {task}}.",
-              x = "No object similar to {.val {object}} has a task with finished runs on its parameters."),
+              x = "No object similar to {.val {object}} has a task with finished runs on its parameters.",
+              i = "Name one with {.arg reference}, or run a task of a similar object first."),
             class = "reference", call = call)
 }
 
-# How the chosen object was ranked first: by shape, or by its label (the query's, or, when no
-# object of that label has a task to lend, the nearest shape of another).
-similar_reference_why <- function(memory, object, label, by) {
+# How the chosen object (a row of the ranking) was ranked first: by shape, or by its label
+# (the query's, then by shape or, with no shape to compare, by name; or, when no object of
+# that label has a task to lend, the nearest shape of another).
+similar_reference_why <- function(memory, object, chosen, by) {
   if (by == "shape") return("the most similar")
   query <- memory_objects_get(memory, object)$label
-  if (!is.na(query) && identical(label, query)) {
-    return(sprintf("labelled %s like %s, the most similar of them", label, object))
+  if (!is.na(query) && identical(chosen$label, query)) {
+    within <- if (is.na(chosen$distance)) "the first of them by name (no shape to compare)"
+              else "the most similar of them"
+    return(sprintf("labelled %s like %s, %s", chosen$label, object, within))
   }
   what <- if (is.na(query)) sprintf("%s has no label", object) else
     sprintf("no object labelled %s has a task", query)
@@ -44,13 +48,17 @@ similar_reference_why <- function(memory, object, label, by) {
 }
 
 # Objects as similar as the chosen one (row `i` of the ranking) were passed over by name
-# only: the user should know that the choice of reference was a tie.
+# only: the user should know that the choice of reference was a tie. Without a distance
+# (no shape), the objects of the same label tie.
 similar_reference_tie <- function(candidates, i) {
-  tied <- candidates$name[-i][abs(candidates$distance[-i] - candidates$distance[[i]]) <= 1e-9]
-  if (length(tied)) {
-    dcf_inform(c("!" = "{.val {candidates$name[[i]]}} ties with {.val {tied}} at the same distance; the first by name was taken.",
-                 i = "Name the reference with {.arg reference} to choose another."))
-  }
+  d <- candidates$distance
+  same <- if (is.na(d[[i]])) is.na(d) else !is.na(d) & abs(d - d[[i]]) <= 1e-9
+  tied <- candidates$name[-i][same[-i]]
+  if (!length(tied)) return(invisible())
+  how <- if (is.na(d[[i]])) "with the same label and no shape to tell them apart"
+         else "at the same distance"
+  dcf_inform(c("!" = "{.val {candidates$name[[i]]}} ties with {.val {tied}} {how}; the first by name was taken.",
+               i = "Name the reference with {.arg reference} to choose another."))
 }
 
 # Whether a known task's space has every one of the parameters `ids` (any extra ones are

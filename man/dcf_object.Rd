@@ -19,13 +19,14 @@ dcf_object(
 
 \item{mesh}{Path to a mesh file (OBJ, STL or PLY, see \code{\link[=dcf_sample_mesh]{dcf_sample_mesh()}}), exported with
 z up as the library's parts are (see \code{\link[=dcf_embed]{dcf_embed()}}: which axis is up changes the
-embedding). Give either \code{mesh} or \code{points}.}
+embedding). Give \code{mesh}, \code{points}, or neither for an object known by its \code{label}
+alone.}
 
 \item{points}{An N x 3 numeric matrix or data frame (x, y, z: by name when its columns
 are named x, y and z in any order, else by position).}
 
 \item{label}{An optional class label, such as \code{"hammer"}; \code{\link[=dcf_similar]{dcf_similar()}} can rank
-objects of the same label first.}
+objects of the same label first. Required when there is no \code{mesh} nor \code{points}.}
 
 \item{memory}{A memory from \code{\link[=dcf_memory]{dcf_memory()}}.}
 
@@ -39,13 +40,23 @@ points make the embedding reproducible whatever the seed.}
 \value{
 A \code{dcf_object}: a list with \code{name}, \code{label}, \code{source} (the mesh file or
 \code{"points"}), \code{points} (the normalised cloud), \code{embedding} (1024 numbers) and \code{model}
-(the network's id), invisibly.
+(the network's id), invisibly. An object known by its label alone has \code{NULL} points
+and embedding, and \code{NA} source and model.
 }
 \description{
 Samples \code{n} points uniformly by area over the surface of a mesh (or takes a point
 cloud), normalises them (centre, unit sphere), computes their PointNet embedding and
 stores the cloud, the embedding, the id of the network and the label in the memory.
 Registering a name again replaces its shape; a \code{NULL} label keeps the stored one.
+}
+\details{
+An object can also be known by its class \code{label} alone, with neither \code{mesh} nor
+\code{points}: the paper's alternative of a label given by a person, for tasks whose
+"object" has no shape to scan (a kind of dataset a model is tuned on, a family of
+controllers) or before a part is scanned. \code{\link[=dcf_similar]{dcf_similar()}} ranks such objects by label
+only (\code{by = "label"}, \code{\link[=dcf_settings]{dcf_settings()}}\code{(similarity = "label")} for a run), and no
+Python is needed. Giving only a label for an object that has a shape relabels it and
+keeps the shape.
 }
 \examples{
 \dontshow{if (dcf_has_torch()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}
@@ -59,6 +70,12 @@ dcf_objects(memory)
 dcf_similar(lib$name[[1]], memory)
 dcf_memory_close(memory)
 \dontshow{\}) # examplesIf}
+# Objects with no shape, known by a class label: datasets a model is tuned on.
+memory <- dcf_memory("sqlite::memory:")
+dcf_object("iris", label = "tabular", memory = memory)
+dcf_object("penguins", label = "tabular", memory = memory)
+dcf_similar("penguins", memory, by = "label")
+dcf_memory_close(memory)
 }
 \seealso{
 Other similarity: 

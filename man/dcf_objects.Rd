@@ -12,7 +12,8 @@ dcf_objects(memory)
 \value{
 A data frame with one row per object, ordered by name: \code{name}, \code{label},
 \code{source}, \code{n_points}, \code{embedding_model} and the creation and update times. Objects
-that tasks refer to but that were never registered have no points nor embedding.
+that tasks refer to but that were never registered, and objects known by a label
+alone, have no points nor embedding.
 }
 \description{
 List the objects the memory knows

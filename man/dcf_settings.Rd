@@ -140,8 +140,8 @@ wrong".}
 parameters, the most similar to the run's \code{object} by \code{"shape"} (the
 distance of PointNet embeddings, the paper's visual similarity module), or by
 \code{"label"} (the objects of the same class label first, the paper's
-alternative, each group by shape; see \code{\link[=dcf_similar]{dcf_similar()}}). A person's choice is
-\verb{reference =} itself.}
+alternative, each group by shape, objects known by a label alone after those
+with a shape; see \code{\link[=dcf_similar]{dcf_similar()}}). A person's choice is \verb{reference =} itself.}
 }
 \value{
 A \code{dcf_settings} object.

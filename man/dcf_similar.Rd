@@ -19,10 +19,11 @@ same label first, each group by distance.}
 }
 \value{
 A data frame of at most \code{k} rows, most similar first: \code{name}, \code{distance}
-(Euclidean distance of global features) and \code{label}. Objects at the same distance
-(the same shape, registered twice) are in the order of their names (in byte order,
-whatever the session's locale), so the ranking is the same in every memory and session; a reference chosen by similarity says when it won such a
-tie.
+(Euclidean distance of global features; \code{NA} where either object has no shape) and
+\code{label}. Objects at the same distance (the same shape, registered twice) are in the
+order of their names (in byte order, whatever the session's locale), so the ranking
+is the same in every memory and session; a reference chosen by similarity says when
+it won such a tie.
 }
 \description{
 Ranks the other objects of the memory by the Euclidean distance between their
@@ -30,7 +31,11 @@ PointNet global features and those of \code{object} (the paper's visual similari
 the smaller the distance, the more similar), or puts the objects sharing its label
 first (\code{by = "label"}, the paper's alternative of a class label given by a person).
 Embeddings made by another network than the current one are recomputed from the
-stored points; objects without a shape are left out.
+stored points. Objects without a shape (known by a label alone, see \code{\link[=dcf_object]{dcf_object()}})
+can be ranked by label only: with \code{by = "label"}, those of the query's label come after
+the ones with a shape, in the order of their names; elsewhere they are left out. So an
+object known by its label alone is compared, with \code{by = "label"}, to the objects of its
+label.
 }
 \examples{
 \dontshow{if (dcf_has_torch()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}

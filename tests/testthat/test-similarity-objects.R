@@ -1,7 +1,3 @@
-# Needs the memory layer (branch `memory`: memory_objects_save/get/list, check_memory,
-# dcf_memory and the local_memory() fixture of helper-memory.R). Move this file to
-# tests/testthat/ once both branches are merged.
-
 register_library <- function(memory, names) {
   lib <- dcf_library()
   for (nm in names) {
@@ -135,4 +131,56 @@ test_that("a read-only memory re-embeds an old model's object without storing it
   # An object registered again since it was read keeps its new embedding.
   expect_false(memory_objects_update_embedding(memory, "old_model", rep(1, 1024),
                                                pointnet_model_id(), from_model = "other"))
+})
+
+test_that("dcf_object() registers an object by its label alone, with no Python", {
+  memory <- local_memory()
+  obj <- dcf_object("iris", label = "tabular", memory = memory)
+  expect_s3_class(obj, "dcf_object")
+  expect_identical(obj$label, "tabular")
+  expect_null(obj$points)
+  expect_null(obj$embedding)
+  expect_true(is.na(obj$source))
+  expect_match(format(obj), "no shape: ranked by its label only", all = FALSE)
+  listed <- dcf_objects(memory)
+  expect_identical(listed$label, "tabular")
+  expect_true(is.na(listed$n_points))
+  # An object the memory met as a task's object gets its label.
+  memory_object_ensure(memory, "penguins")
+  expect_identical(dcf_object("penguins", label = "tabular", memory = memory)$label, "tabular")
+  expect_error(dcf_object("mnist", memory = memory), "a shape or a class label",
+               class = "dcf_error_argument")
+  expect_false("mnist" %in% dcf_objects(memory)$name)
+})
+
+test_that("objects known by a label alone are ranked by label, by name within it", {
+  memory <- local_memory()
+  for (nm in c("penguins", "iris", "wine")) dcf_object(nm, label = "tabular", memory = memory)
+  dcf_object("mnist", label = "images", memory = memory)
+  ranked <- dcf_similar("wine", memory, k = Inf, by = "label")
+  expect_identical(ranked$name, c("iris", "penguins"))
+  expect_true(all(is.na(ranked$distance)))
+  expect_identical(ranked$label, c("tabular", "tabular"))
+  expect_error(dcf_similar("wine", memory, by = "shape"),
+               "label \"tabular\" only.*by = \"label\"", class = "dcf_error_argument")
+  expect_error(dcf_similar("unregistered", memory, by = "label"), class = "dcf_error_argument")
+})
+
+test_that("a label alone relabels a shape, and shapes rank before label-only objects", {
+  skip_if_no_torch()
+  memory <- local_memory()
+  register_library(memory, c("mug_wide", "hammer_claw"))
+  shape <- memory_objects_get(memory, "mug_wide")
+  relabelled <- dcf_object("mug_wide", label = "cup", memory = memory)
+  expect_identical(relabelled$label, "cup")
+  expect_equal(relabelled$points, shape$points)
+  expect_equal(memory_objects_get(memory, "mug_wide")$embedding, shape$embedding)
+  dcf_object("cup_unscanned", label = "cup", memory = memory)
+  lib <- dcf_library()
+  dcf_object("new_cup", mesh = lib$file[lib$name == "mug_tall"], label = "cup",
+             memory = memory, seed = 1)
+  ranked <- dcf_similar("new_cup", memory, k = Inf, by = "label")
+  expect_identical(ranked$name, c("mug_wide", "cup_unscanned", "hammer_claw"))
+  expect_identical(is.na(ranked$distance), c(FALSE, TRUE, FALSE))
+  expect_false("cup_unscanned" %in% dcf_similar("new_cup", memory, k = Inf)$name)
 })

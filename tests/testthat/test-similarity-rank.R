@@ -49,3 +49,19 @@ test_that("ties are ranked by name in byte order, whatever the session's collati
   expect_identical(scope("C.UTF-8"), "B + a + b")
   expect_identical(scope("C"), "B + a + b")
 })
+
+test_that("rank_by_distance() ranks candidates without a shape by their label only", {
+  features <- rbind(a = c(0, 0), b = c(NA, NA), c = c(1, 0), d = c(NA, NA), e = c(0, 3))
+  labels <- c("x", "y", "y", "y", NA)
+  # By shape, a candidate with no distance can't be placed.
+  expect_equal(rank_by_distance(c(0, 0), features, labels, k = Inf)$name, c("a", "c", "e"))
+  # By label: the query's label first, shapes by distance, then the shapeless by name.
+  out <- rank_by_distance(c(0, 0), features, labels, by = "label", k = Inf, query_label = "y")
+  expect_equal(out$name, c("c", "b", "d", "a", "e"))
+  expect_equal(out$distance, c(1, NA, NA, 0, 3))
+  # A query without a shape has no distance to anything: its label's objects, by name.
+  none <- rank_by_distance(NULL, features, labels, by = "label", k = Inf, query_label = "y")
+  expect_equal(none$name, c("b", "c", "d"))
+  expect_true(all(is.na(none$distance)))
+  expect_equal(nrow(rank_by_distance(NULL, features, labels, k = Inf)), 0)
+})

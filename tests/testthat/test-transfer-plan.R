@@ -355,3 +355,41 @@ test_that("a strategy that transfers points needs a budget that transfers some",
   }
   expect_identical(calls, 0)
 })
+
+test_that("a task whose object has a label alone takes its reference by label", {
+  memory <- local_memory()
+  for (nm in c("iris", "penguins", "wine")) dcf_object(nm, label = "tabular", memory = memory)
+  dcf_object("mnist", label = "images", memory = memory)
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 4, infill = 0, final = 1, transfer = 1)
+  for (o in c("mnist", "wine", "penguins")) {
+    dcf_optimize(function(x) sum(x), space = space, task = paste("tune", o), object = o,
+                 budget = budget, seed = 1, memory = memory, progress = FALSE)
+  }
+  by_label <- dcf_settings(similarity = "label")
+  messages <- character()
+  run <- withCallingHandlers(
+    dcf_optimize(function(x) sum(x), space = space, task = "tune iris", object = "iris",
+                 strategy = "tl", budget = budget, seed = 2, memory = memory,
+                 progress = FALSE, settings = by_label),
+    message = function(m) {
+      messages <<- c(messages, conditionMessage(m))
+      invokeRestart("muffleMessage")
+    })
+  # Of the two tabular tasks, the first by name; the images task is never a candidate.
+  expect_identical(run$reference, "tune penguins")
+  expect_match(messages, "labelled tabular like iris, the first of them by name", all = FALSE)
+  expect_match(messages, "ties with \"wine\" with the same label and no shape", all = FALSE)
+  # By shape there is nothing to compare: refused before any evaluation.
+  n <- nrow(dcf_runs(memory))
+  expect_error(dcf_optimize(function(x) stop("evaluated"), space = space, task = "tune iris 2",
+                            object = "iris", strategy = "tl", budget = budget,
+                            memory = memory, progress = FALSE),
+               "by = \"label\"", class = "dcf_error_argument")
+  expect_identical(nrow(dcf_runs(memory)), n)
+  # A label no task of the memory has: no reference, said so.
+  dcf_object("speech", label = "audio", memory = memory)
+  expect_error(resolve_reference(memory, "tune speech", object = "speech", space = space,
+                                 by = "label"),
+               class = "dcf_error_reference")
+})
