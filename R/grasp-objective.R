@@ -531,7 +531,8 @@ check_scale <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
 # that scores 0 in every evaluation, no settling steps drop the trials' parts in mid-air, a
 # hull needs 4 vertices), or a finite number above 0 (a step or a speed of 0 divides by zero
 # in every evaluation), or at least 0 where 0 means something (`cell`: as fine as a camera
-# pixel; `vhacd_concavity`: as concave as nothing).
+# pixel; `vhacd_concavity`: as concave as nothing). The Python package checks the same rules
+# (`FIDELITY_RULES` in binpick.py; a test keeps the two alike).
 grasp_fidelity_rules <- list(
   solver_iterations = list(count = 1), heap_size = list(count = 1),
   image_size = list(count = 1), vhacd_resolution = list(count = 1),

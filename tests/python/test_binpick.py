@@ -113,6 +113,28 @@ def test_fidelity_settings_are_checked():
     assert binpick.fidelity()["solver_iterations"] == binpick.FIDELITY["solver_iterations"]
     with pytest.raises(ValueError, match="unknown fidelity"):
         binpick.fidelity(heapsize=3)
+    assert set(binpick.FIDELITY_RULES) == set(binpick.FIDELITY)
+    # Every default passes its own rule.
+    assert binpick.fidelity(**binpick.FIDELITY) == binpick.FIDELITY
+    assert binpick.fidelity(heap_size=np.int64(2), speed=1)["heap_size"] == 2
+    assert isinstance(binpick.fidelity(image_size=96.0)["image_size"], int)
+
+
+@pytest.mark.parametrize("name, value, match", [
+    ("heap_size", 0, "whole number of at least 1"),
+    ("heap_size", 2.5, "whole number"),
+    ("vhacd_max_vertices", 3, "at least 4"),
+    ("heap_size", True, "finite number"),
+    ("speed", 0, "above 0"),
+    ("time_step", -1e-3, "above 0"),
+    ("settle_time_step", float("nan"), "finite number"),
+    ("cell", -0.001, "at least 0"),
+    ("vhacd_concavity", "0.02", "finite number"),
+    ("image_size", float("inf"), "finite number"),
+])
+def test_fidelity_refuses_values_its_rules_refuse(name, value, match):
+    with pytest.raises(ValueError, match=match):
+        binpick.fidelity(**{name: value})
 
 
 # -- with pybullet -----------------------------------------------------------------------------

@@ -59,8 +59,17 @@ test_that("fidelity settings are checked against the simulation's list", {
   expect_error(check_fidelity(list(heap = 4)), class = "dcf_error_argument")
   expect_error(check_fidelity(list(4)), class = "dcf_error_argument")
   expect_error(check_fidelity(list(heap_size = -1)), class = "dcf_error_argument")
-  skip_if_no_pybullet()
-  expect_setequal(grasp_fidelity_names, names(dcf_py_module("binpick")$FIDELITY))
+})
+
+test_that("the R and Python sides check fidelity settings by the same rules", {
+  skip_if_no_python_numpy()
+  binpick <- dcf_py_module("binpick")
+  expect_setequal(grasp_fidelity_names, names(binpick$FIDELITY))
+  python <- lapply(binpick$FIDELITY_RULES, function(rule) {
+    switch(rule[[1]], count = list(count = rule[[2]]), positive = list(positive = TRUE),
+           min = list(min = rule[[2]]))
+  })
+  expect_equal(python[grasp_fidelity_names], grasp_fidelity_rules)
 })
 
 test_that("fidelity settings that make no simulation are refused before the mesh is read", {

@@ -18,7 +18,8 @@ its own ``numpy.random.RandomState``; nothing depends on the wall clock. The sam
 parameters, seed and fidelity give the same score. Use one evaluation at a time per process;
 processes are independent (``evaluate`` connects and disconnects its own client).
 
-Fidelity settings (``FIDELITY``, keyword arguments of ``evaluate``):
+Fidelity settings (``FIDELITY``, keyword arguments of ``evaluate``, checked by
+``FIDELITY_RULES``):
 
 * ``solver_iterations`` (30): constraint solver iterations per step (pybullet's default is 50).
 * ``time_step`` (1/240 s): physics step.
@@ -55,6 +56,7 @@ import fcntl
 import hashlib
 import json
 import math
+import numbers
 import os
 import re
 import tempfile
@@ -154,14 +156,50 @@ def has_pybullet():
         return False
 
 
+# What each fidelity setting may be: ("count", least), ("positive",) or ("min", least). The R
+# side checks the same rules (grasp_fidelity_rules) before it starts Python; a caller of this
+# package gets them here, before a world is built.
+FIDELITY_RULES = {
+    "solver_iterations": ("count", 1),
+    "heap_size": ("count", 1),
+    "image_size": ("count", 1),
+    "vhacd_resolution": ("count", 1),
+    "vhacd_max_vertices": ("count", 4),
+    "settle_steps": ("count", 1),
+    "time_step": ("positive",),
+    "settle_time_step": ("positive",),
+    "speed": ("positive",),
+    "cell": ("min", 0),
+    "vhacd_concavity": ("min", 0),
+}
+
+
 def fidelity(**settings):
-    """The default fidelity updated with ``settings``; unknown names are an error."""
+    """The default fidelity updated with ``settings`` (``None`` keeps a default); unknown
+    names, and values ``FIDELITY_RULES`` refuses, are a ``ValueError``."""
     unknown = sorted(set(settings) - set(FIDELITY))
     if unknown:
         raise ValueError("unknown fidelity settings: " + ", ".join(unknown))
     out = dict(FIDELITY)
-    out.update({k: v for k, v in settings.items() if v is not None})
+    out.update({k: fidelity_value(k, v) for k, v in settings.items() if v is not None})
     return out
+
+
+def fidelity_value(name, value):
+    """``value`` of the fidelity setting ``name`` checked by its rule: an int for a count."""
+    rule = FIDELITY_RULES[name]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise ValueError("fidelity setting %s must be a finite number, not %r" % (name, value))
+    if rule[0] == "count":
+        if value != int(value) or value < rule[1]:
+            raise ValueError("fidelity setting %s must be a whole number of at least %d, not %r"
+                             % (name, rule[1], value))
+        return int(value)
+    if rule[0] == "positive" and not value > 0:
+        raise ValueError("fidelity setting %s must be above 0, not %r" % (name, value))
+    if rule[0] == "min" and value < rule[1]:
+        raise ValueError("fidelity setting %s must be at least %g, not %r" % (name, rule[1], value))
+    return float(value)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -709,11 +747,11 @@ def largest_view(path, scale="auto", cache_dir=None, **settings):
     Deterministic; remembered by the process and cached in ``cache_dir`` (``views/``) beside
     the part's decomposition."""
     s = fidelity(**settings)
-    s["heap_size"] = 0  # the look drops its own copies
     part = prepare(path, scale, cache_dir, **s)
+    # The look drops its own copies in an empty bin: one view for any heap size.
     key = hashlib.sha1(json.dumps([
         VIEW_VERSION, os.path.basename(part.hulls), os.path.basename(part.visual or part.clean),
-        repr(part.scale), sorted(s.items())]).encode()).hexdigest()[:20]
+        repr(part.scale), sorted(dict(s, heap_size=0).items())]).encode()).hexdigest()[:20]
     views_dir = os.path.join(cache_dir or default_cache_dir(), "views")
     file = os.path.join(views_dir, key + ".json")
     if file not in _VIEWS:
@@ -737,7 +775,7 @@ def _look(path, scale, cache_dir, settings):
     params = planner.permissive_params()
     least = planner.least_area_mm2(params)
     best = {"largest_mm2": 0.0, "footprint_mm2": 0.0, "views": 0}
-    sim = BinPicking(path, scale=scale, cache_dir=cache_dir, **settings)
+    sim = BinPicking(path, scale=scale, cache_dir=cache_dir, heap=False, **settings)
     try:
         spots = _view_spots(sim)
         orientations = view_orientations()
@@ -1046,11 +1084,14 @@ class BinPicking:
     0.18 m drop box beside it along +x for parts up to 12 cm.
 
     ``object_path`` is a Wavefront OBJ file; ``seed`` drives everything random (drop poses);
-    ``settings`` are fidelity settings (see ``FIDELITY``).
+    ``settings`` are fidelity settings (see ``FIDELITY``). ``heap=False`` leaves the bin
+    empty (``largest_view`` drops its own copies of the part).
     """
 
-    def __init__(self, object_path, seed=0, scale="auto", cache_dir=None, **settings):
+    def __init__(self, object_path, seed=0, scale="auto", cache_dir=None, heap=True,
+                 **settings):
         self.settings = fidelity(**settings)
+        self.heap = heap
         self.rs = np.random.RandomState(int(seed) % (2 ** 32))
         self.c = Client()
         self.steps = 0
@@ -1236,7 +1277,7 @@ class BinPicking:
         """Remove parts that left the bin, then drop new ones until the heap is full."""
         for body in [b for b in self.parts if not self.in_bin(b)]:
             self.remove(body)
-        while len(self.parts) < int(self.settings["heap_size"]):
+        while self.heap and len(self.parts) < int(self.settings["heap_size"]):
             self.drop_part()
         for body in [b for b in self.parts if not self.in_bin(b)]:
             self.remove(body)
