@@ -193,9 +193,9 @@ check_asktell_memory <- function(memory, call = rlang::caller_env()) {
   if (is.null(memory)) {
     dcf_abort(c("{.arg memory} must be a {.fn dcf_memory}: ask/tell keeps its state there.",
                 i = "An amnesic run can use {.fn dcf_optimize} with {.code memory = NULL}."),
-              class = "memory", call = call)
+              class = "argument", call = call)
   }
-  check_memory_arg(memory, call = call)
+  check_memory(memory, call = call)
 }
 
 # The loop's context of a run in the memory, with its evaluations as records.

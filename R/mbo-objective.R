@@ -125,8 +125,9 @@ point_problem <- function(x, space) {
 `$.dcf_objective` <- function(x, name) {
   fields <- attr(x, "dcf_objective", exact = TRUE)
   if (!name %in% names(fields)) {
-    dcf_abort("A {.cls dcf_objective} has no field {.field {name}}.",
-              i = "Its fields: {.field {names(fields)}}.", class = "objective")
+    dcf_abort(c("A {.cls dcf_objective} has no field {.field {name}}.",
+                i = "Its fields: {.field {names(fields)}}."),
+              class = "objective")
   }
   fields[[name]]
 }
@@ -165,19 +166,26 @@ expression_label <- function(expr, width = 60L) {
 # (the grasp space by default, as before objectives were classed).
 as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(objective),
                          call = rlang::caller_env()) {
+  check_objective_type(objective, arg, call)
   if (is_objective(objective)) {
     if (!is.null(space)) check_objective_space(objective, space, call = call)
     return(objective)
-  }
-  if (!is.function(objective)) {
-    dcf_abort(paste("{.arg {arg}} must be a function or a {.fn dcf_objective},",
-                    "not {.obj_type_friendly {objective}}."),
-              class = "objective", call = call)
   }
   check_objective_signature(objective, arg, call = call)
   space <- space %||% grasp_space()
   check_space(space, call = call)
   dcf_objective(objective, space)
+}
+
+# What an objective can be, checked before what it is checked against is read.
+check_objective_type <- function(objective, arg = rlang::caller_arg(objective),
+                                 call = rlang::caller_env()) {
+  if (!(is_objective(objective) || is.function(objective))) {
+    dcf_abort(paste("{.arg {arg}} must be a function or a {.fn dcf_objective},",
+                    "not {.obj_type_friendly {objective}}."),
+              class = "objective", call = call)
+  }
+  invisible(objective)
 }
 
 # A space given beside an objective may narrow its bounds, never change its parameters.

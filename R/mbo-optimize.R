@@ -167,7 +167,7 @@ dcf_optimize <- function(objective, space = NULL, task = NULL, strategy = "raw",
   check_string(objective_id)
   check_string(reference, allow_null = TRUE)
   check_string(object, allow_null = TRUE)
-  check_memory_arg(memory)
+  check_memory(memory, allow_null = TRUE)
   if (!named_task) warn_undigested_task(memory, task)
 
   seed <- seed %||% draw_seed()
@@ -207,14 +207,6 @@ check_strategy <- function(strategy, call = rlang::caller_env()) {
               class = "strategy", call = call)
   }
   strategy
-}
-
-check_memory_arg <- function(memory, call = rlang::caller_env()) {
-  if (!is.null(memory) && !inherits(memory, "dcf_memory")) {
-    dcf_abort("{.arg memory} must be {.code NULL} or a {.fn dcf_memory}, not {.obj_type_friendly {memory}}.",
-              class = "argument", call = call)
-  }
-  invisible(memory)
 }
 
 # Everything a run needs, in one environment that the loop updates.

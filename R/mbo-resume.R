@@ -50,15 +50,12 @@ dcf_resume <- function(run_id, objective, memory = dcf_memory(), progress = inte
                        on_error = c("impute", "stop"), objective_id = NULL,
                        stale_after = 600, force = FALSE) {
   check_count(run_id, min = 1)
-  if (!is.function(objective)) {
-    dcf_abort("{.arg objective} must be a function, not {.obj_type_friendly {objective}}.",
-              class = "objective")
-  }
+  check_objective_type(objective)
   if (is.null(memory)) {
     dcf_abort("{.arg memory} must be the {.fn dcf_memory} holding the run.",
               class = "argument")
   }
-  check_memory_arg(memory)
+  check_memory(memory)
   check_flag(progress)
   on_error <- arg_match_dcf(on_error)
   objective_id <- objective_id %||% objective_id_of(objective)

@@ -567,14 +567,20 @@ memory_finalize <- function(memory) {
 
 is_memory <- function(x) inherits(x, "dcf_memory")
 
-check_memory <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+# A memory given to an exported function: open (a closed one is the caller's slip, which no
+# retry mends, so an argument error like a wrong type), or NULL where `allow_null`.
+check_memory <- function(x, allow_null = FALSE, arg = rlang::caller_arg(x),
+                         call = rlang::caller_env()) {
+  if (allow_null && is.null(x)) return(invisible(x))
   if (!is_memory(x)) {
-    dcf_abort(c("{.arg {arg}} must be a memory, not {.obj_type_friendly {x}}.",
+    what <- if (allow_null) "{.code NULL} or a memory" else "a memory"
+    dcf_abort(c(paste0("{.arg {arg}} must be ", what, ", not {.obj_type_friendly {x}}."),
                 i = "Open one with {.fn dcf_memory}."),
               class = "argument", call = call)
   }
   if (isTRUE(x$closed)) {
-    dcf_abort("{.arg {arg}} has been closed.", class = "memory", call = call)
+    dcf_abort(c("{.arg {arg}} has been closed.", i = "Open it again with {.fn dcf_memory}."),
+              class = "argument", call = call)
   }
   invisible(x)
 }

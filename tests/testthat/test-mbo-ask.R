@@ -128,7 +128,11 @@ test_that("an open run is continued only with the arguments it was started with"
   expect_equal(dcf_ask("cell", settings = dcf_settings(), memory = memory)$run_id, p$run_id)
   expect_error(dcf_ask("cell", settings = dcf_settings(eqi_beta = 0.9), memory = memory),
                "another .*settings", class = "dcf_error_argument")
-  expect_error(dcf_ask("cell", memory = NULL), class = "dcf_error_memory")
+  # A slip, not a failure of the memory: a handler retrying dcf_error_memory must not loop.
+  no_memory <- expect_error(dcf_ask("cell", memory = NULL), "keeps its state there",
+                            class = "dcf_error_argument")
+  expect_false(inherits(no_memory, "dcf_error_memory"))
+  expect_error(dcf_status(p$run_id, memory = NULL), class = "dcf_error_argument")
 })
 
 test_that("an open run started with settings is continued with them or without them", {

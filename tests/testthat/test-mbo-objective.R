@@ -9,7 +9,7 @@ test_that("an objective is a validated function with its space and what is known
   expect_identical(f$optimum, c(a = 1, b = 1))
   expect_identical(objective_optimum_score(f), 2)
   expect_identical(dcf_objective(f, space)$id, NULL)
-  expect_error(f$nothing, class = "dcf_error_objective")
+  expect_error(f$nothing, "Its fields: .*space", class = "dcf_error_objective")
   expect_error(dcf_objective("sum", space), class = "dcf_error_objective")
   expect_error(dcf_objective(sum, list(a = c(0, 1))), class = "dcf_error_space")
   expect_error(dcf_objective(sum, space, trials = 0), class = "dcf_error_argument")

@@ -88,7 +88,7 @@ test_that("a memory opened on the caller's DBI connection leaves it open", {
   expect_null(memory_url(memory))
   close(memory)
   expect_true(DBI::dbIsValid(con))
-  expect_error(dcf_runs(memory), class = "dcf_error_memory")
+  expect_error(dcf_runs(memory), "has been closed", class = "dcf_error_argument")
 })
 
 test_that("printing a memory never shows its password", {
@@ -603,4 +603,25 @@ test_that("tools/start-postgres.sh starts a server in a folder whose name holds 
                                   stderr = TRUE))
   expect_null(attr(out, "status"))
   expect_match(out[length(out)], paste0("^postgresql://.*:", port, "/"))
+})
+
+test_that("a closed memory, or no memory where one is needed, is a slip refused before any evaluation", {
+  memory <- local_memory()
+  dcf_memory_close(memory)
+  calls <- 0
+  count <- function(x) {
+    calls <<- calls + 1
+    sum(x)
+  }
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  closed <- expect_error(dcf_optimize(count, space = space, memory = memory, progress = FALSE),
+                         "has been closed.*Open it again", class = "dcf_error_argument")
+  expect_false(inherits(closed, "dcf_error_memory"))
+  expect_error(dcf_runs(memory), class = "dcf_error_argument")
+  expect_error(dcf_optimize(count, space = space, memory = "memory.sqlite"),
+               "must be `NULL` or a memory", class = "dcf_error_argument")
+  expect_error(dcf_resume(1, count, memory = NULL), class = "dcf_error_argument")
+  expect_error(dcf_resume(1, 3, memory = local_memory()), "a function or a `dcf_objective",
+               class = "dcf_error_objective")
+  expect_identical(calls, 0)
 })
