@@ -515,8 +515,10 @@ final_point <- function(ctx) {
 # a point whose evaluation failed was never measured, so the best predicted among the
 # scored points replaces it; a model that predicts every scored point alike (it has
 # flattened to a constant) ranks nothing, so the best observed point replaces its choice,
-# which would be a tie's first point. The predictions leave the random state as it was
-# (the jittered km draws when it predicts).
+# which would be a tie's first point. Flat is measured against the scores' own spread, and
+# no finer than rounding at their magnitude, so neither their unit (1e-9) nor an offset
+# (1e9 + g) makes a ranking model look flat. The predictions leave the random state as it
+# was (the jittered km draws when it predicts).
 final_point_check <- function(model, x, search, ids) {
   scored <- Filter(function(r) is.finite(r$raw), search)
   if (length(scored) == 0L) return(NULL)
@@ -524,7 +526,9 @@ final_point_check <- function(model, x, search, ids) {
   pred <- withr::with_preserve_seed(
     stats::predict(model, newdata = as.data.frame(units))$data$response
   )
-  flat <- diff(range(pred)) <= 1e-9 * max(1, abs(mean(pred)))
+  raw <- vapply(scored, function(r) r$raw, numeric(1))
+  flat <- diff(range(pred)) <= max(1e-9 * diff(range(raw)),
+                                   64 * .Machine$double.eps * max(abs(pred)))
   if (flat) return(list(unit = best_observed_record(scored)$unit[ids], proposal = "best_observed"))
   same <- function(u) isTRUE(all.equal(unname(u[ids]), unname(x[ids]), tolerance = 1e-12))
   failed <- Filter(function(r) !is.finite(r$raw), search)

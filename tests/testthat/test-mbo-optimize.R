@@ -347,6 +347,28 @@ test_that("the final point is a measured one, and a flat model defers to the bes
   expect_identical(.Random.seed, before)
 })
 
+test_that("the best predicted point stands whatever the scores' unit or offset", {
+  space <- dcf_space(a = c(0, 1))
+  budget <- dcf_budget(init = 12, infill = 0, final = 1, transfer = 0)
+  g <- function(x) 1 - (x[["a"]] - 0.3)^2 + stats::rnorm(1, 0, 0.3)
+  final_of <- function(f) {
+    run <- dcf_optimize(f, space = space, task = "t", budget = budget, seed = 9, memory = NULL,
+                        progress = FALSE)
+    list(a = run$final$real[["a"]], proposal = utils::tail(as.data.frame(run)$proposal, 1),
+         notes = run$notes)
+  }
+  plain <- final_of(g)
+  expect_identical(plain$proposal, "best_predicted")
+  # Scores in nano-units, or around a billion: the same model up to scale, so the same point
+  # (it was the best observed, with a note that the model predicted every point alike).
+  for (f in list(function(x) 1e-9 * g(x), function(x) 1e9 + g(x))) {
+    scaled <- final_of(f)
+    expect_identical(scaled$proposal, "best_predicted")
+    expect_equal(scaled$a, plain$a, tolerance = 1e-6)
+    expect_false(any(grepl("alike", scaled$notes)))
+  }
+})
+
 test_that("a run prints its scores with the digits their differences need", {
   expect_identical(score_digits(c(30, 73.3, 80)), 4L)
   expect_identical(score_digits(c(1003.74, 1004.21, 1001.2)), 6L)
