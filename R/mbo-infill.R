@@ -29,7 +29,18 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
   # which ranks them *better* when the fitness is negative (EQI is negated).
   # A positive, monotone transform of the criterion keeps the order and makes
   # the penalty work; the scale keeps exp() away from underflow.
-  fitness <- function(x) exp(crit(x) / scale)
+  # A criterion that is NaN or infinite wherever it is asked (the surrogate's variances
+  # overflow on scores of 1e104 and more) ranks nothing, and cma_es stops on it: such a value
+  # counts as no improvement (EQI's worst, 0), and if no candidate had a finite one the
+  # iteration takes a random point, as after a surrogate that failed to fit.
+  defined <- FALSE
+  fitness <- function(x) {
+    value <- crit(x)
+    finite <- is.finite(value)
+    defined <<- defined || any(finite)
+    value[!finite] <- 0
+    exp(value / scale)
+  }
 
   starts <- c(list(pmin(pmax(best_observed_point(opt.path, ids), lower), upper)),
               lapply(seq_len(cfg$cmaes_restarts - 1L), function(i) stats::runif(length(ids), lower, upper)))
@@ -43,6 +54,11 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
     if (!is.null(res$par) && is.finite(res$value) && (is.null(best) || res$value < best$value)) {
       best <- res
     }
+  }
+  if (!defined) {
+    dcf_warn("The infill criterion has no finite value anywhere (scores of {format(max(abs(designs[[1L]][[control$y.name]]), na.rm = TRUE), digits = 3)} overflow the surrogate's variances): a random point is proposed.",
+             class = "criterion_undefined")
+    best <- NULL
   }
   x <- if (is.null(best)) stats::runif(length(ids), lower, upper) else best$par
   x <- pmin(pmax(x, lower), upper)

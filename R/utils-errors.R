@@ -29,7 +29,7 @@ dcf_condition_table <- data.frame(
     "dcf_warning_part_small", "dcf_warning_part_hulls", "dcf_warning_part_bodies",
     "dcf_warning_reference_empty", "dcf_warning_objective_unchecked",
     "dcf_warning_task_undigested", "dcf_warning_memory_locale", "dcf_warning_transfer_ignored",
-    "dcf_warning_part_wide"
+    "dcf_warning_part_wide", "dcf_warning_criterion_undefined"
   ),
   parent = c(
     NA, "dcf_error", rep("dcf_error_argument", 9),
@@ -39,7 +39,7 @@ dcf_condition_table <- data.frame(
     "dcf_error", rep("dcf_error_proposal", 3), "dcf_error", "dcf_error_argument",
     "dcf_error_memory_connect", "dcf_error_memory_connect", "dcf_error_memory_connect",
     "dcf_error_memory", "dcf_error_memory", "dcf_error_memory_connect", "dcf_error",
-    NA, rep("dcf_warning", 17)
+    NA, rep("dcf_warning", 18)
   ),
   raised = c(
     "Every error dcf raises.",
@@ -139,7 +139,10 @@ dcf_condition_table <- data.frame(
           "strategy that transfers none (raw, ml): the run ignores it."),
     paste("A part that, once scaled, is wider than the gripper's jaws open in every",
           "direction: no grasp can close on it, and every trial will score 0",
-          "(`grasp_objective()`).")
+          "(`grasp_objective()`)."),
+    paste("An infill criterion with no finite value anywhere (the surrogate's variances",
+          "overflow on scores of 1e100 and more): the iteration evaluates a random point,",
+          "as after a surrogate that failed to fit; the warning is kept with it.")
   ),
   stringsAsFactors = FALSE
 )

@@ -9,7 +9,7 @@ test_that("mlrMBO finds dcf's CMA-ES optimiser even when dcf is not attached", {
   outer <- frames$outer
   if (is.null(get0("dcf_infill_cmaes", envir = globalenv()))) {
     # dcf attached by library() exports no such name: without help, no luck.
-    expect_error(outer())
+    expect_error(outer(), "dcf_infill_cmaes")
   }
   local({
     local_infill_optimizer()
@@ -54,4 +54,26 @@ test_that("the criterion transform keeps the order and stays positive", {
   f <- exp(crit / criterion_scale(c(0, 100)))
   expect_true(all(f > 0))
   expect_equal(order(f), order(crit))
+})
+
+test_that("a criterion undefined everywhere proposes a random point, with why, and the run goes on", {
+  # Scores around 1e104 overflow the surrogate's variances: EQI is NaN at every candidate,
+  # and cma_es stopped the run with "argument is of length zero".
+  space <- dcf_space(a = c(0, 1), b = c(0, 1))
+  budget <- dcf_budget(init = 3, infill = 2, final = 1, transfer = 0)
+  huge <- function(x) 1e104 * (1 - sum((x - 0.3)^2))
+  memory <- local_memory()
+  run <- dcf_optimize(huge, space = space, task = "huge", budget = budget, seed = 1,
+                      memory = memory, progress = FALSE)
+  expect_identical(dcf_runs(memory)$status, "finished")
+  infill <- dcf_iterations(memory, details = TRUE)
+  infill <- infill[infill$phase == "infill", ]
+  expect_identical(nrow(infill), 2L)
+  for (d in infill$details) expect_match(d$warnings, "no finite value anywhere", all = FALSE)
+  # Ask/tell, which proposes through the same optimiser, finishes its run too.
+  for (i in seq_len(6)) {
+    p <- dcf_ask("huge cell", space = space, budget = budget, seed = 1, memory = memory)
+    dcf_tell(p, score = huge(p$parameters), memory = memory)
+  }
+  expect_identical(dcf_runs(memory)$status, c("finished", "finished"))
 })
