@@ -42,9 +42,11 @@ transfer_design_points <- function(best_real, space, box, n) {
   dimnames(clamped) <- list(NULL, ids)
   repeated <- repeated_points(clamped)
   if (any(repeated)) {
-    notes <- c(notes, sprintf(
-      "transfer point %s coincide with an earlier one once clamped: evaluated once, the Latin hypercube fills the rest",
-      paste(which(repeated), collapse = ", ")))
+    which_ones <- paste(which(repeated), collapse = ", ")
+    notes <- c(notes, paste0(
+      if (sum(repeated) == 1L) sprintf("transfer point %s repeats an earlier one", which_ones)
+      else sprintf("transfer points %s repeat earlier ones", which_ones),
+      ": evaluated once, the Latin hypercube fills the rest"))
   }
   list(points = clamped[!repeated, , drop = FALSE], notes = notes, rows = which(!repeated))
 }

@@ -114,17 +114,18 @@ reference_reduce_bounds <- function(memory, ref, seed, tasks, stored = NULL) {
 # the whole space, and why.
 bounds_plan_note <- function(name, bounds, how = "stored", stored = NULL) {
   n <- bounds$counts[["analysed"]] %||% NA_integer_
+  evaluations <- cli::pluralize("{n} evaluation{?s}")
   from <- switch(how,
-    fly = sprintf("on the fly from %d evaluations", n),
-    again = sprintf("again on the fly from %d evaluations (the stored ones analysed %d)", n,
+    fly = sprintf("on the fly from %s", evaluations),
+    again = sprintf("again on the fly from %s (the stored ones analysed %d)", evaluations,
                     stored$counts[["analysed"]] %||% NA_integer_),
-    stored = sprintf("from %d evaluations, as stored", n)
+    stored = sprintf("from %s, as stored", evaluations)
   )
   if (any(bounds$new$lower > bounds$old$lower | bounds$new$upper < bounds$old$upper)) {
     return(sprintf("bounds of %s reduced %s", name, from))
   }
-  sprintf("bounds of %s: nothing reduced %s (%s): ML searches the whole space", name, from,
-          bounds_unreduced_why(bounds))
+  sprintf("bounds of %s: nothing reduced %s (%s): the reduced box is the whole space", name,
+          from, bounds_unreduced_why(bounds))
 }
 
 # Why Algorithm 1 kept every bound, in the words of its decisions.
@@ -285,6 +286,11 @@ reference_predictions <- function(memory, ref, space, unit_points, kernel, seed,
   # change neither the subsample nor the fit (the same evaluations, the same model).
   it <- it[do.call(order, c(unname(as.list(it[c(ids, "raw")])), method = "radix")), ,
            drop = FALSE]
+  if (diff(range(it$raw)) == 0) {
+    return(list(values = NULL, note = sprintf(
+      "every score of the reference ties (%s): no model of them to compare with, the transferred points alone decide the trust",
+      format(it$raw[[1]], digits = 4))))
+  }
   with_step_seed(seed, 0L, {
     if (nrow(it) > max_points) it <- it[sort(sample.int(nrow(it), max_points)), , drop = FALSE]
     design <- as.data.frame(space_to_unit(space, it[ids]))

@@ -34,8 +34,9 @@ test_that("points that clamp onto one spot are evaluated once, the hypercube fil
   out <- transfer_design_points(best, space, box, 4)
   expect_equal(unname(out$points), unname(rbind(c(0.3, 0.5), c(0.4, 0.75))))
   expect_identical(out$rows, c(1L, 3L))
-  expect_match(out$notes, "transfer point 2, 4 coincide with an earlier one once clamped: evaluated once",
-               all = FALSE)
+  expect_match(out$notes, "transfer points 2, 4 repeat earlier ones: evaluated once", all = FALSE)
+  one <- transfer_design_points(best[c(1, 3, 4), ], space, unit_box(space), 3)
+  expect_match(one$notes, "^transfer point 3 repeats an earlier one: evaluated once")
   # The design's Latin hypercube fills the freed slots.
   ctx <- list(plan = new_plan(space, box = box, transfer_unit = out$points),
               budget = dcf_budget(init = 5))

@@ -880,7 +880,7 @@ test_that("probe points outside the reference's space are not judged by its mode
   }
 })
 
-test_that("a reference whose scores are all alike is noted, without DiceKriging's warnings", {
+test_that("a reference whose scores are all alike is noted as such, without DiceKriging's words", {
   withr::local_options(dcf.verbose = FALSE)
   memory <- local_memory()
   space <- dcf_space(a = c(0, 1), b = c(0, 1))
@@ -892,7 +892,8 @@ test_that("a reference whose scores are all alike is noted, without DiceKriging'
   expect_no_warning(run <- dcf_optimize(function(x) 40 - sum((x - 0.3)^2), space = space,
                                         task = "target", strategy = "auto", reference = "flat",
                                         budget = budget, seed = 1, memory = memory))
-  expect_true(any(grepl("no model of the reference's scores could be fitted", run$notes)))
+  expect_match(run$notes, "every score of the reference ties \\(40\\)", all = FALSE)
+  expect_false(any(grepl("L-BFGS-B|could be fitted", run$notes)))
 })
 
 test_that("decisions give scores too small for one decimal with three significant digits", {

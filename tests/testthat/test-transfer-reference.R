@@ -103,7 +103,7 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
   expect_identical(memory_bounds_load(memory, "young")$parameters$decision, c("too_few", "too_few"))
   expect_identical(first$notes, paste(
     "bounds of young: nothing reduced on the fly from 13 evaluations (too few: 5 kept, 10",
-    "needed): ML searches the whole space"))
+    "needed): the reduced box is the whole space"))
   # The reference unchanged: the stored bounds serve, and the run says what they are.
   expect_warning(again <- ml("t2", 2), class = "dcf_warning_reference_empty")
   expect_identical(nrow(memory_bounds_list(memory, "young")), 1L)
