@@ -526,26 +526,6 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
   memory_iterations_query(memory, run_id, details = TRUE, space = space, call = call)
 }
 
-# Runs a resume can pick up: interrupted ones, and running ones whose owner is provably gone
-# (see memory_runs_owner_gone()). A run driven by ask/tell has no process to lose: it waits
-# for its next tell, and is never resumable.
-memory_runs_resumable <- function(memory, task = NULL, stale_after = 600,
-                                  call = rlang::caller_env()) {
-  check_number(stale_after, min = 0, call = call)
-  runs <- dcf_runs(memory, task = task)
-  runs <- runs[runs$status %in% c("running", "interrupted"), , drop = FALSE]
-  runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id, call), , drop = FALSE]
-  owners <- memory_do(memory, call = call, function() {
-    owners <- db_get(memory, paste("SELECT run_id, status,", owner_columns(memory),
-                                   "FROM runs WHERE status = 'running'"))
-    owners$owner_gone <- memory_runs_owner_gone(memory, owners, stale_after)
-    owners
-  })
-  gone <- runs$status == "interrupted" |
-    !is.na(owners$owner_gone[match(runs$run_id, owners$run_id)])
-  runs[gone, , drop = FALSE]
-}
-
 # Run `run_id`'s owner (run_id, status and owner_columns()) with `owner_gone`, why it is
 # gone (see memory_runs_owner_gone()) or NA: what dcf status tells of one run.
 memory_run_owner <- function(memory, run_id, stale_after = 600, call = rlang::caller_env()) {

@@ -392,3 +392,20 @@ local_old_memory_file <- function(version, env = parent.frame()) {
   }
   path
 }
+
+# The runs dcf_resume() would take over without `force`, as memory_run_claim() decides: every
+# run not finished (interrupted, failed) nor driven by ask/tell, a running one only once its
+# owner is provably gone (memory_runs_owner_gone()).
+resumable_runs <- function(memory, stale_after = 600) {
+  runs <- dcf_runs(memory)
+  runs <- runs[runs$status != "finished", , drop = FALSE]
+  runs <- runs[!runs$run_id %in% memory_proposal_runs(memory, runs$run_id), , drop = FALSE]
+  owners <- memory_do(memory, function() {
+    owners <- db_get(memory, paste("SELECT run_id, status,", owner_columns(memory),
+                                   "FROM runs WHERE status = 'running'"))
+    owners$owner_gone <- memory_runs_owner_gone(memory, owners, stale_after)
+    owners
+  })
+  free <- runs$status != "running" | !is.na(owners$owner_gone[match(runs$run_id, owners$run_id)])
+  runs[free, , drop = FALSE]
+}

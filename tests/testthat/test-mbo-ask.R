@@ -169,7 +169,7 @@ test_that("a finished run takes no more tells and the next ask starts a new run"
   expect_equal(p$run_id, status$run_id + 1L)
   expect_equal(p$iteration, 1L)
   # A run of ask/tell has no process to lose while it waits: it is never resumable.
-  expect_equal(nrow(memory_runs_resumable(memory, stale_after = 0)), 0L)
+  expect_equal(nrow(resumable_runs(memory, stale_after = 0)), 0L)
 })
 
 test_that("ask and tell in separate R processes, with a restart, make the dcf_optimize() run", {

@@ -13,7 +13,7 @@ test_that("a run killed with SIGKILL is resumed without losing or repeating eval
   before <- dcf_iterations(memory)
   expect_gte(nrow(before), recorded)
   expect_equal(dcf_runs(memory)$status, "running")
-  expect_equal(nrow(dcf:::memory_runs_resumable(memory)), 1L)
+  expect_equal(nrow(resumable_runs(memory)), 1L)
 
   calls <- 0
   objective <- function(x) {

@@ -39,7 +39,7 @@ test_that("a lock that outlasts the hold stops the run clearly, and it can be re
   DBI::dbExecute(locker, "ROLLBACK")
   expect_identical(dcf_iterations(other)$iteration, 1:2)
   run <- dcf_runs(other)$run_id
-  expect_true(run %in% memory_runs_resumable(other, stale_after = 0)$run_id)
+  expect_true(run %in% resumable_runs(other, stale_after = 0)$run_id)
   resumed <- dcf_resume(run, function(x) sum(x), memory = other, stale_after = 0)
   expect_identical(dcf_iterations(other)$iteration, 1:6)
   expect_identical(dcf_runs(other)$status, "finished")

@@ -40,7 +40,7 @@ test_memory("dcf_runs() says which running runs' owners are gone, and keeps its 
   expect_identical(gone[[2]], "its process is gone")
   expect_match(gone[[3]], "^it has been silent for 36[0-9]{2} s$")
   # The runs a resume picks up are those, and interrupted ones.
-  expect_setequal(memory_runs_resumable(memory)$run_id, c(dead, silent, interrupted))
+  expect_setequal(resumable_runs(memory)$run_id, c(dead, silent, interrupted))
   expect_identical(dcf_runs(memory, task = "cell")$owner_gone, NA_character_)
 })
 

@@ -117,7 +117,7 @@ test_memory("a finished run keeps its optimised point and its status", {
                class = "dcf_error_memory")
 })
 
-test_memory("interrupted runs and runs of dead or silent processes can be resumed", {
+test_memory("interrupted and failed runs and runs of dead or silent processes can be resumed", {
   alive <- memory_run_start(memory, test_run_info())
   interrupted <- memory_run_start(memory, test_run_info())
   memory_run_release(memory, interrupted, "interrupted")
@@ -135,10 +135,14 @@ test_memory("interrupted runs and runs of dead or silent processes can be resume
                  params = list(p$get_pid(), dead))
   DBI::dbExecute(memory$con, "UPDATE runs SET host = $1, heartbeat_at = $2 WHERE run_id = $3",
                  params = list("other-robot", now_seconds() - 3600, silent))
-  resumable <- memory_runs_resumable(memory, stale_after = 600)
-  expect_setequal(resumable$run_id, c(interrupted, dead, silent))
-  expect_setequal(memory_runs_resumable(memory, stale_after = 7200)$run_id, c(interrupted, dead))
+  resumable <- resumable_runs(memory, stale_after = 600)
+  expect_setequal(resumable$run_id, c(interrupted, failed, dead, silent))
+  expect_setequal(resumable_runs(memory, stale_after = 7200)$run_id,
+                  c(interrupted, failed, dead))
   expect_identical(memory_run_info(memory, alive)$status, "running")
+  # What a resume does agrees: it takes each of them, and refuses the live one.
+  for (run in resumable$run_id) expect_type(memory_run_claim(memory, run), "character")
+  expect_error(memory_run_claim(memory, alive), class = "dcf_error_run_busy")
 })
 
 test_memory("the heartbeat moves with each evaluation", {
@@ -212,7 +216,7 @@ test_memory("a run whose process is killed keeps its evaluations and can be resu
   info <- memory_run_info(memory, run)
   expect_identical(info$status, "running")
   expect_identical(info$pid, worker$get_pid())
-  expect_true(run %in% memory_runs_resumable(memory)$run_id)
+  expect_true(run %in% resumable_runs(memory)$run_id)
 
   # What dcf_resume() does with the memory: take the run over, go on after the last
   # recorded iteration, finish with exactly the budget.
@@ -224,7 +228,7 @@ test_memory("a run whose process is killed keeps its evaluations and can be resu
   best <- test_evaluation(total)
   memory_run_finish(memory, run, list(unit = best$unit, real = best$real))
   expect_identical(memory_run_evaluations(memory, run)$iteration, seq_len(total))
-  expect_false(run %in% memory_runs_resumable(memory)$run_id)
+  expect_false(run %in% resumable_runs(memory)$run_id)
 })
 
 test_that("a lost PostgreSQL connection reconnects, or fails classed with no partial rows", {
@@ -372,10 +376,10 @@ test_that("heartbeats are written and judged by the server's clock, whatever the
     memory_run_heartbeat(owner, run)
   })
   run <- dcf_runs(other)$run_id
-  expect_identical(nrow(memory_runs_resumable(other)), 0L)
+  expect_identical(nrow(resumable_runs(other)), 0L)
   err <- expect_error(memory_run_claim(other, run), "live process", class = "dcf_error_run_busy")
   expect_match(conditionMessage(err), "last heartbeat [0-9] s ago")
-  expect_identical(memory_runs_resumable(other, stale_after = 0)$run_id, run)
+  expect_identical(resumable_runs(other, stale_after = 0)$run_id, run)
 })
 
 test_memory("a run's times are the memory's clock, whatever the writing host's says", {
