@@ -354,7 +354,7 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
       y <- wide[[paste0(stat, ".", plan$b[i])]]
       ok <- !is.na(x) & !is.na(y)
       d <- paired_differences(x[ok], y[ok])
-      p <- signed_rank_p(d, plan$alternative[i])
+      p <- paired_signed_rank(x[ok], y[ok], plan$alternative[i])
       rows[[length(rows) + 1L]] <- data.frame(
         comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
                              toupper(plan$b[i])),

@@ -123,7 +123,7 @@ ask_open_run <- function(memory, task, given, call = rlang::caller_env()) {
   ctx <- asktell_context(memory, run_id, call = call)
   # Every evaluation is told but the process that told the last one stopped before it
   # finished the run: finish it, and the ask starts the next run, with its own arguments.
-  if (length(ctx$records) >= run_length(ctx$budget)) {
+  if (length(ctx$records) >= budget_total(ctx$budget)) {
     asktell_finish(ctx)
     return(NULL)
   }
@@ -379,7 +379,7 @@ tell_outcome <- function(memory, target, out, status, call = rlang::caller_env()
     tell_record(memory, target, out, status, call),
     dcf_error_memory_connect = function(e) abort_tell_unrecorded(e, target, status, call)
   )
-  if (length(ctx$records) >= run_length(ctx$budget)) asktell_finish(ctx)
+  if (length(ctx$records) >= budget_total(ctx$budget)) asktell_finish(ctx)
   invisible(dcf_status(target$run_id, memory))
 }
 
@@ -463,8 +463,6 @@ told_meanwhile <- function(memory, target, call, write) {
   })
 }
 
-run_length <- function(budget) budget$init + budget$infill + budget$final
-
 # The normalised point a tell records: the one asked, or what the cell executed instead.
 # A proposal whose parameters were edited would have its edit dropped without a word (the
 # asked point is what the memory holds): that is refused, and `executed` says what ran.
@@ -541,7 +539,7 @@ dcf_status <- function(run_id, memory = dcf_memory()) {
   structure(
     list(run_id = info$run_id, task = info$task, strategy = info$strategy,
          reference = info$reference, seed = info$seed, status = info$status,
-         budget = info$budget, evaluations = nrow(ev), total = run_length(info$budget),
+         budget = info$budget, evaluations = nrow(ev), total = budget_total(info$budget),
          phases = stats::setNames(as.integer(phases), names(phases)),
          failed = sum(!is.na(ev$error)),
          best = best_searched(ev),

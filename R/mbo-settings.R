@@ -258,14 +258,10 @@ mbo_control <- function(settings) {
   control
 }
 
-# updateSMBO() evaluates the criterion at the new point with the current model
-# even when that model failed to fit (e.g. all scores equal), and mlrMBO's EQI
-# then crashes on mlr's FailureModel. proposePoints() has already fallen back
-# to a random point in that case; the criterion value is simply unknown.
 # EQI with mlrMBO's cut-off on the predictive spread (below it the criterion is 0) taken
 # relative to the scores: mlrMBO's is an absolute 1e-6, under which every point of a task
-# scored in micro-units falls, and the search went blind. Scores that spread over 1 or more
-# keep mlrMBO's 1e-6 (so every run on such scores is as before); smaller ones scale it down.
+# scored in micro-units falls, blinding the search. Scores that spread over 1 or more keep
+# mlrMBO's 1e-6, the paper's criterion; smaller ones scale it down.
 scaled_eqi <- function(eqi_beta) {
   function(points, models, control, par.set, designs, iter, progress, attributes = FALSE) {
     y <- designs[[1L]][[control$y.name]]
@@ -281,6 +277,10 @@ eqi_se_threshold <- function(y) {
   if (spread > 0 && spread < 1) max(1e-6 * spread, 1e-20) else 1e-6
 }
 
+# updateSMBO() evaluates the criterion at the new point with the current model
+# even when that model failed to fit (e.g. all scores equal), and mlrMBO's EQI
+# then crashes on mlr's FailureModel. proposePoints() has already fallen back
+# to a random point in that case; the criterion value is simply unknown.
 failure_tolerant_criterion <- function(crit) {
   force(crit)
   function(points, models, control, par.set, designs, iter, progress, attributes = FALSE) {

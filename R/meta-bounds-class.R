@@ -32,14 +32,6 @@ new_dcf_bounds <- function(unit, space, task, call = rlang::caller_env()) {
   )
 }
 
-is_bounds <- function(x) inherits(x, "dcf_bounds")
-
-# The reduced space on the real scale, for display or for a search run
-# outside dcf; the optimiser itself takes bounds_to_box().
-bounds_to_space <- function(bounds) {
-  new_space(Map(c, bounds$new_real$lower, bounds$new_real$upper))
-}
-
 # The normalised sub-box of the task's space the optimiser searches under the
 # `ml` strategy: the `bounds` of memory_run_start()'s `info`.
 bounds_to_box <- function(bounds) {

@@ -88,17 +88,13 @@ test_that("plot() marks the old bounds when they are a sub-box", {
   expect_setequal(built$data[[2]]$xintercept, c(0.2, 0.9))
 })
 
-test_that("bounds_to_space() and bounds_to_box() give the reduced search space", {
+test_that("bounds_to_box() gives the reduced search space on the normalised scale", {
   b <- local_bounds()
-  reduced <- bounds_to_space(b)
-  expect_s3_class(reduced, "dcf_space")
-  expect_identical(space_names(reduced), c("p1", "p2", "p3", "p4"))
-  expect_equal(reduced$lower, b$new_real$lower)
-  expect_equal(reduced$upper, b$new_real$upper)
   box <- bounds_to_box(b)
   expect_named(box, c("lower", "upper"))
-  expect_equal(space_to_unit(b$space, reduced$lower), box$lower)
-  expect_equal(space_to_unit(b$space, reduced$upper), box$upper)
+  expect_named(box$lower, c("p1", "p2", "p3", "p4"))
+  expect_equal(space_to_unit(b$space, b$new_real$lower), box$lower)
+  expect_equal(space_to_unit(b$space, b$new_real$upper), box$upper)
   expect_true(all(box$lower < box$upper))
 })
 
