@@ -360,7 +360,7 @@ cli_whole_number <- function(value, flag) {
               call = NULL)
   }
   if (abs(number) > .Machine$integer.max) {
-    dcf_abort("{.arg {flag}} must be a whole number of at most {(.Machine$integer.max)} in size, not {value}.",
+    dcf_abort("{.arg {flag}} must be a whole number from -{(.Machine$integer.max)} to {(.Machine$integer.max)} (R's integer range), not {value}.",
               class = "argument", call = NULL)
   }
   as.integer(number)

@@ -520,8 +520,8 @@ check_grasp_params <- function(x, arg = rlang::caller_arg(x), call = rlang::call
 check_scale <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   ok <- identical(x, "auto") || (is.numeric(x) && length(x) == 1L && is.finite(x) && x > 0)
   if (!ok) {
-    dcf_abort("{.arg {arg}} must be {.val auto} or a positive number.", class = "argument",
-              call = call)
+    dcf_abort("{.arg {arg}} must be {.val auto} or a positive number, not {what_was(x)}.",
+              class = "argument", call = call)
   }
   invisible(x)
 }

@@ -200,13 +200,8 @@ paper_strategies <- c("raw", "tl", "ml", "ml+tl")
 dcf_strategies <- c(paper_strategies, "auto")
 
 check_strategy <- function(strategy, call = rlang::caller_env()) {
-  ok <- is.character(strategy) && length(strategy) == 1L && strategy %in% dcf_strategies
-  if (!ok) {
-    dcf_abort(c("{.arg strategy} must be one of {.or {.val {dcf_strategies}}}.",
-                x = "Got {.val {format(strategy)}}."),
-              class = "strategy", call = call)
-  }
-  strategy
+  arg_match_dcf(strategy, dcf_strategies, error_arg = "strategy", error_call = call,
+                class = "strategy")
 }
 
 # Everything a run needs, in one environment that the loop updates.

@@ -235,10 +235,11 @@ dcf_warn <- function(message, class, ..., .envir = parent.frame()) {
   )
 }
 
-# rlang::arg_match() with dcf's argument error: `arg` must be one of `values` (by default
-# the choices in the caller's formals, the first being the default).
+# rlang::arg_match() with dcf's argument error (or one of its children, `class`): `arg` must
+# be one of `values` (by default the choices in the caller's formals, the first being the
+# default).
 arg_match_dcf <- function(arg, values = NULL, error_arg = rlang::caller_arg(arg),
-                          error_call = rlang::caller_env()) {
+                          error_call = rlang::caller_env(), class = "argument") {
   if (is.null(values)) {
     fn <- rlang::caller_fn()
     values <- eval(formals(fn)[[error_arg]], environment(fn))
@@ -249,7 +250,7 @@ arg_match_dcf <- function(arg, values = NULL, error_arg = rlang::caller_arg(arg)
   if (is.character(arg) && length(arg) > 1L) {
     dcf_abort(c("{.arg {error_arg}} takes one value, not {length(arg)}: {.val {arg}}.",
                 i = "It must be one of {.or {.val {values}}}."),
-              class = "argument", call = error_call)
+              class = class, call = error_call)
   }
   given <- if (is.character(arg) && length(arg) == 1L) {
     cli::format_inline("{.val {arg}}")
@@ -257,7 +258,7 @@ arg_match_dcf <- function(arg, values = NULL, error_arg = rlang::caller_arg(arg)
     cli::format_inline("{.obj_type_friendly {arg}}")
   }
   dcf_abort("{.arg {error_arg}} must be one of {.or {.val {values}}}, not {given}.",
-            class = "argument", call = error_call)
+            class = class, call = error_call)
 }
 
 # Informational messages respect the user's choice: the option `dcf.verbose`

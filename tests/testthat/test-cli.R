@@ -748,7 +748,7 @@ test_that("help of no command, an out-of-range number and DCF_MEMORY_URL's error
   expect_message(status <- dcf_cli(c("help", "bogus")), "Unknown command \"bogus\"")
   expect_identical(status, 2L)
   expect_message(status <- dcf_cli(c("optimize", "--seed", "99999999999")),
-                 "whole number of at most 2147483647 in size, not 99999999999")
+                 "whole number from -2147483647 to 2147483647 \\(R's integer range\\), not 99999999999")
   expect_identical(status, 2L)
   withr::local_envvar(DCF_MEMORY_URL = "/tmp/a-bare-path.sqlite")
   expect_message(status <- dcf_cli(c("status", "--run", "1")), "`DCF_MEMORY_URL` must start")
