@@ -30,7 +30,7 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
   # A positive, monotone transform of the criterion keeps the order and makes
   # the penalty work; the scale keeps exp() away from underflow.
   # A criterion that is NaN or infinite wherever it is asked (the surrogate's variances
-  # overflow on scores of 1e104 and more) ranks nothing, and cma_es stops on it: such a value
+  # overflow on scores of about 1e100 and more) ranks nothing, and cma_es stops on it: such a value
   # counts as no improvement (EQI's worst, 0), and if no candidate had a finite one the
   # iteration takes a random point, as after a surrogate that failed to fit.
   defined <- FALSE

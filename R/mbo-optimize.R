@@ -431,15 +431,17 @@ surrogate_records <- function(records) {
 
 # One infill proposal, with the surrogate's prediction there. mlrMBO falls
 # back to a random point when the surrogate fails to fit (on.surrogate.error =
-# "warn"); the loop records why.
+# "warn"), and dcf's optimiser when the criterion is undefined everywhere
+# (dcf_infill_cmaes()); the loop records why.
 propose_point <- function(state) {
   collected <- collect_warnings(mlrMBO::proposePoints(state))
   prop <- collected$value
   x <- unlist(prop$prop.points[1, , drop = FALSE])
   errors_model <- prop$errors.model[1]
   pred <- predict_at(state_model(state), x)
+  undefined <- "dcf_warning_criterion_undefined" %in% collected$classes
   details <- list(
-    proposal = prop$prop.type[1],
+    proposal = if (undefined) "random_criterion" else prop$prop.type[1],
     criterion = -as.numeric(prop$crit.vals[1, 1]),
     predicted = pred$response,
     predicted_se = pred$se,
@@ -466,11 +468,13 @@ predict_at <- function(model, x) {
 # them with the evaluation instead of letting them pile up.
 collect_warnings <- function(expr) {
   warnings <- character()
+  classes <- character()
   value <- withCallingHandlers(expr, warning = function(w) {
     warnings <<- c(warnings, conditionMessage(w))
+    classes <<- union(classes, class(w))
     invokeRestart("muffleWarning")
   })
-  list(value = value, warnings = if (length(warnings)) warnings else NULL)
+  list(value = value, warnings = if (length(warnings)) warnings else NULL, classes = classes)
 }
 
 # The final point: the best prediction of the final model over all visited

@@ -55,7 +55,9 @@ records_frame <- function(records, space) {
 #' (named as in the space) and normalised (suffix `_unit`), `score` (what the
 #' optimiser used: imputed for failures), `raw` (what the objective returned,
 #' `NA` on failure), `error`, `proposal` (for infill points, how mlrMBO
-#' proposed them: `infill_eqi`, or `random_error` when the surrogate failed),
+#' proposed them: `infill_eqi`; `random_error` when the surrogate failed, or
+#' `random_criterion` when its criterion had no finite value anywhere, as on scores
+#' of about 1e100 and more, which overflow its variances),
 #' `duration` (seconds) and `time` (when the evaluation started, in UTC).
 #' `summary()` gives per-phase statistics: for each phase the number of
 #' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,

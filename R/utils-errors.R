@@ -141,8 +141,9 @@ dcf_condition_table <- data.frame(
           "direction: no grasp can close on it, and every trial will score 0",
           "(`grasp_objective()`)."),
     paste("An infill criterion with no finite value anywhere (the surrogate's variances",
-          "overflow on scores of 1e100 and more): the iteration evaluates a random point,",
-          "as after a surrogate that failed to fit; the warning is kept with it.")
+          "overflow on scores of about 1e100 and more): the iteration evaluates a random",
+          "point (proposal `random_criterion`), as after a surrogate that failed to fit",
+          "(`random_error`); the warning is kept in the iteration's details.")
   ),
   stringsAsFactors = FALSE
 )

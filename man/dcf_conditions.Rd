@@ -77,6 +77,7 @@ variable \code{DCF_VERBOSE=false}).
    \code{dcf_warning_memory_locale} < \code{dcf_warning} \tab A PostgreSQL memory's session gives its messages in a language other than English (\code{lc_messages}), which its role may not change: dcf knows a lock or statement timeout by its English message (once per memory; the warning says what an administrator runs). \cr
    \code{dcf_warning_transfer_ignored} < \code{dcf_warning} \tab A number of points to transfer given on the command line (\code{--transfer}) to a strategy that transfers none (raw, ml): the run ignores it. \cr
    \code{dcf_warning_part_wide} < \code{dcf_warning} \tab A part that, once scaled, is wider than the gripper's jaws open in every direction: no grasp can close on it, and every trial will score 0 (\code{grasp_objective()}). \cr
+   \code{dcf_warning_criterion_undefined} < \code{dcf_warning} \tab An infill criterion with no finite value anywhere (the surrogate's variances overflow on scores of about 1e100 and more): the iteration evaluates a random point (proposal \code{random_criterion}), as after a surrogate that failed to fit (\code{random_error}); the warning is kept in the iteration's details. \cr
 }
 }
 \examples{

@@ -121,9 +121,12 @@ def test_fidelity_settings_are_checked():
 
 
 @pytest.mark.parametrize("name, value, match", [
-    ("heap_size", 0, "whole number of at least 1"),
+    ("heap_size", 0, "whole number from 1 to 2147483647"),
     ("heap_size", 2.5, "whole number"),
-    ("vhacd_max_vertices", 3, "at least 4"),
+    ("heap_size", 2 ** 31, "whole number from 1"),
+    ("heap_size", 1e300, "whole number from 1"),
+    ("solver_iterations", 10 ** 400, "whole number from 1"),
+    ("vhacd_max_vertices", 3, "from 4"),
     ("heap_size", True, "finite number"),
     ("speed", 0, "above 0"),
     ("time_step", -1e-3, "above 0"),
@@ -131,6 +134,7 @@ def test_fidelity_settings_are_checked():
     ("cell", -0.001, "at least 0"),
     ("vhacd_concavity", "0.02", "finite number"),
     ("image_size", float("inf"), "finite number"),
+    ("cell", 10 ** 400, "finite number"),
 ])
 def test_fidelity_refuses_values_its_rules_refuse(name, value, match):
     with pytest.raises(ValueError, match=match):

@@ -69,7 +69,10 @@ test_that("a criterion undefined everywhere proposes a random point, with why, a
   infill <- dcf_iterations(memory, details = TRUE)
   infill <- infill[infill$phase == "infill", ]
   expect_identical(nrow(infill), 2L)
-  for (d in infill$details) expect_match(d$warnings, "no finite value anywhere", all = FALSE)
+  for (d in infill$details) {
+    expect_match(d$warnings, "no finite value anywhere", all = FALSE)
+    expect_identical(d$proposal, "random_criterion")
+  }
   # Ask/tell, which proposes through the same optimiser, finishes its run too.
   for (i in seq_len(6)) {
     p <- dcf_ask("huge cell", space = space, budget = budget, seed = 1, memory = memory)

@@ -59,6 +59,7 @@ import math
 import numbers
 import os
 import re
+import sys
 import tempfile
 import time
 
@@ -185,16 +186,24 @@ def fidelity(**settings):
     return out
 
 
+# The most a count may be: R's integer range, where the R side checks counts.
+FIDELITY_COUNT_MAX = 2 ** 31 - 1
+
+
 def fidelity_value(name, value):
     """``value`` of the fidelity setting ``name`` checked by its rule: an int for a count."""
     rule = FIDELITY_RULES[name]
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+    integral = isinstance(value, numbers.Integral)
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not (integral or math.isfinite(value))):
         raise ValueError("fidelity setting %s must be a finite number, not %r" % (name, value))
     if rule[0] == "count":
-        if value != int(value) or value < rule[1]:
-            raise ValueError("fidelity setting %s must be a whole number of at least %d, not %r"
-                             % (name, rule[1], value))
+        if not (integral or value == int(value)) or not rule[1] <= value <= FIDELITY_COUNT_MAX:
+            raise ValueError("fidelity setting %s must be a whole number from %d to %d, not %r"
+                             % (name, rule[1], FIDELITY_COUNT_MAX, value))
         return int(value)
+    if integral and abs(value) > sys.float_info.max:
+        raise ValueError("fidelity setting %s must be a finite number, not %r" % (name, value))
     if rule[0] == "positive" and not value > 0:
         raise ValueError("fidelity setting %s must be above 0, not %r" % (name, value))
     if rule[0] == "min" and value < rule[1]:
