@@ -10,7 +10,10 @@
 #'   (`toy`) or by an R file that defines a function `objective` and,
 #'   optionally, a `space` (by default the space of a [dcf_objective()], else
 #'   [grasp_space()]; the task, by default, is the objective's `id` or the
-#'   file's name).
+#'   file's name). Without `--reference`, a transfer strategy takes the task of
+#'   the object most similar to `--object` by shape, or by class label with
+#'   `--similarity label` (as [dcf_settings()]`(similarity = )`); `ask` takes
+#'   the same option.
 #' * `resume`: continue an interrupted run ([dcf_resume()]).
 #' * `experiment`: run, or resume, the paper's protocol ([dcf_experiment()])
 #'   on the object library, with the `landscape` or `grasp` objective, in
@@ -376,6 +379,7 @@ cli_optimize_options <- function() {
     optparse::make_option("--strategy", default = "raw",
                           help = "raw, tl, ml, ml+tl or auto (guarded transfer) [%default]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
+    cli_similarity_option(),
     cli_memory_option(),
     optparse::make_option("--seed", type = "integer", default = NULL, help = "random seed"),
     optparse::make_option("--init", type = "integer", default = 10L, help = "initial points [%default]"),
@@ -391,6 +395,7 @@ cli_optimize <- function(args) {
   opts <- cli_parse(cli_optimize_options(), args, "optimize")
   # What needs no objective is checked before the objective file runs or the memory opens.
   check_strategy(opts$strategy, call = NULL)
+  settings <- cli_settings(opts) %||% dcf_settings()
   sizes <- list(init = opts$init, infill = opts$infill, final = opts$final,
                 transfer = opts$transfer)
   budget <- do.call(dcf_budget, Filter(Negate(is.null), sizes))
@@ -408,7 +413,7 @@ cli_optimize <- function(args) {
     target$objective, space = target$space, task = opts$task %||% target$task,
     strategy = opts$strategy, reference = opts$reference, object = opts$object,
     budget = budget, seed = opts$seed, progress = opts$progress, memory = memory,
-    objective_id = target$id
+    objective_id = target$id, settings = settings
   ), dcf_warning_run_unscored = function(w) {
     unscored <<- w
     invokeRestart("muffleWarning")
@@ -502,6 +507,21 @@ cli_recorded_objective <- function(id) {
   file <- cli_objective_file_part(id)
   if (!is.null(file)) return(as_path_bytes(substring(objective_id_source(file), 6L)))
   NULL
+}
+
+cli_similarity_option <- function() {
+  optparse::make_option("--similarity", default = NULL, help = paste(
+    "how a run given no --reference picks one: the task of the object most similar to",
+    "--object by 'shape' or by class 'label' [shape]"
+  ))
+}
+
+# The settings a command's --similarity asks for; NULL when it is not given.
+cli_settings <- function(opts) {
+  if (is.null(opts$similarity)) return(NULL)
+  similarity <- arg_match_dcf(opts$similarity, c("shape", "label"), error_arg = "--similarity",
+                              error_call = NULL)
+  dcf_settings(similarity = similarity)
 }
 
 cli_memory_option <- function() {
@@ -733,6 +753,7 @@ cli_ask_options <- function() {
     optparse::make_option("--strategy", default = NULL,
                           help = "raw, tl, ml, ml+tl or auto (guarded transfer) [raw]"),
     optparse::make_option("--reference", default = NULL, help = "known task to learn from"),
+    cli_similarity_option(),
     optparse::make_option("--object", default = NULL, help = "object the task is about"),
     optparse::make_option("--space", default = NULL, metavar = "FILE",
                           help = "R file (run as R code) defining `space` (default: grasp_space())"),
@@ -763,6 +784,7 @@ cli_ask <- function(args) {
     dcf_abort("{.arg --trials} must be at least 1.", class = "argument", call = NULL)
   }
   if (!is.null(opts$strategy)) ask$strategy <- check_strategy(opts$strategy, call = NULL)
+  ask$settings <- cli_settings(opts)
   cli_warn_transfer_ignored(ask$strategy, opts$transfer)
   if (!is.null(opts$space)) ask$space <- cli_space(opts$space)
   sizes <- opts[intersect(c("init", "infill", "final", "transfer"), names(opts))]

@@ -121,7 +121,8 @@
 #'   distance of PointNet embeddings, the paper's visual similarity module), or by
 #'   `"label"` (the objects of the same class label first, the paper's
 #'   alternative, each group by shape, objects known by a label alone after those
-#'   with a shape; see [dcf_similar()]). A person's choice is `reference =` itself.
+#'   with a shape, or by name for an object known by its label alone; see
+#'   [dcf_similar()]). A person's choice is `reference =` itself.
 #' @returns A `dcf_settings` object.
 #' @family optimisation
 #' @export

@@ -159,9 +159,9 @@ dcf_objects <- function(memory) {
 #' Embeddings made by another network than the current one are recomputed from the
 #' stored points. Objects without a shape (known by a label alone, see [dcf_object()])
 #' can be ranked by label only: with `by = "label"`, those of the query's label come after
-#' the ones with a shape, in the order of their names; elsewhere they are left out. So an
-#' object known by its label alone is compared, with `by = "label"`, to the objects of its
-#' label.
+#' the ones with a shape, in the order of their names; elsewhere they are left out. A query
+#' known by its label alone has no distance to any object: with `by = "label"`, the objects
+#' of its label come in the order of their names, with a shape or not.
 #'
 #' @param object The name of a registered object.
 #' @inheritParams dcf_object
@@ -212,7 +212,7 @@ similar_query <- function(memory, object, by, call = rlang::caller_env()) {
     hint <- if (is.na(label)) {
       c(i = "Register it first with {.fn dcf_object}: a mesh, a point cloud or a class label.")
     } else {
-      c(i = "It has the label {.val {label}} only: rank it by label with {.code by = \"label\"} ({.code dcf_settings(similarity = \"label\")} in a run).")
+      c(i = "It has the label {.val {label}} only: rank it by label with {.code by = \"label\"} ({.code dcf_settings(similarity = \"label\")} in a run, {.code --similarity label} on the command line), or name the reference.")
     }
     dcf_abort(c("The memory knows no shape for the object {.val {object}}.", hint),
               class = "argument", call = call)

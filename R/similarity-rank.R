@@ -6,7 +6,8 @@
 # label per row (NA when unknown). `by = "label"` puts the candidates that share
 # `query_label` first, each group ordered by distance. A candidate with no distance (no
 # shape, or a query without one) can only be ranked by its label: it comes last of the
-# query's label, in the order of names, and is left out elsewhere. Ties are broken by name
+# query's label (all of it, for a query without a shape), in the order of names, and is
+# left out elsewhere. Ties are broken by name
 # so that the ranking is deterministic. Returns a data frame `name`, `distance`, `label`.
 rank_by_distance <- function(query, features, labels, by = c("shape", "label"), k = 1L,
                              query_label = NA_character_) {

@@ -13,15 +13,19 @@ similar_reference <- function(memory, task, object = NULL, space = NULL, by = "s
   tasks <- memory_tasks(memory)
   runs <- dcf_runs(memory)
   known <- setdiff(unique(runs$task[runs$status == "finished"]), task)
-  for (i in seq_along(candidates$name)) {
-    other <- candidates$name[[i]]
+  # The tasks of `other` a reference can be: finished runs, and, when the space is known,
+  # every one of its parameters (a task that lacks one can lend neither points nor a box).
+  lenders <- function(other) {
     found <- tasks$task[!is.na(tasks$object) & tasks$object == other & tasks$task %in% known]
-    # A task that lacks one of this task's parameters can lend neither points nor a box: the
-    # next most similar object's task is taken instead. (Only the candidates met are read.)
-    if (!is.null(space)) found <- Filter(function(t) task_has_params(memory, t, space_names(space)), found)
+    if (is.null(space)) return(found)
+    Filter(function(t) task_has_params(memory, t, space_names(space)), found)
+  }
+  # The most similar object with such a task; only the candidates met are read.
+  for (i in seq_along(candidates$name)) {
+    found <- lenders(candidates$name[[i]])
     if (length(found)) {
-      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {other}}, {similar_reference_why(memory, object, candidates[i, ], by)} with finished runs on these parameters).")
-      similar_reference_tie(candidates, i)
+      dcf_inform("Reference for {.val {task}}: {.val {found[[1]]}} (object {.val {candidates$name[[i]]}}, {similar_reference_why(memory, object, candidates[i, ], by)} with finished runs on these parameters).")
+      similar_reference_tie(candidates, i, lenders)
       return(found[[1]])
     }
   }
@@ -38,22 +42,23 @@ similar_reference_why <- function(memory, object, chosen, by) {
   if (by == "shape") return("the most similar")
   query <- memory_objects_get(memory, object)$label
   if (!is.na(query) && identical(chosen$label, query)) {
-    within <- if (is.na(chosen$distance)) "the first of them by name (no shape to compare)"
-              else "the most similar of them"
-    return(sprintf("labelled %s like %s, %s", chosen$label, object, within))
+    within <- if (is.na(chosen$distance)) " (no shape to compare)" else ", the most similar of them"
+    return(sprintf("labelled %s like %s%s", chosen$label, object, within))
   }
   what <- if (is.na(query)) sprintf("%s has no label", object) else
     sprintf("no object labelled %s has a task", query)
   sprintf("%s: the most similar by shape", what)
 }
 
-# Objects as similar as the chosen one (row `i` of the ranking) were passed over by name
-# only: the user should know that the choice of reference was a tie. Without a distance
-# (no shape), the objects of the same label tie.
-similar_reference_tie <- function(candidates, i) {
+# Objects as similar as the chosen one (row `i` of the ranking) that could have lent a task
+# too (`lenders`) were passed over by name only: the user should know that the choice of
+# reference was a tie. Without a distance (no shape), the objects of the same label tie.
+# Only the objects after the chosen one can: those before it had no task to lend.
+similar_reference_tie <- function(candidates, i, lenders) {
   d <- candidates$distance
   same <- if (is.na(d[[i]])) is.na(d) else !is.na(d) & abs(d - d[[i]]) <= 1e-9
-  tied <- candidates$name[-i][same[-i]]
+  later <- seq_along(d) > i & same
+  tied <- Filter(function(other) length(lenders(other)) > 0L, candidates$name[later])
   if (!length(tied)) return(invisible())
   how <- if (is.na(d[[i]])) "with the same label and no shape to tell them apart"
          else "at the same distance"

@@ -27,7 +27,10 @@ Commands:
 (\code{toy}) or by an R file that defines a function \code{objective} and,
 optionally, a \code{space} (by default the space of a \code{\link[=dcf_objective]{dcf_objective()}}, else
 \code{\link[=grasp_space]{grasp_space()}}; the task, by default, is the objective's \code{id} or the
-file's name).
+file's name). Without \code{--reference}, a transfer strategy takes the task of
+the object most similar to \code{--object} by shape, or by class label with
+\verb{--similarity label} (as \code{\link[=dcf_settings]{dcf_settings()}}\verb{(similarity = )}); \code{ask} takes
+the same option.
 \item \code{resume}: continue an interrupted run (\code{\link[=dcf_resume]{dcf_resume()}}).
 \item \code{experiment}: run, or resume, the paper's protocol (\code{\link[=dcf_experiment]{dcf_experiment()}})
 on the object library, with the \code{landscape} or \code{grasp} objective, in

@@ -141,7 +141,8 @@ parameters, the most similar to the run's \code{object} by \code{"shape"} (the
 distance of PointNet embeddings, the paper's visual similarity module), or by
 \code{"label"} (the objects of the same class label first, the paper's
 alternative, each group by shape, objects known by a label alone after those
-with a shape; see \code{\link[=dcf_similar]{dcf_similar()}}). A person's choice is \verb{reference =} itself.}
+with a shape, or by name for an object known by its label alone; see
+\code{\link[=dcf_similar]{dcf_similar()}}). A person's choice is \verb{reference =} itself.}
 }
 \value{
 A \code{dcf_settings} object.

@@ -33,9 +33,9 @@ first (\code{by = "label"}, the paper's alternative of a class label given by a 
 Embeddings made by another network than the current one are recomputed from the
 stored points. Objects without a shape (known by a label alone, see \code{\link[=dcf_object]{dcf_object()}})
 can be ranked by label only: with \code{by = "label"}, those of the query's label come after
-the ones with a shape, in the order of their names; elsewhere they are left out. So an
-object known by its label alone is compared, with \code{by = "label"}, to the objects of its
-label.
+the ones with a shape, in the order of their names; elsewhere they are left out. A query
+known by its label alone has no distance to any object: with \code{by = "label"}, the objects
+of its label come in the order of their names, with a shape or not.
 }
 \examples{
 \dontshow{if (dcf_has_torch()) (if (getRversion() >= "3.4") withAutoprint else force)(\{ # examplesIf}

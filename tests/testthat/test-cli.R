@@ -889,3 +889,29 @@ test_that("resume refuses an objective file whose dcf_objective() evaluates othe
   expect_identical(out$status, 0L)
   expect_match(out$said, "dcf: warning: Run 1 was recorded as .*before objective ids carried a digest")
 })
+
+test_that("--similarity label finds the reference of an object known by its label", {
+  withr::local_options(dcf.verbose = TRUE)
+  cell <- local_objective_file(c("space <- dcf::dcf_space(a = c(0, 1), b = c(-1, 1))",
+                                 "objective <- function(x) -sum(x^2)"))
+  memory <- dcf_memory(cell$url)
+  dcf_object("iris", label = "tabular", memory = memory)
+  dcf_object("wine", label = "tabular", memory = memory)
+  dcf_memory_close(memory)
+  sizes <- c("--init", "4", "--infill", "0", "--final", "1", "--transfer", "1")
+  run <- function(...) cli_said(c("optimize", "--objective", cell$file, sizes, ..., "--memory", cell$url))
+  expect_identical(run("--task", "tune wine", "--object", "wine", "--seed", "1")$status, 0L)
+  # By shape there is nothing to compare, and the hint names the option.
+  by_shape <- run("--task", "tune iris", "--object", "iris", "--strategy", "tl")
+  expect_identical(by_shape$status, 2L)
+  expect_match(by_shape$said, "--similarity label")
+  by_label <- run("--task", "tune iris", "--object", "iris", "--strategy", "tl",
+                  "--similarity", "label", "--seed", "2")
+  expect_identical(by_label$status, 0L)
+  expect_match(by_label$said, "Reference for \"tune iris\": \"tune wine\"")
+  expect_match(run("--similarity", "colour")$said, "`--similarity` must be one of")
+  asked <- cli_said(c("ask", "--task", "cell iris", "--object", "iris", "--strategy", "tl",
+                      "--similarity", "label", "--space", cell$file, sizes, "--memory", cell$url))
+  expect_identical(asked$status, 0L)
+  expect_match(asked$said, "\"tune wine\"")
+})

@@ -358,7 +358,9 @@ test_that("a strategy that transfers points needs a budget that transfers some",
 
 test_that("a task whose object has a label alone takes its reference by label", {
   memory <- local_memory()
-  for (nm in c("iris", "penguins", "wine")) dcf_object(nm, label = "tabular", memory = memory)
+  for (nm in c("adult", "iris", "penguins", "wine", "zoo")) {
+    dcf_object(nm, label = "tabular", memory = memory)
+  }
   dcf_object("mnist", label = "images", memory = memory)
   space <- dcf_space(a = c(0, 1), b = c(0, 1))
   budget <- dcf_budget(init = 4, infill = 0, final = 1, transfer = 1)
@@ -366,6 +368,10 @@ test_that("a task whose object has a label alone takes its reference by label", 
     dcf_optimize(function(x) sum(x), space = space, task = paste("tune", o), object = o,
                  budget = budget, seed = 1, memory = memory, progress = FALSE)
   }
+  # A tabular task on other parameters, which can't lend to this one.
+  dcf_optimize(function(x) sum(x), space = dcf_space(c = c(0, 1), d = c(0, 1)),
+               task = "tune zoo", object = "zoo", budget = budget, seed = 1, memory = memory,
+               progress = FALSE)
   by_label <- dcf_settings(similarity = "label")
   messages <- character()
   run <- withCallingHandlers(
@@ -376,10 +382,15 @@ test_that("a task whose object has a label alone takes its reference by label", 
       messages <<- c(messages, conditionMessage(m))
       invokeRestart("muffleMessage")
     })
-  # Of the two tabular tasks, the first by name; the images task is never a candidate.
+  # Of the two tabular tasks that can lend, the first by name; the images task is never a
+  # candidate, and only wine, which could have lent too, is said to tie (adult has no task,
+  # zoo's task other parameters).
   expect_identical(run$reference, "tune penguins")
-  expect_match(messages, "labelled tabular like iris, the first of them by name", all = FALSE)
-  expect_match(messages, "ties with \"wine\" with the same label and no shape", all = FALSE)
+  expect_match(messages, "labelled tabular like iris \\(no shape to compare\\) with finished",
+               all = FALSE)
+  tie <- grep("ties with", messages, value = TRUE)
+  expect_length(tie, 1L)
+  expect_match(tie, "\"penguins\" ties with \"wine\" with the same label and no shape")
   # By shape there is nothing to compare: refused before any evaluation.
   n <- nrow(dcf_runs(memory))
   expect_error(dcf_optimize(function(x) stop("evaluated"), space = space, task = "tune iris 2",
