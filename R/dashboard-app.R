@@ -77,7 +77,7 @@ dcf_dashboard_app <- function(memory = NULL, experiment = NULL, refresh = 2) {
   check_number(refresh, min = 0.1)
   experiment <- dashboard_read_experiment(experiment)
   owned <- !is_memory(memory)
-  if (owned) memory <- memory_open_read_only(memory %||% memory_default_url())
+  if (owned) memory <- memory_open_read_only(memory %||% memory_default_url(), arg = "memory")
   check_memory(memory)
   shiny::shinyApp(
     ui = dashboard_ui(has_experiment = !is.null(experiment)),

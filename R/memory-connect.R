@@ -462,9 +462,9 @@ memory_configure <- function(memory) {
 # A memory for readers that must never write or hold a write lock (the dashboard): the
 # SQLite file is opened read-only (each query is a short read; under WAL it never blocks a
 # writer), a PostgreSQL session is read-only. The schema is checked, never migrated.
-memory_open_read_only <- function(url, call = rlang::caller_env()) {
+memory_open_read_only <- function(url, arg = "url", call = rlang::caller_env()) {
   if (!(is.character(url) && length(url) == 1L && !is.na(url) && nzchar(url))) {
-    dcf_abort("{.arg url} must be a memory URL, not {.obj_type_friendly {url}}.",
+    dcf_abort("{.arg {arg}} must be a memory URL, not {.obj_type_friendly {url}}.",
               class = "memory_url", call = call)
   }
   spec <- memory_parse_url(url, call = call)

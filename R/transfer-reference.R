@@ -96,10 +96,12 @@ reference_reduce_bounds <- function(memory, ref, seed, tasks, stored = NULL) {
   settings <- Filter(Negate(is.null), settings)
   bounds <- do.call(bounds_reduce_store, c(list(memory, tasks, scope = ref$name, seed = seed),
                                             settings))
+  # Algorithm 1 has said why when it kept every bound: "analysed", not "reduced", then.
+  done <- if (bounds_reduced_any(bounds)) "Reduced" else "Analysed"
   if (is.null(stored)) {
-    dcf_inform("Reduced the bounds of {.val {ref$name}} for this run (none were stored).")
+    dcf_inform("{done} the bounds of {.val {ref$name}} for this run (none were stored).")
   } else {
-    dcf_inform(c("Reduced the bounds of {.val {ref$name}} again for this run.",
+    dcf_inform(c("{done} the bounds of {.val {ref$name}} again for this run.",
                  i = "The stored ones analysed {stored$counts[['analysed']]} evaluation{?s}, the reference now has {bounds$counts[['analysed']]}."))
   }
   ref$bounds <- bounds
@@ -121,11 +123,14 @@ bounds_plan_note <- function(name, bounds, how = "stored", stored = NULL) {
                     stored$counts[["analysed"]] %||% NA_integer_),
     stored = sprintf("from %s, as stored", evaluations)
   )
-  if (any(bounds$new$lower > bounds$old$lower | bounds$new$upper < bounds$old$upper)) {
-    return(sprintf("bounds of %s reduced %s", name, from))
-  }
+  if (bounds_reduced_any(bounds)) return(sprintf("bounds of %s reduced %s", name, from))
   sprintf("bounds of %s: nothing reduced %s (%s): the reduced box is the whole space", name,
           from, bounds_unreduced_why(bounds))
+}
+
+# Whether Algorithm 1 narrowed any bound.
+bounds_reduced_any <- function(bounds) {
+  any(bounds$new$lower > bounds$old$lower | bounds$new$upper < bounds$old$upper)
 }
 
 # Why Algorithm 1 kept every bound, in the words of its decisions.

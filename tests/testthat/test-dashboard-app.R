@@ -53,6 +53,8 @@ test_that("an experiment's comparison is shown, brought up to date from the memo
   })
   expect_error(dcf_dashboard_app(fixture$url, experiment = "none.rds"),
                class = "dcf_error_argument")
+  expect_error(dcf_dashboard_app(list(a = 1)), "`memory` must be a memory URL",
+               class = "dcf_error_memory_url")
 })
 
 test_that("an experiment of another memory keeps its own scores, and the tab says so", {

@@ -98,8 +98,18 @@ test_that("stored bounds that reduced nothing are noted, and reduced again once 
                  budget = dcf_budget(init = 3, infill = 0, final = 0))
   }
   grow(1, init = 13)
-  # 13 evaluations keep 5: Algorithm 1 reduces nothing, and the note says so.
-  expect_warning(first <- ml("t1", 1), "too few", class = "dcf_warning_reference_empty")
+  # 13 evaluations keep 5: Algorithm 1 reduces nothing, and the note says so; the messages
+  # don't say "reduced" after "the bounds are kept".
+  said <- character()
+  heard <- function(m) {
+    said <<- c(said, conditionMessage(m))
+    invokeRestart("muffleMessage")
+  }
+  withr::with_options(list(dcf.verbose = TRUE), expect_warning(
+    withCallingHandlers(first <- ml("t1", 1), message = heard),
+    "too few", class = "dcf_warning_reference_empty"))
+  expect_match(said, "Analysed the bounds of \"young\" for this run", all = FALSE)
+  expect_false(any(grepl("Reduced the bounds", said)))
   expect_identical(memory_bounds_load(memory, "young")$parameters$decision, c("too_few", "too_few"))
   expect_identical(first$notes, paste(
     "bounds of young: nothing reduced on the fly from 13 evaluations (too few: 5 kept, 10",
