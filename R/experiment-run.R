@@ -336,7 +336,8 @@ experiment_existing <- function(units, memory) {
 
 # What every unit of an experiment shares, for whichever process runs it (data-raw scripts
 # that run chosen units build it here too, so they claim units as dcf_experiment() does).
-experiment_job <- function(objective, budget, settings, url, name, stale_after = 600) {
+experiment_job <- function(objective, budget, settings, url, name,
+                           stale_after = stale_after_default) {
   list(objective = objective, budget = budget, settings = settings, url = url, name = name,
        stale_after = stale_after)
 }

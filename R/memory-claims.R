@@ -12,7 +12,7 @@ claim_bounds_key <- function(task) paste("bounds", task, sep = "|")
 # held by an owner that may be alive. Of several processes claiming one unit, exactly one
 # gets a token. A claim marked done is taken again: the caller claims units it found
 # unfinished, and checks again once it holds the claim.
-memory_claim_unit <- function(memory, experiment, key, stale_after = 600,
+memory_claim_unit <- function(memory, experiment, key, stale_after = stale_after_default,
                               call = rlang::caller_env()) {
   check_memory(memory, call = call)
   owner <- memory_new_owner()

@@ -3,6 +3,12 @@
 # the token in the statement that writes; another process takes over only when the owner is
 # provably gone, by compare-and-set on the token. The rules are in ARCHITECTURE.md.
 
+# How long (s) a running run's or claimed unit's heartbeat may be silent before its owner on
+# another host counts as gone: the default of dcf_resume(), dcf_experiment() and the command
+# line (written out in their usage, where a reader sees it; a test keeps them equal), and
+# what dcf_runs(), dcf status, the dashboard and dcf_forget() judge by.
+stale_after_default <- 600
+
 # A fresh owner: this process, with a token nobody else can guess or repeat. The token is
 # drawn without touching R's random stream (runs are replayed from their seeds).
 memory_new_owner <- function() {

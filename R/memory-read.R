@@ -422,7 +422,7 @@ check_task_runs_unowned <- function(memory, task, task_id, call = rlang::caller_
   for (i in seq_len(nrow(running))) {
     row <- running[i, , drop = FALSE]
     own <- owner_is_this_process(row)
-    if (!own && is.na(owner_gone_reason(row, stale_after = 600))) {
+    if (!own && is.na(owner_gone_reason(row, stale_after = stale_after_default))) {
       dcf_abort(c("Task {.val {task}} has a run in progress: run {row$run_id}, by a live process ({owner_describe(row)}).",
                   i = "Forget it once that run has ended, or with {.code force = TRUE}."),
                 class = "run_busy", run_id = row$run_id,

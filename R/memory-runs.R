@@ -428,7 +428,7 @@ memory_run_release <- function(memory, run_id, status, error = NA,
 # Atomic: the UPDATE sets the new owner only if the run's status, token and heartbeat are
 # still those judged, so of two processes taking one run, one wins and the other gets a
 # dcf_error_run_busy. Returns the new token (held by the memory object) invisibly.
-memory_run_claim <- function(memory, run_id, stale_after = 600, force = FALSE,
+memory_run_claim <- function(memory, run_id, stale_after = stale_after_default, force = FALSE,
                              call = rlang::caller_env()) {
   check_memory(memory, call = call)
   check_count(run_id, min = 1, call = call)
@@ -528,7 +528,8 @@ memory_run_evaluations <- function(memory, run_id, call = rlang::caller_env()) {
 
 # Run `run_id`'s owner (run_id, status and owner_columns()) with `owner_gone`, why it is
 # gone (see memory_runs_owner_gone()) or NA: what dcf status tells of one run.
-memory_run_owner <- function(memory, run_id, stale_after = 600, call = rlang::caller_env()) {
+memory_run_owner <- function(memory, run_id, stale_after = stale_after_default,
+                             call = rlang::caller_env()) {
   memory_do(memory, call = call, function() {
     row <- db_get(memory, paste("SELECT run_id, status,", owner_columns(memory),
                                 "FROM runs WHERE run_id = $1"), list(as.integer(run_id)))
@@ -542,7 +543,7 @@ memory_run_owner <- function(memory, run_id, stale_after = 600, call = rlang::ca
 # (owner_gone_reason()), NA where the run isn't running or its owner may be alive. A run
 # driven by ask/tell has no process to lose: it waits for its next tell, never resumed.
 # Inside memory_do().
-memory_runs_owner_gone <- function(memory, rows, stale_after = 600) {
+memory_runs_owner_gone <- function(memory, rows, stale_after = stale_after_default) {
   gone <- rep(NA_character_, nrow(rows))
   running <- which(rows$status == "running")
   if (length(running) == 0L) return(gone)

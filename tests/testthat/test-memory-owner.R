@@ -37,3 +37,10 @@ test_that("a live owner on another machine of the same host name is judged by it
     expect_match(owner_gone_reason(owner_row(started, silent = 700), 600), "silent for 700 s")
   }
 })
+
+test_that("every default of stale_after is the one the readers judge by", {
+  expect_identical(formals(dcf_resume)$stale_after, stale_after_default)
+  expect_identical(formals(dcf_experiment)$stale_after, stale_after_default)
+  option <- Filter(function(o) identical(o@long_flag, "--stale-after"), cli_resume_options())
+  expect_equal(option[[1]]@default, stale_after_default)
+})
