@@ -77,7 +77,7 @@ dcf_report <- function(experiment, output = "report.html") {
 # as that character and nothing else, in HTML and LaTeX alike (a backslash escape would
 # make "\(" math). A name like "<script>" or "<img src=/a/file>" is then text, not markup
 # (nor a local file that pandoc's self-contained mode would inline), and "<binpick
-# protocol>" no longer vanishes as an unknown tag.
+# protocol>" is shown, not dropped as an unknown tag.
 report_text <- function(x) {
   vapply(shown_name(x, quote = ""), function(text) {
     chars <- strsplit(text, "", fixed = TRUE)[[1]]

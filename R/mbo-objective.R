@@ -163,7 +163,7 @@ expression_label <- function(expr, width = 60L) {
 }
 
 # What the optimiser is handed: a dcf_objective, or a bare function with its space given
-# (the grasp space by default, as before objectives were classed).
+# (the grasp space by default: the paper's black box).
 as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(objective),
                          call = rlang::caller_env()) {
   check_objective_type(objective, arg, call)

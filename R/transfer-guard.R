@@ -131,7 +131,7 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))
-  # guard_screen_share = NULL: the transferred points alone decide, as before the probe.
+  # guard_screen_share = NULL: no probe, the transferred points alone decide.
   n_probe <- if (is.null(g$screen_share)) 0L else budget$init - n
   probe <- guard_probe(space, ref, reduced, n_probe, memory, settings, seed %||% draw_seed(),
                        call = call)

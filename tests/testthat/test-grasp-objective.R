@@ -85,8 +85,10 @@ test_that("fidelity settings that make no simulation are refused before the mesh
     expect_error(check_fidelity(setting), class = "dcf_error_argument",
                  regexp = names(setting), info = names(setting))
   }
-  expect_error(check_fidelity(list(time_step = 0)), "must be a finite number above 0")
-  expect_error(check_fidelity(list(heap_size = 2.5)), "must be a whole number of at least 1")
+  expect_error(check_fidelity(list(time_step = 0)), "must be a finite number above 0",
+               class = "dcf_error_argument")
+  expect_error(check_fidelity(list(heap_size = 2.5)), "must be a whole number of at least 1",
+               class = "dcf_error_argument")
   # 0 means something for these two: a cell as fine as a camera pixel, no concavity.
   expect_equal(check_fidelity(list(cell = 0, vhacd_concavity = 0)),
                list(cell = 0, vhacd_concavity = 0))

@@ -41,7 +41,7 @@ test_that("the control uses EQI with beta 0.65, dcf's CMA-ES and best.predicted"
 
 test_that("settings are validated", {
   expect_error(dcf_settings(eqi_beta = 0.4), class = "dcf_error_argument")
-  expect_error(dcf_settings(kernel = "linear"))
+  expect_error(dcf_settings(kernel = "linear"), class = "dcf_error_argument")
   expect_error(dcf_settings(impute = "best"), class = "dcf_error_argument")
   # An infinite imputation would reach the surrogate, which refuses it after the design.
   expect_error(dcf_settings(impute_empty = Inf), "finite number, not Inf", class = "dcf_error_argument")

@@ -29,9 +29,10 @@ test_that("rank_by_distance() returns at most k rows, ties broken by name", {
   expect_named(empty, c("name", "distance", "label"))
 })
 
-test_that("rank_by_distance() refuses a query of another dimension", {
+test_that("rank_by_distance() refuses a query of another dimension, or an unknown ranking", {
   expect_error(rank_by_distance(1:3, rbind(a = 1:2), "l"), class = "dcf_error_argument")
-  expect_error(rank_by_distance(1:2, rbind(a = 1:2), "l", by = "colour"))
+  expect_error(rank_by_distance(1:2, rbind(a = 1:2), "l", by = "colour"),
+               class = "dcf_error_argument")
 })
 
 test_that("ties are ranked by name in byte order, whatever the session's collation", {

@@ -30,7 +30,7 @@ test_that("check_count() says the range a count must be in", {
   expect_error(check_count(port, min = 1, max = 65535),
                "`port` must be a whole number in \\[1, 65535\\], not 99999",
                class = "dcf_error_argument")
-  expect_error(check_count(port, min = 1e6), "of at least 1e\\+06")
+  expect_error(check_count(port, min = 1e6), "of at least 1e\\+06", class = "dcf_error_argument")
   expect_identical(check_count(65535, min = 1, max = 65535), 65535)
 })
 
@@ -47,15 +47,18 @@ test_that("check_seed() says the range a whole-number seed must be in", {
 
 test_that("range errors name only the bounds there are, and R's integer range for counts", {
   expect_error(check_number(-1, min = 0, finite = TRUE, arg = "cell"),
-               "`cell` must be a finite number of at least 0, not -1.", fixed = TRUE)
-  expect_error(check_number(2, max = 1, arg = "x"), "`x` must be a number of at most 1", fixed = TRUE)
+               "`cell` must be a finite number of at least 0, not -1.", fixed = TRUE,
+               class = "dcf_error_argument")
+  expect_error(check_number(2, max = 1, arg = "x"), "`x` must be a number of at most 1",
+               fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_number(2, min = 0, max = 1, arg = "x"), "`x` must be a number in [0, 1]",
-               fixed = TRUE)
+               fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_number(Inf, finite = TRUE, arg = "x"), "`x` must be a finite number, not",
-               fixed = TRUE)
+               fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_count(3e9, min = 1, arg = "heap_size"),
                "`heap_size` must be a whole number from 1 to 2147483647 (R's integer range), not 3e+09.",
-               fixed = TRUE)
+               fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_count(2.5, min = 1, arg = "heap_size"),
-               "`heap_size` must be a whole number of at least 1, not 2.5.", fixed = TRUE)
+               "`heap_size` must be a whole number of at least 1, not 2.5.", fixed = TRUE,
+               class = "dcf_error_argument")
 })

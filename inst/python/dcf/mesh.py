@@ -124,7 +124,8 @@ def read_mesh(path, repairs=None):
                                                       "triangles are")))
     oriented, repaired = orient(vertices, faces)
     if not _encloses_volume(vertices, oriented):
-        # Only then: a few twins in a solid (a wall between two bodies) are read as before.
+        # Only then are reversed twin faces dropped: a solid that encloses its volume with a
+        # few of them (a wall between two bodies) keeps them.
         single, dropped = drop_reversed_twins(faces)
         if dropped:
             oriented, repaired = orient(vertices, single)
