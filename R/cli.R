@@ -164,21 +164,10 @@ cli_name_options <- function(msg, option_list) {
 }
 
 # Each command's options, for its parser and for naming them in its errors.
-cli_command_options <- function(command) {
-  switch(command,
-    optimize = cli_optimize_options(),
-    resume = cli_resume_options(),
-    experiment = cli_experiment_options(),
-    `reduce-bounds` = cli_reduce_bounds_options(),
-    compare = cli_compare_options(),
-    report = cli_report_options(),
-    ask = cli_ask_options(),
-    tell = cli_tell_options(),
-    status = cli_status_options(),
-    dashboard = cli_dashboard_options()
-  )
-}
+cli_command_options <- function(command) cli_command_function(command, "_options")()
 
+# The commands and their one-line help: the one list of them. Command `reduce-bounds` runs
+# cli_reduce_bounds(args) and parses cli_reduce_bounds_options() (cli_command_function()).
 cli_commands <- c(
   optimize = "run one optimisation and record it in the memory",
   resume = "continue an interrupted run",
@@ -210,20 +199,15 @@ cli_dispatch <- function(args) {
   }
   command <- args[[1]]
   if (!command %in% names(cli_commands)) cli_abort_unknown_command(command)
-  rest <- args[-1]
-  switch(command,
-    optimize = cli_optimize(rest),
-    resume = cli_resume(rest),
-    experiment = cli_experiment(rest),
-    `reduce-bounds` = cli_reduce_bounds(rest),
-    compare = cli_compare(rest),
-    report = cli_report(rest),
-    ask = cli_ask(rest),
-    tell = cli_tell(rest),
-    status = cli_status(rest),
-    dashboard = cli_dashboard(rest)
-  )
+  cli_command_function(command)(args[-1])
   0L
+}
+
+# The function of a command of cli_commands, by its name: cli_<command>, with "_" for "-",
+# then `suffix`.
+cli_command_function <- function(command, suffix = "") {
+  get(paste0("cli_", gsub("-", "_", command, fixed = TRUE), suffix), mode = "function",
+      envir = asNamespace("dcf"), inherits = FALSE)
 }
 
 cli_abort_unknown_command <- function(command) {

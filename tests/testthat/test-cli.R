@@ -915,3 +915,13 @@ test_that("--similarity label finds the reference of an object known by its labe
   expect_identical(asked$status, 0L)
   expect_match(asked$said, "\"tune wine\"")
 })
+
+test_that("every command of the one list has its function and its options", {
+  for (command in names(cli_commands)) {
+    expect_true(is.function(cli_command_function(command)), info = command)
+    options <- cli_command_options(command)
+    expect_true(length(options) > 0L, info = command)
+    for (o in options) expect_s4_class(o, "OptionParserOption")
+    expect_identical(cli_said(c(command, "--help"))$status, 0L)
+  }
+})
