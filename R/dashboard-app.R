@@ -136,103 +136,134 @@ dashboard_ui <- function(has_experiment) {
 dashboard_server <- function(memory, experiment, refresh) {
   force(memory)
   force(experiment)
-  # The columns that hold scores, shown as text on their own scale (dashboard_show_scores()).
-  scores <- c("best", "final", "score", "raw", "mean", "sd", "median", "worst", "regret",
-              "mean_a", "mean_b")
   function(input, output, session) {
     # Re-read only when the memory's fingerprint changes.
     changed <- shiny::reactivePoll(refresh * 1000, session,
                                    checkFunc = function() dashboard_signature(memory),
                                    valueFunc = function() dashboard_signature(memory))
-    read <- shiny::reactive({
-      changed()
-      dcf_runs(memory)
-    })
-    runs <- shiny::reactive(dashboard_runs(memory, read()))
-    output$runs_note <- shiny::renderUI(lapply(dashboard_owner_notes(read()), shiny::p))
     output$memory <- shiny::renderText(format(memory))
-    runs_shown <- shiny::reactive(dashboard_show_scores(runs(), c("best", "final"), runs()$task))
-    output$runs <- shiny::renderTable(runs_shown(), na = "", digits = 2,
-                                      align = function() dashboard_align(runs_shown(), scores))
-
-    keep_choice <- function(id, choices, last = TRUE) {
-      current <- shiny::isolate(input[[id]])
-      selected <- if (!is.null(current) && current %in% choices) current
-                  else if (length(choices)) choices[[if (last) length(choices) else 1L]]
-      shiny::updateSelectInput(session, id, choices = choices, selected = selected)
-    }
-    shiny::observe(keep_choice("run", as.character(runs()$run)))
-    shiny::observe(keep_choice("task", unique(runs()$task), last = FALSE))
-
-    run_id <- shiny::reactive({
-      shiny::req(input$run)
-      as.integer(input$run)
-    })
-    output$run_plot <- shiny::renderPlot({
-      changed()
-      shiny::req(run_id() %in% runs()$run)
-      dashboard_run_plot(memory, run_id())
-    })
-    evaluations <- shiny::reactive({
-      changed()
-      shiny::req(run_id() %in% runs()$run)
-      dashboard_show_scores(dashboard_evaluations(memory, run_id()), c("score", "raw"))
-    })
-    output$evaluations <- shiny::renderTable(
-      evaluations(), na = "", digits = 3,
-      align = function() dashboard_align(evaluations(), scores)
-    )
-
-    bounds <- shiny::reactive({
-      changed()
-      shiny::req(input$task)
-      memory_bounds_load(memory, input$task)
-    })
-    output$bounds_note <- shiny::renderText({
-      if (is.null(bounds())) {
-        paste0("No reduced bounds are stored for \"", input$task, "\" (see dcf_reduce_bounds()).")
-      } else {
-        paste0("Reduced bounds of \"", input$task, "\" (the paper's Algorithm 1 and Fig. 4).")
-      }
-    })
-    output$bounds_plot <- shiny::renderPlot({
-      shiny::req(bounds())
-      plot(bounds())
-    })
-    output$bounds_table <- shiny::renderTable({
-      shiny::req(bounds())
-      as.data.frame(bounds())
-    }, na = "", digits = 3)
-
-    objects <- shiny::reactive({
-      changed()
-      dashboard_objects(memory)
-    })
-    output$objects <- shiny::renderTable(objects(), na = "")
-    shiny::observe(keep_choice("object", objects()$object[objects()$embedded], last = FALSE))
-    output$neighbours <- shiny::renderTable({
-      changed()
-      shiny::req(input$object)
-      dashboard_neighbours(memory, input$object)
-    }, na = "", digits = 3)
-
-    if (!is.null(experiment)) {
-      current <- shiny::reactive({
-        changed()
-        dashboard_experiment(experiment, memory)
-      })
-      comparison <- shiny::reactive(dcf_compare(current()$experiment))
-      shown <- shiny::reactive(dashboard_show_comparison(comparison()))
-      output$experiment_note <- shiny::renderText(current()$note)
-      output$comparison <- shiny::renderTable(
-        shown()$table, na = "", align = function() dashboard_align(shown()$table, scores)
-      )
-      output$tests <- shiny::renderTable(
-        shown()$tests, na = "",
-        align = function() dashboard_align(shown()$tests, c(scores, "p_value"))
-      )
-      output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
-      output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))
+    runs <- dashboard_serve_runs(input, output, session, memory, changed)
+    dashboard_serve_run(input, output, memory, changed, runs)
+    dashboard_serve_bounds(input, output, session, memory, changed, runs)
+    dashboard_serve_objects(input, output, session, memory, changed)
+    comparison <- if (!is.null(experiment)) {
+      dashboard_serve_experiment(output, memory, experiment, changed)
     }
   }
+}
+
+# The columns that hold scores, shown as text on their own scale (dashboard_show_scores()).
+dashboard_score_columns <- c("best", "final", "score", "raw", "mean", "sd", "median", "worst",
+                             "regret", "mean_a", "mean_b")
+
+# Select input `id` offered `choices`, keeping the user's choice while it is one of them,
+# else the last choice (the newest run) or the first.
+dashboard_keep_choice <- function(input, session, id, choices, last = TRUE) {
+  current <- shiny::isolate(input[[id]])
+  selected <- if (!is.null(current) && current %in% choices) current
+              else if (length(choices)) choices[[if (last) length(choices) else 1L]]
+  shiny::updateSelectInput(session, id, choices = choices, selected = selected)
+}
+
+# The runs tab; returns the runs table, which the other tabs choose from.
+dashboard_serve_runs <- function(input, output, session, memory, changed) {
+  read <- shiny::reactive({
+    changed()
+    dcf_runs(memory)
+  })
+  runs <- shiny::reactive(dashboard_runs(memory, read()))
+  output$runs_note <- shiny::renderUI(lapply(dashboard_owner_notes(read()), shiny::p))
+  shown <- shiny::reactive(dashboard_show_scores(runs(), c("best", "final"), runs()$task))
+  output$runs <- shiny::renderTable(
+    shown(), na = "", digits = 2,
+    align = function() dashboard_align(shown(), dashboard_score_columns)
+  )
+  shiny::observe(dashboard_keep_choice(input, session, "run", as.character(runs()$run)))
+  runs
+}
+
+# The tab of one run: its evaluations, plotted and listed.
+dashboard_serve_run <- function(input, output, memory, changed, runs) {
+  run_id <- shiny::reactive({
+    shiny::req(input$run)
+    as.integer(input$run)
+  })
+  output$run_plot <- shiny::renderPlot({
+    changed()
+    shiny::req(run_id() %in% runs()$run)
+    dashboard_run_plot(memory, run_id())
+  })
+  evaluations <- shiny::reactive({
+    changed()
+    shiny::req(run_id() %in% runs()$run)
+    dashboard_show_scores(dashboard_evaluations(memory, run_id()), c("score", "raw"))
+  })
+  output$evaluations <- shiny::renderTable(
+    evaluations(), na = "", digits = 3,
+    align = function() dashboard_align(evaluations(), dashboard_score_columns)
+  )
+}
+
+# The tab of a task's reduced bounds.
+dashboard_serve_bounds <- function(input, output, session, memory, changed, runs) {
+  shiny::observe(dashboard_keep_choice(input, session, "task", unique(runs()$task),
+                                       last = FALSE))
+  bounds <- shiny::reactive({
+    changed()
+    shiny::req(input$task)
+    memory_bounds_load(memory, input$task)
+  })
+  output$bounds_note <- shiny::renderText({
+    if (is.null(bounds())) {
+      paste0("No reduced bounds are stored for \"", input$task, "\" (see dcf_reduce_bounds()).")
+    } else {
+      paste0("Reduced bounds of \"", input$task, "\" (the paper's Algorithm 1 and Fig. 4).")
+    }
+  })
+  output$bounds_plot <- shiny::renderPlot({
+    shiny::req(bounds())
+    plot(bounds())
+  })
+  output$bounds_table <- shiny::renderTable({
+    shiny::req(bounds())
+    as.data.frame(bounds())
+  }, na = "", digits = 3)
+}
+
+# The tab of the semantic memory: objects, and the nearest ones to a chosen shape.
+dashboard_serve_objects <- function(input, output, session, memory, changed) {
+  objects <- shiny::reactive({
+    changed()
+    dashboard_objects(memory)
+  })
+  output$objects <- shiny::renderTable(objects(), na = "")
+  shiny::observe(dashboard_keep_choice(input, session, "object",
+                                       objects()$object[objects()$embedded], last = FALSE))
+  output$neighbours <- shiny::renderTable({
+    changed()
+    shiny::req(input$object)
+    dashboard_neighbours(memory, input$object)
+  }, na = "", digits = 3)
+}
+
+# The tab of an experiment: its comparison as its runs finish, which it returns.
+dashboard_serve_experiment <- function(output, memory, experiment, changed) {
+  current <- shiny::reactive({
+    changed()
+    dashboard_experiment(experiment, memory)
+  })
+  comparison <- shiny::reactive(dcf_compare(current()$experiment))
+  shown <- shiny::reactive(dashboard_show_comparison(comparison()))
+  output$experiment_note <- shiny::renderText(current()$note)
+  output$comparison <- shiny::renderTable(
+    shown()$table, na = "",
+    align = function() dashboard_align(shown()$table, dashboard_score_columns)
+  )
+  output$tests <- shiny::renderTable(
+    shown()$tests, na = "",
+    align = function() dashboard_align(shown()$tests, c(dashboard_score_columns, "p_value"))
+  )
+  output$paired_tl <- shiny::renderPlot(plot(comparison(), type = "paired_tl"))
+  output$paired_ml <- shiny::renderPlot(plot(comparison(), type = "paired_ml"))
+  comparison
 }
