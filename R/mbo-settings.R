@@ -16,7 +16,13 @@
 #' its formula.
 #'
 #' @param eqi_beta Quantile level of the EQI criterion, in \[0.5, 1\]: high
-#'   values favour repeating promising points, low values exploration.
+#'   values favour repeating promising points, low values exploration. The
+#'   criterion is mlrMBO's, as in the paper. Its quantile's spread,
+#'   \eqn{\sqrt{\tau s^2 / (\tau + s^2)}}, takes the noise's standard deviation
+#'   \eqn{\tau} where Picheny et al. (2013) take its variance \eqn{\tau^2}, so the
+#'   points it proposes depend on the scores' unit: one task scored as a fraction
+#'   and as a percentage searches differently from one seed. The paper's scores,
+#'   and dcf's shipped results, are percentages.
 #' @param kernel Covariance kernel of the kriging model (`covtype` of
 #'   [DiceKriging::km()]).
 #' @param cmaes_maxit Iterations of each CMA-ES run on the criterion. The

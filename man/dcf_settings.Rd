@@ -26,7 +26,13 @@ dcf_settings(
 }
 \arguments{
 \item{eqi_beta}{Quantile level of the EQI criterion, in [0.5, 1]: high
-values favour repeating promising points, low values exploration.}
+values favour repeating promising points, low values exploration. The
+criterion is mlrMBO's, as in the paper. Its quantile's spread,
+\eqn{\sqrt{\tau s^2 / (\tau + s^2)}}, takes the noise's standard deviation
+\eqn{\tau} where Picheny et al. (2013) take its variance \eqn{\tau^2}, so the
+points it proposes depend on the scores' unit: one task scored as a fraction
+and as a percentage searches differently from one seed. The paper's scores,
+and dcf's shipped results, are percentages.}
 
 \item{kernel}{Covariance kernel of the kriging model (\code{covtype} of
 \code{\link[DiceKriging:km]{DiceKriging::km()}}).}
