@@ -126,8 +126,8 @@ guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, note
                        call = rlang::caller_env()) {
   g <- guard_settings(settings)
   if (g$baseline_source == "reference") g$baseline <- reference_baseline(memory, ref, call = call)
-  best <- reference_best_params(memory, ref, n = budget$transfer)
-  transfer <- transfer_design_points(best, space, unit_box(space), budget$transfer)
+  transfer <- reference_transfer(memory, ref, space, unit_box(space), budget)
+  best <- transfer$best
   n <- nrow(transfer$points)
   plan <- new_plan(space, transfer_unit = transfer$points, reference = ref$name,
                    notes = c(notes, transfer$notes))

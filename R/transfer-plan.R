@@ -120,13 +120,23 @@ plan_strategy <- function(strategy, ref, space, budget, memory, settings, seed =
     return(guard_plan(space, ref, box, budget, memory, settings, seed, notes, call = call))
   }
   if ("transfer" %in% components) {
-    best <- reference_best_params(memory, ref, n = budget$transfer)
-    transfer <- transfer_design_points(best, space, box %||% unit_box(space), budget$transfer)
-    notes <- c(notes, transfer_source_note(ref, best[transfer$rows, , drop = FALSE]),
-               transfer$notes)
+    transfer <- reference_transfer(memory, ref, space, box %||% unit_box(space), budget)
+    notes <- c(notes, transfer$notes)
     transfer <- transfer$points
   }
   new_plan(space, box = box, transfer_unit = transfer, reference = ref$name, notes = notes)
+}
+
+# The reference's best optimised sets (`best`, as reference_best_params() gives them) made
+# the run's transferred points in `box` (transfer_design_points(): `points`, and `rows`, the
+# row of `best` of each), with the notes of where they came from and what was done to them.
+reference_transfer <- function(memory, ref, space, box, budget) {
+  best <- reference_best_params(memory, ref, n = budget$transfer)
+  transfer <- transfer_design_points(best, space, box, budget$transfer)
+  transfer$notes <- c(transfer_source_note(ref, best[transfer$rows, , drop = FALSE]),
+                      transfer$notes)
+  transfer$best <- best
+  transfer
 }
 
 # Which of the reference's runs lent the transferred points: the reference grows and may be

@@ -893,6 +893,9 @@ test_that("a reference whose scores are all alike is noted as such, without Dice
                                         task = "target", strategy = "auto", reference = "flat",
                                         budget = budget, seed = 1, memory = memory))
   expect_match(run$notes, "every score of the reference ties \\(40\\)", all = FALSE)
+  # Where its transferred points came from, as tl and ml+tl runs say.
+  expect_match(run$notes, "^transfer points from flat: the optimised points of runs 1, 2$",
+               all = FALSE)
   expect_false(any(grepl("L-BFGS-B|could be fitted", run$notes)))
 })
 
