@@ -121,8 +121,7 @@ cli_interrupted_message <- function(args, run = NULL) {
 # again later); 4, the point was told already (its score is in: go on); 5, another live
 # process holds the run (wait for it); 2, the command itself is wrong (stop).
 cli_exit_status <- function(e) {
-  lasting <- c("dcf_error_memory_foreign", "dcf_error_memory_setup")
-  if (inherits(e, "dcf_error_memory_connect") && !inherits(e, lasting)) return(3L)
+  if (inherits(e, "dcf_error_memory_connect") && !memory_error_lasting(e)) return(3L)
   if (inherits(e, "dcf_error_proposal_told")) return(4L)
   if (inherits(e, "dcf_error_run_busy")) return(5L)
   2L

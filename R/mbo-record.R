@@ -81,6 +81,7 @@ with_memory_hold <- function(write, done, what, then, hold = getOption("dcf.memo
       if (held) dcf_inform("The memory is back: {what} is recorded.")
       return(invisible(TRUE))
     }
+    if (memory_error_lasting(lost)) abort_memory_lasting(lost, what, then, call)
     left <- as.numeric(difftime(deadline, Sys.time(), units = "secs"))
     if (left <= 0) abort_memory_held(lost, what, then, hold, call = call)
     if (!held) {
@@ -107,6 +108,14 @@ abort_memory_held <- function(lost, what, then, hold, call) {
   dcf_abort(c("Couldn't record {what}: the memory was {why} for {hold} s.",
               i = paste("Raise {.code options(dcf.memory.hold)} to wait longer;", then)),
             class = if (locked) "memory_locked" else "memory_connect", parent = lost, call = call)
+}
+
+# A memory that refuses for a reason no wait mends (its credentials, say, changed under the
+# run) is not held for: the run stops at once, saying how to go on once it is mended.
+abort_memory_lasting <- function(lost, what, then, call) {
+  dcf_abort(c("Couldn't record {what}: the memory refuses it, and waiting won't change that.",
+              i = paste("Mend what it says (below), then continue the run:", then)),
+            class = dcf_error_class_of(lost), parent = lost, call = call)
 }
 
 # The loop never writes an iteration twice (with_memory_hold() asks done() before it writes

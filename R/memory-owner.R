@@ -168,12 +168,25 @@ memory_hold_token <- function(memory, run_id, token) {
 
 # Retries an idempotent memory operation on a failure that may pass (a lock held too long,
 # a server restarting): `getOption("dcf.memory.retries", 4)` more tries with exponential
-# back-off, then the error itself, loudly. Never a default value in its place.
+# back-off, then the error itself, loudly. Never a default value in its place. A failure
+# that no wait mends (memory_error_lasting()) is raised at once.
 with_memory_retry <- function(f, tries = getOption("dcf.memory.retries", 4L)) {
   for (k in seq_len(tries + 1L)) {
-    result <- tryCatch(list(value = f()), dcf_error_memory = function(e) list(error = e))
+    result <- tryCatch(list(value = f()), dcf_error_memory = function(e) {
+      if (memory_error_lasting(e)) stop(e)
+      list(error = e)
+    })
     if (is.null(result$error)) return(result$value)
     if (k <= tries) Sys.sleep(min(0.25 * 2^(k - 1L), 8))
   }
   stop(result$error)
+}
+
+# A memory failure that no wait mends: a database that is not dcf's, an address or
+# credentials that are wrong (both children of dcf_error_memory_connect, whose other
+# failures pass), a SQLite file deleted or replaced, an evaluation already recorded. The one
+# list for every retry, hold and exit status.
+memory_error_lasting <- function(e) {
+  inherits(e, c("dcf_error_memory_foreign", "dcf_error_memory_setup",
+                "dcf_error_memory_moved", "dcf_error_memory_duplicate"))
 }

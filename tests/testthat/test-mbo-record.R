@@ -101,3 +101,28 @@ test_that("a run whose task another process forgets while it runs stops saying s
   expect_false(any(grepl("Could not mark run", warnings)))
   expect_identical(nrow(dcf_runs(memory)), 0L)
 })
+
+test_that("a memory failure no wait mends is raised at once, held for by nothing", {
+  setup <- function() {
+    dcf_abort("password authentication failed", class = "memory_setup", call = NULL)
+  }
+  tries <- 0
+  err <- expect_error(with_memory_hold(function() { tries <<- tries + 1; setup() },
+                                       done = function() FALSE, what = "evaluation 3 of run 1",
+                                       then = "resume it.", hold = 60),
+                      "refuses it, and waiting won't change that", class = "dcf_error_memory_setup")
+  expect_identical(tries, 1)
+  expect_s3_class(err$parent, "dcf_error_memory_setup")
+  expect_identical(cli_exit_status(err), 2L)
+  # An idempotent read is not tried again on it either, and is on a failure that may pass.
+  withr::local_options(dcf.memory.retries = 2L)
+  tries <- 0
+  expect_error(with_memory_retry(function() { tries <<- tries + 1; setup() }),
+               class = "dcf_error_memory_setup")
+  expect_identical(tries, 1)
+  tries <- 0
+  lost <- function() dcf_abort("server closed the connection", class = "memory_connect", call = NULL)
+  expect_error(with_memory_retry(function() { tries <<- tries + 1; lost() }),
+               class = "dcf_error_memory_connect")
+  expect_identical(tries, 3)
+})
