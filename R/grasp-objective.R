@@ -318,7 +318,7 @@ grasp_check_part <- function(path, scale, cache_dir, fidelity, timeout,
     dcf_abort(c("{.file {path}} can't be simulated.", x = what, i = "{res$message}"),
               class = "mesh", failure = res$failure, call = call)
   }
-  if (!isTRUE(res$value$pybullet)) check_pybullet(call = call)
+  if (!isTRUE(res$value$pybullet)) abort_no_pybullet(call)
   if (!is.null(full <- res$value$cache_full)) {
     dcf_abort(c("No space left on the disk of the simulation's cache directory {.file {full}}.",
                 i = paste("Free space there, or give {.arg cache_dir} (option",
@@ -454,9 +454,10 @@ grasp_trials_frame <- function(trials) {
 
 #' Is the bin-picking simulation available?
 #'
-#' Probes for real: imports the Python module `pybullet` in the Python that dcf uses
-#' (option `dcf.python`, default `/usr/bin/python3`) and starts and stops a simulation
-#' client. The answer is remembered for the session.
+#' Probes for real: imports the Python module `pybullet` in the Python the simulation's
+#' worker uses (the one this session runs, else option `dcf.python`, default
+#' `/usr/bin/python3`) and starts and stops a simulation client, in a process of its own,
+#' as every simulation call does. The answer is remembered for the session.
 #'
 #' @returns `TRUE` or `FALSE`.
 #' @family grasp
@@ -464,25 +465,31 @@ grasp_trials_frame <- function(trials) {
 #' @examples
 #' dcf_has_pybullet()
 dcf_has_pybullet <- function() {
-  if (is.null(the$has_pybullet)) {
-    the$has_pybullet <- tryCatch(
-      isTRUE(dcf_py_module("binpick")$has_pybullet()),
-      error = function(e) FALSE
-    )
-  }
+  if (is.null(the$has_pybullet)) the$has_pybullet <- pybullet_probe(python_in_use())
   the$has_pybullet
 }
 
-check_pybullet <- function(call = rlang::caller_env()) {
-  if (!dcf_has_pybullet()) {
-    python <- python_binary()
-    dcf_abort(c(
-      "The bin-picking simulation needs the Python module {.pkg pybullet}.",
-      x = "It can't be imported (or can't start a simulation) in {.file {python}}.",
-      i = "Install pybullet for that Python, or point option {.code dcf.python} at one that has it."
-    ), class = "pybullet", call = call)
-  }
-  invisible(TRUE)
+# binpick.has_pybullet() in a Python process of its own: pybullet's C++ starting a client in
+# R's process could take the session down with it (see R/grasp-worker.R).
+pybullet_probe <- function(python) {
+  if (!nzchar(python) || !file.exists(python) || dir.exists(python)) return(FALSE)
+  code <- paste("import sys; sys.path.insert(0, sys.argv[1]); from dcf import binpick;",
+                "print(binpick.has_pybullet())")
+  out <- suppressWarnings(tryCatch(
+    system2(python, c("-c", shQuote(code), shQuote(python_path())), stdout = TRUE,
+            stderr = FALSE, timeout = 60),
+    error = function(e) NULL))
+  is.null(attr(out, "status")) && identical(utils::tail(trimws(out), 1L), "True")
+}
+
+# The worker found no usable pybullet for the part it was asked to check.
+abort_no_pybullet <- function(call = rlang::caller_env()) {
+  python <- python_in_use()
+  dcf_abort(c(
+    "The bin-picking simulation needs the Python module {.pkg pybullet}.",
+    x = "It can't be imported (or can't start a simulation) in {.file {python}}.",
+    i = "Install pybullet for that Python, or point option {.code dcf.python} at one that has it."
+  ), class = "pybullet", call = call)
 }
 
 grasp_cache_dir <- function() {

@@ -10,9 +10,10 @@ dcf_has_pybullet()
 \code{TRUE} or \code{FALSE}.
 }
 \description{
-Probes for real: imports the Python module \code{pybullet} in the Python that dcf uses
-(option \code{dcf.python}, default \verb{/usr/bin/python3}) and starts and stops a simulation
-client. The answer is remembered for the session.
+Probes for real: imports the Python module \code{pybullet} in the Python the simulation's
+worker uses (the one this session runs, else option \code{dcf.python}, default
+\verb{/usr/bin/python3}) and starts and stops a simulation client, in a process of its own,
+as every simulation call does. The answer is remembered for the session.
 }
 \examples{
 dcf_has_pybullet()

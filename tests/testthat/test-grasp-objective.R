@@ -391,3 +391,12 @@ test_that("a full disk of the cache is the cache's error, naming it, not the mes
   expect_match(message, "No space left on the disk of the simulation's cache directory")
   expect_match(message, "/some/cache/vhacd", fixed = TRUE)
 })
+
+test_that("the pybullet probe runs in a process of its own, never in R's", {
+  skip_if_no_python_numpy()
+  code <- paste(dcf_load_code(), "; probed <- dcf_has_pybullet();",
+                "cat(is.logical(probed), reticulate::py_available(initialize = FALSE))")
+  said <- callr::r(function(code) utils::capture.output(eval(parse(text = code))), list(code))
+  expect_identical(utils::tail(said, 1), "TRUE FALSE")
+  expect_false(pybullet_probe(file.path(tempdir(), "no-python")))
+})
