@@ -54,10 +54,12 @@ records_frame <- function(records, space) {
 #' (`init`, `transfer`, `infill` or `final`), the parameters on the real scale
 #' (named as in the space) and normalised (suffix `_unit`), `score` (what the
 #' optimiser used: imputed for failures), `raw` (what the objective returned,
-#' `NA` on failure), `error`, `proposal` (for infill points, how mlrMBO
-#' proposed them: `infill_eqi`; `random_error` when the surrogate failed, or
-#' `random_criterion` when its criterion had no finite value anywhere, as on scores
-#' of about 1e100 and more, which overflow its variances),
+#' `NA` on failure), `error`, `proposal` (for infill points, how they were
+#' proposed: `infill_eqi` by mlrMBO's criterion; `spread` by an `auto` run's
+#' spread of points outside the box (`dcf_settings(guard_spread = )`);
+#' `random_error` when the surrogate failed, or `random_criterion` when its
+#' criterion had no finite value anywhere, as on scores of about 1e100 and more,
+#' which overflow its variances),
 #' `duration` (seconds) and `time` (when the evaluation started, in UTC).
 #' `summary()` gives per-phase statistics: for each phase the number of
 #' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,

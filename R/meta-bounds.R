@@ -155,9 +155,6 @@ bounds_reduce_store <- function(memory, task, scope, ..., history = bounds_histo
 # The only two places where the bounds reduction touches the memory;
 # everything else is the pure reduce_bounds_unit() below.
 
-# Every evaluation of every run of the tasks, ordered by run then iteration,
-# with `run_id`, `phase`, `score` and one column per parameter on the tasks'
-# normalised scale; and the tasks' space, which they must share.
 # A group of tasks is stored under its names joined by " + ", sorted in byte order so that
 # every locale names the group alike.
 bounds_scope <- function(task) paste(sort(unique(task), method = "radix"), collapse = " + ")
@@ -172,6 +169,9 @@ check_group_scope <- function(scope, call = rlang::caller_env()) {
             class = "argument", call = call)
 }
 
+# Every evaluation of every run of the tasks, ordered by run then iteration,
+# with `run_id`, `phase`, `score` and one column per parameter on the tasks'
+# normalised scale; and the tasks' space, which they must share.
 bounds_history <- function(memory, task, call = rlang::caller_env()) {
   spaces <- lapply(task, function(t) memory_task_get(memory, t, call = call)$space)
   unknown <- task[vapply(spaces, is.null, logical(1))]
@@ -224,7 +224,8 @@ bounds_min_kept <- 10L
 # in `params` (by default every column not in bounds_meta_columns). `bounds`
 # is the old box on the task's normalised scale: NULL for [0, 1], a list
 # `lower`, `upper`, or a `dcf_bounds` (its new box), to refine a box. `label`
-# names the task(s) in the message that says when too few evaluations are kept.
+# names the task(s) in the messages that say when too few evaluations are kept, or when
+# their scores have no contrast.
 #
 # With a sub-box the algorithm runs relative to it: evaluations outside it
 # (from runs in a wider box) are dropped before the top share is taken, the

@@ -125,7 +125,7 @@ format.dcf_object <- function(x, ...) {
 
 #' @export
 print.dcf_object <- function(x, ...) {
-  writeLines(format(x, ...))
+  cli::cat_line(format(x, ...))
   invisible(x)
 }
 

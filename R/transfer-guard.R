@@ -58,8 +58,13 @@ guard_settings <- function(settings) {
        baseline = baseline,
        baseline_source = if (identical(baseline, "reference")) "reference" else "setting",
        checkpoints = settings$guard_checkpoints, face_tolerance = settings$guard_face_tolerance,
-       box = settings$guard_box %||% "reduced", spread = settings$guard_spread %||% 0L)
+       box = guard_box_of(settings), spread = settings$guard_spread %||% 0L)
 }
+
+# The guard's box setting. Settings recorded before dcf_settings() had `guard_box` (runs
+# resumed or asked again) searched Algorithm 1's reduced bounds, and go on doing so; new
+# settings always hold it ("top" by default).
+guard_box_of <- function(settings) settings$guard_box %||% "reduced"
 
 # The trusted box in words, for the settings and the trust decision.
 guard_box_words <- function(box) {
@@ -119,9 +124,10 @@ guard_settings_text <- function(settings) {
 # The plan of an "auto" run: the whole space as the surrogate's domain, the
 # reference's best points (not clamped: the space is whole) with their scores
 # on the reference, the baseline of the trust check (a score), and the
-# reference's box (`reduced`, on this task's normalised scale: Algorithm 1's, or the box
-# of its runs' best evaluations under guard_box = "incumbents") for the design and the
-# infill if the target confirms it.
+# reference's box (`reduced`, on this task's normalised scale, as dcf_settings(guard_box =)
+# names it: the spread of its top evaluations, "top"; Algorithm 1's bounds, "reduced"; or
+# the box of its runs' best evaluations, "incumbents") for the design and the infill if the
+# target confirms it.
 guard_plan <- function(space, ref, reduced, budget, memory, settings, seed, notes = character(),
                        call = rlang::caller_env()) {
   g <- guard_settings(settings)

@@ -15,7 +15,7 @@ strategy_components <- list(raw = character(), tl = "transfer", ml = "box",
 strategy_box_source <- function(strategy, settings) {
   components <- strategy_components[[strategy]]
   if (!"box" %in% components) return(NULL)
-  if ("guard" %in% components) settings$guard_box %||% "reduced" else "reduced"
+  if ("guard" %in% components) guard_box_of(settings) else "reduced"
 }
 
 # The one constructor of a plan: the search box on the task's normalised scale (all of

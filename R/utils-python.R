@@ -129,7 +129,8 @@ python_missing_message <- function(name, python, modules, by = python_requested(
                else "Debian's {.file /usr/bin/python3} has them after {.code {install}}.",
            i = python_choice_hint(by, running),
            i = paste("dcf never downloads Python packages. Without Python, everything but",
-                     "shape features and the bin-picking simulation works."))
+                     "shape features, the grasp planner and its pictures, and the bin-picking",
+                     "simulation works."))
   escape_braces(vapply(msg, cli::format_inline, character(1), .envir = environment()))
 }
 

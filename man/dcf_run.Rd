@@ -30,10 +30,12 @@
 (\code{init}, \code{transfer}, \code{infill} or \code{final}), the parameters on the real scale
 (named as in the space) and normalised (suffix \verb{_unit}), \code{score} (what the
 optimiser used: imputed for failures), \code{raw} (what the objective returned,
-\code{NA} on failure), \code{error}, \code{proposal} (for infill points, how mlrMBO
-proposed them: \code{infill_eqi}; \code{random_error} when the surrogate failed, or
-\code{random_criterion} when its criterion had no finite value anywhere, as on scores
-of about 1e100 and more, which overflow its variances),
+\code{NA} on failure), \code{error}, \code{proposal} (for infill points, how they were
+proposed: \code{infill_eqi} by mlrMBO's criterion; \code{spread} by an \code{auto} run's
+spread of points outside the box (\code{dcf_settings(guard_spread = )});
+\code{random_error} when the surrogate failed, or \code{random_criterion} when its
+criterion had no finite value anywhere, as on scores of about 1e100 and more,
+which overflow its variances),
 \code{duration} (seconds) and \code{time} (when the evaluation started, in UTC).
 \code{summary()} gives per-phase statistics: for each phase the number of
 evaluations \code{n}, how many \code{failed}, the \code{mean} and \code{max} of their raw scores,
