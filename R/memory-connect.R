@@ -163,7 +163,7 @@ memory_create_default_folder <- function(dir, call = rlang::caller_env()) {
 }
 
 # A URL to a connection spec: the dialect and what DBI::dbConnect() needs.
-memory_parse_url <- function(url, call = rlang::caller_env()) {
+memory_parse_url <- function(url, arg = "url", call = rlang::caller_env()) {
   call <- memory_redacted_call(call)
   if (identical(url, "sqlite::memory:")) {
     return(list(dialect = "sqlite", path = ":memory:", url = url))
@@ -183,7 +183,7 @@ memory_parse_url <- function(url, call = rlang::caller_env()) {
   if (grepl("^postgres(ql)?://", url)) {
     return(memory_parse_postgres_url(url, call = call))
   }
-  dcf_abort(c(paste("{.arg url} must start with {.code sqlite://}, {.code sqlite::memory:},",
+  dcf_abort(c(paste("{.arg {arg}} must start with {.code sqlite://}, {.code sqlite::memory:},",
                     "{.code postgresql://} or {.code postgres://}."),
               x = "It is {.val {memory_redact_url(url)}}."),
             class = "memory_url", call = call)
@@ -467,7 +467,7 @@ memory_open_read_only <- function(url, arg = "url", call = rlang::caller_env()) 
     dcf_abort("{.arg {arg}} must be a memory URL, not {.obj_type_friendly {url}}.",
               class = "memory_url", call = call)
   }
-  spec <- memory_parse_url(url, call = call)
+  spec <- memory_parse_url(url, arg = arg, call = call)
   if (identical(spec$path, ":memory:")) {
     dcf_abort("An in-memory SQLite memory can't be opened by another reader.",
               class = "memory_url", call = call)

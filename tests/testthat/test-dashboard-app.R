@@ -55,6 +55,8 @@ test_that("an experiment's comparison is shown, brought up to date from the memo
                class = "dcf_error_argument")
   expect_error(dcf_dashboard_app(list(a = 1)), "`memory` must be a memory URL",
                class = "dcf_error_memory_url")
+  expect_error(dcf_dashboard_app("memory.sqlite"), "`memory` must start with `sqlite://`",
+               class = "dcf_error_memory_url")
 })
 
 test_that("an experiment of another memory keeps its own scores, and the tab says so", {
