@@ -65,7 +65,9 @@ dcf_object <- function(name, mesh = NULL, points = NULL, label = NULL, memory,
     dcf_abort("Give one of {.arg mesh} (a mesh file) and {.arg points} (a matrix), not both.",
               class = "argument")
   }
-  if (is.null(mesh) && is.null(points)) return(invisible(register_label_only(name, label, memory)))
+  if (is.null(mesh) && is.null(points)) {
+    return(invisible(register_label_only(name, label, memory)))
+  }
   if (!is.null(mesh)) {
     points <- dcf_sample_mesh(mesh, n = n, seed = seed)
     source <- normalizePath(mesh)
@@ -100,8 +102,8 @@ register_label_only <- function(name, label, memory, call = rlang::caller_env())
 new_dcf_object <- function(name, label, source, points, embedding, model) {
   label <- if (is.null(label) || (length(label) == 1L && is.na(label))) NA_character_
            else label
-  structure(list(name = name, label = label, source = source %||% NA_character_, points = points,
-                 embedding = embedding, model = model),
+  structure(list(name = name, label = label, source = source %||% NA_character_,
+                 points = points, embedding = embedding, model = model),
             class = "dcf_object")
 }
 
@@ -113,11 +115,11 @@ unclass_points <- function(points) {
 #' @export
 format.dcf_object <- function(x, ...) {
   label <- if (is.na(x$label)) "no label" else paste0("label \"", x$label, "\"")
+  header <- sprintf("<dcf_object> %s (%s)", x$name, label)
   if (is.null(x$points)) {
-    return(c(sprintf("<dcf_object> %s (%s)", x$name, label),
-             "  no shape: ranked by its label only (dcf_similar(by = \"label\"))"))
+    return(c(header, "  no shape: ranked by its label only (dcf_similar(by = \"label\"))"))
   }
-  c(sprintf("<dcf_object> %s (%s)", x$name, label),
+  c(header,
     sprintf("  %d points, %d-d embedding from %s", nrow(x$points), length(x$embedding),
             x$model),
     sprintf("  source: %s", x$source))
