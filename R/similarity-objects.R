@@ -239,7 +239,7 @@ candidate_features <- function(memory, known, query, call = rlang::caller_env())
               class = "argument", call = call)
   }
   features[lengths(features) == 0L] <- list(rep(NA_real_, d))
-  matrix(unlist(features), n, d, byrow = TRUE, dimnames = list(known$name, NULL))
+  matrix(as.numeric(unlist(features)), n, d, byrow = TRUE, dimnames = list(known$name, NULL))
 }
 
 # Embeddings by the current network: the stored ones when they come from it, otherwise

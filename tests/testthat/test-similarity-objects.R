@@ -184,3 +184,15 @@ test_that("a label alone relabels a shape, and shapes rank before label-only obj
   expect_identical(is.na(ranked$distance), c(FALSE, TRUE, FALSE))
   expect_false("cup_unscanned" %in% dcf_similar("new_cup", memory, k = Inf)$name)
 })
+
+test_that("an object alone in the memory, or among shapeless ones, has no similar one by shape", {
+  memory <- local_memory()
+  memory_objects_save(memory, "only", embedding = c(1, 0, 0), model = pointnet_model_id(),
+                      label = "part")
+  alone <- dcf_similar("only", memory, k = Inf)
+  expect_identical(nrow(alone), 0L)
+  expect_named(alone, c("name", "distance", "label"))
+  dcf_object("unscanned", label = "part", memory = memory)
+  expect_identical(nrow(dcf_similar("only", memory, k = Inf)), 0L)
+  expect_identical(dcf_similar("only", memory, k = Inf, by = "label")$name, "unscanned")
+})
