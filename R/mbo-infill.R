@@ -30,9 +30,9 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
   # A positive, monotone transform of the criterion keeps the order and makes
   # the penalty work; the scale keeps exp() away from underflow.
   # A criterion that is NaN or infinite wherever it is asked (the surrogate's variances
-  # overflow on scores of about 1e100 and more) ranks nothing, and cma_es stops on it: such a value
-  # counts as no improvement (EQI's worst, 0), and if no candidate had a finite one the
-  # iteration takes a random point, as after a surrogate that failed to fit.
+  # overflow on scores of about 1e100 and more) ranks nothing, and cma_es stops on it: such
+  # a value counts as no improvement (EQI's worst, 0), and if no candidate had a finite one
+  # the iteration takes a random point, as after a surrogate that failed to fit.
   defined <- FALSE
   fitness <- function(x) {
     value <- crit(x)
@@ -56,7 +56,8 @@ dcf_infill_cmaes <- function(infill.crit, models, control, par.set, opt.path, de
     }
   }
   if (!defined) {
-    dcf_warn("The infill criterion has no finite value anywhere (scores of {format(max(abs(designs[[1L]][[control$y.name]]), na.rm = TRUE), digits = 3)} overflow the surrogate's variances): a random point is proposed.",
+    size <- format(max(abs(designs[[1L]][[control$y.name]]), na.rm = TRUE), digits = 3)
+    dcf_warn("The infill criterion has no finite value anywhere (scores of {size} overflow the surrogate's variances): a random point is proposed.",
              class = "criterion_undefined")
     best <- NULL
   }
