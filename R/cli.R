@@ -502,9 +502,7 @@ cli_similarity_option <- function() {
 # The settings a command's --similarity asks for; NULL when it is not given.
 cli_settings <- function(opts) {
   if (is.null(opts$similarity)) return(NULL)
-  similarity <- arg_match_dcf(opts$similarity, c("shape", "label"), error_arg = "--similarity",
-                              error_call = NULL)
-  dcf_settings(similarity = similarity)
+  dcf_settings(similarity = opts$similarity)
 }
 
 cli_memory_option <- function() {

@@ -354,7 +354,7 @@ comparison_tests <- function(table, conditions, plan = comparison_plan_right) {
       y <- wide[[paste0(stat, ".", plan$b[i])]]
       ok <- !is.na(x) & !is.na(y)
       d <- paired_differences(x[ok], y[ok])
-      p <- paired_signed_rank(x[ok], y[ok], plan$alternative[i])
+      p <- signed_rank_p(d, plan$alternative[i])
       rows[[length(rows) + 1L]] <- data.frame(
         comparison = sprintf("%s %s %s", toupper(plan$a[i]), sign[[plan$alternative[i]]],
                              toupper(plan$b[i])),
@@ -379,8 +379,9 @@ paired_differences <- function(x, y) {
 }
 
 # The paired Wilcoxon signed-rank test of x against y (the one-sample test of their
-# differences, paired_differences()), as dcf_compare() and the benchmarks in bench/ report
-# it: NA with fewer than two pairs or none that differ.
+# differences, paired_differences()), as the benchmarks in bench/ report it and dcf_compare()
+# does from the differences it also counts wins with: NA with fewer than two pairs or none
+# that differ.
 paired_signed_rank <- function(x, y, alternative = "two.sided") {
   signed_rank_p(paired_differences(x, y), alternative)
 }
