@@ -63,9 +63,13 @@
 #'   takes over a unit (and its run); see [dcf_heartbeat()] for objectives
 #'   whose evaluations take longer.
 #' @returns A `dcf_experiment` object: the settings and a data frame `runs`
-#'   with one row per unit (`target`, `reference`, `condition`, `rep`,
-#'   `seed`, `task`, `run_id`, `status`, `final_mean`, and, when the objective
-#'   knows its optimum, `final_expected` and `regret`), and `convergence`, the
+#'   with one row per unit (`stage`, `"reference"` for the runs that fill the
+#'   memory and `"target"` for the compared ones; `target`, `reference`,
+#'   `condition`, `rep`, `pairing` (`"right"` or `"mismatched"` for a target's
+#'   runs, `NA` for a reference's), `task`, `reference_task` (the task whose
+#'   memory a target run learns from), `seed`, `run_id`, `status`, `final_mean`,
+#'   and, when the objective knows its optimum, `final_expected` (the
+#'   noise-free score of the final point), `optimum` and `regret`), and `convergence`, the
 #'   best score so far per evaluation of each target run (`NA` until the run
 #'   has a score). See [dcf_compare()].
 #' @family experiment

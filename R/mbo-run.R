@@ -59,7 +59,11 @@ records_frame <- function(records, space) {
 #' spread of points outside the box (`dcf_settings(guard_spread = )`);
 #' `random_error` when the surrogate failed, or `random_criterion` when its
 #' criterion had no finite value anywhere, as on scores of about 1e100 and more,
-#' which overflow its variances),
+#' which overflow its variances; for final points, how the point was chosen:
+#' `best_predicted`, the visited point the final model predicts best, or
+#' `best_observed`, the best-scored one, when that model could not be fitted or
+#' predicts all of them alike, or `none_scored` when every evaluation before
+#' failed; `NA` for the initial design),
 #' `duration` (seconds) and `time` (when the evaluation started, in UTC).
 #' `summary()` gives per-phase statistics: for each phase the number of
 #' evaluations `n`, how many `failed`, the `mean` and `max` of their raw scores,

@@ -69,9 +69,13 @@ reported, replicate by replicate.}
 }
 \value{
 A \code{dcf_experiment} object: the settings and a data frame \code{runs}
-with one row per unit (\code{target}, \code{reference}, \code{condition}, \code{rep},
-\code{seed}, \code{task}, \code{run_id}, \code{status}, \code{final_mean}, and, when the objective
-knows its optimum, \code{final_expected} and \code{regret}), and \code{convergence}, the
+with one row per unit (\code{stage}, \code{"reference"} for the runs that fill the
+memory and \code{"target"} for the compared ones; \code{target}, \code{reference},
+\code{condition}, \code{rep}, \code{pairing} (\code{"right"} or \code{"mismatched"} for a target's
+runs, \code{NA} for a reference's), \code{task}, \code{reference_task} (the task whose
+memory a target run learns from), \code{seed}, \code{run_id}, \code{status}, \code{final_mean},
+and, when the objective knows its optimum, \code{final_expected} (the
+noise-free score of the final point), \code{optimum} and \code{regret}), and \code{convergence}, the
 best score so far per evaluation of each target run (\code{NA} until the run
 has a score). See \code{\link[=dcf_compare]{dcf_compare()}}.
 }

@@ -35,7 +35,11 @@ proposed: \code{infill_eqi} by mlrMBO's criterion; \code{spread} by an \code{aut
 spread of points outside the box (\code{dcf_settings(guard_spread = )});
 \code{random_error} when the surrogate failed, or \code{random_criterion} when its
 criterion had no finite value anywhere, as on scores of about 1e100 and more,
-which overflow its variances),
+which overflow its variances; for final points, how the point was chosen:
+\code{best_predicted}, the visited point the final model predicts best, or
+\code{best_observed}, the best-scored one, when that model could not be fitted or
+predicts all of them alike, or \code{none_scored} when every evaluation before
+failed; \code{NA} for the initial design),
 \code{duration} (seconds) and \code{time} (when the evaluation started, in UTC).
 \code{summary()} gives per-phase statistics: for each phase the number of
 evaluations \code{n}, how many \code{failed}, the \code{mean} and \code{max} of their raw scores,
