@@ -483,12 +483,17 @@ pybullet_probe <- function(python) {
 }
 
 # The worker found no usable pybullet for the part it was asked to check.
+# The way to another interpreter depends on what chose this one (RETICULATE_PYTHON
+# overrides the option), as for every other Python feature.
 abort_no_pybullet <- function(call = rlang::caller_env()) {
   python <- python_in_use()
+  hint <- python_choice_hint(python_requested()$by, running = reticulate::py_available(),
+                             needs = "it")
   dcf_abort(c(
     "The bin-picking simulation needs the Python module {.pkg pybullet}.",
     x = "It can't be imported (or can't start a simulation) in {.file {python}}.",
-    i = "Install pybullet for that Python, or point option {.code dcf.python} at one that has it."
+    i = "Install pybullet for that Python.",
+    i = cli::format_inline(hint)
   ), class = "pybullet", call = call)
 }
 

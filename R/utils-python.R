@@ -74,12 +74,13 @@ python_start <- function(name, call = rlang::caller_env()) {
   invisible(TRUE)
 }
 
-# How to choose another interpreter, given what chose this one.
-python_choice_hint <- function(by, running = FALSE) {
+# How to choose another interpreter, given what chose this one; `needs` names what the
+# other one must have.
+python_choice_hint <- function(by, running = FALSE, needs = "them") {
   how <- if (by == "RETICULATE_PYTHON") {
     "Fix or unset the environment variable {.envvar RETICULATE_PYTHON} (it overrides {.code options(dcf.python = )})"
   } else {
-    "Point {.code options(dcf.python = )} at a Python 3 that has them"
+    paste("Point {.code options(dcf.python = )} at a Python 3 that has", needs)
   }
   if (!running) return(paste0(how, "."))
   paste0("Python already runs in this R session and can't be changed in it: restart R. ",

@@ -5,6 +5,17 @@ test_that("without pybullet the objective is a classed error that says so", {
                   transform = function(x) gsub("/[^ ]*python[0-9.]*", "<python>", x))
 })
 
+test_that("the no-pybullet hint names what chose the interpreter", {
+  # RETICULATE_PYTHON overrides options(dcf.python = ): pointing the option elsewhere
+  # would change nothing while the variable is set.
+  withr::local_envvar(RETICULATE_PYTHON = "/usr/bin/python3")
+  expect_error(abort_no_pybullet(), "RETICULATE_PYTHON", class = "dcf_error_pybullet")
+  withr::local_envvar(RETICULATE_PYTHON = NA)
+  err <- expect_error(abort_no_pybullet(), class = "dcf_error_pybullet")
+  expect_match(conditionMessage(err), "dcf.python", fixed = TRUE)
+  expect_no_match(conditionMessage(err), "RETICULATE_PYTHON", fixed = TRUE)
+})
+
 test_that("a part is an OBJ file or a library name", {
   obj <- local_box_obj()
   expect_equal(grasp_object_path(obj), normalizePath(obj))
