@@ -312,10 +312,7 @@ dcf_best_params <- function(memory, task, n = 3) {
 dcf_top_iterations <- function(memory, task, top = 0.35) {
   check_memory(memory)
   check_string(task)
-  check_number(top, min = 0, max = 1)
-  if (top == 0) {
-    dcf_abort("{.arg top} must be above 0.", class = "argument")
-  }
+  check_number(top, min = 0, max = 1, above_min = TRUE)
   found <- memory_task_require(memory, task)
   runs <- memory_do(memory, function() memory_task_runs(memory, found$task_id))
   # What the evaluations measured: a failed one's score is imputed (for the surrogate),

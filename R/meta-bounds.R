@@ -394,12 +394,16 @@ top_rows <- function(score, k) {
 }
 
 # `label`: the task(s) or reference whose bounds these are, which a long job (an experiment
-# with several references) needs to say which one had too few.
-bounds_inform_too_few <- function(k, n, min_kept, label = NULL) {
+# with several references) needs to say which one had too few. `purpose` and `outcome`: what
+# the evaluations were too few for, and what is done instead (a guarded run's box of a
+# reference's top evaluations reduces no bounds).
+bounds_inform_too_few <- function(k, n, min_kept, label = NULL,
+                                  purpose = "to reduce the bounds",
+                                  outcome = "the bounds are kept") {
   if (!dcf_verbose()) return(invisible())
   of <- if (length(label)) " of {.val {label}}" else ""
   cli::cli_inform(
-    c(paste0("Too few evaluations to reduce the bounds", of, ": the bounds are kept."),
+    c(paste0("Too few evaluations ", purpose, of, ": ", outcome, "."),
       i = "{k} evaluation{?s} kept out of {n}; at least {min_kept} are needed."),
     class = c("dcf_message_bounds_too_few", "dcf_message")
   )
@@ -436,10 +440,7 @@ check_tasks <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
 
 check_reduction_settings <- function(top, alpha_dm, alpha_w, probs, nrepl, seed,
                                      call = rlang::caller_env()) {
-  check_number(top, min = 0, max = 1, call = call)
-  if (top == 0) {
-    dcf_abort("{.arg top} must be above 0.", class = "argument", call = call)
-  }
+  check_number(top, min = 0, max = 1, above_min = TRUE, call = call)
   check_number(alpha_dm, min = 0, max = 1, call = call)
   check_number(alpha_w, min = 0, max = 1, call = call)
   ok <- is.numeric(probs) && length(probs) == 2L && !anyNA(probs) &&

@@ -197,7 +197,8 @@ reference_top_box <- function(memory, ref, space, top = 0.35, min_kept = bounds_
   }))
   if (NROW(kept) < min_kept) {
     bounds_inform_too_few(NROW(kept), NROW(reference_evaluations(memory, ref)), min_kept,
-                          ref$name)
+                          ref$name, purpose = "for a box of the top evaluations",
+                          outcome = "a trusted reference's box is the whole space")
     return(structure(unit_box(space), note = sprintf(
       "the reference's top evaluations are too few for a box (%d, %d needed): a trusted reference's box is the whole space",
       NROW(kept), min_kept)))

@@ -59,19 +59,22 @@ check_count <- function(x, min = 0, max = .Machine$integer.max, arg = rlang::cal
 }
 
 # `finite`: a value that goes into the model as a score (an imputation) must be finite,
-# where a limit (a timeout, an age) may be infinite.
+# where a limit (a timeout, an age) may be infinite. `above_min`: `min` itself is refused
+# (a share of the evaluations that keeps none of them).
 check_number <- function(x, min = -Inf, max = Inf, arg = rlang::caller_arg(x),
-                         call = rlang::caller_env(), allow_null = FALSE, finite = FALSE) {
+                         call = rlang::caller_env(), allow_null = FALSE, finite = FALSE,
+                         above_min = FALSE) {
   if (allow_null && is.null(x)) return(invisible(x))
-  ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x >= min && x <= max &&
-    (!finite || is.finite(x))
+  ok <- is.numeric(x) && length(x) == 1L && !is.na(x) && x <= max &&
+    (if (above_min) x > min else x >= min) && (!finite || is.finite(x))
   if (!ok) {
     number <- if (finite) "a finite number" else "a number"
     # A bound that is no bound is not named ("in [0, Inf]" reads as if Inf were allowed).
     what <- if (is.infinite(min) && is.infinite(max)) number
-      else if (is.infinite(max)) sprintf("%s of at least %s", number, min)
+      else if (is.infinite(max)) sprintf("%s %s %s", number,
+                                         if (above_min) "above" else "of at least", min)
       else if (is.infinite(min)) sprintf("%s of at most %s", number, max)
-      else sprintf("%s in [%s, %s]", number, min, max)
+      else sprintf("%s in %s%s, %s]", number, if (above_min) "(" else "[", min, max)
     dcf_abort("{.arg {arg}} must be {what}, not {what_was(x)}.", class = "argument", call = call)
   }
   invisible(x)

@@ -622,8 +622,11 @@ test_that("the default guard_box, \"top\", trusts the spread of the reference's 
                memory = memory, progress = FALSE)
   short <- resolve_reference(memory, "t:tgt", "t:short", strategy = "auto")
   withr::local_options(dcf.verbose = TRUE)
-  expect_message(whole <- reference_top_box(memory, short, grasp_space()), "t:short",
-                 class = "dcf_message_bounds_too_few")
+  msg <- expect_message(whole <- reference_top_box(memory, short, grasp_space()), "t:short",
+                        class = "dcf_message_bounds_too_few")
+  # It reduces no bounds (none are stored), and says what it does instead.
+  expect_match(conditionMessage(msg), "box is the whole space", fixed = TRUE)
+  expect_no_match(conditionMessage(msg), "reduce the bounds", fixed = TRUE)
   expect_equal(whole[c("lower", "upper")], unit_box(grasp_space()))
   short_it <- dcf_iterations(memory, task = "t:short")
   short_it <- short_it$raw[short_it$phase != "final"]

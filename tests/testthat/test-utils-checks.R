@@ -55,6 +55,14 @@ test_that("range errors name only the bounds there are, and R's integer range fo
                fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_number(Inf, finite = TRUE, arg = "x"), "`x` must be a finite number, not",
                fixed = TRUE, class = "dcf_error_argument")
+  # A share that must keep something: its range is open at 0, and the message says so.
+  for (top in c(0, 1.5)) {
+    expect_error(check_number(top, min = 0, max = 1, above_min = TRUE, arg = "top"),
+                 "`top` must be a number in (0, 1]", fixed = TRUE, class = "dcf_error_argument")
+  }
+  expect_error(check_number(0, min = 0, above_min = TRUE, arg = "x"),
+               "`x` must be a number above 0, not 0.", fixed = TRUE, class = "dcf_error_argument")
+  expect_identical(check_number(1e-9, min = 0, max = 1, above_min = TRUE), 1e-9)
   expect_error(check_count(3e9, min = 1, arg = "heap_size"),
                "`heap_size` must be a whole number from 1 to 2147483647 (R's integer range), not 3e+09.",
                fixed = TRUE, class = "dcf_error_argument")
