@@ -8,8 +8,9 @@
 #' bounds and hands the objective the values scaled back to the real scale.
 #'
 #' @param ... Named `c(lower, upper)` pairs, one per parameter, in the order
-#'   the objective expects them. Names start with an ASCII letter and hold only ASCII
-#'   letters, digits, `_` and `.` (they become columns of mlrMBO's design and of the
+#'   the objective expects them. Names start with an ASCII letter, hold only ASCII
+#'   letters, digits, `_` and `.`, and are not R's reserved words (`TRUE`, `NA`,
+#'   `Inf`, `if`, ...; see [base::Reserved]) (they become columns of mlrMBO's design and of the
 #'   memory's readers, and a cell's shell variables with `dcf ask --format env`, which
 #'   takes no `.`). A run refuses, before any evaluation, the names of the readers' own
 #'   columns and a run's (`score`, `phase`, `iteration`, `proposal`, ...) and another parameter's name followed
@@ -34,6 +35,13 @@ dcf_space <- function(...) {
 # cell's shell variables (see ?dcf_space).
 space_name_pattern <- "^[A-Za-z][A-Za-z0-9_.]*$"
 
+# Names a data frame keeps as they are: mlrMBO's design and optimisation path go through
+# make.names(), which renames R's reserved words (`TRUE` becomes `TRUE.`, `if` becomes `if.`),
+# and a run would lose its parameters' columns after spending its initial design.
+space_names_valid <- function(nms) {
+  !is.na(nms) & grepl(space_name_pattern, nms) & make.names(nms) == nms
+}
+
 new_space <- function(pairs, call = rlang::caller_env()) {
   if (length(pairs) == 0L) {
     dcf_abort("A space must have at least one parameter.", class = "space", call = call)
@@ -48,9 +56,9 @@ new_space <- function(pairs, call = rlang::caller_env()) {
     dcf_abort("Parameter names must be unique; {.val {unique(nms[duplicated(nms)])}} is repeated.",
               class = "names", call = call)
   }
-  if (any(!grepl(space_name_pattern, nms))) {
-    bad <- nms[!grepl(space_name_pattern, nms)]
-    dcf_abort(c("Parameter names must start with an ASCII letter and hold only ASCII letters, digits, {.code _} and {.code .}.",
+  if (!all(space_names_valid(nms))) {
+    bad <- nms[!space_names_valid(nms)]
+    dcf_abort(c("Parameter names must start with an ASCII letter and hold only ASCII letters, digits, {.code _} and {.code .}, and not be one of R's reserved words.",
                 x = "Not valid: {.val {bad}}."),
               class = "names", call = call)
   }
@@ -121,7 +129,7 @@ check_space <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
 space_looks_valid <- function(x) {
   nms <- names(x$lower)
   length(nms) > 0L && !anyDuplicated(nms) &&
-    all(!is.na(nms) & grepl(space_name_pattern, nms)) &&
+    all(space_names_valid(nms)) &&
     all(is.finite(x$lower) & is.finite(x$upper) & x$lower < x$upper &
           is.finite(x$upper - x$lower))
 }

@@ -8,8 +8,9 @@ dcf_space(...)
 }
 \arguments{
 \item{...}{Named \code{c(lower, upper)} pairs, one per parameter, in the order
-the objective expects them. Names start with an ASCII letter and hold only ASCII
-letters, digits, \verb{_} and \code{.} (they become columns of mlrMBO's design and of the
+the objective expects them. Names start with an ASCII letter, hold only ASCII
+letters, digits, \verb{_} and \code{.}, and are not R's reserved words (\code{TRUE}, \code{NA},
+\code{Inf}, \code{if}, ...; see \link[base:Reserved]{base::Reserved}) (they become columns of mlrMBO's design and of the
 memory's readers, and a cell's shell variables with \verb{dcf ask --format env}, which
 takes no \code{.}). A run refuses, before any evaluation, the names of the readers' own
 columns and a run's (\code{score}, \code{phase}, \code{iteration}, \code{proposal}, ...) and another parameter's name followed

@@ -25,6 +25,12 @@ test_that("bad spaces give classed errors that name the problem", {
   expect_error(dcf_space(c(0, 1)), class = "dcf_error_names")
   expect_error(dcf_space(a = c(0, 1), a = c(0, 2)), class = "dcf_error_names")
   expect_error(dcf_space(`1a` = c(0, 1)), class = "dcf_error_names")
+  # R's reserved words: mlrMBO's data frames rename them (`TRUE` to `TRUE.`), so a run would
+  # lose the column after its initial design. Refused with the space, before any run.
+  for (word in c("TRUE", "NA", "Inf", "NaN", "NULL", "if", "function", "NA_real_")) {
+    pairs <- stats::setNames(list(c(0, 1), c(0, 1)), c("a", word))
+    expect_error(do.call(dcf_space, pairs), "reserved", class = "dcf_error_names")
+  }
   expect_error(dcf_space(), class = "dcf_error_space")
   expect_snapshot(dcf_space(speed = c(3, 1)), error = TRUE)
 })
@@ -63,4 +69,14 @@ test_that("a space edited after dcf_space() built it is checked again before any
 test_that("the name error says which letters a parameter name may hold: ASCII ones", {
   expect_error(dcf_space("vitesse_\u00e9t\u00e9" = c(0, 1)), "ASCII letter",
                class = "dcf_error_names")
+})
+
+test_that("names near R's reserved words run through the optimiser with their columns", {
+  # The names a data frame keeps as they are, and only those, pass: these finish a run.
+  space <- dcf_space(True = c(0, 1), NA_rate = c(0, 1), if_x = c(0, 1))
+  f <- dcf_objective(function(x) -sum((x - 0.3)^2), space = space, id = "near-reserved")
+  run <- dcf_optimize(f, budget = dcf_budget(init = 4, infill = 1, final = 1), seed = 1,
+                      memory = NULL, progress = FALSE)
+  expect_identical(names(run$final$real), c("True", "NA_rate", "if_x"))
+  expect_true(all(c("True", "NA_rate", "if_x") %in% names(as.data.frame(run))))
 })
