@@ -19,6 +19,8 @@ memory_task_ensure <- function(memory, task, space, object = NULL,
   check_string(object, allow_null = TRUE, call = call)
   memory_check_space_names(space, call)
   space_json <- memory_space_json(space)
+  # The checks abort inside the transaction: a refused run leaves nothing behind, not even
+  # the object it named (a typo would stay in the memory as a shapeless object).
   row <- memory_do(memory, transaction = TRUE, call = call, function() {
     object_id <- if (is.null(object)) NA_integer_ else memory_object_ensure(memory, object)
     db_exec(memory, paste(
@@ -27,25 +29,34 @@ memory_task_ensure <- function(memory, task, space, object = NULL,
     ), list(task, object_id, space_json))
     row <- db_get(memory, "SELECT task_id, object_id, space FROM tasks WHERE name = $1",
                   list(task))
+    check_task_space(row, task, space, call)
     if (!is.na(object_id) && is.na(row$object_id)) {
       db_exec(memory, "UPDATE tasks SET object_id = $1 WHERE task_id = $2",
               list(object_id, row$task_id))
       row$object_id <- object_id
     }
-    row$wanted_object_id <- object_id
+    if (!is.na(object_id) && row$object_id != object_id) {
+      check_task_object(memory, row, task, object, call)
+    }
     row
   })
-  if (!isTRUE(all.equal(memory_space_parse(row$space), space, tolerance = 0))) {
-    dcf_abort(c("Task {.val {task}} is in the memory with another parameter space.",
-                i = "A task's space can't change: its stored evaluations are normalised on it.",
-                i = "Use another task name, or forget the task with {.fn dcf_forget}."),
-              class = "space", call = call)
-  }
-  if (!is.na(row$wanted_object_id) && row$object_id != row$wanted_object_id) {
-    dcf_abort("Task {.val {task}} is in the memory with another object than {.val {object}}.",
-              class = "memory", call = call)
-  }
   as.integer(row$task_id)
+}
+
+check_task_space <- function(row, task, space, call) {
+  if (isTRUE(all.equal(memory_space_parse(row$space), space, tolerance = 0))) return()
+  dcf_abort(c("Task {.val {task}} is in the memory with another parameter space.",
+              i = "A task's space can't change: its stored evaluations are normalised on it.",
+              i = "Use another task name, or forget the task with {.fn dcf_forget}."),
+            class = "space", call = call)
+}
+
+check_task_object <- function(memory, row, task, object, call) {
+  has <- db_get(memory, "SELECT name FROM objects WHERE object_id = $1",
+                list(row$object_id))$name
+  dcf_abort(c("Task {.val {task}} is in the memory with another object than {.val {object}}.",
+              i = "Its object is {.val {has}}: a task is about one object. Give that one, or use another task name."),
+            class = "memory", call = call)
 }
 
 memory_check_space_names <- function(space, call) {

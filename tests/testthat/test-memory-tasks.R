@@ -21,7 +21,12 @@ test_memory("a task's space and object can't change", {
   swapped <- dcf_space(force = c(5, 40), speed = c(0.1, 2))
   expect_error(memory_task_ensure(memory, "push", swapped), class = "dcf_error_space")
   expect_error(memory_task_ensure(memory, "push", space, object = "ball"),
-               class = "dcf_error_memory")
+               "Its object is \"box\"", class = "dcf_error_memory")
+  # A refusal leaves nothing behind: neither the object named with the wrong space nor the
+  # other object (a typo would stay in the memory as a shapeless object).
+  expect_error(memory_task_ensure(memory, "push", moved, object = "crate"),
+               class = "dcf_error_space")
+  expect_identical(dcf_objects(memory)$name, "box")
   # A task created without its object gets it later.
   memory_task_ensure(memory, "lift", space)
   memory_task_ensure(memory, "lift", space, object = "ball")
