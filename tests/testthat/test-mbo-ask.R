@@ -79,6 +79,14 @@ test_that("telling an unknown, told or wrong-phase iteration is classed and chan
   expect_error(dcf_tell(p, score = "73", memory = memory), class = "dcf_error_argument")
   expect_error(dcf_tell(p, iteration = 2, score = 1, memory = memory),
                class = "dcf_error_argument")
+  # With a proposal too, an iteration is a whole number: TRUE or 1.9 is no iteration 1,
+  # and a function or a string is refused as the argument it is, with no coercion warning.
+  for (iteration in list(TRUE, 1.9, factor("1"), "1", function() 1, Inf)) {
+    expect_no_warning(expect_error(dcf_tell(p, iteration = iteration, score = 1, memory = memory),
+                                   "iteration", class = "dcf_error_argument"))
+    expect_error(dcf_abandon(p, iteration = iteration, reason = "jam", memory = memory),
+                 "iteration", class = "dcf_error_argument")
+  }
   stale <- p
   stale$parameters[] <- 0.5
   stale$unit[] <- 0.5
