@@ -48,10 +48,11 @@
 landscape_objective <- function(object, trials = 15, seed = NULL, latent = NULL) {
   check_count(trials, min = 1)
   check_seed(seed)
+  space <- grasp_space()
+  check_latent(latent, length(space_names(space)))
   descriptors <- landscape_descriptors(object)
   latent <- latent %||% landscape_latent(object)
   land <- landscape_definition(descriptors, latent)
-  space <- grasp_space()
   calls <- 0L
   objective <- function(x) {
     u <- unname(space_to_unit(space, x))
@@ -129,6 +130,22 @@ landscape_features <- function(descriptors) {
   ext <- log(pmax(descriptors[c("extent_1", "extent_2", "extent_3")], 1e-3))
   ext <- (ext - log(0.02)) / (log(0.4) - log(0.02))
   c(ext, descriptors[c("elongation", "flatness", "box_fill", "compactness")]) - 0.5
+}
+
+# A shift of the optimum on the normalised scale: a multiple of the object's grip
+# direction, for all parameters at once or for each.
+check_latent <- function(latent, n, call = rlang::caller_env()) {
+  if (is.null(latent)) return(invisible(latent))
+  ok <- is.numeric(latent) && !is.object(latent) && length(latent) %in% c(1L, n) &&
+    all(is.finite(latent))
+  if (ok) return(invisible(latent))
+  given <- if (is.numeric(latent) && !is.object(latent) && length(latent) > 1L) {
+    sprintf("%d numbers%s", length(latent), if (all(is.finite(latent))) "" else " not all finite")
+  } else {
+    what_was(latent)
+  }
+  dcf_abort("{.arg latent} must be one finite number or {n} (one per parameter), not {given}.",
+            class = "argument", call = call)
 }
 
 landscape_definition <- function(descriptors, latent = 0) {

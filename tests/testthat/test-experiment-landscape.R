@@ -72,3 +72,17 @@ test_that("unknown objects and incomplete descriptors are refused", {
   expect_error(landscape_objective("teapot"), class = "dcf_error_argument")
   expect_error(landscape_objective(c(extent_1 = 1)), class = "dcf_error_argument")
 })
+
+test_that("a latent grip offset is one finite number or one per parameter", {
+  base <- landscape_objective("hammer_claw", latent = 0)
+  shifted <- landscape_objective("hammer_claw", latent = 0.3)
+  expect_false(isTRUE(all.equal(shifted$optimum, base$optimum)))
+  per_parameter <- landscape_objective("hammer_claw", latent = rep(0.3, 9))
+  expect_equal(per_parameter$optimum, shifted$optimum)
+  # Anything else would be recycled, coerced or fail inside the landscape's arithmetic.
+  for (latent in list(Inf, NA_real_, TRUE, c(0.1, 0.2), "a", numeric(0), list(0.1),
+                      function(x) x)) {
+    expect_no_warning(expect_error(landscape_objective("hammer_claw", latent = latent),
+                                   "`latent` must be", class = "dcf_error_argument"))
+  }
+})
