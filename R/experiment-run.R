@@ -87,20 +87,20 @@ dcf_experiment <- function(targets, references, conditions = c("raw", "tl", "ml"
                            memory = dcf_memory(), seed = 1, name = "dcf",
                            reference_runs = runs, settings = dcf_settings(),
                            stale_after = 600, reps = seq_len(runs)) {
-  if (!is.character(targets) || length(targets) == 0L || anyNA(targets)) {
-    dcf_abort("{.arg targets} must be object names.", class = "argument")
-  }
+  check_strings(targets)
   if (anyDuplicated(targets)) {
     # Each target's runs already are `runs` replicates; a repeated name would run them twice.
     dcf_abort(c("{.arg targets} must be distinct.",
                 x = "{.val {unique(targets[duplicated(targets)])}} {?is/are} repeated."),
               class = "argument")
   }
-  if (!is.character(references) || length(references) == 0L || anyNA(references)) {
-    dcf_abort("{.arg references} must be object names.", class = "argument")
+  check_strings(references)
+  if (!is.character(conditions) || length(conditions) == 0L) {
+    dcf_abort("{.arg conditions} must name strategies among {.val {dcf_strategies}}, not {what_was(conditions)}.",
+              class = "strategy")
   }
   bad <- setdiff(conditions, dcf_strategies)
-  if (length(bad) || length(conditions) == 0L) {
+  if (length(bad)) {
     dcf_abort("{.arg conditions} must be among {.val {dcf_strategies}}; not {.val {bad}}.",
               class = "strategy")
   }

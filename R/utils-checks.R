@@ -23,6 +23,18 @@ check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
   invisible(x)
 }
 
+# One or more names (objects, strategies), each as check_string() wants one.
+check_strings <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  ok <- is.character(x) && !is.object(x) && length(x) > 0L && !anyNA(x) && all(nzchar(trimws(x)))
+  if (!ok) {
+    given <- if (is.character(x) && length(x) > 0L) "a blank or missing one among them"
+      else cli::format_inline("{.obj_type_friendly {x}}")
+    dcf_abort("{.arg {arg}} must be strings that are not blank, not {given}.",
+              class = "argument", call = call)
+  }
+  invisible(x)
+}
+
 # A task's name is a key of the memory, and PostgreSQL can't index a text of over about 2700
 # bytes: one limit for both backends, in characters (500 four-byte characters still fit).
 task_name_max <- 500L

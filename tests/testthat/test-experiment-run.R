@@ -71,6 +71,15 @@ test_that("bad experiment settings fail before any run", {
   expect_error(dcf_experiment("a", "b", conditions = "magic", memory = memory),
                class = "dcf_error_strategy")
   expect_error(dcf_experiment("a", c(x = "b"), memory = memory), class = "dcf_error_reference")
+  # Blank names are refused as the argument that holds them, not as a missing pairing.
+  expect_error(dcf_experiment(" ", c(a = "b"), memory = memory), "`targets`",
+               class = "dcf_error_argument")
+  expect_error(dcf_experiment("a", " ", memory = memory), "`references`",
+               class = "dcf_error_argument")
+  for (conditions in list(NULL, character(0), function(x) x, new.env())) {
+    expect_error(dcf_experiment("a", c(a = "b"), conditions = conditions, memory = memory),
+                 "`conditions` must name strategies", class = "dcf_error_strategy")
+  }
   expect_equal(nrow(dcf_runs(memory)), 0L)
 })
 

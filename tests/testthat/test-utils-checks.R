@@ -70,3 +70,11 @@ test_that("range errors name only the bounds there are, and R's integer range fo
                "`heap_size` must be a whole number of at least 1, not 2.5.", fixed = TRUE,
                class = "dcf_error_argument")
 })
+
+test_that("names are strings, none blank or missing", {
+  expect_identical(check_strings(c("a", "b")), c("a", "b"))
+  for (x in list(NULL, character(0), c("a", NA), c("a", " "), "", 1, factor("a"), list("a"))) {
+    expect_error(check_strings(x, arg = "names"), "`names` must be strings that are not blank",
+                 class = "dcf_error_argument")
+  }
+})
