@@ -77,6 +77,11 @@
 #' @examples
 #' dcf_cli("--help")
 dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
+  # A caller's mistake in R, not a command line's: an error, not an exit status.
+  if (!is.character(args) || is.object(args)) {
+    dcf_abort("{.arg args} must be a character vector of command-line arguments, not {what_was(args)}.",
+              class = "argument")
+  }
   the$interrupted_run <- NULL
   args <- cli_args_utf8(args)
   status <- tryCatch(

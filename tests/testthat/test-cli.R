@@ -68,6 +68,12 @@ test_that("bad input exits 2 with a one-line reason, before any evaluation", {
   expect_equal(status, 2L)
 })
 
+test_that("dcf_cli() called from R with arguments that are no strings is an R error", {
+  for (args in list(NULL, 1, TRUE, list("status"), factor("status"))) {
+    expect_error(dcf_cli(args), "`args` must be a character vector", class = "dcf_error_argument")
+  }
+})
+
 test_that("help lists the commands", {
   out <- utils::capture.output(status <- dcf_cli("--help"))
   expect_equal(status, 0L)
