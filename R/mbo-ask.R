@@ -78,7 +78,7 @@ dcf_ask <- function(task, strategy = "raw", reference = NULL, space = grasp_spac
   check_seed(seed)
   check_string(object, allow_null = TRUE)
   check_string(objective_id, allow_null = TRUE)
-  if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
+  check_trials(trials)
   check_settings(settings)
   check_asktell_memory(memory)
   given <- list(strategy = if (strategy_given) strategy, reference = reference,

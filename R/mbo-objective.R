@@ -42,7 +42,7 @@ dcf_objective <- function(fun, space, trials = NA, object = NULL, id = NULL, opt
   }
   check_objective_signature(fun)
   check_space(space)
-  if (!(length(trials) == 1L && is.na(trials))) check_count(trials, min = 1)
+  check_trials(trials)
   check_string(object, allow_null = TRUE)
   check_string(id, allow_null = TRUE)
   optimum <- check_objective_point(optimum, space)
@@ -178,6 +178,15 @@ as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(object
 }
 
 # What an objective can be, checked before what it is checked against is read.
+# Grasps (or trials) per evaluation, or NA when unknown: a missing number, not NaN or a
+# missing string.
+check_trials <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
+  unknown <- (is.logical(x) || is.numeric(x)) && !is.object(x) && length(x) == 1L &&
+    is.na(x) && !is.nan(x)
+  if (!unknown) check_count(x, min = 1, arg = arg, call = call)
+  invisible(x)
+}
+
 check_objective_type <- function(objective, arg = rlang::caller_arg(objective),
                                  call = rlang::caller_env()) {
   if (!(is_objective(objective) || is.function(objective))) {

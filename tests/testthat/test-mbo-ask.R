@@ -40,6 +40,7 @@ test_that("an ask/tell run records its objective and trials as dcf_optimize() do
                class = "dcf_error_argument")
   expect_error(dcf_ask("untold", trials = 15, memory = memory), class = "dcf_error_argument")
   expect_error(dcf_ask("new", trials = 0, memory = memory), class = "dcf_error_argument")
+  expect_error(dcf_ask("new", trials = NaN, memory = memory), "`trials`", class = "dcf_error_argument")
   expect_error(dcf_ask("new", objective_id = 1, memory = memory), class = "dcf_error_argument")
   expect_equal(nrow(dcf_runs(memory)), 3L)
 })

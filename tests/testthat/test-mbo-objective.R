@@ -13,6 +13,14 @@ test_that("an objective is a validated function with its space and what is known
   expect_error(dcf_objective("sum", space), class = "dcf_error_objective")
   expect_error(dcf_objective(sum, list(a = c(0, 1))), class = "dcf_error_space")
   expect_error(dcf_objective(sum, space, trials = 0), class = "dcf_error_argument")
+  # Unknown trials are a missing number; NaN, a missing string or a function are no count.
+  for (trials in list(NA, NA_integer_, NA_real_)) {
+    expect_true(is.na(dcf_objective(sum, space, trials = trials)$trials))
+  }
+  for (trials in list(NaN, NA_character_, function(x) x, c(NA, NA))) {
+    expect_no_warning(expect_error(dcf_objective(sum, space, trials = trials), "`trials`",
+                                   class = "dcf_error_argument"))
+  }
   expect_error(dcf_objective(sum, space, optimum = c(a = 2, b = 0)), "`optimum` must be",
                class = "dcf_error_objective")
   expect_error(dcf_objective(sum, space, optimum = c(a = 0)), class = "dcf_error_objective")
