@@ -61,6 +61,10 @@ dcf_object <- function(name, mesh = NULL, points = NULL, label = NULL, memory,
   check_string(name)
   check_string(label, allow_null = TRUE)
   check_memory(memory)
+  # Checked here, not only by dcf_sample_mesh(): its errors would name its own `file`, and
+  # a seed given with points (where it draws nothing) would go unchecked.
+  check_string(mesh, allow_null = TRUE)
+  check_seed(seed)
   if (!is.null(mesh) && !is.null(points)) {
     dcf_abort("Give one of {.arg mesh} (a mesh file) and {.arg points} (a matrix), not both.",
               class = "argument")

@@ -60,6 +60,16 @@ test_that("dcf_object() wants exactly one of mesh and points", {
                class = "dcf_error_argument")
   expect_error(dcf_object("x", points = diag(3), memory = "memory"),
                class = "dcf_error_argument")
+  # Errors name dcf_object()'s own arguments, and a seed is checked with points too (before
+  # any Python starts: these need no torch).
+  expect_error(dcf_object("x", mesh = 1, memory = memory), "`mesh`", class = "dcf_error_argument")
+  expect_error(dcf_object("x", mesh = " ", memory = memory), "`mesh`",
+               class = "dcf_error_argument")
+  for (seed in list("abc", c(1, 2), function(x) x, 1e308)) {
+    expect_error(dcf_object("x", points = diag(3), seed = seed, memory = memory), "`seed`",
+                 class = "dcf_error_seed")
+  }
+  expect_identical(nrow(dcf_objects(memory)), 0L)
 })
 
 test_that("dcf_similar() finds a target's paired reference", {
