@@ -430,11 +430,10 @@ bounds_warn_degenerate <- function(params) {
 
 # ---- Argument checks ---------------------------------------------------------
 
+# One or more task names, each as a run's `task` is checked (a blank one is no task's).
 check_tasks <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
-  if (!is.character(x) || length(x) == 0L || anyNA(x) || any(!nzchar(x))) {
-    dcf_abort("{.arg {arg}} must be one or more task names, not {.obj_type_friendly {x}}.",
-              class = "argument", call = call)
-  }
+  check_strings(x, arg = arg, call = call)
+  for (task in x) check_task_name(task, arg = arg, call = call)
   invisible(x)
 }
 

@@ -27,9 +27,14 @@ check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
 check_strings <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   ok <- is.character(x) && !is.object(x) && length(x) > 0L && !anyNA(x) && all(nzchar(trimws(x)))
   if (!ok) {
-    given <- if (is.character(x) && length(x) > 0L) "a blank or missing one among them"
-      else cli::format_inline("{.obj_type_friendly {x}}")
-    dcf_abort("{.arg {arg}} must be strings that are not blank, not {given}.",
+    given <- if (is.character(x) && !is.object(x) && length(x) > 0L) {
+      blank <- is.na(x) | !nzchar(trimws(ifelse(is.na(x), "", x)))
+      if (length(x) > 1L) sprintf("%d blank or missing among %d", sum(blank), length(x))
+      else if (is.na(x)) "`NA`" else if (nzchar(x)) "blanks" else "an empty string"
+    } else {
+      cli::format_inline("{.obj_type_friendly {x}}")
+    }
+    dcf_abort("{.arg {arg}} must be one or more strings, none blank or missing, not {given}.",
               class = "argument", call = call)
   }
   invisible(x)

@@ -319,6 +319,8 @@ test_that("bad evaluations and settings fail with classed errors", {
 test_that("dcf_reduce_bounds() checks its arguments before reading the memory", {
   expect_error(dcf_reduce_bounds(character(), memory = NULL), class = "dcf_error_argument")
   expect_error(dcf_reduce_bounds(NA_character_, memory = NULL), class = "dcf_error_argument")
+  # A blank name is no task's: refused as the argument, as dcf_runs(task = " ") is.
+  expect_error(dcf_reduce_bounds(c("t", " "), memory = NULL), "`task`", class = "dcf_error_argument")
   expect_error(dcf_reduce_bounds("t", memory = NULL, top = 2), class = "dcf_error_argument")
   expect_error(dcf_reduce_bounds("t", memory = NULL, probs = c(0.5, 0.5)),
                class = "dcf_error_argument")

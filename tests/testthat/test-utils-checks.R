@@ -74,7 +74,7 @@ test_that("range errors name only the bounds there are, and R's integer range fo
 test_that("names are strings, none blank or missing", {
   expect_identical(check_strings(c("a", "b")), c("a", "b"))
   for (x in list(NULL, character(0), c("a", NA), c("a", " "), "", 1, factor("a"), list("a"))) {
-    expect_error(check_strings(x, arg = "names"), "`names` must be strings that are not blank",
+    expect_error(check_strings(x, arg = "names"), "`names` must be one or more strings, none blank or missing",
                  class = "dcf_error_argument")
   }
 })
