@@ -137,7 +137,7 @@
 #' @param cache_dir Where the cleaned meshes and their convex decompositions are cached. A
 #'   full disk there is an error of class `dcf_error_cache_full` that names it (not the
 #'   mesh's); a cache deleted during a run is made again.
-#' @param timeout Seconds an evaluation may take before its worker is stopped and the
+#' @param timeout Seconds (above 0) an evaluation may take before its worker is stopped and the
 #'   evaluation counts as failed (`"timeout"`). `NULL`: ten times the median of this
 #'   objective's evaluations so far (at least 60 s), 600 s before the first one. The check
 #'   of the mesh when the objective is created is not held to it: reading and decomposing
@@ -184,7 +184,7 @@ grasp_objective <- function(object, trials = 15, seed = NULL, crn = FALSE, ...,
   check_flag(crn)
   check_scale(scale)
   check_string(cache_dir)
-  if (!is.null(timeout)) check_number(timeout, min = 0)
+  if (!is.null(timeout)) check_number(timeout, min = 0, above_min = TRUE)
   fidelity <- check_fidelity(list(...))
   # Taken before the worker reads the file: a change while it checks is caught by the first
   # evaluation.

@@ -50,7 +50,7 @@ rescaled to 8 cm).}
 full disk there is an error of class \code{dcf_error_cache_full} that names it (not the
 mesh's); a cache deleted during a run is made again.}
 
-\item{timeout}{Seconds an evaluation may take before its worker is stopped and the
+\item{timeout}{Seconds (above 0) an evaluation may take before its worker is stopped and the
 evaluation counts as failed (\code{"timeout"}). \code{NULL}: ten times the median of this
 objective's evaluations so far (at least 60 s), 600 s before the first one. The check
 of the mesh when the objective is created is not held to it: reading and decomposing

@@ -28,6 +28,9 @@ test_that("arguments are checked before the simulation starts", {
   expect_error(grasp_objective(obj, trials = 0), class = "dcf_error_argument")
   expect_error(grasp_objective(obj, seed = 1.5), class = "dcf_error_seed")
   expect_error(grasp_objective(obj, scale = -1), class = "dcf_error_argument")
+  # No time at all would fail every evaluation as a timeout.
+  expect_error(grasp_objective(obj, timeout = 0), "`timeout` must be a number above 0",
+               class = "dcf_error_argument")
 })
 
 test_that("grasp parameters need the nine names and finite values", {
