@@ -140,3 +140,20 @@ test_that("EQI's cut-off on the predictive spread follows scores smaller than 1"
     expect_gt(base(run$final$real), 0.98)
   }
 })
+
+test_that("eqi_beta reaches the criterion: another quantile proposes another infill point", {
+  # On a noisy objective (a kriging model with a nugget) EQI's quantile level moves the
+  # criterion's optimum; the same seed and design, so only eqi_beta differs.
+  budget <- dcf_budget(init = 10, infill = 1, final = 1)
+  infill_point <- function(beta) {
+    # A new objective each time: its seeded grasps follow its own call counter.
+    f <- landscape_objective("hammer_claw", seed = 1)
+    run <- dcf_optimize(f, budget = budget, seed = 1, memory = NULL, progress = FALSE,
+                        settings = dcf_settings(eqi_beta = beta))
+    ev <- run$evaluations
+    unlist(ev[ev$phase == "infill", grep("_unit$", names(ev))])
+  }
+  paper <- infill_point(0.65)
+  expect_identical(infill_point(0.65), paper)
+  expect_gt(max(abs(infill_point(0.95) - paper)), 1e-3)
+})

@@ -167,6 +167,11 @@ test_that("too few evaluations reduce nothing and say so", {
                  class = "dcf_message_bounds_too_few")
   withr::local_options(dcf.verbose = FALSE)
   expect_no_message(reduce_bounds_unit(values[1:20, ], seed = 1))
+  # Exactly the 10 needed (35 % of 28) are enough: the concentrated parameter is reduced.
+  enough <- synthetic_evaluations(list(p1 = function(k) stats::runif(k, 0.8, 1)), n = 28)
+  res <- reduce_bounds_unit(enough, seed = 1)
+  expect_identical(res$counts[["kept"]], 10L)
+  expect_identical(res$table$decision, "raise_lower")
 })
 
 test_that("ties that keep every evaluation leave no contrast: nothing is reduced", {
@@ -346,4 +351,42 @@ test_that("a group whose scope would be too long to store asks for a scope first
   expect_error(dcf_reduce_bounds("grasp A", memory, scope = strrep("z", 501)),
                "at most 500", class = "dcf_error_argument")
   expect_identical(nrow(memory_bounds_list(memory)), 0L)
+})
+
+test_that("dcf_reduce_bounds() analyses the measured scores, keeps the paper's top 35 % by default, and stores the count analysed", {
+  memory <- local_memory()
+  withr::local_seed(5)
+  fill_test_memory(memory)
+  # A failed evaluation: its imputed score (what the surrogate used) is the task's best, but
+  # it measured nothing, so Algorithm 1 must not count it.
+  run <- memory_run_start(memory, test_run_info(object = "A", strategy = "raw"))
+  failed <- test_evaluation(1, score = 5000)
+  failed$raw <- NA_real_
+  failed$error <- "the gripper jammed"
+  memory_record_evaluation(memory, run, failed)
+
+  bounds <- dcf_reduce_bounds("grasp A", memory, seed = 1, nrepl = 200)
+  it <- dcf_iterations(memory, task = "grasp A")
+  measured <- it$raw[it$phase != "final" & !is.na(it$raw)]
+  expect_identical(unname(bounds$counts[["analysed"]]), length(measured))  # 36
+  # The top 35 % of 36 is 13 (ceiling(12.6)): 42 down to 33, then 32, 32 and 31, tied with
+  # the other 31, so 14 are kept. The paper's share is the default (30 % would keep 12).
+  expect_identical(unname(bounds$counts[["kept"]]), 14L)
+  expect_identical(bounds$settings$top, 0.35)
+  # Stored with the count analysed (what later staleness checks compare with), not kept.
+  expect_identical(memory_bounds_list(memory, "grasp A")$n_evaluations, length(measured))
+})
+
+test_that("uniformity is rejected only below alpha_dm: a p-value equal to it keeps the bounds", {
+  # Algorithm 1 reduces a parameter when the DvdM test rejects uniformity, p < alpha.
+  withr::local_seed(23)
+  values <- synthetic_evaluations(list(p1 = function(k) stats::runif(k, 0.6, 1)))
+  first <- reduce_bounds_unit(values, alpha_dm = 1, nrepl = 99, seed = 1)
+  p <- first$table$p_dm
+  expect_identical(first$table$decision, "raise_lower")
+  at <- reduce_bounds_unit(values, alpha_dm = p, nrepl = 99, seed = 1)
+  expect_identical(at$table$p_dm, p)
+  expect_identical(at$table$decision, "keep")
+  expect_identical(reduce_bounds_unit(values, alpha_dm = p + 1e-9, nrepl = 99,
+                                      seed = 1)$table$decision, "raise_lower")
 })

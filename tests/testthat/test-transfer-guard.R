@@ -941,3 +941,31 @@ test_that("a decision shows a share with the digits that keep it on its side of 
   # From a baseline of -40: 20 of 40 points above it is half, not 49.96 % of 100.
   expect_identical(guard_scores_text(-20.01, 0, -40, 0.5), "-20.01 vs 0.00")
 })
+
+test_that("the trust check compares each transferred point with its own score on the reference", {
+  # Two reference runs of one seed end at one point: it is transferred once, and the scores
+  # the check expects are those of the points transferred, in their order, no more.
+  memory <- local_memory()
+  f <- dcf_objective(function(x) 100 - 100 * sum((x - 0.3)^2), dcf_space(a = c(0, 1), b = c(0, 1)),
+                     id = "bowl")
+  budget <- dcf_budget(init = 5, infill = 1, final = 1)
+  for (seed in c(1, 1, 2)) {
+    dcf_optimize(f, task = "bowl:ref", budget = budget, seed = seed, memory = memory,
+                 progress = FALSE)
+  }
+  best <- dcf_best_params(memory, "bowl:ref", n = 3)
+  ref <- resolve_reference(memory, "bowl:tgt", "bowl:ref", strategy = "auto")
+  withr::local_options(dcf.verbose = FALSE)
+  plan <- suppressWarnings(plan_strategy("auto", ref, f$space, budget, memory, dcf_settings(),
+                                          seed = 3))
+  expect_identical(nrow(plan$transfer_unit), 2L)
+  transferred <- plan$transfer_unit
+  scores <- plan$guard$reference_scores
+  expect_length(scores, 2L)
+  # Each expected score is the reference's score of the very point transferred.
+  for (i in 1:2) {
+    row <- which(abs(best$a - space_to_real(f$space, transferred[i, ])[["a"]]) < 1e-9 &
+                   abs(best$b - space_to_real(f$space, transferred[i, ])[["b"]]) < 1e-9)[[1]]
+    expect_equal(scores[[i]], best$final_mean[[row]])
+  }
+})

@@ -132,6 +132,11 @@ test_that("boxes move between spaces through real values", {
   box <- box_between_spaces(list(lower = c(a = 0.5, b = 0), upper = c(a = 1, b = 0.5)), from, to)
   expect_equal(box$lower, c(a = 0.25, b = 0))
   expect_equal(box$upper, c(a = 0.5, b = 0.5))
+  # A reference box beyond this space's bound clips to a face: no width is left to search.
+  narrow <- dcf_space(a = c(0, 5), b = c(0, 1))
+  expect_error(box_between_spaces(list(lower = c(a = 0.8, b = 0), upper = c(a = 1, b = 1)),
+                                  from, narrow),
+               "leave no room for .*a", class = "dcf_error_reference")
 })
 
 test_that("dcf_top_iterations() gives the evaluations Algorithm 1 keeps, by one rule", {
