@@ -344,3 +344,33 @@ test_memory("a Ctrl-C while the run's end is written leaves it interrupted, resu
   })
   expect_resumes_at_once(memory, "end", 6L)
 })
+
+test_that("a resumed run continues as if it had not stopped, on a space of real units", {
+  # The stored points come back on the normalised scale: a resume that took the real values
+  # for it would fit its surrogate on points outside [0, 1] and propose others.
+  withr::local_options(dcf.verbose = FALSE)
+  memory <- local_memory()
+  space <- dcf_space(a = c(10, 20), b = c(-5, 5), c = c(100, 400))
+  bowl <- function(x) -((x[["a"]] - 13)^2 + (x[["b"]] - 1)^2 + ((x[["c"]] - 250) / 30)^2)
+  failing_at <- function(k) {
+    n <- 0
+    function(x) {
+      n <<- n + 1
+      if (n == k) stop("power cut") else bowl(x)
+    }
+  }
+  budget <- dcf_budget(init = 5, infill = 4, final = 2)
+  # The same failure, once stopping the run and once imputed: the evaluations after it
+  # must be the same.
+  expect_error(dcf_optimize(failing_at(7), space = space, task = "cut", budget = budget,
+                            seed = 2, memory = memory, on_error = "stop"),
+               class = "dcf_error_evaluation")
+  stopped <- dcf_runs(memory, task = "cut")$run_id
+  resumed <- dcf_resume(stopped, bowl, memory = memory)
+  straight <- dcf_optimize(failing_at(7), space = space, task = "straight", budget = budget,
+                           seed = 2, memory = memory, on_error = "impute")
+  units <- paste0(c("a", "b", "c"), "_unit")
+  expect_equal(as.data.frame(resumed)[units], as.data.frame(straight)[units], tolerance = 1e-10)
+  expect_true(all(as.matrix(as.data.frame(resumed)[units]) >= 0 &
+                    as.matrix(as.data.frame(resumed)[units]) <= 1))
+})
