@@ -44,3 +44,25 @@ test_that("every default of stale_after is the one the readers judge by", {
   option <- Filter(function(o) identical(o@long_flag, "--stale-after"), cli_resume_options())
   expect_equal(option[[1]]@default, stale_after_default)
 })
+
+test_that("a killed owner not yet reaped (a zombie) is gone", {
+  skip_if_not(dir.exists("/proc/self"), "no /proc here")
+  skip_if(Sys.which("bash") == "" || Sys.which("sleep") == "", "no bash or sleep")
+  # A child that has exited stays a zombie while its parent does not wait for it: here the
+  # parent execs into a sleep that never does, as a worker killed under a busy parent.
+  pids <- withr::local_tempfile()
+  system2("bash", c("-c", shQuote(sprintf("sleep 0.1 & echo $! $$ > %s; exec sleep 30", pids))),
+          wait = FALSE)
+  for (i in 1:100) if (file.exists(pids) && length(scan(pids, quiet = TRUE)) == 2L) break else
+    Sys.sleep(0.05)
+  ids <- scan(pids, quiet = TRUE)
+  withr::defer(tools::pskill(ids[[2]]))
+  state <- function() {
+    tryCatch(strsplit(sub("^.*\\) ", "", readLines(file.path("/proc", ids[[1]], "stat"), 1L)),
+                      " ")[[1]][[1]], error = function(e) "gone")
+  }
+  for (i in 1:100) if (state() == "Z") break else Sys.sleep(0.05)
+  expect_identical(state(), "Z")
+  expect_false(process_alive(ids[[1]]))
+  expect_true(process_alive(ids[[2]]))
+})

@@ -424,3 +424,21 @@ test_memory("a task forgotten between its ensure and its run's start is made aga
   expect_identical(runs$run_id, run)
   expect_identical(runs$task, "grasp A")
 })
+
+test_memory("only the run's owner token writes to it: a stranger's heartbeat, evaluation or finish is refused", {
+  run <- memory_run_start(memory, test_run_info())
+  ev <- test_evaluation(1)
+  stranger <- "a token this memory never gave"
+  expect_error(memory_run_heartbeat(memory, run, token = stranger), class = "dcf_error_run_busy")
+  expect_error(memory_record_evaluation(memory, run, ev, token = stranger),
+               class = "dcf_error_run_busy")
+  expect_error(memory_run_finish(memory, run, list(unit = ev$unit, real = ev$real,
+                                                   predicted = 1, final_mean = 1),
+                                 token = stranger),
+               class = "dcf_error_run_busy")
+  expect_identical(nrow(memory_run_evaluations(memory, run)), 0L)
+  expect_identical(memory_run_status_of(memory, run), "running")
+  # The owner's own token (the default) writes.
+  memory_record_evaluation(memory, run, ev)
+  expect_identical(memory_run_evaluations(memory, run)$iteration, 1L)
+})
