@@ -117,6 +117,13 @@ test_that("an experiment prints dcf_compare()'s means, right and mismatched refe
   wrong$final_mean <- wrong$final_mean - 20
   ex$runs <- rbind(ex$runs, wrong)
   cmp <- dcf_compare(ex)
+  # The control asks whether a wrong reference hurts: one-sided, transfer below Raw. TL loses
+  # 20 points on all 5 objects, the exact test's smallest p-value, 1/32.
+  hurt <- cmp$control$tests[cmp$control$tests$statistic == "mean" &
+                              grepl("^TL ", cmp$control$tests$comparison), ]
+  expect_identical(hurt$alternative, "less")
+  expect_match(hurt$comparison, "TL < RAW", fixed = TRUE)
+  expect_equal(hurt$p_value, 1 / 32)
   printed <- utils::capture.output(print(ex))
   shown <- function(overall, cond) {
     sprintf("%s %.2f", cond, overall$mean[overall$condition == cond])
@@ -334,4 +341,10 @@ test_that("an experiment's name prints escaped, as a run's task does", {
   ex$name <- "cell\n\033[2Jforged"
   out <- utils::capture.output(print(ex))
   expect_match(out[[1]], "\"cell\\n\\033[2Jforged\"", fixed = TRUE)
+})
+
+test_that("a paired test needs two pairs that differ: one pair, or none that differ, is NA", {
+  expect_true(is.na(signed_rank_p(5, "greater")))
+  expect_true(is.na(signed_rank_p(c(0, 0, 0), "two.sided")))
+  expect_equal(signed_rank_p(c(1, 2), "greater"), 0.25)
 })

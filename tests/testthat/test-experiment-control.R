@@ -18,6 +18,12 @@ test_that("every target learns from a reference of another family, fixed by the 
                rev(pairs$reference[3:5]))
   expect_false(identical(mismatched_pairs(targets, seed = 1)$reference, pairs$reference))
   expect_error(mismatched_pairs("hammer_claw", 1), class = "dcf_error_reference")
+  # Whatever the seed: never the target's family, nor its right reference's (the poor pair's
+  # right reference is of another family than the target, which one seed may not draw).
+  for (seed in 1:60) {
+    drawn <- mismatched_pairs(targets, seed = seed)$reference
+    expect_true(all(family[drawn] != family[targets] & family[drawn] != family[right[targets]]))
+  }
 })
 
 test_that("unit seeds depend neither on the pairing nor on the other conditions", {
