@@ -414,3 +414,15 @@ test_that("the pybullet probe runs in a process of its own, never in R's", {
   expect_identical(utils::tail(said, 1), "TRUE FALSE")
   expect_false(pybullet_probe(file.path(tempdir(), "no-python")))
 })
+
+test_that("the k-th heap of a seed is the same in every process and version", {
+  # Shipped protocols and resumed runs rely on it: a change would give every evaluation of
+  # a seeded grasp objective other heaps than its recorded ones.
+  expect_identical(grasp_heap_seed(7L, 1L), 2123666545L)
+  expect_identical(grasp_heap_seed(7L, 2L), 854151856L)
+  expect_identical(grasp_heap_seed(20190521L, 3L), 417415655L)
+  withr::local_seed(1)
+  before <- .Random.seed
+  grasp_heap_seed(7L, 5L)
+  expect_identical(.Random.seed, before)
+})

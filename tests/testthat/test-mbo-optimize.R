@@ -412,3 +412,14 @@ test_that("a run's table gives its times in UTC, as the memory's readers do", {
   memory_record_evaluation(memory, run, ev)
   expect_identical(attr(frame$time, "tzone"), attr(dcf_iterations(memory)$time, "tzone"))
 })
+
+test_that("a point's visit counts its earlier evaluations in the run, this one included", {
+  # An objective with common random numbers gives the k-th evaluation of a point its k-th
+  # heap: a new point is visit 1, compared to 12 digits as values come back from the memory.
+  u <- c(a = 0.25, b = 1 / 3)
+  other <- list(unit = c(a = 0.5, b = 0.5))
+  expect_identical(point_visit(list(), u), 1L)
+  expect_identical(point_visit(list(other), u), 1L)
+  again <- list(unit = c(a = 0.25, b = 0.3333333333333))
+  expect_identical(point_visit(list(other, again, list(unit = u)), u), 3L)
+})
