@@ -482,9 +482,9 @@ pybullet_probe <- function(python) {
   is.null(attr(out, "status")) && identical(utils::tail(trimws(out), 1L), "True")
 }
 
-# The worker found no usable pybullet for the part it was asked to check.
-# The way to another interpreter depends on what chose this one (RETICULATE_PYTHON
-# overrides the option), as for every other Python feature.
+# The worker found no usable pybullet for the part it was asked to check. The way to
+# another interpreter depends on what chose this one (RETICULATE_PYTHON overrides the
+# option), as for every other Python feature.
 abort_no_pybullet <- function(call = rlang::caller_env()) {
   python <- python_in_use()
   hint <- python_choice_hint(python_requested()$by, running = reticulate::py_available(),

@@ -354,10 +354,12 @@ check_tell_details <- function(details, call = rlang::caller_env()) {
 tell_target <- function(proposal, iteration, phase, call = rlang::caller_env()) {
   if (!is.null(phase)) phase <- arg_match_dcf(phase, memory_phases, error_call = call)
   if (inherits(proposal, "dcf_proposal")) {
-    if (!is.null(iteration)) check_count(iteration, min = 1, call = call)
-    if (!is.null(iteration) && !identical(as.integer(iteration), proposal$iteration)) {
-      dcf_abort("{.arg iteration} ({iteration}) is not the proposal's ({proposal$iteration}).",
-                class = "argument", call = call)
+    if (!is.null(iteration)) {
+      check_count(iteration, min = 1, call = call)
+      if (!identical(as.integer(iteration), proposal$iteration)) {
+        dcf_abort("{.arg iteration} ({iteration}) is not the proposal's ({proposal$iteration}).",
+                  class = "argument", call = call)
+      }
     }
     return(list(run_id = proposal$run_id, iteration = proposal$iteration,
                 phase = phase %||% proposal$phase, unit = proposal$unit,

@@ -177,7 +177,6 @@ as_objective <- function(objective, space = NULL, arg = rlang::caller_arg(object
   dcf_objective(objective, space)
 }
 
-# What an objective can be, checked before what it is checked against is read.
 # Grasps (or trials) per evaluation, or NA when unknown: a missing number, not NaN or a
 # missing string.
 check_trials <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
@@ -187,6 +186,7 @@ check_trials <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
   invisible(x)
 }
 
+# What an objective can be, checked before what it is checked against is read.
 check_objective_type <- function(objective, arg = rlang::caller_arg(objective),
                                  call = rlang::caller_env()) {
   if (!(is_objective(objective) || is.function(objective))) {

@@ -23,7 +23,7 @@ check_string <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env
   invisible(x)
 }
 
-# One or more names (objects, strategies), each as check_string() wants one.
+# One or more names (objects, tasks), each as check_string() wants one.
 check_strings <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env()) {
   ok <- is.character(x) && !is.object(x) && length(x) > 0L && !anyNA(x) && all(nzchar(trimws(x)))
   if (!ok) {
