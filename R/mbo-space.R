@@ -37,12 +37,14 @@ space_name_pattern <- "^[A-Za-z][A-Za-z0-9_.]*$"
 
 # Names a data frame keeps as they are: mlrMBO's design and optimisation path go through
 # make.names(), which renames R's reserved words (`TRUE` becomes `TRUE.`, `if` becomes `if.`),
-# and a run would lose its parameters' columns after spending its initial design.
-space_names_valid <- function(nms) {
-  !is.na(nms) & grepl(space_name_pattern, nms) & make.names(nms) == nms
+# and a run would lose its parameters' columns after spending its initial design. A space
+# read back from the memory (`stored`) may hold one, from a version that did not refuse
+# them: it is read, so the task can be listed and forgotten, and refused by any run.
+space_names_valid <- function(nms, stored = FALSE) {
+  !is.na(nms) & grepl(space_name_pattern, nms) & (stored | make.names(nms) == nms)
 }
 
-new_space <- function(pairs, call = rlang::caller_env()) {
+new_space <- function(pairs, call = rlang::caller_env(), stored = FALSE) {
   if (length(pairs) == 0L) {
     dcf_abort("A space must have at least one parameter.", class = "space", call = call)
   }
@@ -56,8 +58,8 @@ new_space <- function(pairs, call = rlang::caller_env()) {
     dcf_abort("Parameter names must be unique; {.val {unique(nms[duplicated(nms)])}} is repeated.",
               class = "names", call = call)
   }
-  if (!all(space_names_valid(nms))) {
-    bad <- nms[!space_names_valid(nms)]
+  if (!all(space_names_valid(nms, stored))) {
+    bad <- nms[!space_names_valid(nms, stored)]
     dcf_abort(c("Parameter names must start with an ASCII letter and hold only ASCII letters, digits, {.code _} and {.code .}, and not be one of R's reserved words.",
                 x = "Not valid: {.val {bad}}."),
               class = "names", call = call)
@@ -121,8 +123,20 @@ check_space <- function(x, arg = rlang::caller_arg(x), call = rlang::caller_env(
   }
   # The quick test first: the memory's readers check their spaces too, many times a query.
   if (space_looks_valid(x)) return(invisible(x))
+  check_space_unreserved(x, call)
   rebuild <- function(s) new_space(Map(c, s$lower, s$upper), call = NULL)
   check_rebuilds(x, rebuild, "dcf_space", arg, call)
+}
+
+# A task stored by a version that took R's reserved words as names: it can be read and
+# forgotten, not optimised (see space_names_valid()).
+check_space_unreserved <- function(x, call) {
+  nms <- names(x$lower)
+  reserved <- nms[space_names_valid(nms, stored = TRUE) & !space_names_valid(nms)]
+  if (length(reserved) == 0L) return(invisible(x))
+  dcf_abort(c("The space's parameter{?s} {.val {reserved}} {?is/are} R's reserved word{?s}, which mlrMBO renames: no run can search {?it/them}.",
+              i = "A task stored so by an older dcf can be read and forgotten ({.fn dcf_forget}); run it again as a new task with renamed parameters."),
+            class = "names", call = call)
 }
 
 # What new_space() checks, vectorised; its messages are given when this fails.

@@ -90,7 +90,7 @@ memory_space_json <- function(space) {
 memory_space_parse <- function(txt) {
   s <- json_parse(txt, simplifyVector = TRUE)
   pairs <- Map(function(lo, up) c(lo, up), as.double(s$lower), as.double(s$upper))
-  dcf_space(stats::setNames(pairs, s$names))
+  new_space(stats::setNames(pairs, s$names), call = NULL, stored = TRUE)
 }
 
 # The task's row (task_id, name, object, space) or NULL when the memory doesn't know it.

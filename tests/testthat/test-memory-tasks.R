@@ -64,3 +64,32 @@ test_memory("task names of up to 500 characters are stored, longer ones refused 
                "at most 500 characters, not 501", class = "dcf_error_argument")
   expect_identical(nrow(memory_tasks(memory)), 1L)
 })
+
+test_memory("a task an older dcf stored with a reserved word as a parameter name is read and forgotten, never run", {
+  # dcf before 0.2 took `NA` as a name: the task was stored, and its runs died after their
+  # initial design. Made here by renaming a parameter in the stored space.
+  withr::local_options(dcf.verbose = FALSE)
+  space <- dcf_space(x = c(0, 1), NAx = c(0, 1))
+  calls <- 0
+  f <- function(p) { calls <<- calls + 1; -sum((p - 0.4)^2) }
+  expect_error(dcf_optimize(function(p) if (calls >= 3) stop("died") else f(p), space = space,
+                            task = "legacy", budget = dcf_budget(init = 5, infill = 1, final = 1),
+                            seed = 1, memory = memory, on_error = "stop", progress = FALSE),
+               class = "dcf_error_evaluation")
+  DBI::dbExecute(memory$con, "UPDATE tasks SET space = REPLACE(space, '\"NAx\"', '\"NA\"')")
+  run <- dcf_runs(memory, task = "legacy")$run_id
+  calls <- 0
+  expect_identical(names(memory_task_get(memory, "legacy")$space$lower), c("x", "NA"))
+  expect_identical(nrow(dcf_iterations(memory, task = "legacy")), 4L)
+  expect_identical(dcf_status(run, memory)$run_id, run)
+  expect_error(dcf_resume(run, f, memory = memory), "reserved word", class = "dcf_error_names")
+  expect_error(dcf_ask("legacy", memory = memory), "reserved word", class = "dcf_error_names")
+  expect_identical(calls, 0)
+  expect_identical(nrow(dcf_iterations(memory, task = "legacy")), 4L)
+  # Another task still picks its references and runs.
+  dcf_optimize(f, space = space, task = "fresh", budget = dcf_budget(init = 3, infill = 1, final = 1),
+               seed = 2, memory = memory, progress = FALSE)
+  expect_true(all(c("legacy", "fresh") %in% memory_tasks(memory)$task))
+  suppressMessages(dcf_forget(memory, "legacy", force = TRUE))
+  expect_identical(memory_tasks(memory)$task, "fresh")
+})
