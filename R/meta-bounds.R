@@ -380,7 +380,8 @@ bounds_usable <- function(values, params, old, tol = 1e-9) {
 # ceiling(top * n) with a tolerance: 0.35 * 20 or 0.07 * 100 must not round up
 # because of binary floating point. The one top-share rule, dcf_top_iterations()'s too.
 top_count <- function(n, top) {
-  as.integer(min(n, ceiling(top * n - 1e-9)))
+  # At least one of any evaluations: a top above 0 keeps the best, however small it is.
+  as.integer(min(n, max(1, ceiling(top * n - 1e-9))))
 }
 
 # The rows of the `k` best scores and of every score tied with the k-th, best first (ties

@@ -202,6 +202,8 @@ test_that("the kept count is ceiling(top * n) without floating-point surprises",
   expect_identical(top_count(100, 0.07), 7L)
   expect_identical(top_count(5, 1), 5L)
   expect_identical(top_count(0, 0.35), 0L)
+  # However small a top above 0, the best evaluation is kept (?dcf_top_iterations).
+  for (top in c(1e-11, 1e-12, .Machine$double.xmin)) expect_identical(top_count(20, top), 1L)
 })
 
 test_that("a tie in score at the cut is kept whole", {
