@@ -78,8 +78,9 @@
 #' dcf_cli("--help")
 dcf_cli <- function(args = commandArgs(trailingOnly = TRUE)) {
   # A caller's mistake in R, not a command line's: an error, not an exit status.
-  if (!is.character(args) || is.object(args)) {
-    dcf_abort("{.arg args} must be a character vector of command-line arguments, not {what_was(args)}.",
+  if (!is.character(args) || is.object(args) || anyNA(args)) {
+    given <- if (is.character(args) && !is.object(args)) "one with a missing value" else what_was(args)
+    dcf_abort("{.arg args} must be a character vector of command-line arguments, not {given}.",
               class = "argument")
   }
   the$interrupted_run <- NULL

@@ -69,7 +69,8 @@ test_that("bad input exits 2 with a one-line reason, before any evaluation", {
 })
 
 test_that("dcf_cli() called from R with arguments that are no strings is an R error", {
-  for (args in list(NULL, 1, TRUE, list("status"), factor("status"))) {
+  # A shell gives no missing value: one from R is the caller's slip too.
+  for (args in list(NULL, 1, TRUE, list("status"), factor("status"), c("status", NA))) {
     expect_error(dcf_cli(args), "`args` must be a character vector", class = "dcf_error_argument")
   }
 })
