@@ -35,7 +35,8 @@
 #'   under a seeded run), or a whole number: each call then draws from its own
 #'   stream derived from the seed and a call counter.
 #' @param latent Latent grip offset (normalised scale, one value per
-#'   parameter, or a single value); by default the library's.
+#'   parameter, in the space's order or named by parameter, or a single value); by
+#'   default the library's.
 #' @returns A [dcf_objective()] for [dcf_optimize()], with id
 #'   `"landscape:<object>"` and the fields described above.
 #' @family objectives
@@ -49,7 +50,7 @@ landscape_objective <- function(object, trials = 15, seed = NULL, latent = NULL)
   check_count(trials, min = 1)
   check_seed(seed)
   space <- grasp_space()
-  check_latent(latent, length(space_names(space)))
+  latent <- check_latent(latent, space_names(space))
   descriptors <- landscape_descriptors(object)
   latent <- latent %||% landscape_latent(object)
   land <- landscape_definition(descriptors, latent)
@@ -133,19 +134,29 @@ landscape_features <- function(descriptors) {
 }
 
 # A shift of the optimum on the normalised scale: a multiple of the object's grip
-# direction, for all parameters at once or for each.
-check_latent <- function(latent, n, call = rlang::caller_env()) {
-  if (is.null(latent)) return(invisible(latent))
+# direction, for all parameters at once or for each (in the space's order, or named by
+# parameter in any order). Returns it unnamed, in the space's order.
+check_latent <- function(latent, ids, call = rlang::caller_env()) {
+  if (is.null(latent)) return(latent)
+  n <- length(ids)
   ok <- is.numeric(latent) && !is.object(latent) && length(latent) %in% c(1L, n) &&
     all(is.finite(latent))
-  if (ok) return(invisible(latent))
-  given <- if (is.numeric(latent) && !is.object(latent) && length(latent) > 1L) {
-    sprintf("%d numbers%s", length(latent), if (all(is.finite(latent))) "" else " not all finite")
-  } else {
-    what_was(latent)
+  if (!ok) {
+    given <- if (is.numeric(latent) && !is.object(latent) && length(latent) > 1L) {
+      sprintf("%d numbers%s", length(latent), if (all(is.finite(latent))) "" else " not all finite")
+    } else {
+      what_was(latent)
+    }
+    dcf_abort("{.arg latent} must be one finite number or {n} (one per parameter), not {given}.",
+              class = "argument", call = call)
   }
-  dcf_abort("{.arg latent} must be one finite number or {n} (one per parameter), not {given}.",
-            class = "argument", call = call)
+  if (length(latent) == 1L || is.null(names(latent))) return(unname(latent))
+  if (!setequal(names(latent), ids) || anyDuplicated(names(latent))) {
+    dcf_abort(c("{.arg latent}'s names must be the parameters {.val {ids}}.",
+                x = "It names {.val {names(latent)}}."),
+              class = "argument", call = call)
+  }
+  unname(latent[ids])
 }
 
 landscape_definition <- function(descriptors, latent = 0) {

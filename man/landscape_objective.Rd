@@ -17,7 +17,8 @@ under a seeded run), or a whole number: each call then draws from its own
 stream derived from the seed and a call counter.}
 
 \item{latent}{Latent grip offset (normalised scale, one value per
-parameter, or a single value); by default the library's.}
+parameter, in the space's order or named by parameter, or a single value); by
+default the library's.}
 }
 \value{
 A \code{\link[=dcf_objective]{dcf_objective()}} for \code{\link[=dcf_optimize]{dcf_optimize()}}, with id

@@ -79,6 +79,12 @@ test_that("a latent grip offset is one finite number or one per parameter", {
   expect_false(isTRUE(all.equal(shifted$optimum, base$optimum)))
   per_parameter <- landscape_objective("hammer_claw", latent = rep(0.3, 9))
   expect_equal(per_parameter$optimum, shifted$optimum)
+  # Named by parameter, in any order; other names are refused.
+  shifts <- stats::setNames(seq(-0.4, 0.4, by = 0.1), paste0("p", 1:9))
+  expect_equal(landscape_objective("hammer_claw", latent = rev(shifts))$optimum,
+               landscape_objective("hammer_claw", latent = unname(shifts))$optimum)
+  expect_error(landscape_objective("hammer_claw", latent = stats::setNames(shifts, letters[1:9])),
+               "names must be the parameters", class = "dcf_error_argument")
   # Anything else would be recycled, coerced or fail inside the landscape's arithmetic.
   for (latent in list(Inf, NA_real_, TRUE, c(0.1, 0.2), "a", numeric(0), list(0.1),
                       function(x) x)) {
