@@ -2,9 +2,10 @@
 # that names the argument and says what it must be.
 
 # What an argument was, for "must be ..., not <this>": a single number is shown as itself,
-# since "not a number" says nothing of 0, 1.5 or Inf.
+# since "not a number" says nothing of 0, 1.5 or Inf, to 15 digits: 1 + 1e-15 shown as "1"
+# would read as a value the check allows.
 what_was <- function(x) {
-  if (is.numeric(x) && length(x) == 1L && !is.object(x)) return(format(x))
+  if (is.numeric(x) && length(x) == 1L && !is.object(x)) return(format(x, digits = 15))
   cli::format_inline("{.obj_type_friendly {x}}")
 }
 

@@ -63,6 +63,11 @@ test_that("range errors name only the bounds there are, and R's integer range fo
   expect_error(check_number(0, min = 0, above_min = TRUE, arg = "x"),
                "`x` must be a number above 0, not 0.", fixed = TRUE, class = "dcf_error_argument")
   expect_identical(check_number(1e-9, min = 0, max = 1, above_min = TRUE), 1e-9)
+  # The refused value as it is, not rounded to one the check allows.
+  expect_error(check_number(1 + 1e-12, min = 0, max = 1, arg = "top"), "not 1.000000000001.",
+               fixed = TRUE, class = "dcf_error_argument")
+  expect_error(check_count(15 + 1e-9, min = 1, arg = "trials"), "not 15.000000001.",
+               fixed = TRUE, class = "dcf_error_argument")
   expect_error(check_count(3e9, min = 1, arg = "heap_size"),
                "`heap_size` must be a whole number from 1 to 2147483647 (R's integer range), not 3e+09.",
                fixed = TRUE, class = "dcf_error_argument")
