@@ -275,6 +275,25 @@ test_that("the face check widens the faces of the box that the incumbent sits on
   expect_equal(ctx$guard_done, 5L)
 })
 
+test_that("a face is widened by the box's width, within the space", {
+  # A box of width 0.2 in the middle of the space: its faces move by 0.2, unclipped.
+  ctx <- guard_context(c(70, 60, 65), others = c(30, 20, 40, 35, 10, 25, 20),
+                       reduced = list(lower = rep(0.5, 9), upper = rep(0.7, 9)))
+  ctx$search$box <- ctx$plan$guard$reduced
+  unit <- stats::setNames(rep(0.6, 9), ctx$plan$ids)
+  unit[c("p2", "p3")] <- c(0.5005, 0.7)
+  ctx$records[[length(ctx$records) + 1L]] <- list(phase = "infill", raw = 90, score = 90,
+                                                  unit = unit)
+  for (i in 2:5) {
+    ctx$records[[length(ctx$records) + 1L]] <- list(phase = "infill", raw = 50, score = 50,
+                                                    unit = stats::setNames(rep(0.6, 9), ctx$plan$ids))
+  }
+  decided <- guard_face_check(ctx)
+  expect_setequal(decided$guard$evidence$faces, c("p2 lower", "p3 upper"))
+  expect_equal(unname(ctx$search$box$lower[c("p2", "p3")]), c(0.3, 0.5))
+  expect_equal(unname(ctx$search$box$upper[c("p2", "p3")]), c(0.7, 0.9))
+})
+
 test_that("the face check follows the guard's settings", {
   # No checkpoints: no check, the box stays.
   ctx <- face_context(dcf_settings(guard_checkpoints = NULL))
