@@ -58,8 +58,8 @@ new_space <- function(pairs, call = rlang::caller_env(), stored = FALSE) {
     dcf_abort("Parameter names must be unique; {.val {unique(nms[duplicated(nms)])}} is repeated.",
               class = "names", call = call)
   }
-  if (!all(space_names_valid(nms, stored))) {
-    bad <- nms[!space_names_valid(nms, stored)]
+  bad <- nms[!space_names_valid(nms, stored)]
+  if (length(bad)) {
     dcf_abort(c("Parameter names must start with an ASCII letter and hold only ASCII letters, digits, {.code _} and {.code .}, and not be one of R's reserved words.",
                 x = "Not valid: {.val {bad}}."),
               class = "names", call = call)

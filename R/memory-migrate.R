@@ -53,10 +53,9 @@ memory_migrate <- function(memory, call = rlang::caller_env()) {
 
 # A database without dcf's schema is taken for an empty one and given it; one that holds
 # tables of the names dcf would create belongs to another program (or is another program's
-# copy of them), and is left alone: refused (dcf_error_schema) with an error that
-# says so. Checked under the
-# migration lock (memory_apply_migration()): read before it, the tables another dcf process
-# was creating at that moment looked like another program's.
+# copy of them), and is left alone: refused (dcf_error_schema) with an error that says so.
+# Checked under the migration lock (memory_apply_migration()): read before it, the tables
+# another dcf process was creating at that moment looked like another program's.
 memory_check_foreign <- function(memory, migrations, call) {
   sql <- unlist(lapply(migrations$path, readLines))
   names <- unique(sub("^CREATE TABLE (IF NOT EXISTS )?([A-Za-z_]+).*$", "\\2",
